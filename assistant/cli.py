@@ -1,0 +1,229 @@
+"""The ``wheeltec-assistant`` command line.  Imports no Qt: it runs on a headless robot too.
+
+Messages are in English; the field annotations of ``decode`` can be printed in Chinese with
+``--lang zh`` because the field tables carry both languages.  Bad input of any kind prints
+one line on stderr naming the problem and exits with status 2, never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Iterator, NoReturn, Sequence, TextIO
+
+from . import __version__
+from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, Frame, HexError, ParseBatch,
+                       ProtocolError, StreamParser, encode_command, format_hex, parse_hex)
+from .protocol.annotate import render_event, render_summary
+from .protocol.parser import BadChecksum, Event, Stray
+
+PROG = "wheeltec-assistant"
+EXIT_USAGE = 2
+FILE_CHUNK = 1 << 20
+# The firmware clamps every commanded |v| to this (m/s or rad/s; 6.0 on high-speed Ackermann).
+FIRMWARE_CLAMP = 3.5
+
+
+class UsageError(Exception):
+    """Bad input from the user: one line on stderr, exit status 2."""
+
+
+class _ArgParser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # argparse would print the whole usage first
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+# -- decode ------------------------------------------------------------------------------------
+
+def event_json(event: Event) -> dict:
+    """The JSON object of one event, as ``decode --json`` and ``monitor --json`` print it."""
+    if isinstance(event, Frame):
+        return {"kind": event.spec.name, "offset": event.offset, **event.values()}
+    if isinstance(event, BadChecksum):
+        return {"kind": "bad_checksum", "offset": event.offset, "frame": event.spec.name,
+                "expected": event.expected, "actual": event.actual}
+    if isinstance(event, Stray):
+        return {"kind": "stray", "offset": event.offset, "length": event.length}
+    raise TypeError(f"not an event: {event!r}")
+
+
+def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
+    if args.hex and args.file:
+        raise UsageError("give hex bytes or --file, not both")
+    if args.hex:
+        yield _hex(" ".join(args.hex), "the arguments")
+        return
+    if args.file:
+        try:
+            f = open(args.file, "rb")
+        except OSError as e:
+            raise UsageError(f"cannot read '{args.file}': {e.strerror or e}") from None
+        with f:
+            while True:
+                try:
+                    chunk = f.read(FILE_CHUNK)
+                except OSError as e:
+                    raise UsageError(f"cannot read '{args.file}': {e.strerror or e}") from None
+                if not chunk:
+                    return
+                yield chunk
+    if stdin is None:
+        raise UsageError("no input: give hex bytes, --file PATH, or hex on standard input")
+    if stdin.isatty():
+        print("reading hex from standard input; end with Ctrl-D", file=sys.stderr)
+    try:
+        text = stdin.read()
+    except UnicodeDecodeError:
+        raise UsageError("standard input is not hex text; for a binary capture use --file PATH") \
+            from None
+    yield _hex(text, "standard input")
+
+
+def _hex(text: str, where: str) -> bytes:
+    try:
+        return parse_hex(text)
+    except HexError as e:
+        raise UsageError(f"bad hex in {where}: {e}") from None
+
+
+def _looks_like_hex_text(head: bytes) -> bool:
+    return bool(head) and all(chr(b) in "0123456789abcdefABCDEFxX ,\t\r\n" for b in head)
+
+
+def cmd_decode(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    parser = StreamParser(DOWNLINK_SPECS if args.commands else UPLINK_SPECS)
+    head = b""
+
+    def emit(batch: ParseBatch) -> None:
+        for event in batch.events():
+            if args.json:
+                out.write(json.dumps(event_json(event)) + "\n")
+            else:
+                out.write(render_event(event, args.lang, explain=not args.brief) + "\n")
+                if not args.brief:
+                    out.write("\n")
+
+    for chunk in _read_sources(args, stdin):
+        if not head:
+            head = chunk[:4096]
+        emit(parser.feed(chunk))
+    emit(parser.flush())
+    summary = parser.summary()
+    out.write((json.dumps(summary) if args.json else render_summary(summary, args.lang)) + "\n")
+    if args.file and not any(parser.frames.values()) and _looks_like_hex_text(head):
+        print(f"note: '{args.file}' looks like hex text, not a binary capture; "
+              f"pass it on standard input instead: {PROG} decode < {args.file}", file=sys.stderr)
+    return 0
+
+
+# -- encode ------------------------------------------------------------------------------------
+
+def cmd_encode(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    try:
+        frame = encode_command(args.vx, args.vy, args.vz, args.mode, args.flag)
+    except ProtocolError as e:
+        raise UsageError(str(e)) from None
+    for name in ("vx", "vy", "vz"):
+        value = getattr(args, name)
+        if abs(value) > FIRMWARE_CLAMP:
+            unit = COMMAND.field(name).unit
+            print(f"note: the firmware clamps |{name}| to {FIRMWARE_CLAMP} {unit}; "
+                  f"{value:g} {unit} will not be reached", file=sys.stderr)
+    if args.binary:
+        sys.stdout.flush()
+        sys.stdout.buffer.write(frame)
+        sys.stdout.buffer.flush()
+    else:
+        out.write(format_hex(frame) + "\n")
+    return 0
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a finite number")
+    return value
+
+
+def _byte(text: str) -> int:
+    try:
+        value = int(text, 0)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
+    if not 0 <= value <= 0xFF:
+        raise argparse.ArgumentTypeError(f"{value} does not fit one byte (0..255)")
+    return value
+
+
+# -- the parser --------------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _ArgParser(
+        prog=PROG,
+        description="Debug and verify WHEELTEC robot chassis over their serial port.",
+    )
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_ArgParser)
+
+    d = sub.add_parser(
+        "decode", help="decode chassis traffic given as hex or as a binary capture",
+        description="Decode WHEELTEC frames from hex bytes (arguments or standard input; "
+                    "spaces, commas and 0x prefixes allowed) or from a binary capture file. "
+                    "Every good frame, every bad-checksum candidate and every run of stray "
+                    "bytes is reported in stream order, then a summary.")
+    d.add_argument("hex", nargs="*", metavar="HEX", help="hex bytes, e.g. 7B 00 00 9B ...")
+    d.add_argument("--file", metavar="PATH", help="a binary capture to decode")
+    d.add_argument("--json", action="store_true", help="one JSON object per line")
+    d.add_argument("--commands", action="store_true",
+                   help="decode PC-to-chassis command frames instead of chassis traffic")
+    d.add_argument("--brief", action="store_true", help="one line per event, no explanations")
+    d.add_argument("--lang", choices=("en", "zh"), default="en",
+                   help="language of the field annotations (default en)")
+    d.set_defaults(run=cmd_decode)
+
+    e = sub.add_parser(
+        "encode", help="print the command frame for a velocity",
+        description="Print the 11-byte command frame (BCC and tail included) for a target "
+                    "velocity: vx, vy in m/s, vz in rad/s (+ = counter-clockwise).")
+    e.add_argument("--vx", type=_finite_float, default=0.0, help="forward, m/s")
+    e.add_argument("--vy", type=_finite_float, default=0.0, help="left, m/s (mecanum/omni)")
+    e.add_argument("--vz", type=_finite_float, default=0.0, help="yaw rate, rad/s")
+    e.add_argument("--mode", type=_byte, default=0, help="mode byte (0 = velocity control)")
+    e.add_argument("--flag", type=_byte, default=0, help="flag byte (S-series: watchdog off)")
+    e.add_argument("--binary", action="store_true", help="write the raw bytes to stdout")
+    e.set_defaults(run=cmd_encode)
+    return p
+
+
+def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
+         stdin: TextIO | None = None) -> int:
+    out = out if out is not None else sys.stdout
+    stdin = stdin if stdin is not None else sys.stdin
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "run", None):
+            parser.print_help(out)
+            return 0
+        return args.run(args, out, stdin)
+    except UsageError as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:
+        _silence_stdout()  # the reader went away (| head): not an error of ours
+        return 0
+    except KeyboardInterrupt:
+        return 130
+
+
+def _silence_stdout() -> None:
+    import os
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass

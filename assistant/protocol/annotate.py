@@ -1,0 +1,141 @@
+"""Field-by-field readings of a frame, and their plain-text rendering.
+
+The manual's walkthrough (its §3.1), done right: every field's bytes, raw value, SI value and
+meaning, straight from the field tables.  The command line prints these; the window's decoded
+table and hover text read the same ``FieldReading`` objects.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .codec import battery_percent, bcc, raw_values
+from .fields import Field, FrameSpec, Text
+from .hextext import format_hex
+from .parser import BadChecksum, Event, Frame, Stray
+
+
+@dataclass(frozen=True)
+class FieldReading:
+    field: Field
+    data: bytes  # the field's bytes as on the wire
+    raw: int
+    value: int | float  # SI for scaled fields, else the integer
+    note: str = ""  # extra meaning: a named value, a battery percentage, a checksum verdict
+
+    @property
+    def span_text(self) -> str:
+        s = self.field.span
+        return f"{s.start}" if len(s) == 1 else f"{s.start}-{s.stop - 1}"
+
+
+_WORDS = {
+    "ok": Text("ok", "正确"),
+    "expected": Text("expected", "应为"),
+    "bytes": Text("bytes", "字节"),
+    "byte": Text("byte", "字节"),
+    "field": Text("field", "字段"),
+    "raw": Text("raw", "原始值"),
+    "value": Text("value", "数值"),
+    "bad": Text("bad checksum", "校验错误"),
+    "stray": Text("stray bytes", "无主字节"),
+    "stray_explain": Text("bytes that belong to no frame", "不属于任何帧的字节"),
+    "bad_explain": Text("header, length and tail fit but the BCC does not; skipped, the scan "
+                        "goes on from the next byte",
+                        "帧头、长度、帧尾相符但校验不符；已跳过，从下一字节继续查找"),
+    "summary": Text("summary", "统计"),
+    "frames": Text("frames", "帧"),
+}
+
+
+def word(key: str, lang: str) -> str:
+    return _WORDS[key].get(lang)
+
+
+def decimals(f: Field) -> int:
+    """Enough decimals to resolve one step of the field (exact for mm/s, mV, mrad/s)."""
+    return max(0, math.ceil(math.log10(f.divisor))) if f.divisor > 1 else 0
+
+
+def format_si(f: Field, value: int | float) -> str:
+    if not f.scaled:
+        return str(value)
+    return f"{value:.{decimals(f)}f} {f.unit}"
+
+
+def read_fields(spec: FrameSpec, data: bytes, lang: str = "en") -> list[FieldReading]:
+    """One reading per field, header to tail."""
+    raws = raw_values(spec, data)
+    expected_bcc = bcc(data[: spec.bcc_index])
+    out = []
+    for f in spec.fields:
+        raw = raws[f.name]
+        note = f.meaning(raw, lang)
+        if f.kind == "bcc":
+            note = (word("ok", lang) if raw == expected_bcc
+                    else f"✗ {word('expected', lang)} 0x{expected_bcc:02X}")
+        elif f.kind == "const" and raw != f.value:
+            note = f"✗ {word('expected', lang)} 0x{f.value:02X}"
+        elif f.group == "battery":
+            soc = battery_percent(raw / f.divisor)
+            if soc is not None:
+                note = f"{soc[0]:.0f} %, {soc[1]}"
+        out.append(FieldReading(f, data[f.offset:f.offset + f.size], raw, f.si(raw), note))
+    return out
+
+
+def _printable(data: bytes) -> str:
+    return "".join(chr(b) if 0x20 <= b < 0x7F else "." for b in data)
+
+
+def render_event(event: Event, lang: str = "en", explain: bool = True) -> str:
+    """A readable block of text for one event."""
+    if isinstance(event, Frame):
+        return render_frame(event.spec, event.data, event.offset, lang, explain)
+    if isinstance(event, BadChecksum):
+        return (f"@{event.offset} {word('bad', lang)}: {event.spec.label.get(lang)}, "
+                f"BCC 0x{event.actual:02X}, {word('expected', lang)} 0x{event.expected:02X}"
+                + (f" — {word('bad_explain', lang)}" if explain else "")
+                + f"\n    {format_hex(event.data)}")
+    if isinstance(event, Stray):
+        return (f"@{event.offset} {word('stray', lang)} ({event.length})"
+                + (f" — {word('stray_explain', lang)}" if explain else "")
+                + f"\n    {format_hex(event.data)}\n    |{_printable(event.data)}|")
+    raise TypeError(f"not an event: {event!r}")
+
+
+def render_frame(spec: FrameSpec, data: bytes, offset: int, lang: str = "en",
+                 explain: bool = True) -> str:
+    readings = read_fields(spec, data, lang)
+    head = f"@{offset} {spec.label.get(lang)} ({spec.length} {word('bytes', lang)}): {format_hex(data)}"
+    if not explain:
+        values = ", ".join(f"{r.field.name}={format_si(r.field, r.value)}"
+                           for r in readings if r.field.is_value)
+        return f"@{offset} {spec.name} {values}"
+    label_w = max(_width(r.field.label.get(lang)) for r in readings) + 2
+    lines = [head]
+    for r in readings:
+        f = r.field
+        raw = "" if f.kind == "const" else (f"0x{r.raw:02X}" if f.kind == "bcc" else str(r.raw))
+        if f.raw_unit and raw:
+            raw += f" {f.raw_unit}"
+        value = format_si(f, r.value) if f.is_value else ""
+        if r.note:
+            value = f"{value} ({r.note})" if value else r.note
+        label = f.label.get(lang)
+        lines.append(f"  {r.span_text:<6}{format_hex(r.data):<13}{label}"
+                     f"{' ' * (label_w - _width(label))}{raw:<14}{value}")
+        lines.append(f"  {'':<19}{f.explain.get(lang)}")
+    return "\n".join(lines)
+
+
+def _width(text: str) -> int:
+    """Display width in a terminal: CJK characters take two columns."""
+    return sum(2 if ord(ch) >= 0x1100 and not 0x2000 <= ord(ch) < 0x3000 else 1 for ch in text)
+
+
+def render_summary(summary: dict, lang: str = "en") -> str:
+    frames = ", ".join(f"{name} {n}" for name, n in summary["frames"].items())
+    return (f"{word('summary', lang)}: {summary['bytes']} {word('bytes', lang)}; "
+            f"{word('frames', lang)}: {frames}; {word('bad', lang)}: {summary['bad_checksum']}; "
+            f"{word('stray', lang)}: {summary['stray_bytes']}")

@@ -1,0 +1,65 @@
+"""Hex text as people type and paste it: ``7B 00 9B``, ``7b,00,9b``, ``0x7B 0x00``, ``7B009B``.
+
+Shared by the command line and the window's hex send box, so both accept and reject exactly
+the same input with the same words.
+"""
+from __future__ import annotations
+
+import re
+
+_SEPARATORS = re.compile(r"[\s,]+")
+_HEX_DIGITS = frozenset("0123456789abcdefABCDEF")
+# Whole well-formed texts take this path (one regex pass, then bytes.fromhex); only a text
+# with a mistake walks token by token, to say exactly where the mistake is.
+_WELL_FORMED = re.compile(r"[\s,]*(?:(?:0[xX])?(?:[0-9a-fA-F]{2})+(?:[\s,]+|\Z))*")
+_NOT_DIGITS = re.compile(r"0[xX]|[\s,]+")
+
+
+class HexError(ValueError):
+    """Malformed hex text.  ``column`` is the 1-based position of the problem in the text."""
+
+    def __init__(self, message: str, column: int) -> None:
+        super().__init__(message)
+        self.column = column
+
+
+def _where(text: str, index: int) -> str:
+    """'column C', or 'line L, column C' in a text of several lines (both 1-based)."""
+    line = text.count("\n", 0, index)
+    col = index - (text.rfind("\n", 0, index) + 1) + 1
+    return f"line {line + 1}, column {col}" if "\n" in text else f"column {col}"
+
+
+def parse_hex(text: str) -> bytes:
+    """Bytes from hex text.  Tokens are separated by whitespace or commas; each may carry a
+    ``0x`` prefix and hold one or more whole bytes."""
+    if _WELL_FORMED.fullmatch(text):
+        return bytes.fromhex(_NOT_DIGITS.sub("", text))
+    out = bytearray()
+    pos = 0
+    for match in _SEPARATORS.finditer(text + " "):
+        token, start = text[pos:match.start()], pos
+        pos = match.end()
+        if not token:
+            continue
+        digits, col = token, start
+        if digits[:2] in ("0x", "0X"):
+            digits, col = digits[2:], start + 2
+            if not digits:
+                raise HexError(f"'0x' at {_where(text, start)} has no digits after it", start + 1)
+        for i, ch in enumerate(digits):
+            if ch not in _HEX_DIGITS:
+                shown = repr(ch) if ch.isprintable() else f"U+{ord(ch):04X}"
+                raise HexError(f"{shown} at {_where(text, col + i)} is not a hex digit",
+                               col + i + 1)
+        if len(digits) % 2:
+            shown = token if len(token) <= 16 else token[:12] + "…"
+            raise HexError(f"'{shown}' at {_where(text, start)} has an odd number of hex digits "
+                           f"({len(digits)}); write each byte as two digits", start + 1)
+        out += bytes.fromhex(digits)
+    return bytes(out)
+
+
+def format_hex(data: bytes, sep: str = " ") -> str:
+    """Spaced upper-case hex: ``7B 00 00 00 64``."""
+    return data.hex(sep).upper() if data else ""
