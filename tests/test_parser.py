@@ -275,3 +275,18 @@ def test_a_good_frame_inside_a_good_frame_is_part_of_it_not_a_second_frame():
     events = as_tuples(StreamParser().parse(data).events())
     assert events == [("frame", "uplink", 0, outer), ("frame", "recharge", 24, rc)]
     assert events == reference_scan(data)
+
+
+def test_parse_keeps_the_wire_bytes_of_frames_decided_only_at_the_end():
+    # the 0x7B after the first frame may start a frame until the stream ends, so the
+    # recharge frame after it is decided only by flush(); parse() joins both halves
+    data = uplink(vx=0x0102) + b"\x7b" + recharge(current_ma=0x0304) + uplink(vx=0x0506)[:5]
+    batch = StreamParser().parse(data)
+    frames = [e for e in batch.events() if isinstance(e, Frame)]
+    assert [f.data for f in frames] == [uplink(vx=0x0102), recharge(current_ma=0x0304)]
+    for block in batch.blocks.values():
+        assert block.raw.dtype == block.spec.dtype
+    whole = uplink(vx=7) + b"\x7b"
+    both = StreamParser().parse(whole + uplink(vx=8)[:3] + recharge(1))
+    assert [f.data for f in both.blocks["uplink"].frames()] == [uplink(vx=7)]
+    assert both.blocks["recharge"].si("charge_current").tolist() == [0.001]

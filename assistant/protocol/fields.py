@@ -7,6 +7,7 @@ tables; there is no second list of field names anywhere.  Facts come from
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Mapping
 
 import numpy as np
@@ -151,7 +152,7 @@ class FrameSpec:
     def exported_fields(self) -> tuple[Field, ...]:
         return tuple(f for f in self.fields if f.exported)
 
-    @property
+    @cached_property
     def dtype(self) -> np.dtype:
         """A numpy structured dtype whose itemsize is the frame length: a (k, length) uint8
         block viewed through it gives every field of k frames at once."""

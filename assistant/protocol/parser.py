@@ -87,7 +87,7 @@ class FrameBlock:
 
     spec: FrameSpec
     offsets: np.ndarray  # int64 absolute stream offsets, ascending
-    raw: np.ndarray  # structured array with ``spec.dtype``: every field's raw value
+    raw: np.ndarray  # structured, exactly ``spec.dtype`` (big-endian, the wire layout)
 
     def __len__(self) -> int:
         return int(self.offsets.size)
@@ -145,6 +145,9 @@ class StreamParser:
         self.specs = tuple(specs)
         self.max_stray_run = max_stray_run
         self._lengths = np.array([s.length for s in self.specs], dtype=np.int64)
+        self._windows = [np.arange(s.length, dtype=np.int64) for s in self.specs]
+        self._empty = {s.name: (np.empty(0, dtype=np.int64), np.empty(0, dtype=s.dtype))
+                       for s in self.specs}
         self.reset()
 
     # -- state -----------------------------------------------------------------------------
@@ -198,9 +201,10 @@ class StreamParser:
         for name, block in last.blocks.items():
             if len(block):
                 head = first.blocks[name]
-                first.blocks[name] = FrameBlock(block.spec,
-                                                np.concatenate((head.offsets, block.offsets)),
-                                                np.concatenate((head.raw, block.raw)))
+                # concatenate would turn the big-endian fields native; keep the wire layout
+                raw = np.concatenate((head.raw, block.raw)).astype(block.spec.dtype)
+                first.blocks[name] = FrameBlock(
+                    block.spec, np.concatenate((head.offsets, block.offsets)), raw)
         first.bad += last.bad
         first.stray += last.stray
         return first
@@ -210,7 +214,7 @@ class StreamParser:
     def _run(self, a: np.ndarray, final: bool) -> ParseBatch:
         n = a.size
         base = self._base
-        batch = ParseBatch({s.name: _empty_block(s) for s in self.specs})
+        batch = ParseBatch({s.name: FrameBlock(s, *self._empty[s.name]) for s in self.specs})
         if n == 0:
             return batch
 
@@ -266,8 +270,8 @@ class StreamParser:
             sel = starts[kinds == k] if len(self.specs) > 1 else starts
             if sel.size == 0:
                 continue
-            rows = np.lib.stride_tricks.sliding_window_view(a, spec.length)[sel]
-            raw = np.ascontiguousarray(rows).view(spec.dtype).reshape(sel.size)
+            rows = a[sel[:, None] + self._windows[k]]  # (frames, length), a fresh copy
+            raw = rows.view(spec.dtype).reshape(sel.size)
             batch.blocks[spec.name] = FrameBlock(spec, sel + base, raw)
             self.frames[spec.name] += int(sel.size)
 
@@ -340,10 +344,6 @@ def _as_u8(chunk: BytesLike) -> np.ndarray:
     if isinstance(chunk, np.ndarray):
         return np.ascontiguousarray(chunk, dtype=np.uint8).ravel()
     return np.frombuffer(chunk, dtype=np.uint8)
-
-
-def _empty_block(spec: FrameSpec) -> FrameBlock:
-    return FrameBlock(spec, np.empty(0, dtype=np.int64), np.empty(0, dtype=spec.dtype))
 
 
 def _merge_sorted(parts: list[np.ndarray], kinds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:

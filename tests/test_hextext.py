@@ -1,0 +1,44 @@
+"""Hex text as people type it; mistakes are named with their position."""
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, strategies as st
+
+from assistant.protocol import HexError, format_hex, parse_hex
+
+
+@pytest.mark.parametrize("text", [
+    "7B 00 9B", "7b,00,9b", "0x7B 0x00 0x9B", "7B009B", "  7B\t00\n9B\r\n", "0x7B,0x00, 0x9B",
+    "7B00 9b",
+])
+def test_the_usual_spellings(text):
+    assert parse_hex(text) == b"\x7b\x00\x9b"
+
+
+def test_empty_text_is_no_bytes():
+    assert parse_hex("") == b"" and parse_hex(" ,\n") == b""
+
+
+@pytest.mark.parametrize("text, words, column", [
+    ("7B 0", "odd number of hex digits", 4),
+    ("7B 0G", "'G' at column 5 is not a hex digit", 5),
+    ("7B 0x", "'0x' at column 4 has no digits", 4),
+    ("7B 00x7B", "'x' at column 6", 6),
+    ("7B\n00 9Z", "line 2, column 5", 8),
+    ("7B；00", "not a hex digit", 3),
+])
+def test_mistakes_are_named_where_they_are(text, words, column):
+    with pytest.raises(HexError) as err:
+        parse_hex(text)
+    assert words in str(err.value) and err.value.column == column
+
+
+@given(st.binary(max_size=200), st.sampled_from([" ", ",", ", ", "\n", ""]), st.booleans())
+def test_format_and_parse_round_trip(data, sep, prefix):
+    text = sep.join(("0x" if prefix else "") + f"{b:02x}" for b in data) if sep else data.hex()
+    assert parse_hex(text) == data
+    assert parse_hex(format_hex(data)) == data
+
+
+def test_format_is_spaced_upper_case():
+    assert format_hex(bytes([0x7B, 0x0A, 0xFF])) == "7B 0A FF"

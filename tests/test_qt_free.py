@@ -1,0 +1,48 @@
+"""The protocol core and the command line work where Qt cannot even be imported."""
+from __future__ import annotations
+
+import ast
+import pathlib
+import subprocess
+import sys
+
+import assistant
+
+BLOCKER = """
+import sys
+class Blocked:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('PySide6', 'shiboken6', 'PyQt5', 'PyQt6', 'pyqtgraph'):
+            raise ImportError('blocked by the test: ' + name)
+sys.meta_path.insert(0, Blocked())
+"""
+
+
+def test_protocol_and_cli_import_and_run_with_pyside6_unimportable():
+    code = BLOCKER + """
+import assistant.protocol, assistant.cli
+from assistant.cli import main
+assert main(['decode', '--json', '7B0000000064000000001F7D', '--commands']) == 0
+assert not any(m.split('.')[0] in ('PySide6', 'shiboken6') for m in sys.modules)
+print('qt-free')
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().endswith("qt-free")
+
+
+def test_no_module_of_the_protocol_package_names_qt():
+    root = pathlib.Path(assistant.__file__).parent
+    files = sorted((root / "protocol").glob("*.py")) + [root / "cli.py"]
+    assert len(files) > 3
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            for name in names:
+                assert not name.startswith(("PySide", "PyQt", "shiboken", "pyqtgraph")), \
+                    f"{path.name} imports {name}"
