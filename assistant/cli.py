@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from typing import Iterator, NoReturn, Sequence, TextIO
 
@@ -23,6 +24,10 @@ EXIT_USAGE = 2
 FILE_CHUNK = 1 << 20
 # The firmware clamps every commanded |v| to this (m/s or rad/s; 6.0 on high-speed Ackermann).
 FIRMWARE_CLAMP = 3.5
+
+
+# What a binary byte on a text stdin turns into (surrogateescape, or a NUL)
+_UNDECODABLE = re.compile("[\udc80-\udcff\x00]")
 
 
 class UsageError(Exception):
@@ -55,10 +60,15 @@ def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
         yield _hex(" ".join(args.hex), "the arguments")
         return
     if args.file:
-        try:
-            f = open(args.file, "rb")
-        except OSError as e:
-            raise UsageError(f"cannot read '{args.file}': {e.strerror or e}") from None
+        if args.file == "-":  # a binary stream on standard input: cat /dev/ttyUSB0 | decode --file -
+            f = getattr(stdin, "buffer", None)
+            if f is None:
+                raise UsageError("standard input is not a byte stream here")
+        else:
+            try:
+                f = open(args.file, "rb")
+            except OSError as e:
+                raise UsageError(f"cannot read '{args.file}': {e.strerror or e}") from None
         with f:
             while True:
                 try:
@@ -77,6 +87,9 @@ def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
     except UnicodeDecodeError:
         raise UsageError("standard input is not hex text; for a binary capture use --file PATH") \
             from None
+    if _UNDECODABLE.search(text):
+        raise UsageError("standard input holds binary bytes, not hex text; "
+                         "for a binary capture use --file PATH")
     yield _hex(text, "standard input")
 
 
@@ -176,7 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "Every good frame, every bad-checksum candidate and every run of stray "
                     "bytes is reported in stream order, then a summary.")
     d.add_argument("hex", nargs="*", metavar="HEX", help="hex bytes, e.g. 7B 00 00 9B ...")
-    d.add_argument("--file", metavar="PATH", help="a binary capture to decode")
+    d.add_argument("--file", metavar="PATH",
+                   help="a binary capture to decode ('-' for binary bytes on standard input)")
     d.add_argument("--json", action="store_true", help="one JSON object per line")
     d.add_argument("--commands", action="store_true",
                    help="decode PC-to-chassis command frames instead of chassis traffic")

@@ -174,3 +174,26 @@ def test_the_installed_command_runs_and_never_shows_a_traceback():
     binary = subprocess.run(_entry_point() + ["encode", "--vx", "0.1", "--binary"],
                             capture_output=True, timeout=60)
     assert binary.returncode == 0 and binary.stdout == MANUAL_COMMAND
+
+
+def test_binary_bytes_on_standard_input_get_a_pointer_to_file():
+    result = subprocess.run(_entry_point() + ["decode"], input=b"\xff\xfe\x7b\x80\x81",
+                            capture_output=True, timeout=60)
+    err = result.stderr.decode()
+    assert result.returncode == 2 and "Traceback" not in err
+    assert "--file" in err and err.count("\n") == 1
+
+
+def test_a_boot_banner_reads_as_text_in_the_stray_dump():
+    banner = b"WHEELTEC C50X boot v2.1\r\n"
+    code, out = run(["decode", (banner + MANUAL_UPLINK).hex()])
+    assert code == 0 and "|WHEELTEC C50X bo|" in out and "@0 stray bytes (25)" in out
+
+
+def test_file_dash_reads_binary_bytes_from_standard_input():
+    result = subprocess.run(_entry_point() + ["decode", "--json", "--file", "-"],
+                            input=b"\x00" + MANUAL_UPLINK * 2, capture_output=True, timeout=60)
+    lines = [json.loads(x) for x in result.stdout.decode().splitlines()]
+    assert result.returncode == 0
+    assert [(o["kind"], o.get("offset")) for o in lines] == [
+        ("stray", 0), ("uplink", 1), ("uplink", 25), ("summary", None)]

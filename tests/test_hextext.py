@@ -42,3 +42,21 @@ def test_format_and_parse_round_trip(data, sep, prefix):
 
 def test_format_is_spaced_upper_case():
     assert format_hex(bytes([0x7B, 0x0A, 0xFF])) == "7B 0A FF"
+
+
+def test_an_ideographic_space_from_a_chinese_keyboard_separates_too():
+    assert parse_hex("7B\u300000\u30009B") == b"\x7b\x00\x9b"
+
+
+@given(st.text(alphabet="0123456789abcdefABCDEFxXg ,\t\n\u3000", max_size=60))
+def test_the_fast_path_accepts_and_refuses_exactly_what_the_token_walk_does(text):
+    from assistant.protocol.hextext import parse_hex_tokens
+    try:
+        expected = parse_hex_tokens(text)
+    except HexError:
+        expected = None
+    try:
+        got = parse_hex(text)
+    except HexError:
+        got = None
+    assert got == expected

@@ -84,8 +84,15 @@ def read_fields(spec: FrameSpec, data: bytes, lang: str = "en") -> list[FieldRea
     return out
 
 
-def _printable(data: bytes) -> str:
+def printable(data: bytes) -> str:
+    """ASCII where printable, '.' elsewhere: enough to read a boot banner."""
     return "".join(chr(b) if 0x20 <= b < 0x7F else "." for b in data)
+
+
+def hexdump(data: bytes, offset: int = 0, width: int = 16) -> list[str]:
+    """xxd-like lines: stream offset, hex, text."""
+    return [f"    {offset + i:>8}  {format_hex(data[i:i + width]):<{3 * width - 1}}  "
+            f"|{printable(data[i:i + width])}|" for i in range(0, len(data), width)]
 
 
 def render_event(event: Event, lang: str = "en", explain: bool = True) -> str:
@@ -98,9 +105,9 @@ def render_event(event: Event, lang: str = "en", explain: bool = True) -> str:
                 + (f" — {word('bad_explain', lang)}" if explain else "")
                 + f"\n    {format_hex(event.data)}")
     if isinstance(event, Stray):
-        return (f"@{event.offset} {word('stray', lang)} ({event.length})"
-                + (f" — {word('stray_explain', lang)}" if explain else "")
-                + f"\n    {format_hex(event.data)}\n    |{_printable(event.data)}|")
+        head = (f"@{event.offset} {word('stray', lang)} ({event.length})"
+                + (f" — {word('stray_explain', lang)}" if explain else ""))
+        return "\n".join([head] + hexdump(event.data, event.offset))
     raise TypeError(f"not an event: {event!r}")
 
 

@@ -9,10 +9,11 @@ import re
 
 _SEPARATORS = re.compile(r"[\s,]+")
 _HEX_DIGITS = frozenset("0123456789abcdefABCDEF")
-# Whole well-formed texts take this path (one regex pass, then bytes.fromhex); only a text
-# with a mistake walks token by token, to say exactly where the mistake is.
-_WELL_FORMED = re.compile(r"[\s,]*(?:(?:0[xX])?(?:[0-9a-fA-F]{2})+(?:[\s,]+|\Z))*")
-_NOT_DIGITS = re.compile(r"0[xX]|[\s,]+")
+# Well-formed texts take a fast path: drop the 0x prefixes, let bytes.fromhex do the rest (it
+# skips ASCII whitespace between bytes, so a token with an odd number of digits makes a pair
+# straddle a space and fails).  Anything it refuses walks token by token, to name the mistake.
+_PREFIX = re.compile(r"(?:^|(?<=[\s,]))0[xX]")
+_LONELY_PREFIX = re.compile(r"(?:^|(?<=[\s,]))0[xX](?=[\s,]|$)")
 
 
 class HexError(ValueError):
@@ -33,8 +34,16 @@ def _where(text: str, index: int) -> str:
 def parse_hex(text: str) -> bytes:
     """Bytes from hex text.  Tokens are separated by whitespace or commas; each may carry a
     ``0x`` prefix and hold one or more whole bytes."""
-    if _WELL_FORMED.fullmatch(text):
-        return bytes.fromhex(_NOT_DIGITS.sub("", text))
+    if not _LONELY_PREFIX.search(text):
+        try:
+            return bytes.fromhex(_PREFIX.sub("", text).replace(",", " "))
+        except ValueError:
+            pass  # a mistake, or a separator fromhex does not know (U+3000): walk the tokens
+    return parse_hex_tokens(text)
+
+
+def parse_hex_tokens(text: str) -> bytes:
+    """The same as ``parse_hex``, token by token: slower, and says where a mistake is."""
     out = bytearray()
     pos = 0
     for match in _SEPARATORS.finditer(text + " "):
