@@ -207,7 +207,6 @@ ACCEL_LSB_PER_MS2 = 1672
 # Gyroscope: ±500 °/s range, the firmware multiplies by 0.00026644 (= 1 / 3753).
 GYRO_LSB_PER_RADS = 3753
 
-_AXIS_ZH = {"x": "X", "y": "Y", "z": "Z"}
 _AXIS_DIR = {
     "x": ("forward", "向前"),
     "y": ("left", "向左"),
@@ -221,7 +220,7 @@ def _accel(axis: str, offset: int) -> Field:
     extra_zh = "含重力：静止时约 +9.8（原始值约 16384）。" if axis == "z" else ""
     return Field(
         f"a{axis}", offset, "i16",
-        Text(f"accel {axis.upper()}", f"{_AXIS_ZH[axis]} 轴加速度"),
+        Text(f"accel {axis.upper()}", f"{axis.upper()} 轴加速度"),
         Text(f"Accelerometer, + = {d_en}; raw ÷ {ACCEL_LSB_PER_MS2} = m/s² (±2 g).{extra_en}",
              f"加速度计，正方向{d_zh}；原始值 ÷ {ACCEL_LSB_PER_MS2} = m/s²（量程 ±2 g）。{extra_zh}"),
         divisor=ACCEL_LSB_PER_MS2, unit="m/s²", raw_unit="LSB", group="accel",
@@ -236,7 +235,7 @@ def _gyro(axis: str, offset: int) -> Field:
     sense_zh = "正方向为俯视逆时针（REP-103）" if axis == "z" else "绕该轴右手定则为正"
     return Field(
         f"g{axis}", offset, "i16",
-        Text(f"gyro {axis.upper()}", f"{_AXIS_ZH[axis]} 轴角速度"),
+        Text(f"gyro {axis.upper()}", f"{axis.upper()} 轴角速度"),
         Text(f"Gyroscope, {sense_en}; raw ÷ {GYRO_LSB_PER_RADS} = rad/s (±500 °/s).{extra_en}",
              f"陀螺仪，{sense_zh}；原始值 ÷ {GYRO_LSB_PER_RADS} = rad/s（量程 ±500 °/s）。{extra_zh}"),
         divisor=GYRO_LSB_PER_RADS, unit="rad/s", raw_unit="LSB", group="gyro",

@@ -14,6 +14,7 @@ decisions that need bytes not yet seen are carried over to the next ``feed``.
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Iterator, Sequence, Union
 
@@ -158,7 +159,7 @@ class StreamParser:
         self._base = 0  # absolute offset of self._carry[0]
         self._pending = bytearray()  # the stray run still open at the end of what was decided
         self._pending_offset = 0
-        self._pending_bad: list[BadChecksum] = []
+        self._pending_bad: deque[BadChecksum] = deque()
         self.bytes_in = 0
         self.frames = {s.name: 0 for s in self.specs}
         self.bad_checksum = {s.name: 0 for s in self.specs}
@@ -293,14 +294,13 @@ class StreamParser:
         gap_lo = np.concatenate(([0], ends))
         gap_hi = np.concatenate((starts, [stop]))
         gaps = np.flatnonzero(gap_hi > gap_lo)
+        if self._pending and starts.size and starts[0] == 0:
+            self._close_pending(batch)  # this call begins with a frame: the open run ended
         bi = 0
         last_gap = starts.size  # index of the gap that runs up to the stop
         for g in gaps.tolist():
             lo, hi = int(gap_lo[g]), int(gap_hi[g])
             if not self._pending:
-                self._pending_offset = base + lo
-            elif base + lo != self._pending_offset + len(self._pending):
-                self._close_pending(batch)  # a frame came between: the open run has ended
                 self._pending_offset = base + lo
             self._pending += a[lo:hi].tobytes()
             while bi < len(bad_events) and bad_events[bi].offset < base + hi:
@@ -310,9 +310,6 @@ class StreamParser:
                 self._close_pending(batch)  # a good frame follows this gap
             else:
                 self._emit_full_pieces(batch)
-        if self._pending and starts.size and \
-                self._pending_offset + len(self._pending) <= base + int(starts[0]):
-            self._close_pending(batch)  # the open run ended at this call's first frame
 
         self._carry = a[stop:].copy() if stop < n else np.empty(0, dtype=np.uint8)
         self._base = base + stop
@@ -324,7 +321,7 @@ class StreamParser:
         batch.stray.append(piece)
         self.stray_bytes += size
         while self._pending_bad and self._pending_bad[0].offset < end:
-            bad = self._pending_bad.pop(0)
+            bad = self._pending_bad.popleft()
             batch.bad.append(bad)
             self.bad_checksum[bad.spec.name] += 1
         del self._pending[:size]
