@@ -131,7 +131,7 @@ def render_frame(spec: FrameSpec, data: bytes, offset: int, lang: str = "en",
             value = f"{value} ({r.note})" if value else r.note
         label = f.label.get(lang)
         lines.append(f"  {r.span_text:<6}{format_hex(r.data):<13}{label}"
-                     f"{' ' * (label_w - _width(label))}{raw:<14}{value}")
+                     f"{' ' * (label_w - _width(label))}{raw:<14}{value}".rstrip())
         lines.append(f"  {'':<19}{f.explain.get(lang)}")
     return "\n".join(lines)
 
