@@ -110,7 +110,7 @@ def test_a_fault_laden_stream_gives_back_every_good_frame_with_its_offset_and_va
     rng = random.Random(7)
     data = bytearray(b"WHEELTEC C50X boot v2.1\r\n")
     expect_up, expect_rc, corrupted = [], [], 0
-    for i in range(400):
+    for _ in range(400):
         raw = dict(flag_stop=rng.choice([0, 0, 1]), vx=rng.randint(-3500, 3500),
                    vy=rng.choice([0, 123, -123, 0x7D]), vz=rng.randint(-3500, 3500),
                    accel=(rng.randint(-32768, 32767), 0x7B7D, 16384),
@@ -130,16 +130,18 @@ def test_a_fault_laden_stream_gives_back_every_good_frame_with_its_offset_and_va
             expect_rc.append(len(data))
             data += recharge(current_ma=rng.randint(0, 3000), ir=rng.randint(0, 4))
     data = bytes(data)
+    reference_bad = sum(1 for e in reference_scan(data) if e[0] == "bad" and e[1] == "uplink")
+    assert reference_bad >= corrupted  # filler makes failing candidates of its own too
     for chunking in ([], range(0, len(data), 1), range(0, len(data), 7), range(0, len(data), 1000)):
         p = StreamParser()
         events = parse_in_chunks(data, chunking, p)
         frames = [e for e in events if e[0] == "frame"]
         up = [(e[2], e[3]) for e in frames if e[1] == "uplink"]
         assert [off for off, _ in up] == [off for off, _ in expect_up]
-        for (off, blob), (_, raw) in zip(up, expect_up):
+        for (_, blob), (_, raw) in zip(up, expect_up):
             assert blob == uplink(**raw)
         assert [e[2] for e in frames if e[1] == "recharge"] == expect_rc
-        assert p.bad_checksum["uplink"] >= corrupted
+        assert p.bad_checksum["uplink"] == reference_bad
         assert p.summary()["bytes"] == len(data)
         frame_bytes = 24 * len(expect_up) + 8 * len(expect_rc)
         assert p.stray_bytes == len(data) - frame_bytes
