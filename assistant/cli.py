@@ -28,6 +28,8 @@ FIRMWARE_CLAMP = 3.5
 
 # What a binary byte on a text stdin turns into (surrogateescape, or a NUL)
 _UNDECODABLE = re.compile("[\udc80-\udcff\x00]")
+_BINARY_STDIN = ("standard input holds binary bytes, not hex text; "
+                 "for a binary capture use --file PATH (or --file - to read it from stdin)")
 
 
 class UsageError(Exception):
@@ -85,11 +87,9 @@ def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
     try:
         text = stdin.read()
     except UnicodeDecodeError:
-        raise UsageError("standard input is not hex text; for a binary capture use --file PATH") \
-            from None
+        raise UsageError(_BINARY_STDIN) from None
     if _UNDECODABLE.search(text):
-        raise UsageError("standard input holds binary bytes, not hex text; "
-                         "for a binary capture use --file PATH")
+        raise UsageError(_BINARY_STDIN)
     yield _hex(text, "standard input")
 
 

@@ -26,29 +26,27 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from assistant.protocol import StreamParser  # noqa: E402
+from assistant.protocol import FrameBlock, StreamParser  # noqa: E402
 from streams import Stream, clean_uplink, faulty_uplink  # noqa: E402
 
 
 def run_parser(stream: Stream, chunk: int) -> tuple[float, StreamParser, dict]:
     parser = StreamParser()
     data = stream.data
-    offsets = {"uplink": [], "recharge": []}
-    raws = {"uplink": [], "recharge": []}
+    blocks = {"uplink": [], "recharge": []}
     t0 = time.perf_counter()
     for i in range(0, len(data), chunk):
         batch = parser.feed(data[i:i + chunk])
-        for name in offsets:
-            offsets[name].append(batch.blocks[name].offsets)
-            raws[name].append(batch.blocks[name].raw)
+        for name in blocks:
+            blocks[name].append(batch.blocks[name])
     batch = parser.flush()
     elapsed = time.perf_counter() - t0
-    for name in offsets:
-        offsets[name].append(batch.blocks[name].offsets)
-        raws[name].append(batch.blocks[name].raw)
-    # concatenate makes the fields native-endian; astype puts the wire layout back
-    got = {name: (np.concatenate(offsets[name]),
-                  np.concatenate(raws[name]).astype(raws[name][0].dtype)) for name in offsets}
+    for name in blocks:
+        blocks[name].append(batch.blocks[name])
+    got = {}
+    for name, parts in blocks.items():
+        joined = FrameBlock.concat(parts[0].spec, parts)
+        got[name] = (joined.offsets, joined.raw)
     return elapsed, parser, got
 
 

@@ -93,6 +93,15 @@ class FrameBlock:
     def __len__(self) -> int:
         return int(self.offsets.size)
 
+    @classmethod
+    def concat(cls, spec: FrameSpec, blocks: Sequence["FrameBlock"]) -> "FrameBlock":
+        """One block from several of the same type, in the order given."""
+        if not blocks:
+            return cls(spec, np.empty(0, dtype=np.int64), np.empty(0, dtype=spec.dtype))
+        # concatenate would turn the big-endian fields native; astype keeps the wire layout
+        raw = np.concatenate([b.raw for b in blocks]).astype(spec.dtype)
+        return cls(spec, np.concatenate([b.offsets for b in blocks]), raw)
+
     def si(self, name: str) -> np.ndarray:
         """One field for every frame, in SI units (float64) or as integers."""
         f = self.spec.field(name)
@@ -201,11 +210,7 @@ class StreamParser:
         last = self.flush()
         for name, block in last.blocks.items():
             if len(block):
-                head = first.blocks[name]
-                # concatenate would turn the big-endian fields native; keep the wire layout
-                raw = np.concatenate((head.raw, block.raw)).astype(block.spec.dtype)
-                first.blocks[name] = FrameBlock(
-                    block.spec, np.concatenate((head.offsets, block.offsets)), raw)
+                first.blocks[name] = FrameBlock.concat(block.spec, [first.blocks[name], block])
         first.bad += last.bad
         first.stray += last.stray
         return first
