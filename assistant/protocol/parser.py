@@ -179,6 +179,12 @@ class StreamParser:
         """Absolute offset of the next byte to be fed."""
         return self.bytes_in
 
+    @property
+    def holding(self) -> bool:
+        """True while bytes wait for a decision (an unfinished frame or an open stray run);
+        ``flush()`` decides them, e.g. when the line goes quiet."""
+        return bool(self._carry.size or self._pending or self._pending_bad)
+
     def summary(self) -> dict:
         return {
             "kind": "summary",

@@ -1,0 +1,455 @@
+"""The serial link itself, Qt-free: open, read, timestamp, parse, write from a queue, stream
+velocity commands, survive a pulled cable and reconnect — and never leave the robot driving.
+
+``Link.run()`` is the loop; it runs in whatever thread calls it (the window's QThread worker,
+or the main thread of ``monitor`` and ``send``) and it alone touches the port.  Every other
+method is safe to call from any thread.  What happens is reported to a ``LinkListener``, in the
+link's thread.
+"""
+from __future__ import annotations
+
+import os
+import queue
+import threading
+import time
+import weakref
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Callable, Sequence
+
+import serial
+
+from ..protocol import UPLINK_SPECS, StreamParser, encode_command
+from ..protocol.fields import FrameSpec
+from ..protocol.parser import ParseBatch
+from .line import READ_TIMEOUT_S, LineSettings, PortOpenError, open_port, set_modem_line
+from .ports import UsbIdentity, find_again, identity_of, list_ports
+
+DEFAULT_COMMAND_RATE_HZ = 20.0
+# A run of nine bytes that are not 0x7B re-aligns the firmware's byte-counter receiver
+# whatever state it is in (protocol.md); eight is not always enough.
+PREAMBLE = bytes(9)
+# Zero is sent this many times, a stream period apart, when motion stops: one frame can be
+# lost to noise or to a receiver that was out of phase, and the robot would keep driving.
+ZERO_REPEATS = 3
+RECONNECT_INTERVAL_S = 0.5
+# No byte for this long and the parser still holds an open stray run or an unfinished frame:
+# decide it now, so a short boot banner shows up instead of waiting for the next frame.
+IDLE_FLUSH_S = 0.25
+MAX_COMMAND = 3.5  # |v| beyond the firmware's clamp is certainly a mistake
+
+
+class LinkState(str, Enum):
+    CLOSED = "closed"
+    OPENING = "opening"
+    OPEN = "open"
+    LOST = "lost"
+    RECONNECTING = "reconnecting"
+
+
+@dataclass(frozen=True)
+class LinkStatus:
+    state: LinkState
+    url: str  # what the user asked for
+    device: str = ""  # what is open now (a replugged adapter may have a new name)
+    reason: str = ""  # plain words: why it failed, or what just happened
+    failure: str = ""  # PortOpenError.reason when opening failed: missing, busy, permission...
+    t: float = field(default_factory=time.time)
+
+
+@dataclass(frozen=True)
+class Received:
+    """One read: its bytes, the host time they arrived, where they sit in the stream and what
+    the parser made of them (events may belong to bytes of an earlier read)."""
+    t: float  # host wall-clock time, s
+    mono: float  # host monotonic time, s
+    offset: int  # stream offset of data[0]
+    data: bytes
+    batch: ParseBatch
+
+
+@dataclass(frozen=True)
+class Sent:
+    t: float
+    mono: float
+    data: bytes
+    kind: str  # "command", "zero", "raw"
+
+
+@dataclass(frozen=True)
+class Gap:
+    """The link was lost at ``t_lost`` and came back at ``t_back``; the stream offset is where
+    the gap sits between the bytes before and after."""
+    t_lost: float
+    t_back: float
+    offset: int
+
+    @property
+    def duration(self) -> float:
+        return self.t_back - self.t_lost
+
+
+Traffic = Received | Sent | Gap
+
+
+class LinkListener:
+    """Override what you need; every call comes from the link's thread."""
+
+    def on_status(self, status: LinkStatus) -> None: ...
+
+    def on_traffic(self, item: Traffic) -> None: ...
+
+    def on_notice(self, text: str) -> None: ...
+
+
+@dataclass(frozen=True)
+class Command:
+    vx: float = 0.0
+    vy: float = 0.0
+    vz: float = 0.0
+    mode: int = 0
+    flag: int = 0
+
+    @property
+    def is_zero(self) -> bool:
+        return self.vx == 0 and self.vy == 0 and self.vz == 0
+
+    def frame(self) -> bytes:
+        return encode_command(self.vx, self.vy, self.vz, self.mode, self.flag)
+
+
+ZERO = Command()
+_live_links: "weakref.WeakSet[Link]" = weakref.WeakSet()
+
+
+def live_links() -> list["Link"]:
+    """Every link whose loop is running (for the exit guards)."""
+    return [link for link in list(_live_links) if link.running]
+
+
+class Link:
+    def __init__(self, settings: LineSettings, listener: LinkListener | None = None, *,
+                 specs: Sequence[FrameSpec] = UPLINK_SPECS, reconnect: bool = True,
+                 command_rate: float = DEFAULT_COMMAND_RATE_HZ, preamble: bool = False,
+                 zero_on_close: bool = True,
+                 ports: Callable[[], list] = list_ports) -> None:
+        if not command_rate > 0:
+            raise ValueError("the command rate must be positive")
+        self.settings = settings
+        self.listener = listener or LinkListener()
+        self.parser = StreamParser(specs)
+        self.reconnect = reconnect
+        self.command_rate = command_rate
+        self.preamble = preamble
+        # Off only for devices that are not a chassis (plain-text mode): 11 stray bytes to a GPS
+        # would be rude; to a chassis they are the one thing that must never be skipped.
+        self.zero_on_close = zero_on_close
+        self._ports = ports
+        self._writes: queue.SimpleQueue[tuple[str, object]] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._command = ZERO
+        self._command_changed = False
+        self._zeros_left = 0
+        self._next_command = 0.0
+        self._closing = threading.Event()
+        self._port: serial.SerialBase | None = None
+        self._identity: UsbIdentity | None = None
+        self._device = settings.url
+        self._status = LinkStatus(LinkState.CLOSED, settings.url)
+        self._running = False
+        self._last_byte = 0.0
+        self._lost_at = 0.0
+        self._holding = False
+        self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
+        self.frames_sent = 0
+
+    # -- any thread ------------------------------------------------------------------------
+
+    @property
+    def status(self) -> LinkStatus:
+        return self._status
+
+    @property
+    def running(self) -> bool:
+        return self._running
+
+    @property
+    def command(self) -> Command:
+        return self._command
+
+    def set_command(self, vx: float = 0.0, vy: float = 0.0, vz: float = 0.0,
+                    mode: int = 0, flag: int = 0) -> bytes:
+        """Stream this velocity at the command rate until another one is set; zero stops the
+        stream after a few zero frames.  Returns the frame (so a view can show it); raises
+        ProtocolError or ValueError for a value no chassis could take."""
+        for name, v in (("vx", vx), ("vy", vy), ("vz", vz)):
+            if abs(v) > MAX_COMMAND:
+                raise ValueError(f"{name} = {v} is beyond the firmware's clamp of {MAX_COMMAND}")
+        command = Command(float(vx), float(vy), float(vz), mode, flag)
+        frame = command.frame()  # validates ranges before anything is queued
+        with self._lock:
+            if command != self._command:
+                self._command = command
+                self._command_changed = True
+        self._wake()
+        return frame
+
+    def stop_motion(self) -> None:
+        """Zero velocity, now."""
+        self.set_command()
+
+    def send(self, data: bytes) -> None:
+        """Queue raw bytes (the hex box, the text box) exactly as given."""
+        if data:
+            self._writes.put(("raw", bytes(data)))
+            self._wake()
+
+    def set_modem_line(self, line: str, on: bool) -> None:
+        """DTR or RTS, only when the user asks for it."""
+        if line not in ("dtr", "rts"):
+            raise ValueError("modem line must be 'dtr' or 'rts'")
+        self._writes.put((line, on))
+        self._wake()
+
+    def close(self) -> None:
+        """Ask the loop to send zero, close the port and return.  Does not wait."""
+        self._closing.set()
+        self._wake()
+
+    def _wake(self) -> None:
+        port = self._port
+        if port is not None:
+            try:
+                port.cancel_read()
+            except Exception:  # Windows can raise here; the read timeout wakes us anyway
+                pass
+
+    # -- the link's thread -----------------------------------------------------------------
+
+    def run(self, duration: float | None = None) -> LinkStatus:
+        """Open and serve until close(), ``duration`` seconds, or a failure that reconnecting
+        cannot fix.  Whatever ends it, zero is sent (when the port is open) before the port
+        closes — KeyboardInterrupt and exceptions included."""
+        deadline = None if duration is None else time.monotonic() + duration
+        self._running = True
+        _live_links.add(self)
+        try:
+            if not self._open_first():
+                return self._status
+            while not self._closing.is_set():
+                if deadline is not None and time.monotonic() >= deadline:
+                    break
+                if self._port is None:
+                    if not self._reconnect_once():
+                        break
+                    continue
+                try:
+                    self._serve_once(deadline)
+                except (serial.SerialException, OSError) as e:
+                    self._lost(e)
+            return self._status
+        finally:
+            self._shutdown()
+            self._running = False
+
+    def _set_status(self, state: LinkState, reason: str = "", failure: str = "") -> None:
+        self._status = LinkStatus(state, self.settings.url, self._device, reason, failure)
+        self.listener.on_status(self._status)
+
+    def _open_first(self) -> bool:
+        self._set_status(LinkState.OPENING)
+        try:
+            self._port = open_port(self.settings)
+        except PortOpenError as e:
+            self._set_status(LinkState.CLOSED, str(e), e.reason)
+            return False
+        self._remember_identity()
+        self._set_status(LinkState.OPEN, f"{self.settings.describe()}")
+        self._last_byte = time.monotonic()
+        return True
+
+    def _remember_identity(self) -> None:
+        url = self.settings.url
+        if "://" in url:
+            return
+        try:
+            self._identity = identity_of(url, self._ports())
+        except Exception:  # the listing is a nicety; the path still works
+            self._identity = None
+
+    def _serve_once(self, deadline: float | None) -> None:
+        port = self._port
+        self._do_writes(port)
+        now = time.monotonic()
+        timeout = READ_TIMEOUT_S
+        if self._streaming():
+            timeout = max(0.0, min(timeout, self._next_command - now))
+        if deadline is not None:
+            timeout = max(0.0, min(timeout, deadline - now))
+        if port.timeout != timeout:
+            port.timeout = timeout
+        data = port.read(port.in_waiting or 1)
+        if data:
+            more = port.in_waiting
+            if more:
+                data += port.read(more)
+            self._ingest(data)
+        elif self._holding and time.monotonic() - self._last_byte > IDLE_FLUSH_S:
+            self._emit_batch(self.parser.flush(), b"")
+
+    def _ingest(self, data: bytes) -> None:
+        mono = time.monotonic()
+        self._last_byte = mono
+        offset = self.parser.offset
+        batch = self.parser.feed(data)
+        self._holding = self.parser.holding
+        self.listener.on_traffic(Received(time.time(), mono, offset, data, batch))
+
+    def _emit_batch(self, batch: ParseBatch, data: bytes) -> None:
+        self._holding = False
+        if batch:
+            self.listener.on_traffic(Received(time.time(), time.monotonic(),
+                                              self.parser.offset, data, batch))
+
+    def _streaming(self) -> bool:
+        return not self._command.is_zero or self._zeros_left > 0 or self._command_changed
+
+    def _do_writes(self, port: serial.SerialBase) -> None:
+        while True:
+            try:
+                kind, payload = self._writes.get_nowait()
+            except queue.Empty:
+                break
+            if kind == "raw":
+                self._write(port, payload, "raw")
+            else:
+                note = set_modem_line(port, kind, bool(payload))
+                self.listener.on_notice(note or f"{kind.upper()} {'on' if payload else 'off'}")
+        now = time.monotonic()
+        with self._lock:
+            changed, self._command_changed = self._command_changed, False
+            command = self._command
+        if changed:
+            self._zeros_left = ZERO_REPEATS if command.is_zero else 0
+            self._next_command = now  # a new command goes out at once, not at the next tick
+        if now < self._next_command:
+            return
+        if not command.is_zero:
+            self._write_command(port, command)
+        elif self._zeros_left > 0:
+            self._zeros_left -= 1
+            self._write_command(port, ZERO)
+        else:
+            return
+        # Keep to the rate's grid, but never try to catch up on ticks missed while blocked.
+        self._next_command = max(self._next_command + 1.0 / self.command_rate, now)
+
+    def _write_command(self, port: serial.SerialBase, command: Command) -> None:
+        frame = command.frame()
+        wire = PREAMBLE + frame if self.preamble else frame
+        self._write(port, wire, "zero" if command.is_zero else "command")
+        self.last_command_frame = frame
+        self.frames_sent += 1
+
+    def _write(self, port: serial.SerialBase, data: bytes, kind: str) -> None:
+        port.write(data)
+        self.listener.on_traffic(Sent(time.time(), time.monotonic(), data, kind))
+
+    def _lost(self, error: BaseException) -> None:
+        t_lost = time.time()
+        self._drop_port()
+        with self._lock:
+            # The robot must not pick up where it left off when the cable comes back.
+            self._command = ZERO
+            self._command_changed = False
+            self._zeros_left = 0
+        self._emit_batch(self.parser.flush(), b"")
+        self._lost_at = t_lost
+        text = str(error) or type(error).__name__
+        self._set_status(LinkState.LOST, f"the port went away ({text})")
+        if self.reconnect and not self._closing.is_set():
+            self._set_status(LinkState.RECONNECTING,
+                             "waiting for the same device to come back"
+                             + (f" ({self._identity})" if self._identity else ""))
+
+    def _reconnect_once(self) -> bool:
+        """One attempt; False when the loop should end (no reconnecting, or closing)."""
+        if not self.reconnect or self._closing.is_set():
+            return False
+        device = self._find_device()
+        if device is not None:
+            try:
+                self._port = open_port(self.settings.with_url(device))
+            except PortOpenError:
+                self._port = None
+        if self._port is None:
+            self._closing.wait(RECONNECT_INTERVAL_S)
+            return True
+        self._device = device
+        t_back = time.time()
+        gap = Gap(self._lost_at, t_back, self.parser.offset)
+        self.listener.on_traffic(gap)
+        self._set_status(LinkState.OPEN, f"reconnected after {gap.duration:.1f} s")
+        self._last_byte = time.monotonic()
+        # Whatever the chassis was told before the loss, it is told to stand still now.
+        with self._lock:
+            self._command = ZERO
+            self._command_changed = True
+        return True
+
+    def _find_device(self) -> str | None:
+        url = self.settings.url
+        if self._identity is not None:
+            try:
+                return find_again(self._identity, self._ports())
+            except Exception:
+                return None
+        if "://" in url or os.name == "nt":
+            return url
+        return url if os.path.exists(url) else None
+
+    def _drop_port(self) -> None:
+        port, self._port = self._port, None
+        if port is not None:
+            try:
+                port.close()
+            except Exception:  # it is gone already; closing is only tidying up
+                pass
+
+    def _shutdown(self) -> None:
+        port = self._port
+        if port is not None:
+            try:
+                self._do_raw_writes_only(port)
+                if self.zero_on_close:
+                    self._write_command(port, ZERO)
+                port.flush()
+            except Exception:  # the port may be gone; nothing more can be done for it
+                pass
+            self._drop_port()
+            self._set_status(LinkState.CLOSED, "closed")
+        elif self._status.state not in (LinkState.CLOSED,):
+            self._set_status(LinkState.CLOSED, self._status.reason)
+        _live_links.discard(self)
+
+    def _do_raw_writes_only(self, port: serial.SerialBase) -> None:
+        """Bytes the user queued just before closing still go out (before the final zero)."""
+        while True:
+            try:
+                kind, payload = self._writes.get_nowait()
+            except queue.Empty:
+                return
+            if kind == "raw":
+                self._write(port, payload, "raw")
+
+
+def stop_all_links(timeout: float = 1.0) -> None:
+    """Close every running link and give each loop a moment to send its zero (exit guards)."""
+    links = live_links()
+    for link in links:
+        link.stop_motion()
+        link.close()
+    end = time.monotonic() + timeout
+    for link in links:
+        while link.running and time.monotonic() < end:
+            time.sleep(0.005)

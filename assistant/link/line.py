@@ -1,0 +1,133 @@
+"""Line settings, opening a port by URL with them, and saying in plain words why it failed.
+
+Everything is opened through pyserial's ``serial_for_url``, so a device path, a COM port,
+``sim://``, ``socket://`` and ``loop://`` go through the same code.
+"""
+from __future__ import annotations
+
+import errno
+import os
+import sys
+from dataclasses import dataclass, replace
+
+import serial
+
+from .. import sim  # registers the sim:// URL scheme with pyserial
+
+COMMON_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
+PARITIES = {"none": serial.PARITY_NONE, "even": serial.PARITY_EVEN, "odd": serial.PARITY_ODD,
+            "mark": serial.PARITY_MARK, "space": serial.PARITY_SPACE}
+FLOW_CONTROLS = ("none", "rtscts", "xonxoff")
+# How long one read may block: short enough that a stop request, a queued write or the next
+# command of the stream is never late by more than this.
+READ_TIMEOUT_S = 0.05
+
+assert sim  # imported for its side effect
+
+
+@dataclass(frozen=True)
+class LineSettings:
+    """How to open a port.  DTR on and RTS off are what the vendor's newest ROS driver holds
+    (boards with one-click flashing wire these lines to reset and boot); they are set on open
+    and changed only when the user asks."""
+    url: str
+    baud: int = 115200
+    data_bits: int = 8
+    parity: str = "none"
+    stop_bits: float = 1
+    flow: str = "none"
+    dtr: bool = True
+    rts: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.url.strip():
+            raise ValueError("no port given")
+        if self.baud <= 0:
+            raise ValueError(f"baud rate must be positive, got {self.baud}")
+        if self.data_bits not in (5, 6, 7, 8):
+            raise ValueError(f"data bits must be 5, 6, 7 or 8, got {self.data_bits}")
+        if self.parity not in PARITIES:
+            raise ValueError(f"parity must be one of {', '.join(PARITIES)}, got {self.parity!r}")
+        if self.stop_bits not in (1, 1.5, 2):
+            raise ValueError(f"stop bits must be 1, 1.5 or 2, got {self.stop_bits}")
+        if self.flow not in FLOW_CONTROLS:
+            raise ValueError(f"flow control must be one of {', '.join(FLOW_CONTROLS)}, "
+                             f"got {self.flow!r}")
+
+    def with_url(self, url: str) -> "LineSettings":
+        return replace(self, url=url)
+
+    def describe(self) -> str:
+        stop = {1: "1", 1.5: "1.5", 2: "2"}[self.stop_bits]
+        return f"{self.baud} {self.data_bits}{PARITIES[self.parity]}{stop}"
+
+
+class PortOpenError(Exception):
+    """A port could not be opened; ``str()`` says why in plain words and how to fix it."""
+
+    def __init__(self, message: str, *, reason: str) -> None:
+        super().__init__(message)
+        self.reason = reason  # missing | busy | permission | settings | other
+
+
+def open_port(settings: LineSettings) -> serial.SerialBase:
+    """Open ``settings.url`` with every line setting applied before the port opens (so DTR and
+    RTS never glitch), or raise PortOpenError."""
+    try:
+        port = serial.serial_for_url(settings.url, do_not_open=True)
+        port.baudrate = settings.baud
+        port.bytesize = settings.data_bits
+        port.parity = PARITIES[settings.parity]
+        port.stopbits = settings.stop_bits
+        port.rtscts = settings.flow == "rtscts"
+        port.xonxoff = settings.flow == "xonxoff"
+        port.dtr = settings.dtr
+        port.rts = settings.rts
+        port.timeout = READ_TIMEOUT_S
+        port.write_timeout = 1.0
+        port.open()
+    except (serial.SerialException, OSError, ValueError) as e:
+        raise describe_open_error(settings.url, e) from e
+    return port
+
+
+def describe_open_error(url: str, error: BaseException) -> PortOpenError:
+    """Turn what pyserial and the OS say into a message a person can act on."""
+    code = getattr(error, "errno", None)
+    text = str(error)
+    lowered = text.lower()
+    if code == errno.ENOENT or "no such file" in lowered or "filenotfounderror" in lowered \
+            or "cannot find the file" in lowered:
+        return PortOpenError(f"{url} does not exist: is the cable plugged in and the board "
+                             f"powered? (pick the port again from the list)", reason="missing")
+    if code == errno.EBUSY or "busy" in lowered:
+        return PortOpenError(f"{url} is busy: another program (a ROS driver, another serial "
+                             f"tool) has it open; close that program first", reason="busy")
+    if code in (errno.EACCES, errno.EPERM) or "permission denied" in lowered \
+            or "access is denied" in lowered:
+        if sys.platform == "win32":
+            # Windows says "access denied" when another program holds the COM port.
+            return PortOpenError(f"{url} is in use by another program (Windows: access "
+                                 f"denied); close that program first", reason="busy")
+        return PortOpenError(
+            f"permission denied on {url}: your user is not in the 'dialout' group. Fix: "
+            f"sudo usermod -aG dialout {_user()} , then log out and back in", reason="permission")
+    if isinstance(error, ValueError) or "invalid" in lowered or "not supported" in lowered:
+        return PortOpenError(f"{url} refused the line settings: {text}", reason="settings")
+    return PortOpenError(f"could not open {url}: {text}", reason="other")
+
+
+def _user() -> str:
+    return os.environ.get("USER") or os.environ.get("USERNAME") or "$USER"
+
+
+def set_modem_line(port: serial.SerialBase, line: str, on: bool) -> str | None:
+    """Set DTR or RTS on an open port; a message instead of an exception when the port has no
+    modem lines (a pty, a socket), which is not an error worth closing the port for."""
+    try:
+        setattr(port, line, on)
+    except (OSError, serial.SerialException, ValueError) as e:
+        if getattr(e, "errno", None) in (errno.ENOTTY, errno.EINVAL) or "ioctl" in str(e):
+            return f"this port has no modem lines ({line.upper()} not set)"
+        return f"could not set {line.upper()}: {e}"
+    return None

@@ -1,0 +1,125 @@
+"""Which serial ports this machine has, which of them look like a WHEELTEC chassis, and how to
+find the same device again after it is unplugged.  Qt-free: the CLI's ``ports`` command and the
+window's port picker (polled off the GUI thread) share it.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+from typing import Callable, Iterable, Sequence
+
+from serial.tools import list_ports
+
+# The USB-serial bridges WHEELTEC boards carry (protocol.md).
+CHASSIS_ADAPTERS: dict[tuple[int, int], str] = {
+    (0x1A86, 0x55D4): "CH9102",
+    (0x1A86, 0x55D3): "CH343",
+    (0x1A86, 0x7523): "CH340",
+    (0x10C4, 0xEA60): "CP2102",
+}
+# The name the vendor's udev rule gives the controller.
+CONTROLLER_LINK = "/dev/wheeltec_controller"
+
+
+@dataclass(frozen=True)
+class UsbIdentity:
+    """What identifies one USB adapter across replugs, whatever name the OS gives it."""
+    vid: int
+    pid: int
+    serial_number: str | None = None
+    location: str | None = None
+
+    def matches(self, other: "UsbIdentity") -> bool:
+        if (self.vid, self.pid) != (other.vid, other.pid):
+            return False
+        if self.serial_number and other.serial_number:
+            return self.serial_number == other.serial_number
+        # Many CH340s carry no serial number: the USB socket they sit in is the next best thing.
+        if self.location and other.location:
+            return self.location == other.location
+        return True
+
+    def __str__(self) -> str:
+        text = f"{self.vid:04x}:{self.pid:04x}"
+        if self.serial_number:
+            text += f" SN {self.serial_number}"
+        return text
+
+
+@dataclass(frozen=True)
+class PortInfo:
+    """One port as the picker lists it."""
+    device: str
+    description: str = ""
+    usb: UsbIdentity | None = None
+    manufacturer: str | None = None
+    link_target: str | None = None  # for a symlink such as /dev/wheeltec_controller
+
+    @property
+    def adapter(self) -> str | None:
+        """The chip name when this is one of the bridges WHEELTEC boards use."""
+        return CHASSIS_ADAPTERS.get((self.usb.vid, self.usb.pid)) if self.usb else None
+
+    @property
+    def likely_chassis(self) -> bool:
+        return self.adapter is not None or self.device == CONTROLLER_LINK
+
+    def label(self) -> str:
+        """One line for a list: device, what it is, and why it looks like a chassis."""
+        parts = [self.device]
+        if self.link_target:
+            parts.append(f"-> {self.link_target}")
+        if self.description and self.description not in ("n/a", os.path.basename(self.device)):
+            parts.append(f"- {self.description}")
+        if self.usb:
+            parts.append(f"[{self.usb}]")
+        if self.likely_chassis:
+            parts.append(f"(likely chassis: {self.adapter or 'vendor udev link'})")
+        return " ".join(parts)
+
+
+def _from_pyserial(p) -> PortInfo:
+    usb = None
+    if p.vid is not None and p.pid is not None:
+        usb = UsbIdentity(p.vid, p.pid, p.serial_number or None, p.location or None)
+    return PortInfo(p.device, p.description or "", usb, p.manufacturer)
+
+
+def list_ports(comports: Callable[[], Iterable] = list_ports.comports) -> list[PortInfo]:
+    """Every serial port, likely chassis first, then by name.  The vendor's udev link is listed
+    as its own entry carrying the adapter's identity.  May take seconds on Windows: never call it
+    on the GUI thread."""
+    found = [_from_pyserial(p) for p in comports()]
+    if sys.platform != "win32" and os.path.islink(CONTROLLER_LINK):
+        target = os.path.realpath(CONTROLLER_LINK)
+        under = next((p for p in found if os.path.realpath(p.device) == target), None)
+        found.append(PortInfo(CONTROLLER_LINK, under.description if under else "",
+                              under.usb if under else None,
+                              under.manufacturer if under else None, target))
+    return sorted(found, key=lambda p: (not p.likely_chassis, p.device != CONTROLLER_LINK,
+                                        _natural(p.device)))
+
+
+def _natural(name: str) -> tuple:
+    """ttyUSB2 before ttyUSB10, COM3 before COM12."""
+    head = name.rstrip("0123456789")
+    tail = name[len(head):]
+    return (head, int(tail) if tail else -1)
+
+
+def identity_of(device: str, ports: Sequence[PortInfo]) -> UsbIdentity | None:
+    """The USB identity of ``device`` (a path or a symlink to one), if it is a listed adapter."""
+    real = os.path.realpath(device) if sys.platform != "win32" else device
+    for p in ports:
+        if p.usb and (p.device == device or os.path.realpath(p.device) == real):
+            return p.usb
+    return None
+
+
+def find_again(identity: UsbIdentity, ports: Sequence[PortInfo]) -> str | None:
+    """The device path the same adapter has now (ttyUSB0 may have come back as ttyUSB1)."""
+    for p in ports:
+        if p.usb and p.link_target is None and identity.matches(p.usb):
+            return p.device
+    return None

@@ -1,0 +1,206 @@
+"""The link on a QThread, for the window: ``LinkController`` lives in the GUI thread and is the
+only thing ui/ talks to; its ``LinkWorker`` runs ``Link.run()`` in a thread of its own.
+
+Why the split: a worker's signal connected to a lambda would run in the worker thread, and a
+queued ``finished -> quit`` while the GUI thread sits in ``wait()`` deadlocks.  So the worker
+only emits; the controller, a GUI-thread object, receives (queued) and re-emits, and it quits
+and joins the thread itself.  Traffic is not signalled per read: it piles up in an inbox that
+the views drain on their own tick, and ``traffic_ready`` fires once per drain at most.
+"""
+from __future__ import annotations
+
+import threading
+import weakref
+from collections import deque
+
+from PySide6.QtCore import QObject, QThread, Signal, Slot
+
+from .core import Link, LinkListener, LinkState, LinkStatus, Traffic
+from .line import LineSettings
+
+# An inbox nobody drains for minutes must not eat the machine: past this many reads the
+# oldest are dropped and counted (a view that drains on a 30 Hz tick never gets near it).
+INBOX_LIMIT = 200_000
+_threads: "weakref.WeakSet[QThread]" = weakref.WeakSet()
+# Threads that would not stop in time: kept referenced, since destroying a running QThread
+# aborts the process.
+_orphans: list[QThread] = []
+
+
+def running_link_threads() -> list[QThread]:
+    return [t for t in list(_threads) if t.isRunning()]
+
+
+class _Inbox(LinkListener):
+    """Runs in the worker thread: hands everything to the GUI thread through the worker's
+    signals and a lock-free deque."""
+
+    def __init__(self, worker: "LinkWorker") -> None:
+        self.worker = worker
+        self.items: deque[Traffic] = deque()
+        self.dropped = 0
+        self.pending = threading.Event()  # set while the GUI has an undrained signal
+
+    def on_status(self, status: LinkStatus) -> None:
+        self.worker.status.emit(status)
+
+    def on_notice(self, text: str) -> None:
+        self.worker.notice.emit(text)
+
+    def on_traffic(self, item: Traffic) -> None:
+        if len(self.items) >= INBOX_LIMIT:
+            self.items.popleft()
+            self.dropped += 1
+        self.items.append(item)
+        if not self.pending.is_set():
+            self.pending.set()
+            self.worker.traffic.emit()
+
+
+class LinkWorker(QObject):
+    """Lives in the link thread.  Emits only."""
+    status = Signal(object)
+    notice = Signal(str)
+    traffic = Signal()
+    finished = Signal()
+
+    def __init__(self, link: Link) -> None:
+        super().__init__()
+        self.link = link
+
+    @Slot()
+    def run(self) -> None:
+        try:
+            self.link.run()
+        finally:
+            self.finished.emit()
+
+
+class LinkController(QObject):
+    """Open, use and close one link at a time from the GUI thread.  Signals arrive in the GUI
+    thread: ``status_changed(LinkStatus)``, ``notice(str)``, ``traffic_ready()`` (call
+    ``drain()``), ``finished()`` when the link's loop has ended."""
+    status_changed = Signal(object)
+    notice = Signal(str)
+    traffic_ready = Signal()
+    finished = Signal()
+
+    def __init__(self, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.link: Link | None = None
+        self._thread: QThread | None = None
+        self._worker: LinkWorker | None = None
+        self._inbox: _Inbox | None = None
+        self._status: LinkStatus | None = None
+
+    # -- state -----------------------------------------------------------------------------
+
+    @property
+    def status(self) -> LinkStatus | None:
+        return self._status
+
+    @property
+    def active(self) -> bool:
+        """True from open() until the link's loop has ended."""
+        return self._thread is not None and self._thread.isRunning()
+
+    @property
+    def dropped(self) -> int:
+        return self._inbox.dropped if self._inbox else 0
+
+    # -- open and close --------------------------------------------------------------------
+
+    def open(self, settings: LineSettings, **link_options) -> Link:
+        """Start a link (closing the previous one first).  Failures arrive as a CLOSED status
+        with the reason, never as an exception."""
+        self.close()
+        link = Link(settings, **link_options)
+        worker = LinkWorker(link)
+        inbox = _Inbox(worker)
+        link.listener = inbox
+        thread = QThread()
+        thread.setObjectName(f"link {settings.url}")
+        worker.moveToThread(thread)
+        thread.started.connect(worker.run)
+        worker.status.connect(self._on_status)
+        worker.notice.connect(self._on_notice)
+        worker.traffic.connect(self._on_traffic)
+        worker.finished.connect(self._on_finished)
+        self.link, self._worker, self._inbox, self._thread = link, worker, inbox, thread
+        _threads.add(thread)
+        thread.start()
+        return link
+
+    def close(self, timeout_ms: int = 3000) -> None:
+        """Send zero, close the port and join the thread.  Safe to call when nothing is open."""
+        thread, link = self._thread, self.link
+        if thread is None:
+            return
+        if link is not None:
+            link.close()
+        thread.quit()  # the loop returns first; then the thread's event loop sees the quit
+        if not thread.wait(timeout_ms):
+            # A driver stuck in a system call: say so rather than hang the window.
+            self.notice.emit("the port did not close in time; its thread is left to finish")
+            _orphans.append(thread)
+        self._thread = None
+        self._worker = None
+
+    # -- actions (any time; ignored when nothing is open) ----------------------------------
+
+    def send(self, data: bytes) -> None:
+        if self.link is not None and self.active:
+            self.link.send(data)
+
+    def set_command(self, vx: float = 0.0, vy: float = 0.0, vz: float = 0.0) -> bytes | None:
+        if self.link is not None and self.active:
+            return self.link.set_command(vx, vy, vz)
+        return None
+
+    def stop_motion(self) -> None:
+        if self.link is not None and self.active:
+            self.link.stop_motion()
+
+    def set_modem_line(self, line: str, on: bool) -> None:
+        if self.link is not None and self.active:
+            self.link.set_modem_line(line, on)
+
+    def drain(self) -> list[Traffic]:
+        """Everything received and sent since the last drain, oldest first (GUI thread)."""
+        inbox = self._inbox
+        if inbox is None:
+            return []
+        inbox.pending.clear()  # before popping: a read landing now signals again
+        items = []
+        pop = inbox.items.popleft
+        try:
+            while True:
+                items.append(pop())
+        except IndexError:
+            pass
+        return items
+
+    # -- from the worker (queued into the GUI thread) --------------------------------------
+
+    @Slot(object)
+    def _on_status(self, status: LinkStatus) -> None:
+        self._status = status
+        self.status_changed.emit(status)
+
+    @Slot(str)
+    def _on_notice(self, text: str) -> None:
+        self.notice.emit(text)
+
+    @Slot()
+    def _on_traffic(self) -> None:
+        self.traffic_ready.emit()
+
+    @Slot()
+    def _on_finished(self) -> None:
+        thread = self._thread
+        if thread is not None and self.sender() is self._worker:
+            thread.quit()
+        self.finished.emit()
+
+
+__all__ = ["LinkController", "LinkWorker", "LinkState", "LinkStatus", "running_link_threads"]
