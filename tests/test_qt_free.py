@@ -20,7 +20,7 @@ sys.meta_path.insert(0, Blocked())
 
 def test_protocol_and_cli_import_and_run_with_pyside6_unimportable():
     code = BLOCKER + """
-import assistant.protocol, assistant.cli
+import assistant.protocol, assistant.sim, assistant.cli
 from assistant.cli import main
 assert main(['decode', '--json', '7B0000000064000000001F7D', '--commands']) == 0
 assert not any(m.split('.')[0] in ('PySide6', 'shiboken6') for m in sys.modules)

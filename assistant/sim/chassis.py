@@ -1,0 +1,305 @@
+"""The simulated chassis: firmware receive, motion control, wheels, IMU, battery and uplink.
+
+Time-driven and deterministic: nothing here reads a clock.  ``advance_to(t)`` simulates up to
+``t`` seconds after power-on in fixed 10 ms control ticks (the firmware's control period) and
+returns the uplink bytes that became due; the same config and the same calls give the same
+bytes.  The serial URL handler and the pty/TCP servers put a real clock in front of it.
+"""
+from __future__ import annotations
+
+import math
+import random
+
+from ..protocol.codec import encode
+from ..protocol.fields import ACCEL_LSB_PER_MS2, GYRO_LSB_PER_RADS, RECHARGE, UPLINK
+from .config import SimConfig
+from .kinematics import (GEOMETRIES, VELOCITY_LIMIT, BodyVelocity, ackermann_yaw_rate, forward,
+                         inverse, steering_angle)
+from .receiver import FirmwareReceiver
+
+CONTROL_HZ = 100
+CONTROL_PERIOD = 1.0 / CONTROL_HZ
+# The firmware smooths its targets at about 2 m/s²; it steps vz by the same amount per tick,
+# so the yaw rate ramps at 2 rad/s².
+LINEAR_RAMP = 2.0  # m/s²
+ANGULAR_RAMP = 2.0  # rad/s²
+SELF_TEST_SECONDS = 2.0
+SELF_TEST_SPEED = 0.2  # m/s, C50X (C50C: 0.1)
+LOW_BATTERY_VOLTS = 20.0
+
+# Each wheel's speed loop follows its setpoint with this time constant; encoders read with a
+# small relative error (zero at standstill, as a real encoder reads no counts).
+WHEEL_LAG_S = 0.03
+ENCODER_NOISE = 0.004
+
+# The IMU on a ±2 g range reads 16384 LSB per g; gravity is on +Z at rest.
+GRAVITY_RAW = 16384
+ACCEL_NOISE_RAW = 6.0
+ACCEL_BIAS_RAW = 40.0  # bound of the per-axis bias drawn at power-on
+GYRO_NOISE_RAW = 2.0
+GYRO_BIAS_RAW = 4.0
+
+# The pack: a resting (open-circuit) voltage that falls with the charge drawn and an internal
+# resistance, so the reading sags while the motors accelerate or run fast.
+INTERNAL_RESISTANCE = 0.12  # ohm
+IDLE_CURRENT = 0.25  # A: the board, the IMU, the servo holding
+CURRENT_PER_SPEED = 1.5  # A per m/s of mean wheel speed
+CURRENT_PER_ACCEL = 3.0  # A per m/s² of body acceleration
+VOLTS_PER_AMP_SECOND = 5.2 / (5.0 * 3600)  # a 5 Ah 6S pack spans 25.2 -> 20.0 V
+BATTERY_NOISE_V = 0.004
+
+# A noise burst before a frame is this many random bytes.
+NOISE_BURST_BYTES = (3, 40)
+
+_STOPPED = BodyVelocity()
+_TICK_EPSILON = 1e-9  # so that a tick or a frame due exactly at t is not lost to rounding
+
+
+def _approach(value: float, goal: float, step: float) -> float:
+    if value < goal:
+        return min(goal, value + step)
+    return max(goal, value - step)
+
+
+def _clamp(value: float, limit: float) -> float:
+    return max(-limit, min(limit, value))
+
+
+def _i16(raw: float) -> int:
+    """A raw sensor reading as the int16 register holds it: rounded and saturated."""
+    return max(-0x8000, min(0x7FFF, round(raw)))
+
+
+class Chassis:
+    """One simulated WHEELTEC chassis, powered on at time 0.
+
+    Introspection (read-only unless said otherwise): ``time``; ``target`` (the latched host
+    command, clamped); ``setpoint`` (the ramped velocity being driven); ``velocity`` (what the
+    uplink reports, from the wheel encoders); ``wheel_speeds``; ``steering_angle`` (rad,
+    Ackermann); ``flag_stop``; ``estop`` (settable); ``battery_volts``; ``last_mode``;
+    ``commands_accepted``/``commands_ignored``; the receiver's ``frames_dropped`` and
+    ``receiver_in_window``; and the fault counters ``frames_sent``, ``corrupted_frames``,
+    ``noise_bursts``, ``noise_bytes``.
+    """
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        self.config = config if config is not None else SimConfig()
+        self.geometry = GEOMETRIES[self.config.model]
+        self.receiver = FirmwareReceiver()
+        # Separate streams so that switching faults on does not change the sensor noise.
+        self._sensor_rng = random.Random(f"{self.config.seed}:sensors")
+        self._fault_rng = random.Random(f"{self.config.seed}:faults")
+        self._accel_bias = tuple(self._sensor_rng.uniform(-ACCEL_BIAS_RAW, ACCEL_BIAS_RAW)
+                                 for _ in range(3))
+        self._gyro_bias = tuple(self._sensor_rng.uniform(-GYRO_BIAS_RAW, GYRO_BIAS_RAW)
+                                for _ in range(3))
+
+        self.time = 0.0
+        self._ticks = 0
+        self._frames_due = 0  # uplink frames whose time has come (sent or not)
+
+        self.target = _STOPPED
+        self.setpoint = _STOPPED
+        self.steering_angle = 0.0
+        self._wheels = (0.0,) * self.geometry.wheels  # true wheel speeds
+        self.wheel_speeds = self._wheels  # as the encoders read them
+        self.velocity = _STOPPED  # reported: forward kinematics of the encoder readings
+        self._motion = _STOPPED  # true body velocity, what the IMU feels
+        self._accel = (0.0, 0.0)  # true body acceleration x, y (m/s²)
+
+        self.last_mode = 0
+        self.last_flag = 0
+        self.last_command_time: float | None = None
+        self.commands_accepted = 0
+        self.commands_ignored = 0  # valid frames that arrived during the boot gate
+
+        self._estop = False
+        self.low_battery = False  # latched: the cut-off holds until power-off
+        self._resting_volts = self.config.battery
+        self._current = IDLE_CURRENT
+        self.frames_sent = 0
+        self.corrupted_frames = 0
+        self.noise_bursts = 0
+        self.noise_bytes = 0
+
+    # -- state ---------------------------------------------------------------------------------
+
+    @property
+    def estop(self) -> bool:
+        """The enable/e-stop switch: True = pressed (motors disabled, flag_stop = 1)."""
+        return self._estop
+
+    @estop.setter
+    def estop(self, pressed: bool) -> None:
+        self._estop = bool(pressed)
+
+    @property
+    def flag_stop(self) -> int:
+        """The C50X rule: 1 when the battery is below 20 V or the e-stop is pressed."""
+        return int(self._estop or self.low_battery)
+
+    @property
+    def battery_volts(self) -> float:
+        """The pack's terminal voltage now: resting voltage minus the sag under load."""
+        return self._resting_volts - INTERNAL_RESISTANCE * self._current
+
+    @property
+    def frames_dropped(self) -> int:
+        """Command windows the firmware receiver discarded (bad tail or BCC)."""
+        return self.receiver.frames_dropped
+
+    @property
+    def receiver_in_window(self) -> bool:
+        return self.receiver.in_window
+
+    @property
+    def accepting_commands(self) -> bool:
+        """False during the boot gate and its self-test."""
+        boot = self.config.boot
+        return boot == 0 or self.time >= boot + SELF_TEST_SECONDS
+
+    @property
+    def self_testing(self) -> bool:
+        boot = self.config.boot
+        return boot > 0 and boot <= self.time < boot + SELF_TEST_SECONDS
+
+    @property
+    def next_frame_time(self) -> float:
+        """When the next uplink frame is due (seconds after power-on)."""
+        return (self._frames_due + 1) / self.config.rate
+
+    # -- the host side -------------------------------------------------------------------------
+
+    def receive(self, data: bytes) -> None:
+        """Bytes from the host arriving now (at ``self.time``), through the firmware receiver."""
+        for frame in self.receiver.feed(data):
+            if not self.accepting_commands:
+                self.commands_ignored += 1
+                continue
+            self.commands_accepted += 1
+            self.last_command_time = self.time
+            self.last_mode, self.last_flag = frame[1], frame[2]
+            if self.last_mode != 0:
+                continue  # recharge, docking speeds, lights: recorded, but they do not drive
+            vx, vy, vz = (int.from_bytes(frame[i:i + 2], "big", signed=True) / 1000.0
+                          for i in (3, 5, 7))
+            self.target = BodyVelocity(_clamp(vx, VELOCITY_LIMIT), _clamp(vy, VELOCITY_LIMIT),
+                                       _clamp(vz, VELOCITY_LIMIT))
+
+    def advance_to(self, t: float) -> bytes:
+        """Simulate up to ``t`` seconds after power-on; the uplink bytes that became due, frame
+        ``k`` being due at exactly ``k / rate`` (k = 1, 2, ...)."""
+        if t < self.time:
+            raise ValueError(f"time runs forward: at {self.time:g} s, asked for {t:g} s")
+        rate = self.config.rate
+        out = bytearray()
+        while (self._frames_due + 1) / rate <= t + _TICK_EPSILON:
+            self._frames_due += 1
+            due = self._frames_due / rate
+            self._run_until(due)
+            out += self._uplink()
+        self._run_until(t)
+        return bytes(out)
+
+    # -- the firmware's control loop -----------------------------------------------------------
+
+    def _run_until(self, t: float) -> None:
+        while (self._ticks + 1) * CONTROL_PERIOD <= t + _TICK_EPSILON:
+            self._ticks += 1
+            self.time = self._ticks * CONTROL_PERIOD
+            self._control_tick()
+        self.time = max(self.time, t)
+
+    def _drive_goal(self) -> BodyVelocity:
+        boot = self.config.boot
+        if boot > 0 and self.time < boot:
+            return _STOPPED
+        if self.self_testing:
+            return BodyVelocity(SELF_TEST_SPEED)
+        watchdog = self.config.watchdog
+        if (watchdog > 0 and self.last_command_time is not None
+                and self.time - self.last_command_time >= watchdog):
+            self.target = _STOPPED
+        return self.target
+
+    def _control_tick(self) -> None:
+        dt = CONTROL_PERIOD
+        goal = self._drive_goal()
+        if self.flag_stop:
+            self.setpoint = _STOPPED  # motors disabled: the smoothing restarts from zero
+        else:
+            vy_goal = goal.vy if self.geometry.holonomic else 0.0
+            sp = self.setpoint
+            self.setpoint = BodyVelocity(_approach(sp.vx, goal.vx, LINEAR_RAMP * dt),
+                                         _approach(sp.vy, vy_goal, LINEAR_RAMP * dt),
+                                         _approach(sp.vz, goal.vz, ANGULAR_RAMP * dt))
+        drive = self.setpoint
+        if self.geometry.model == "akm":
+            self.steering_angle = steering_angle(self.geometry, drive.vx, drive.vz)
+            drive = BodyVelocity(drive.vx, 0.0,
+                                 ackermann_yaw_rate(self.geometry, drive.vx, self.steering_angle))
+
+        follow = dt / WHEEL_LAG_S
+        self._wheels = tuple(w + (s - w) * follow
+                             for w, s in zip(self._wheels, inverse(self.geometry, drive)))
+        rng = self._sensor_rng
+        self.wheel_speeds = tuple(w * (1.0 + rng.gauss(0.0, ENCODER_NOISE)) if w else 0.0
+                                  for w in self._wheels)
+        self.velocity = forward(self.geometry, self.wheel_speeds)
+
+        before, now = self._motion, forward(self.geometry, self._wheels)
+        self._motion = now
+        # Body-frame acceleration: the change of velocity plus the centripetal terms.
+        self._accel = ((now.vx - before.vx) / dt - now.vy * now.vz,
+                       (now.vy - before.vy) / dt + now.vx * now.vz)
+
+        mean_speed = sum(abs(w) for w in self._wheels) / len(self._wheels)
+        self._current = (IDLE_CURRENT + CURRENT_PER_SPEED * mean_speed
+                         + CURRENT_PER_ACCEL * math.hypot(*self._accel))
+        self._resting_volts -= self._current * dt * VOLTS_PER_AMP_SECOND
+        if self.battery_volts < LOW_BATTERY_VOLTS:
+            self.low_battery = True
+
+    # -- the uplink ----------------------------------------------------------------------------
+
+    def _uplink(self) -> bytes:
+        rng = self._sensor_rng
+        ax, ay = self._accel
+        accel = (ax * ACCEL_LSB_PER_MS2, ay * ACCEL_LSB_PER_MS2, GRAVITY_RAW)
+        accel_raw = [_i16(a + b + rng.gauss(0.0, ACCEL_NOISE_RAW))
+                     for a, b in zip(accel, self._accel_bias)]
+        gyro = (0.0, 0.0, self._motion.vz * GYRO_LSB_PER_RADS)
+        gyro_raw = [_i16(g + b + rng.gauss(0.0, GYRO_NOISE_RAW))
+                    for g, b in zip(gyro, self._gyro_bias)]
+        flag_stop = self.flag_stop
+        if flag_stop:
+            gyro_raw[2] = 0  # the firmware blanks the yaw rate while stopped
+        v = self.velocity
+        values = {
+            "flag_stop": flag_stop, "vx": v.vx, "vy": v.vy, "vz": v.vz,
+            **{name: raw / ACCEL_LSB_PER_MS2 for name, raw in zip(("ax", "ay", "az"), accel_raw)},
+            **{name: raw / GYRO_LSB_PER_RADS for name, raw in zip(("gx", "gy", "gz"), gyro_raw)},
+            "battery": max(0.0, self.battery_volts + rng.gauss(0.0, BATTERY_NOISE_V)),
+        }
+        out = self._with_faults(encode(UPLINK, values))
+        if self.config.recharge:
+            out += self._with_faults(encode(RECHARGE, {
+                "charge_current": 0.0, "ir_receivers": 0, "charging": 0,
+                "recharge_mode": int(self.last_mode in (1, 2)),
+            }))
+        return out
+
+    def _with_faults(self, frame: bytes) -> bytes:
+        self.frames_sent += 1
+        rng = self._fault_rng
+        noise = b""
+        if self.config.noise and rng.random() < self.config.noise:
+            noise = rng.randbytes(rng.randint(*NOISE_BURST_BYTES))
+            self.noise_bursts += 1
+            self.noise_bytes += len(noise)
+        if self.config.bad_bcc and rng.random() < self.config.bad_bcc:
+            damaged = bytearray(frame)
+            damaged[-2] ^= rng.randrange(1, 256)
+            frame = bytes(damaged)
+            self.corrupted_frames += 1
+        return noise + frame

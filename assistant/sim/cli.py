@@ -1,0 +1,165 @@
+"""The ``sim`` sub-command: serve a simulated chassis on a pty or a TCP port.
+
+``add_parser`` is all the main command line needs; it does not import the main command line
+(that would be a cycle).  Bad values are reported through argparse, or as ``ValueError`` from
+``run_sim``, each with a one-line message.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import sys
+import threading
+from contextlib import contextmanager
+from typing import Callable, Iterator, TextIO
+
+from .config import MODELS, SimConfig, SimConfigError
+from .serve import serve_pty, serve_tcp
+from .url import format_sim_url
+
+
+def add_parser(subparsers: argparse._SubParsersAction,
+               parser_class: type[argparse.ArgumentParser] | None = None
+               ) -> argparse.ArgumentParser:
+    """Add ``sim`` to ``subparsers``; its ``run`` default is ``run_sim``.
+
+    argparse makes every sub-command with the class ``subparsers`` was created with; when
+    ``parser_class`` is given it is checked to be that class, so that errors go through the
+    caller's ``error()``.
+    """
+    p = subparsers.add_parser(
+        "sim", help="serve a simulated chassis on a pty or a TCP port",
+        description="Run a simulated WHEELTEC chassis that behaves like the firmware (its "
+                    "receiver, ramp, clamp, boot gate, IMU, battery and flag_stop) and serve it "
+                    "on a pseudo-terminal (POSIX) or a TCP port.  The first line printed is the "
+                    "device path or socket:// URL to open; Ctrl+C stops.  Inside the assistant "
+                    "the same chassis is the URL sim://MODEL?rate=...")
+    if parser_class is not None and not isinstance(p, parser_class):
+        raise TypeError(f"subparsers make {type(p).__name__}, not {parser_class.__name__}")
+    default = SimConfig()
+    p.add_argument("--model", choices=MODELS, default=default.model,
+                   help=f"car model (default {default.model})")
+    p.add_argument("--rate", type=_setting("rate", float), default=default.rate, metavar="HZ",
+                   help=f"uplink frames per second (default {default.rate:g})")
+    p.add_argument("--battery", type=_setting("battery", float), default=default.battery,
+                   metavar="V", help=f"battery voltage at power-on (default {default.battery:g})")
+    p.add_argument("--boot", type=_setting("boot", float), default=default.boot, metavar="S",
+                   help="ignore commands for S seconds after power-on, then self-test for 2 s "
+                        "(the firmware: 10; default 0 = off)")
+    p.add_argument("--watchdog", type=_setting("watchdog", float), default=default.watchdog,
+                   metavar="S", help="stop when no command came for S seconds "
+                                     "(default 0 = keep the last command for ever, as most "
+                                     "firmware does)")
+    p.add_argument("--bad-bcc", type=_setting("bad_bcc", float), default=default.bad_bcc,
+                   metavar="P", help="probability of a frame with a corrupted BCC (default 0)")
+    p.add_argument("--noise", type=_setting("noise", float), default=default.noise, metavar="P",
+                   help="probability of a burst of random bytes before a frame (default 0)")
+    p.add_argument("--seed", type=_setting("seed", int), default=default.seed, metavar="N",
+                   help=f"random seed for sensor noise and faults (default {default.seed})")
+    p.add_argument("--recharge", action="store_true",
+                   help="send the 8-byte auto-recharge frame after each status frame")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--pty", action="store_true",
+                       help="serve on a new pseudo-terminal (Linux, macOS)")
+    where.add_argument("--tcp", type=_port, metavar="PORT",
+                       help="serve on a TCP port (0 = any free port); open it as "
+                            "socket://127.0.0.1:PORT")
+    p.add_argument("--link", metavar="PATH",
+                   help="with --pty: also make PATH a symlink to the pty (removed on exit)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="with --tcp: the address to listen on (default 127.0.0.1)")
+    p.set_defaults(run=run_sim)
+    return p
+
+
+def _setting(name: str, kind: type) -> Callable[[str], object]:
+    """An argparse type that parses one SimConfig setting and checks it by SimConfig's rules."""
+    option = "--" + name.replace("_", "-")
+
+    def parse(text: str) -> object:
+        try:
+            value = kind(text)
+        except ValueError:
+            what = "a whole number" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"{option} must be {what}, got {text!r}") from None
+        if kind is float and not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{option} must be a finite number, got {text!r}")
+        try:
+            SimConfig(**{name: value})
+        except SimConfigError as e:
+            raise argparse.ArgumentTypeError(_option_message(e)) from None
+        return value
+
+    parse.__name__ = name  # argparse names the type in its messages
+    return parse
+
+
+def _option_message(e: SimConfigError) -> str:
+    """SimConfig's message with the setting's name spelled as its command-line option."""
+    return str(e).replace(e.setting, "--" + e.setting.replace("_", "-"), 1)
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--tcp takes a port number, got {text!r}") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"--tcp port must be 0..65535, got {port}")
+    return port
+
+
+def config_from_args(args: argparse.Namespace) -> SimConfig:
+    """The SimConfig that the parsed ``sim`` options describe (ValueError if impossible)."""
+    try:
+        return SimConfig(model=args.model, rate=args.rate, battery=args.battery, boot=args.boot,
+                         watchdog=args.watchdog, bad_bcc=args.bad_bcc, noise=args.noise,
+                         seed=args.seed, recharge=bool(args.recharge))
+    except SimConfigError as e:
+        raise ValueError(_option_message(e)) from None
+
+
+def run_sim(args: argparse.Namespace, out: TextIO, stdin: TextIO | None = None, *,
+            stop: threading.Event | None = None) -> int:
+    """Serve until Ctrl+C, SIGTERM or ``stop``; the first line on ``out`` is where to connect.
+    Returns 0 after cleaning up (the --link symlink is removed)."""
+    config = config_from_args(args)
+    if args.link and not args.pty:
+        raise ValueError("--link goes with --pty (a TCP server has no device path)")
+    if args.pty and os.name != "posix":
+        raise ValueError("--pty needs a POSIX system (Linux, macOS); on Windows use --tcp PORT "
+                         "and open socket://127.0.0.1:PORT")
+    stop = stop if stop is not None else threading.Event()
+
+    def announce(where: str) -> None:
+        print(where, file=out, flush=True)
+        print(f"simulated chassis {format_sim_url(config)} on {where}; Ctrl+C stops",
+              file=sys.stderr, flush=True)
+
+    with _stop_on_termination(stop):
+        if args.pty:
+            serve_pty(config, link=args.link, on_ready=announce, stop=stop)
+        else:
+            serve_tcp(config, args.tcp, host=args.host, on_ready=announce, stop=stop)
+    return 0
+
+
+@contextmanager
+def _stop_on_termination(stop: threading.Event) -> Iterator[None]:
+    """SIGTERM (and SIGHUP: the terminal went away) end the server as Ctrl+C does, so the
+    symlink is removed.  Signal handlers can only be set from the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    previous = {}
+    for name in names:
+        sig = getattr(signal, name)
+        previous[sig] = signal.signal(sig, lambda signum, frame: stop.set())
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

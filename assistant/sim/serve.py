@@ -1,0 +1,227 @@
+"""Serve a simulated chassis where any serial program can open it: a pty (POSIX) or TCP.
+
+Both servers run in the calling thread until ``stop`` is set or Ctrl+C (KeyboardInterrupt),
+then clean up and return.  They never block on a client that does not read: uplink bytes wait
+in a bounded buffer whose oldest bytes are dropped, as an OS receive buffer would.
+"""
+from __future__ import annotations
+
+import errno
+import os
+import select
+import socket
+import threading
+import time
+from typing import Callable
+
+from .chassis import Chassis
+from .config import SimConfig
+
+# The longest a server sleeps between looks at ``stop`` (seconds).
+STOP_POLL = 0.1
+BACKLOG_BYTES = 4096
+READ_CHUNK = 4096
+
+OnReady = Callable[[str], None]
+
+
+class ServeError(ValueError):
+    """A server that cannot start: a --link path it must not touch, a port it cannot bind."""
+
+
+class _Powered:
+    """A chassis on the monotonic clock, powered on when this is made, plus the uplink bytes
+    it sent that the client has not taken yet (bounded: the oldest are dropped)."""
+
+    def __init__(self, config: SimConfig) -> None:
+        self.chassis = Chassis(config)
+        self._power_on = time.monotonic()
+        self.pending = bytearray()
+        self.overrun_bytes = 0
+
+    def now(self) -> float:
+        return time.monotonic() - self._power_on
+
+    def catch_up(self) -> None:
+        self.pending += self.chassis.advance_to(max(self.chassis.time, self.now()))
+        excess = len(self.pending) - BACKLOG_BYTES
+        if excess > 0:
+            del self.pending[:excess]
+            self.overrun_bytes += excess
+
+    def wait_time(self) -> float:
+        """How long to sleep before the next frame is due (capped so ``stop`` is seen)."""
+        return max(0.0, min(STOP_POLL, self.chassis.next_frame_time - self.now()))
+
+
+# -- pty --------------------------------------------------------------------------------------
+
+def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | None = None,
+              stop: threading.Event | None = None) -> None:
+    """Serve the chassis on a new pseudo-terminal; ``on_ready(slave_path)`` is called once it
+    can be opened (and ``link``, if given, is a symlink to it).
+
+    The chassis is powered on when the server starts and keeps running while clients come and
+    go, as a real chassis does when a serial port is closed and reopened.  The server holds the
+    slave open itself, so a client closing it causes no EIO storm and its raw settings stay.
+    """
+    import termios
+    import tty
+
+    stop = stop if stop is not None else threading.Event()
+    master, slave = os.openpty()
+    linked = False
+    try:
+        tty.setraw(slave, termios.TCSANOW)  # no echo, no CR/LF translation, no signals
+        os.set_blocking(master, False)
+        path = os.ttyname(slave)
+        if link:
+            _make_link(path, link)
+            linked = True
+        powered = _Powered(config)
+        if on_ready is not None:
+            on_ready(path)
+        _pump_pty(powered, master, slave, stop)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if linked:
+            _remove_link(path, link)  # type: ignore[arg-type]
+        os.close(master)
+        os.close(slave)
+
+
+def _pump_pty(powered: _Powered, master: int, slave: int, stop: threading.Event) -> None:
+    import termios
+
+    while not stop.is_set():
+        writable = [master] if powered.pending else []
+        readable, _, _ = select.select([master], writable, [], powered.wait_time())
+        powered.catch_up()  # what came due is sent after the client's bytes are taken
+        if readable:
+            try:
+                data = os.read(master, READ_CHUNK)
+            except BlockingIOError:
+                data = b""
+            except OSError as e:
+                if e.errno != errno.EIO:
+                    raise
+                stop.wait(STOP_POLL)  # no slave open at all: nothing to do but wait
+                data = b""
+            if data:
+                powered.chassis.receive(data)
+        if powered.pending:
+            try:
+                sent = os.write(master, powered.pending)
+            except BlockingIOError:
+                # The client has stopped reading and the pty is full: drop what it has not
+                # read, so that it sees fresh frames when it reads (or reopens) again.
+                termios.tcflush(slave, termios.TCIFLUSH)
+                sent = 0
+            del powered.pending[:sent]
+
+
+def _make_link(path: str, link: str) -> None:
+    if os.path.lexists(link) and not os.path.islink(link):
+        raise ServeError(f"--link {link} exists and is not a symlink; refusing to replace it")
+    temp = f"{link}.{os.getpid()}.tmp"
+    try:
+        os.symlink(path, temp)
+        os.replace(temp, link)  # atomic: an old symlink is replaced, never missing
+    except OSError as e:
+        if os.path.islink(temp):
+            os.unlink(temp)
+        raise ServeError(f"cannot create --link {link}: {e.strerror or e}") from None
+
+
+def _remove_link(path: str, link: str) -> None:
+    try:
+        if os.readlink(link) == path:  # someone else's link by now: leave it alone
+            os.unlink(link)
+    except OSError:
+        pass
+
+
+# -- TCP --------------------------------------------------------------------------------------
+
+def serve_tcp(config: SimConfig, port: int, host: str = "127.0.0.1",
+              on_ready: OnReady | None = None, stop: threading.Event | None = None) -> None:
+    """Serve the chassis on a TCP port; ``on_ready(url)`` gets the pyserial URL to open,
+    ``socket://HOST:PORT`` (port 0 picks a free port).
+
+    One client at a time; a second one is accepted and closed at once, as a serial port opened
+    twice would refuse it.  Each connection is a fresh power-on (boot gate included), so what
+    one client latched never leaks to the next.
+    """
+    stop = stop if stop is not None else threading.Event()
+    try:
+        listener = socket.create_server((host, port))
+    except OSError as e:
+        raise ServeError(f"cannot listen on {host}:{port}: {e.strerror or e}") from None
+    client: socket.socket | None = None
+    try:
+        listener.setblocking(False)
+        if on_ready is not None:
+            on_ready(_socket_url(host, listener.getsockname()[1]))
+        powered: _Powered | None = None
+        while not stop.is_set():
+            watch = [listener] + ([client] if client else [])
+            writable = [client] if client and powered and powered.pending else []
+            wait = powered.wait_time() if powered else STOP_POLL
+            readable, _, _ = select.select(watch, writable, [], wait)
+            if client is not None and powered is not None:
+                if not _pump_tcp(powered, client, client in readable):
+                    client.close()
+                    client, powered = None, None
+            if listener in readable:
+                try:
+                    conn, _ = listener.accept()
+                except BlockingIOError:
+                    continue
+                if client is not None:
+                    conn.close()
+                    continue
+                conn.setblocking(False)
+                conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                client, powered = conn, _Powered(config)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if client is not None:
+            client.close()
+        listener.close()
+
+
+def _pump_tcp(powered: _Powered, client: socket.socket, readable: bool) -> bool:
+    """One round for the connected client; False when it has gone."""
+    powered.catch_up()
+    if readable:
+        try:
+            data = client.recv(READ_CHUNK)
+        except BlockingIOError:
+            data = None
+        except OSError:
+            return False
+        if data == b"":
+            return False
+        if data:
+            powered.chassis.receive(data)
+    if powered.pending:
+        try:
+            sent = client.send(powered.pending)
+        except BlockingIOError:
+            sent = 0  # the bounded buffer drops the oldest bytes if this goes on
+        except OSError:
+            return False
+        del powered.pending[:sent]
+    return True
+
+
+def _socket_url(host: str, port: int) -> str:
+    if host in ("", "0.0.0.0"):
+        host = "127.0.0.1"
+    elif host == "::":
+        host = "::1"
+    if ":" in host:
+        host = f"[{host}]"
+    return f"socket://{host}:{port}"
