@@ -11,6 +11,7 @@ import json
 import math
 import re
 import sys
+import time
 from typing import Iterator, NoReturn, Sequence, TextIO
 
 from . import __version__
@@ -172,6 +173,169 @@ def _byte(text: str) -> int:
     return value
 
 
+# -- the live link: monitor, send, ports ---------------------------------------------------------
+
+EXIT_LINK = 1  # the port could not be opened or went away
+
+
+def _line_settings(args: argparse.Namespace):
+    from .link import LineSettings
+    try:
+        return LineSettings(args.port, baud=args.baud)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+
+
+class _Reporter:
+    """A link listener for the command line: link states on stderr, traffic as text or JSON
+    on stdout.  Runs in the main thread (the link's loop runs there)."""
+
+    def __init__(self, out: TextIO, as_json: bool, lang: str = "en", show: bool = True) -> None:
+        self.out, self.as_json, self.lang, self.show = out, as_json, lang, show
+        self.first_t: float | None = None
+        self.last_t: float | None = None
+        self.uplink = 0
+        self.gaps: list[float] = []
+        self.last_status = None
+
+    def on_status(self, status) -> None:
+        from .link import LinkState
+        self.last_status = status
+        if status.failure:
+            print(f"{PROG}: error: {status.reason}", file=sys.stderr)
+        elif status.state != LinkState.OPENING and status.reason != "closed":
+            text = f"{status.state.value}: {status.device or status.url}"
+            print(f"{PROG}: {text} ({status.reason})" if status.reason else f"{PROG}: {text}",
+                  file=sys.stderr)
+
+    def on_notice(self, text: str) -> None:
+        print(f"{PROG}: {text}", file=sys.stderr)
+
+    def on_traffic(self, item) -> None:
+        from .link import Gap, Received
+        if isinstance(item, Gap):
+            self.gaps.append(item.duration)
+            if self.show:
+                self._emit({"kind": "gap", "t": round(item.t_back, 6), "offset": item.offset,
+                            "duration": round(item.duration, 3)},
+                           f"--- gap of {item.duration:.2f} s: the link was lost ---")
+            return
+        if not isinstance(item, Received):
+            return
+        n = len(item.batch.blocks["uplink"]) if "uplink" in item.batch.blocks else 0
+        if n:
+            self.uplink += n
+            self.first_t = item.t if self.first_t is None else self.first_t
+            self.last_t = item.t
+        if not self.show:
+            return
+        clock = time.strftime("%H:%M:%S", time.localtime(item.t)) + f".{int(item.t % 1 * 1000):03d}"
+        for event in item.batch.events():
+            self._emit(dict(event_json(event), t=round(item.t, 6)),
+                       f"{clock} {render_event(event, self.lang, explain=False)}")
+
+    def _emit(self, obj: dict, text: str) -> None:
+        self.out.write((json.dumps(obj) if self.as_json else text) + "\n")
+        self.out.flush()
+
+    def rate_hz(self) -> float | None:
+        """Uplink frames per second between the first and the last arrival."""
+        if self.uplink < 2 or self.last_t is None or self.last_t <= self.first_t:
+            return None
+        return (self.uplink - 1) / (self.last_t - self.first_t)
+
+
+def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    from .link import Link, LinkState, install_exit_guards
+    if args.duration is not None and args.duration <= 0:
+        raise UsageError("--duration must be positive")
+    install_exit_guards()
+    reporter = _Reporter(out, args.json, args.lang)
+    link = Link(_line_settings(args), reporter, reconnect=not args.no_reconnect,
+                zero_on_close=not args.no_stop_frame)
+    try:
+        status = link.run(args.duration)
+    except KeyboardInterrupt:
+        status = link.status  # the loop sent zero and closed the port on its way out
+    if status.failure:
+        return EXIT_LINK
+    summary = link.parser.summary()
+    rate = reporter.rate_hz()
+    summary["rate_hz"] = round(rate, 3) if rate is not None else None
+    summary["gaps"] = len(reporter.gaps)
+    out.write((json.dumps(summary) if args.json else
+               render_summary(summary, args.lang)
+               + (f"; {rate:.2f} frames/s" if rate is not None else "")
+               + (f"; {len(reporter.gaps)} gap(s)" if reporter.gaps else "")) + "\n")
+    out.flush()
+    lost = status.state == LinkState.CLOSED and status.reason.startswith("the port went away")
+    return EXIT_LINK if lost else 0
+
+
+def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    from .link import Link, install_exit_guards
+    if not args.duration > 0:
+        raise UsageError("--duration must be positive")
+    if not 0 < args.rate <= 1000:
+        raise UsageError("--rate must be between 0 and 1000 Hz")
+    install_exit_guards()
+    reporter = _Reporter(out, False, show=False)
+    link = Link(_line_settings(args), reporter, reconnect=False, command_rate=args.rate,
+                preamble=args.preamble)
+    try:
+        frame = link.set_command(args.vx, args.vy, args.vz)
+    except (ValueError, ProtocolError) as e:
+        raise UsageError(str(e)) from None
+    print(f"{PROG}: sending {format_hex(frame)} at {args.rate:g} Hz for {args.duration:g} s",
+          file=sys.stderr)
+    try:
+        status = link.run(args.duration)
+    except KeyboardInterrupt:
+        # The loop sent zero and closed the port on its way out.
+        print(f"{PROG}: interrupted; sent {link.frames_sent} frames, the last one zero",
+              file=sys.stderr)
+        return 130
+    if status.failure:
+        return EXIT_LINK
+    if reporter.last_status and "went away" in reporter.last_status.reason:
+        print(f"{PROG}: the port went away while sending: the chassis may still be executing "
+              f"the last command; stop it by hand", file=sys.stderr)
+        return EXIT_LINK
+    out.write(f"sent {link.frames_sent} frames; last: {format_hex(link.last_command_frame)}\n")
+    return 0
+
+
+def cmd_ports(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    from .link import list_ports
+    ports = list_ports()
+    if args.json:
+        for p in ports:
+            out.write(json.dumps({
+                "device": p.device, "description": p.description,
+                "vid": p.usb.vid if p.usb else None, "pid": p.usb.pid if p.usb else None,
+                "serial_number": p.usb.serial_number if p.usb else None,
+                "adapter": p.adapter, "likely_chassis": p.likely_chassis,
+                "link_target": p.link_target}) + "\n")
+        return 0
+    for p in ports:
+        out.write(("* " if p.likely_chassis else "  ") + p.label() + "\n")
+    if not ports:
+        out.write("no serial ports found\n")
+    out.write("(the simulated chassis is always there: sim://diff, sim://akm, sim://mec, "
+              "sim://omni, sim://4wd)\n")
+    return 0
+
+
+def _baud(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a baud rate") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"baud rate must be positive, got {value}")
+    return value
+
+
 # -- the parser --------------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -210,6 +374,51 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--flag", type=_byte, default=0, help="flag byte (S-series: watchdog off)")
     e.add_argument("--binary", action="store_true", help="write the raw bytes to stdout")
     e.set_defaults(run=cmd_encode)
+
+    m = sub.add_parser(
+        "monitor", help="decode live traffic from a port",
+        description="Open PORT (a device path, COM port, or URL such as sim://diff or "
+                    "socket://host:port) and decode everything the chassis says, one line per "
+                    "frame, until Ctrl-C or --duration; then a summary with the measured rate. "
+                    "A stop frame is sent when the port closes.")
+    m.add_argument("port", metavar="PORT")
+    m.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
+    m.add_argument("--json", action="store_true",
+                   help="one JSON object per line (as decode --json, plus the host time t)")
+    m.add_argument("--duration", type=_finite_float, metavar="S", help="stop after S seconds")
+    m.add_argument("--lang", choices=("en", "zh"), default="en",
+                   help="language of the field names in text output (default en)")
+    m.add_argument("--no-reconnect", action="store_true",
+                   help="end when the port goes away instead of waiting for it to come back")
+    m.add_argument("--no-stop-frame", action="store_true",
+                   help="do not send the stop frame on close (for devices that are not a chassis)")
+    m.set_defaults(run=cmd_monitor)
+
+    s = sub.add_parser(
+        "send", help="drive: stream a velocity command for a while, then stop",
+        description="Stream the velocity command to PORT at --rate for --duration seconds, "
+                    "then send zero and exit.  Ctrl-C stops at once, with zero.  Lift the "
+                    "wheels first.")
+    s.add_argument("port", metavar="PORT")
+    s.add_argument("--vx", type=_finite_float, default=0.0, help="forward, m/s")
+    s.add_argument("--vy", type=_finite_float, default=0.0, help="left, m/s (mecanum/omni)")
+    s.add_argument("--vz", type=_finite_float, default=0.0,
+                   help="yaw rate, rad/s (+ = counter-clockwise)")
+    s.add_argument("--duration", type=_finite_float, default=1.0, metavar="S",
+                   help="seconds to drive (default 1)")
+    s.add_argument("--rate", type=_finite_float, default=20.0, metavar="HZ",
+                   help="frames per second (default 20)")
+    s.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
+    s.add_argument("--preamble", action="store_true",
+                   help="9 zero bytes before every frame: re-aligns a receiver that is out of phase")
+    s.set_defaults(run=cmd_send)
+
+    pt = sub.add_parser("ports", help="list serial ports, likely chassis first",
+                        description="List the serial ports; '*' marks the USB bridges WHEELTEC "
+                                    "boards use (CH9102, CH343, CH340, CP2102) and the vendor's "
+                                    "/dev/wheeltec_controller link.")
+    pt.add_argument("--json", action="store_true", help="one JSON object per port")
+    pt.set_defaults(run=cmd_ports)
     return p
 
 

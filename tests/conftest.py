@@ -1,6 +1,53 @@
 import os
 import sys
+import threading
+import time
 
-# The tests import their wire builders as a plain module, next to them.
+import pytest
+
+# The tests import their wire builders and peers as plain modules, next to them.
 sys.path.insert(0, os.path.dirname(__file__))
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+
+@pytest.fixture(autouse=True)
+def no_thread_left_behind(request):
+    """Fail any test that leaves a QThread or a Python thread running (napari's habit): a
+    leaked link thread would keep a port open and could keep a robot driving."""
+    started = []
+    qthread = None
+    if "PySide6.QtCore" in sys.modules or request.node.get_closest_marker("qt") or \
+            "qtbot" in getattr(request, "fixturenames", ()):
+        from PySide6.QtCore import QThread
+        qthread = QThread
+        original = QThread.start
+
+        def start(self, *args):
+            started.append(self)
+            return original(self, *args)
+
+        QThread.start = start
+    before = set(threading.enumerate())
+    yield
+    if qthread is not None:
+        qthread.start = original
+    end = time.monotonic() + 2.0  # a thread told to stop may need a moment to finish
+    while time.monotonic() < end:
+        left_q = [t for t in started if _running(t)]
+        left_py = [t for t in threading.enumerate() if t not in before and t.is_alive()
+                   and not isinstance(t, threading._DummyThread)]
+        if not left_q and not left_py:
+            return
+        time.sleep(0.02)
+    for t in left_q:  # stop them so one leak does not cascade into the next test
+        t.quit()
+        t.wait(2000)
+    pytest.fail(f"test left threads running: QThreads {[t.objectName() for t in left_q]}, "
+                f"Python threads {[t.name for t in left_py]}")
+
+
+def _running(thread) -> bool:
+    try:
+        return thread.isRunning()
+    except RuntimeError:  # the C++ object is already gone: it is not running
+        return False

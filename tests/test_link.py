@@ -71,8 +71,12 @@ def test_a_command_is_streamed_at_the_rate_and_zero_ends_it(peer):
         assert len(got) == 11 * n  # nothing else on the wire
         link.stop_motion()
         after = peer.read_for(0.6)
-        # Zero at once and repeated a few times, then silence: nothing non-zero any more.
-        assert after and after == STOP_COMMAND * (len(after) // 11)
+        # A frame already on its way may precede it; then zero, repeated a few times, then
+        # silence: nothing non-zero any more.
+        late = after[:after.index(STOP_COMMAND)]
+        assert late in (b"", command(vx=100))
+        after = after[len(late):]
+        assert after == STOP_COMMAND * (len(after) // 11)
         assert 2 <= len(after) // 11 <= 4
         assert peer.read_for(0.3) == b""
 
