@@ -419,6 +419,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     "/dev/wheeltec_controller link.")
     pt.add_argument("--json", action="store_true", help="one JSON object per port")
     pt.set_defaults(run=cmd_ports)
+
+    from .sim.cli import add_parser as add_sim_parser
+    add_sim_parser(sub, _ArgParser)
     return p
 
 
@@ -433,7 +436,9 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
             parser.print_help(out)
             return 0
         return args.run(args, out, stdin)
-    except UsageError as e:
+    except (UsageError, ValueError) as e:
+        # ValueError: the option checks of sub-commands that cannot import this module's
+        # UsageError (the simulator's), always one line of plain words.
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:
