@@ -114,9 +114,11 @@ class Chassis:
         self.commands_ignored = 0  # valid frames that arrived during the boot gate
 
         self._estop = False
-        self.low_battery = False  # latched: the cut-off holds until power-off
         self._resting_volts = self.config.battery
+        # The low-voltage cut-off latches until power-off: a pack that sagged below 20 V once
+        # would otherwise recover at rest and restart the motors, over and over.
         self._current = IDLE_CURRENT
+        self.low_battery = self.battery_volts < LOW_BATTERY_VOLTS  # checked before any motion
         self.frames_sent = 0
         self.corrupted_frames = 0
         self.noise_bursts = 0

@@ -1,0 +1,387 @@
+"""The simulated chassis behaves like the firmware: what a host sends, what it gets back.
+
+All on simulated time (``Chassis.advance_to``), so these are exact and fast.  Wire bytes are
+built and checked with ``wire.py`` (struct and XOR), never with the project's codec.
+"""
+from __future__ import annotations
+
+import math
+import struct
+
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from assistant.protocol import StreamParser
+from assistant.sim import Chassis, FirmwareReceiver, SimConfig, SimConfigError
+from wire import STOP_COMMAND, command, reference_scan, xor_all
+
+ACCEL_LSB = 1672  # per m/s², protocol.md
+GYRO_LSB = 3753  # per rad/s
+UPLINK_FIELDS = ("flag_stop", "vx", "vy", "vz", "ax", "ay", "az", "gx", "gy", "gz", "battery")
+
+
+def uplinks(data: bytes) -> list[dict[str, int]]:
+    """Every good 0x7B status frame's raw fields; asserts the stream holds nothing else."""
+    events = reference_scan(data)
+    assert all(e[0] == "frame" for e in events), [e for e in events if e[0] != "frame"][:3]
+    out = []
+    for _, name, _, frame in events:
+        if name != "uplink":
+            continue
+        assert frame[22] == xor_all(frame[:22]) and frame[23] == 0x7D
+        out.append(dict(zip(UPLINK_FIELDS, struct.unpack(">BhhhhhhhhhH", frame[1:22]))))
+    return out
+
+
+def run(chassis: Chassis, until: float, send: bytes = b"") -> list[dict[str, int]]:
+    chassis.receive(send)
+    return uplinks(chassis.advance_to(until))
+
+
+def mean(values) -> float:
+    values = list(values)
+    return sum(values) / len(values)
+
+
+# -- the uplink stream ----------------------------------------------------------------------
+
+def test_status_frames_are_due_at_exactly_k_over_rate_and_all_valid():
+    c = Chassis(SimConfig(rate=20))
+    assert c.advance_to(0.049) == b""
+    first = c.advance_to(0.05)
+    assert len(first) == 24 and first[0] == 0x7B
+    data = c.advance_to(1.0)
+    assert len(data) == 19 * 24
+    assert len(uplinks(first + data)) == 20
+    assert c.advance_to(1.0) == b""  # nothing is due twice
+    assert c.next_frame_time == pytest.approx(1.05)
+    with pytest.raises(ValueError, match="time runs forward"):
+        c.advance_to(0.5)
+
+
+def test_the_same_config_and_calls_give_the_same_bytes_however_time_is_sliced():
+    whole = Chassis(SimConfig(model="mec", seed=7, noise=0.2, bad_bcc=0.2))
+    whole.receive(command(vx=300, vy=-200, vz=400))
+    a = whole.advance_to(3.0)
+    sliced = Chassis(SimConfig(model="mec", seed=7, noise=0.2, bad_bcc=0.2))
+    sliced.receive(command(vx=300, vy=-200, vz=400))
+    b = b"".join(sliced.advance_to(i * 0.013) for i in range(1, 231)) + sliced.advance_to(3.0)
+    assert a == b
+    other = Chassis(SimConfig(model="mec", seed=8, noise=0.2, bad_bcc=0.2))
+    other.receive(command(vx=300, vy=-200, vz=400))
+    assert other.advance_to(3.0) != a
+
+
+def test_at_rest_gravity_is_on_z_and_nothing_moves():
+    frames = run(Chassis(SimConfig()), 5.0)
+    assert len(frames) == 100
+    assert abs(mean(f["az"] for f in frames) - 16384) < 80
+    for axis in ("ax", "ay", "gx", "gy", "gz"):
+        assert abs(mean(f[axis] for f in frames)) < 50, axis
+    assert len({f["az"] for f in frames}) > 5  # the IMU is noisy, as a real one is
+    assert all(f["vx"] == f["vy"] == f["vz"] == 0 and f["flag_stop"] == 0 for f in frames)
+    assert abs(mean(f["battery"] for f in frames) - 24000) < 60
+
+
+# -- motion ---------------------------------------------------------------------------------
+
+def test_a_command_changes_vx_through_the_ramp_not_at_once():
+    c = Chassis(SimConfig())
+    frames = run(c, 1.0, command(vx=500))
+    by_time = {round((i + 1) * 0.05, 2): f for i, f in enumerate(frames)}
+    assert by_time[0.05]["vx"] < 150  # 2 m/s² gives 0.1 m/s after 50 ms
+    assert 100 < by_time[0.1]["vx"] < 250
+    assert by_time[0.25]["vx"] < 495  # the ramp just ends; the wheels lag a little
+    assert all(abs(f["vx"] - 500) <= 5 for t, f in by_time.items() if t >= 0.4)
+    # the accelerometer feels the ramp: about 2 m/s² forward while it lasts
+    assert abs(mean(by_time[t]["ax"] for t in (0.1, 0.15, 0.2)) / ACCEL_LSB - 2.0) < 0.3
+    assert c.target.vx == 0.5 and c.velocity.vx == pytest.approx(0.5, abs=0.005)
+
+
+def test_velocities_are_clamped_at_3_5():
+    c = Chassis(SimConfig(model="mec"))
+    frames = run(c, 3.0, command(vx=5000, vy=-9000, vz=0))
+    assert (c.target.vx, c.target.vy) == (3.5, -3.5)
+    assert abs(frames[-1]["vx"] - 3500) < 30 and abs(frames[-1]["vy"] + 3500) < 30
+    c = Chassis(SimConfig(model="diff"))
+    frames = run(c, 3.0, command(vz=-8000))
+    assert c.target.vz == -3.5 and abs(frames[-1]["vz"] + 3500) < 30
+
+
+@pytest.mark.parametrize("model, moves_sideways",
+                         [("diff", False), ("akm", False), ("4wd", False),
+                          ("mec", True), ("omni", True)])
+def test_only_mecanum_and_omni_move_sideways(model, moves_sideways):
+    frames = run(Chassis(SimConfig(model=model)), 1.0, command(vy=300))
+    if moves_sideways:
+        assert abs(frames[-1]["vy"] - 300) <= 5
+    else:
+        assert all(f["vy"] == 0 and f["vx"] == 0 for f in frames)
+
+
+def forward_per_protocol_md(model: str, chassis: Chassis) -> tuple[float, float, float]:
+    """protocol.md's forward kinematics table, written out again for the test."""
+    g, w = chassis.geometry, chassis.wheel_speeds
+    if model in ("diff", "akm"):
+        a, b = w
+        return (a + b) / 2, 0.0, (b - a) / g.wheel_spacing
+    if model in ("mec", "4wd"):
+        a, b, c, d = w
+        vy = (a - b + c - d) / 4 if model == "mec" else 0.0
+        return (a + b + c + d) / 4, vy, (-a - b + c + d) / 4 / g.half_spacings
+    a, b, c = w
+    return (c - b) / 2 / (math.sqrt(3) / 2), (2 * a - b - c) / 3, (a + b + c) / 3 / g.omni_radius
+
+
+@pytest.mark.parametrize("model", ["diff", "akm", "mec", "omni", "4wd"])
+def test_reported_velocity_is_the_forward_kinematics_of_the_wheels(model):
+    c = Chassis(SimConfig(model=model))
+    c.receive(command(vx=400, vy=200, vz=300))
+    c.advance_to(0.975)
+    assert len(set(c.wheel_speeds)) == len(c.wheel_speeds)  # the wheels really differ
+    frame = uplinks(c.advance_to(1.0))[-1]
+    vx, vy, vz = forward_per_protocol_md(model, c)
+    assert abs(frame["vx"] - vx * 1000) <= 0.5 + 1e-9
+    assert abs(frame["vy"] - vy * 1000) <= 0.5 + 1e-9
+    assert abs(frame["vz"] - vz * 1000) <= 0.5 + 1e-9
+    # and the motion controller got there: the wheels carry out the command
+    assert abs(frame["vx"] - 400) <= 5
+    if model in ("mec", "omni"):
+        assert abs(frame["vy"] - 200) <= 5
+    if model != "akm":
+        assert abs(frame["vz"] - 300) <= 5
+    # the gyro sees the same yaw rate
+    assert abs(frame["gz"] / GYRO_LSB - frame["vz"] / 1000) < 0.01
+    # turning with forward speed: the centripetal acceleration vx * vz to the left
+    assert abs(frame["ay"] / ACCEL_LSB - (frame["vx"] / 1000) * (frame["vz"] / 1000)) < 0.05
+
+
+def test_ackermann_pure_rotation_does_nothing():
+    c = Chassis(SimConfig(model="akm"))
+    frames = run(c, 2.0, command(vz=1000))
+    assert c.target.vz == 1.0
+    assert c.steering_angle == 0.0
+    assert all(f["vx"] == f["vz"] == 0 for f in frames)
+    assert abs(mean(f["gz"] for f in frames)) < 10
+
+
+def test_ackermann_turns_the_yaw_rate_into_a_steering_angle_clamped_at_30_degrees():
+    c = Chassis(SimConfig(model="akm"))
+    length = c.geometry.axle_spacing
+    frames = run(c, 2.0, command(vx=500, vz=500))
+    # R = vx / vz = 1 m; angle = atan(L / R)
+    assert c.steering_angle == pytest.approx(math.atan(length / 1.0))
+    assert abs(frames[-1]["vz"] - 500) <= 5
+    c.receive(command(vx=500, vz=3000))  # R = 0.17 m would need about 62 degrees
+    frames = run(c, 4.0)
+    assert c.steering_angle == pytest.approx(math.radians(30))
+    assert abs(frames[-1]["vz"] - 500 * math.tan(math.radians(30)) / length) <= 8
+    c.receive(command(vx=-500, vz=-3000))  # reversing: the same clamp, on the other side
+    run(c, 6.0)
+    assert c.steering_angle == pytest.approx(math.radians(30))
+
+
+# -- flag_stop, e-stop and the battery ----------------------------------------------------
+
+def test_below_20_volts_flag_stop_is_set_gyro_z_is_0_and_nothing_moves():
+    c = Chassis(SimConfig(battery=19.5))
+    frames = run(c, 2.0, command(vx=500, vz=1000))
+    assert c.flag_stop == 1 and c.target.vx == 0.5
+    assert all(f["flag_stop"] == 1 and f["gz"] == 0 and f["vx"] == 0 and f["vz"] == 0
+               for f in frames)
+    assert abs(mean(f["battery"] for f in frames) - 19470) < 60
+
+
+def test_the_e_stop_sets_flag_stop_blanks_gyro_z_and_stops_then_driving_resumes():
+    c = Chassis(SimConfig())
+    frames = run(c, 1.0, command(vx=300, vz=1000))
+    assert frames[-1]["flag_stop"] == 0 and abs(frames[-1]["gz"] - GYRO_LSB) < 60
+    c.estop = True
+    frames = run(c, 2.0)
+    assert c.estop and c.flag_stop == 1
+    assert all(f["flag_stop"] == 1 and f["gz"] == 0 for f in frames)
+    assert frames[-1]["vx"] == frames[-1]["vz"] == 0  # the motors were cut
+    c.estop = False
+    frames = run(c, 3.5)
+    assert frames[-1]["flag_stop"] == 0 and abs(frames[-1]["vx"] - 300) <= 5
+
+
+def test_the_battery_sags_under_load_and_drains_slowly():
+    c = Chassis(SimConfig(battery=24.0))
+    rest = mean(f["battery"] for f in run(c, 1.0))
+    accelerating = mean(f["battery"] for f in run(c, 1.8, command(vx=1500)))
+    cruising = mean(f["battery"] for f in run(c, 3.0)[-10:])
+    assert accelerating < cruising - 100 < rest - 200
+    c.receive(STOP_COMMAND)
+    c.advance_to(5.0)
+    start = c.battery_volts
+    c.advance_to(65.0)
+    assert 0 < start - c.battery_volts < 0.02  # a minute at rest costs millivolts
+
+
+def test_sagging_below_20_volts_under_load_trips_the_cut_off_and_it_stays_tripped():
+    c = Chassis(SimConfig(battery=20.9))
+    frames = run(c, 3.0, command(vx=3500))
+    tripped = next(i for i, f in enumerate(frames) if f["flag_stop"])
+    assert tripped > 3 and frames[tripped - 1]["vx"] > 300
+    assert all(f["flag_stop"] == 1 for f in frames[tripped:])
+    assert frames[-1]["vx"] == 0 and c.battery_volts > 20.0  # resting again, still stopped
+
+
+# -- the firmware receiver and the mis-sync hazard ------------------------------------------
+
+def test_the_receiver_accepts_clean_frames_and_drops_bad_ones_silently():
+    rx = FirmwareReceiver()
+    good = command(vx=100)
+    accepted = rx.feed(good + command(vx=200, bcc_delta=1) + good[:-1] + b"\x00" + good)
+    assert accepted == [good, good]
+    assert (rx.frames_accepted, rx.frames_dropped, rx.in_window) == (2, 2, False)
+
+
+def test_a_0x7b_inside_a_window_does_not_restart_it():
+    rx = FirmwareReceiver()
+    good = command(vx=100)
+    # The window opened at the stray 0x7B and swallows the frame's first nine bytes; a receiver
+    # that restarted at the second 0x7B would have caught the frame.
+    assert rx.feed(b"\x7b\x00" + good) == []
+    assert rx.frames_dropped == 1 and not rx.in_window
+    assert rx.feed(good) == [good]
+
+
+def test_listening_from_the_stop_frames_bcc_it_stays_out_of_phase_for_ever():
+    c = Chassis(SimConfig())
+    c.receive(STOP_COMMAND[9:] + STOP_COMMAND * 200)
+    assert c.commands_accepted == 0 and c.frames_dropped == 200 and c.receiver_in_window
+    assert c.receiver.window == bytes([0x7B, 0x7D])
+    # A frame with no 0x7B in its payload is lost once, then the receiver is back in phase.
+    c.receive(command(vx=300) * 3)
+    assert c.commands_accepted == 2 and c.frames_dropped == 201 and c.target.vx == 0.3
+
+
+def test_listening_from_vx_123_locks_onto_its_0x7b_payload_byte():
+    frame = command(vx=123)
+    assert frame[4] == 0x7B
+    rx = FirmwareReceiver()
+    assert rx.feed(frame[4:] + frame * 100) == []
+    assert rx.frames_dropped == 100 and rx.window == frame[4:]
+
+
+@pytest.mark.parametrize("gap, cured", [(8, False), (9, True)])
+def test_nine_bytes_that_are_not_0x7b_realign_the_receiver_and_eight_do_not(gap, cured):
+    c = Chassis(SimConfig())
+    c.receive(STOP_COMMAND[9:] + STOP_COMMAND * 3)  # out of phase, two bytes into a window
+    c.receive(b"\x00" * gap + command(vx=300))
+    assert (c.commands_accepted == 1) is cured
+    assert c.target.vx == (0.3 if cured else 0.0)
+    # The stale window is dropped either way; with 8 zeros the command's header is its
+    # 11th byte, so the command goes down with it.
+    assert c.frames_dropped == 4 and not c.receiver_in_window
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(-3500, 3500), st.integers(-3500, 3500),
+                          st.integers(-3500, 3500)), min_size=1, max_size=4),
+       st.integers(0, 43), st.integers(9, 20))
+def test_after_any_frames_heard_from_any_byte_nine_zero_bytes_always_realign(frames, start,
+                                                                              gap):
+    stream = b"".join(command(*v) for v in frames)
+    rx = FirmwareReceiver()
+    rx.feed(stream[min(start, len(stream) - 1):])
+    last = command(vx=321, vz=-45)
+    assert rx.feed(b"\x00" * gap + last) == [last]
+
+
+# -- the boot gate, the watchdog and the mode byte -----------------------------------------
+
+def test_the_boot_gate_ignores_commands_then_self_tests_at_0_2_then_obeys():
+    c = Chassis(SimConfig(boot=1.0))
+    frames = run(c, 0.9, command(vx=500))  # the uplink streams from power-on
+    assert len(frames) == 18 and all(f["vx"] == 0 for f in frames)
+    assert c.commands_ignored == 1 and c.commands_accepted == 0 and c.target.vx == 0
+    frames = run(c, 2.5)
+    assert c.self_testing
+    assert all(abs(f["vx"] - 200) <= 3 for f in frames[-10:])
+    run(c, 2.6, command(vx=500))  # still the self-test: ignored
+    assert c.commands_ignored == 2 and c.target.vx == 0
+    frames = run(c, 3.5)
+    assert not c.self_testing and frames[-1]["vx"] == 0
+    frames = run(c, 4.5, command(vx=500))
+    assert c.commands_accepted == 1 and abs(frames[-1]["vx"] - 500) <= 5
+
+
+def test_without_a_watchdog_the_last_command_is_kept_for_ever():
+    c = Chassis(SimConfig(watchdog=0))
+    frames = run(c, 120.0, command(vx=300))
+    assert c.target.vx == 0.3 and abs(frames[-1]["vx"] - 300) <= 5
+
+
+def test_a_watchdog_zeroes_the_target_when_commands_stop():
+    c = Chassis(SimConfig(watchdog=0.5))
+    for i in range(10):  # a command every 0.2 s keeps it driving
+        c.advance_to(i * 0.2)
+        c.receive(command(vx=300))
+    frames = run(c, 2.2)
+    assert c.target.vx == 0.3 and abs(frames[-1]["vx"] - 300) <= 5
+    frames = run(c, 3.5)
+    assert c.target.vx == 0 and frames[-1]["vx"] == 0
+
+
+def test_only_mode_0_drives_other_modes_are_recorded():
+    c = Chassis(SimConfig(recharge=True))
+    c.receive(command(vx=500, mode=1))
+    data = c.advance_to(1.0)
+    events = reference_scan(data)
+    names = [e[1] for e in events]
+    assert names == ["uplink", "recharge"] * 20
+    assert c.commands_accepted == 1 and c.last_mode == 1 and c.target.vx == 0
+    assert all(f["vx"] == 0 for f in uplinks(data))
+    # the recharge frame says the chassis is in recharge mode (byte 5), not charging
+    assert all(e[3][5] == 1 and e[3][4] == 0 for e in events if e[1] == "recharge")
+
+
+# -- faults -----------------------------------------------------------------------------------
+
+def test_bad_bcc_corrupts_frames_at_about_the_asked_probability():
+    c = Chassis(SimConfig(rate=100, bad_bcc=0.1, seed=3))
+    parser = StreamParser()
+    parser.parse(c.advance_to(20.0))  # 2000 frames
+    bad = parser.bad_checksum["uplink"]
+    assert bad == c.corrupted_frames and 140 < bad < 260
+    assert parser.frames["uplink"] == 2000 - bad
+    assert parser.stray_bytes == 24 * bad
+
+
+def test_noise_bursts_come_before_frames_at_about_the_asked_probability():
+    c = Chassis(SimConfig(rate=100, noise=0.1, seed=4))
+    parser = StreamParser()
+    batch = parser.parse(c.advance_to(20.0))
+    assert 140 < c.noise_bursts < 260
+    assert parser.frames["uplink"] == 2000  # noise costs no good frame
+    assert parser.stray_bytes == c.noise_bytes
+    assert len(batch.stray) == c.noise_bursts
+    assert all(3 <= s.length <= 40 for s in batch.stray)
+
+
+def test_without_faults_the_stream_is_clean():
+    c = Chassis(SimConfig(rate=100, recharge=True))
+    parser = StreamParser()
+    parser.parse(c.advance_to(5.0))
+    assert parser.frames["uplink"] == parser.frames["recharge"] == 500
+    assert parser.stray_bytes == 0 and sum(parser.bad_checksum.values()) == 0
+
+
+# -- configuration --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"model": "tank"}, "no model 'tank'; models: diff, akm, mec, omni, 4wd"),
+    ({"rate": 0}, "rate must be above 0 and at most 1000 Hz"),
+    ({"rate": math.inf}, "rate must be a finite number"),
+    ({"bad_bcc": 1.5}, "bad_bcc must be a probability between 0 and 1"),
+    ({"noise": -0.1}, "noise must be a probability between 0 and 1"),
+    ({"boot": -1}, "boot must be between 0 and 3600 s"),
+    ({"seed": 1.5}, "seed must be a whole number"),
+])
+def test_a_config_out_of_range_is_refused_with_the_reason(kwargs, message):
+    with pytest.raises(SimConfigError, match=message.replace("(", r"\(")) as e:
+        SimConfig(**kwargs)
+    assert isinstance(e.value, ValueError) and e.value.setting == next(iter(kwargs))
