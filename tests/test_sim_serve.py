@@ -1,0 +1,274 @@
+"""The pty and TCP servers and the ``sim`` sub-command: a serial program opens the simulated
+chassis by path or socket:// URL, reads valid frames and drives it."""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from typing import Iterator, NoReturn
+
+import pytest
+import serial
+
+from assistant.sim import SimConfig
+from assistant.sim.cli import add_parser, run_sim
+from assistant.sim.serve import ServeError, serve_pty, serve_tcp
+from wire import command, reference_scan
+
+posix_only = pytest.mark.skipif(os.name != "posix", reason="pty is POSIX-only")
+
+
+@contextlib.contextmanager
+def serving(target, *args, **kwargs) -> Iterator[str]:
+    """Run a server in a thread; yield what it announced; always stop and join it."""
+    ready: list[str] = []
+    announced = threading.Event()
+    stop = threading.Event()
+    errors: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            target(*args, on_ready=lambda where: (ready.append(where), announced.set()),
+                   stop=stop, **kwargs)
+        except BaseException as e:  # reported to the test below
+            errors.append(e)
+            announced.set()
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    try:
+        assert announced.wait(5.0)
+        if errors:
+            raise errors[0]
+        yield ready[0]
+    finally:
+        stop.set()
+        thread.join(5.0)
+        assert not thread.is_alive()
+    if errors:
+        raise errors[0]
+
+
+def vx_of_frames(data: bytes) -> list[int]:
+    events = reference_scan(data)
+    frames = [e[3] for e in events if e[0] == "frame" and e[1] == "uplink"]
+    return [int.from_bytes(f[2:4], "big", signed=True) for f in frames]
+
+
+def drive_and_check(port: serial.SerialBase, vx_mm: int) -> None:
+    """Valid frames come in; a command written changes the reported vx."""
+    data = port.read(24 * 4)
+    assert len(vx_of_frames(data)) == 4 and len(data) == 96
+    port.write(command(vx=vx_mm))
+    time.sleep(0.5)
+    port.reset_input_buffer()
+    assert vx_of_frames(port.read(48))[-1] == pytest.approx(vx_mm, abs=6)
+
+
+# -- pty ----------------------------------------------------------------------------------------
+
+@posix_only
+def test_a_client_opens_the_pty_reads_frames_and_drives_the_chassis(tmp_path):
+    link = tmp_path / "wheeltec_controller"
+    with serving(serve_pty, SimConfig(rate=50), link=str(link)) as path:
+        assert path.startswith("/dev/") and os.readlink(link) == path
+        with serial.Serial(str(link), 115200, timeout=1) as port:
+            drive_and_check(port, 300)
+        # closed and opened again: the same chassis is still running with its latched command
+        with serial.Serial(path, 115200, timeout=1) as port:
+            assert vx_of_frames(port.read(48))[-1] == pytest.approx(300, abs=6)
+            drive_and_check(port, -200)
+    assert not os.path.lexists(link)
+
+
+@posix_only
+def test_the_pty_is_raw_no_echo_no_newline_translation(tmp_path):
+    with serving(serve_pty, SimConfig(rate=5)) as path:
+        fd = os.open(path, os.O_RDWR | os.O_NOCTTY)
+        try:
+            os.write(fd, b"\r\n\x03" + command(vx=100))
+            time.sleep(0.25)
+            data = os.read(fd, 4096)
+        finally:
+            os.close(fd)
+        assert b"\r\n\x03" not in data  # no echo
+        assert vx_of_frames(data)  # frames intact: no 0x0A -> 0x0D 0x0A
+    assert len(data) % 24 == 0
+
+
+@posix_only
+def test_an_existing_symlink_is_replaced_and_a_regular_file_is_refused(tmp_path):
+    link = tmp_path / "port"
+    os.symlink("/nonexistent", link)
+    with serving(serve_pty, SimConfig(), link=str(link)) as path:
+        assert os.readlink(link) == path
+    assert not os.path.lexists(link)
+    regular = tmp_path / "file"
+    regular.write_text("keep me")
+    with pytest.raises(ServeError, match="not a symlink"):
+        with serving(serve_pty, SimConfig(), link=str(regular)):
+            pass
+    assert regular.read_text() == "keep me"
+
+
+@posix_only
+def test_a_client_that_never_reads_does_not_block_the_server(tmp_path):
+    with serving(serve_pty, SimConfig(rate=1000)) as path:
+        fd = os.open(path, os.O_RDWR | os.O_NOCTTY)
+        try:
+            time.sleep(1.0)  # 24 kB came due; the pty holds less than that
+            os.write(fd, command(vx=150))
+            time.sleep(0.3)
+            os.set_blocking(fd, False)
+            data = b""
+            with contextlib.suppress(BlockingIOError):
+                while True:
+                    data += os.read(fd, 65536)
+        finally:
+            os.close(fd)
+    assert 0 < len(data) < 24000
+    assert vx_of_frames(data)[-1] == pytest.approx(150, abs=5)  # the server kept serving
+
+
+# -- TCP ----------------------------------------------------------------------------------------
+
+def test_tcp_serves_socket_clients_one_at_a_time_each_on_a_fresh_power_on():
+    with serving(serve_tcp, SimConfig(rate=50, model="mec"), 0) as url:
+        assert url.startswith("socket://127.0.0.1:")
+        with contextlib.closing(serial.serial_for_url(url, timeout=1)) as port:
+            drive_and_check(port, 250)
+            with contextlib.closing(serial.serial_for_url(url, timeout=1)) as second:
+                with pytest.raises(serial.SerialException, match="disconnected"):
+                    second.read(24)  # refused while the first one is connected
+            drive_and_check(port, 350)  # and the first one never noticed
+        with contextlib.closing(serial.serial_for_url(url, timeout=1)) as port:
+            assert vx_of_frames(port.read(48)) == [0, 0]  # a new connection, a new power-on
+            drive_and_check(port, 100)
+
+
+def test_tcp_refuses_a_port_it_cannot_bind():
+    with serving(serve_tcp, SimConfig(), 0) as url:
+        port = int(url.rsplit(":", 1)[1])
+        with pytest.raises(ServeError, match="cannot listen"):
+            serve_tcp(SimConfig(), port)
+
+
+# -- the sim sub-command ------------------------------------------------------------------------
+
+class Refused(Exception):
+    pass
+
+
+class RaisingParser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise Refused(message)
+
+
+def sim_parser() -> argparse.ArgumentParser:
+    parser = RaisingParser(prog="wheeltec-assistant")
+    add_parser(parser.add_subparsers(dest="command", parser_class=RaisingParser), RaisingParser)
+    return parser
+
+
+def test_the_options_reach_the_config():
+    args = sim_parser().parse_args(
+        "sim --model akm --rate 50 --battery 12 --boot 10 --watchdog 1 --bad-bcc 0.1 "
+        "--noise 0.2 --seed 5 --recharge --tcp 0".split())
+    assert args.run is run_sim and args.tcp == 0 and not args.pty
+    from assistant.sim.cli import config_from_args
+    assert config_from_args(args) == SimConfig(model="akm", rate=50, battery=12, boot=10,
+                                               watchdog=1, bad_bcc=0.1, noise=0.2, seed=5,
+                                               recharge=True)
+
+
+@pytest.mark.parametrize("argv, message", [
+    ("sim --pty --rate 0", "--rate must be above 0 and at most 1000 Hz"),
+    ("sim --pty --rate x", "--rate must be a number, got 'x'"),
+    ("sim --pty --bad-bcc 2", "--bad-bcc must be a probability between 0 and 1"),
+    ("sim --pty --seed 1.5", "--seed must be a whole number"),
+    ("sim --pty --model tank", "invalid choice: 'tank'"),
+    ("sim --tcp 70000", "--tcp port must be 0..65535"),
+    ("sim --pty --tcp 1", "not allowed with argument"),
+    ("sim", "one of the arguments --pty --tcp is required"),
+])
+def test_bad_options_are_refused_in_one_line(argv, message):
+    with pytest.raises(Refused, match=message):
+        sim_parser().parse_args(argv.split())
+
+
+def test_link_without_pty_is_a_value_error():
+    args = sim_parser().parse_args("sim --tcp 0 --link /tmp/x".split())
+    with pytest.raises(ValueError, match="--link goes with --pty"):
+        run_sim(args, io.StringIO(), io.StringIO())
+
+
+def test_run_sim_prints_the_url_first_and_serves_until_stopped():
+    args = sim_parser().parse_args("sim --tcp 0 --rate 50".split())
+    out = io.StringIO()
+    stop = threading.Event()
+    result: list[int] = []
+    thread = threading.Thread(target=lambda: result.append(run_sim(args, out, None, stop=stop)))
+    thread.start()
+    try:
+        deadline = time.monotonic() + 5
+        while "\n" not in out.getvalue() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        url = out.getvalue().splitlines()[0]
+        with contextlib.closing(serial.serial_for_url(url, timeout=1)) as port:
+            assert len(vx_of_frames(port.read(48))) == 2
+    finally:
+        stop.set()
+        thread.join(5)
+    assert result == [0]
+
+
+@posix_only
+def test_the_sim_command_in_a_process_removes_its_link_on_sigterm(tmp_path):
+    link = tmp_path / "ttySIM"
+    code = ("import sys, argparse\n"
+            "from assistant.sim.cli import add_parser\n"
+            "p = argparse.ArgumentParser(); add_parser(p.add_subparsers())\n"
+            "a = p.parse_args(sys.argv[1:]); sys.exit(a.run(a, sys.stdout, sys.stdin))\n")
+    proc = subprocess.Popen([sys.executable, "-c", code, "sim", "--pty", "--link", str(link)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        path = proc.stdout.readline().strip()
+        assert path.startswith("/dev/") and os.readlink(link) == path
+        with serial.Serial(str(link), timeout=1) as port:
+            assert len(vx_of_frames(port.read(48))) == 2
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(5) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(5)
+        proc.stdout.close()
+        proc.stderr.close()
+    assert not os.path.lexists(link)
+
+
+def test_every_sim_module_imports_and_runs_with_qt_blocked():
+    code = """
+import sys
+class Blocked:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('PySide6', 'shiboken6', 'PyQt5', 'PyQt6', 'pyqtgraph'):
+            raise ImportError('blocked by the test: ' + name)
+sys.meta_path.insert(0, Blocked())
+import serial
+import assistant.sim, assistant.sim.serve, assistant.sim.cli, assistant.sim.protocol_sim
+port = serial.serial_for_url('sim://omni?rate=100', timeout=1)
+assert len(port.read(24)) == 24
+port.close()
+print('qt-free')
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "qt-free"
