@@ -1,0 +1,182 @@
+"""The traffic log: what the receive pane shows, one entry per frame, bad frame, stray run,
+sent write or gap, with a cap so an 8-hour session costs what a 5-minute one does.
+
+Qt-free.  The window drains the link on a timer and hands the items here; views ask for the
+entries after the last sequence number they have shown, so pausing a view loses nothing that
+is still inside the cap.
+"""
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from ..link.core import Gap, Received, Sent, Traffic
+from ..protocol import COMMAND, ProtocolError, check_frame
+from ..protocol.fields import FrameSpec
+from ..protocol.parser import BadChecksum, ParseBatch
+
+DEFAULT_CAPACITY = 20_000
+
+FRAME, BAD, STRAY, SENT, GAP = "frame", "bad", "stray", "sent", "gap"
+
+
+@dataclass(frozen=True, slots=True)
+class LogEntry:
+    seq: int  # 0, 1, 2 ... over the whole session
+    kind: str  # FRAME, BAD, STRAY, SENT or GAP
+    t: float  # host wall-clock time of the read or the write
+    offset: int  # received: stream offset of data[0]; sent: bytes sent before it
+    data: bytes
+    spec: FrameSpec | None = None  # frame; bad (the type it failed as); sent (a valid command)
+    expected: int = -1  # bad: the BCC that would have been right
+    note: str = ""  # sent: "command", "zero" or "raw"; gap: how long, in seconds
+
+    @property
+    def actual(self) -> int:
+        """bad: the BCC that arrived."""
+        return self.data[self.spec.bcc_index] if self.kind == BAD and self.spec else -1
+
+
+def _sent_spec(data: bytes) -> FrameSpec | None:
+    if len(data) == COMMAND.length:
+        try:
+            check_frame(COMMAND, data)
+        except ProtocolError:
+            return None
+        return COMMAND
+    return None
+
+
+class TrafficLog:
+    """A bounded, append-only sequence of LogEntry."""
+
+    def __init__(self, capacity: int = DEFAULT_CAPACITY) -> None:
+        if capacity < 1:
+            raise ValueError("capacity must be at least 1")
+        self.capacity = capacity
+        self._entries: deque[LogEntry] = deque(maxlen=capacity)
+        self._next_seq = 0
+        self._bytes_sent = 0
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    @property
+    def next_seq(self) -> int:
+        """The sequence number the next entry will get."""
+        return self._next_seq
+
+    @property
+    def first_seq(self) -> int:
+        """The oldest sequence number still kept."""
+        return self._entries[0].seq if self._entries else self._next_seq
+
+    def clear(self) -> None:
+        """Forget the kept entries; sequence numbers go on (views stay in step)."""
+        self._entries.clear()
+
+    def entries_since(self, seq: int) -> list[LogEntry]:
+        """Entries with a sequence number >= seq that are still kept, oldest first."""
+        if seq >= self._next_seq:
+            return []
+        start = max(0, seq - self.first_seq)
+        n = len(self._entries)
+        if start == 0:
+            return list(self._entries)
+        # deque has no slicing; walking from the newer end is cheaper when few are new
+        out = []
+        for i in range(n - 1, start - 1, -1):
+            out.append(self._entries[i])
+        out.reverse()
+        return out
+
+    def ingest(self, items: Iterable[Traffic]) -> int:
+        """Log what the link reported; returns how many entries were added.  Entries that
+        would fall out of the cap within the same call are numbered but never built, so a
+        burst far beyond the cap costs little."""
+        items = [(item, _Pieces(item.batch) if isinstance(item, Received) else None)
+                 for item in items]
+        sizes = [p.count if p is not None else 1 for _, p in items]
+        skip = max(0, sum(sizes) - self.capacity)
+        first = self._next_seq
+        for (item, pieces), size in zip(items, sizes):
+            if skip >= size:
+                skip -= size
+                self._next_seq += size
+                if isinstance(item, Sent):
+                    self._bytes_sent += len(item.data)
+                continue
+            if pieces is not None:
+                self._next_seq += skip
+                for kind, offset, data, spec, expected in pieces.last(size - skip):
+                    self._entries.append(LogEntry(self._next_seq, kind, item.t, offset, data,
+                                                  spec, expected))
+                    self._next_seq += 1
+            else:
+                self._entries.append(self._entry(item))
+                self._next_seq += 1
+            skip = 0
+        return self._next_seq - first
+
+    def _entry(self, item: Sent | Gap) -> LogEntry:
+        if isinstance(item, Sent):
+            entry = LogEntry(self._next_seq, SENT, item.t, self._bytes_sent, item.data,
+                             _sent_spec(item.data), note=item.kind)
+            self._bytes_sent += len(item.data)
+            return entry
+        return LogEntry(self._next_seq, GAP, item.t_back, item.offset, b"",
+                        note=f"{item.duration:.1f}")
+
+
+class _Pieces:
+    """The log lines of one parse batch, in stream order, counted without building them.
+
+    A bad-checksum candidate is a line of its own and the stray bytes around it are stray
+    lines, so every byte appears once (the parser reports a candidate inside its stray run).
+    """
+
+    def __init__(self, batch: ParseBatch) -> None:
+        self.batch = batch
+        self.other = _stray_and_bad(batch)  # few: built now
+        self.count = batch.frame_count + len(self.other)
+
+    def last(self, k: int) -> list[tuple]:
+        """The last ``k`` lines: (kind, offset, data, spec, expected)."""
+        if k <= 0:
+            return []
+        lines = self.other[-k:]
+        for block in self.batch.blocks.values():
+            n = len(block)
+            if not n:
+                continue
+            lo = max(0, n - k)
+            data = block.raw[lo:].tobytes()
+            size = block.spec.length
+            lines += [(FRAME, off, data[i * size:(i + 1) * size], block.spec, -1)
+                      for i, off in enumerate(block.offsets[lo:].tolist())]
+        lines.sort(key=lambda line: line[1])
+        return lines[-k:]
+
+
+def _stray_and_bad(batch: ParseBatch) -> list[tuple]:
+    pieces: list[tuple] = []
+    bad = sorted(batch.bad, key=lambda b: b.offset)
+    bi = 0
+    for event in sorted(batch.stray, key=lambda s: s.offset):
+        start, end = event.offset, event.offset + event.length
+        at = start
+        while bi < len(bad) and bad[bi].offset < end:
+            b: BadChecksum = bad[bi]
+            bi += 1
+            if b.offset < at:
+                continue  # overlaps the candidate before it, whose bytes are shown already
+            b_end = min(end, b.offset + len(b.data))
+            if b.offset > at:
+                pieces.append((STRAY, at, event.data[at - start:b.offset - start], None, -1))
+            pieces.append((BAD, b.offset, event.data[b.offset - start:b_end - start],
+                           b.spec, b.expected))
+            at = b_end
+        if at < end:
+            pieces.append((STRAY, at, event.data[at - start:], None, -1))
+    return pieces

@@ -1,0 +1,97 @@
+"""The session's traffic log and statistics, without a display."""
+from __future__ import annotations
+
+from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
+
+from assistant.link.core import Gap, Received, Sent
+from assistant.protocol import StreamParser
+from assistant.session import BAD, FRAME, GAP, SENT, STRAY, LinkStats, Session, TrafficLog
+
+
+def received(parser: StreamParser, data: bytes, t: float = 100.0, mono: float = 10.0) -> Received:
+    offset = parser.offset
+    return Received(t, mono, offset, data, parser.feed(data))
+
+
+def test_every_byte_appears_once_frames_bad_frames_and_stray_text_apart():
+    p = StreamParser()
+    bad = uplink(vx=1, bcc_delta=1)
+    data = MANUAL_UPLINK + b"boot\r\n" + bad + MANUAL_UPLINK + b"xy" + bad + MANUAL_UPLINK
+    log = TrafficLog()
+    log.ingest([received(p, data)])
+    entries = log.entries_since(0)
+    assert [e.kind for e in entries] == [FRAME, STRAY, BAD, FRAME, STRAY, BAD, FRAME]
+    assert b"".join(e.data for e in entries) == data
+    assert [e.offset for e in entries] == [0, 24, 30, 54, 78, 80, 104]
+    b = entries[2]
+    assert b.spec.name == "uplink" and b.actual == b.expected ^ 1
+    assert [e.seq for e in entries] == list(range(7))
+
+
+def test_sent_frames_are_logged_marked_and_recognised_as_commands():
+    log = TrafficLog()
+    log.ingest([Sent(1.0, 1.0, command(vx=100), "command"), Sent(2.0, 2.0, b"AT\r\n", "raw"),
+                Sent(3.0, 3.0, STOP_COMMAND, "zero")])
+    e = log.entries_since(0)
+    assert [x.kind for x in e] == [SENT] * 3
+    assert e[0].spec is not None and e[0].spec.name == "command" and e[1].spec is None
+    assert [x.offset for x in e] == [0, 11, 15]
+    assert [x.note for x in e] == ["command", "raw", "zero"]
+
+
+def test_the_log_is_capped_and_a_view_resumes_where_it_paused():
+    p = StreamParser()
+    log = TrafficLog(capacity=50)
+    log.ingest([received(p, MANUAL_UPLINK * 10)])
+    paused_at = log.next_seq  # a view has shown 10 entries, then pauses
+    log.ingest([received(p, MANUAL_UPLINK * 30)])
+    resumed = log.entries_since(paused_at)
+    assert [e.seq for e in resumed] == list(range(10, 40))  # nothing lost inside the cap
+    log.ingest([received(p, MANUAL_UPLINK * 45)])
+    assert len(log) == 50 and log.first_seq == 35 and log.next_seq == 85
+    assert log.entries_since(0)[0].seq == 35  # what fell out of the cap is gone
+    assert log.entries_since(85) == []
+
+
+def test_a_burst_far_beyond_the_cap_builds_only_what_is_kept():
+    p = StreamParser()
+    log = TrafficLog(capacity=100)
+    items = [received(p, (b"!" + MANUAL_UPLINK) * 1000) for _ in range(5)]
+    assert log.ingest(items) == 10_000
+    kept = log.entries_since(0)
+    assert len(kept) == 100 and kept[-1].seq == 9_999
+    assert [e.kind for e in kept[-2:]] == [STRAY, FRAME]
+    assert kept[-1].offset == 5 * 25_000 - 24 and kept[-1].data == MANUAL_UPLINK
+
+
+def test_a_gap_is_an_entry_with_its_duration():
+    log = TrafficLog()
+    log.ingest([Gap(10.0, 12.5, 480)])
+    (e,) = log.entries_since(0)
+    assert e.kind == GAP and e.note == "2.5" and e.offset == 480
+
+
+def test_stats_count_and_rate_over_the_last_second():
+    now = [100.0]
+    stats = LinkStats(clock=lambda: now[0])
+    p = StreamParser()
+    for i in range(40):  # 2 s at 20 Hz
+        stats.ingest([received(p, MANUAL_UPLINK, mono=98.0 + i * 0.05)])
+    stats.ingest([received(p, uplink(bcc_delta=3) + b"zz" + MANUAL_UPLINK, mono=99.99)])
+    stats.ingest([Sent(0, 99.0, STOP_COMMAND, "zero"), Gap(1, 2, 0)])
+    s = stats.snapshot()
+    assert s.frames == 41 and s.frames_by_type == {"uplink": 41}
+    assert s.bad_checksum == 1 and s.stray_bytes == 26
+    assert s.bytes_in == 41 * 24 + 26 and s.bytes_out == 11 and s.gaps == 1
+    assert 19 <= s.frames_per_s <= 21
+    assert abs(s.last_frame_age_s - 0.01) < 1e-9
+    now[0] = 105.0
+    s = stats.snapshot()
+    assert s.frames_per_s == 0 and s.last_frame_age_s > 5
+
+
+def test_session_feeds_both():
+    session = Session(capacity=10)
+    p = StreamParser()
+    assert session.ingest([received(p, MANUAL_UPLINK * 3)]) == 3
+    assert session.stats.frames == 3 and len(session.log) == 3
