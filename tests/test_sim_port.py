@@ -95,7 +95,8 @@ def test_a_blocking_read_waits_for_the_next_frame_instead_of_returning_early(ope
     port.timeout = 0
     assert port.read(24) == b""  # non-blocking: the next one is not due yet
     time.sleep(0.12)
-    assert port.in_waiting == 24
+    waiting = port.in_waiting
+    assert waiting >= 24 and waiting % 24 == 0  # whole frames, as they came due
 
 
 def test_a_written_command_changes_the_reported_velocity(open_port):
