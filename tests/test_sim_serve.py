@@ -188,12 +188,12 @@ def test_the_options_reach_the_config():
 
 
 @pytest.mark.parametrize("argv, message", [
-    ("sim --pty --rate 0", "--rate must be above 0 and at most 1000 Hz"),
-    ("sim --pty --rate x", "--rate must be a number, got 'x'"),
-    ("sim --pty --bad-bcc 2", "--bad-bcc must be a probability between 0 and 1"),
-    ("sim --pty --seed 1.5", "--seed must be a whole number"),
+    ("sim --pty --rate 0", "argument --rate: must be above 0 and at most 1000 Hz, got 0"),
+    ("sim --pty --rate x", "argument --rate: must be a number, got 'x'"),
+    ("sim --pty --bad-bcc 2", "argument --bad-bcc: must be a probability between 0 and 1"),
+    ("sim --pty --seed 1.5", "argument --seed: must be a whole number"),
     ("sim --pty --model tank", "invalid choice: 'tank'"),
-    ("sim --tcp 70000", "--tcp port must be 0..65535"),
+    ("sim --tcp 70000", "argument --tcp: a port is 0..65535, got 70000"),
     ("sim --pty --tcp 1", "not allowed with argument"),
     ("sim", "one of the arguments --pty --tcp is required"),
 ])

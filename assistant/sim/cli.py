@@ -75,21 +75,21 @@ def add_parser(subparsers: argparse._SubParsersAction,
 
 
 def _setting(name: str, kind: type) -> Callable[[str], object]:
-    """An argparse type that parses one SimConfig setting and checks it by SimConfig's rules."""
-    option = "--" + name.replace("_", "-")
+    """An argparse type that parses one SimConfig setting and checks it by SimConfig's rules.
+    argparse puts "argument --OPTION:" before the message, so the message does not name it."""
 
     def parse(text: str) -> object:
         try:
             value = kind(text)
         except ValueError:
             what = "a whole number" if kind is int else "a number"
-            raise argparse.ArgumentTypeError(f"{option} must be {what}, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
         if kind is float and not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{option} must be a finite number, got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
         try:
             SimConfig(**{name: value})
         except SimConfigError as e:
-            raise argparse.ArgumentTypeError(_option_message(e)) from None
+            raise argparse.ArgumentTypeError(str(e).removeprefix(f"{name} ")) from None
         return value
 
     parse.__name__ = name  # argparse names the type in its messages
@@ -105,9 +105,9 @@ def _port(text: str) -> int:
     try:
         port = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--tcp takes a port number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"takes a port number, got {text!r}") from None
     if not 0 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"--tcp port must be 0..65535, got {port}")
+        raise argparse.ArgumentTypeError(f"a port is 0..65535, got {port}")
     return port
 
 
