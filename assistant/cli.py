@@ -341,9 +341,16 @@ def _baud(text: str) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = _ArgParser(
         prog=PROG,
-        description="Debug and verify WHEELTEC robot chassis over their serial port.",
+        description="Debug and verify WHEELTEC robot chassis over their serial port. "
+                    "With no command, open the window.",
     )
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    p.add_argument("--port", metavar="URL",
+                   help="with no command: open the window on this port (e.g. sim://diff, "
+                        "/dev/ttyUSB0, COM7)")
+    p.add_argument("--lang", dest="ui_lang", choices=("en", "zh"),
+                   help="with no command: the window's language (default: as last time, "
+                        "else the system's)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_ArgParser)
 
     d = sub.add_parser(
@@ -433,8 +440,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "run", None):
-            parser.print_help(out)
-            return 0
+            from .app import run_window  # Qt is imported only when the window opens
+            return run_window(args.port, args.ui_lang)
         return args.run(args, out, stdin)
     except (UsageError, ValueError) as e:
         # ValueError: the option checks of sub-commands that cannot import this module's

@@ -1,0 +1,50 @@
+"""Start the window: the Qt application, its settings store, the exit guards, and the port to
+open on start.  ``wheeltec-assistant`` with no sub-command lands here."""
+from __future__ import annotations
+
+import signal
+import sys
+
+ORGANIZATION = "WHEELTEC"
+APPLICATION = "WHEELTEC Serial Assistant"
+
+
+def system_language() -> str:
+    from PySide6.QtCore import QLocale
+    return "zh" if QLocale.system().language() == QLocale.Language.Chinese else "en"
+
+
+def run_window(port: str | None = None, lang: str | None = None,
+               argv: list[str] | None = None) -> int:
+    from PySide6.QtCore import QSettings, QTimer
+    from PySide6.QtWidgets import QApplication
+
+    from .link import LineSettings, install_exit_guards
+    from .ui.main_window import MainWindow
+
+    app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])
+    app.setOrganizationName(ORGANIZATION)
+    app.setApplicationName(APPLICATION)
+    settings = QSettings()
+    lang = lang or settings.value("ui/language") or system_language()
+    install_exit_guards(on_terminate=lambda signum: app.quit())
+    # Ctrl-C in the terminal: quit through the window's close path (zero on the wire).  The
+    # idle timer lets the interpreter run its signal handlers while Qt's loop is waiting.
+    signal.signal(signal.SIGINT, lambda *_: app.quit())
+    idle = QTimer(interval=200)
+    idle.timeout.connect(lambda: None)
+    idle.start()
+
+    window = MainWindow(settings, lang=str(lang))
+    app.aboutToQuit.connect(window.shutdown)
+    window.show()
+    if port:
+        try:
+            window.open_port(LineSettings(port), window.port_bar.reconnect_enabled())
+        except ValueError as e:
+            window.statusBar().showMessage(str(e), 10000)
+    code = app.exec()
+    window.save_settings()
+    window.shutdown()
+    return code
+

@@ -1,0 +1,2 @@
+"""The window's widgets.  They talk to ``assistant.link`` and ``assistant.session`` types, never
+to pyserial."""

@@ -1,0 +1,226 @@
+"""The main window: the port bar on top, the receive pane, the send pane, the status bar.
+
+It owns the link controller and the session and moves data one way: the link's inbox is
+drained on a throttled tick into the session, and the views sample the session.  Nothing
+here reads per frame, and nothing here touches pyserial.
+"""
+from __future__ import annotations
+
+from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer, Slot
+from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
+from PySide6.QtWidgets import QLabel, QMainWindow, QMessageBox, QSplitter, QVBoxLayout, QWidget
+
+from .. import __version__
+from ..link import LineSettings, LinkState, LinkStatus
+from ..link.hotplug import PortWatcher
+from ..link.worker import LinkController
+from ..session import Session
+from .port_bar import PortBar
+from .receive_pane import ReceivePane
+from .send_pane import SendPane
+
+TICK_MS = 33  # ~30 Hz: the display never refreshes faster than this, whatever the traffic
+STATUS_MS = 250
+APP_TITLE = "WHEELTEC Serial Assistant"
+
+
+class MainWindow(QMainWindow):
+    def __init__(self, settings: QSettings | None = None, *,
+                 watcher: PortWatcher | None = None, lang: str = "en") -> None:
+        super().__init__()
+        self.setObjectName("mainWindow")
+        self.settings = settings if settings is not None else QSettings()
+        self.lang = lang
+        self.session = Session()
+        self.controller = LinkController(self)
+        self._owns_watcher = watcher is None
+        self.watcher = watcher if watcher is not None else PortWatcher(self)
+
+        self.port_bar = PortBar(self.watcher, self)
+        self.receive_pane = ReceivePane(self)
+        self.send_pane = SendPane(self.settings, self)
+        self.splitter = QSplitter(Qt.Orientation.Vertical, objectName="mainSplitter")
+        self.splitter.addWidget(self.receive_pane)
+        self.splitter.addWidget(self.send_pane)
+        self.splitter.setStretchFactor(0, 4)
+        self.splitter.setStretchFactor(1, 1)
+        central = QWidget(self)
+        layout = QVBoxLayout(central)
+        layout.setContentsMargins(6, 6, 6, 6)
+        layout.addWidget(self.port_bar)
+        layout.addWidget(self.splitter, 1)
+        self.setCentralWidget(central)
+
+        self._status_labels = {k: QLabel(objectName=f"status_{k}") for k in
+                               ("rate", "bytes", "bad", "stray", "age", "sent")}
+        for label in self._status_labels.values():
+            self.statusBar().addPermanentWidget(label)
+        self._build_menus()
+
+        # Drain on a throttle: the first traffic after a quiet spell waits one tick, a flood
+        # is drained once per tick (qutebrowser's throttle shape: one single-shot timer).
+        self._tick = QTimer(self, singleShot=True, interval=TICK_MS)
+        self._tick.timeout.connect(self.drain)
+        self._status_timer = QTimer(self, interval=STATUS_MS)
+        self._status_timer.timeout.connect(self.update_status)
+        self._status_timer.start()
+
+        self.controller.traffic_ready.connect(self._schedule_drain)
+        self.controller.status_changed.connect(self._on_link_status)
+        self.controller.notice.connect(self._on_notice)
+        self.port_bar.open_requested.connect(self.open_port)
+        self.port_bar.close_requested.connect(self.close_port)
+        self.port_bar.modem_line_changed.connect(self.controller.set_modem_line)
+        self.send_pane.send_requested.connect(self.controller.send)
+
+        self._restore()
+        self.retranslate()
+        self.update_status()
+        if self._owns_watcher:
+            self.watcher.start()
+
+    # -- menus and text --------------------------------------------------------------------
+
+    def _build_menus(self) -> None:
+        self.file_menu = self.menuBar().addMenu("")
+        self.quit_action = QAction(self, shortcut=QKeySequence.StandardKey.Quit)
+        self.quit_action.triggered.connect(self.close)
+        self.file_menu.addAction(self.quit_action)
+        self.view_menu = self.menuBar().addMenu("")
+        self.language_menu = self.view_menu.addMenu("")
+        group = QActionGroup(self)
+        self.language_actions = {}
+        for code, name in (("en", "English"), ("zh", "中文")):
+            action = QAction(name, self, checkable=True, checked=code == self.lang)
+            action.triggered.connect(lambda _=False, c=code: self.set_language(c))
+            group.addAction(action)
+            self.language_menu.addAction(action)
+            self.language_actions[code] = action
+        self.help_menu = self.menuBar().addMenu("")
+        self.about_action = QAction(self)
+        self.about_action.triggered.connect(self._about)
+        self.help_menu.addAction(self.about_action)
+
+    def retranslate(self) -> None:
+        self.setWindowTitle(self.tr("WHEELTEC Serial Assistant"))
+        self.file_menu.setTitle(self.tr("&File"))
+        self.quit_action.setText(self.tr("&Quit"))
+        self.view_menu.setTitle(self.tr("&View"))
+        self.language_menu.setTitle(self.tr("&Language"))
+        self.help_menu.setTitle(self.tr("&Help"))
+        self.about_action.setText(self.tr("&About"))
+        self.receive_pane.retranslate()
+
+    def set_language(self, lang: str) -> None:
+        """Field labels and explanations follow at once (they come from the field tables)."""
+        self.lang = lang
+        self.receive_pane.set_language(lang)
+        self.send_pane.set_language(lang)
+        action = self.language_actions.get(lang)
+        if action is not None:
+            action.setChecked(True)
+        self.settings.setValue("ui/language", lang)
+
+    def _about(self) -> None:
+        QMessageBox.about(self, self.tr("About"), self.tr(
+            "<b>WHEELTEC Serial Assistant</b> {version}<br>Decodes, drives and plots WHEELTEC "
+            "robot chassis over their serial port.").format(version=__version__))
+
+    # -- the link --------------------------------------------------------------------------
+
+    @Slot(object, bool)
+    def open_port(self, settings: LineSettings, reconnect: bool = True) -> None:
+        self.drain()  # what the previous link said stays in the log, before the new one
+        self.session.stats.reset()
+        self.controller.open(settings, reconnect=reconnect)
+
+    @Slot()
+    def close_port(self) -> None:
+        self.controller.close()
+        self.drain()
+        status = self.controller.status
+        if status is not None and status.state != LinkState.CLOSED:
+            self._on_link_status(LinkStatus(LinkState.CLOSED, status.url, status.device, ""))
+
+    @Slot(object)
+    def _on_link_status(self, status: LinkStatus) -> None:
+        self.port_bar.show_status(status)
+        self.send_pane.set_link_open(status.state == LinkState.OPEN)
+        if status.state == LinkState.OPEN:
+            self.settings.setValue("port/lastUrl", status.url)
+
+    @Slot(str)
+    def _on_notice(self, text: str) -> None:
+        self.statusBar().showMessage(text, 8000)
+
+    @Slot()
+    def _schedule_drain(self) -> None:
+        if not self._tick.isActive():
+            self._tick.start()
+
+    @Slot()
+    def drain(self) -> None:
+        """Move what the link reported into the session and let the visible views sample."""
+        items = self.controller.drain()
+        if items:
+            self.session.ingest(items)
+        if self.receive_pane.isVisible():
+            self.receive_pane.pull(self.session)
+
+    def update_status(self) -> None:
+        s = self.session.stats.snapshot()
+        labels = self._status_labels
+        labels["rate"].setText(self.tr("%1 frames/s").replace("%1", f"{s.frames_per_s:.0f}"))
+        labels["bytes"].setText(self.tr("%1 B/s").replace("%1", f"{s.bytes_per_s:.0f}"))
+        labels["bad"].setText(self.tr("bad BCC: %1").replace("%1", str(s.bad_checksum)))
+        labels["bad"].setStyleSheet("color: #c62828;" if s.bad_checksum else "")
+        labels["stray"].setText(self.tr("stray: %1 B").replace("%1", str(s.stray_bytes)))
+        if s.last_frame_age_s is None:
+            age = self.tr("no frame yet")
+        else:
+            age = self.tr("last frame %1 s ago").replace("%1", f"{s.last_frame_age_s:.1f}")
+        labels["age"].setText(age)
+        stale = s.last_frame_age_s is not None and s.last_frame_age_s > 1.0
+        labels["age"].setStyleSheet("color: #b35900;" if stale else "")
+        labels["sent"].setText(self.tr("sent: %1").replace("%1", str(s.writes)))
+
+    # -- settings and closing --------------------------------------------------------------
+
+    def _restore(self) -> None:
+        s = self.settings
+        geometry = s.value("window/geometry")
+        if isinstance(geometry, QByteArray) and not geometry.isEmpty():
+            self.restoreGeometry(geometry)
+        else:
+            self.resize(1180, 760)
+        state = s.value("window/splitter")
+        if isinstance(state, QByteArray):
+            self.splitter.restoreState(state)
+        pane_state = s.value("window/receiveSplitter")
+        if isinstance(pane_state, QByteArray):
+            self.receive_pane.splitter.restoreState(pane_state)
+        self.port_bar.restore_state(s)
+
+    def save_settings(self) -> None:
+        s = self.settings
+        s.setValue("window/geometry", self.saveGeometry())
+        s.setValue("window/splitter", self.splitter.saveState())
+        s.setValue("window/receiveSplitter", self.receive_pane.splitter.saveState())
+        s.setValue("ui/language", self.lang)
+        self.port_bar.save_state(s)
+        s.sync()
+
+    def shutdown(self) -> None:
+        """Zero on the wire, threads joined, settings saved.  Safe to call twice."""
+        self.controller.close()
+        if self._owns_watcher:
+            self.watcher.stop()
+        self.port_bar.shutdown()
+        self._tick.stop()
+        self._status_timer.stop()
+
+    def closeEvent(self, event: QCloseEvent) -> None:
+        self.save_settings()
+        self.shutdown()
+        super().closeEvent(event)
+
