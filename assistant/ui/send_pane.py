@@ -1,0 +1,607 @@
+"""The send box: type a command frame, raw hex or text, see the exact bytes that will go out,
+send them once, every N ms, from history or from a quick-send button.
+
+The pane never touches a port: it emits ``send_requested(bytes)`` and the window hands the
+bytes to the link.  Everything here runs in the GUI thread.
+"""
+from __future__ import annotations
+
+import html
+
+from PySide6.QtCore import QLocale, QPoint, QSettings, QSignalBlocker, Qt, QTimer, Signal, Slot
+from PySide6.QtGui import QAction, QColor, QFontDatabase, QPalette
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QHBoxLayout, QInputDialog, QLabel,
+                               QLineEdit, QMenu, QPushButton, QSizePolicy, QSpinBox,
+                               QStackedWidget, QToolBar, QToolButton, QVBoxLayout, QWidget)
+
+from ..protocol.compose import (ENCODINGS, ComposeError, Composition, LineEnding, SendEntry,
+                                SendMode, compose)
+from ..protocol.hextext import format_hex
+from .palette import BAD, SENT
+
+HISTORY_LIMIT = 50
+MIN_INTERVAL_MS = 10
+PREVIEW_BYTES = 48  # more than this is elided in the preview: the line must stay one line
+
+SETTINGS_GROUP = "sendPane"
+HISTORY_KEY = "history"  # array of {mode, text, ending, encoding}
+QUICK_SENDS_KEY = "quickSends"  # array of {name, mode, text, ending, encoding}
+_ENTRY_KEYS = ("mode", "text", "ending", "encoding")
+
+
+class SendPane(QWidget):
+    """The send box of the window.  Connect ``send_requested`` to the link and call
+    ``set_link_open`` whenever the link opens or closes."""
+
+    send_requested = Signal(bytes)
+
+    def __init__(self, settings: QSettings | None = None, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._settings = settings if settings is not None else QSettings()
+        self._lang = "zh" if QLocale().language() == QLocale.Language.Chinese else "en"
+        self._link_open = False
+        self._composition: Composition | None = None
+        self._error: ComposeError | None = None
+        self._history: list[tuple[SendEntry, bytes]] = []  # most recent first, distinct bytes
+        self._quick_sends: list[tuple[str, SendEntry]] = []  # the user's, in saving order
+        self._repeat_count = 0
+        self._showing_port_hint = False
+        self._repeat = QTimer(self)
+        self._repeat.setTimerType(Qt.TimerType.PreciseTimer)  # 10 ms must mean about 10 ms
+        self._repeat.timeout.connect(self._repeat_tick)
+        self._build()
+        self._history = self._load_history()
+        self._quick_sends = self._load_quick_sends()
+        self._rebuild_history()
+        self._rebuild_quick_bar()
+        self._on_mode_changed()
+        self.set_link_open(False)
+
+    # -- building ---------------------------------------------------------------------------
+
+    def _build(self) -> None:
+        fixed = QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont)
+        self._muted = _mix(self.palette().color(QPalette.ColorRole.WindowText),
+                           self.palette().color(QPalette.ColorRole.Window), 0.45)
+
+        self.mode_combo = QComboBox(objectName="modeCombo")
+        for text, mode in ((self.tr("WHEELTEC frame (auto BCC)"), SendMode.FRAME),
+                           (self.tr("Raw hex"), SendMode.HEX), (self.tr("Text"), SendMode.TEXT)):
+            self.mode_combo.addItem(text, mode)
+        self.mode_combo.setToolTip(self.tr(
+            "WHEELTEC frame: type the 9 bytes of a command frame, the BCC and the 7D tail are "
+            "added (or type all 11 and they are checked).\nRaw hex: any bytes, sent as typed.\n"
+            "Text: characters with a line ending."))
+
+        self.input = QLineEdit(objectName="hexInput")
+        self.input.setFont(fixed)
+        self.input.setClearButtonEnabled(True)
+
+        self.ending_combo = QComboBox(objectName="lineEndingCombo")
+        for text, ending in ((self.tr("No line ending"), LineEnding.NONE),
+                             ("LF \\n", LineEnding.LF), ("CR \\r", LineEnding.CR),
+                             ("CRLF \\r\\n", LineEnding.CRLF)):
+            self.ending_combo.addItem(text, ending)
+        self.encoding_combo = QComboBox(objectName="encodingCombo")
+        for encoding in ENCODINGS:
+            self.encoding_combo.addItem(encoding.upper(), encoding)
+
+        self.send_button = QPushButton(self.tr("Send"), objectName="sendButton")
+        self.send_button.setDefault(False)
+        self.send_button.setAutoDefault(False)  # Enter belongs to the input line
+
+        self.preview = QLabel(objectName="preview")
+        self.preview.setFont(fixed)
+        self.preview.setTextFormat(Qt.TextFormat.RichText)
+        self.preview.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.preview.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+
+        # The meaning and the error share one line, so the pane does not jump as one replaces
+        # the other while the person types.
+        self.meaning = QLabel(objectName="meaning")
+        self.meaning.setStyleSheet(f"color: {self._muted};")
+        self.error_label = QLabel(objectName="errorLabel")
+        self.error_label.setStyleSheet(f"color: {BAD};")
+        for label in (self.meaning, self.error_label):
+            label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.detail = QStackedWidget(objectName="detail")
+        self.detail.addWidget(self.meaning)
+        self.detail.addWidget(self.error_label)
+        self.detail.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Maximum)
+
+        self.repeat_check = QCheckBox(self.tr("Send every"), objectName="repeatCheck")
+        self.repeat_interval = QSpinBox(objectName="repeatInterval")
+        self.repeat_interval.setRange(MIN_INTERVAL_MS, 3_600_000)
+        self.repeat_interval.setValue(100)
+        self.repeat_interval.setSuffix(self.tr(" ms"))
+        self.repeat_interval.setAccelerated(True)
+        self.status = QLabel(objectName="sendStatus")
+        self.status.setStyleSheet(f"color: {self._muted};")
+
+        self.history_combo = QComboBox(objectName="historyCombo")
+        self.history_combo.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.history_combo.setMinimumContentsLength(20)
+        self.history_combo.setFont(fixed)
+        self.history_combo.setToolTip(self.tr(
+            "The last {limit} distinct payloads sent; pick one to put it back in the box").format(
+            limit=HISTORY_LIMIT))
+
+        self.quick_bar = QToolBar(objectName="quickSendBar")
+        self.quick_bar.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        self.quick_bar.setContentsMargins(0, 0, 0, 0)
+        self.save_button = QToolButton(objectName="saveQuickSendButton")
+        self.save_button.setText(self.tr("Save…"))
+        self.save_button.setToolTip(self.tr("Save the entry as a quick-send button"))
+
+        top = QHBoxLayout()
+        top.addWidget(self.mode_combo)
+        top.addWidget(self.input, 1)
+        top.addWidget(self.ending_combo)
+        top.addWidget(self.encoding_combo)
+        top.addWidget(self.send_button)
+        repeat = QHBoxLayout()
+        repeat.addWidget(self.repeat_check)
+        repeat.addWidget(self.repeat_interval)
+        repeat.addWidget(self.status, 1)
+        repeat.addWidget(QLabel(self.tr("History")))
+        repeat.addWidget(self.history_combo, 2)
+        quick = QHBoxLayout()
+        quick.addWidget(QLabel(self.tr("Quick send")))
+        quick.addWidget(self.quick_bar, 1)
+        quick.addWidget(self.save_button)
+        outer = QVBoxLayout(self)
+        outer.setContentsMargins(4, 4, 4, 4)
+        outer.setSpacing(3)
+        outer.addLayout(top)
+        outer.addWidget(self.preview)
+        outer.addWidget(self.detail)
+        outer.addLayout(repeat)
+        outer.addLayout(quick)
+        outer.addStretch(1)  # in a tall splitter slot the rows stay together at the top
+
+        self.mode_combo.currentIndexChanged.connect(self._on_mode_changed)
+        self.ending_combo.currentIndexChanged.connect(self._refresh)
+        self.encoding_combo.currentIndexChanged.connect(self._refresh)
+        self.input.textChanged.connect(self._refresh)
+        self.input.returnPressed.connect(self.send)
+        self.send_button.clicked.connect(self.send)
+        self.repeat_check.toggled.connect(self._on_repeat_toggled)
+        self.repeat_interval.valueChanged.connect(self._repeat.setInterval)
+        self.history_combo.activated.connect(self._on_history_picked)
+        self.save_button.clicked.connect(self._ask_quick_send_name)
+
+    # -- the public face --------------------------------------------------------------------
+
+    @Slot(bool)
+    def set_link_open(self, is_open: bool) -> None:
+        """Sending needs an open link; closing it also stops the repeat."""
+        self._link_open = is_open
+        if not is_open and self._repeat.isActive():
+            self._stop_repeat(self.tr("Repeat stopped: the link closed."))
+        elif not is_open:
+            self._say(self.tr("Open a port first."))
+            self._showing_port_hint = True
+        elif self._showing_port_hint:
+            self._say("")
+        self._update_controls()
+
+    def set_language(self, lang: str) -> None:
+        """'en' or 'zh': the language of the decoded meaning, which comes from the field table."""
+        self._lang = lang
+        self._refresh()
+
+    def entry(self) -> SendEntry:
+        """What is in the box, and how it is read."""
+        mode: SendMode = self.mode_combo.currentData()
+        if mode is SendMode.TEXT:
+            return SendEntry(mode, self.input.text(), self.ending_combo.currentData(),
+                             self.encoding_combo.currentData())
+        return SendEntry(mode, self.input.text())
+
+    def set_entry(self, entry: SendEntry) -> None:
+        """Put ``entry`` in the box, in its mode."""
+        # One refresh for the whole change: a half-set entry (new mode, old text) must not
+        # stop a running repeat.
+        with QSignalBlocker(self.mode_combo), QSignalBlocker(self.input), \
+                QSignalBlocker(self.ending_combo), QSignalBlocker(self.encoding_combo):
+            if entry.mode is SendMode.TEXT:
+                self.ending_combo.setCurrentIndex(self.ending_combo.findData(entry.ending))
+                self.encoding_combo.setCurrentIndex(self.encoding_combo.findData(entry.encoding))
+            self.mode_combo.setCurrentIndex(self.mode_combo.findData(entry.mode))
+            self.input.setText(entry.text)
+        self._on_mode_changed()
+
+    def composition(self) -> Composition | None:
+        """The bytes the box would send, or None while the entry is invalid."""
+        return self._composition
+
+    def error(self) -> ComposeError | None:
+        return self._error
+
+    @Slot()
+    def send(self) -> bool:
+        """Send the entry once, if it is valid and the link is open."""
+        comp = self._sendable()
+        if comp is None:
+            return False
+        self._emit(comp.data)
+        self._remember(self.entry(), comp.data)
+        self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
+        return True
+
+    def history(self) -> list[SendEntry]:
+        """The entries sent, most recent first, one per distinct payload."""
+        return [entry for entry, _ in self._history]
+
+    def quick_sends(self) -> list[tuple[str, SendEntry]]:
+        """Every quick-send button, presets first."""
+        return self._presets() + list(self._quick_sends)
+
+    def quick_send(self, name: str) -> bool:
+        """Send the quick-send called ``name`` at once, if the link is open."""
+        for label, entry in self.quick_sends():
+            if label == name:
+                return self._send_entry(entry)
+        raise KeyError(name)
+
+    def save_quick_send(self, name: str) -> bool:
+        """Keep the entry in the box as a quick-send button; a saved one of the same name is
+        replaced.  Only a valid, non-empty entry can be saved."""
+        name = name.strip()
+        if not name or self._composition is None or self._composition.empty:
+            return False
+        entry = self.entry()
+        for i, (label, _) in enumerate(self._quick_sends):
+            if label == name:
+                self._quick_sends[i] = (name, entry)
+                break
+        else:
+            self._quick_sends.append((name, entry))
+        self._store_quick_sends()
+        self._rebuild_quick_bar()
+        return True
+
+    def remove_quick_send(self, name: str) -> None:
+        """Forget a saved quick-send (presets cannot be removed)."""
+        self._quick_sends = [(n, e) for n, e in self._quick_sends if n != name]
+        self._store_quick_sends()
+        self._rebuild_quick_bar()
+
+    # -- reading the box --------------------------------------------------------------------
+
+    def _presets(self) -> list[tuple[str, SendEntry]]:
+        return [(self.tr("Stop"), SendEntry(SendMode.FRAME, "7B 00 00 00 00 00 00 00 00 7B 7D")),
+                (self.tr("vx 100 mm/s (manual example)"),
+                 SendEntry(SendMode.FRAME, "7B 00 00 00 64 00 00 00 00 1F 7D"))]
+
+    @Slot()
+    def _on_mode_changed(self) -> None:
+        mode = self.mode_combo.currentData()
+        is_text = mode is SendMode.TEXT
+        self.ending_combo.setVisible(is_text)
+        self.encoding_combo.setVisible(is_text)
+        self.input.setPlaceholderText({
+            SendMode.FRAME: self.tr("7B 00 00 00 64 00 00 00 00   (9 bytes: BCC and 7D are added)"),
+            SendMode.HEX: self.tr("any bytes, e.g. 7B 00 00 00 00 00 00 00 00 7B 7D"),
+            SendMode.TEXT: self.tr("text to send"),
+        }[mode])
+        self._refresh()
+
+    @Slot()
+    def _refresh(self) -> None:
+        """Re-read the box: preview, meaning or error, and what may be sent."""
+        entry = self.entry()
+        try:
+            self._composition, self._error = compose(entry), None
+        except ComposeError as e:
+            self._composition, self._error = None, e
+        comp = self._composition
+        if comp is None:
+            self.preview.setText(self._marked_entry(entry.text, self._error))
+            self.error_label.setText(self._error.message)
+            self.detail.setCurrentWidget(self.error_label)
+        elif comp.empty:
+            self.preview.setText(
+                f'<span style="color:{self._muted}">{self.tr("nothing to send")}</span>')
+            self.meaning.setText("")
+            self.detail.setCurrentWidget(self.meaning)
+        else:
+            self.preview.setText(self._bytes_html(comp))
+            self.meaning.setText(comp.describe(self._lang) or self._plain_meaning(entry, comp))
+            self.detail.setCurrentWidget(self.meaning)
+        self.preview.setToolTip(format_hex(comp.data) if comp is not None else "")
+        if self._repeat.isActive() and (comp is None or comp.empty):
+            self._stop_repeat(self.tr("Repeat stopped: the entry is not valid."))
+        self._update_controls()
+
+    def _sendable(self) -> Composition | None:
+        comp = self._composition
+        if not self._link_open or comp is None or comp.empty:
+            return None
+        return comp
+
+    def _update_controls(self) -> None:
+        comp = self._composition
+        valid = comp is not None and not comp.empty
+        can_send = valid and self._link_open
+        if not self._link_open:
+            why = self.tr("Open a port first.")
+        elif comp is None:
+            why = self.tr("The entry is not valid: nothing can be sent.")
+        elif comp.empty:
+            why = self.tr("Type something to send.")
+        else:
+            why = self.tr("Send these {bytes} (Enter)").format(bytes=self._bytes(len(comp.data)))
+        self.send_button.setEnabled(can_send)
+        self.send_button.setToolTip(why)
+        # Checked-and-disabled cannot happen: invalid entries and a closed link stop it first.
+        self.repeat_check.setEnabled(can_send or self.repeat_check.isChecked())
+        self.repeat_check.setToolTip(why if not can_send else self.tr(
+            "Send the entry again and again at this interval; it stops when the entry becomes "
+            "invalid or the link closes"))
+        self.save_button.setEnabled(valid)
+
+    def _say(self, text: str) -> None:
+        """The status line: what just happened (sent, repeat stopped, why nothing was sent)."""
+        self.status.setText(text)
+        self._showing_port_hint = False
+
+    # -- rendering --------------------------------------------------------------------------
+
+    def _bytes_html(self, comp: Composition) -> str:
+        """The bytes, those added automatically in bold colour, then what was done to them."""
+        shown = comp.data[:PREVIEW_BYTES]
+        cells = []
+        for i, b in enumerate(shown):
+            cell = f"{b:02X}"
+            if i in comp.added:
+                cell = f'<b style="color:{SENT}">{cell}</b>'
+            cells.append(cell)
+        text = " ".join(cells)
+        if len(comp.data) > len(shown):
+            text += " " + html.escape(self.tr("… ({bytes} in all)").format(
+                bytes=self._bytes(len(comp.data))))
+        note = html.escape(self._note(comp))
+        return f'{text}&nbsp;&nbsp;<span style="color:{self._muted}">{note}</span>'
+
+    def _bytes(self, n: int) -> str:
+        # Two strings rather than %n: plural forms need a translation file, English included.
+        return self.tr("1 byte") if n == 1 else self.tr("{n} bytes").format(n=n)
+
+    def _note(self, comp: Composition) -> str:
+        n = self._bytes(len(comp.data))
+        return f"{n}; {comp.note}" if comp.note else n
+
+    def _plain_meaning(self, entry: SendEntry, comp: Composition) -> str:
+        if entry.mode is SendMode.TEXT:
+            return self.tr("text in {encoding}").format(encoding=entry.encoding.upper())
+        return ""
+
+    def _marked_entry(self, text: str, error: ComposeError | None) -> str:
+        """The typed text with the characters at fault marked: the box itself is left alone,
+        since selecting them would make the next keystroke replace them."""
+        cross = f'<span style="color:{BAD}">✗</span>'
+        if error is None or error.column is None:
+            return f"{cross} {html.escape(text)}"
+        start = error.column - 1
+        end = start + error.width
+        culprit = html.escape(text[start:end]) or "&nbsp;"
+        return (f"{cross} {html.escape(text[:start])}"
+                f'<span style="color:{BAD}; text-decoration:underline; font-weight:bold">'
+                f"{culprit}</span>{html.escape(text[end:])}")
+
+    # -- sending ----------------------------------------------------------------------------
+
+    def _emit(self, data: bytes) -> None:
+        self.send_requested.emit(bytes(data))
+
+    def _send_entry(self, entry: SendEntry) -> bool:
+        if not self._link_open:
+            self._say(self.tr("Open a port first: nothing was sent."))
+            return False
+        try:
+            comp = compose(entry)
+        except ComposeError as e:  # a hand-edited settings file
+            self._say(e.message)
+            return False
+        if comp.empty:
+            return False
+        self._emit(comp.data)
+        self._remember(entry, comp.data)
+        self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
+        return True
+
+    @Slot(bool)
+    def _on_repeat_toggled(self, checked: bool) -> None:
+        if not checked:
+            self._repeat.stop()
+            self._update_controls()
+            return
+        comp = self._sendable()
+        if comp is None:
+            self.repeat_check.setChecked(False)
+            return
+        self._repeat_count = 0
+        self._remember(self.entry(), comp.data)  # once, not on every tick
+        self._repeat.start(self.repeat_interval.value())
+        self._repeat_tick()  # the first one now, not an interval later
+
+    @Slot()
+    def _repeat_tick(self) -> None:
+        comp = self._sendable()
+        if comp is None:
+            self._stop_repeat(self.tr("Repeat stopped."))
+            return
+        self._emit(comp.data)
+        self._repeat_count += 1
+        self._say(self.tr("Sent {count} times.").format(count=self._repeat_count))
+
+    def _stop_repeat(self, reason: str) -> None:
+        self._repeat.stop()
+        self.repeat_check.setChecked(False)
+        self._say(reason)
+
+    # -- history ----------------------------------------------------------------------------
+
+    def _remember(self, entry: SendEntry, data: bytes) -> None:
+        self._history = [(entry, data)] + [(e, d) for e, d in self._history if d != data]
+        del self._history[HISTORY_LIMIT:]
+        self._store(HISTORY_KEY, [e.to_strings() for e, _ in self._history])
+        self._rebuild_history()
+
+    def _rebuild_history(self) -> None:
+        combo = self.history_combo
+        combo.clear()
+        for entry, data in self._history:
+            combo.addItem(self._entry_label(entry, data))
+            combo.setItemData(combo.count() - 1, self._mode_name(entry.mode),
+                              Qt.ItemDataRole.ToolTipRole)
+        combo.setCurrentIndex(-1)
+        combo.setPlaceholderText(self.tr("{count} sent").format(count=len(self._history)))
+        combo.setEnabled(bool(self._history))
+
+    @Slot(int)
+    def _on_history_picked(self, index: int) -> None:
+        if 0 <= index < len(self._history):
+            self.set_entry(self._history[index][0])
+            self.input.setFocus()
+        self.history_combo.setCurrentIndex(-1)  # so the same one can be picked again
+
+    def _entry_label(self, entry: SendEntry, data: bytes) -> str:
+        if entry.mode is SendMode.TEXT:
+            ending = "" if entry.ending is LineEnding.NONE else f" + {entry.ending.name}"
+            return f"“{entry.text}”{ending}"
+        hex_text = format_hex(data[:PREVIEW_BYTES])
+        return hex_text + (" …" if len(data) > PREVIEW_BYTES else "")
+
+    def _mode_name(self, mode: SendMode) -> str:
+        return self.mode_combo.itemText(self.mode_combo.findData(mode))
+
+    # -- quick sends ------------------------------------------------------------------------
+
+    def _rebuild_quick_bar(self) -> None:
+        bar = self.quick_bar
+        for action in bar.actions():
+            bar.removeAction(action)
+            action.deleteLater()
+        for i, (name, entry) in enumerate(self._presets()):
+            action = self._quick_action(name, entry)
+            action.setObjectName(("quickSendStop", "quickSendManualExample")[i])
+            bar.addAction(action)
+            bar.widgetForAction(action).setAutoRaise(False)
+        if self._quick_sends:
+            bar.addSeparator()
+        for name, entry in self._quick_sends:
+            action = self._quick_action(name, entry)
+            action.setObjectName(f"quickSend:{name}")
+            bar.addAction(action)
+            # Not button.addAction: a tool button with actions grows a press-and-hold menu.
+            button = bar.widgetForAction(action)
+            button.setAutoRaise(False)  # flat text does not look clickable
+            remove = QAction(self.tr("Remove “{name}”").format(name=name), button)
+            remove.setObjectName("removeQuickSend")
+            remove.triggered.connect(lambda _=False, n=name: self.remove_quick_send(n))
+            button.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
+            button.customContextMenuRequested.connect(
+                lambda pos, b=button, r=remove: self._show_menu(b, pos, [r]))
+
+    def _quick_action(self, name: str, entry: SendEntry) -> QAction:
+        action = QAction(name, self.quick_bar)
+        try:
+            comp = compose(entry)
+            tip = format_hex(comp.data)
+            if comp.describe(self._lang):
+                tip += "\n" + comp.describe(self._lang)
+        except ComposeError as e:
+            tip = e.message
+        action.setToolTip(f"{name}\n{tip}")
+        action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
+        return action
+
+    def _show_menu(self, widget: QWidget, pos: QPoint, actions: list[QAction]) -> None:
+        QMenu.exec(actions, widget.mapToGlobal(pos), None, widget)
+
+    @Slot()
+    def _ask_quick_send_name(self) -> None:
+        name, ok = QInputDialog.getText(self, self.tr("Save quick-send"),
+                                        self.tr("Name of the button:"),
+                                        text=self.input.text().strip()[:24])
+        if ok:
+            self.save_quick_send(name)
+
+    # -- settings ---------------------------------------------------------------------------
+
+    def _load_history(self) -> list[tuple[SendEntry, bytes]]:
+        out: list[tuple[SendEntry, bytes]] = []
+        for row in self._load(HISTORY_KEY):
+            entry = _entry_or_none(row)
+            data = _payload_or_none(entry)
+            if data is not None and all(d != data for _, d in out):
+                out.append((entry, data))  # type: ignore[arg-type]
+        return out[:HISTORY_LIMIT]
+
+    def _load_quick_sends(self) -> list[tuple[str, SendEntry]]:
+        out = []
+        for row in self._load(QUICK_SENDS_KEY):
+            entry = _entry_or_none(row)
+            name = row.get("name", "").strip()
+            if entry is not None and name:
+                out.append((name, entry))
+        return out
+
+    def _store_quick_sends(self) -> None:
+        self._store(QUICK_SENDS_KEY, [{"name": n, **e.to_strings()} for n, e in self._quick_sends])
+
+    def _load(self, key: str) -> list[dict[str, str]]:
+        s = self._settings
+        s.beginGroup(SETTINGS_GROUP)
+        try:
+            n = s.beginReadArray(key)
+            rows = []
+            for i in range(n):
+                s.setArrayIndex(i)
+                rows.append({k: str(s.value(k, "")) for k in ("name",) + _ENTRY_KEYS})
+            s.endArray()
+        finally:
+            s.endGroup()
+        return rows
+
+    def _store(self, key: str, rows: list[dict[str, str]]) -> None:
+        s = self._settings
+        s.beginGroup(SETTINGS_GROUP)
+        try:
+            s.remove(key)  # a shorter list must not keep the old tail
+            s.beginWriteArray(key, len(rows))
+            for i, row in enumerate(rows):
+                s.setArrayIndex(i)
+                for k, v in row.items():
+                    s.setValue(k, v)
+            s.endArray()
+        finally:
+            s.endGroup()
+        s.sync()  # a crash later must not lose what was saved
+
+
+def _mix(a: QColor, b: QColor, t: float) -> str:
+    """``a`` moved ``t`` of the way towards ``b``: a muted text colour that suits the palette."""
+    return QColor(round(a.red() + (b.red() - a.red()) * t),
+                  round(a.green() + (b.green() - a.green()) * t),
+                  round(a.blue() + (b.blue() - a.blue()) * t)).name()
+
+
+def _entry_or_none(row: dict[str, str]) -> SendEntry | None:
+    try:
+        return SendEntry.from_strings(row)
+    except ValueError:
+        return None
+
+
+def _payload_or_none(entry: SendEntry | None) -> bytes | None:
+    if entry is None:
+        return None
+    try:
+        data = compose(entry).data
+    except ComposeError:
+        return None
+    return data or None
