@@ -72,6 +72,8 @@ class MainWindow(QMainWindow):
         self.port_bar.close_requested.connect(self.close_port)
         self.port_bar.modem_line_changed.connect(self.controller.set_modem_line)
         self.send_pane.send_requested.connect(self.controller.send)
+        # Resuming shows what arrived while paused at once, not at the next frame.
+        self.receive_pane.pause_button.toggled.connect(lambda _on: self._schedule_drain())
 
         self._restore()
         self.retranslate()

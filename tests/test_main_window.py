@@ -1,0 +1,137 @@
+"""The window as a person uses it, offscreen, against a pty whose other end the test drives
+and against the simulated chassis."""
+from __future__ import annotations
+
+import os
+
+import pytest
+from PySide6.QtCore import QSettings, Qt
+from peers import PtyPeer
+from wire import MANUAL_UPLINK, STOP_COMMAND, uplink
+
+from assistant.link import LineSettings, LinkState
+from assistant.link.hotplug import PortWatcher
+from assistant.session import BAD, FRAME, SENT
+from assistant.ui.main_window import MainWindow
+
+pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
+
+
+@pytest.fixture
+def peer():
+    p = PtyPeer()
+    yield p
+    p.close()
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    watcher = PortWatcher(scan=lambda: [], interval_ms=50)
+    w = MainWindow(settings, watcher=watcher)
+    qtbot.addWidget(w)
+    watcher.start()
+    w.show()
+    yield w
+    w.close()
+    watcher.stop()
+
+
+def open_on(qtbot, window, url):
+    window.open_port(LineSettings(url), False)
+    qtbot.waitUntil(lambda: window.controller.status is not None
+                    and window.controller.status.state == LinkState.OPEN, timeout=5000)
+
+
+def rows(window, kind=None):
+    return [r for r in window.receive_pane.model.rows if kind is None or r.entry.kind == kind]
+
+
+def test_the_title_names_wheeltec_and_the_simulator_is_offered(window):
+    assert "WHEELTEC" in window.windowTitle()
+    combo = window.port_bar.port_combo
+    texts = [combo.itemText(i) for i in range(combo.count())]
+    assert any("Simulated chassis (diff)" in t for t in texts)
+
+
+def test_picking_the_simulator_from_the_list_shows_live_frames(qtbot, window):
+    combo = window.port_bar.port_combo
+    index = next(i for i in range(combo.count()) if "Simulated chassis (diff)" in combo.itemText(i))
+    combo.setCurrentIndex(index)
+    qtbot.mouseClick(window.port_bar.open_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: len(rows(window, FRAME)) >= 10, timeout=5000)
+    assert window.controller.status.url.startswith("sim://diff")
+    assert window.session.stats.frames >= 10
+    window.update_status()
+    assert "frames/s" in window._status_labels["rate"].text()
+
+
+def test_the_manual_frame_from_a_pty_is_shown_field_by_field(qtbot, window, peer):
+    open_on(qtbot, window, peer.path)
+    peer.write(MANUAL_UPLINK)
+    qtbot.waitUntil(lambda: len(rows(window, FRAME)) == 1, timeout=5000)
+    pane = window.receive_pane
+    pane.view.setCurrentIndex(pane.model.index(0, 0))
+    t = pane.table
+    values = {t.item(r, 0).text(): t.item(r, 3).text() for r in range(t.rowCount())}
+    assert values["X velocity"] == "0.155 m/s" and values["Z velocity"] == "-0.033 rad/s"
+    assert values["battery"] == "23.431 V" and values["gyro X"] == "-0.0008 rad/s"
+
+
+def test_a_corrupted_frame_is_marked_and_counted(qtbot, window, peer):
+    open_on(qtbot, window, peer.path)
+    peer.write(MANUAL_UPLINK + uplink(vx=77, bcc_delta=0x10) + MANUAL_UPLINK)
+    qtbot.waitUntil(lambda: len(rows(window, FRAME)) == 2, timeout=5000)
+    assert len(rows(window, BAD)) == 1
+    window.update_status()
+    assert window.session.stats.bad_checksum == 1
+    assert window._status_labels["bad"].text().endswith("1")
+
+
+def test_an_invalid_hex_entry_sends_nothing(qtbot, window, peer):
+    open_on(qtbot, window, peer.path)
+    pane = window.send_pane
+    for text in ("7B 00 00 00 64 00 00 00 0", "7B 00 00 00 64 00 00 00 0G",
+                 "7B 00 00 00 64 00 00 00 00 20 7D"):  # odd digits, not hex, wrong BCC
+        pane.input.setText(text)
+        assert not pane.send_button.isEnabled()
+        qtbot.keyClick(pane.input, Qt.Key.Key_Return)
+        assert pane.error_label.text()
+    assert peer.read_for(0.3) == b""
+
+
+def test_nine_typed_bytes_put_exactly_the_frame_with_its_bcc_on_the_wire(qtbot, window, peer):
+    open_on(qtbot, window, peer.path)
+    pane = window.send_pane
+    pane.input.setText("7B 00 00 00 64 00 00 00 00")
+    qtbot.waitUntil(pane.send_button.isEnabled, timeout=2000)
+    qtbot.mouseClick(pane.send_button, Qt.MouseButton.LeftButton)
+    got = peer.read_until(lambda b: len(b) >= 11)
+    assert got == bytes.fromhex("7B 00 00 00 64 00 00 00 00 1F 7D")
+    qtbot.waitUntil(lambda: len(rows(window, SENT)) == 1, timeout=3000)
+    assert rows(window, SENT)[0].entry.data == got  # shown in the log, marked as sent
+
+
+def test_pause_loses_nothing(qtbot, window, peer):
+    open_on(qtbot, window, peer.path)
+    pane = window.receive_pane
+    pane.pause_button.click()
+    frames = [uplink(vx=v) for v in range(1, 31)]
+    for f in frames:
+        peer.write(f)
+    qtbot.waitUntil(lambda: window.session.stats.frames == 30, timeout=5000)
+    assert rows(window, FRAME) == []
+    pane.pause_button.click()
+    qtbot.waitUntil(lambda: len(rows(window, FRAME)) == 30, timeout=3000)
+    assert [r.entry.data for r in rows(window, FRAME)] == frames
+
+
+def test_closing_the_window_leaves_zero_on_the_wire_and_saves_settings(qtbot, window, peer):
+    open_on(qtbot, window, peer.path)
+    window.controller.set_command(vx=0.2)
+    peer.read_until(lambda b: len(b) >= 22)
+    window.close()
+    peer.read_for(0.1)
+    assert peer.received.endswith(STOP_COMMAND)
+    assert window.settings.value("port/lastUrl") == peer.path
+    assert not window.controller.active
