@@ -561,7 +561,7 @@ class SendPane(QWidget):
             rows = []
             for i in range(n):
                 s.setArrayIndex(i)
-                rows.append({k: str(s.value(k, "")) for k in ("name",) + _ENTRY_KEYS})
+                rows.append({k: str(s.value(k)) for k in ("name",) + _ENTRY_KEYS if s.contains(k)})
             s.endArray()
         finally:
             s.endGroup()
