@@ -5,7 +5,7 @@ from __future__ import annotations
 import threading
 
 import pytest
-from PySide6.QtCore import QSettings, Qt
+from PySide6.QtCore import QCoreApplication, QSettings, Qt, QTranslator
 from PySide6.QtWidgets import QWidget
 
 from assistant.link.core import LinkState, LinkStatus
@@ -172,11 +172,13 @@ def test_a_custom_baud_rate_is_used_and_an_invalid_one_disables_open(qtbot, rig)
         bar.baud_combo.setEditText(bad)
         assert not bar.open_button.isEnabled(), bad
         assert "background" in bar.baud_combo.lineEdit().styleSheet(), bad  # shown in red
+        assert "not a baud rate" in bar.problem_label.text(), bad  # and said why
         with qtbot.assertNotEmitted(bar.open_requested):
             qtbot.keyClick(bar.baud_combo.lineEdit(), Qt.Key.Key_Return)
     bar.baud_combo.setCurrentIndex(bar.baud_combo.findData(921600))
     assert bar.open_button.isEnabled()
     assert bar.baud_combo.lineEdit().styleSheet() == ""
+    assert bar.problem_label.isHidden()
     assert opened(qtbot, bar)[0].baud == 921600
 
 
@@ -401,3 +403,40 @@ def _tab_reaches(start, target) -> bool:
             return True
         widget = widget.nextInFocusChain()
     return False
+
+
+class BracketTranslator(QTranslator):
+    """Every port-bar string "translated" to «…», so a test can see which texts follow."""
+
+    def isEmpty(self) -> bool:  # an empty translator would not announce a LanguageChange
+        return False
+
+    def translate(self, context, source, disambiguation=None, n=-1):
+        if context in ("PortBar", "LineSettingsPopup"):
+            return f"«{source}»"
+        return ""
+
+
+def test_a_language_change_retranslates_every_text_and_keeps_the_state(qtbot, rig):
+    bar, _, _ = rig(SERIAL_PORT, CH9102)
+    pick(bar, "/dev/ttyS0")
+    bar.show_status(LinkStatus(LinkState.LOST, "/dev/ttyS0", "/dev/ttyS0", "gone (EIO)"))
+    bar.show_status(LinkStatus(LinkState.RECONNECTING, "/dev/ttyS0", "/dev/ttyS0", "waiting"))
+    problem = bar.problem_label.text()
+    translator = BracketTranslator()
+    app = QCoreApplication.instance()
+    app.installTranslator(translator)
+    try:
+        qtbot.waitUntil(lambda: bar.open_button.text() == "«Close»", timeout=1000)
+        assert bar.state_label.text() == "«Reconnecting…»"
+        assert bar.settings_button.text() == "«Settings…»"
+        assert bar.reconnect_check.text() == "«Auto-reconnect»"
+        assert bar.settings_popup.dtr.text() == "«DTR on»"
+        assert bar.settings_popup.parity.itemText(0) == "«None»"
+        assert bar.port_combo.itemText(index_of(bar, "sim://akm")) == "«Simulated chassis (akm)»"
+        assert bar.current_url() == "/dev/ttyS0"  # still the user's pick
+        assert bar.problem_label.text() == problem  # the link's words, not re-derived
+    finally:
+        app.removeTranslator(translator)
+    qtbot.waitUntil(lambda: bar.open_button.text() == "Close", timeout=1000)
+    assert bar.port_combo.itemText(index_of(bar, "sim://akm")) == "Simulated chassis (akm)"

@@ -8,7 +8,7 @@ thread; the port list arrives from a ``PortWatcher`` that polls on a thread of i
 """
 from __future__ import annotations
 
-from PySide6.QtCore import QPoint, QSettings, QSize, Qt, Signal
+from PySide6.QtCore import QEvent, QPoint, QSettings, QSize, Qt, Signal
 from PySide6.QtGui import QPainter
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QFrame, QHBoxLayout, QLabel,
                                QPushButton, QSizePolicy, QToolButton, QVBoxLayout, QWidget)
@@ -89,68 +89,66 @@ class LineSettingsPopup(QFrame):
         super().__init__(parent, Qt.WindowType.Popup)
         self.setObjectName("lineSettingsPopup")
         self.setFrameShape(QFrame.Shape.StyledPanel)
-        form = QFormLayout()
-
-        self.data_bits = QComboBox(self)
-        self.data_bits.setObjectName("dataBitsCombo")
-        for bits in _DATA_BITS:
-            self.data_bits.addItem(str(bits), bits)
-        form.addRow(self.tr("Data bits:"), self.data_bits)
-
-        self.parity = QComboBox(self)
-        self.parity.setObjectName("parityCombo")
-        names = {"none": self.tr("None"), "even": self.tr("Even"), "odd": self.tr("Odd"),
-                 "mark": self.tr("Mark"), "space": self.tr("Space")}
-        for key in PARITIES:
-            self.parity.addItem(names.get(key, key), key)
-        form.addRow(self.tr("Parity:"), self.parity)
-
-        self.stop_bits = QComboBox(self)
-        self.stop_bits.setObjectName("stopBitsCombo")
-        for bits in _STOP_BITS:
-            self.stop_bits.addItem(str(bits), bits)
-        form.addRow(self.tr("Stop bits:"), self.stop_bits)
-
-        self.flow = QComboBox(self)
-        self.flow.setObjectName("flowCombo")
-        flows = {"none": self.tr("None"), "rtscts": self.tr("Hardware (RTS/CTS)"),
-                 "xonxoff": self.tr("Software (XON/XOFF)")}
-        for key in FLOW_CONTROLS:
-            self.flow.addItem(flows.get(key, key), key)
-        form.addRow(self.tr("Flow control:"), self.flow)
-
-        lines_tip = self.tr(
-            "On WHEELTEC boards with one-click flashing, DTR and RTS are wired to reset and "
-            "boot the microcontroller. They are set when the port opens (DTR on, RTS off, as "
-            "the vendor's ROS driver holds them) and changed only when you change them here.")
-        self.dtr = QCheckBox(self.tr("DTR on"), self)
+        self.data_bits = _combo(self, "dataBitsCombo", [(str(b), b) for b in _DATA_BITS])
+        self.parity = _combo(self, "parityCombo", [(key, key) for key in PARITIES])
+        self.stop_bits = _combo(self, "stopBitsCombo", [(str(b), b) for b in _STOP_BITS])
+        self.flow = _combo(self, "flowCombo", [(key, key) for key in FLOW_CONTROLS])
+        self.dtr = QCheckBox(self)
         self.dtr.setObjectName("dtrCheck")
-        self.dtr.setToolTip(lines_tip)
-        self.rts = QCheckBox(self.tr("RTS on"), self)
+        self.rts = QCheckBox(self)
         self.rts.setObjectName("rtsCheck")
-        self.rts.setToolTip(lines_tip)
+        self.note = QLabel(self)
+        self.note.setObjectName("lineSettingsNote")
+        self.note.setWordWrap(True)
+        self.defaults = QPushButton(self)
+        self.defaults.setObjectName("lineDefaultsButton")
+        self.defaults.clicked.connect(self.restore_defaults)
+
+        self._row_labels = [QLabel(self) for _ in range(5)]
+        form = QFormLayout()
         lines = QHBoxLayout()
         lines.addWidget(self.dtr)
         lines.addWidget(self.rts)
         lines.addStretch(1)
-        form.addRow(self.tr("Modem lines:"), lines)
-
-        note = QLabel(self.tr(
-            "Data bits, parity, stop bits and flow control apply the next time the port "
-            "opens. DTR and RTS change at once while it is open."), self)
-        note.setObjectName("lineSettingsNote")
-        note.setWordWrap(True)
-
-        self.defaults = QPushButton(self.tr("Defaults (8N1, DTR on, RTS off)"), self)
-        self.defaults.setObjectName("lineDefaultsButton")
-        self.defaults.clicked.connect(self.restore_defaults)
-
+        for label, field in zip(self._row_labels, (self.data_bits, self.parity, self.stop_bits,
+                                                   self.flow, lines)):
+            form.addRow(label, field)
         column = QVBoxLayout(self)
         column.addLayout(form)
-        column.addWidget(note)
+        column.addWidget(self.note)
         column.addWidget(self.defaults, 0, Qt.AlignmentFlag.AlignRight)
         self.setMinimumWidth(320)
+        self.retranslate()
         self.restore_defaults()
+
+    def retranslate(self) -> None:
+        """Every text again, in the current language (values and selections are kept)."""
+        for label, text in zip(self._row_labels, (
+                self.tr("Data bits:"), self.tr("Parity:"), self.tr("Stop bits:"),
+                self.tr("Flow control:"), self.tr("Modem lines:"))):
+            label.setText(text)
+        _name_items(self.parity, {"none": self.tr("None"), "even": self.tr("Even"),
+                                  "odd": self.tr("Odd"), "mark": self.tr("Mark"),
+                                  "space": self.tr("Space")})
+        _name_items(self.flow, {"none": self.tr("None"), "rtscts": self.tr("Hardware (RTS/CTS)"),
+                                "xonxoff": self.tr("Software (XON/XOFF)")})
+        lines_tip = self.tr(
+            "On WHEELTEC boards with one-click flashing, DTR and RTS are wired to reset and "
+            "boot the microcontroller. They are set when the port opens (DTR on, RTS off, as "
+            "the vendor's ROS driver holds them) and changed only when you change them here.")
+        self.dtr.setText(self.tr("DTR on"))
+        self.dtr.setToolTip(lines_tip)
+        self.rts.setText(self.tr("RTS on"))
+        self.rts.setToolTip(lines_tip)
+        self.note.setText(self.tr(
+            "Data bits, parity, stop bits and flow control apply the next time the port "
+            "opens. DTR and RTS change at once while it is open."))
+        self.defaults.setText(self.tr("Defaults (8N1, DTR on, RTS off)"))
+
+    def changeEvent(self, event: QEvent) -> None:
+        if event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        super().changeEvent(event)
 
     def restore_defaults(self) -> None:
         """Back to 8N1, no flow control, DTR on, RTS off.  DTR and RTS are changed only through
@@ -175,6 +173,21 @@ class LineSettingsPopup(QFrame):
         dtr = self.tr("DTR on") if self.dtr.isChecked() else self.tr("DTR off")
         rts = self.tr("RTS on") if self.rts.isChecked() else self.tr("RTS off")
         return f"{frame}, {flow_text}, {dtr}, {rts}"
+
+
+def _combo(parent: QWidget, name: str, items: list[tuple[str, object]]) -> QComboBox:
+    combo = QComboBox(parent)
+    combo.setObjectName(name)
+    for text, value in items:
+        combo.addItem(text, value)
+    return combo
+
+
+def _name_items(combo: QComboBox, names: dict[str, str]) -> None:
+    """Label each item by its data (the LineSettings value), in the current language."""
+    for index in range(combo.count()):
+        key = combo.itemData(index)
+        combo.setItemText(index, names.get(key, str(key)))
 
 
 def _select_data(combo: QComboBox, value: object) -> None:
@@ -209,10 +222,12 @@ class PortBar(QWidget):
         # default it has: the first likely chassis, else the simulated one.
         self._user_chose = False
         self._status = LinkStatus(LinkState.CLOSED, "")
+        self._look = "closed"  # how the status is drawn: the state, or what it means here
         self._close_requested = False
         self._settings_problem = ""
         self._link_problem = ""
         self._scan_problem = ""
+        self._baud_problem = ""
 
         self.port_combo = PortCombo(self)
         self.port_combo.setObjectName("portCombo")
@@ -225,12 +240,8 @@ class PortBar(QWidget):
             QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
         self.port_combo.setMinimumContentsLength(20)
         self.port_combo.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
-        self.port_combo.lineEdit().setPlaceholderText(self.tr("port, e.g. COM7 or /dev/ttyUSB0"))
-        self.port_combo.setToolTip(self.tr(
-            "Pick a port, or type a device path or URL: COM7, /dev/ttyACM0, "
-            "socket://127.0.0.1:5000, loop://, sim://mec?rate=50. Enter opens it."))
-        port_label = QLabel(self.tr("&Port:"), self)
-        port_label.setBuddy(self.port_combo)
+        self.port_label = QLabel(self)
+        self.port_label.setBuddy(self.port_combo)
 
         self.baud_combo = QComboBox(self)
         self.baud_combo.setObjectName("baudCombo")
@@ -242,43 +253,30 @@ class PortBar(QWidget):
         self.baud_combo.setSizeAdjustPolicy(
             QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
         self.baud_combo.setMinimumContentsLength(7)
-        self._baud_tip = self.tr("Baud rate: WHEELTEC chassis use 115200; some boards 921600. "
-                                 "Type any other rate.")
-        self.baud_combo.setToolTip(self._baud_tip)
-        baud_label = QLabel(self.tr("&Baud:"), self)
-        baud_label.setBuddy(self.baud_combo)
+        _select_data(self.baud_combo, _DEFAULTS.baud)
+        self.baud_label = QLabel(self)
+        self.baud_label.setBuddy(self.baud_combo)
 
         self.settings_popup = LineSettingsPopup(self)
         self.settings_button = QToolButton(self)
         self.settings_button.setObjectName("settingsButton")
-        self.settings_button.setText(self.tr("Settings…"))
         self.settings_button.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.settings_button.clicked.connect(self.show_settings_popup)
 
-        self.open_button = QPushButton(self.tr("Open"), self)
+        self.open_button = QPushButton(self)
         self.open_button.setObjectName("openButton")
         self.open_button.setAutoDefault(False)
         self.open_button.clicked.connect(self._toggle_open)
 
-        self.reconnect_check = QCheckBox(self.tr("Auto-reconnect"), self)
+        self.reconnect_check = QCheckBox(self)
         self.reconnect_check.setObjectName("reconnectCheck")
         self.reconnect_check.setChecked(True)
-        self.reconnect_check.setToolTip(self.tr(
-            "When the port goes away (cable pulled, board reset), wait for the same USB adapter "
-            "to come back, even under a new name, and reopen it. Applies the next time the "
-            "port opens."))
 
         self.state_dot = QLabel(self)
         self.state_dot.setObjectName("stateDot")
         self.state_dot.setFixedSize(12, 12)
         self.state_label = ElidedLabel(self)
         self.state_label.setObjectName("stateLabel")
-        # The state must never be elided away: room for the longest word, and for the line
-        # settings an open port shows.
-        metrics = self.fontMetrics()
-        self.state_label.setMinimumWidth(8 + max(
-            metrics.horizontalAdvance(self.tr("Reconnecting…")),
-            metrics.horizontalAdvance(self.tr("Open") + " — 921600 8N1")))
 
         # The reason something failed gets a line of its own: "permission denied … Fix: sudo
         # usermod -aG dialout …" is too long to elide, and the user may want to copy it.
@@ -291,9 +289,9 @@ class PortBar(QWidget):
 
         row = QHBoxLayout()
         row.setSpacing(6)
-        row.addWidget(port_label)
+        row.addWidget(self.port_label)
         row.addWidget(self.port_combo, 3)
-        row.addWidget(baud_label)
+        row.addWidget(self.baud_label)
         row.addWidget(self.baud_combo)
         row.addWidget(self.settings_button)
         row.addWidget(self.open_button)
@@ -329,10 +327,7 @@ class PortBar(QWidget):
         self.watcher.ports_changed.connect(self._on_ports_changed)
         self.watcher.error.connect(self._on_scan_error)
 
-        self._rebuild_port_list()
-        _select_data(self.baud_combo, _DEFAULTS.baud)
-        self._update_settings_tooltip()
-        self.show_status(self._status)
+        self.retranslate()
         if self._owns_watcher:
             self.watcher.start()
 
@@ -391,53 +386,91 @@ class PortBar(QWidget):
         self._status = status
         state = status.state
         reason = status.reason
-        inline = ""
         if state is LinkState.CLOSED:
-            ended_by_loss = previous in (LinkState.LOST, LinkState.RECONNECTING) \
-                and not self._close_requested
             if status.failure:
-                colour, word = "problem", self.tr("Open failed")
+                self._look = "failed"
                 self._link_problem = reason
-            elif ended_by_loss:
-                colour, word = "problem", self.tr("Closed")
+            elif previous in (LinkState.LOST, LinkState.RECONNECTING) \
+                    and not self._close_requested:
+                self._look = "ended_by_loss"  # auto-reconnect off, or it gave up
                 self._link_problem = reason or self._link_problem
             else:
-                colour, word = "closed", self.tr("Closed")
+                self._look = "closed"
                 if self._close_requested:
                     self._link_problem = ""
-        elif state is LinkState.OPENING:
-            colour, word = "opening", self.tr("Opening…")
-            inline = status.url
-            self._link_problem = ""
-        elif state is LinkState.OPEN:
-            colour, word = "open", self.tr("Open")
-            inline = reason
-            if status.device and status.device != status.url:
-                inline = self.tr("{reason} on {device}").format(reason=reason,
-                                                                device=status.device)
-            self._link_problem = ""
         elif state is LinkState.LOST:
-            colour, word = "problem", self.tr("Lost")
+            self._look = "lost"
             self._link_problem = reason
-        else:  # RECONNECTING: why the port was lost and what the link waits for, in full
-            colour, word = "reconnecting", self.tr("Reconnecting…")
+        elif state is LinkState.RECONNECTING:
+            # Why the port was lost and what the link waits for, both in full.
+            self._look = "reconnecting"
             if previous is LinkState.LOST and self._link_problem:
-                self._link_problem = f"{self._link_problem}; {reason}" if reason \
-                    else self._link_problem
+                if reason:
+                    self._link_problem = f"{self._link_problem}; {reason}"
             elif reason:
                 self._link_problem = reason
+        else:  # OPENING, OPEN: whatever went wrong before is over
+            self._look = state.value
+            self._link_problem = ""
+        self._render_status()
+
+    def _render_status(self) -> None:
+        status = self._status
+        words = {"closed": self.tr("Closed"), "failed": self.tr("Open failed"),
+                 "ended_by_loss": self.tr("Closed"), "opening": self.tr("Opening…"),
+                 "open": self.tr("Open"), "lost": self.tr("Lost"),
+                 "reconnecting": self.tr("Reconnecting…")}
+        colours = {"failed": "problem", "ended_by_loss": "problem", "lost": "problem"}
+        inline = ""
+        if self._look == "opening":
+            inline = status.url
+        elif self._look == "open":
+            inline = status.reason
+            if status.device and status.device != status.url:
+                # A replugged adapter may come back under another name: say which.
+                inline = self.tr("{reason} on {device}").format(reason=status.reason,
+                                                                device=status.device)
+        word = words[self._look]
         text = f"{word} — {inline}" if inline else word
         self.state_label.setText(text)
-        self.state_dot.setStyleSheet(
-            f"background: {_COLOURS[colour]}; border-radius: 6px;")
+        colour = _COLOURS[colours.get(self._look, self._look)]
+        self.state_dot.setStyleSheet(f"background: {colour}; border-radius: 6px;")
         self.state_dot.setToolTip(text)
-        closed = state is LinkState.CLOSED
+        closed = status.state is LinkState.CLOSED
         self.open_button.setText(self.tr("Open") if closed else self.tr("Close"))
         # What the next open will use; they cannot change a port that is already open.
         self.port_combo.setEnabled(closed)
         self.baud_combo.setEnabled(closed)
         self._update_open_button()
         self._update_problem_line()
+
+    def retranslate(self) -> None:
+        """Every text again, in the current language; what is selected, typed and shown stays.
+        Runs on construction and on every LanguageChange."""
+        self.port_label.setText(self.tr("&Port:"))
+        self.port_combo.lineEdit().setPlaceholderText(self.tr("port, e.g. COM7 or /dev/ttyUSB0"))
+        self.baud_label.setText(self.tr("&Baud:"))
+        self.settings_button.setText(self.tr("Settings…"))
+        self.reconnect_check.setText(self.tr("Auto-reconnect"))
+        self.reconnect_check.setToolTip(self.tr(
+            "When the port goes away (cable pulled, board reset), wait for the same USB adapter "
+            "to come back, even under a new name, and reopen it. Applies the next time the "
+            "port opens."))
+        # The state must never be elided away: room for the longest word, and for the line
+        # settings an open port shows.
+        metrics = self.fontMetrics()
+        self.state_label.setMinimumWidth(8 + max(
+            metrics.horizontalAdvance(self.tr("Reconnecting…")),
+            metrics.horizontalAdvance(self.tr("Open") + " — 921600 8N1")))
+        self._rebuild_port_list()
+        self._show_baud_validity()
+        self._update_settings_tooltip()
+        self._render_status()
+
+    def changeEvent(self, event: QEvent) -> None:
+        if event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        super().changeEvent(event)
 
     def save_state(self, settings: QSettings) -> None:
         """Remember the port, baud rate, line settings and auto-reconnect (keys under port/)."""
@@ -662,13 +695,21 @@ class PortBar(QWidget):
     # -- baud rate, line settings, modem lines -------------------------------------------------
 
     def _on_baud_text(self, _text: str) -> None:
-        valid = self.baud() is not None
-        self.baud_combo.lineEdit().setStyleSheet("" if valid else _INVALID_FIELD_STYLE)
-        self.baud_combo.setToolTip(self._baud_tip if valid else self.tr(
-            "Not a baud rate: type a positive whole number, e.g. 115200"))
         self._settings_problem = ""
-        self._update_open_button()
+        self._show_baud_validity()
         self._update_problem_line()
+
+    def _show_baud_validity(self) -> None:
+        valid = self.baud() is not None
+        # Said in words too, or a greyed Open button would be a riddle.
+        self._baud_problem = "" if valid else self.tr(
+            "{text!r} is not a baud rate: type a positive whole number, e.g. 115200").format(
+            text=self.baud_combo.currentText())
+        self.baud_combo.lineEdit().setStyleSheet("" if valid else _INVALID_FIELD_STYLE)
+        self.baud_combo.setToolTip(self.tr(
+            "Baud rate: WHEELTEC chassis use 115200; some boards 921600. Type any other rate.")
+            if valid else self.tr("Not a baud rate: type a positive whole number, e.g. 115200"))
+        self._update_open_button()
 
     def _update_settings_tooltip(self, *_args) -> None:
         self.settings_button.setToolTip(self.tr(
@@ -720,7 +761,8 @@ class PortBar(QWidget):
             else self.tr("Fix the baud rate first"))
 
     def _update_problem_line(self) -> None:
-        text = self._settings_problem or self._link_problem or self._scan_problem
+        text = self._settings_problem or self._baud_problem or self._link_problem \
+            or self._scan_problem
         self.problem_label.setText(text)
         self.problem_label.setVisible(bool(text))
 
