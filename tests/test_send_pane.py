@@ -182,7 +182,9 @@ def test_send_every_stops_when_the_link_closes(qtbot, pane, sent):
     start_repeat(qtbot, pane, 10)
     qtbot.waitUntil(lambda: len(sent) >= 3, timeout=3000)
     pane.set_link_open(False)
+    pane.set_link_open(False)  # the window repeats it on every status change
     assert not pane.findChild(QCheckBox, "repeatCheck").isChecked()
+    assert "link closed" in pane.findChild(QLabel, "sendStatus").text()
     with qtbot.assertNotEmitted(pane.send_requested, wait=60):
         pass
     pane.set_link_open(True)  # reopening does not resume: the robot must not start by itself

@@ -142,8 +142,8 @@ def compose_frame(text: str) -> Composition:
         if data[_BODY] != check:
             col = columns[_BODY]
             raise ComposeError(
-                f"the BCC at column {col} is 0x{data[_BODY]:02X}; it should be 0x{check:02X} "
-                f"(XOR of bytes 0–8). Type only the first 9 bytes to have it computed",
+                f"BCC 0x{data[_BODY]:02X} at column {col} should be 0x{check:02X} (XOR of "
+                f"bytes 0–8); type just 9 bytes to have it added",
                 col, 2)
         return Composition(data, f"BCC 0x{check:02X} and tail {_TAIL:02X} checked",
                            range(0), decode(COMMAND, data))

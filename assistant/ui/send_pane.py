@@ -55,7 +55,8 @@ class SendPane(QWidget):
         self._rebuild_history()
         self._rebuild_quick_bar()
         self._on_mode_changed()
-        self.set_link_open(False)
+        self._say(self.tr("Open a port first."))
+        self._showing_port_hint = True
 
     # -- building ---------------------------------------------------------------------------
 
@@ -175,7 +176,10 @@ class SendPane(QWidget):
 
     @Slot(bool)
     def set_link_open(self, is_open: bool) -> None:
-        """Sending needs an open link; closing it also stops the repeat."""
+        """Sending needs an open link; closing it also stops the repeat.  Calling it again
+        with the same state changes nothing (the window calls it on every status change)."""
+        if is_open == self._link_open:
+            return
         self._link_open = is_open
         if not is_open and self._repeat.isActive():
             self._stop_repeat(self.tr("Repeat stopped: the link closed."))
@@ -300,6 +304,7 @@ class SendPane(QWidget):
         if comp is None:
             self.preview.setText(self._marked_entry(entry.text, self._error))
             self.error_label.setText(self._error.message)
+            self.error_label.setToolTip(self._error.message)  # the line may be cut short
             self.detail.setCurrentWidget(self.error_label)
         elif comp.empty:
             self.preview.setText(
