@@ -154,9 +154,49 @@ def test_a_hex_text_file_given_as_a_capture_gets_a_hint(tmp_path, capsys):
     assert code == 0 and "looks like hex text" in capsys.readouterr().err
 
 
-def test_no_subcommand_prints_the_help():
-    code, out = run([])
-    assert code == 0 and "decode" in out and "encode" in out
+def test_help_lists_the_commands(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        run(["--help"])
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out
+    for command in ("decode", "encode", "monitor", "send", "ports", "sim"):
+        assert command in out
+
+
+def test_no_subcommand_opens_the_window_on_the_port_given(monkeypatch):
+    import assistant.app
+    calls = []
+    monkeypatch.setattr(assistant.app, "run_window", lambda port, lang: calls.append((port, lang)) or 0)
+    assert run([])[0] == 0
+    assert run(["--port", "sim://mec", "--lang", "zh"])[0] == 0
+    assert calls == [(None, None), ("sim://mec", "zh")]
+
+
+def test_the_window_opens_on_the_simulator_and_shows_frames(tmp_path):
+    script = """
+import os, sys
+from PySide6.QtCore import QTimer
+from PySide6.QtWidgets import QApplication
+app = QApplication([])
+found = {}
+def check():
+    w = next(w for w in app.topLevelWidgets() if w.objectName() == "mainWindow")
+    found["title"] = w.windowTitle()
+    found["frames"] = w.session.stats.frames
+    w.close()
+    app.quit()
+QTimer.singleShot(2500, check)
+from assistant.app import run_window
+code = run_window("sim://diff")
+print(found["title"], found["frames"], code)
+"""
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen", HOME=str(tmp_path),
+               XDG_CONFIG_HOME=str(tmp_path))
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            timeout=60, env=env)
+    assert result.returncode == 0, result.stderr
+    title, frames, code = result.stdout.split("\n")[-2].rsplit(" ", 2)
+    assert "WHEELTEC" in title and int(frames) >= 20 and code == "0"
 
 
 def _entry_point() -> list[str]:

@@ -22,7 +22,7 @@ import serial
 from ..protocol import UPLINK_SPECS, StreamParser, encode_command
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import ParseBatch
-from .line import READ_TIMEOUT_S, LineSettings, PortOpenError, open_port, set_modem_line
+from .line import LineSettings, PortOpenError, open_port, set_modem_line
 from .ports import UsbIdentity, find_again, identity_of, list_ports
 
 DEFAULT_COMMAND_RATE_HZ = 20.0
@@ -37,6 +37,10 @@ RECONNECT_INTERVAL_S = 0.5
 # decide it now, so a short boot banner shows up instead of waiting for the next frame.
 IDLE_FLUSH_S = 0.25
 MAX_COMMAND = 3.5  # |v| beyond the firmware's clamp is certainly a mistake
+POLL_S = 0.05
+BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
+FAST_POLL_S = 0.002
+BUSY_HOLD_S = 0.5
 
 
 class LinkState(str, Enum):
@@ -152,12 +156,14 @@ class Link:
         self._zeros_left = 0
         self._next_command = 0.0
         self._closing = threading.Event()
+        self._wakeup = threading.Event()  # set by every request from another thread
         self._port: serial.SerialBase | None = None
         self._identity: UsbIdentity | None = None
         self._device = settings.url
         self._status = LinkStatus(LinkState.CLOSED, settings.url)
         self._running = False
         self._last_byte = 0.0
+        self._busy_until = 0.0
         self._lost_at = 0.0
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
@@ -217,12 +223,7 @@ class Link:
         self._wake()
 
     def _wake(self) -> None:
-        port = self._port
-        if port is not None:
-            try:
-                port.cancel_read()
-            except Exception:  # Windows can raise here; the read timeout wakes us anyway
-                pass
+        self._wakeup.set()
 
     # -- the link's thread -----------------------------------------------------------------
 
@@ -278,24 +279,38 @@ class Link:
             self._identity = None
 
     def _serve_once(self, deadline: float | None) -> None:
+        """One turn of the loop: queued writes, a non-blocking read, then a wait.
+
+        Polling every POLL_S instead of blocking in a read: on these machines every timed
+        wake-up costs tens of microseconds, and a blocking read wakes once per frame (twice,
+        with the read of the rest); a poll reads whatever a whole burst left, so one wake-up
+        and one parse serve many frames, for a few ms of latency nobody can see.  A flood is
+        read back to back; a write, a command or a close ends the wait at once.
+        """
         port = self._port
+        self._wakeup.clear()
         self._do_writes(port)
+        if port.timeout != 0:
+            port.timeout = 0
+        # read() rather than in_waiting alone: a hung-up pty only says so to a read
+        data = port.read(max(port.in_waiting, 1))
         now = time.monotonic()
-        timeout = READ_TIMEOUT_S
-        if self._streaming():
-            timeout = max(0.0, min(timeout, self._next_command - now))
-        if deadline is not None:
-            timeout = max(0.0, min(timeout, deadline - now))
-        if port.timeout != timeout:
-            port.timeout = timeout
-        data = port.read(port.in_waiting or 1)
         if data:
-            more = port.in_waiting
-            if more:
-                data += port.read(more)
             self._ingest(data)
-        elif self._holding and time.monotonic() - self._last_byte > IDLE_FLUSH_S:
+            if len(data) >= BURST_BYTES:
+                self._busy_until = now + BUSY_HOLD_S
+                return  # more is waiting: read again at once
+        elif self._holding and now - self._last_byte > IDLE_FLUSH_S:
             self._emit_batch(self.parser.flush(), b"")
+        # A line that just delivered a burst is polled fast for a while: a flood arrives in
+        # pieces of any size, and a full poll period between them would throttle it.
+        wait = FAST_POLL_S if now < self._busy_until else POLL_S
+        if self._streaming():
+            wait = min(wait, self._next_command - now)
+        if deadline is not None:
+            wait = min(wait, deadline - now)
+        if wait > 0:
+            self._wakeup.wait(wait)
 
     def _ingest(self, data: bytes) -> None:
         mono = time.monotonic()

@@ -20,7 +20,7 @@ PARITIES = {"none": serial.PARITY_NONE, "even": serial.PARITY_EVEN, "odd": seria
 FLOW_CONTROLS = ("none", "rtscts", "xonxoff")
 # How long one read may block: short enough that a stop request, a queued write or the next
 # command of the stream is never late by more than this.
-READ_TIMEOUT_S = 0.05
+READ_TIMEOUT_S = 0.05  # until the link switches the port to polling
 
 assert sim  # imported for its side effect
 

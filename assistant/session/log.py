@@ -16,7 +16,7 @@ from ..protocol import COMMAND, ProtocolError, check_frame
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import BadChecksum, ParseBatch
 
-DEFAULT_CAPACITY = 20_000
+DEFAULT_CAPACITY = 5_000  # 4 min at 20 Hz, 10 s at the 480 frames/s line rate
 
 FRAME, BAD, STRAY, SENT, GAP = "frame", "bad", "stray", "sent", "gap"
 

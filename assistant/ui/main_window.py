@@ -6,6 +6,8 @@ here reads per frame, and nothing here touches pyserial.
 """
 from __future__ import annotations
 
+import time
+
 from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer, Slot
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import QLabel, QMainWindow, QMessageBox, QSplitter, QVBoxLayout, QWidget
@@ -19,7 +21,13 @@ from .port_bar import PortBar
 from .receive_pane import ReceivePane
 from .send_pane import SendPane
 
-TICK_MS = 33  # ~30 Hz: the display never refreshes faster than this, whatever the traffic
+# The link is drained into the session, and the hex pane refreshed, at 10 Hz: nobody reads
+# 480 lines a second, every refresh repaints each visible line (they all scroll), and on
+# these machines every timer wake-up has a price.  (Plots that need 30 Hz ask for it.)
+TICK_MS = 100
+# Above this many new lines a second the pane refreshes at half the rate: the lines scroll
+# too fast to read either way (pause to read them), and each refresh repaints the view.
+FAST_LINES_PER_S = 50
 STATUS_MS = 250
 APP_TITLE = "WHEELTEC Serial Assistant"
 
@@ -61,6 +69,7 @@ class MainWindow(QMainWindow):
         # is drained once per tick (qutebrowser's throttle shape: one single-shot timer).
         self._tick = QTimer(self, singleShot=True, interval=TICK_MS)
         self._tick.timeout.connect(self.drain)
+        self._last_pull = 0.0
         self._status_timer = QTimer(self, interval=STATUS_MS)
         self._status_timer.timeout.connect(self.update_status)
         self._status_timer.start()
@@ -166,25 +175,38 @@ class MainWindow(QMainWindow):
         items = self.controller.drain()
         if items:
             self.session.ingest(items)
-        if self.receive_pane.isVisible():
-            self.receive_pane.pull(self.session)
+        if not self.receive_pane.isVisible():
+            return
+        now = time.monotonic()
+        fast = self.session.stats.snapshot().frames_per_s > FAST_LINES_PER_S
+        if fast and now - self._last_pull < 2 * TICK_MS / 1000 - 0.01:
+            self._schedule_drain()  # the lines still waiting are shown at the next tick
+            return
+        self._last_pull = now
+        self.receive_pane.pull(self.session)
+
+    def _set_status_text(self, key: str, text: str, style: str = "") -> None:
+        label = self._status_labels[key]
+        if label.text() != text:  # a changed text re-lays the status bar out
+            label.setText(text)
+        if label.styleSheet() != style:
+            label.setStyleSheet(style)
 
     def update_status(self) -> None:
         s = self.session.stats.snapshot()
-        labels = self._status_labels
-        labels["rate"].setText(self.tr("%1 frames/s").replace("%1", f"{s.frames_per_s:.0f}"))
-        labels["bytes"].setText(self.tr("%1 B/s").replace("%1", f"{s.bytes_per_s:.0f}"))
-        labels["bad"].setText(self.tr("bad BCC: %1").replace("%1", str(s.bad_checksum)))
-        labels["bad"].setStyleSheet("color: #c62828;" if s.bad_checksum else "")
-        labels["stray"].setText(self.tr("stray: %1 B").replace("%1", str(s.stray_bytes)))
+        put = self._set_status_text
+        put("rate", self.tr("%1 frames/s").replace("%1", f"{s.frames_per_s:.0f}"))
+        put("bytes", self.tr("%1 B/s").replace("%1", f"{s.bytes_per_s:.0f}"))
+        put("bad", self.tr("bad BCC: %1").replace("%1", str(s.bad_checksum)),
+            "color: #c62828;" if s.bad_checksum else "")
+        put("stray", self.tr("stray: %1 B").replace("%1", str(s.stray_bytes)))
         if s.last_frame_age_s is None:
             age = self.tr("no frame yet")
         else:
             age = self.tr("last frame %1 s ago").replace("%1", f"{s.last_frame_age_s:.1f}")
-        labels["age"].setText(age)
         stale = s.last_frame_age_s is not None and s.last_frame_age_s > 1.0
-        labels["age"].setStyleSheet("color: #b35900;" if stale else "")
-        labels["sent"].setText(self.tr("sent: %1").replace("%1", str(s.writes)))
+        put("age", age, "color: #b35900;" if stale else "")
+        put("sent", self.tr("sent: %1").replace("%1", str(s.writes)))
 
     # -- settings and closing --------------------------------------------------------------
 

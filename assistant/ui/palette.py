@@ -41,8 +41,12 @@ def field_key(f: Field) -> str:
     return f.group or f.name
 
 
+def field_color_name(f: Field) -> str:
+    return _BY_KEY.get(field_key(f), _BY_KEY.get(f.name, DEFAULT))
+
+
 def field_color(f: Field) -> QColor:
-    return QColor(_BY_KEY.get(field_key(f), _BY_KEY.get(f.name, DEFAULT)))
+    return QColor(field_color_name(f))
 
 
 def color(name: str) -> QColor:

@@ -11,15 +11,17 @@ from __future__ import annotations
 import codecs
 import struct
 import time
+from collections import OrderedDict
 from dataclasses import dataclass
 
 from PySide6.QtCore import QAbstractListModel, QEvent, QModelIndex, QPointF, QRect, QSize, Qt, Signal
 from PySide6.QtGui import (QColor, QFont, QFontDatabase, QFontMetricsF, QGuiApplication,
-                           QKeySequence, QPainter, QShortcut)
+                           QKeySequence, QPainter, QShortcut, QTextCharFormat, QTextLayout)
 from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QHBoxLayout,
-                               QHeaderView, QLabel, QListView, QPlainTextEdit, QSplitter,
+                               QHeaderView, QLabel, QPlainTextEdit, QSplitter,
                                QStackedWidget, QStyle, QStyledItemDelegate,
-                               QStyleOptionViewItem, QTableWidget, QTableWidgetItem,
+                               QStyleOptionViewItem, QTableView, QTableWidget,
+                               QTableWidgetItem,
                                QToolButton, QToolTip, QVBoxLayout, QWidget)
 
 from ..protocol.annotate import format_si, printable, read_fields
@@ -27,8 +29,9 @@ from ..protocol.fields import FrameSpec
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry, Session
 from . import palette
 
-VIEW_ROWS = 10_000  # the pane's scrollback; the session log may keep more
+VIEW_ROWS = 5_000  # the pane's scrollback (capture to a file for long sessions)
 STRAY_ROW_BYTES = 32  # long stray runs wrap, xxd-like
+LAYOUT_CACHE = 400  # laid-out rows kept: a few screens' worth
 TEXT_BLOCKS = 5_000  # plain-text mode scrollback
 
 
@@ -44,10 +47,18 @@ class Row:
         return self.entry.data[self.lo:self.hi]
 
 
-def _field_runs(spec: FrameSpec, length: int) -> list[tuple[int, int, QColor]]:
+_RUNS: dict[tuple[str, int], list[tuple[int, int, str]]] = {}
+
+
+def _field_runs(spec: FrameSpec, length: int) -> list[tuple[int, int, str]]:
     """(first byte, last byte + 1, colour) for each field that fits ``length`` bytes."""
-    return [(f.offset, min(f.offset + f.size, length), palette.field_color(f))
-            for f in spec.fields if f.offset < length]
+    key = (spec.name, length)
+    runs = _RUNS.get(key)
+    if runs is None:
+        runs = _RUNS[key] = [(f.offset, min(f.offset + f.size, length),
+                              palette.field_color_name(f))
+                             for f in spec.fields if f.offset < length]
+    return runs
 
 
 def _field_at(spec: FrameSpec, index: int):
@@ -144,6 +155,16 @@ def row_text(row: Row, with_time: bool = True, lang: str = "en") -> str:
     return f"{stamp}-- link lost for {e.note} s --"
 
 
+class _ColourFormats(dict):
+    """A text format per colour, made on first use."""
+
+    def __missing__(self, colour: str) -> QTextCharFormat:
+        fmt = QTextCharFormat()
+        fmt.setForeground(QColor(colour))
+        self[colour] = fmt
+        return fmt
+
+
 class LogDelegate(QStyledItemDelegate):
     """Paints one row: time, direction tag, coloured hex, then a short reading."""
 
@@ -157,6 +178,8 @@ class LogDelegate(QStyledItemDelegate):
         self.lang = "en"
         self.tr_bad = "✗ BCC 0x{actual:02X}, expected 0x{expected:02X}"
         self.tr_gap = "link lost for {seconds} s"
+        self._cache: OrderedDict[tuple, QTextLayout] = OrderedDict()
+        self._formats: dict[str, QTextCharFormat] = _ColourFormats()
 
     def sizeHint(self, option, index) -> QSize:
         return QSize(int(self.cw * 150), int(self.metrics.height()) + 2)
@@ -176,58 +199,88 @@ class LogDelegate(QStyledItemDelegate):
             return None
         return row.lo + i
 
+    def runs(self, row: Row) -> list[tuple[str, str]]:
+        """The row as (text, colour) runs, left to right; every character one cell wide."""
+        e = row.entry
+        out = []
+        if self.show_time:
+            out.append((clock_text(e.t) + " ", palette.TIME))
+        if e.kind == GAP:
+            out.append(("-- " + self.tr_gap.format(seconds=e.note) + " --", palette.GAP))
+            return out
+        tag = {FRAME: "RX ", BAD: "RX ", STRAY: "?? ", SENT: "TX "}[e.kind]
+        out.append((tag, palette.SENT if e.kind == SENT else palette.TIME))
+        data = row.data
+        if e.spec is not None and e.kind in (FRAME, BAD, SENT):
+            bcc_at = e.spec.bcc_index
+            hexes = data.hex(" ").upper() + " "
+            for lo, hi, colour in _field_runs(e.spec, len(data)):
+                out.append((hexes[3 * lo:3 * hi],
+                            palette.BAD if e.kind == BAD and lo == bcc_at else colour))
+            if e.kind == BAD:
+                out.append((" " + (self.tr_bad.format(actual=e.actual, expected=e.expected)
+                                   if e.actual >= 0 else "✗"), palette.BAD))
+            else:
+                out.append((" " + _summary(e, self.lang), palette.DEFAULT))
+        else:
+            colour = palette.SENT if e.kind == SENT else palette.STRAY
+            pad = 3 * max(0, STRAY_ROW_BYTES - len(data)) if e.kind == STRAY else 1
+            out.append((data.hex(" ").upper() + " " * (1 + pad), colour))
+            out.append(("|" + printable(data) + "|", palette.STRAY_TEXT))
+        return out
+
+    def _layout(self, row: Row) -> QTextLayout:
+        """A laid-out line, cached: a row scrolls through many refreshes before it leaves the
+        view, and laying it out once is what keeps a refresh cheap."""
+        key = (row.entry.seq, row.lo, self.show_time, self.lang, self.tr_bad)
+        layout = self._cache.get(key)
+        if layout is not None:
+            self._cache.move_to_end(key)
+            return layout
+        runs = self.runs(row)
+        text = "".join(t for t, _ in runs)
+        formats = []
+        at = 0
+        for chunk, colour in runs:
+            fr = QTextLayout.FormatRange()
+            fr.start, fr.length = at, len(chunk)
+            fr.format = self._formats[colour]
+            formats.append(fr)
+            at += len(chunk)
+        layout = QTextLayout(text, self.font)
+        layout.setFormats(formats)
+        layout.setCacheEnabled(True)
+        layout.beginLayout()
+        line = layout.createLine()
+        line.setLineWidth(1e6)
+        line.setPosition(QPointF(0, 0))
+        layout.endLayout()
+        self._cache[key] = layout
+        if len(self._cache) > LAYOUT_CACHE:
+            self._cache.popitem(last=False)
+        return layout
+
     def paint(self, painter: QPainter, option: QStyleOptionViewItem, index) -> None:
         row: Row = index.data(Qt.ItemDataRole.UserRole)
         if row is None:
             return
-        painter.save()
-        selected = bool(option.state & QStyle.StateFlag.State_Selected)
-        if selected:
-            painter.fillRect(option.rect, option.palette.highlight())
-        elif row.entry.kind == SENT:
-            painter.fillRect(option.rect, QColor("#eef4fc"))
-        elif row.entry.kind in (BAD, GAP):
-            painter.fillRect(option.rect, QColor("#fdecec"))
-        painter.setFont(self.font)
         rect: QRect = option.rect
-        y = rect.y() + 1 + self.metrics.ascent()
-        x = rect.x() + 4
-        cw = self.cw
-        e = row.entry
-
-        def text(s: str, colour: QColor | str) -> None:
-            nonlocal x
-            painter.setPen(option.palette.highlightedText().color() if selected else QColor(colour))
-            painter.drawText(QPointF(x, y), s)
-            x += cw * len(s)
-
-        if self.show_time:
-            text(clock_text(e.t) + " ", palette.TIME)
-        if e.kind == GAP:
-            text("-- " + self.tr_gap.format(seconds=e.note) + " --", palette.GAP)
+        if option.state & QStyle.StateFlag.State_Selected:
+            painter.fillRect(rect, option.palette.highlight())
+            painter.save()
+            painter.setFont(self.font)
+            painter.setPen(option.palette.highlightedText().color())
+            painter.drawText(QPointF(rect.x() + 4, rect.y() + 1 + self.metrics.ascent()),
+                             "".join(t for t, _ in self.runs(row)))
             painter.restore()
             return
-        tag = {FRAME: "RX ", BAD: "RX ", STRAY: "?? ", SENT: "TX "}[e.kind]
-        text(tag, palette.SENT if e.kind == SENT else palette.TIME)
-        data = row.data
-        if e.spec is not None and e.kind in (FRAME, BAD, SENT):
-            bcc_at = e.spec.bcc_index
-            for lo, hi, colour in _field_runs(e.spec, len(data)):
-                chunk = " ".join(f"{b:02X}" for b in data[lo:hi]) + " "
-                bad_bcc = e.kind == BAD and lo == bcc_at
-                text(chunk, palette.BAD if bad_bcc else colour)
-            x += cw
-            if e.kind == BAD:
-                text(self.tr_bad.format(actual=e.actual, expected=e.expected)
-                     if e.actual >= 0 else "✗", palette.BAD)
-            else:
-                text(_summary(e, self.lang), palette.DEFAULT)
-        else:
-            colour = palette.SENT if e.kind == SENT else palette.STRAY
-            text(" ".join(f"{b:02X}" for b in data) + " ", colour)
-            x += cw * 3 * max(0, STRAY_ROW_BYTES - len(data)) if e.kind == STRAY else cw
-            text("|" + printable(data) + "|", palette.STRAY_TEXT)
-        painter.restore()
+        background = _BACKGROUND.get(row.entry.kind)
+        if background is not None:
+            painter.fillRect(rect, background)
+        self._layout(row).draw(painter, QPointF(rect.x() + 4, rect.y() + 1))
+
+
+_BACKGROUND = {SENT: QColor("#eef4fc"), BAD: QColor("#fdecec"), GAP: QColor("#fdecec")}
 
 
 class ReceivePane(QWidget):
@@ -255,10 +308,23 @@ class ReceivePane(QWidget):
 
         self.model = LogModel(parent=self)
         self.delegate = LogDelegate(font, self)
-        self.view = QListView(objectName="hexView")
+        # A table with fixed row heights: its cost per refresh does not grow with the number
+        # of rows (QListView's does, even with uniform item sizes).
+        self.view = QTableView(objectName="hexView")
         self.view.setModel(self.model)
         self.view.setItemDelegate(self.delegate)
-        self.view.setUniformItemSizes(True)
+        self.view.setShowGrid(False)
+        self.view.setWordWrap(False)
+        self.view.horizontalHeader().hide()
+        self.view.verticalHeader().hide()
+        rows = self.view.verticalHeader()
+        rows.setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
+        rows.setDefaultSectionSize(int(self.delegate.metrics.height()) + 2)
+        rows.setMinimumSectionSize(1)
+        columns = self.view.horizontalHeader()
+        columns.setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
+        columns.setDefaultSectionSize(self.delegate.sizeHint(None, None).width())
+        self.view.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
         self.view.setSelectionMode(QAbstractItemView.SelectionMode.ExtendedSelection)
         self.view.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAsNeeded)
         self.view.setMouseTracking(True)

@@ -1,0 +1,197 @@
+"""Benchmark: the real window, decoding and annotating, fed from a pty.  Prints one JSON object.
+
+    python bench/gui_ingest.py [--seconds 60] [--flood-seconds 10] [--phases slow,line,flood]
+
+Phases, one after the other on the same window and port (idle at 1 frame/s and chassis at
+the firmware's 20 Hz can be asked for too):
+  slow   100 frames/s for --seconds
+  line   480 frames/s (the 115200-baud line rate) for --seconds
+  flood  as fast as the window drains, for --flood-seconds; every frame must be counted
+For each: ``cpu_percent`` (this process — the window, its link thread and its parser — as a
+share of one core; the feeder is a separate process), ``frames_per_s`` decoded, RSS at the
+start and end in KiB, and ``max_stall_ms``: the worst lateness of a 10 ms timer on the GUI
+thread (how long the window could not answer).  Run it offscreen or under Xvfb.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+import tty
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+FEEDER = r"""
+import os, sys, time
+fd, rate, seconds, path = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
+data = open(path, 'rb').read()
+n_frames, sent, pos = len(data) // 24, 0, 0
+start = time.monotonic()
+end = start + seconds
+if rate > 0:
+    tick = 0.005  # a burst every 5 ms, as a USB bridge delivers them
+    while (now := time.monotonic()) < end:
+        due = int((now - start) * rate) - sent
+        if due > 0:
+            chunk = b''.join(data[((pos + i) % n_frames) * 24:((pos + i) % n_frames + 1) * 24]
+                             for i in range(due))
+            os.write(fd, chunk)
+            pos, sent = pos + due, sent + due
+        time.sleep(tick)
+else:
+    block = data[:24 * 2048]
+    while time.monotonic() < end:
+        os.write(fd, block)  # blocks while the pty is full: the reader sets the pace
+        sent += 2048
+print(sent, flush=True)
+"""
+
+
+def rss_kib() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return -1
+
+
+def thread_cpu_s() -> dict[str, float]:
+    """CPU seconds of each thread of this process, by thread name (Linux /proc)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out: dict[str, float] = {}
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            with open(f"/proc/self/task/{tid}/comm") as f:
+                name = f.read().strip()
+            with open(f"/proc/self/task/{tid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        key = "gui" if int(tid) == os.getpid() else ("link" if name.startswith("link") else "other")
+        out[key] = out.get(key, 0.0) + (int(fields[11]) + int(fields[12])) / tick
+    return out
+
+
+def cpu_s() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--flood-seconds", type=float, default=10.0)
+    ap.add_argument("--phases", default="slow,line,flood")
+    args = ap.parse_args()
+
+    from PySide6.QtCore import QElapsedTimer, QEventLoop, QSettings, Qt, QTimer
+    from PySide6.QtWidgets import QApplication
+
+    from assistant.link import LineSettings, LinkState
+    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.main_window import MainWindow
+    from streams import clean_uplink
+
+    import tempfile
+    tmp = tempfile.mkdtemp(prefix="gui_ingest_")
+    stream_path = os.path.join(tmp, "stream.bin")
+    with open(stream_path, "wb") as f:
+        f.write(clean_uplink(20_000).data)
+
+    app = QApplication([])  # noqa: F841 - kept alive as long as the window
+    settings = QSettings(os.path.join(tmp, "settings.ini"), QSettings.Format.IniFormat)
+    watcher = PortWatcher(scan=lambda: [], interval_ms=1000)
+    window = MainWindow(settings, watcher=watcher)
+    window.resize(1200, 760)
+    window.show()
+    watcher.start()
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    window.open_port(LineSettings(os.ttyname(slave)), False)
+
+    def run_for(seconds: float) -> float:
+        """Spin the event loop; the worst lateness of a 10 ms timer, in ms."""
+        loop = QEventLoop()
+        clock = QElapsedTimer()
+        clock.start()
+        state = {"last": 0, "worst": 0.0}
+
+        def tick() -> None:
+            now = clock.elapsed()
+            state["worst"] = max(state["worst"], now - state["last"] - 10)
+            state["last"] = now
+
+        timer = QTimer(interval=10)
+        timer.setTimerType(Qt.TimerType.PreciseTimer)
+        timer.timeout.connect(tick)
+        timer.start()
+        QTimer.singleShot(int(seconds * 1000), loop.quit)
+        loop.exec()
+        timer.stop()
+        return max(0.0, state["worst"])
+
+    run_for(1.0)
+    assert window.controller.status.state == LinkState.OPEN, window.controller.status
+    results = {}
+    phases = {"idle": (1.0, args.seconds), "chassis": (20.0, args.seconds),
+              "slow": (100.0, args.seconds), "line": (480.0, args.seconds),
+              "flood": (0.0, args.flood_seconds)}
+    for name in args.phases.split(","):
+        rate, seconds = phases[name]
+        frames0 = window.session.stats.frames
+        bytes0 = window.session.stats.bytes_in
+        rss0, cpu0, t0 = rss_kib(), cpu_s(), time.monotonic()
+        threads0 = thread_cpu_s()
+        feeder = subprocess.Popen([sys.executable, "-c", FEEDER, str(master), str(rate),
+                                   str(seconds), stream_path], pass_fds=[master],
+                                  stdout=subprocess.PIPE, text=True)
+        stall = run_for(seconds)
+        # let the window drain what is still in flight (the flood leaves a full pty behind)
+        sent = None
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            if feeder.poll() is not None and sent is None:
+                sent = int(feeder.stdout.read().strip())
+            if sent is not None and window.session.stats.frames - frames0 >= sent:
+                break
+            stall = max(stall, run_for(0.1))
+        wall = time.monotonic() - t0
+        cpu = cpu_s() - cpu0
+        threads = {k: round(100 * (v - threads0.get(k, 0.0)) / wall, 2)
+                   for k, v in thread_cpu_s().items()}
+        feeder.wait()
+        frames = window.session.stats.frames - frames0
+        results[name] = {
+            "rate_asked": rate or "max",
+            "seconds": round(wall, 2),
+            "cpu_percent": round(100 * cpu / wall, 2),
+            "cpu_percent_by_thread": threads,
+            "frames_sent": sent,
+            "frames_decoded": frames,
+            "all_counted": frames == sent,
+            "frames_per_s": round(frames / wall, 1),
+            "mb_per_s": round((window.session.stats.bytes_in - bytes0) / wall / 1e6, 3),
+            "rss_start_kib": rss0,
+            "rss_end_kib": rss_kib(),
+            "rss_growth_kib": rss_kib() - rss0,
+            "max_stall_ms": round(stall, 1),
+        }
+    results["bad_checksum"] = window.session.stats.bad_checksum
+    window.close()
+    watcher.stop()
+    os.close(master)
+    os.close(slave)
+    print(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
