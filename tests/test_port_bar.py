@@ -440,3 +440,12 @@ def test_a_language_change_retranslates_every_text_and_keeps_the_state(qtbot, ri
         app.removeTranslator(translator)
     qtbot.waitUntil(lambda: bar.open_button.text() == "Close", timeout=1000)
     assert bar.port_combo.itemText(index_of(bar, "sim://akm")) == "Simulated chassis (akm)"
+
+
+def test_the_vendor_udev_link_is_marked_as_the_controller(qtbot, rig):
+    link = PortInfo("/dev/wheeltec_controller", "USB Single Serial", CH9102.usb, None,
+                    "/dev/ttyUSB0")
+    bar, _, _ = rig(link, CH9102)
+    label = bar.port_combo.itemText(index_of(bar, "/dev/wheeltec_controller"))
+    assert label == "★ /dev/wheeltec_controller → /dev/ttyUSB0 (WHEELTEC controller)"
+    assert bar.current_url() == "/dev/wheeltec_controller"  # the first likely chassis listed
