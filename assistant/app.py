@@ -19,7 +19,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     from PySide6.QtCore import QSettings, QTimer
     from PySide6.QtWidgets import QApplication
 
-    from .link import LineSettings, install_exit_guards
+    from .link import install_exit_guards
     from .ui.main_window import MainWindow
 
     app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])
@@ -39,8 +39,9 @@ def run_window(port: str | None = None, lang: str | None = None,
     app.aboutToQuit.connect(window.shutdown)
     window.show()
     if port:
+        window.port_bar.select_url(port)
         try:
-            window.open_port(LineSettings(port), window.port_bar.reconnect_enabled())
+            window.open_port(window.port_bar.line_settings(), window.port_bar.reconnect_enabled())
         except ValueError as e:
             window.statusBar().showMessage(str(e), 10000)
     code = app.exec()

@@ -225,6 +225,7 @@ def test_modem_lines_on_a_pty_are_a_notice_not_a_failure(peer):
         peer.write(MANUAL_UPLINK)
         rec.wait(lambda r: len(r.frames()) == 1)
     assert "no modem lines" in rec.notices[0]
+    assert link.settings.rts is True  # a reconnect opens the port with RTS as the user left it
     assert rec.statuses[-1].state == LinkState.CLOSED
 
 

@@ -13,7 +13,7 @@ import queue
 import threading
 import time
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Callable, Sequence
 
@@ -214,6 +214,8 @@ class Link:
         """DTR or RTS, only when the user asks for it."""
         if line not in ("dtr", "rts"):
             raise ValueError("modem line must be 'dtr' or 'rts'")
+        # Remembered, so a reconnect opens the port with the line as the user left it.
+        self.settings = replace(self.settings, **{line: bool(on)})
         self._writes.put((line, on))
         self._wake()
 

@@ -340,6 +340,11 @@ class PortBar(QWidget):
         if self._owns_watcher:
             self.watcher.stop()
 
+    def select_url(self, url: str) -> None:
+        """Show ``url`` as the chosen port (``--port`` on the command line), listed or not."""
+        self._user_chose = True
+        self._select_url(url.strip())
+
     def current_url(self) -> str:
         """The port to open: a listed entry's device or URL, else the typed text, stripped."""
         index = self.port_combo.currentIndex()
