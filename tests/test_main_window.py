@@ -44,7 +44,7 @@ def open_on(qtbot, window, url):
 
 
 def rows(window, kind=None):
-    return [r for r in window.receive_pane.model.rows if kind is None or r.entry.kind == kind]
+    return [r for r in window.receive_pane.view.rows if kind is None or r.entry.kind == kind]
 
 
 def test_the_title_names_wheeltec_and_the_simulator_is_offered(window):
@@ -71,7 +71,7 @@ def test_the_manual_frame_from_a_pty_is_shown_field_by_field(qtbot, window, peer
     peer.write(MANUAL_UPLINK)
     qtbot.waitUntil(lambda: len(rows(window, FRAME)) == 1, timeout=5000)
     pane = window.receive_pane
-    pane.view.setCurrentIndex(pane.model.index(0, 0))
+    pane.view.set_current(0)
     t = pane.table
     values = {t.item(r, 0).text(): t.item(r, 3).text() for r in range(t.rowCount())}
     assert values["X velocity"] == "0.155 m/s" and values["Z velocity"] == "-0.033 rad/s"

@@ -5,9 +5,8 @@ from __future__ import annotations
 import time
 
 import pytest
-from PySide6.QtCore import QPoint, QRect
+from PySide6.QtCore import QPoint, QRect, Qt
 from PySide6.QtGui import QColor, QImage, QPainter
-from PySide6.QtWidgets import QStyleOptionViewItem
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
 from assistant.link.core import Gap, Received, Sent
@@ -41,7 +40,7 @@ def pane(qtbot):
 
 
 def hover(pane: ReceivePane, row: int, byte: int) -> str:
-    rect = pane.view.visualRect(pane.model.index(row, 0))
+    rect = pane.view.row_rect(row)
     x = rect.x() + pane.delegate.hex_x() + pane.delegate.cw * (3 * byte + 0.5)
     return pane.hover_text(QPoint(int(x), rect.center().y()))
 
@@ -75,14 +74,12 @@ def test_each_field_is_painted_in_its_own_colour(pane):
     pane.time_check.setChecked(False)
     pane.pull(feed.session)
     d = pane.delegate
-    h = int(d.metrics.height()) + 2
-    image = QImage(int(d.cw * 150), h, QImage.Format.Format_RGB32)
+    h = d.row_height
+    image = QImage(d.row_width, h, QImage.Format.Format_RGB32)
     image.fill(QColor("white"))
     painter = QPainter(image)
-    option = QStyleOptionViewItem()
-    option.rect = QRect(0, 0, image.width(), h)
-    option.palette = pane.view.palette()
-    d.paint(painter, option, pane.model.index(1, 0))
+    d.paint(painter, pane.view.rows[1], QRect(0, 0, image.width(), h), False,
+            QColor("blue"), QColor("white"))
     painter.end()
 
     def colour_of(byte: int) -> QColor:
@@ -110,7 +107,7 @@ def test_selecting_a_frame_fills_the_decoded_table(pane, qtbot):
     feed.rx(MANUAL_UPLINK * 2)
     pane.pull(feed.session)
     with qtbot.waitSignal(pane.entry_selected):
-        pane.view.setCurrentIndex(pane.model.index(0, 0))
+        pane.view.set_current(0)
     t = pane.table
     rows = {t.item(r, 0).text(): [t.item(r, c).text() for c in range(5)] for r in range(t.rowCount())}
     assert t.rowCount() == len(UPLINK.fields)
@@ -127,7 +124,7 @@ def test_a_corrupted_frame_is_marked_with_both_checksums_and_counted(pane):
     bad = uplink(vx=120, bcc_delta=5)
     feed.rx(MANUAL_UPLINK + bad + MANUAL_UPLINK)
     pane.pull(feed.session)
-    lines = [row_text(r) for r in pane.model.rows]
+    lines = [row_text(r) for r in pane.view.rows]
     expected = bad[22] ^ 5
     assert len(lines) == 3
     assert f"✗ BCC 0x{bad[22]:02X}, expected 0x{expected:02X}" in lines[1]
@@ -139,7 +136,7 @@ def test_a_boot_banner_is_readable_and_apart_from_the_frames(pane):
     feed = Feed()
     feed.rx(b"WHEELTEC C50X v2.1\r\n" + MANUAL_UPLINK)
     pane.pull(feed.session)
-    first = row_text(pane.model.rows[0])
+    first = row_text(pane.view.rows[0])
     assert "|WHEELTEC C50X v2.1..|" in first and first.split()[1] == "??"
     assert "stray byte 0: 0x57 'W'" in hover(pane, 0, 0)
 
@@ -149,7 +146,7 @@ def test_sent_frames_and_gaps_show_in_the_log(pane):
     feed.items(Sent(time.time(), 0.0, command(vx=100), "command"), Gap(1.0, 3.5, 0),
                Sent(time.time(), 0.0, STOP_COMMAND, "zero"))
     pane.pull(feed.session)
-    lines = [row_text(r) for r in pane.model.rows]
+    lines = [row_text(r) for r in pane.view.rows]
     assert " TX 7B 00 00 00 64 00 00 00 00 1F 7D" in lines[0] and "vx 0.100 m/s" in lines[0]
     assert "link lost for 2.5 s" in lines[1]
     assert "TX 7B 00 00 00 00 00 00 00 00 7B 7D" in lines[2]
@@ -164,23 +161,23 @@ def test_pause_keeps_everything_and_resume_shows_it_in_order(pane):
     for vx in range(2, 40):
         feed.rx(uplink(vx=vx))
         pane.pull(feed.session)
-    assert len(pane.model.rows) == 1
+    assert len(pane.view.rows) == 1
     assert "38" in pane.paused_label.text()
     assert feed.session.stats.frames == 39  # counted while paused
     pane.pause_button.click()
     pane.pull(feed.session)
-    vxs = [int(r.entry.data[2] << 8 | r.entry.data[3]) for r in pane.model.rows]
+    vxs = [int(r.entry.data[2] << 8 | r.entry.data[3]) for r in pane.view.rows]
     assert vxs == list(range(1, 40))
 
 
 def test_the_scrollback_is_capped(pane):
     feed = Feed()
-    pane.model.capacity = 100
+    pane.view.capacity = 100
     for _ in range(5):
         feed.rx(MANUAL_UPLINK * 70)
         pane.pull(feed.session)
-    assert len(pane.model.rows) == 100
-    assert pane.model.rows[-1].entry.offset == 349 * 24
+    assert len(pane.view.rows) == 100
+    assert pane.view.rows[-1].entry.offset == 349 * 24
 
 
 def test_text_mode_decodes_utf8_and_gbk_across_reads(pane):
@@ -204,7 +201,49 @@ def test_copy_puts_the_selected_lines_on_the_clipboard(pane):
     feed = Feed()
     feed.rx(MANUAL_UPLINK + b"hi" + MANUAL_UPLINK)
     pane.pull(feed.session)
-    pane.view.selectAll()
+    pane.view.select_all()
     pane.copy_selection()
     text = QGuiApplication.clipboard().text()
     assert text.count("RX 7B 00 00 9B") == 2 and "|hi|" in text
+
+
+def test_following_paints_only_the_new_lines(pane, qtbot):
+    feed = Feed()
+    feed.rx(MANUAL_UPLINK * 200)
+    pane.pull(feed.session)
+    qtbot.wait(50)
+    painted = []
+    original = pane.delegate.paint
+    pane.delegate.paint = lambda painter, row, *a: (painted.append(row), original(painter, row, *a))
+    feed.rx(uplink(vx=1) + uplink(vx=2))
+    pane.pull(feed.session)
+    qtbot.wait(50)  # the pending paint: the old lines are scrolled, not painted again
+    visible = pane.view.viewport().height() // pane.delegate.row_height
+    assert visible > 5
+    assert {r.entry.data[3] for r in painted} <= {1, 2, 0x9B}  # the new lines, maybe one above
+    assert len(painted) <= 4
+    assert pane.view.rows[-1].entry.data == uplink(vx=2)
+
+
+def test_clicks_and_keys_select_lines_and_selection_survives_the_cap(pane, qtbot):
+    feed = Feed()
+    pane.view.capacity = 50
+    for vx in range(1, 41):
+        feed.rx(uplink(vx=vx))
+    pane.pull(feed.session)
+    view = pane.view
+    view.verticalScrollBar().setValue(10)
+    qtbot.mouseClick(view.viewport(), Qt.MouseButton.LeftButton,
+                     pos=view.row_rect(12).center())
+    assert view.current() == 12
+    qtbot.mouseClick(view.viewport(), Qt.MouseButton.LeftButton,
+                     Qt.KeyboardModifier.ShiftModifier, view.row_rect(14).center())
+    assert [r.entry.data[3] for r in view.selected_rows()] == [13, 14, 15]
+    qtbot.keyClick(view, Qt.Key.Key_Down)
+    assert view.current() == 15 and len(view.selected_rows()) == 1
+    assert pane.table.item(2, 3).text() == "0.016 m/s"  # the table follows the cursor
+    for vx in range(41, 61):  # 10 lines fall out of the cap, the selected one stays
+        feed.rx(uplink(vx=vx))
+    pane.pull(feed.session)
+    assert len(view.rows) == 50 and [r.entry.data[3] for r in view.selected_rows()] == [16]
+    assert view.rows[view.current()].entry.data[3] == 16

@@ -37,7 +37,10 @@ RECONNECT_INTERVAL_S = 0.5
 # decide it now, so a short boot banner shows up instead of waiting for the next frame.
 IDLE_FLUSH_S = 0.25
 MAX_COMMAND = 3.5  # |v| beyond the firmware's clamp is certainly a mistake
-POLL_S = 0.05
+# How often a quiet line is looked at.  Every wake-up costs CPU (dearly on virtual machines),
+# and the window shows the log at 10 Hz anyway; a view that needs fresher data (live plots)
+# asks for a shorter interval with set_poll_interval().
+POLL_S = 0.1
 BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
 FAST_POLL_S = 0.002
 BUSY_HOLD_S = 0.5
@@ -164,6 +167,7 @@ class Link:
         self._running = False
         self._last_byte = 0.0
         self._busy_until = 0.0
+        self.poll_interval = POLL_S
         self._lost_at = 0.0
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
@@ -203,6 +207,11 @@ class Link:
     def stop_motion(self) -> None:
         """Zero velocity, now."""
         self.set_command()
+
+    def set_poll_interval(self, seconds: float) -> None:
+        """How long a quiet line may wait before it is read (a burst is read at once)."""
+        self.poll_interval = min(0.5, max(FAST_POLL_S, float(seconds)))
+        self._wake()
 
     def send(self, data: bytes) -> None:
         """Queue raw bytes (the hex box, the text box) exactly as given."""
@@ -306,7 +315,7 @@ class Link:
             self._emit_batch(self.parser.flush(), b"")
         # A line that just delivered a burst is polled fast for a while: a flood arrives in
         # pieces of any size, and a full poll period between them would throttle it.
-        wait = FAST_POLL_S if now < self._busy_until else POLL_S
+        wait = FAST_POLL_S if now < self._busy_until else self.poll_interval
         if self._streaming():
             wait = min(wait, self._next_command - now)
         if deadline is not None:

@@ -92,6 +92,7 @@ class LinkController(QObject):
         self._worker: LinkWorker | None = None
         self._inbox: _Inbox | None = None
         self._status: LinkStatus | None = None
+        self._poll_interval: float | None = None
 
     # -- state -----------------------------------------------------------------------------
 
@@ -115,6 +116,8 @@ class LinkController(QObject):
         with the reason, never as an exception."""
         self.close()
         link = Link(settings, **link_options)
+        if self._poll_interval is not None:
+            link.set_poll_interval(self._poll_interval)
         worker = LinkWorker(link)
         inbox = _Inbox(worker)
         link.listener = inbox
@@ -160,6 +163,12 @@ class LinkController(QObject):
     def stop_motion(self) -> None:
         if self.link is not None and self.active:
             self.link.stop_motion()
+
+    def set_poll_interval(self, seconds: float) -> None:
+        """Live plots want fresher data than the log: see Link.set_poll_interval."""
+        self._poll_interval = seconds
+        if self.link is not None:
+            self.link.set_poll_interval(seconds)
 
     def set_modem_line(self, line: str, on: bool) -> None:
         if self.link is not None and self.active:

@@ -1,286 +1,26 @@
-"""The receive pane: one line per frame with every field in its colour, bad frames marked with
-the expected and the actual BCC, stray bytes apart and readable as text, sent frames marked;
-hovering a byte names its field, selecting a line fills the decoded table.
+"""The receive pane: the hex log (frames with every field in its colour, bad frames with the
+expected and the actual BCC, stray bytes readable as text, sent frames marked), hover naming
+a byte's field, the decoded table of the selected line, pause, clear, copy and a plain-text
+mode for devices that are not chassis.
 
-Bounded and cheap: rows live in a capped list model and a delegate paints only the visible
-ones, so the cost of a refresh does not depend on how fast the chassis talks.  The window
-calls ``pull(session)`` on its tick; the pane never reads per frame.
+The window calls ``pull(session)`` on its tick; the pane never reads per frame.
 """
 from __future__ import annotations
 
 import codecs
-import struct
-import time
-from collections import OrderedDict
-from dataclasses import dataclass
 
-from PySide6.QtCore import QAbstractListModel, QEvent, QModelIndex, QPointF, QRect, QSize, Qt, Signal
-from PySide6.QtGui import (QColor, QFont, QFontDatabase, QFontMetricsF, QGuiApplication,
-                           QKeySequence, QPainter, QShortcut, QTextCharFormat, QTextLayout)
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QColor, QFontDatabase, QGuiApplication
 from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QHBoxLayout,
-                               QHeaderView, QLabel, QPlainTextEdit, QSplitter,
-                               QStackedWidget, QStyle, QStyledItemDelegate,
-                               QStyleOptionViewItem, QTableView, QTableWidget,
-                               QTableWidgetItem,
-                               QToolButton, QToolTip, QVBoxLayout, QWidget)
+                               QHeaderView, QLabel, QPlainTextEdit, QSplitter, QStackedWidget,
+                               QTableWidget, QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
 
 from ..protocol.annotate import format_si, printable, read_fields
-from ..protocol.fields import FrameSpec
-from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry, Session
+from ..session import BAD, GAP, SENT, STRAY, LogEntry, Session
 from . import palette
+from .hex_log import VIEW_ROWS, HexLogView, Row, _field_at, row_text
 
-VIEW_ROWS = 5_000  # the pane's scrollback (capture to a file for long sessions)
-STRAY_ROW_BYTES = 32  # long stray runs wrap, xxd-like
-LAYOUT_CACHE = 400  # laid-out rows kept: a few screens' worth
 TEXT_BLOCKS = 5_000  # plain-text mode scrollback
-
-
-@dataclass(frozen=True, slots=True)
-class Row:
-    """One painted line: an entry, or a slice of a long stray run."""
-    entry: LogEntry
-    lo: int
-    hi: int
-
-    @property
-    def data(self) -> bytes:
-        return self.entry.data[self.lo:self.hi]
-
-
-_RUNS: dict[tuple[str, int], list[tuple[int, int, str]]] = {}
-
-
-def _field_runs(spec: FrameSpec, length: int) -> list[tuple[int, int, str]]:
-    """(first byte, last byte + 1, colour) for each field that fits ``length`` bytes."""
-    key = (spec.name, length)
-    runs = _RUNS.get(key)
-    if runs is None:
-        runs = _RUNS[key] = [(f.offset, min(f.offset + f.size, length),
-                              palette.field_color_name(f))
-                             for f in spec.fields if f.offset < length]
-    return runs
-
-
-def _field_at(spec: FrameSpec, index: int):
-    for f in spec.fields:
-        if index in f.span:
-            return f
-    return None
-
-
-class LogModel(QAbstractListModel):
-    """Capped rows of the traffic log."""
-
-    def __init__(self, capacity: int = VIEW_ROWS, parent=None) -> None:
-        super().__init__(parent)
-        self.capacity = capacity
-        self.rows: list[Row] = []
-
-    def rowCount(self, parent=QModelIndex()) -> int:  # noqa: B008 - Qt's signature
-        return 0 if parent.isValid() else len(self.rows)
-
-    def data(self, index, role=Qt.ItemDataRole.DisplayRole):
-        if not index.isValid():
-            return None
-        row = self.rows[index.row()]
-        if role == Qt.ItemDataRole.DisplayRole:
-            return row_text(row)
-        if role == Qt.ItemDataRole.UserRole:
-            return row
-        return None
-
-    def append(self, entries: list[LogEntry]) -> None:
-        rows = []
-        for e in entries:
-            if e.kind == STRAY and len(e.data) > STRAY_ROW_BYTES:
-                rows += [Row(e, i, min(i + STRAY_ROW_BYTES, len(e.data)))
-                         for i in range(0, len(e.data), STRAY_ROW_BYTES)]
-            else:
-                rows.append(Row(e, 0, len(e.data)))
-        if len(rows) > self.capacity:
-            rows = rows[-self.capacity:]
-        overflow = len(self.rows) + len(rows) - self.capacity
-        if overflow > 0:
-            self.beginRemoveRows(QModelIndex(), 0, overflow - 1)
-            del self.rows[:overflow]
-            self.endRemoveRows()
-        if rows:
-            first = len(self.rows)
-            self.beginInsertRows(QModelIndex(), first, first + len(rows) - 1)
-            self.rows.extend(rows)
-            self.endInsertRows()
-
-    def clear(self) -> None:
-        self.beginResetModel()
-        self.rows.clear()
-        self.endResetModel()
-
-
-def clock_text(t: float) -> str:
-    return time.strftime("%H:%M:%S", time.localtime(t)) + f".{int(t % 1 * 1000):03d}"
-
-
-def _summary(entry: LogEntry, lang: str) -> str:
-    """The few values worth reading without selecting the line."""
-    spec = entry.spec
-    if spec is None or len(entry.data) != spec.length:
-        return ""
-    raws = dict(zip((f.name for f in spec.fields),
-                    struct.unpack(">" + "".join(_FMT[f.kind] for f in spec.fields), entry.data)))
-    parts = []
-    for f in spec.value_fields:
-        if f.group in ("accel", "gyro"):
-            continue  # too many to read in a line; the table has them
-        parts.append(f"{f.name} {format_si(f, f.si(raws[f.name]))}")
-    return "  ".join(parts)
-
-
-_FMT = {"const": "B", "bcc": "B", "u8": "B", "i16": "h", "u16": "H", "u32": "I"}
-
-
-def row_text(row: Row, with_time: bool = True, lang: str = "en") -> str:
-    """The line as plain text (copy, accessibility)."""
-    e = row.entry
-    stamp = clock_text(e.t) + " " if with_time else ""
-    hexes = " ".join(f"{b:02X}" for b in row.data)
-    if e.kind == FRAME:
-        return f"{stamp}RX {hexes}  {_summary(e, lang)}".rstrip()
-    if e.kind == BAD:
-        return (f"{stamp}RX {hexes}  ✗ BCC 0x{e.actual:02X}, expected 0x{e.expected:02X}"
-                if e.actual >= 0 else f"{stamp}RX {hexes}  ✗ bad frame")
-    if e.kind == STRAY:
-        return f"{stamp}?? {hexes}  |{printable(row.data)}|"
-    if e.kind == SENT:
-        return f"{stamp}TX {hexes}  {_summary(e, lang)}".rstrip()
-    return f"{stamp}-- link lost for {e.note} s --"
-
-
-class _ColourFormats(dict):
-    """A text format per colour, made on first use."""
-
-    def __missing__(self, colour: str) -> QTextCharFormat:
-        fmt = QTextCharFormat()
-        fmt.setForeground(QColor(colour))
-        self[colour] = fmt
-        return fmt
-
-
-class LogDelegate(QStyledItemDelegate):
-    """Paints one row: time, direction tag, coloured hex, then a short reading."""
-
-    def __init__(self, font: QFont, parent=None) -> None:
-        super().__init__(parent)
-        self.font = font
-        # Float metrics: an integer advance drifts by a pixel every few characters.
-        self.metrics = QFontMetricsF(font)
-        self.cw = self.metrics.horizontalAdvance("0")
-        self.show_time = True
-        self.lang = "en"
-        self.tr_bad = "✗ BCC 0x{actual:02X}, expected 0x{expected:02X}"
-        self.tr_gap = "link lost for {seconds} s"
-        self._cache: OrderedDict[tuple, QTextLayout] = OrderedDict()
-        self._formats: dict[str, QTextCharFormat] = _ColourFormats()
-
-    def sizeHint(self, option, index) -> QSize:
-        return QSize(int(self.cw * 150), int(self.metrics.height()) + 2)
-
-    def hex_x(self) -> float:
-        """Where the first hex digit starts, from the row's left edge."""
-        return 4 + self.cw * ((13 if self.show_time else 0) + 3)
-
-    def byte_at(self, row: Row, x: float) -> int | None:
-        """Index (into the entry's data) of the byte under x, or None."""
-        rel = x - self.hex_x()
-        if rel < 0:
-            return None
-        i, within = divmod(rel, 3 * self.cw)
-        i = int(i)
-        if within >= 2 * self.cw or i >= row.hi - row.lo:
-            return None
-        return row.lo + i
-
-    def runs(self, row: Row) -> list[tuple[str, str]]:
-        """The row as (text, colour) runs, left to right; every character one cell wide."""
-        e = row.entry
-        out = []
-        if self.show_time:
-            out.append((clock_text(e.t) + " ", palette.TIME))
-        if e.kind == GAP:
-            out.append(("-- " + self.tr_gap.format(seconds=e.note) + " --", palette.GAP))
-            return out
-        tag = {FRAME: "RX ", BAD: "RX ", STRAY: "?? ", SENT: "TX "}[e.kind]
-        out.append((tag, palette.SENT if e.kind == SENT else palette.TIME))
-        data = row.data
-        if e.spec is not None and e.kind in (FRAME, BAD, SENT):
-            bcc_at = e.spec.bcc_index
-            hexes = data.hex(" ").upper() + " "
-            for lo, hi, colour in _field_runs(e.spec, len(data)):
-                out.append((hexes[3 * lo:3 * hi],
-                            palette.BAD if e.kind == BAD and lo == bcc_at else colour))
-            if e.kind == BAD:
-                out.append((" " + (self.tr_bad.format(actual=e.actual, expected=e.expected)
-                                   if e.actual >= 0 else "✗"), palette.BAD))
-            else:
-                out.append((" " + _summary(e, self.lang), palette.DEFAULT))
-        else:
-            colour = palette.SENT if e.kind == SENT else palette.STRAY
-            pad = 3 * max(0, STRAY_ROW_BYTES - len(data)) if e.kind == STRAY else 1
-            out.append((data.hex(" ").upper() + " " * (1 + pad), colour))
-            out.append(("|" + printable(data) + "|", palette.STRAY_TEXT))
-        return out
-
-    def _layout(self, row: Row) -> QTextLayout:
-        """A laid-out line, cached: a row scrolls through many refreshes before it leaves the
-        view, and laying it out once is what keeps a refresh cheap."""
-        key = (row.entry.seq, row.lo, self.show_time, self.lang, self.tr_bad)
-        layout = self._cache.get(key)
-        if layout is not None:
-            self._cache.move_to_end(key)
-            return layout
-        runs = self.runs(row)
-        text = "".join(t for t, _ in runs)
-        formats = []
-        at = 0
-        for chunk, colour in runs:
-            fr = QTextLayout.FormatRange()
-            fr.start, fr.length = at, len(chunk)
-            fr.format = self._formats[colour]
-            formats.append(fr)
-            at += len(chunk)
-        layout = QTextLayout(text, self.font)
-        layout.setFormats(formats)
-        layout.setCacheEnabled(True)
-        layout.beginLayout()
-        line = layout.createLine()
-        line.setLineWidth(1e6)
-        line.setPosition(QPointF(0, 0))
-        layout.endLayout()
-        self._cache[key] = layout
-        if len(self._cache) > LAYOUT_CACHE:
-            self._cache.popitem(last=False)
-        return layout
-
-    def paint(self, painter: QPainter, option: QStyleOptionViewItem, index) -> None:
-        row: Row = index.data(Qt.ItemDataRole.UserRole)
-        if row is None:
-            return
-        rect: QRect = option.rect
-        if option.state & QStyle.StateFlag.State_Selected:
-            painter.fillRect(rect, option.palette.highlight())
-            painter.save()
-            painter.setFont(self.font)
-            painter.setPen(option.palette.highlightedText().color())
-            painter.drawText(QPointF(rect.x() + 4, rect.y() + 1 + self.metrics.ascent()),
-                             "".join(t for t, _ in self.runs(row)))
-            painter.restore()
-            return
-        background = _BACKGROUND.get(row.entry.kind)
-        if background is not None:
-            painter.fillRect(rect, background)
-        self._layout(row).draw(painter, QPointF(rect.x() + 4, rect.y() + 1))
-
-
-_BACKGROUND = {SENT: QColor("#eef4fc"), BAD: QColor("#fdecec"), GAP: QColor("#fdecec")}
 
 
 class ReceivePane(QWidget):
@@ -306,33 +46,12 @@ class ReceivePane(QWidget):
         self.paused_label = QLabel(objectName="pausedLabel")
         self.paused_label.setStyleSheet("color: #b35900;")
 
-        self.model = LogModel(parent=self)
-        self.delegate = LogDelegate(font, self)
-        # A table with fixed row heights: its cost per refresh does not grow with the number
-        # of rows (QListView's does, even with uniform item sizes).
-        self.view = QTableView(objectName="hexView")
-        self.view.setModel(self.model)
-        self.view.setItemDelegate(self.delegate)
-        self.view.setShowGrid(False)
-        self.view.setWordWrap(False)
-        self.view.horizontalHeader().hide()
-        self.view.verticalHeader().hide()
-        rows = self.view.verticalHeader()
-        rows.setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
-        rows.setDefaultSectionSize(int(self.delegate.metrics.height()) + 2)
-        rows.setMinimumSectionSize(1)
-        columns = self.view.horizontalHeader()
-        columns.setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
-        columns.setDefaultSectionSize(self.delegate.sizeHint(None, None).width())
-        self.view.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
-        self.view.setSelectionMode(QAbstractItemView.SelectionMode.ExtendedSelection)
-        self.view.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAsNeeded)
-        self.view.setMouseTracking(True)
-        self.view.viewport().installEventFilter(self)
-        self.view.selectionModel().currentChanged.connect(self._on_current)
-        copy = QShortcut(QKeySequence.StandardKey.Copy, self.view)
-        copy.setContext(Qt.ShortcutContext.WidgetShortcut)
-        copy.activated.connect(self.copy_selection)
+        self.view = HexLogView(font, VIEW_ROWS, self)
+        self.view.setObjectName("hexView")
+        self.view.hover_text = self.hover_text
+        self.view.current_changed.connect(self._on_current)
+        self.view.copy_requested.connect(self.copy_selection)
+        self.delegate = self.view.painter  # the row painter: metrics, hex columns
 
         self.text_view = QPlainTextEdit(objectName="textView", readOnly=True)
         self.text_view.setMaximumBlockCount(TEXT_BLOCKS)
@@ -394,14 +113,16 @@ class ReceivePane(QWidget):
         self.table.setHorizontalHeaderLabels([self.tr("Field"), self.tr("Bytes"), self.tr("Raw"),
                                               self.tr("Value"), self.tr("Meaning")])
         self._update_paused_label(0)
-        self.view.viewport().update()
+        self.view.invalidate()
 
     def set_language(self, lang: str) -> None:
         """Field labels and explanations come from the field tables in this language."""
         self.lang = lang
         self.delegate.lang = lang
-        self._on_current(self.view.currentIndex(), QModelIndex())
-        self.view.viewport().update()
+        current = self.view.current()
+        if current is not None:
+            self._on_current(current)
+        self.view.invalidate()
 
     # -- feeding ---------------------------------------------------------------------------
 
@@ -418,14 +139,10 @@ class ReceivePane(QWidget):
         if not entries:
             return 0
         if self.mode_combo.currentData() == "frames":
-            bar = self.view.verticalScrollBar()
-            follow = self.follow_check.isChecked() and bar.value() >= bar.maximum() - 2
-            self.model.append(entries)
-            if follow:
-                self.view.scrollToBottom()
+            self.view.append(entries, follow=self.follow_check.isChecked())
         else:
             self._append_text(entries)
-            self.model.append(entries)  # kept, so switching back shows the frames
+            self.view.append(entries, follow=False)  # kept for switching back
         return len(entries)
 
     def _append_text(self, entries: list[LogEntry]) -> None:
@@ -463,17 +180,16 @@ class ReceivePane(QWidget):
         return self._paused
 
     def clear(self) -> None:
-        self.model.clear()
+        self.view.clear()
         self.text_view.clear()
         self.table.setRowCount(0)
         self._dropped_while_paused = 0
 
     def copy_selection(self) -> None:
-        rows = sorted(self.view.selectionModel().selectedRows(), key=lambda i: i.row())
-        if not rows and self.view.currentIndex().isValid():
-            rows = [self.view.currentIndex()]
-        text = "\n".join(row_text(self.model.rows[i.row()], self.delegate.show_time, self.lang)
-                         for i in rows)
+        rows = self.view.selected_rows()
+        if not rows and self.view.current() is not None:
+            rows = [self.view.rows[self.view.current()]]
+        text = "\n".join(row_text(r, self.delegate.show_time, self.lang) for r in rows)
         if text:
             QGuiApplication.clipboard().setText(text + "\n")
 
@@ -488,7 +204,7 @@ class ReceivePane(QWidget):
 
     def _on_time_toggled(self, on: bool) -> None:
         self.delegate.show_time = on
-        self.view.viewport().update()
+        self.view.invalidate()
 
     def _on_mode(self, _index: int) -> None:
         frames = self.mode_combo.currentData() == "frames"
@@ -496,30 +212,17 @@ class ReceivePane(QWidget):
         self._decoder = None
         if not frames:
             self.text_view.clear()
-            self._append_text([r.entry for r in self.model.rows if r.lo == 0])
+            self._append_text([r.entry for r in self.view.rows if r.lo == 0])
 
     # -- hover and selection ---------------------------------------------------------------
 
-    def eventFilter(self, obj, event) -> bool:
-        if obj is self.view.viewport() and event.type() == QEvent.Type.ToolTip:
-            text = self.hover_text(event.pos())
-            if text:
-                QToolTip.showText(event.globalPos(), text, self.view)
-            else:
-                QToolTip.hideText()
-            return True
-        return super().eventFilter(obj, event)
-
     def hover_text(self, pos) -> str:
         """What the byte under ``pos`` (viewport coordinates) is: field, bytes, value."""
-        index = self.view.indexAt(pos)
-        if not index.isValid():
+        hit = self.view.byte_at(pos)
+        if hit is None:
             return ""
-        row: Row = self.model.rows[index.row()]
-        rect = self.view.visualRect(index)
-        i = self.delegate.byte_at(row, pos.x() - rect.x())
-        if i is None:
-            return ""
+        row: Row = self.view.rows[hit[0]]
+        i = hit[1]
         e = row.entry
         if e.spec is None or e.kind == STRAY:
             b = e.data[i]
@@ -543,10 +246,8 @@ class ReceivePane(QWidget):
         return (f"<b>{f.label.get(self.lang)}</b> [{where}] {hexes}<br>{body}"
                 f"<br><i>{f.explain.get(self.lang)}</i>")
 
-    def _on_current(self, current, _previous) -> None:
-        if not current.isValid():
-            return
-        row: Row = self.model.rows[current.row()]
+    def _on_current(self, i: int) -> None:
+        row: Row = self.view.rows[i]
         self.show_entry(row.entry)
         self.entry_selected.emit(row.entry)
 
@@ -584,4 +285,4 @@ class ReceivePane(QWidget):
             self.table.setItem(n, col, item)
 
 
-__all__ = ["LogDelegate", "LogModel", "ReceivePane", "Row", "row_text"]
+__all__ = ["ReceivePane", "Row", "row_text"]

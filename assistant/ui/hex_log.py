@@ -1,0 +1,450 @@
+"""The hex log view: one line per frame, bad frame, stray run, sent write or gap, each field
+in its colour, in a scroll area that paints only what is new.
+
+Why not a QListView or QTableView: every row insertion makes an item view repaint its whole
+viewport (and QListView's cost grows with the row count), while this view scrolls the pixels
+already on screen and paints only the rows that appeared.  Rows are laid out once (cached
+QTextLayouts), so a refresh costs about what its new rows cost.
+"""
+from __future__ import annotations
+
+import struct
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+
+from PySide6.QtCore import QEvent, QPoint, QPointF, QRect, Qt, Signal
+from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QKeySequence, QPainter,
+                           QTextCharFormat, QTextLayout)
+from PySide6.QtWidgets import QAbstractScrollArea, QToolTip, QWidget
+
+from ..protocol.annotate import format_si, printable
+from ..protocol.fields import FrameSpec
+from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry
+from . import palette
+
+VIEW_ROWS = 5_000  # the view's scrollback (capture to a file for long sessions)
+STRAY_ROW_BYTES = 32  # long stray runs wrap, xxd-like
+LAYOUT_CACHE = 400  # laid-out rows kept: a few screens' worth
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    """One painted line: an entry, or a slice of a long stray run."""
+    entry: LogEntry
+    lo: int
+    hi: int
+
+    @property
+    def data(self) -> bytes:
+        return self.entry.data[self.lo:self.hi]
+
+
+_RUNS: dict[tuple[str, int], list[tuple[int, int, str]]] = {}
+
+
+def _field_runs(spec: FrameSpec, length: int) -> list[tuple[int, int, str]]:
+    """(first byte, last byte + 1, colour) for each field that fits ``length`` bytes."""
+    key = (spec.name, length)
+    runs = _RUNS.get(key)
+    if runs is None:
+        runs = _RUNS[key] = [(f.offset, min(f.offset + f.size, length),
+                              palette.field_color_name(f))
+                             for f in spec.fields if f.offset < length]
+    return runs
+
+
+def _field_at(spec: FrameSpec, index: int):
+    for f in spec.fields:
+        if index in f.span:
+            return f
+    return None
+
+
+def clock_text(t: float) -> str:
+    return time.strftime("%H:%M:%S", time.localtime(t)) + f".{int(t % 1 * 1000):03d}"
+
+
+def _summary(entry: LogEntry, lang: str) -> str:
+    """The few values worth reading without selecting the line."""
+    spec = entry.spec
+    if spec is None or len(entry.data) != spec.length:
+        return ""
+    raws = dict(zip((f.name for f in spec.fields),
+                    struct.unpack(">" + "".join(_FMT[f.kind] for f in spec.fields), entry.data)))
+    parts = []
+    for f in spec.value_fields:
+        if f.group in ("accel", "gyro"):
+            continue  # too many to read in a line; the table has them
+        parts.append(f"{f.name} {format_si(f, f.si(raws[f.name]))}")
+    return "  ".join(parts)
+
+
+_FMT = {"const": "B", "bcc": "B", "u8": "B", "i16": "h", "u16": "H", "u32": "I"}
+
+
+def row_text(row: Row, with_time: bool = True, lang: str = "en") -> str:
+    """The line as plain text (copy, accessibility)."""
+    e = row.entry
+    stamp = clock_text(e.t) + " " if with_time else ""
+    hexes = " ".join(f"{b:02X}" for b in row.data)
+    if e.kind == FRAME:
+        return f"{stamp}RX {hexes}  {_summary(e, lang)}".rstrip()
+    if e.kind == BAD:
+        return (f"{stamp}RX {hexes}  ✗ BCC 0x{e.actual:02X}, expected 0x{e.expected:02X}"
+                if e.actual >= 0 else f"{stamp}RX {hexes}  ✗ bad frame")
+    if e.kind == STRAY:
+        return f"{stamp}?? {hexes}  |{printable(row.data)}|"
+    if e.kind == SENT:
+        return f"{stamp}TX {hexes}  {_summary(e, lang)}".rstrip()
+    return f"{stamp}-- link lost for {e.note} s --"
+
+
+class _ColourFormats(dict):
+    """A text format per colour, made on first use."""
+
+    def __missing__(self, colour: str) -> QTextCharFormat:
+        fmt = QTextCharFormat()
+        fmt.setForeground(QColor(colour))
+        self[colour] = fmt
+        return fmt
+
+
+class RowPainter:
+    """Paints one row: time, direction tag, coloured hex, then a short reading.  Every
+    character is one cell wide, so a byte's position is arithmetic (hover, selection)."""
+
+    def __init__(self, font: QFont) -> None:
+        self.font = font
+        # Float metrics: an integer advance drifts by a pixel every few characters.
+        self.metrics = QFontMetricsF(font)
+        self.cw = self.metrics.horizontalAdvance("0")
+        self.show_time = True
+        self.lang = "en"
+        self.tr_bad = "✗ BCC 0x{actual:02X}, expected 0x{expected:02X}"
+        self.tr_gap = "link lost for {seconds} s"
+        self._cache: OrderedDict[tuple, QTextLayout] = OrderedDict()
+        self._formats: dict[str, QTextCharFormat] = _ColourFormats()
+
+    @property
+    def row_height(self) -> int:
+        return int(self.metrics.height()) + 2
+
+    @property
+    def row_width(self) -> int:
+        return int(self.cw * 150)
+
+    def hex_x(self) -> float:
+        """Where the first hex digit starts, from the row's left edge."""
+        return 4 + self.cw * ((13 if self.show_time else 0) + 3)
+
+    def byte_at(self, row: Row, x: float) -> int | None:
+        """Index (into the entry's data) of the byte under x, or None."""
+        rel = x - self.hex_x()
+        if rel < 0:
+            return None
+        i, within = divmod(rel, 3 * self.cw)
+        i = int(i)
+        if within >= 2 * self.cw or i >= row.hi - row.lo:
+            return None
+        return row.lo + i
+
+    def runs(self, row: Row) -> list[tuple[str, str]]:
+        """The row as (text, colour) runs, left to right; every character one cell wide."""
+        e = row.entry
+        out = []
+        if self.show_time:
+            out.append((clock_text(e.t) + " ", palette.TIME))
+        if e.kind == GAP:
+            out.append(("-- " + self.tr_gap.format(seconds=e.note) + " --", palette.GAP))
+            return out
+        tag = {FRAME: "RX ", BAD: "RX ", STRAY: "?? ", SENT: "TX "}[e.kind]
+        out.append((tag, palette.SENT if e.kind == SENT else palette.TIME))
+        data = row.data
+        if e.spec is not None and e.kind in (FRAME, BAD, SENT):
+            bcc_at = e.spec.bcc_index
+            hexes = data.hex(" ").upper() + " "
+            for lo, hi, colour in _field_runs(e.spec, len(data)):
+                out.append((hexes[3 * lo:3 * hi],
+                            palette.BAD if e.kind == BAD and lo == bcc_at else colour))
+            if e.kind == BAD:
+                out.append((" " + (self.tr_bad.format(actual=e.actual, expected=e.expected)
+                                   if e.actual >= 0 else "✗"), palette.BAD))
+            else:
+                out.append((" " + _summary(e, self.lang), palette.DEFAULT))
+        else:
+            colour = palette.SENT if e.kind == SENT else palette.STRAY
+            pad = 3 * max(0, STRAY_ROW_BYTES - len(data)) if e.kind == STRAY else 1
+            out.append((data.hex(" ").upper() + " " * (1 + pad), colour))
+            out.append(("|" + printable(data) + "|", palette.STRAY_TEXT))
+        return out
+
+    def _layout(self, row: Row) -> QTextLayout:
+        """A laid-out line, cached: a row scrolls through many refreshes before it leaves the
+        view, and laying it out once is what keeps a refresh cheap."""
+        key = (row.entry.seq, row.lo, self.show_time, self.lang, self.tr_bad)
+        layout = self._cache.get(key)
+        if layout is not None:
+            self._cache.move_to_end(key)
+            return layout
+        runs = self.runs(row)
+        text = "".join(t for t, _ in runs)
+        formats = []
+        at = 0
+        for chunk, colour in runs:
+            fr = QTextLayout.FormatRange()
+            fr.start, fr.length = at, len(chunk)
+            fr.format = self._formats[colour]
+            formats.append(fr)
+            at += len(chunk)
+        layout = QTextLayout(text, self.font)
+        layout.setFormats(formats)
+        layout.setCacheEnabled(True)
+        layout.beginLayout()
+        line = layout.createLine()
+        line.setLineWidth(1e6)
+        line.setPosition(QPointF(0, 0))
+        layout.endLayout()
+        self._cache[key] = layout
+        if len(self._cache) > LAYOUT_CACHE:
+            self._cache.popitem(last=False)
+        return layout
+
+    def paint(self, painter: QPainter, row: Row, rect: QRect, selected: bool,
+              highlight: QColor, highlighted_text: QColor) -> None:
+        if selected:
+            painter.fillRect(rect, highlight)
+            painter.save()
+            painter.setFont(self.font)
+            painter.setPen(highlighted_text)
+            painter.drawText(QPointF(rect.x() + 4, rect.y() + 1 + self.metrics.ascent()),
+                             "".join(t for t, _ in self.runs(row)))
+            painter.restore()
+            return
+        background = _BACKGROUND.get(row.entry.kind)
+        if background is not None:
+            painter.fillRect(rect, background)
+        self._layout(row).draw(painter, QPointF(rect.x() + 4, rect.y() + 1))
+
+    def invalidate(self) -> None:
+        self._cache.clear()
+
+
+_BACKGROUND = {SENT: QColor("#eef4fc"), BAD: QColor("#fdecec"), GAP: QColor("#fdecec")}
+
+
+
+
+class HexLogView(QAbstractScrollArea):
+    """Capped rows, painted by a RowPainter; rows are selected by click, Shift/Ctrl-click,
+    the arrow keys and Ctrl+A.  ``current_changed(row)`` says which row has the cursor."""
+    current_changed = Signal(int)
+    copy_requested = Signal()
+
+    def __init__(self, font: QFont, capacity: int = VIEW_ROWS, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.painter = RowPainter(font)
+        self.capacity = capacity
+        self.rows: list[Row] = []
+        self._current: int | None = None
+        self._anchor: int | None = None
+        self._selected: set[tuple[int, int]] = set()  # (seq, lo): survives rows dropping out
+        self.hover_text = lambda pos: ""  # the pane supplies the words
+        self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        self.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAsNeeded)
+        self.viewport().setAutoFillBackground(True)
+        self.viewport().setMouseTracking(True)
+        self.verticalScrollBar().setSingleStep(1)
+        self.horizontalScrollBar().setSingleStep(int(self.painter.cw * 4))
+        self._update_scrollbars()
+
+    # -- rows ------------------------------------------------------------------------------
+
+    def append(self, entries: list[LogEntry], follow: bool) -> None:
+        rows = []
+        for e in entries:
+            if e.kind == STRAY and len(e.data) > STRAY_ROW_BYTES:
+                rows += [Row(e, i, min(i + STRAY_ROW_BYTES, len(e.data)))
+                         for i in range(0, len(e.data), STRAY_ROW_BYTES)]
+            else:
+                rows.append(Row(e, 0, len(e.data)))
+        if not rows:
+            return
+        bar = self.verticalScrollBar()
+        top = bar.value()
+        at_bottom = top >= bar.maximum()
+        self.rows.extend(rows)
+        dropped = max(0, len(self.rows) - self.capacity)
+        if dropped:
+            del self.rows[:dropped]
+            for name in ("_current", "_anchor"):
+                value = getattr(self, name)
+                if value is not None:
+                    setattr(self, name, value - dropped if value >= dropped else None)
+        if follow and at_bottom:
+            bar.blockSignals(True)  # the pixels are moved below, once
+            self._update_scrollbars()
+            bar.setValue(bar.maximum())
+            bar.blockSignals(False)
+            shift = bar.value() - (top - dropped)
+            if 0 < shift < self._visible_rows():
+                self.viewport().scroll(0, -shift * self.painter.row_height)
+            else:
+                self.viewport().update()
+        else:
+            bar.blockSignals(True)
+            self._update_scrollbars()
+            bar.setValue(max(0, top - dropped))  # the same rows stay in view
+            bar.blockSignals(False)
+            if dropped or len(self.rows) - len(rows) < top + self._visible_rows():
+                self.viewport().update()
+
+    def clear(self) -> None:
+        self.rows.clear()
+        self._current = self._anchor = None
+        self._selected.clear()
+        self._update_scrollbars()
+        self.viewport().update()
+
+    def invalidate(self) -> None:
+        """Forget cached layouts (language or timestamp display changed) and repaint."""
+        self.painter.invalidate()
+        self.viewport().update()
+
+    # -- geometry --------------------------------------------------------------------------
+
+    def _visible_rows(self) -> int:
+        return max(1, self.viewport().height() // self.painter.row_height)
+
+    def _update_scrollbars(self) -> None:
+        v = self.verticalScrollBar()
+        page = self._visible_rows()
+        v.setRange(0, max(0, len(self.rows) - page))
+        v.setPageStep(page)
+        h = self.horizontalScrollBar()
+        h.setRange(0, max(0, self.painter.row_width - self.viewport().width()))
+        h.setPageStep(self.viewport().width())
+
+    def resizeEvent(self, event) -> None:
+        at_bottom = self.verticalScrollBar().value() >= self.verticalScrollBar().maximum()
+        super().resizeEvent(event)
+        self._update_scrollbars()
+        if at_bottom:
+            self.verticalScrollBar().setValue(self.verticalScrollBar().maximum())
+
+    def scrollContentsBy(self, dx: int, dy: int) -> None:
+        self.viewport().scroll(dx, dy * self.painter.row_height)
+
+    def row_at(self, pos: QPoint) -> int | None:
+        """The row under a viewport position."""
+        i = self.verticalScrollBar().value() + pos.y() // self.painter.row_height
+        return i if 0 <= i < len(self.rows) else None
+
+    def row_rect(self, i: int) -> QRect:
+        """A row's rectangle in viewport coordinates (it may lie outside the viewport)."""
+        h = self.painter.row_height
+        y = (i - self.verticalScrollBar().value()) * h
+        return QRect(-self.horizontalScrollBar().value(), y, self.painter.row_width, h)
+
+    def byte_at(self, pos: QPoint) -> tuple[int, int] | None:
+        """(row, byte index into the row's entry) under a viewport position."""
+        i = self.row_at(pos)
+        if i is None:
+            return None
+        b = self.painter.byte_at(self.rows[i], pos.x() + self.horizontalScrollBar().value())
+        return None if b is None else (i, b)
+
+    def scroll_to_bottom(self) -> None:
+        bar = self.verticalScrollBar()
+        bar.setValue(bar.maximum())
+
+    # -- painting --------------------------------------------------------------------------
+
+    def paintEvent(self, event) -> None:
+        p = QPainter(self.viewport())
+        h = self.painter.row_height
+        first = self.verticalScrollBar().value()
+        area = event.rect()
+        lo = first + area.top() // h
+        hi = min(len(self.rows), first + area.bottom() // h + 1)
+        pal = self.palette()
+        highlight, highlighted = pal.highlight().color(), pal.highlightedText().color()
+        for i in range(lo, hi):
+            row = self.rows[i]
+            selected = (row.entry.seq, row.lo) in self._selected
+            self.painter.paint(p, row, self.row_rect(i), selected, highlight, highlighted)
+        p.end()
+
+    # -- selection -------------------------------------------------------------------------
+
+    def current(self) -> int | None:
+        return self._current
+
+    def set_current(self, i: int, extend: bool = False, toggle: bool = False) -> None:
+        if not 0 <= i < len(self.rows):
+            return
+        if extend and self._anchor is not None:
+            lo, hi = sorted((self._anchor, i))
+            self._selected = {(r.entry.seq, r.lo) for r in self.rows[lo:hi + 1]}
+        elif toggle:
+            key = (self.rows[i].entry.seq, self.rows[i].lo)
+            self._selected ^= {key}
+            self._anchor = i
+        else:
+            self._selected = {(self.rows[i].entry.seq, self.rows[i].lo)}
+            self._anchor = i
+        self._current = i
+        self._ensure_visible(i)
+        self.viewport().update()
+        self.current_changed.emit(i)
+
+    def select_all(self) -> None:
+        self._selected = {(r.entry.seq, r.lo) for r in self.rows}
+        self.viewport().update()
+
+    def selected_rows(self) -> list[Row]:
+        return [r for r in self.rows if (r.entry.seq, r.lo) in self._selected]
+
+    def _ensure_visible(self, i: int) -> None:
+        bar = self.verticalScrollBar()
+        if i < bar.value():
+            bar.setValue(i)
+        elif i >= bar.value() + self._visible_rows():
+            bar.setValue(i - self._visible_rows() + 1)
+
+    def mousePressEvent(self, event) -> None:
+        if event.button() == Qt.MouseButton.LeftButton:
+            i = self.row_at(event.position().toPoint())
+            if i is not None:
+                mods = event.modifiers()
+                self.set_current(i, extend=bool(mods & Qt.KeyboardModifier.ShiftModifier),
+                                 toggle=bool(mods & Qt.KeyboardModifier.ControlModifier))
+        super().mousePressEvent(event)
+
+    def keyPressEvent(self, event) -> None:
+        if event.matches(QKeySequence.StandardKey.SelectAll):
+            self.select_all()
+            return
+        if event.matches(QKeySequence.StandardKey.Copy):
+            self.copy_requested.emit()
+            return
+        step = {Qt.Key.Key_Up: -1, Qt.Key.Key_Down: 1,
+                Qt.Key.Key_PageUp: -self._visible_rows(),
+                Qt.Key.Key_PageDown: self._visible_rows()}.get(event.key())
+        if step is not None and self.rows:
+            start = self._current if self._current is not None else len(self.rows) - 1
+            target = max(0, min(len(self.rows) - 1, start + step))
+            self.set_current(target,
+                             extend=bool(event.modifiers() & Qt.KeyboardModifier.ShiftModifier))
+            return
+        super().keyPressEvent(event)
+
+    def viewportEvent(self, event) -> bool:
+        if event.type() == QEvent.Type.ToolTip:
+            text = self.hover_text(event.pos())
+            if text:
+                QToolTip.showText(event.globalPos(), text, self.viewport())
+            else:
+                QToolTip.hideText()
+            return True
+        return super().viewportEvent(event)
