@@ -1,0 +1,163 @@
+"""Dead reckoning from the velocities the chassis reports: the x–y path it drove, its pose and
+the distance, for the top-down odometry view.  Qt-free.
+
+REP-103: x forward, y left, +θ counter-clockwise seen from above.  Per frame, with dt the time
+since the frame before: θ += vz·dt; x += (vx cosθ − vy sinθ)·dt; y += (vx sinθ + vy cosθ)·dt,
+the translation taken at the heading halfway through the step (second order: a circle driven
+at constant vx, vz closes instead of spiralling outwards).  The start pose is (0, 0, 0).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..link.core import Gap, Received, Traffic
+from ..protocol.fields import UPLINK
+from .telemetry import DEFAULT_BAUD, FrameClock
+
+# A frame's velocity is integrated over at most this long: frames lost to noise or a host that
+# stalled are bridged, but the last velocity is never stretched over a long silence.
+MAX_DT_S = 0.2
+# The path keeps a point each time the robot has travelled this far or turned this much: a
+# parked robot adds nothing, a long drive stays bounded.
+PATH_STEP_M = 0.005
+PATH_TURN_RAD = math.radians(1.0)
+PATH_CAPACITY = 32768
+
+
+@dataclass(frozen=True)
+class Pose:
+    x: float  # m
+    y: float  # m
+    theta: float  # rad, wrapped to (-π, π]
+
+    @property
+    def heading_deg(self) -> float:
+        return math.degrees(self.theta)
+
+
+class Odometry:
+    """Integrates uplink vx, vy, vz into a pose and a bounded path (a ring of points).
+
+    Runs in the thread that calls it.  ``version`` changes whenever the pose moves or the path
+    is reset, so a view redraws only when something changed."""
+
+    def __init__(self, baud: int = DEFAULT_BAUD, *, max_dt: float = MAX_DT_S,
+                 path_capacity: int = PATH_CAPACITY, path_step: float = PATH_STEP_M,
+                 path_turn: float = PATH_TURN_RAD) -> None:
+        self.max_dt = max_dt
+        self.path_step = path_step
+        self.path_turn = path_turn
+        self.clock = FrameClock(baud)
+        self._px = np.zeros(path_capacity)
+        self._py = np.zeros(path_capacity)
+        self.version = 0
+        self.reset()
+
+    def set_baud(self, baud: int) -> None:
+        self.clock.set_baud(baud)
+
+    def reset(self) -> None:
+        """Back to the origin: pose (0, 0, 0), distance 0, an empty path."""
+        self._x = self._y = self._theta = 0.0  # θ unwrapped, so turns can be counted
+        self.distance = 0.0  # metres travelled along the path (turning on the spot adds none)
+        self._turned = 0.0  # |θ| accumulated, for the path's turn step
+        self._last_t: float | None = None
+        self._head = 0
+        self._size = 0
+        self._step_k = 0  # index of the distance step / turn step of the last path point
+        self._turn_k = 0
+        self.clock.reset()
+        self._append_path(np.zeros(1), np.zeros(1))
+        self.version += 1
+
+    @property
+    def pose(self) -> Pose:
+        theta = math.remainder(self._theta, math.tau)
+        return Pose(self._x, self._y, math.pi if theta == -math.pi else theta)
+
+    @property
+    def capacity(self) -> int:
+        return self._px.size
+
+    # -- feeding ---------------------------------------------------------------------------
+
+    def ingest(self, items: Iterable[Traffic]) -> int:
+        """Traffic drained from the link; the number of uplink frames integrated."""
+        n = 0
+        for item in items:
+            if isinstance(item, Received):
+                block = item.batch.blocks.get(UPLINK.name)
+                if block is not None and len(block):
+                    self.integrate(self.clock.times(item, block), block.si("vx"),
+                                   block.si("vy"), block.si("vz"))
+                    n += len(block)
+            elif isinstance(item, Gap):
+                self.mark_gap()
+        return n
+
+    def mark_gap(self) -> None:
+        """The link was lost: the next frame starts a fresh step (nothing is integrated across)."""
+        self._last_t = None
+
+    def integrate(self, t: np.ndarray, vx: np.ndarray, vy: np.ndarray, vz: np.ndarray) -> None:
+        """Frames at times ``t`` (s, non-decreasing) reporting body velocities (m/s, rad/s).
+        Each frame's velocity holds over the interval before it, capped at ``max_dt``."""
+        t = np.asarray(t, dtype=np.float64)
+        if t.size == 0:
+            return
+        prev = t[0] if self._last_t is None else self._last_t
+        dt = np.clip(np.diff(t, prepend=prev), 0.0, self.max_dt)
+        self._last_t = float(t[-1])
+        dtheta = np.asarray(vz, dtype=np.float64) * dt
+        theta = self._theta + np.cumsum(dtheta)
+        mid = theta - dtheta / 2
+        c, s = np.cos(mid), np.sin(mid)
+        vx = np.asarray(vx, dtype=np.float64)
+        vy = np.asarray(vy, dtype=np.float64)
+        dx = (vx * c - vy * s) * dt
+        dy = (vx * s + vy * c) * dt
+        x = self._x + np.cumsum(dx)
+        y = self._y + np.cumsum(dy)
+        travelled = self.distance + np.cumsum(np.hypot(dx, dy))
+        turned = self._turned + np.cumsum(np.abs(dtheta))
+        # A path point wherever another distance or turn step has been completed.
+        step_k = np.floor(travelled / self.path_step).astype(np.int64)
+        turn_k = np.floor(turned / self.path_turn).astype(np.int64)
+        keep = (np.diff(step_k, prepend=self._step_k) != 0) | \
+            (np.diff(turn_k, prepend=self._turn_k) != 0)
+        if keep.any():
+            self._append_path(x[keep], y[keep])
+            self._step_k, self._turn_k = int(step_k[-1]), int(turn_k[-1])
+        moved = self._x != x[-1] or self._y != y[-1] or self._theta != theta[-1]
+        self._x, self._y, self._theta = float(x[-1]), float(y[-1]), float(theta[-1])
+        self.distance = float(travelled[-1])
+        self._turned = float(turned[-1])
+        if moved:
+            self.version += 1
+
+    def _append_path(self, x: np.ndarray, y: np.ndarray) -> None:
+        cap = self.capacity
+        if x.size > cap:
+            x, y = x[-cap:], y[-cap:]
+        idx = (self._head + np.arange(x.size)) % cap
+        self._px[idx] = x
+        self._py[idx] = y
+        self._head = (self._head + x.size) % cap
+        self._size = min(cap, self._size + x.size)
+
+    # -- reading ---------------------------------------------------------------------------
+
+    def path(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the kept path points, oldest first, ending at the current pose."""
+        if self._size < self.capacity:
+            x, y = self._px[:self._size], self._py[:self._size]
+        else:
+            order = np.r_[self._head:self.capacity, 0:self._head]
+            x, y = self._px[order], self._py[order]
+        if x[-1] != self._x or x.size == 0 or y[-1] != self._y:
+            return np.append(x, self._x), np.append(y, self._y)
+        return x.copy(), y.copy()

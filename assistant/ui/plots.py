@@ -1,0 +1,468 @@
+"""The plots: velocities (measured, and the commanded ones dashed), accelerations, angular rates
+and battery voltage, stacked on one time axis, drawn from a ``Telemetry`` on a ~30 Hz tick.
+
+Channels, labels and units come from the UPLINK field table; colours from the palette, so a
+colour means the same here as in the hex pane.  The x axis is seconds before the newest sample
+(0 at the right edge): the view range stays fixed while data rolls through it, so pyqtgraph
+clips and downsamples each curve once per redraw instead of twice.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from html import escape
+
+import numpy as np
+import pyqtgraph as pg
+from pyqtgraph.exporters import ImageExporter
+from PySide6.QtCore import QEvent, QPointF, Qt, QTimer, Signal
+from PySide6.QtGui import QColor
+from PySide6.QtWidgets import (QComboBox, QFileDialog, QHBoxLayout, QLabel, QMenu,
+                               QToolButton, QVBoxLayout, QWidget)
+
+from ..protocol.fields import UPLINK, Field
+from ..session.telemetry import COMMAND_CHANNELS, Telemetry
+from . import palette
+
+REFRESH_MS = 33  # ~30 Hz: smooth to the eye, and never per frame
+WINDOWS_S: tuple[float, ...] = (10.0, 60.0, 600.0)
+DEFAULT_WINDOW_S = 60.0
+# The plots, top to bottom: one per field group of the status frame.
+PLOT_GROUPS: tuple[str, ...] = ("velocity", "accel", "gyro", "battery")
+# X, Y, Z of one sensor share its group colour in three shades (dashed pens over thousands of
+# points are slow to stroke; shades cost nothing).
+_AXIS_SHADE = {"x": 135, "y": 100, "z": 60}  # QColor.darker() factors; < 100 is lighter
+# accel Z keeps gravity (about +9.8 m/s² at rest): on the axis of accel X and Y it would flatten
+# them to a line at 0, so it gets its own axis on the right.
+_OWN_AXIS = frozenset({"az"})
+# The least y span a plot shows, so the noise of a robot at rest does not fill it.
+_MIN_SPAN = {"velocity": 0.2, "accel": 1.0, "gyro": 0.2, "battery": 0.5}
+_HEADER_PX = 18
+_AXIS_PX = 62
+# A cursor shows no value for a channel whose nearest sample is farther away than this many
+# samples' spacing (a break, or the edge of the data).
+_CURSOR_REACH_SAMPLES = 3.0
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One curve: the field it draws and whether it is the commanded value."""
+
+    field: Field
+    commanded: bool = False
+
+    @property
+    def key(self) -> str:
+        return f"command.{self.field.name}" if self.commanded else self.field.name
+
+
+def _pen_color(f: Field) -> QColor:
+    color = palette.field_color(f)
+    if f.group in ("accel", "gyro"):
+        factor = _AXIS_SHADE[f.name[-1]]
+        color = color.darker(factor) if factor >= 100 else color.lighter(200 - factor)
+    return color
+
+
+def _format(value: float) -> str:
+    return "–" if not math.isfinite(value) else f"{value:.3f}"
+
+
+class PlotsPanel(QWidget):
+    """Four stacked plots with a window selector, pause, a cursor read-out and PNG export.
+
+    Signals: ``paused_changed(bool)``.  Attributes worth knowing: ``plots`` (group name ->
+    pyqtgraph PlotItem), ``curves`` (channel key -> PlotDataItem; measured curves are keyed by
+    field name, commanded ones ``command.vx`` ...), ``window_s``, ``paused``, ``redraws``
+    (how many redraws happened: tests and the bench count them), ``cursor_label``.
+    """
+
+    paused_changed = Signal(bool)
+
+    def __init__(self, telemetry: Telemetry | None = None, parent: QWidget | None = None,
+                 lang: str = "en") -> None:
+        super().__init__(parent)
+        self.lang = lang
+        self.telemetry: Telemetry | None = None
+        self.window_s = DEFAULT_WINDOW_S
+        self.paused = False
+        self.redraws = 0
+        self._drawn: tuple | None = None  # what the curves show: (version, window, now)
+        self._paused_now: float | None = None
+        self._cursor_x: float | None = None
+        self._data: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+        self.window_combo = QComboBox(objectName="plot_window")
+        self.pause_button = QToolButton(checkable=True, objectName="plot_pause")
+        self.export_button = QToolButton(objectName="plot_export",
+                                         popupMode=QToolButton.ToolButtonPopupMode.InstantPopup)
+        self.export_menu = QMenu(self)
+        self.export_button.setMenu(self.export_menu)
+        self.cursor_label = QLabel(objectName="plot_cursor_time")
+        self.cursor_label.setTextFormat(Qt.TextFormat.PlainText)
+        bar = QHBoxLayout()
+        bar.setContentsMargins(4, 2, 4, 2)
+        self.window_label = QLabel()
+        for w in (self.window_label, self.window_combo, self.pause_button, self.export_button):
+            bar.addWidget(w)
+        bar.addStretch(1)
+        bar.addWidget(self.cursor_label)
+
+        self.graphics = pg.GraphicsLayoutWidget()
+        self.graphics.setBackground("w")
+        self.graphics.ci.setSpacing(0)
+        self.plots: dict[str, pg.PlotItem] = {}
+        self.side_views: dict[str, pg.ViewBox] = {}  # field name -> its own y axis' view
+        self.cursor_lines: dict[str, pg.InfiniteLine] = {}
+        self.channels: dict[str, tuple[Channel, ...]] = {}
+        self.curves: dict[str, pg.PlotDataItem] = {}
+        self._build_plots()
+
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(0)
+        layout.addLayout(bar)
+        layout.addWidget(self.graphics, 1)
+
+        self.timer = QTimer(self, interval=REFRESH_MS)
+        self.timer.timeout.connect(self.refresh)
+        self.window_combo.currentIndexChanged.connect(
+            lambda i: self.set_window(self.window_combo.itemData(i)))
+        self.pause_button.toggled.connect(self.set_paused)
+        self.graphics.scene().sigMouseMoved.connect(self.on_mouse_moved)
+        self.retranslate()
+        self.set_language(lang)
+        self._apply_x_range()
+        if telemetry is not None:
+            self.set_telemetry(telemetry)
+
+    # -- building --------------------------------------------------------------------------
+
+    def _build_plots(self) -> None:
+        by_group: dict[str, list[Field]] = {g: [] for g in PLOT_GROUPS}
+        for f in UPLINK.value_fields:
+            if f.group in by_group:
+                by_group[f.group].append(f)
+        first: pg.PlotItem | None = None
+        for row, group in enumerate(PLOT_GROUPS):
+            plot = self.graphics.addPlot(row=row, col=0)
+            plot.setClipToView(True)
+            plot.setDownsampling(auto=True, mode="peak")
+            plot.showGrid(x=True, y=True, alpha=0.25)
+            plot.setMenuEnabled(False)
+            plot.hideButtons()
+            plot.getAxis("left").setWidth(_AXIS_PX)
+            plot.getAxis("left").enableAutoSIPrefix(False)  # the unit is in the label
+            plot.getAxis("bottom").enableAutoSIPrefix(False)
+            # Every plot has a right axis of the same width (empty but for accel Z's), so
+            # the linked time axes line up.
+            plot.showAxis("right")
+            plot.getAxis("right").setWidth(_AXIS_PX)
+            plot.getAxis("right").setStyle(showValues=False)
+            plot.vb.setLimits(minYRange=_MIN_SPAN[group])
+            if row < len(PLOT_GROUPS) - 1:
+                plot.getAxis("bottom").setStyle(showValues=False)
+            if first is None:
+                first = plot
+            else:
+                plot.setXLink(first)
+            plot.enableAutoRange(axis="y")
+            plot.setAutoVisible(y=True)
+            # The header row above each plot is its legend and, with the cursor, its read-out:
+            # a legend inside the view would cover the newest data.
+            plot.setTitle("")
+            plot.titleLabel.opts["justify"] = "left"
+            plot.titleLabel.setMaximumHeight(_HEADER_PX)
+            plot.layout.setRowFixedHeight(0, _HEADER_PX)
+            line = pg.InfiniteLine(angle=90, movable=False,
+                                   pen=pg.mkPen(palette.TIME, width=1))
+            line.setVisible(False)
+            plot.addItem(line, ignoreBounds=True)
+            channels = [Channel(f) for f in by_group[group]]
+            if group == "velocity":
+                channels += [Channel(f, commanded=True) for f in by_group[group]
+                             if f.name in COMMAND_CHANNELS]
+            for ch in channels:
+                color = _pen_color(ch.field)
+                if ch.commanded:
+                    pen = pg.mkPen(color, width=1.5, style=Qt.PenStyle.DashLine)
+                else:
+                    pen = pg.mkPen(color, width=1)
+                curve = pg.PlotDataItem(pen=pen, antialias=False, connect="finite")
+                curve.setClipToView(True)
+                curve.setDownsampling(auto=True, method="peak")
+                if ch.field.name in _OWN_AXIS:
+                    self._own_axis_view(plot, ch.field).addItem(curve)
+                else:
+                    plot.addItem(curve)
+                self.curves[ch.key] = curve
+            self.plots[group] = plot
+            self.cursor_lines[group] = line
+            self.channels[group] = tuple(channels)
+
+    def _own_axis_view(self, plot: pg.PlotItem, f: Field) -> pg.ViewBox:
+        """A second view over the plot sharing its x axis, with its y axis on the right."""
+        view = pg.ViewBox(enableMenu=False)
+        plot.scene().addItem(view)
+        axis = plot.getAxis("right")
+        axis.setStyle(showValues=True)
+        axis.enableAutoSIPrefix(False)
+        axis.linkToView(view)
+        axis.setGrid(False)
+        view.setXLink(plot.vb)
+        view.enableAutoRange(axis="y")
+        view.setAutoVisible(y=True)
+        view.setLimits(minYRange=_MIN_SPAN[f.group])
+
+        def follow() -> None:
+            view.setGeometry(plot.vb.sceneBoundingRect())
+
+        plot.vb.sigResized.connect(follow)
+        follow()
+        self.side_views[f.name] = view
+        return view
+
+    # -- text ------------------------------------------------------------------------------
+
+    def group_title(self, group: str) -> str:
+        return {"velocity": self.tr("Velocity"), "accel": self.tr("Acceleration"),
+                "gyro": self.tr("Angular rate"), "battery": self.tr("Battery")}[group]
+
+    def channel_label(self, ch: Channel) -> str:
+        label = ch.field.label.get(self.lang)
+        return self.tr("%1 (command)").replace("%1", label) if ch.commanded else label
+
+    def retranslate(self) -> None:
+        """Every UI string (not the field labels: those follow ``set_language``)."""
+        self.window_label.setText(self.tr("Window:"))
+        current = self.window_s
+        self.window_combo.blockSignals(True)
+        self.window_combo.clear()
+        for seconds in WINDOWS_S:
+            text = (self.tr("%1 min").replace("%1", f"{seconds / 60:g}") if seconds >= 60 * 2
+                    else self.tr("%1 s").replace("%1", f"{seconds:g}"))
+            self.window_combo.addItem(text, seconds)
+        self.window_combo.setCurrentIndex(max(0, self.window_combo.findData(current)))
+        self.window_combo.blockSignals(False)
+        self.pause_button.setText(self.tr("Resume") if self.paused else self.tr("Pause"))
+        self.pause_button.setToolTip(self.tr("Freeze the plots; data is still recorded"))
+        self.export_button.setText(self.tr("Export PNG"))
+        self.export_menu.clear()
+        for group in PLOT_GROUPS:
+            action = self.export_menu.addAction(self.group_title(group) + "…")
+            action.triggered.connect(lambda _=False, g=group: self._export_dialog(g))
+        self._label_plots()
+
+    def set_language(self, lang: str) -> None:
+        """Axis titles, legends and read-outs name the fields in this language."""
+        self.lang = lang
+        self._label_plots()
+
+    def _label_plots(self) -> None:
+        for group, plot in self.plots.items():
+            left = [ch.field for ch in self.channels[group] if ch.field.name not in _OWN_AXIS]
+            units = ", ".join(dict.fromkeys(f.unit for f in left))
+            plot.setLabel("left", f"{self.group_title(group)} ({units})")
+            for f in [ch.field for ch in self.channels[group] if ch.field.name in _OWN_AXIS]:
+                plot.setLabel("right", f"{f.label.get(self.lang)} ({f.unit})")
+            self._set_header(group, None)
+        self.plots[PLOT_GROUPS[-1]].setLabel("bottom", self.tr("Time (s before the newest sample)"))
+        if self._cursor_x is not None:
+            self.show_cursor(self._cursor_x)
+
+    def _set_header(self, group: str, x: float | None) -> str:
+        """The plot's header: each channel in its colour, with its value at ``x`` when the
+        cursor is on; a commanded value follows its measured one, after a dashed mark.
+        Returns the same as plain text."""
+        html, text = [], []
+        commanded = {ch.field.name: ch for ch in self.channels[group] if ch.commanded}
+        for ch in self.channels[group]:
+            if ch.commanded or not self.curves[ch.key].isVisible():
+                continue
+            entry = ch.field.label.get(self.lang)
+            plain = entry
+            if x is not None:
+                entry += f" {_format(self.value_at(ch.key, x))} {ch.field.unit}"
+                plain = entry
+                cmd = commanded.get(ch.field.name)
+                if cmd is not None and self.curves[cmd.key].isVisible():
+                    value = _format(self.value_at(cmd.key, x))
+                    entry += f" (╌ {value})"
+                    plain += f" ({self.channel_label(cmd)} {value} {cmd.field.unit})"
+            color = _pen_color(ch.field).name()
+            html.append(f'<span style="color:{color}">── {escape(entry)}</span>')
+            text.append(plain)
+        if commanded and x is None:
+            html.append(f'<span style="color:{palette.TIME}">╌╌ {escape(self.tr("command"))}</span>')
+        self.plots[group].setTitle("&nbsp;&nbsp;&nbsp;".join(html), size="8pt")
+        self.plots[group].layout.setRowFixedHeight(0, _HEADER_PX)
+        return "  ".join(text)
+
+    def changeEvent(self, event: QEvent) -> None:
+        if event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        super().changeEvent(event)
+
+    # -- controls --------------------------------------------------------------------------
+
+    def set_telemetry(self, telemetry: Telemetry | None) -> None:
+        self.telemetry = telemetry
+        self._drawn = None
+        self._paused_now = None if telemetry is None else telemetry.end
+
+    def set_window(self, seconds: float) -> None:
+        """Show the last ``seconds`` (one of WINDOWS_S in the selector; any span works)."""
+        self.window_s = float(seconds)
+        index = self.window_combo.findData(self.window_s)
+        if index >= 0 and index != self.window_combo.currentIndex():
+            self.window_combo.blockSignals(True)
+            self.window_combo.setCurrentIndex(index)
+            self.window_combo.blockSignals(False)
+        self._apply_x_range()
+        self.refresh()
+
+    def set_paused(self, paused: bool) -> None:
+        """Paused, the plots keep what they show (they can be zoomed and exported) while the
+        telemetry goes on recording; resuming jumps to the newest data."""
+        paused = bool(paused)
+        if paused == self.paused:
+            return
+        self.paused = paused
+        self._paused_now = self._drawn[2] if (paused and self._drawn) else None
+        if self.pause_button.isChecked() != paused:
+            self.pause_button.setChecked(paused)
+        self.pause_button.setText(self.tr("Resume") if paused else self.tr("Pause"))
+        if not paused:
+            self._apply_x_range()
+            self.refresh()
+        self.paused_changed.emit(paused)
+
+    def _apply_x_range(self) -> None:
+        self.plots[PLOT_GROUPS[0]].setXRange(-self.window_s, 0, padding=0)
+
+    # -- drawing ---------------------------------------------------------------------------
+
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        self.timer.start()
+        self.refresh()
+
+    def hideEvent(self, event) -> None:
+        self.timer.stop()
+        super().hideEvent(event)
+
+    def refresh(self) -> bool:
+        """Redraw if the panel is visible and not paused and the telemetry changed (or the
+        window did); True when it redrew.  The tick calls it; so may anyone."""
+        tel = self.telemetry
+        if tel is None or not self.isVisible():
+            return False
+        if self.paused:
+            if self._drawn is None or self._drawn[1] == self.window_s or self._paused_now is None:
+                return False  # frozen; only a new window span re-reads up to the pause time
+            now = self._paused_now
+        else:
+            now = tel.end
+        key = (tel.version, self.window_s, now)
+        if key == self._drawn:
+            return False
+        self._draw(tel, now)
+        self._drawn = key
+        self.redraws += 1
+        return True
+
+    def _draw(self, tel: Telemetry, now: float) -> None:
+        measured = [ch.field.name for chs in self.channels.values() for ch in chs
+                    if not ch.commanded]
+        if math.isnan(now):
+            empty = np.empty(0)
+            for key, curve in self.curves.items():
+                curve.setData(empty, empty)
+                self._data[key] = (empty, empty)
+            return
+        series = tel.series(self.window_s, now, measured)
+        x = series.t - now  # one x array, shared by every measured curve
+        for name in measured:
+            y = series.values[name]
+            self.curves[name].setData(x, y)
+            self._data[name] = (x, y)
+        cx, cy = tel.command_steps(self.window_s, now)
+        cx = cx - now
+        for name, y in cy.items():
+            key = Channel(UPLINK.field(name), commanded=True).key
+            self.curves[key].setData(cx, y)
+            self._data[key] = (cx, y)
+        if self._cursor_x is not None:
+            self.show_cursor(self._cursor_x)
+
+    # -- cursor ----------------------------------------------------------------------------
+
+    def on_mouse_moved(self, scene_pos: QPointF) -> None:
+        """The mouse moved over the plots (scene coordinates): the cursor follows it."""
+        for plot in self.plots.values():
+            if plot.vb.sceneBoundingRect().contains(scene_pos):
+                self.show_cursor(plot.vb.mapSceneToView(scene_pos).x())
+                return
+        self.hide_cursor()
+
+    def value_at(self, key: str, x: float) -> float:
+        """The value a curve shows at ``x`` (seconds before the newest sample): the nearest
+        sample, or the command in force; NaN where the curve shows nothing."""
+        xs, ys = self._data.get(key, (np.empty(0), np.empty(0)))
+        if xs.size == 0:
+            return math.nan
+        if key.startswith("command."):
+            i = int(np.searchsorted(xs, x, side="right")) - 1
+            return float(ys[i]) if 0 <= i and x <= xs[-1] else math.nan
+        i = int(np.searchsorted(xs, x))
+        candidates = [j for j in (i - 1, i) if 0 <= j < xs.size]
+        j = min(candidates, key=lambda k: abs(xs[k] - x))
+        spacing = (xs[-1] - xs[0]) / max(1, xs.size - 1)
+        if abs(xs[j] - x) > max(spacing * _CURSOR_REACH_SAMPLES, 1e-3):
+            return math.nan
+        return float(ys[j])
+
+    def show_cursor(self, x: float) -> str:
+        """Put the cursor at ``x`` and show every visible channel's value there in the plot
+        headers; returns the read-out as text, one plot a line."""
+        self._cursor_x = x
+        self.cursor_label.setText(self.tr("cursor: %1 s").replace("%1", f"{x:.3f}"))
+        lines = []
+        for group in self.plots:
+            self.cursor_lines[group].setPos(x)
+            self.cursor_lines[group].setVisible(True)
+            lines.append(self._set_header(group, x))
+        return "\n".join(lines)
+
+    def readout_text(self) -> str:
+        """The read-outs as plain text (empty while the cursor is hidden)."""
+        return self.show_cursor(self._cursor_x) if self._cursor_x is not None else ""
+
+    def hide_cursor(self) -> None:
+        self._cursor_x = None
+        self.cursor_label.setText("")
+        for group in self.plots:
+            self.cursor_lines[group].setVisible(False)
+            self._set_header(group, None)
+
+    def leaveEvent(self, event) -> None:
+        self.hide_cursor()
+        super().leaveEvent(event)
+
+    # -- export ----------------------------------------------------------------------------
+
+    def export_png(self, plot_name: str, path: str, width: int | None = None) -> None:
+        """Write one plot (a PLOT_GROUPS name) as it is shown now to a PNG file."""
+        plot = self.plots[plot_name]
+        exporter = ImageExporter(plot)
+        if width is not None:
+            exporter.parameters()["width"] = int(width)
+        exporter.export(path)
+
+    def _export_dialog(self, group: str) -> None:
+        path, _ = QFileDialog.getSaveFileName(
+            self, self.tr("Export plot as PNG"), f"{group}.png", self.tr("PNG images (*.png)"))
+        if path:
+            if not path.lower().endswith(".png"):
+                path += ".png"
+            self.export_png(group, path)
