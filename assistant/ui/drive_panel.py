@@ -1,0 +1,666 @@
+"""The drive panel: sliders, spin boxes and keys that drive the chassis through the link, the
+exact frame on the wire, the Ackermann steering preview, and every way a person stops a robot.
+
+The panel is a view of a Qt-free ``DriveModel`` (``session/drive.py``); the link streams what
+the model settles on.  It runs in the GUI thread only.  Safety rules it keeps:
+
+* Nothing moves unless the panel is **Armed**, and it can only be armed while the port is open.
+  Arming gates the sliders and spin boxes as well as the keys: one switch says "this panel may
+  move the robot".
+* **Hold to drive** (on by default, not remembered): a slider drives only while its handle is
+  held and the spin boxes are read-only; drive keys always drive only while held.  Off, the
+  sliders and spin boxes latch (the link keeps re-sending the command at its stream rate).
+* Zero is sent on: key or slider release (hold mode), Stop, Space or Esc anywhere in the
+  window, disarm, the window closing or the panel being hidden, the port closing or being lost,
+  and focus loss.  Focus loss zeroes everything in hold mode; in latch mode it zeroes only a
+  key-driven command (the key releases will never arrive), and a latched slider keeps going —
+  that is what latching is for.
+* Stop (the button, Space, Esc) also **disarms**, so a stray key after an emergency stop cannot
+  start the robot again; arming again is one click.  It always puts a zero frame on the wire,
+  even when the panel was not driving (the hex box may have sent a velocity the firmware latched).
+"""
+from __future__ import annotations
+
+import math
+
+from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, Signal, Slot
+from PySide6.QtGui import QColor, QFontDatabase, QKeyEvent, QPalette
+from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QComboBox,
+                               QDoubleSpinBox, QFormLayout, QGridLayout, QGroupBox, QHBoxLayout,
+                               QLabel, QLineEdit, QPlainTextEdit, QPushButton, QSizePolicy,
+                               QSlider, QSpinBox, QTextEdit, QVBoxLayout, QWidget)
+
+from ..link.core import DEFAULT_COMMAND_RATE_HZ, LinkState, LinkStatus
+from ..link.worker import LinkController
+from ..protocol.codec import encode_command
+from ..protocol.hextext import format_hex
+from ..session.drive import (CHASSIS_MODELS, DEFAULT_CHASSIS, DEFAULT_MAX_ANGULAR,
+                             DEFAULT_MAX_LINEAR, MIN_LIMIT, AckermannPreview, DriveKey,
+                             DriveLimits, DriveModel, Velocity)
+from ..sim.kinematics import VELOCITY_LIMIT
+from .palette import BAD
+
+SETTINGS_GROUP = "drivePanel"
+MODEL_KEY = "model"  # one of CHASSIS_MODELS
+MAX_LINEAR_KEY = "maxLinear"  # m/s
+MAX_ANGULAR_KEY = "maxAngular"  # rad/s
+KEY_SPEED_KEY = "keySpeedPercent"  # 10..100: a held key drives at this share of the limit
+DEFAULT_KEY_SPEED = 100
+
+# Sliders are integers: thousandths, i.e. mm/s and mrad/s, the wire's own resolution.
+_SCALE = 1000
+_WARN = "#b35900"
+
+_DRIVE_KEYS: dict[int, DriveKey] = {
+    Qt.Key.Key_W: DriveKey.FORWARD, Qt.Key.Key_S: DriveKey.BACK,
+    Qt.Key.Key_A: DriveKey.TURN_LEFT, Qt.Key.Key_D: DriveKey.TURN_RIGHT,
+    Qt.Key.Key_Q: DriveKey.STRAFE_LEFT, Qt.Key.Key_E: DriveKey.STRAFE_RIGHT,
+}
+_STOP_KEYS = (Qt.Key.Key_Space, Qt.Key.Key_Escape)
+_TEXT_INPUTS = (QLineEdit, QAbstractSpinBox, QTextEdit, QPlainTextEdit)
+_KEY_EVENTS = (QEvent.Type.KeyPress, QEvent.Type.KeyRelease, QEvent.Type.ShortcutOverride)
+_FILTERED = frozenset(_KEY_EVENTS + (QEvent.Type.WindowDeactivate, QEvent.Type.Close,
+                                     QEvent.Type.ApplicationStateChange))
+
+
+def _is_text_input(obj: QObject) -> bool:
+    """A widget a person types into: keys it needs must reach it (a space in the hex box)."""
+    return isinstance(obj, _TEXT_INPUTS) and not obj.isReadOnly()
+
+
+class _Axis:
+    """One velocity axis: its slider and spin box, kept showing the same value."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.label = QLabel()
+        self.slider = QSlider(Qt.Orientation.Horizontal, objectName=f"drive{name}Slider")
+        self.slider.setTickPosition(QSlider.TickPosition.TicksBelow)
+        # A focused slider would take arrow keys and Page Up/Down as drive commands.
+        self.slider.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+        self.spin = QDoubleSpinBox(objectName=f"drive{name}Spin")
+        self.spin.setDecimals(3)
+        self.spin.setSingleStep(0.05)
+        # A typed "0.25" must not send 0, 0.2 and 0.25 on the way: only Enter or leaving it.
+        self.spin.setKeyboardTracking(False)
+        self.spin.setMinimumWidth(92)
+
+    def set_limit(self, limit: float) -> None:
+        with QSignalBlocker(self.slider), QSignalBlocker(self.spin):
+            top = round(limit * _SCALE)
+            self.slider.setRange(-top, top)
+            self.slider.setTickInterval(max(1, top // 2))
+            self.slider.setPageStep(max(1, top // 10))
+            self.spin.setRange(-limit, limit)
+
+    def show(self, value: float) -> None:
+        with QSignalBlocker(self.slider), QSignalBlocker(self.spin):
+            self.slider.setValue(round(value * _SCALE))
+            self.spin.setValue(value)
+
+
+class DrivePanel(QWidget):
+    """Drive the chassis by sliders, spin boxes and keys (see the module's safety rules).
+
+    Signals: ``command_changed(Velocity)`` whenever the requested velocity changes (after
+    clamping), ``armed_changed(bool)``.  Slots the window calls: ``set_flag_stop(value)`` from
+    the telemetry, ``port_opened()`` (also called by the panel itself on every OPEN status),
+    ``stop()``.
+    """
+
+    command_changed = Signal(object)
+    armed_changed = Signal(bool)
+
+    def __init__(self, controller: LinkController, settings: QSettings | None = None,
+                 parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.controller = controller
+        self._settings = settings if settings is not None else QSettings()
+        chassis, limits, key_speed = self._load_settings()
+        self.model = DriveModel(chassis, limits)
+        self._held: set[DriveKey] = set()
+        self._last_frame: bytes | None = None  # the frame the link was last given
+        self._link_open = False
+        self._flag_stop: int | None = None
+        self._flag_was_set = False
+        self._filtering = False
+        self._build(key_speed)
+        self.retranslate()
+        controller.status_changed.connect(self._on_link_status)
+        self._on_link_status(controller.status)
+        self._refresh()
+
+    # -- building ---------------------------------------------------------------------------
+
+    def _build(self, key_speed: int) -> None:
+        fixed = QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont)
+        window_text = self.palette().color(QPalette.ColorRole.WindowText)
+        window = self.palette().color(QPalette.ColorRole.Window)
+        self._muted = QColor((window_text.red() + window.red()) // 2,
+                             (window_text.green() + window.green()) // 2,
+                             (window_text.blue() + window.blue()) // 2).name()
+
+        self.model_combo = QComboBox(objectName="modelCombo")
+        for chassis in CHASSIS_MODELS:
+            self.model_combo.addItem(chassis, chassis)
+        self.model_combo.setCurrentIndex(CHASSIS_MODELS.index(self.model.chassis))
+        self.model_label = QLabel()
+
+        self.arm_check = QCheckBox(objectName="armCheck")
+        self.hold_check = QCheckBox(objectName="holdCheck")
+        self.hold_check.setChecked(True)  # not remembered: every session starts in hold mode
+
+        self.axes = {name: _Axis(name) for name in ("X", "Y", "Z")}
+        grid = QGridLayout()
+        grid.setHorizontalSpacing(6)
+        for row, axis in enumerate(self.axes.values()):
+            grid.addWidget(axis.label, row, 0)
+            grid.addWidget(axis.slider, row, 1)
+            grid.addWidget(axis.spin, row, 2)
+        grid.setColumnStretch(1, 1)
+        self.axes_box = QGroupBox()
+        self.axes_box.setLayout(grid)
+
+        self.max_linear = QDoubleSpinBox(objectName="maxLinear")
+        self.max_angular = QDoubleSpinBox(objectName="maxAngular")
+        for spin, value in ((self.max_linear, self.model.limits.linear),
+                            (self.max_angular, self.model.limits.angular)):
+            spin.setDecimals(2)
+            spin.setRange(MIN_LIMIT, VELOCITY_LIMIT)
+            spin.setSingleStep(0.05)
+            spin.setKeyboardTracking(False)
+            spin.setValue(value)
+        self.key_speed = QSpinBox(objectName="keySpeed")
+        self.key_speed.setRange(10, 100)
+        self.key_speed.setSingleStep(10)
+        self.key_speed.setValue(key_speed)
+        limits = QFormLayout()
+        limits.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.FieldsStayAtSizeHint)
+        self._limit_labels = [QLabel(), QLabel(), QLabel()]
+        limits.addRow(self._limit_labels[0], self.max_linear)
+        limits.addRow(self._limit_labels[1], self.max_angular)
+        limits.addRow(self._limit_labels[2], self.key_speed)
+        self.limits_box = QGroupBox()
+        self.limits_box.setLayout(limits)
+
+        self.ackermann_label = QLabel(objectName="ackermannLabel")
+        self.ackermann_label.setWordWrap(True)
+        self.ackermann_label.setTextFormat(Qt.TextFormat.RichText)
+
+        self.stop_button = QPushButton(objectName="stopButton")
+        self.stop_button.setMinimumHeight(52)
+        self.stop_button.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
+        self.stop_button.setAutoDefault(False)
+        self.stop_button.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # Space is ours, not a click
+        self.stop_button.setStyleSheet(
+            f"QPushButton#stopButton {{ background: {BAD}; color: white; font-size: 18px;"
+            " font-weight: bold; border: 1px solid #8e1b1b; border-radius: 5px; }"
+            " QPushButton#stopButton:pressed { background: #8e1b1b; }")
+
+        self.frame_label = QLabel(objectName="frameLabel")
+        self.frame_label.setFont(fixed)
+        self.frame_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.frame_state = QLabel(objectName="frameState")
+        self.hint_label = QLabel(objectName="hintLabel")
+        self.hint_label.setWordWrap(True)
+        self.hint_label.setTextFormat(Qt.TextFormat.RichText)
+
+        top = QHBoxLayout()
+        top.addWidget(self.model_label)
+        top.addWidget(self.model_combo, 1)
+        toggles = QHBoxLayout()
+        toggles.addWidget(self.arm_check)
+        toggles.addWidget(self.hold_check)
+        toggles.addStretch(1)
+        frame = QHBoxLayout()
+        frame.addWidget(self.frame_label)
+        frame.addStretch(1)
+        frame.addWidget(self.frame_state)
+        outer = QVBoxLayout(self)
+        outer.setContentsMargins(6, 6, 6, 6)
+        outer.setSpacing(6)
+        outer.addLayout(top)
+        outer.addLayout(toggles)
+        outer.addWidget(self.axes_box)
+        outer.addWidget(self.ackermann_label)
+        outer.addWidget(self.limits_box)
+        outer.addWidget(self.stop_button)
+        outer.addLayout(frame)
+        outer.addWidget(self.hint_label)
+        outer.addStretch(1)
+
+        for axis in self.axes.values():
+            axis.set_limit(self._axis_limit(axis.name))
+            axis.slider.valueChanged.connect(lambda value, a=axis: self._on_slider(a, value))
+            axis.slider.sliderReleased.connect(lambda a=axis: self._on_slider_released(a))
+            axis.spin.valueChanged.connect(lambda value, a=axis: self._on_spin(a, value))
+        self.model_combo.currentIndexChanged.connect(self._on_model_picked)
+        self.arm_check.toggled.connect(self._on_arm_toggled)
+        self.hold_check.toggled.connect(self._on_hold_toggled)
+        self.max_linear.valueChanged.connect(self._on_limits_changed)
+        self.max_angular.valueChanged.connect(self._on_limits_changed)
+        self.key_speed.valueChanged.connect(self._on_key_speed_changed)
+        self.stop_button.clicked.connect(self.stop)
+
+    def retranslate(self) -> None:
+        """Every text again, in the current language (values and states are kept)."""
+        names = {"diff": self.tr("Differential (diff)"), "akm": self.tr("Ackermann (akm)"),
+                 "mec": self.tr("Mecanum (mec)"), "omni": self.tr("Omni, 3 wheels (omni)"),
+                 "4wd": self.tr("Four-wheel drive (4wd)")}
+        for i in range(self.model_combo.count()):
+            self.model_combo.setItemText(i, names[self.model_combo.itemData(i)])
+        self.model_label.setText(self.tr("Chassis:"))
+        self.model_combo.setToolTip(self.tr(
+            "The car model the firmware was built for: it decides which axes move the robot"))
+        self.arm_check.setText(self.tr("Armed"))
+        self.arm_check.setToolTip(self.tr(
+            "Nothing on this panel moves the robot until it is armed (only while a port is "
+            "open).\nKeys while armed: W/S forward/back, A/D turn left/right, Q/E strafe "
+            "(mecanum, omni).\nSpace or Esc stops and disarms."))
+        self.hold_check.setText(self.tr("Hold to drive"))
+        self.hold_check.setToolTip(self.tr(
+            "On: the robot moves only while a slider or a key is held, and stops when it is "
+            "released or the window loses focus.\nOff: the sliders and boxes keep their value "
+            "and the command is re-sent until you stop it."))
+        self.axes_box.setTitle(self.tr("Velocity"))
+        self.axes["X"].label.setText(self.tr("X forward (m/s)"))
+        self.axes["Y"].label.setText(self.tr("Y left (m/s)"))
+        self.axes["Z"].label.setText(self.tr("Z turn left (rad/s)"))
+        self.axes["Y"].label.setToolTip(self.tr("Sideways speed: only mecanum and omni chassis"))
+        self.axes["Z"].label.setToolTip(self.tr(
+            "Yaw rate, + = counter-clockwise seen from above. On an Ackermann chassis the "
+            "firmware turns it into a steering angle."))
+        self.limits_box.setTitle(self.tr("Limits"))
+        for label, text in zip(self._limit_labels, (self.tr("Max linear speed:"),
+                                                    self.tr("Max turn rate:"),
+                                                    self.tr("Keys drive at:"))):
+            label.setText(text)
+        self.max_linear.setSuffix(self.tr(" m/s"))
+        self.max_angular.setSuffix(self.tr(" rad/s"))
+        self.key_speed.setSuffix(self.tr(" % of the limit"))
+        self.max_linear.setToolTip(self.tr(
+            "Clamps X and Y from every input; the firmware itself clamps at 3.5 m/s"))
+        self.max_angular.setToolTip(self.tr(
+            "Clamps Z from every input; the firmware itself clamps at 3.5 rad/s"))
+        self.stop_button.setText(self.tr("STOP  (Space / Esc)"))
+        self.stop_button.setToolTip(self.tr(
+            "Send zero now and disarm. Space and Esc do the same anywhere in the window."))
+        self._refresh()
+
+    def changeEvent(self, event: QEvent) -> None:
+        if event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        super().changeEvent(event)
+
+    # -- settings ---------------------------------------------------------------------------
+
+    def _key(self, name: str) -> str:
+        return f"{SETTINGS_GROUP}/{name}"
+
+    def _load_settings(self) -> tuple[str, DriveLimits, int]:
+        s = self._settings
+        chassis = str(s.value(self._key(MODEL_KEY), DEFAULT_CHASSIS))
+        if chassis not in CHASSIS_MODELS:
+            chassis = DEFAULT_CHASSIS
+
+        def number(name: str, default: float) -> float:
+            try:
+                value = float(s.value(self._key(name), default))
+            except (TypeError, ValueError):
+                return default
+            return value if math.isfinite(value) else default
+
+        limits = DriveLimits.within_firmware(number(MAX_LINEAR_KEY, DEFAULT_MAX_LINEAR),
+                                             number(MAX_ANGULAR_KEY, DEFAULT_MAX_ANGULAR))
+        key_speed = int(max(10, min(100, number(KEY_SPEED_KEY, DEFAULT_KEY_SPEED))))
+        return chassis, limits, key_speed
+
+    def _save_settings(self) -> None:
+        s = self._settings
+        s.setValue(self._key(MODEL_KEY), self.model.chassis)
+        s.setValue(self._key(MAX_LINEAR_KEY), self.model.limits.linear)
+        s.setValue(self._key(MAX_ANGULAR_KEY), self.model.limits.angular)
+        s.setValue(self._key(KEY_SPEED_KEY), self.key_speed.value())
+
+    # -- the public face --------------------------------------------------------------------
+
+    @property
+    def armed(self) -> bool:
+        return self.arm_check.isChecked()
+
+    @property
+    def hold_to_drive(self) -> bool:
+        return self.hold_check.isChecked()
+
+    @property
+    def velocity(self) -> Velocity:
+        return self.model.velocity
+
+    def set_armed(self, armed: bool) -> None:
+        """Arm (only while the port is open) or disarm (which sends zero)."""
+        self.arm_check.setChecked(armed and self._link_open)
+
+    @Slot()
+    def stop(self) -> None:
+        """Stop now: zero on the wire even when the panel was not driving, and disarm."""
+        self._zero(force_wire=True)
+        self.arm_check.setChecked(False)
+
+    @Slot()
+    def port_opened(self) -> None:
+        """The port has just opened (or come back): remind the person of the boot gate."""
+        self._flag_stop = None
+        self._flag_was_set = False
+        self._link_open = True
+        self._show_hint()
+        self._update_enabled()
+
+    @Slot(object)
+    def set_flag_stop(self, value: int | None) -> None:
+        """flag_stop from the latest uplink frame (None: no telemetry).  Cheap when unchanged,
+        so the window may call it for every frame."""
+        if value == self._flag_stop:
+            return
+        if self._flag_stop:
+            self._flag_was_set = True
+        self._flag_stop = value
+        self._show_hint()
+
+    # -- what the person does ---------------------------------------------------------------
+
+    def _axis_limit(self, name: str) -> float:
+        limits = self.model.limits
+        return limits.angular if name == "Z" else limits.linear
+
+    def _with_axis(self, name: str, value: float) -> Velocity:
+        v = self.model.velocity
+        return Velocity(value if name == "X" else v.vx, value if name == "Y" else v.vy,
+                        value if name == "Z" else v.vz)
+
+    def _on_slider(self, axis: _Axis, value: int) -> None:
+        if not self.armed or (self.hold_to_drive and not axis.slider.isSliderDown()):
+            # Hold mode: a click on the groove moves the value without a handle to release,
+            # which would latch.  Only a held handle drives.
+            self._show_velocity()
+            return
+        self._drive(self._with_axis(axis.name, value / _SCALE))
+
+    def _on_slider_released(self, axis: _Axis) -> None:
+        if self.hold_to_drive:
+            self._drive(self._with_axis(axis.name, 0.0))
+
+    def _on_spin(self, axis: _Axis, value: float) -> None:
+        if not self.armed or self.hold_to_drive:
+            self._show_velocity()
+            return
+        self._drive(self._with_axis(axis.name, value))
+
+    def _on_model_picked(self) -> None:
+        self.model.set_chassis(self.model_combo.currentData())
+        self._save_settings()
+        self._send()
+        self._update_enabled()
+        self._refresh()
+
+    def _on_limits_changed(self) -> None:
+        self.model.set_limits(self.max_linear.value(), self.max_angular.value())
+        for axis in self.axes.values():
+            axis.set_limit(self._axis_limit(axis.name))
+        self._save_settings()
+        if self._held:  # held keys drive at the new limit
+            self._drive(self.model.key_velocity(self._held, self._key_fraction()))
+        else:
+            self._send()
+
+    def _on_key_speed_changed(self) -> None:
+        self._save_settings()
+        if self._held:
+            self._drive(self.model.key_velocity(self._held, self._key_fraction()))
+
+    def _on_arm_toggled(self, armed: bool) -> None:
+        if not armed:
+            self._zero()
+        elif not self._link_open:
+            with QSignalBlocker(self.arm_check):
+                self.arm_check.setChecked(False)
+            return
+        self._update_enabled()
+        self.armed_changed.emit(armed)
+
+    def _on_hold_toggled(self, hold: bool) -> None:
+        if hold and not self._held:
+            # Nothing is being held while the box is clicked: a latched command stops here.
+            self._zero()
+        self._update_enabled()
+
+    def _key_fraction(self) -> float:
+        return self.key_speed.value() / 100.0
+
+    # -- keys and window events, for the whole window ---------------------------------------
+
+    def showEvent(self, event) -> None:
+        if not self._filtering:
+            QApplication.instance().installEventFilter(self)
+            self._filtering = True
+        super().showEvent(event)
+
+    def hideEvent(self, event) -> None:
+        # Hidden (another tab, the window minimised or closing): nobody can see what is sent.
+        self._zero()
+        self.arm_check.setChecked(False)
+        if self._filtering:
+            QApplication.instance().removeEventFilter(self)
+            self._filtering = False
+        super().hideEvent(event)
+
+    def eventFilter(self, obj: QObject, event: QEvent) -> bool:
+        kind = event.type()
+        if kind not in _FILTERED:
+            return False
+        if kind == QEvent.Type.ApplicationStateChange:
+            if QApplication.applicationState() != Qt.ApplicationState.ApplicationActive:
+                self.focus_lost()
+            return False
+        if not isinstance(obj, QWidget) or obj.window() is not self.window():
+            return False
+        if kind == QEvent.Type.WindowDeactivate:
+            if obj is self.window():
+                self.focus_lost()
+            return False
+        if kind == QEvent.Type.Close:
+            if obj is self.window():
+                self._zero()
+                self.arm_check.setChecked(False)
+            return False
+        return self._key_event(obj, event)
+
+    def _key_event(self, obj: QWidget, event: QKeyEvent) -> bool:
+        """True when the key was the panel's and must not reach the widget."""
+        key, kind = event.key(), event.type()
+        typing = _is_text_input(obj)
+        if key in _STOP_KEYS:
+            if kind == QEvent.Type.ShortcutOverride:
+                if typing:
+                    return False
+                event.accept()  # Space and Esc are ours: no shortcut may take them
+                return True
+            if kind == QEvent.Type.KeyPress and not event.isAutoRepeat():
+                if typing:
+                    # Stop and disarm, but a space typed in the hex box must not put a raw
+                    # zero frame on the wire each time: only a real change is sent.
+                    self._zero()
+                    self.arm_check.setChecked(False)
+                else:
+                    self.stop()
+            return not typing  # in a text box the space is typed too
+        drive_key = _DRIVE_KEYS.get(key)
+        if drive_key is None:
+            return False
+        if kind == QEvent.Type.KeyRelease:
+            # Releases count wherever they land and armed or not: a key pressed over the
+            # panel and let go in a text box must still stop the robot.
+            if drive_key not in self._held:
+                return False
+            if not event.isAutoRepeat():
+                self._held.discard(drive_key)
+                self._drive(self.model.key_velocity(self._held, self._key_fraction()))
+            return not typing
+        if not self.armed or typing:
+            return False  # unarmed, or typing: the letter is the widget's
+        if kind == QEvent.Type.ShortcutOverride:
+            event.accept()
+            return True
+        if not event.isAutoRepeat() and drive_key not in self._held:
+            self._held.add(drive_key)
+            self._drive(self.model.key_velocity(self._held, self._key_fraction()))
+        return True
+
+    @Slot()
+    def focus_lost(self) -> None:
+        """The window lost focus: key releases will not arrive.  Hold mode stops; latch mode
+        stops only a key-driven command (see the module's notes)."""
+        keys_were_driving = bool(self._held)
+        self._held.clear()
+        if self.hold_to_drive or keys_were_driving:
+            self._zero()
+
+    # -- the link ---------------------------------------------------------------------------
+
+    @Slot(object)
+    def _on_link_status(self, status: LinkStatus | None) -> None:
+        is_open = status is not None and status.state == LinkState.OPEN
+        if is_open:
+            if not self._link_open:
+                self.port_opened()
+            return
+        # Lost, closed, reconnecting: the link has dropped its command; so does the panel,
+        # and it disarms so that nothing resumes by itself when the port comes back.
+        self._link_open = False
+        self._held.clear()
+        self.model.stop()
+        self._last_frame = None
+        self.arm_check.setChecked(False)
+        self._flag_stop = None
+        self._update_enabled()
+        self._show_velocity()
+        self._show_hint()
+        self._refresh()
+
+    def _drive(self, velocity: Velocity) -> None:
+        if not self.armed:
+            velocity = Velocity()
+        self.model.request(velocity.vx, velocity.vy, velocity.vz)
+        self._send()
+
+    def _zero(self, force_wire: bool = False) -> None:
+        self._held.clear()
+        self.model.stop()
+        self._send(force_wire=force_wire)
+
+    def _send(self, force_wire: bool = False) -> None:
+        """Hand the model's velocity to the link if it changed (the link re-sends it)."""
+        v = self.model.velocity
+        frame = encode_command(v.vx, v.vy, v.vz)
+        changed = frame != self._last_frame
+        if changed:
+            link = self.controller.link
+            link_was_zero = link is None or link.command.is_zero
+            if v.is_zero:
+                self.controller.stop_motion()
+                if force_wire and link_was_zero:
+                    # The link would send nothing for a zero it already holds, yet the
+                    # firmware may be latched on a frame the hex box sent.
+                    self.controller.send(frame)
+            else:
+                self.controller.set_command(v.vx, v.vy, v.vz)
+            self._last_frame = frame if self._link_open else None
+            self.command_changed.emit(v)
+        elif force_wire:
+            self.controller.stop_motion()
+            self.controller.send(frame)
+        self._show_velocity()
+        self._refresh()
+
+    # -- what the panel shows ---------------------------------------------------------------
+
+    def _update_enabled(self) -> None:
+        armed, hold = self.armed, self.hold_to_drive
+        self.arm_check.setEnabled(self._link_open)
+        for axis in self.axes.values():
+            live = armed and (axis.name != "Y" or self.model.lateral)
+            axis.slider.setEnabled(live)
+            axis.spin.setEnabled(live)
+            axis.spin.setReadOnly(hold)
+            axis.spin.setButtonSymbols(QAbstractSpinBox.ButtonSymbols.NoButtons if hold
+                                       else QAbstractSpinBox.ButtonSymbols.UpDownArrows)
+            axis.label.setEnabled(axis.name != "Y" or self.model.lateral)
+        self._show_velocity()
+
+    def _show_velocity(self) -> None:
+        v = self.model.velocity
+        for axis, value in zip(self.axes.values(), (v.vx, v.vy, v.vz)):
+            axis.show(value)
+
+    def _refresh(self) -> None:
+        v = self.model.velocity
+        frame = encode_command(v.vx, v.vy, v.vz)
+        self.frame_label.setText(format_hex(frame))
+        link = self.controller.link
+        rate = link.command_rate if link is not None else DEFAULT_COMMAND_RATE_HZ
+        if not self._link_open:
+            state, colour = self.tr("no port open: nothing is sent"), self._muted
+        elif v.is_zero:
+            state, colour = self.tr("stopped"), self._muted
+        else:
+            state, colour = self.tr("streaming at {rate:g} Hz").format(rate=rate), BAD
+        self.frame_state.setText(state)
+        self.frame_state.setStyleSheet(f"color: {colour};")
+        self.frame_label.setToolTip(self.tr(
+            "The exact 11-byte command frame (BCC and tail included) the link is sending"))
+        self._show_ackermann(self.model.preview())
+
+    def _show_ackermann(self, p: AckermannPreview | None) -> None:
+        self.ackermann_label.setVisible(p is not None)
+        if p is None:
+            return
+        lines = []
+        if p.turning_radius is None:
+            lines.append(self.tr("Front wheels straight"))
+        else:
+            side = self.tr("left") if p.steering_angle > 0 else self.tr("right")
+            lines.append(self.tr("Steering {angle:.1f}° {side}, turning radius {radius:.2f} m")
+                         .format(angle=abs(math.degrees(p.steering_angle)), side=side,
+                                 radius=abs(p.turning_radius)))
+        if p.clamped:
+            lines.append(f"<span style='color:{_WARN}'>" + self.tr(
+                "Beyond the {limit:.0f}° steering limit: the firmware clamps the wheels to "
+                "{limit:.0f}°, a {radius:.2f} m radius, turning at {actual:.2f} rad/s instead of "
+                "{asked:.2f}.").format(limit=math.degrees(p.limit), radius=abs(p.turning_radius),
+                                        actual=abs(p.yaw_rate), asked=abs(self.model.velocity.vz))
+                         + "</span>")
+        if p.pure_rotation:
+            lines.append(f"<span style='color:{_WARN}'>" + self.tr(
+                "A turn without forward speed does nothing on an Ackermann chassis: it has no "
+                "turning circle. Add some X.") + "</span>")
+        self.ackermann_label.setText("<br>".join(lines))
+
+    def _show_hint(self) -> None:
+        if not self._link_open:
+            text = self.tr("Open a port to drive.")
+        elif self._flag_stop:
+            text = f"<span style='color:{BAD}'>" + self.tr(
+                "The chassis reports flag_stop = {value}: its firmware holds the motors and it "
+                "will not move whatever is sent. On C50X boards: the battery is below 20 V, the "
+                "enable (e-stop) switch is off, or the power-on self-check failed; S-series "
+                "boards also stop on a drive fault.").format(value=self._flag_stop) + "</span>"
+        else:
+            text = self.tr(
+                "After power-on the chassis ignores commands for about 12 s and then drives "
+                "itself forward briefly as a self-test. If it was just switched on, wait.")
+            if self._flag_was_set and self._flag_stop == 0:
+                text = self.tr("flag_stop is 0 again: the motors are enabled.") + " " + text
+        self.hint_label.setText(text)
+
+
+__all__ = ["DrivePanel", "KEY_SPEED_KEY", "MAX_ANGULAR_KEY", "MAX_LINEAR_KEY", "MODEL_KEY",
+           "SETTINGS_GROUP"]
