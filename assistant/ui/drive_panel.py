@@ -26,7 +26,7 @@ import math
 from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, Signal, Slot
 from PySide6.QtGui import QColor, QFontDatabase, QKeyEvent, QPalette
 from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QComboBox,
-                               QDoubleSpinBox, QFormLayout, QGridLayout, QGroupBox, QHBoxLayout,
+                               QDoubleSpinBox, QGridLayout, QGroupBox, QHBoxLayout,
                                QLabel, QLineEdit, QPlainTextEdit, QPushButton, QSizePolicy,
                                QSlider, QSpinBox, QTextEdit, QVBoxLayout, QWidget)
 
@@ -147,6 +147,9 @@ class DrivePanel(QWidget):
         self.model_label = QLabel()
 
         self.arm_check = QCheckBox(objectName="armCheck")
+        # Armed must be seen from across the bench.
+        self.arm_check.setStyleSheet(
+            f"QCheckBox#armCheck:checked {{ color: {BAD}; font-weight: bold; }}")
         self.hold_check = QCheckBox(objectName="holdCheck")
         self.hold_check.setChecked(True)  # not remembered: every session starts in hold mode
 
@@ -174,18 +177,25 @@ class DrivePanel(QWidget):
         self.key_speed.setRange(10, 100)
         self.key_speed.setSingleStep(10)
         self.key_speed.setValue(key_speed)
-        limits = QFormLayout()
-        limits.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.FieldsStayAtSizeHint)
+        limits = QGridLayout()
         self._limit_labels = [QLabel(), QLabel(), QLabel()]
-        limits.addRow(self._limit_labels[0], self.max_linear)
-        limits.addRow(self._limit_labels[1], self.max_angular)
-        limits.addRow(self._limit_labels[2], self.key_speed)
+        limits.addWidget(self._limit_labels[0], 0, 0)
+        limits.addWidget(self.max_linear, 0, 1)
+        limits.addWidget(self._limit_labels[1], 0, 2)
+        limits.addWidget(self.max_angular, 0, 3)
+        limits.addWidget(self._limit_labels[2], 1, 0)
+        limits.addWidget(self.key_speed, 1, 1)
+        limits.setColumnStretch(4, 1)
         self.limits_box = QGroupBox()
         self.limits_box.setLayout(limits)
 
         self.ackermann_label = QLabel(objectName="ackermannLabel")
         self.ackermann_label.setWordWrap(True)
         self.ackermann_label.setTextFormat(Qt.TextFormat.RichText)
+        grid.addWidget(self.ackermann_label, len(self.axes), 0, 1, 3)
+        self.keys_label = QLabel(objectName="keysLabel")
+        self.keys_label.setWordWrap(True)
+        self.keys_label.setStyleSheet(f"color: {self._muted};")
 
         self.stop_button = QPushButton(objectName="stopButton")
         self.stop_button.setMinimumHeight(52)
@@ -221,8 +231,8 @@ class DrivePanel(QWidget):
         outer.setSpacing(6)
         outer.addLayout(top)
         outer.addLayout(toggles)
+        outer.addWidget(self.keys_label)
         outer.addWidget(self.axes_box)
-        outer.addWidget(self.ackermann_label)
         outer.addWidget(self.limits_box)
         outer.addWidget(self.stop_button)
         outer.addLayout(frame)
@@ -271,13 +281,17 @@ class DrivePanel(QWidget):
             "Yaw rate, + = counter-clockwise seen from above. On an Ackermann chassis the "
             "firmware turns it into a steering angle."))
         self.limits_box.setTitle(self.tr("Limits"))
-        for label, text in zip(self._limit_labels, (self.tr("Max linear speed:"),
-                                                    self.tr("Max turn rate:"),
+        for label, text in zip(self._limit_labels, (self.tr("Max speed:"),
+                                                    self.tr("Max turn:"),
                                                     self.tr("Keys drive at:"))):
             label.setText(text)
         self.max_linear.setSuffix(self.tr(" m/s"))
         self.max_angular.setSuffix(self.tr(" rad/s"))
-        self.key_speed.setSuffix(self.tr(" % of the limit"))
+        self.key_speed.setSuffix(self.tr(" %"))
+        self.key_speed.setToolTip(self.tr("A held key drives at this share of the limits"))
+        self.keys_label.setText(self.tr(
+            "Keys while armed: W/S forward/back, A/D turn left/right, Q/E strafe "
+            "(mecanum, omni). Space or Esc: stop."))
         self.max_linear.setToolTip(self.tr(
             "Clamps X and Y from every input; the firmware itself clamps at 3.5 m/s"))
         self.max_angular.setToolTip(self.tr(
