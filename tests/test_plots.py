@@ -169,3 +169,5 @@ def test_the_cursor_shows_nothing_across_a_break(panel):
     panel.refresh()
     text = panel.show_cursor(-2.0)  # inside the silence
     assert "X velocity – m/s" in text
+    x, y = panel.curves["vx"].getData()
+    assert np.isnan(y).sum() == 1 and panel.curves["vx"].opts["connect"] == "finite"

@@ -9,6 +9,7 @@ clips and downsamples each curve once per redraw instead of twice.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from html import escape
 
@@ -37,6 +38,7 @@ _AXIS_SHADE = {"x": 135, "y": 100, "z": 60}  # QColor.darker() factors; < 100 is
 _OWN_AXIS = frozenset({"az"})
 # The least y span a plot shows, so the noise of a robot at rest does not fill it.
 _MIN_SPAN = {"velocity": 0.2, "accel": 1.0, "gyro": 0.2, "battery": 0.5}
+_SAMPLES_PER_PIXEL = 1.0
 _HEADER_PX = 18
 _AXIS_PX = 62
 # A cursor shows no value for a channel whose nearest sample is farther away than this many
@@ -80,8 +82,12 @@ class PlotsPanel(QWidget):
     paused_changed = Signal(bool)
 
     def __init__(self, telemetry: Telemetry | None = None, parent: QWidget | None = None,
-                 lang: str = "en") -> None:
+                 lang: str = "en", groups: Sequence[str] = PLOT_GROUPS) -> None:
         super().__init__(parent)
+        unknown = set(groups) - set(PLOT_GROUPS)
+        if unknown or not groups:
+            raise ValueError(f"plot groups are {', '.join(PLOT_GROUPS)}; got {list(groups)}")
+        self.groups = tuple(g for g in PLOT_GROUPS if g in groups)  # always top to bottom
         self.lang = lang
         self.telemetry: Telemetry | None = None
         self.window_s = DEFAULT_WINDOW_S
@@ -139,12 +145,12 @@ class PlotsPanel(QWidget):
     # -- building --------------------------------------------------------------------------
 
     def _build_plots(self) -> None:
-        by_group: dict[str, list[Field]] = {g: [] for g in PLOT_GROUPS}
+        by_group: dict[str, list[Field]] = {g: [] for g in self.groups}
         for f in UPLINK.value_fields:
             if f.group in by_group:
                 by_group[f.group].append(f)
         first: pg.PlotItem | None = None
-        for row, group in enumerate(PLOT_GROUPS):
+        for row, group in enumerate(self.groups):
             plot = self.graphics.addPlot(row=row, col=0)
             plot.setClipToView(True)
             plot.setDownsampling(auto=True, mode="peak")
@@ -160,7 +166,7 @@ class PlotsPanel(QWidget):
             plot.getAxis("right").setWidth(_AXIS_PX)
             plot.getAxis("right").setStyle(showValues=False)
             plot.vb.setLimits(minYRange=_MIN_SPAN[group])
-            if row < len(PLOT_GROUPS) - 1:
+            if row < len(self.groups) - 1:
                 plot.getAxis("bottom").setStyle(showValues=False)
             if first is None:
                 first = plot
@@ -191,6 +197,10 @@ class PlotsPanel(QWidget):
                 curve = pg.PlotDataItem(pen=pen, antialias=False, connect="finite")
                 curve.setClipToView(True)
                 curve.setDownsampling(auto=True, method="peak")
+                # Peak mode keeps each group's min and max: one group per pixel column
+                # already draws the exact envelope; pyqtgraph's default of 5 strokes ten
+                # points per pixel for nothing.  (No setter exists for this option.)
+                curve.opts["autoDownsampleFactor"] = _SAMPLES_PER_PIXEL
                 if ch.field.name in _OWN_AXIS:
                     self._own_axis_view(plot, ch.field).addItem(curve)
                 else:
@@ -248,7 +258,7 @@ class PlotsPanel(QWidget):
         self.pause_button.setToolTip(self.tr("Freeze the plots; data is still recorded"))
         self.export_button.setText(self.tr("Export PNG"))
         self.export_menu.clear()
-        for group in PLOT_GROUPS:
+        for group in self.groups:
             action = self.export_menu.addAction(self.group_title(group) + "…")
             action.triggered.connect(lambda _=False, g=group: self._export_dialog(g))
         self._label_plots()
@@ -266,7 +276,7 @@ class PlotsPanel(QWidget):
             for f in [ch.field for ch in self.channels[group] if ch.field.name in _OWN_AXIS]:
                 plot.setLabel("right", f"{f.label.get(self.lang)} ({f.unit})")
             self._set_header(group, None)
-        self.plots[PLOT_GROUPS[-1]].setLabel("bottom", self.tr("Time (s before the newest sample)"))
+        self.plots[self.groups[-1]].setLabel("bottom", self.tr("Time (s before the newest sample)"))
         if self._cursor_x is not None:
             self.show_cursor(self._cursor_x)
 
@@ -338,7 +348,7 @@ class PlotsPanel(QWidget):
         self.paused_changed.emit(paused)
 
     def _apply_x_range(self) -> None:
-        self.plots[PLOT_GROUPS[0]].setXRange(-self.window_s, 0, padding=0)
+        self.plots[self.groups[0]].setXRange(-self.window_s, 0, padding=0)
 
     # -- drawing ---------------------------------------------------------------------------
 
@@ -374,6 +384,8 @@ class PlotsPanel(QWidget):
     def _draw(self, tel: Telemetry, now: float) -> None:
         measured = [ch.field.name for chs in self.channels.values() for ch in chs
                     if not ch.commanded]
+        commanded = [ch.field.name for chs in self.channels.values() for ch in chs
+                     if ch.commanded]
         if math.isnan(now):
             empty = np.empty(0)
             for key, curve in self.curves.items():
@@ -386,12 +398,13 @@ class PlotsPanel(QWidget):
             y = series.values[name]
             self.curves[name].setData(x, y)
             self._data[name] = (x, y)
-        cx, cy = tel.command_steps(self.window_s, now)
-        cx = cx - now
-        for name, y in cy.items():
-            key = Channel(UPLINK.field(name), commanded=True).key
-            self.curves[key].setData(cx, y)
-            self._data[key] = (cx, y)
+        if commanded:
+            cx, cy = tel.command_steps(self.window_s, now, commanded)
+            cx = cx - now
+            for name, y in cy.items():
+                key = Channel(UPLINK.field(name), commanded=True).key
+                self.curves[key].setData(cx, y)
+                self._data[key] = (cx, y)
         if self._cursor_x is not None:
             self.show_cursor(self._cursor_x)
 
@@ -452,7 +465,7 @@ class PlotsPanel(QWidget):
     # -- export ----------------------------------------------------------------------------
 
     def export_png(self, plot_name: str, path: str, width: int | None = None) -> None:
-        """Write one plot (a PLOT_GROUPS name) as it is shown now to a PNG file."""
+        """Write one plot (a name from ``groups``) as it is shown now to a PNG file."""
         plot = self.plots[plot_name]
         exporter = ImageExporter(plot)
         if width is not None:
