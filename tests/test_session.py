@@ -95,3 +95,18 @@ def test_session_feeds_both():
     p = StreamParser()
     assert session.ingest([received(p, MANUAL_UPLINK * 3)]) == 3
     assert session.stats.frames == 3 and len(session.log) == 3
+
+
+def test_the_fitted_rate_and_jitter_come_from_frame_counts_and_arrival_times():
+    now = [200.0]
+    stats = LinkStats(clock=lambda: now[0])
+    p = StreamParser()
+    import random
+    rng = random.Random(3)
+    for i in range(60):  # 3 s at 20 Hz, each frame read on its own with ±2 ms of read delay
+        stats.ingest([received(p, MANUAL_UPLINK, mono=197.0 + i * 0.05 + rng.uniform(0, 0.004))])
+    s = stats.snapshot()
+    assert abs(s.fitted_rate_hz - 20.0) < 0.2
+    assert 0.3 < s.jitter_ms < 2.5
+    stats.ingest([Gap(0, 1, 0)])
+    assert stats.snapshot().jitter_ms is None  # a gap starts a new run

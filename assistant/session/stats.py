@@ -8,9 +8,14 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..link.core import Gap, Received, Sent, Traffic
 
 RATE_WINDOW_S = 1.0
+FIT_READS = 256  # reads kept for the rate/jitter fit
+FIT_MIN_SPAN_S = 1.0
+BITS_PER_BYTE = 10
 
 
 @dataclass(frozen=True)
@@ -26,12 +31,21 @@ class StatsSnapshot:
     frames_per_s: float
     bytes_per_s: float
     last_frame_age_s: float | None  # None: no good frame yet
+    # From a straight line through (frame count, arrival time) over the last reads: the rate
+    # the chassis keeps, and how far arrivals stray from it (host side: a frame waits in the
+    # OS buffer until it is read, so the read interval bounds the resolution).
+    fitted_rate_hz: float | None = None
+    jitter_ms: float | None = None
 
 
 class LinkStats:
-    def __init__(self, clock=time.monotonic) -> None:
+    def __init__(self, clock=time.monotonic, baud: int = 115200) -> None:
         self._clock = clock
+        self.byte_rate = baud / BITS_PER_BYTE
         self.reset()
+
+    def set_baud(self, baud: int) -> None:
+        self.byte_rate = baud / BITS_PER_BYTE
 
     def reset(self) -> None:
         self.frames_by_type: dict[str, int] = {}
@@ -43,6 +57,7 @@ class LinkStats:
         self.gaps = 0
         self.last_frame_mono: float | None = None
         self._recent: deque[tuple[float, int, int]] = deque()  # (mono, frames, bytes)
+        self._arrivals: deque[tuple[int, float]] = deque(maxlen=FIT_READS)  # (count, time)
 
     @property
     def frames(self) -> int:
@@ -62,12 +77,18 @@ class LinkStats:
                 self.bytes_in += len(item.data)
                 if n:
                     self.last_frame_mono = item.mono
+                    # when the newest frame of the read ended on the line
+                    end = max(int(b.offsets[-1]) + b.spec.length
+                              for b in batch.blocks.values() if len(b))
+                    after = item.offset + len(item.data) - end
+                    self._arrivals.append((self.frames, item.mono - max(0, after) / self.byte_rate))
                 self._recent.append((item.mono, n, len(item.data)))
             elif isinstance(item, Sent):
                 self.bytes_out += len(item.data)
                 self.writes += 1
             elif isinstance(item, Gap):
                 self.gaps += 1
+                self._arrivals.clear()  # a new run: the old clock says nothing about it
 
     def snapshot(self) -> StatsSnapshot:
         now = self._clock()
@@ -76,8 +97,23 @@ class LinkStats:
             recent.popleft()
         frames = sum(r[1] for r in recent)
         nbytes = sum(r[2] for r in recent)
+        fitted, jitter = self._fit()
         return StatsSnapshot(
             self.frames, dict(self.frames_by_type), self.bad_checksum, self.stray_bytes,
             self.bytes_in, self.bytes_out, self.writes, self.gaps,
             frames / RATE_WINDOW_S, nbytes / RATE_WINDOW_S,
-            None if self.last_frame_mono is None else max(0.0, now - self.last_frame_mono))
+            None if self.last_frame_mono is None else max(0.0, now - self.last_frame_mono),
+            fitted, jitter)
+
+    def _fit(self) -> tuple[float | None, float | None]:
+        if len(self._arrivals) < 5:
+            return None, None
+        a = np.array(self._arrivals, dtype=np.float64)
+        n, t = a[:, 0], a[:, 1]
+        if t[-1] - t[0] < FIT_MIN_SPAN_S or n[-1] == n[0]:
+            return None, None
+        period, offset = np.polyfit(n, t, 1)
+        if period <= 0:
+            return None, None
+        residual = t - (period * n + offset)
+        return 1.0 / period, float(np.std(residual) * 1000.0)

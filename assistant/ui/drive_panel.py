@@ -368,6 +368,7 @@ class DrivePanel(QWidget):
         self._link_open = True
         self._show_hint()
         self._update_enabled()
+        self._refresh()
 
     @Slot(object)
     def set_flag_stop(self, value: int | None) -> None:

@@ -10,13 +10,18 @@ import time
 
 from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer, Slot
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
-from PySide6.QtWidgets import QLabel, QMainWindow, QMessageBox, QSplitter, QVBoxLayout, QWidget
+from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QSplitter,
+                               QTabWidget, QVBoxLayout, QWidget)
 
 from .. import __version__
 from ..link import LineSettings, LinkState, LinkStatus
 from ..link.hotplug import PortWatcher
 from ..link.worker import LinkController
 from ..session import Session
+from .drive_panel import DrivePanel
+from .link_quality import LinkQuality
+from .odometry_view import OdometryView
+from .plots import PlotsPanel
 from .port_bar import PortBar
 from .receive_pane import ReceivePane
 from .send_pane import SendPane
@@ -25,6 +30,8 @@ from .send_pane import SendPane
 # 480 lines a second, every refresh repaints each visible line (they all scroll), and on
 # these machines every timer wake-up has a price.  (Plots that need 30 Hz ask for it.)
 TICK_MS = 100
+# While the plots or the path are shown, data must be fresh at their ~30 Hz redraw.
+LIVE_TICK_MS = 33
 # Above this many new lines a second the pane refreshes at half the rate: the lines scroll
 # too fast to read either way (pause to read them), and each refresh repaints the view.
 FAST_LINES_PER_S = 50
@@ -52,12 +59,34 @@ class MainWindow(QMainWindow):
         self.splitter.addWidget(self.send_pane)
         self.splitter.setStretchFactor(0, 4)
         self.splitter.setStretchFactor(1, 1)
+        self.plots = PlotsPanel(self.session.telemetry, self, lang=lang)
+        self.odometry_view = OdometryView(self.session.odometry, self)
+        self.tabs = QTabWidget(objectName="mainTabs")
+        self.tabs.addTab(self.splitter, "")
+        self.tabs.addTab(self.plots, "")
+        self.tabs.addTab(self.odometry_view, "")
         central = QWidget(self)
         layout = QVBoxLayout(central)
         layout.setContentsMargins(6, 6, 6, 6)
         layout.addWidget(self.port_bar)
-        layout.addWidget(self.splitter, 1)
+        layout.addWidget(self.tabs, 1)
         self.setCentralWidget(central)
+
+        # Drive and link quality sit beside every tab: an engineer drives while watching the
+        # plots, and the Stop button must always be in reach.
+        self.drive_panel = DrivePanel(self.controller, self.settings, self)
+        self.link_quality = LinkQuality(self)
+        side = QWidget(self)
+        side_layout = QVBoxLayout(side)
+        side_layout.setContentsMargins(4, 4, 4, 4)
+        side_layout.addWidget(self.drive_panel)
+        side_layout.addWidget(self.link_quality)
+        side_layout.addStretch(1)
+        self.drive_dock = QDockWidget(self, objectName="driveDock")
+        self.drive_dock.setWidget(side)
+        self.drive_dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
+                                    | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
+        self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.drive_dock)
 
         self._status_labels = {k: QLabel(objectName=f"status_{k}") for k in
                                ("rate", "bytes", "bad", "stray", "age", "sent")}
@@ -81,6 +110,10 @@ class MainWindow(QMainWindow):
         self.port_bar.close_requested.connect(self.close_port)
         self.port_bar.modem_line_changed.connect(self.controller.set_modem_line)
         self.send_pane.send_requested.connect(self.controller.send)
+        # Stop means stop: a velocity frame repeating from the send box ends too.
+        self.drive_panel.stop_button.clicked.connect(
+            lambda: self.send_pane.repeat_check.setChecked(False))
+        self.tabs.currentChanged.connect(self._on_tab)
         # Resuming shows what arrived while paused at once, not at the next frame.
         self.receive_pane.pause_button.toggled.connect(lambda _on: self._schedule_drain())
 
@@ -114,6 +147,10 @@ class MainWindow(QMainWindow):
 
     def retranslate(self) -> None:
         self.setWindowTitle(self.tr("WHEELTEC Serial Assistant"))
+        self.tabs.setTabText(0, self.tr("Traffic"))
+        self.tabs.setTabText(1, self.tr("Plots"))
+        self.tabs.setTabText(2, self.tr("Path"))
+        self.drive_dock.setWindowTitle(self.tr("Drive"))
         self.file_menu.setTitle(self.tr("&File"))
         self.quit_action.setText(self.tr("&Quit"))
         self.view_menu.setTitle(self.tr("&View"))
@@ -127,6 +164,7 @@ class MainWindow(QMainWindow):
         self.lang = lang
         self.receive_pane.set_language(lang)
         self.send_pane.set_language(lang)
+        self.plots.set_language(lang)
         action = self.language_actions.get(lang)
         if action is not None:
             action.setChecked(True)
@@ -142,7 +180,7 @@ class MainWindow(QMainWindow):
     @Slot(object, bool)
     def open_port(self, settings: LineSettings, reconnect: bool = True) -> None:
         self.drain()  # what the previous link said stays in the log, before the new one
-        self.session.stats.reset()
+        self.session.new_link(settings.baud)
         self.controller.open(settings, reconnect=reconnect)
 
     @Slot()
@@ -175,6 +213,7 @@ class MainWindow(QMainWindow):
         items = self.controller.drain()
         if items:
             self.session.ingest(items)
+            self.drive_panel.set_flag_stop(self.session.telemetry.last("flag_stop"))
         if not self.receive_pane.isVisible():
             return
         now = time.monotonic()
@@ -207,6 +246,15 @@ class MainWindow(QMainWindow):
         stale = s.last_frame_age_s is not None and s.last_frame_age_s > 1.0
         put("age", age, "color: #b35900;" if stale else "")
         put("sent", self.tr("sent: %1").replace("%1", str(s.writes)))
+        if self.link_quality.isVisible():
+            self.link_quality.show_stats(s)
+
+    @Slot(int)
+    def _on_tab(self, index: int) -> None:
+        """Plots and the path redraw at ~30 Hz: feed them that fresh, and only then."""
+        live = self.tabs.widget(index) is not self.splitter
+        self._tick.setInterval(LIVE_TICK_MS if live else TICK_MS)
+        self.controller.set_poll_interval((LIVE_TICK_MS if live else TICK_MS) / 1000)
 
     # -- settings and closing --------------------------------------------------------------
 
@@ -217,6 +265,14 @@ class MainWindow(QMainWindow):
             self.restoreGeometry(geometry)
         else:
             self.resize(1180, 760)
+        dock_state = s.value("window/state")
+        if isinstance(dock_state, QByteArray):
+            self.restoreState(dock_state)
+        tab = s.value("window/tab")
+        try:
+            self.tabs.setCurrentIndex(int(tab))
+        except (TypeError, ValueError):
+            pass
         state = s.value("window/splitter")
         if isinstance(state, QByteArray):
             self.splitter.restoreState(state)
@@ -229,6 +285,8 @@ class MainWindow(QMainWindow):
         s = self.settings
         s.setValue("window/geometry", self.saveGeometry())
         s.setValue("window/splitter", self.splitter.saveState())
+        s.setValue("window/state", self.saveState())
+        s.setValue("window/tab", self.tabs.currentIndex())
         s.setValue("window/receiveSplitter", self.receive_pane.splitter.saveState())
         s.setValue("ui/language", self.lang)
         self.port_bar.save_state(s)
