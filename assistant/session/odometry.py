@@ -158,6 +158,6 @@ class Odometry:
         else:
             order = np.r_[self._head:self.capacity, 0:self._head]
             x, y = self._px[order], self._py[order]
-        if x[-1] != self._x or x.size == 0 or y[-1] != self._y:
+        if x.size == 0 or x[-1] != self._x or y[-1] != self._y:
             return np.append(x, self._x), np.append(y, self._y)
         return x.copy(), y.copy()

@@ -175,7 +175,7 @@ class _Ring:
             return np.empty(0), np.empty((len(rows), 0))
         if len(parts) == 1:
             t = self.t[parts[0]].copy()
-            v = self.v[rows, parts[0]].astype(np.float64)  # fancy index: a copy
+            v = self.v[rows, parts[0]].astype(np.float64, copy=False)  # fancy index: a copy
         else:
             t = np.concatenate([self.t[p] for p in parts])
             v = np.concatenate([self.v[rows, p] for p in parts], axis=1).astype(np.float64)

@@ -73,10 +73,12 @@ def _format(value: float) -> str:
 class PlotsPanel(QWidget):
     """Four stacked plots with a window selector, pause, a cursor read-out and PNG export.
 
+    ``groups`` picks which plots it holds (default all four, always top to bottom).
     Signals: ``paused_changed(bool)``.  Attributes worth knowing: ``plots`` (group name ->
     pyqtgraph PlotItem), ``curves`` (channel key -> PlotDataItem; measured curves are keyed by
-    field name, commanded ones ``command.vx`` ...), ``window_s``, ``paused``, ``redraws``
-    (how many redraws happened: tests and the bench count them), ``cursor_label``.
+    field name, commanded ones ``command.vx`` ...), ``channels`` (group -> Channel tuple),
+    ``side_views`` (accel Z's own right-hand view), ``cursor_lines``, ``window_s``, ``paused``,
+    ``redraws`` (how many redraws happened: tests and the bench count them), ``timer``.
     """
 
     paused_changed = Signal(bool)
