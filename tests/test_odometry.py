@@ -103,3 +103,28 @@ def test_turning_on_the_spot_adds_path_points_but_no_distance():
     drive(odo, math.pi / 1.0, vz=1.0)
     assert odo.distance == 0.0 and odo.pose.heading_deg == pytest.approx(180.0, abs=0.1)
     assert odo.path()[0].size >= 170  # a point per degree: the marker turns on screen
+
+
+def test_the_view_draws_the_path_and_pose_and_its_reset_button_starts_again(qtbot):
+    from assistant.ui.odometry_view import OdometryView
+
+    odo = Odometry()
+    view = OdometryView(odo)
+    qtbot.addWidget(view)
+    view.show()
+    view.timer.stop()
+    drive(odo, 2.0, vx=0.5, vz=0.5)
+    assert view.refresh() and not view.refresh()  # redraws only when the pose moved
+    x, y = view.path_curve.getData()
+    assert x[-1] == pytest.approx(odo.pose.x) and y[-1] == pytest.approx(odo.pose.y) and y[-1] > 0
+    apex = view.robot.polygon()[0]  # the triangle points along θ
+    heading = math.atan2(apex.y() - odo.pose.y, apex.x() - odo.pose.x)
+    assert heading == pytest.approx(odo.pose.theta, abs=1e-6)
+    assert f"{odo.pose.x:+.3f}" in view.readout.text() and "57.3°" in view.readout.text()
+    view.hide()
+    drive(odo, 1.0, vx=0.5, t0=2.01)
+    assert not view.refresh()  # hidden: no redraw
+    view.show()
+    view.reset_button.click()
+    assert odo.pose.x == 0.0 and view.path_curve.getData()[0].tolist() == [0.0]
+    assert "+0.000" in view.readout.text()
