@@ -14,8 +14,28 @@ def system_language() -> str:
     return "zh" if QLocale.system().language() == QLocale.Language.Chinese else "en"
 
 
+def window_icon():
+    """The application icon, every rendered size (Qt picks the one that fits the title bar,
+    the task bar or Alt-Tab)."""
+    from PySide6.QtGui import QIcon
+
+    from .resources import ICON_SIZES, icon_png
+
+    icon = QIcon()
+    for size in ICON_SIZES:
+        icon.addFile(str(icon_png(size)))
+    return icon
+
+
 def run_window(port: str | None = None, lang: str | None = None,
                argv: list[str] | None = None) -> int:
+    from .logfile import start_window_log
+
+    # First, before Qt loads its platform plugin and before the exit guards chain onto the
+    # exception hooks: without a console (pythonw, a desktop launcher, a windowed build) the
+    # log file is the only place a failure can be read.
+    start_window_log()
+
     from PySide6.QtCore import QSettings, QTimer
     from PySide6.QtWidgets import QApplication
 
@@ -25,6 +45,8 @@ def run_window(port: str | None = None, lang: str | None = None,
     app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])
     app.setOrganizationName(ORGANIZATION)
     app.setApplicationName(APPLICATION)
+    app.setWindowIcon(window_icon())
+    app.setDesktopFileName("wheeltec-assistant")  # Wayland docks match the window to its entry
     settings = QSettings()
     lang = lang or settings.value("ui/language") or system_language()
     install_exit_guards(on_terminate=lambda signum: app.quit())

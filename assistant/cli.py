@@ -326,6 +326,29 @@ def cmd_ports(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     return 0
 
 
+# -- the files shipped for the desktop: udev-rule, install-desktop -------------------------------
+
+def cmd_udev_rule(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    from .resources import udev_rule
+    out.write(udev_rule())
+    return 0
+
+
+def cmd_install_desktop(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    from .resources import install_desktop, remove_desktop
+    if sys.platform in ("win32", "darwin"):
+        raise UsageError("install-desktop is for Linux desktops; see the README for Windows")
+    try:
+        done = remove_desktop() if args.remove else install_desktop()
+    except OSError as e:
+        raise UsageError(f"cannot write '{e.filename}': {e.strerror or e}") from None
+    for path in done.files:
+        out.write(f"{'removed' if args.remove else 'wrote'} {path}\n")
+    if done.exec_command:
+        out.write(f"the menu entry starts: {done.exec_command}\n")
+    return 0
+
+
 def _baud(text: str) -> int:
     try:
         value = int(text)
@@ -426,6 +449,20 @@ def build_parser() -> argparse.ArgumentParser:
                                     "/dev/wheeltec_controller link.")
     pt.add_argument("--json", action="store_true", help="one JSON object per port")
     pt.set_defaults(run=cmd_ports)
+
+    u = sub.add_parser("udev-rule", help="print the udev rule for /dev/wheeltec_controller",
+                       description="Print the udev rule that gives the chassis's USB-serial "
+                                   "bridge (CH9102, CH343, CH340, CP2102) the name "
+                                   "/dev/wheeltec_controller.  Install it with: "
+                                   f"{PROG} udev-rule | sudo tee /etc/udev/rules.d/99-wheeltec.rules")
+    u.set_defaults(run=cmd_udev_rule)
+
+    i = sub.add_parser("install-desktop", help="add the window to the desktop's application menu",
+                       description="Copy the desktop entry and the icons into "
+                                   "~/.local/share (no root needed), the entry pointing at this "
+                                   "installation.")
+    i.add_argument("--remove", action="store_true", help="remove what install-desktop wrote")
+    i.set_defaults(run=cmd_install_desktop)
 
     from .sim.cli import add_parser as add_sim_parser
     add_sim_parser(sub, _ArgParser)
