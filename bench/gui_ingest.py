@@ -7,6 +7,7 @@ the firmware's 20 Hz can be asked for too):
   slow   100 frames/s for --seconds
   line   480 frames/s (the 115200-baud line rate) for --seconds
   flood  as fast as the window drains, for --flood-seconds; every frame must be counted
+  plots  100 frames/s for --seconds with the Plots tab shown (all four plots redrawing)
 For each: ``cpu_percent`` (this process — the window, its link thread and its parser — as a
 share of one core; the feeder is a separate process), ``frames_per_s`` decoded, RSS at the
 start and end in KiB, and ``max_stall_ms``: the worst lateness of a 10 ms timer on the GUI
@@ -88,7 +89,7 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--flood-seconds", type=float, default=10.0)
-    ap.add_argument("--phases", default="slow,line,flood")
+    ap.add_argument("--phases", default="slow,line,flood,plots")
     args = ap.parse_args()
 
     from PySide6.QtCore import QElapsedTimer, QEventLoop, QSettings, Qt, QTimer
@@ -142,10 +143,14 @@ def main() -> int:
     assert window.controller.status.state == LinkState.OPEN, window.controller.status
     results = {}
     phases = {"idle": (1.0, args.seconds), "chassis": (20.0, args.seconds),
+              "plots": (100.0, args.seconds),
               "slow": (100.0, args.seconds), "line": (480.0, args.seconds),
               "flood": (0.0, args.flood_seconds)}
     for name in args.phases.split(","):
         rate, seconds = phases[name]
+        # "plots": the same 100 frames/s with the Plots tab shown, every plot redrawing
+        window.tabs.setCurrentWidget(window.plots if name == "plots" else window.splitter)
+        run_for(0.5)
         frames0 = window.session.stats.frames
         bytes0 = window.session.stats.bytes_in
         rss0, cpu0, t0 = rss_kib(), cpu_s(), time.monotonic()

@@ -83,13 +83,13 @@ class Source:
 def time_redraws(panel: PlotsPanel, tel: Telemetry, source: Source, redraws: int) -> dict:
     app = QApplication.instance()
     panel.set_window(600.0)
-    panel.refresh()
+    panel.refresh(force=True)
     panel.graphics.viewport().repaint()
     ms, refresh_ms = [], []
     for _ in range(redraws):
         tel.ingest(source.reads(READ_S))
         start = time.perf_counter()
-        drew = panel.refresh()
+        drew = panel.refresh(force=True)
         mid = time.perf_counter()
         panel.graphics.viewport().repaint()
         end = time.perf_counter()

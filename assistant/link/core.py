@@ -19,6 +19,7 @@ from typing import Callable, Sequence
 
 import serial
 
+from ..messages import QT_TRANSLATE_NOOP, Message
 from ..protocol import UPLINK_SPECS, StreamParser, encode_command
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import ParseBatch
@@ -273,7 +274,7 @@ class Link:
         try:
             self._port = open_port(self.settings)
         except PortOpenError as e:
-            self._set_status(LinkState.CLOSED, str(e), e.reason)
+            self._set_status(LinkState.CLOSED, e.message, e.reason)
             return False
         self._remember_identity()
         self._set_status(LinkState.OPEN, f"{self.settings.describe()}")
@@ -350,7 +351,10 @@ class Link:
                 self._write(port, payload, "raw")
             else:
                 note = set_modem_line(port, kind, bool(payload))
-                self.listener.on_notice(note or f"{kind.upper()} {'on' if payload else 'off'}")
+                self.listener.on_notice(note or (
+                    Message("link", QT_TRANSLATE_NOOP("link", "{line} on"), line=kind.upper())
+                    if payload else
+                    Message("link", QT_TRANSLATE_NOOP("link", "{line} off"), line=kind.upper())))
         now = time.monotonic()
         with self._lock:
             changed, self._command_changed = self._command_changed, False
@@ -392,11 +396,14 @@ class Link:
         self._emit_batch(self.parser.flush(), b"")
         self._lost_at = t_lost
         text = str(error) or type(error).__name__
-        self._set_status(LinkState.LOST, f"the port went away ({text})")
+        self._set_status(LinkState.LOST, Message(
+            "link", QT_TRANSLATE_NOOP("link", "the port went away ({error})"), error=text))
         if self.reconnect and not self._closing.is_set():
-            self._set_status(LinkState.RECONNECTING,
-                             "waiting for the same device to come back"
-                             + (f" ({self._identity})" if self._identity else ""))
+            self._set_status(LinkState.RECONNECTING, Message(
+                "link", QT_TRANSLATE_NOOP("link", "waiting for the same device to come back"))
+                if self._identity is None else Message(
+                "link", QT_TRANSLATE_NOOP("link", "waiting for the same device ({device}) to "
+                                                  "come back"), device=str(self._identity)))
 
     def _reconnect_once(self) -> bool:
         """One attempt; False when the loop should end (no reconnecting, or closing)."""
@@ -415,7 +422,9 @@ class Link:
         t_back = time.time()
         gap = Gap(self._lost_at, t_back, self.parser.offset)
         self.listener.on_traffic(gap)
-        self._set_status(LinkState.OPEN, f"reconnected after {gap.duration:.1f} s")
+        self._set_status(LinkState.OPEN, Message(
+            "link", QT_TRANSLATE_NOOP("link", "reconnected after {seconds:.1f} s"),
+            seconds=gap.duration))
         self._last_byte = time.monotonic()
         # Whatever the chassis was told before the loss, it is told to stand still now.
         with self._lock:
@@ -453,7 +462,7 @@ class Link:
             except Exception:  # the port may be gone; nothing more can be done for it
                 pass
             self._drop_port()
-            self._set_status(LinkState.CLOSED, "closed")
+            self._set_status(LinkState.CLOSED, Message("link", QT_TRANSLATE_NOOP("link", "closed")))
         elif self._status.state not in (LinkState.CLOSED,):
             self._set_status(LinkState.CLOSED, self._status.reason)
         _live_links.discard(self)

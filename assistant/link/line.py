@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import serial
 
 from .. import sim  # registers the sim:// URL scheme with pyserial
+from ..messages import QT_TRANSLATE_NOOP, Message
 
 COMMON_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 PARITIES = {"none": serial.PARITY_NONE, "even": serial.PARITY_EVEN, "odd": serial.PARITY_ODD,
@@ -62,11 +63,17 @@ class LineSettings:
         return f"{self.baud} {self.data_bits}{PARITIES[self.parity]}{stop}"
 
 
-class PortOpenError(Exception):
-    """A port could not be opened; ``str()`` says why in plain words and how to fix it."""
+def _say(template: str, **args: object) -> Message:
+    return Message("link", template, **args)
 
-    def __init__(self, message: str, *, reason: str) -> None:
+
+class PortOpenError(Exception):
+    """A port could not be opened; ``str()`` says why in plain words and how to fix it, and
+    ``message`` is the same as a translatable Message."""
+
+    def __init__(self, message: Message, *, reason: str) -> None:
         super().__init__(message)
+        self.message = message
         self.reason = reason  # missing | busy | permission | settings | other
 
 
@@ -98,23 +105,30 @@ def describe_open_error(url: str, error: BaseException) -> PortOpenError:
     lowered = text.lower()
     if code == errno.ENOENT or "no such file" in lowered or "filenotfounderror" in lowered \
             or "cannot find the file" in lowered:
-        return PortOpenError(f"{url} does not exist: is the cable plugged in and the board "
-                             f"powered? (pick the port again from the list)", reason="missing")
+        return PortOpenError(_say(QT_TRANSLATE_NOOP(
+            "link", "{url} does not exist: is the cable plugged in and the board powered? "
+                    "(pick the port again from the list)"), url=url), reason="missing")
     if code == errno.EBUSY or "busy" in lowered:
-        return PortOpenError(f"{url} is busy: another program (a ROS driver, another serial "
-                             f"tool) has it open; close that program first", reason="busy")
+        return PortOpenError(_say(QT_TRANSLATE_NOOP(
+            "link", "{url} is busy: another program (a ROS driver, another serial tool) has it "
+                    "open; close that program first"), url=url), reason="busy")
     if code in (errno.EACCES, errno.EPERM) or "permission denied" in lowered \
             or "access is denied" in lowered:
         if sys.platform == "win32":
             # Windows says "access denied" when another program holds the COM port.
-            return PortOpenError(f"{url} is in use by another program (Windows: access "
-                                 f"denied); close that program first", reason="busy")
-        return PortOpenError(
-            f"permission denied on {url}: your user is not in the 'dialout' group. Fix: "
-            f"sudo usermod -aG dialout {_user()} , then log out and back in", reason="permission")
+            return PortOpenError(_say(QT_TRANSLATE_NOOP(
+                "link", "{url} is in use by another program (Windows: access denied); close "
+                        "that program first"), url=url), reason="busy")
+        return PortOpenError(_say(QT_TRANSLATE_NOOP(
+            "link", "permission denied on {url}: your user is not in the 'dialout' group. Fix: "
+                    "sudo usermod -aG dialout {user} , then log out and back in"),
+            url=url, user=_user()), reason="permission")
     if isinstance(error, ValueError) or "invalid" in lowered or "not supported" in lowered:
-        return PortOpenError(f"{url} refused the line settings: {text}", reason="settings")
-    return PortOpenError(f"could not open {url}: {text}", reason="other")
+        return PortOpenError(_say(QT_TRANSLATE_NOOP(
+            "link", "{url} refused the line settings: {error}"), url=url, error=text),
+            reason="settings")
+    return PortOpenError(_say(QT_TRANSLATE_NOOP("link", "could not open {url}: {error}"),
+                              url=url, error=text), reason="other")
 
 
 def _user() -> str:
@@ -128,6 +142,8 @@ def set_modem_line(port: serial.SerialBase, line: str, on: bool) -> str | None:
         setattr(port, line, on)
     except (OSError, serial.SerialException, ValueError) as e:
         if getattr(e, "errno", None) in (errno.ENOTTY, errno.EINVAL) or "ioctl" in str(e):
-            return f"this port has no modem lines ({line.upper()} not set)"
-        return f"could not set {line.upper()}: {e}"
+            return _say(QT_TRANSLATE_NOOP("link", "this port has no modem lines ({line} not set)"),
+                        line=line.upper())
+        return _say(QT_TRANSLATE_NOOP("link", "could not set {line}: {error}"),
+                    line=line.upper(), error=str(e))
     return None

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Mapping
 
+from ..messages import QT_TRANSLATE_NOOP, Message
 from .annotate import format_si
 from .codec import bcc, decode
 from .fields import COMMAND
@@ -44,6 +45,10 @@ class LineEnding(Enum):
 
 # Encodings a text entry may use: UTF-8, and GBK for the Chinese firmware printf texts.
 ENCODINGS: tuple[str, ...] = ("utf-8", "gbk")
+
+
+def _say(template: str, **args: object) -> Message:
+    return Message("compose", template, **args)
 
 
 class ComposeError(ValueError):
@@ -127,28 +132,35 @@ def compose_frame(text: str) -> Composition:
         return Composition(b"")
     columns = byte_columns(text)
     if data[0] != COMMAND.header:
-        raise ComposeError(f"a command frame starts with {COMMAND.header:02X}; you typed "
-                           f"{data[0]:02X} at column {columns[0]}", columns[0], 2)
+        raise ComposeError(_say(QT_TRANSLATE_NOOP(
+            "compose", "a command frame starts with {header:02X}; you typed {byte:02X} at "
+                       "column {column}"),
+            header=COMMAND.header, byte=data[0], column=columns[0]), columns[0], 2)
     if len(data) == _BODY:
         check = bcc(data)
         frame = data + bytes([check, _TAIL])
-        return Composition(frame, f"BCC 0x{check:02X} and tail {_TAIL:02X} appended",
+        return Composition(frame, _say(QT_TRANSLATE_NOOP(
+            "compose", "BCC 0x{bcc:02X} and tail {tail:02X} appended"), bcc=check, tail=_TAIL),
                            range(_BODY, COMMAND.length), decode(COMMAND, frame))
     if len(data) == COMMAND.length:
         if data[-1] != _TAIL:
-            raise ComposeError(f"the tail must be {_TAIL:02X}; you typed {data[-1]:02X} at "
-                               f"column {columns[-1]}", columns[-1], 2)
+            raise ComposeError(_say(QT_TRANSLATE_NOOP(
+                "compose", "the tail must be {tail:02X}; you typed {byte:02X} at column {column}"),
+                tail=_TAIL, byte=data[-1], column=columns[-1]), columns[-1], 2)
         check = bcc(data[:_BODY])
         if data[_BODY] != check:
             col = columns[_BODY]
-            raise ComposeError(
-                f"BCC 0x{data[_BODY]:02X} at column {col} should be 0x{check:02X} (XOR of "
-                f"bytes 0–8); type just 9 bytes to have it added",
-                col, 2)
-        return Composition(data, f"BCC 0x{check:02X} and tail {_TAIL:02X} checked",
+            raise ComposeError(_say(QT_TRANSLATE_NOOP(
+                "compose", "BCC 0x{typed:02X} at column {column} should be 0x{bcc:02X} (XOR of "
+                           "bytes 0–8); type just 9 bytes to have it added"),
+                typed=data[_BODY], column=col, bcc=check), col, 2)
+        return Composition(data, _say(QT_TRANSLATE_NOOP(
+            "compose", "BCC 0x{bcc:02X} and tail {tail:02X} checked"), bcc=check, tail=_TAIL),
                            range(0), decode(COMMAND, data))
-    raise ComposeError(f"a command frame is {_BODY} bytes before its BCC (or "
-                       f"{COMMAND.length} with BCC and tail); you typed {len(data)}")
+    raise ComposeError(_say(QT_TRANSLATE_NOOP(
+        "compose", "a command frame is {body} bytes before its BCC (or {whole} with BCC and "
+                   "tail); you typed {count}"),
+        body=_BODY, whole=COMMAND.length, count=len(data)))
 
 
 def compose_hex(text: str) -> Composition:
@@ -157,15 +169,16 @@ def compose_hex(text: str) -> Composition:
     data = _parse(text)
     if not data:
         return Composition(b"")
-    note = "sent exactly as typed"
+    note = _say(QT_TRANSLATE_NOOP("compose", "sent exactly as typed"))
     values = None
     if len(data) == COMMAND.length and data[0] == COMMAND.header and data[-1] == _TAIL:
         check = bcc(data[:_BODY])
         if data[_BODY] == check:
             values = decode(COMMAND, data)
         else:
-            note = (f"sent exactly as typed; as a command frame its BCC should be "
-                    f"0x{check:02X}, so the chassis will drop it")
+            note = _say(QT_TRANSLATE_NOOP(
+                "compose", "sent exactly as typed; as a command frame its BCC should be "
+                           "0x{bcc:02X}, so the chassis will drop it"), bcc=check)
     return Composition(data, note, range(0), values)
 
 
@@ -178,11 +191,13 @@ def compose_text(text: str, ending: LineEnding = LineEnding.NONE,
         body = text.encode(encoding)
     except UnicodeEncodeError as e:
         ch = text[e.start]
-        raise ComposeError(f"{ch!r} (U+{ord(ch):04X}) at column {e.start + 1} cannot be written "
-                           f"in {encoding.upper()}", e.start + 1, e.end - e.start) from None
+        raise ComposeError(_say(QT_TRANSLATE_NOOP(
+            "compose", "{char} (U+{code:04X}) at column {column} cannot be written in {encoding}"),
+            char=repr(ch), code=ord(ch), column=e.start + 1, encoding=encoding.upper()),
+            e.start + 1, e.end - e.start) from None
     tail = ending.value.encode("ascii")
     data = body + tail
-    note = f"{ending.label} appended" if tail else ""
+    note = _say(QT_TRANSLATE_NOOP("compose", "{ending} appended"), ending=ending.label) if tail else ""
     return Composition(data, note, range(len(body), len(data)))
 
 
@@ -216,7 +231,7 @@ def _parse(text: str) -> bytes:
     try:
         return parse_hex(text)
     except HexError as e:
-        raise ComposeError(str(e), e.column, _token_width(text, e.column)) from None
+        raise ComposeError(e.message, e.column, _token_width(text, e.column)) from None
 
 
 def _token_width(text: str, column: int) -> int:

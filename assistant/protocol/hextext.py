@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import re
 
+from ..messages import QT_TRANSLATE_NOOP, Message
+
 _SEPARATORS = re.compile(r"[\s,]+")
 _HEX_DIGITS = frozenset("0123456789abcdefABCDEF")
 # Well-formed texts take a fast path: drop the 0x prefixes, let bytes.fromhex do the rest (it
@@ -21,14 +23,22 @@ class HexError(ValueError):
 
     def __init__(self, message: str, column: int) -> None:
         super().__init__(message)
+        self.message = message  # a translatable Message when raised here
         self.column = column
 
 
-def _where(text: str, index: int) -> str:
+def _say(template: str, **args: object) -> Message:
+    return Message("hex", template, **args)
+
+
+def _where(text: str, index: int) -> Message:
     """'column C', or 'line L, column C' in a text of several lines (both 1-based)."""
     line = text.count("\n", 0, index)
     col = index - (text.rfind("\n", 0, index) + 1) + 1
-    return f"line {line + 1}, column {col}" if "\n" in text else f"column {col}"
+    if "\n" in text:
+        return _say(QT_TRANSLATE_NOOP("hex", "line {line}, column {column}"), line=line + 1,
+                    column=col)
+    return _say(QT_TRANSLATE_NOOP("hex", "column {column}"), column=col)
 
 
 def parse_hex(text: str) -> bytes:
@@ -55,16 +65,19 @@ def parse_hex_tokens(text: str) -> bytes:
         if digits[:2] in ("0x", "0X"):
             digits, col = digits[2:], start + 2
             if not digits:
-                raise HexError(f"'0x' at {_where(text, start)} has no digits after it", start + 1)
+                raise HexError(_say(QT_TRANSLATE_NOOP("hex", "'0x' at {where} has no digits after it"),
+                                    where=_where(text, start)), start + 1)
         for i, ch in enumerate(digits):
             if ch not in _HEX_DIGITS:
                 shown = repr(ch) if ch.isprintable() else f"U+{ord(ch):04X}"
-                raise HexError(f"{shown} at {_where(text, col + i)} is not a hex digit",
-                               col + i + 1)
+                raise HexError(_say(QT_TRANSLATE_NOOP("hex", "{char} at {where} is not a hex digit"),
+                                    char=shown, where=_where(text, col + i)), col + i + 1)
         if len(digits) % 2:
             shown = token if len(token) <= 16 else token[:12] + "…"
-            raise HexError(f"'{shown}' at {_where(text, start)} has an odd number of hex digits "
-                           f"({len(digits)}); write each byte as two digits", start + 1)
+            raise HexError(_say(QT_TRANSLATE_NOOP(
+                "hex", "'{token}' at {where} has an odd number of hex digits ({count}); write "
+                       "each byte as two digits"),
+                token=shown, where=_where(text, start), count=len(digits)), start + 1)
         out += bytes.fromhex(digits)
     return bytes(out)
 

@@ -26,6 +26,7 @@ from ..session.telemetry import COMMAND_CHANNELS, Telemetry
 from . import palette
 
 REFRESH_MS = 33  # ~30 Hz: smooth to the eye, and never per frame
+REDRAW_PIXELS = 2  # ...but only once the newest data has moved the curves this far
 WINDOWS_S: tuple[float, ...] = (10.0, 60.0, 600.0)
 DEFAULT_WINDOW_S = 60.0
 # The plots, top to bottom: one per field group of the status frame.
@@ -174,8 +175,10 @@ class PlotsPanel(QWidget):
                 first = plot
             else:
                 plot.setXLink(first)
-            plot.enableAutoRange(axis="y")
-            plot.setAutoVisible(y=True)
+            # The y range is set by _fit_y from the arrays each redraw already holds: pyqtgraph's
+            # auto-range asks every curve for its bounds on every redraw, and resets the axis
+            # ticks whenever the range moves by a hair.
+            plot.enableAutoRange(axis="y", enable=False)
             # The header row above each plot is its legend and, with the cursor, its read-out:
             # a legend inside the view would cover the newest data.
             plot.setTitle("")
@@ -222,8 +225,7 @@ class PlotsPanel(QWidget):
         axis.linkToView(view)
         axis.setGrid(False)
         view.setXLink(plot.vb)
-        view.enableAutoRange(axis="y")
-        view.setAutoVisible(y=True)
+        view.enableAutoRange(axis="y", enable=False)
         view.setLimits(minYRange=_MIN_SPAN[f.group])
 
         def follow() -> None:
@@ -363,9 +365,10 @@ class PlotsPanel(QWidget):
         self.timer.stop()
         super().hideEvent(event)
 
-    def refresh(self) -> bool:
+    def refresh(self, force: bool = False) -> bool:
         """Redraw if the panel is visible and not paused and the telemetry changed (or the
-        window did); True when it redrew.  The tick calls it; so may anyone."""
+        window did) by at least a pixel's worth of time (``force``: by anything); True when
+        it redrew.  The tick calls it; so may anyone."""
         tel = self.telemetry
         if tel is None or not self.isVisible():
             return False
@@ -378,10 +381,23 @@ class PlotsPanel(QWidget):
         key = (tel.version, self.window_s, now)
         if key == self._drawn:
             return False
+        # New data moves the curves by (new time span / window) of the plot's width: wait
+        # until that is REDRAW_PIXELS, or the eye sees nothing new for the CPU spent.  The 10 s
+        # window redraws at the full ~30 Hz, the 60 s one at ~7 Hz, the 10 min one every
+        # second or so.
+        if (not force and self._drawn is not None and self._drawn[1] == self.window_s
+                and not self.paused
+                and now - self._drawn[2] < REDRAW_PIXELS * self._seconds_per_pixel()):
+            return False
         self._draw(tel, now)
         self._drawn = key
         self.redraws += 1
         return True
+
+    def _seconds_per_pixel(self) -> float:
+        first = next(iter(self.plots.values()), None)
+        width = first.getViewBox().width() if first is not None else 0
+        return self.window_s / width if width > 1 else 0.0
 
     def _draw(self, tel: Telemetry, now: float) -> None:
         measured = [ch.field.name for chs in self.channels.values() for ch in chs
@@ -407,8 +423,32 @@ class PlotsPanel(QWidget):
                 key = Channel(UPLINK.field(name), commanded=True).key
                 self.curves[key].setData(cx, y)
                 self._data[key] = (cx, y)
+        self._fit_y()
         if self._cursor_x is not None:
             self.show_cursor(self._cursor_x)
+
+    def _fit_y(self) -> None:
+        """Each plot's y range: the data's, with a margin, changed only when the data leaves
+        it or fills less than half of it (so the axis does not twitch with every sample)."""
+        spans: dict[object, list[float]] = {}
+        for group, channels in self.channels.items():
+            for ch in channels:
+                view = self.side_views.get(ch.field.name, self.plots[group].vb)
+                y = self._data.get(ch.key, (None, np.empty(0)))[1]
+                if y.size == 0 or not np.isfinite(y).any():
+                    continue
+                lo, hi = float(np.nanmin(y)), float(np.nanmax(y))
+                span = spans.setdefault(view, [lo, hi, _MIN_SPAN[group]])
+                span[0], span[1] = min(span[0], lo), max(span[1], hi)
+        for view, (lo, hi, min_span) in spans.items():
+            mid, half = (lo + hi) / 2, max(hi - lo, min_span) / 2
+            lo, hi = mid - half, mid + half
+            (cur_lo, cur_hi) = view.viewRange()[1]
+            inside = cur_lo <= lo and hi <= cur_hi
+            if inside and (hi - lo) > 0.5 * (cur_hi - cur_lo):
+                continue
+            margin = 0.08 * (hi - lo)
+            view.setYRange(lo - margin, hi + margin, padding=0)
 
     # -- cursor ----------------------------------------------------------------------------
 
