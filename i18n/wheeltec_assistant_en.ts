@@ -5,16 +5,16 @@
     <name>ReceivePane</name>
     <message numerus="yes">
         <source>Paused: %n new line(s) waiting</source>
-        <translation type="unfinished">
-            <numerusform></numerusform>
-            <numerusform></numerusform>
+        <translation>
+            <numerusform>Paused: %n new line waiting</numerusform>
+            <numerusform>Paused: %n new lines waiting</numerusform>
         </translation>
     </message>
     <message numerus="yes">
         <source>%n line(s) fell out of the scrollback while paused</source>
-        <translation type="unfinished">
-            <numerusform></numerusform>
-            <numerusform></numerusform>
+        <translation>
+            <numerusform>%n line fell out of the scrollback while paused</numerusform>
+            <numerusform>%n lines fell out of the scrollback while paused</numerusform>
         </translation>
     </message>
 </context>

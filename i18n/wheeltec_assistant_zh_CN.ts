@@ -5,1041 +5,1046 @@
     <name>DrivePanel</name>
     <message>
         <source>Differential (diff)</source>
-        <translation type="unfinished"></translation>
+        <translation>差速（diff）</translation>
     </message>
     <message>
         <source>Ackermann (akm)</source>
-        <translation type="unfinished"></translation>
+        <translation>阿克曼（akm）</translation>
     </message>
     <message>
         <source>Mecanum (mec)</source>
-        <translation type="unfinished"></translation>
+        <translation>麦轮（mec）</translation>
     </message>
     <message>
         <source>Omni, 3 wheels (omni)</source>
-        <translation type="unfinished"></translation>
+        <translation>三轮全向（omni）</translation>
     </message>
     <message>
         <source>Four-wheel drive (4wd)</source>
-        <translation type="unfinished"></translation>
+        <translation>四驱（4wd）</translation>
     </message>
     <message>
         <source>Chassis:</source>
-        <translation type="unfinished"></translation>
+        <translation>底盘类型：</translation>
     </message>
     <message>
         <source>The car model the firmware was built for: it decides which axes move the robot</source>
-        <translation type="unfinished"></translation>
+        <translation>固件对应的车型：决定哪些轴能让机器人运动</translation>
     </message>
     <message>
         <source>Armed</source>
-        <translation type="unfinished"></translation>
+        <translation>启用控制</translation>
     </message>
     <message>
         <source>Nothing on this panel moves the robot until it is armed (only while a port is open).
 Keys while armed: W/S forward/back, A/D turn left/right, Q/E strafe (mecanum, omni).
 Space or Esc stops and disarms.</source>
-        <translation type="unfinished"></translation>
+        <translation>启用控制之前，本面板上的任何操作都不会让机器人运动（仅在串口打开时可启用）。
+启用后的按键：W/S 前进/后退，A/D 左转/右转，Q/E 横移（麦轮、全向轮）。
+空格或 Esc：停止并取消启用。</translation>
     </message>
     <message>
         <source>Hold to drive</source>
-        <translation type="unfinished"></translation>
+        <translation>按住行驶</translation>
     </message>
     <message>
         <source>On: the robot moves only while a slider or a key is held, and stops when it is released or the window loses focus.
 Off: the sliders and boxes keep their value and the command is re-sent until you stop it.</source>
-        <translation type="unfinished"></translation>
+        <translation>开：只有按住滑块或按键时机器人才运动，松开或窗口失去焦点时停止。
+关：滑块和输入框保持当前值，指令持续重发，直到您手动停止。</translation>
     </message>
     <message>
         <source>Velocity</source>
-        <translation type="unfinished"></translation>
+        <translation>速度</translation>
     </message>
     <message>
         <source>X forward (m/s)</source>
-        <translation type="unfinished"></translation>
+        <translation>X 前进（m/s）</translation>
     </message>
     <message>
         <source>Y left (m/s)</source>
-        <translation type="unfinished"></translation>
+        <translation>Y 向左（m/s）</translation>
     </message>
     <message>
         <source>Z turn left (rad/s)</source>
-        <translation type="unfinished"></translation>
+        <translation>Z 左转（rad/s）</translation>
     </message>
     <message>
         <source>Sideways speed: only mecanum and omni chassis</source>
-        <translation type="unfinished"></translation>
+        <translation>横向速度：仅麦轮、全向轮底盘</translation>
     </message>
     <message>
         <source>Yaw rate, + = counter-clockwise seen from above. On an Ackermann chassis the firmware turns it into a steering angle.</source>
-        <translation type="unfinished"></translation>
+        <translation>偏航角速度，俯视逆时针为正。阿克曼底盘的固件会将其换算为转向角。</translation>
     </message>
     <message>
         <source>Limits</source>
-        <translation type="unfinished"></translation>
+        <translation>限幅</translation>
     </message>
     <message>
         <source>Max speed:</source>
-        <translation type="unfinished"></translation>
+        <translation>最大速度：</translation>
     </message>
     <message>
         <source>Max turn:</source>
-        <translation type="unfinished"></translation>
+        <translation>最大角速度：</translation>
     </message>
     <message>
         <source>Keys drive at:</source>
-        <translation type="unfinished"></translation>
+        <translation>按键速度：</translation>
     </message>
     <message>
         <source> m/s</source>
-        <translation type="unfinished"></translation>
+        <translation> m/s</translation>
     </message>
     <message>
         <source> rad/s</source>
-        <translation type="unfinished"></translation>
+        <translation> rad/s</translation>
     </message>
     <message>
         <source> %</source>
-        <translation type="unfinished"></translation>
+        <translation> %</translation>
     </message>
     <message>
         <source>A held key drives at this share of the limits</source>
-        <translation type="unfinished"></translation>
+        <translation>按住按键时，以限幅的此百分比行驶</translation>
     </message>
     <message>
         <source>Keys while armed: W/S forward/back, A/D turn left/right, Q/E strafe (mecanum, omni). Space or Esc: stop.</source>
-        <translation type="unfinished"></translation>
+        <translation>启用后的按键：W/S 前进/后退，A/D 左转/右转，Q/E 横移（麦轮、全向轮）。空格或 Esc：停止。</translation>
     </message>
     <message>
         <source>Clamps X and Y from every input; the firmware itself clamps at 3.5 m/s</source>
-        <translation type="unfinished"></translation>
+        <translation>限制所有输入的 X、Y 速度；固件自身限幅为 3.5 m/s</translation>
     </message>
     <message>
         <source>Clamps Z from every input; the firmware itself clamps at 3.5 rad/s</source>
-        <translation type="unfinished"></translation>
+        <translation>限制所有输入的 Z 角速度；固件自身限幅为 3.5 rad/s</translation>
     </message>
     <message>
         <source>STOP  (Space / Esc)</source>
-        <translation type="unfinished"></translation>
+        <translation>停止（空格 / Esc）</translation>
     </message>
     <message>
         <source>Send zero now and disarm. Space and Esc do the same anywhere in the window.</source>
-        <translation type="unfinished"></translation>
+        <translation>立即发送零速度并取消启用。在窗口任意位置按空格或 Esc 效果相同。</translation>
     </message>
     <message>
         <source>no port open: nothing is sent</source>
-        <translation type="unfinished"></translation>
+        <translation>未打开串口：不发送任何数据</translation>
     </message>
     <message>
         <source>stopped</source>
-        <translation type="unfinished"></translation>
+        <translation>已停止</translation>
     </message>
     <message>
         <source>streaming at {rate:g} Hz</source>
-        <translation type="unfinished"></translation>
+        <translation>正在以 {rate:g} Hz 持续发送</translation>
     </message>
     <message>
         <source>The exact 11-byte command frame (BCC and tail included) the link is sending</source>
-        <translation type="unfinished"></translation>
+        <translation>当前正在发送的完整 11 字节控制帧（含 BCC 和帧尾）</translation>
     </message>
     <message>
         <source>Front wheels straight</source>
-        <translation type="unfinished"></translation>
+        <translation>前轮回正</translation>
     </message>
     <message>
         <source>left</source>
-        <translation type="unfinished"></translation>
+        <translation>左</translation>
     </message>
     <message>
         <source>right</source>
-        <translation type="unfinished"></translation>
+        <translation>右</translation>
     </message>
     <message>
         <source>Steering {angle:.1f}° {side}, turning radius {radius:.2f} m</source>
-        <translation type="unfinished"></translation>
+        <translation>向{side}转向 {angle:.1f}°，转弯半径 {radius:.2f} m</translation>
     </message>
     <message>
         <source>Beyond the {limit:.0f}° steering limit: the firmware clamps the wheels to {limit:.0f}°, a {radius:.2f} m radius, turning at {actual:.2f} rad/s instead of {asked:.2f}.</source>
-        <translation type="unfinished"></translation>
+        <translation>超出 {limit:.0f}° 转向极限：固件会把前轮限制在 {limit:.0f}°，转弯半径 {radius:.2f} m，实际角速度为 {actual:.2f} rad/s，而非 {asked:.2f}。</translation>
     </message>
     <message>
         <source>A turn without forward speed does nothing on an Ackermann chassis: it has no turning circle. Add some X.</source>
-        <translation type="unfinished"></translation>
+        <translation>阿克曼底盘没有前进速度时转向无效：无法原地转向。请给一些 X 速度。</translation>
     </message>
     <message>
         <source>Open a port to drive.</source>
-        <translation type="unfinished"></translation>
+        <translation>请先打开串口再控制。</translation>
     </message>
     <message>
         <source>The chassis reports flag_stop = {value}: its firmware holds the motors and it will not move whatever is sent. On C50X boards: the battery is below 20 V, the enable (e-stop) switch is off, or the power-on self-check failed; S-series boards also stop on a drive fault.</source>
-        <translation type="unfinished"></translation>
+        <translation>底盘报告 flag_stop = {value}：固件已锁住电机，无论发送什么指令都不会运动。C50X 控制板上的原因：电池电压低于 20 V、电机使能（急停）开关关闭，或上电自检失败；S 系列控制板遇到驱动故障时也会停止。</translation>
     </message>
     <message>
         <source>After power-on the chassis ignores commands for about 12 s and then drives itself forward briefly as a self-test. If it was just switched on, wait.</source>
-        <translation type="unfinished"></translation>
+        <translation>底盘上电后约 12 s 内会忽略指令，随后自行短暂前进一下作为自检。如果刚刚上电，请稍候。</translation>
     </message>
     <message>
         <source>flag_stop is 0 again: the motors are enabled.</source>
-        <translation type="unfinished"></translation>
+        <translation>flag_stop 已恢复为 0：电机已使能。</translation>
     </message>
 </context>
 <context>
     <name>LineSettingsPopup</name>
     <message>
         <source>Data bits:</source>
-        <translation type="unfinished"></translation>
+        <translation>数据位：</translation>
     </message>
     <message>
         <source>Parity:</source>
-        <translation type="unfinished"></translation>
+        <translation>奇偶校验：</translation>
     </message>
     <message>
         <source>Stop bits:</source>
-        <translation type="unfinished"></translation>
+        <translation>停止位：</translation>
     </message>
     <message>
         <source>Flow control:</source>
-        <translation type="unfinished"></translation>
+        <translation>流控：</translation>
     </message>
     <message>
         <source>Modem lines:</source>
-        <translation type="unfinished"></translation>
+        <translation>控制线：</translation>
     </message>
     <message>
         <source>None</source>
-        <translation type="unfinished"></translation>
+        <translation>无</translation>
     </message>
     <message>
         <source>Even</source>
-        <translation type="unfinished"></translation>
+        <translation>偶校验</translation>
     </message>
     <message>
         <source>Odd</source>
-        <translation type="unfinished"></translation>
+        <translation>奇校验</translation>
     </message>
     <message>
         <source>Mark</source>
-        <translation type="unfinished"></translation>
+        <translation>Mark（恒为 1）</translation>
     </message>
     <message>
         <source>Space</source>
-        <translation type="unfinished"></translation>
+        <translation>Space（恒为 0）</translation>
     </message>
     <message>
         <source>Hardware (RTS/CTS)</source>
-        <translation type="unfinished"></translation>
+        <translation>硬件（RTS/CTS）</translation>
     </message>
     <message>
         <source>Software (XON/XOFF)</source>
-        <translation type="unfinished"></translation>
+        <translation>软件（XON/XOFF）</translation>
     </message>
     <message>
         <source>On WHEELTEC boards with one-click flashing, DTR and RTS are wired to reset and boot the microcontroller. They are set when the port opens (DTR on, RTS off, as the vendor&apos;s ROS driver holds them) and changed only when you change them here.</source>
-        <translation type="unfinished"></translation>
+        <translation>在支持一键烧录的 WHEELTEC 控制板上，DTR 和 RTS 接到单片机的复位和启动引脚。打开串口时会设置这两条线（DTR 开、RTS 关，与厂家 ROS 驱动的设置一致），之后只有在此处修改时才会改变。</translation>
     </message>
     <message>
         <source>DTR on</source>
-        <translation type="unfinished"></translation>
+        <translation>DTR 开</translation>
     </message>
     <message>
         <source>RTS on</source>
-        <translation type="unfinished"></translation>
+        <translation>RTS 开</translation>
     </message>
     <message>
         <source>Data bits, parity, stop bits and flow control apply the next time the port opens. DTR and RTS change at once while it is open.</source>
-        <translation type="unfinished"></translation>
+        <translation>数据位、奇偶校验、停止位和流控在下次打开串口时生效；串口打开期间，DTR 和 RTS 的修改立即生效。</translation>
     </message>
     <message>
         <source>Defaults (8N1, DTR on, RTS off)</source>
-        <translation type="unfinished"></translation>
+        <translation>恢复默认（8N1，DTR 开，RTS 关）</translation>
     </message>
     <message>
         <source>no flow control</source>
-        <translation type="unfinished"></translation>
+        <translation>无流控</translation>
     </message>
     <message>
         <source>DTR off</source>
-        <translation type="unfinished"></translation>
+        <translation>DTR 关</translation>
     </message>
     <message>
         <source>RTS off</source>
-        <translation type="unfinished"></translation>
+        <translation>RTS 关</translation>
     </message>
 </context>
 <context>
     <name>LinkQuality</name>
     <message>
         <source>Link quality</source>
-        <translation type="unfinished"></translation>
+        <translation>链路质量</translation>
     </message>
     <message>
         <source>Frames/s</source>
-        <translation type="unfinished"></translation>
+        <translation>帧/秒</translation>
     </message>
     <message>
         <source>Arrival jitter</source>
-        <translation type="unfinished"></translation>
+        <translation>到达抖动</translation>
     </message>
     <message>
         <source>Bad checksums</source>
-        <translation type="unfinished"></translation>
+        <translation>校验错误</translation>
     </message>
     <message>
         <source>Stray bytes</source>
-        <translation type="unfinished"></translation>
+        <translation>杂散字节</translation>
     </message>
     <message>
         <source>Gaps</source>
-        <translation type="unfinished"></translation>
+        <translation>中断</translation>
     </message>
     <message>
         <source>Last frame</source>
-        <translation type="unfinished"></translation>
+        <translation>上一帧</translation>
     </message>
     <message>
         <source>How far frame arrivals stray from a steady clock fitted to them, measured on this computer: a frame waits in the serial buffer until it is read, so the read interval limits the resolution.</source>
-        <translation type="unfinished"></translation>
+        <translation>各帧到达时刻偏离拟合出的稳定时钟的程度，在本机上测量：帧在串口缓冲区中要等到被读取，因此读取间隔限制了测量分辨率。</translation>
     </message>
     <message>
         <source> (clock %1 Hz)</source>
-        <translation type="unfinished"></translation>
+        <translation>（时钟 %1 Hz）</translation>
     </message>
     <message>
         <source>%1 B</source>
-        <translation type="unfinished"></translation>
+        <translation>%1 B</translation>
     </message>
     <message>
         <source>none yet</source>
-        <translation type="unfinished"></translation>
+        <translation>尚无</translation>
     </message>
     <message>
         <source>%1 s ago</source>
-        <translation type="unfinished"></translation>
+        <translation>%1 s 前</translation>
     </message>
 </context>
 <context>
     <name>MainWindow</name>
     <message>
         <source>WHEELTEC Serial Assistant</source>
-        <translation type="unfinished"></translation>
+        <translation>WHEELTEC 串口助手</translation>
     </message>
     <message>
         <source>Traffic</source>
-        <translation type="unfinished"></translation>
+        <translation>数据收发</translation>
     </message>
     <message>
         <source>Plots</source>
-        <translation type="unfinished"></translation>
+        <translation>波形</translation>
     </message>
     <message>
         <source>Path</source>
-        <translation type="unfinished"></translation>
+        <translation>轨迹</translation>
     </message>
     <message>
         <source>Drive</source>
-        <translation type="unfinished"></translation>
+        <translation>遥控</translation>
     </message>
     <message>
         <source>&amp;File</source>
-        <translation type="unfinished"></translation>
+        <translation>文件(&amp;F)</translation>
     </message>
     <message>
         <source>&amp;Quit</source>
-        <translation type="unfinished"></translation>
+        <translation>退出(&amp;Q)</translation>
     </message>
     <message>
         <source>&amp;View</source>
-        <translation type="unfinished"></translation>
+        <translation>视图(&amp;V)</translation>
     </message>
     <message>
         <source>&amp;Language</source>
-        <translation type="unfinished"></translation>
+        <translation>语言(&amp;L)</translation>
     </message>
     <message>
         <source>&amp;Help</source>
-        <translation type="unfinished"></translation>
+        <translation>帮助(&amp;H)</translation>
     </message>
     <message>
         <source>&amp;About</source>
-        <translation type="unfinished"></translation>
+        <translation>关于(&amp;A)</translation>
     </message>
     <message>
         <source>About</source>
-        <translation type="unfinished"></translation>
+        <translation>关于</translation>
     </message>
     <message>
         <source>&lt;b&gt;WHEELTEC Serial Assistant&lt;/b&gt; {version}&lt;br&gt;Decodes, drives and plots WHEELTEC robot chassis over their serial port.</source>
-        <translation type="unfinished"></translation>
+        <translation>&lt;b&gt;WHEELTEC 串口助手&lt;/b&gt; {version}&lt;br&gt;通过串口解析、控制 WHEELTEC 机器人底盘，并绘制其数据波形。</translation>
     </message>
     <message>
         <source>%1 frames/s</source>
-        <translation type="unfinished"></translation>
+        <translation>%1 帧/秒</translation>
     </message>
     <message>
         <source>%1 B/s</source>
-        <translation type="unfinished"></translation>
+        <translation>%1 B/s</translation>
     </message>
     <message>
         <source>bad BCC: %1</source>
-        <translation type="unfinished"></translation>
+        <translation>BCC 错误：%1</translation>
     </message>
     <message>
         <source>stray: %1 B</source>
-        <translation type="unfinished"></translation>
+        <translation>杂散：%1 B</translation>
     </message>
     <message>
         <source>no frame yet</source>
-        <translation type="unfinished"></translation>
+        <translation>尚未收到帧</translation>
     </message>
     <message>
         <source>last frame %1 s ago</source>
-        <translation type="unfinished"></translation>
+        <translation>上一帧：%1 s 前</translation>
     </message>
     <message>
         <source>sent: %1</source>
-        <translation type="unfinished"></translation>
+        <translation>已发送：%1</translation>
     </message>
 </context>
 <context>
     <name>OdometryView</name>
     <message>
         <source>Reset</source>
-        <translation type="unfinished"></translation>
+        <translation>重置</translation>
     </message>
     <message>
         <source>Put the robot back at the origin and clear the path</source>
-        <translation type="unfinished"></translation>
+        <translation>将机器人放回原点并清除轨迹</translation>
     </message>
     <message>
         <source>y (m, left)</source>
-        <translation type="unfinished"></translation>
+        <translation>y（m，向左）</translation>
     </message>
     <message>
         <source>x (m, forward at the start)</source>
-        <translation type="unfinished"></translation>
+        <translation>x（m，起始时的前方）</translation>
     </message>
     <message>
         <source>x %1 m   y %2 m   θ %3°   distance %4 m</source>
-        <translation type="unfinished"></translation>
+        <translation>x %1 m   y %2 m   θ %3°   里程 %4 m</translation>
     </message>
 </context>
 <context>
     <name>PlotsPanel</name>
     <message>
         <source>Velocity</source>
-        <translation type="unfinished"></translation>
+        <translation>速度</translation>
     </message>
     <message>
         <source>Acceleration</source>
-        <translation type="unfinished"></translation>
+        <translation>加速度</translation>
     </message>
     <message>
         <source>Angular rate</source>
-        <translation type="unfinished"></translation>
+        <translation>角速度</translation>
     </message>
     <message>
         <source>Battery</source>
-        <translation type="unfinished"></translation>
+        <translation>电池电压</translation>
     </message>
     <message>
         <source>%1 (command)</source>
-        <translation type="unfinished"></translation>
+        <translation>%1（指令）</translation>
     </message>
     <message>
         <source>Window:</source>
-        <translation type="unfinished"></translation>
+        <translation>时间窗口：</translation>
     </message>
     <message>
         <source>%1 min</source>
-        <translation type="unfinished"></translation>
+        <translation>%1 min</translation>
     </message>
     <message>
         <source>%1 s</source>
-        <translation type="unfinished"></translation>
+        <translation>%1 s</translation>
     </message>
     <message>
         <source>Resume</source>
-        <translation type="unfinished"></translation>
+        <translation>继续</translation>
     </message>
     <message>
         <source>Pause</source>
-        <translation type="unfinished"></translation>
+        <translation>暂停</translation>
     </message>
     <message>
         <source>Freeze the plots; data is still recorded</source>
-        <translation type="unfinished"></translation>
+        <translation>冻结波形；数据仍在记录</translation>
     </message>
     <message>
         <source>Export PNG</source>
-        <translation type="unfinished"></translation>
+        <translation>导出 PNG</translation>
     </message>
     <message>
         <source>Time (s before the newest sample)</source>
-        <translation type="unfinished"></translation>
+        <translation>时间（s，相对最新样本）</translation>
     </message>
     <message>
         <source>cursor: %1 s</source>
-        <translation type="unfinished"></translation>
+        <translation>光标：%1 s</translation>
     </message>
     <message>
         <source>Export plot as PNG</source>
-        <translation type="unfinished"></translation>
+        <translation>将波形导出为 PNG</translation>
     </message>
     <message>
         <source>PNG images (*.png)</source>
-        <translation type="unfinished"></translation>
+        <translation>PNG 图像 (*.png)</translation>
     </message>
 </context>
 <context>
     <name>PortBar</name>
     <message>
         <source>the baud rate must be a positive whole number, got {text!r}</source>
-        <translation type="unfinished"></translation>
+        <translation>波特率必须是正整数，当前输入为 {text!r}</translation>
     </message>
     <message>
         <source>Closed</source>
-        <translation type="unfinished"></translation>
+        <translation>已关闭</translation>
     </message>
     <message>
         <source>Open failed</source>
-        <translation type="unfinished"></translation>
+        <translation>打开失败</translation>
     </message>
     <message>
         <source>Opening…</source>
-        <translation type="unfinished"></translation>
+        <translation>正在打开…</translation>
     </message>
     <message>
         <source>Open</source>
-        <translation type="unfinished"></translation>
+        <translation>打开</translation>
     </message>
     <message>
         <source>Lost</source>
-        <translation type="unfinished"></translation>
+        <translation>连接丢失</translation>
     </message>
     <message>
         <source>Reconnecting…</source>
-        <translation type="unfinished"></translation>
+        <translation>正在重连…</translation>
     </message>
     <message>
         <source>{reason} on {device}</source>
-        <translation type="unfinished"></translation>
+        <translation>{device}：{reason}</translation>
     </message>
     <message>
         <source>Close</source>
-        <translation type="unfinished"></translation>
+        <translation>关闭</translation>
     </message>
     <message>
         <source>&amp;Port:</source>
-        <translation type="unfinished"></translation>
+        <translation>串口(&amp;P)：</translation>
     </message>
     <message>
         <source>port, e.g. COM7 or /dev/ttyUSB0</source>
-        <translation type="unfinished"></translation>
+        <translation>串口，例如 COM7 或 /dev/ttyUSB0</translation>
     </message>
     <message>
         <source>&amp;Baud:</source>
-        <translation type="unfinished"></translation>
+        <translation>波特率(&amp;B)：</translation>
     </message>
     <message>
         <source>Settings…</source>
-        <translation type="unfinished"></translation>
+        <translation>设置…</translation>
     </message>
     <message>
         <source>Auto-reconnect</source>
-        <translation type="unfinished"></translation>
+        <translation>自动重连</translation>
     </message>
     <message>
         <source>When the port goes away (cable pulled, board reset), wait for the same USB adapter to come back, even under a new name, and reopen it. Applies the next time the port opens.</source>
-        <translation type="unfinished"></translation>
+        <translation>串口断开时（拔掉数据线、控制板复位），等待同一个 USB 转串口适配器重新出现（即使设备名变了）并重新打开。下次打开串口时生效。</translation>
     </message>
     <message>
         <source>★ {device} → {target} (WHEELTEC controller)</source>
-        <translation type="unfinished"></translation>
+        <translation>★ {device} → {target}（WHEELTEC 控制器）</translation>
     </message>
     <message>
         <source>★ {device} (WHEELTEC controller)</source>
-        <translation type="unfinished"></translation>
+        <translation>★ {device}（WHEELTEC 控制器）</translation>
     </message>
     <message>
         <source>★ {device} — {adapter} (likely chassis)</source>
-        <translation type="unfinished"></translation>
+        <translation>★ {device} — {adapter}（可能是底盘）</translation>
     </message>
     <message>
         <source>{device} — {description}</source>
-        <translation type="unfinished"></translation>
+        <translation>{device} — {description}</translation>
     </message>
     <message>
         <source>link to {target} (the vendor&apos;s udev rule)</source>
-        <translation type="unfinished"></translation>
+        <translation>指向 {target} 的链接（厂家的 udev 规则）</translation>
     </message>
     <message>
         <source>USB {vid:04x}:{pid:04x}</source>
-        <translation type="unfinished"></translation>
+        <translation>USB {vid:04x}:{pid:04x}</translation>
     </message>
     <message>
         <source>, serial {serial}</source>
-        <translation type="unfinished"></translation>
+        <translation>，序列号 {serial}</translation>
     </message>
     <message>
         <source>, at {location}</source>
-        <translation type="unfinished"></translation>
+        <translation>，位置 {location}</translation>
     </message>
     <message>
         <source>{adapter} is a USB-serial bridge WHEELTEC boards carry</source>
-        <translation type="unfinished"></translation>
+        <translation>{adapter} 是 WHEELTEC 控制板所用的 USB 转串口芯片</translation>
     </message>
     <message>
         <source>Simulated chassis ({model})</source>
-        <translation type="unfinished"></translation>
+        <translation>模拟底盘（{model}）</translation>
     </message>
     <message>
         <source>differential drive</source>
-        <translation type="unfinished"></translation>
+        <translation>差速</translation>
     </message>
     <message>
         <source>Ackermann steering</source>
-        <translation type="unfinished"></translation>
+        <translation>阿克曼</translation>
     </message>
     <message>
         <source>mecanum wheels</source>
-        <translation type="unfinished"></translation>
+        <translation>麦轮</translation>
     </message>
     <message>
         <source>three omni wheels</source>
-        <translation type="unfinished"></translation>
+        <translation>三轮全向</translation>
     </message>
     <message>
         <source>four-wheel drive</source>
-        <translation type="unfinished"></translation>
+        <translation>四驱</translation>
     </message>
     <message>
         <source>{url}: a {kind} chassis simulated in this program; no robot needed. Parameters can be typed, e.g. {url}?rate=50</source>
-        <translation type="unfinished"></translation>
+        <translation>{url}：由本程序模拟的{kind}底盘，无需真实机器人。可在后面加参数，例如 {url}?rate=50</translation>
     </message>
     <message>
         <source>Pick a port, or type a device path or URL: COM7, /dev/ttyACM0, socket://127.0.0.1:5000, loop://, sim://mec?rate=50. Enter opens it.</source>
-        <translation type="unfinished"></translation>
+        <translation>选择串口，或输入设备路径或 URL：COM7、/dev/ttyACM0、socket://127.0.0.1:5000、loop://、sim://mec?rate=50。按回车键打开。</translation>
     </message>
     <message>
         <source>{text!r} is not a baud rate: type a positive whole number, e.g. 115200</source>
-        <translation type="unfinished"></translation>
+        <translation>{text!r} 不是有效的波特率：请输入正整数，例如 115200</translation>
     </message>
     <message>
         <source>Baud rate: WHEELTEC chassis use 115200; some boards 921600. Type any other rate.</source>
-        <translation type="unfinished"></translation>
+        <translation>波特率：WHEELTEC 底盘使用 115200，部分控制板为 921600。也可输入其他波特率。</translation>
     </message>
     <message>
         <source>Not a baud rate: type a positive whole number, e.g. 115200</source>
-        <translation type="unfinished"></translation>
+        <translation>不是有效的波特率：请输入正整数，例如 115200</translation>
     </message>
     <message>
         <source>Line settings: {summary}. Data bits, parity, stop bits and flow control apply the next time the port opens.</source>
-        <translation type="unfinished"></translation>
+        <translation>串口参数：{summary}。数据位、奇偶校验、停止位和流控在下次打开串口时生效。</translation>
     </message>
     <message>
         <source>Close the port (the chassis is sent zero velocity first)</source>
-        <translation type="unfinished"></translation>
+        <translation>关闭串口（先向底盘发送零速度）</translation>
     </message>
     <message>
         <source>Open the port</source>
-        <translation type="unfinished"></translation>
+        <translation>打开串口</translation>
     </message>
     <message>
         <source>Fix the baud rate first</source>
-        <translation type="unfinished"></translation>
+        <translation>请先修正波特率</translation>
     </message>
 </context>
 <context>
     <name>ReceivePane</name>
     <message>
         <source>Resume</source>
-        <translation type="unfinished"></translation>
+        <translation>继续</translation>
     </message>
     <message>
         <source>Pause</source>
-        <translation type="unfinished"></translation>
+        <translation>暂停</translation>
     </message>
     <message>
         <source>Pause the display; traffic is still counted and kept</source>
-        <translation type="unfinished"></translation>
+        <translation>暂停显示；数据仍会计数并保留</translation>
     </message>
     <message>
         <source>Clear</source>
-        <translation type="unfinished"></translation>
+        <translation>清空</translation>
     </message>
     <message>
         <source>Copy</source>
-        <translation type="unfinished"></translation>
+        <translation>复制</translation>
     </message>
     <message>
         <source>Copy the selected lines as text (Ctrl+C)</source>
-        <translation type="unfinished"></translation>
+        <translation>将选中的行复制为文本（Ctrl+C）</translation>
     </message>
     <message>
         <source>Timestamps</source>
-        <translation type="unfinished"></translation>
+        <translation>时间戳</translation>
     </message>
     <message>
         <source>Follow</source>
-        <translation type="unfinished"></translation>
+        <translation>自动滚动</translation>
     </message>
     <message>
         <source>Keep the newest line in view</source>
-        <translation type="unfinished"></translation>
+        <translation>始终显示最新一行</translation>
     </message>
     <message>
         <source>WHEELTEC frames</source>
-        <translation type="unfinished"></translation>
+        <translation>WHEELTEC 帧</translation>
     </message>
     <message>
         <source>Text (UTF-8)</source>
-        <translation type="unfinished"></translation>
+        <translation>文本（UTF-8）</translation>
     </message>
     <message>
         <source>Text (GBK)</source>
-        <translation type="unfinished"></translation>
+        <translation>文本（GBK）</translation>
     </message>
     <message>
         <source>✗ BCC 0x{actual:02X}, expected 0x{expected:02X}</source>
-        <translation type="unfinished"></translation>
+        <translation>✗ BCC 0x{actual:02X}，应为 0x{expected:02X}</translation>
     </message>
     <message>
         <source>link lost for {seconds} s</source>
-        <translation type="unfinished"></translation>
+        <translation>连接中断 {seconds} s</translation>
     </message>
     <message>
         <source>Field</source>
-        <translation type="unfinished"></translation>
+        <translation>字段</translation>
     </message>
     <message>
         <source>Bytes</source>
-        <translation type="unfinished"></translation>
+        <translation>字节</translation>
     </message>
     <message>
         <source>Raw</source>
-        <translation type="unfinished"></translation>
+        <translation>原始值</translation>
     </message>
     <message>
         <source>Value</source>
-        <translation type="unfinished"></translation>
+        <translation>数值</translation>
     </message>
     <message>
         <source>Meaning</source>
-        <translation type="unfinished"></translation>
+        <translation>含义</translation>
     </message>
     <message numerus="yes">
         <source>Paused: %n new line(s) waiting</source>
-        <translation type="unfinished">
-            <numerusform></numerusform>
+        <translation>
+            <numerusform>已暂停：%n 行新数据待显示</numerusform>
         </translation>
     </message>
     <message numerus="yes">
         <source>%n line(s) fell out of the scrollback while paused</source>
-        <translation type="unfinished">
-            <numerusform></numerusform>
+        <translation>
+            <numerusform>暂停期间有 %n 行超出滚动缓冲区，已丢弃</numerusform>
         </translation>
     </message>
     <message>
         <source>stray byte {offset}: 0x{value:02X} &apos;{char}&apos; (belongs to no frame)</source>
-        <translation type="unfinished"></translation>
+        <translation>杂散字节 {offset}：0x{value:02X} &apos;{char}&apos;（不属于任何帧）</translation>
     </message>
     <message>
         <source>stray bytes</source>
-        <translation type="unfinished"></translation>
+        <translation>杂散字节</translation>
     </message>
     <message>
         <source>sent bytes</source>
-        <translation type="unfinished"></translation>
+        <translation>发送的字节</translation>
     </message>
     <message>
         <source>gap</source>
-        <translation type="unfinished"></translation>
+        <translation>中断</translation>
     </message>
     <message>
         <source>bad frame</source>
-        <translation type="unfinished"></translation>
+        <translation>错误帧</translation>
     </message>
 </context>
 <context>
     <name>SendPane</name>
     <message>
         <source>Open a port first.</source>
-        <translation type="unfinished"></translation>
+        <translation>请先打开串口。</translation>
     </message>
     <message>
         <source>WHEELTEC frame (auto BCC)</source>
-        <translation type="unfinished"></translation>
+        <translation>WHEELTEC 帧（自动 BCC）</translation>
     </message>
     <message>
         <source>Raw hex</source>
-        <translation type="unfinished"></translation>
+        <translation>十六进制</translation>
     </message>
     <message>
         <source>Text</source>
-        <translation type="unfinished"></translation>
+        <translation>文本</translation>
     </message>
     <message>
         <source>WHEELTEC frame: type the 9 bytes of a command frame, the BCC and the 7D tail are added (or type all 11 and they are checked).
 Raw hex: any bytes, sent as typed.
 Text: characters with a line ending.</source>
-        <translation type="unfinished"></translation>
+        <translation>WHEELTEC 帧：输入控制帧的 9 个字节，自动添加 BCC 和帧尾 7D（或输入全部 11 个字节，由程序校验）。
+十六进制：任意字节，按输入原样发送。
+文本：字符加所选的换行符。</translation>
     </message>
     <message>
         <source>No line ending</source>
-        <translation type="unfinished"></translation>
+        <translation>不加换行</translation>
     </message>
     <message>
         <source>Send</source>
-        <translation type="unfinished"></translation>
+        <translation>发送</translation>
     </message>
     <message>
         <source>Send every</source>
-        <translation type="unfinished"></translation>
+        <translation>定时发送</translation>
     </message>
     <message>
         <source> ms</source>
-        <translation type="unfinished"></translation>
+        <translation> ms</translation>
     </message>
     <message>
         <source>The last {limit} distinct payloads sent; pick one to put it back in the box</source>
-        <translation type="unfinished"></translation>
+        <translation>最近发送过的 {limit} 条不同内容；选择一条可放回输入框</translation>
     </message>
     <message>
         <source>Save…</source>
-        <translation type="unfinished"></translation>
+        <translation>保存…</translation>
     </message>
     <message>
         <source>Save the entry as a quick-send button</source>
-        <translation type="unfinished"></translation>
+        <translation>将输入内容保存为快捷发送按钮</translation>
     </message>
     <message>
         <source>History</source>
-        <translation type="unfinished"></translation>
+        <translation>历史</translation>
     </message>
     <message>
         <source>Quick send</source>
-        <translation type="unfinished"></translation>
+        <translation>快捷发送</translation>
     </message>
     <message>
         <source>Repeat stopped: the link closed.</source>
-        <translation type="unfinished"></translation>
+        <translation>定时发送已停止：连接已关闭。</translation>
     </message>
     <message>
         <source>Sent {bytes}.</source>
-        <translation type="unfinished"></translation>
+        <translation>已发送 {bytes}。</translation>
     </message>
     <message>
         <source>Stop</source>
-        <translation type="unfinished"></translation>
+        <translation>停止</translation>
     </message>
     <message>
         <source>vx 100 mm/s (manual example)</source>
-        <translation type="unfinished"></translation>
+        <translation>vx 100 mm/s（手册示例）</translation>
     </message>
     <message>
         <source>7B 00 00 00 64 00 00 00 00   (9 bytes: BCC and 7D are added)</source>
-        <translation type="unfinished"></translation>
+        <translation>7B 00 00 00 64 00 00 00 00   （9 个字节：自动添加 BCC 和 7D）</translation>
     </message>
     <message>
         <source>any bytes, e.g. 7B 00 00 00 00 00 00 00 00 7B 7D</source>
-        <translation type="unfinished"></translation>
+        <translation>任意字节，例如 7B 00 00 00 00 00 00 00 00 7B 7D</translation>
     </message>
     <message>
         <source>text to send</source>
-        <translation type="unfinished"></translation>
+        <translation>要发送的文本</translation>
     </message>
     <message>
         <source>Repeat stopped: the entry is not valid.</source>
-        <translation type="unfinished"></translation>
+        <translation>定时发送已停止：输入内容无效。</translation>
     </message>
     <message>
         <source>The entry is not valid: nothing can be sent.</source>
-        <translation type="unfinished"></translation>
+        <translation>输入内容无效：无法发送。</translation>
     </message>
     <message>
         <source>Type something to send.</source>
-        <translation type="unfinished"></translation>
+        <translation>请输入要发送的内容。</translation>
     </message>
     <message>
         <source>Send these {bytes} (Enter)</source>
-        <translation type="unfinished"></translation>
+        <translation>发送这 {bytes}（回车）</translation>
     </message>
     <message>
         <source>Send the entry again and again at this interval; it stops when the entry becomes invalid or the link closes</source>
-        <translation type="unfinished"></translation>
+        <translation>按此间隔反复发送输入内容；输入无效或连接关闭时自动停止</translation>
     </message>
     <message>
         <source>… ({bytes} in all)</source>
-        <translation type="unfinished"></translation>
+        <translation>…（共 {bytes}）</translation>
     </message>
     <message>
         <source>1 byte</source>
-        <translation type="unfinished"></translation>
+        <translation>1 字节</translation>
     </message>
     <message>
         <source>{n} bytes</source>
-        <translation type="unfinished"></translation>
+        <translation>{n} 字节</translation>
     </message>
     <message>
         <source>text in {encoding}</source>
-        <translation type="unfinished"></translation>
+        <translation>{encoding} 编码的文本</translation>
     </message>
     <message>
         <source>Open a port first: nothing was sent.</source>
-        <translation type="unfinished"></translation>
+        <translation>请先打开串口：未发送任何数据。</translation>
     </message>
     <message>
         <source>Repeat stopped.</source>
-        <translation type="unfinished"></translation>
+        <translation>定时发送已停止。</translation>
     </message>
     <message>
         <source>Sent {count} times.</source>
-        <translation type="unfinished"></translation>
+        <translation>已发送 {count} 次。</translation>
     </message>
     <message>
         <source>{count} sent</source>
-        <translation type="unfinished"></translation>
+        <translation>已发送 {count} 条</translation>
     </message>
     <message>
         <source>Remove “{name}”</source>
-        <translation type="unfinished"></translation>
+        <translation>删除“{name}”</translation>
     </message>
     <message>
         <source>Save quick-send</source>
-        <translation type="unfinished"></translation>
+        <translation>保存快捷发送</translation>
     </message>
     <message>
         <source>Name of the button:</source>
-        <translation type="unfinished"></translation>
+        <translation>按钮名称：</translation>
     </message>
 </context>
 <context>
     <name>compose</name>
     <message>
         <source>a command frame starts with {header:02X}; you typed {byte:02X} at column {column}</source>
-        <translation type="unfinished"></translation>
+        <translation>控制帧以 {header:02X} 开头；第 {column} 列输入的是 {byte:02X}</translation>
     </message>
     <message>
         <source>BCC 0x{bcc:02X} and tail {tail:02X} appended</source>
-        <translation type="unfinished"></translation>
+        <translation>已添加 BCC 0x{bcc:02X} 和帧尾 {tail:02X}</translation>
     </message>
     <message>
         <source>the tail must be {tail:02X}; you typed {byte:02X} at column {column}</source>
-        <translation type="unfinished"></translation>
+        <translation>帧尾必须是 {tail:02X}；第 {column} 列输入的是 {byte:02X}</translation>
     </message>
     <message>
         <source>BCC 0x{typed:02X} at column {column} should be 0x{bcc:02X} (XOR of bytes 0–8); type just 9 bytes to have it added</source>
-        <translation type="unfinished"></translation>
+        <translation>第 {column} 列的 BCC 0x{typed:02X} 应为 0x{bcc:02X}（第 0–8 字节的异或值）；只输入 9 个字节即可自动添加</translation>
     </message>
     <message>
         <source>BCC 0x{bcc:02X} and tail {tail:02X} checked</source>
-        <translation type="unfinished"></translation>
+        <translation>BCC 0x{bcc:02X} 和帧尾 {tail:02X} 校验通过</translation>
     </message>
     <message>
         <source>a command frame is {body} bytes before its BCC (or {whole} with BCC and tail); you typed {count}</source>
-        <translation type="unfinished"></translation>
+        <translation>控制帧在 BCC 之前有 {body} 个字节（含 BCC 和帧尾共 {whole} 个）；您输入了 {count} 个</translation>
     </message>
     <message>
         <source>sent exactly as typed</source>
-        <translation type="unfinished"></translation>
+        <translation>按输入原样发送</translation>
     </message>
     <message>
         <source>sent exactly as typed; as a command frame its BCC should be 0x{bcc:02X}, so the chassis will drop it</source>
-        <translation type="unfinished"></translation>
+        <translation>按输入原样发送；作为控制帧，其 BCC 应为 0x{bcc:02X}，底盘会丢弃该帧</translation>
     </message>
     <message>
         <source>{char} (U+{code:04X}) at column {column} cannot be written in {encoding}</source>
-        <translation type="unfinished"></translation>
+        <translation>第 {column} 列的 {char}（U+{code:04X}）无法用 {encoding} 编码</translation>
     </message>
     <message>
         <source>{ending} appended</source>
-        <translation type="unfinished"></translation>
+        <translation>已添加 {ending}</translation>
     </message>
 </context>
 <context>
     <name>hex</name>
     <message>
         <source>line {line}, column {column}</source>
-        <translation type="unfinished"></translation>
+        <translation>第 {line} 行第 {column} 列</translation>
     </message>
     <message>
         <source>column {column}</source>
-        <translation type="unfinished"></translation>
+        <translation>第 {column} 列</translation>
     </message>
     <message>
         <source>&apos;0x&apos; at {where} has no digits after it</source>
-        <translation type="unfinished"></translation>
+        <translation>{where}的 &apos;0x&apos; 后面没有数字</translation>
     </message>
     <message>
         <source>{char} at {where} is not a hex digit</source>
-        <translation type="unfinished"></translation>
+        <translation>{where}的 {char} 不是十六进制数字</translation>
     </message>
     <message>
         <source>&apos;{token}&apos; at {where} has an odd number of hex digits ({count}); write each byte as two digits</source>
-        <translation type="unfinished"></translation>
+        <translation>{where}的 &apos;{token}&apos; 含奇数个十六进制数字（{count} 个）；每个字节请写成两位</translation>
     </message>
 </context>
 <context>
     <name>link</name>
     <message>
         <source>{line} on</source>
-        <translation type="unfinished"></translation>
+        <translation>{line} 开</translation>
     </message>
     <message>
         <source>{line} off</source>
-        <translation type="unfinished"></translation>
+        <translation>{line} 关</translation>
     </message>
     <message>
         <source>the port went away ({error})</source>
-        <translation type="unfinished"></translation>
+        <translation>串口已断开（{error}）</translation>
     </message>
     <message>
         <source>waiting for the same device to come back</source>
-        <translation type="unfinished"></translation>
+        <translation>等待同一设备重新连接</translation>
     </message>
     <message>
         <source>waiting for the same device ({device}) to come back</source>
-        <translation type="unfinished"></translation>
+        <translation>等待同一设备（{device}）重新连接</translation>
     </message>
     <message>
         <source>reconnected after {seconds:.1f} s</source>
-        <translation type="unfinished"></translation>
+        <translation>断开 {seconds:.1f} s 后已重连</translation>
     </message>
     <message>
         <source>closed</source>
-        <translation type="unfinished"></translation>
+        <translation>已关闭</translation>
     </message>
     <message>
         <source>{url} does not exist: is the cable plugged in and the board powered? (pick the port again from the list)</source>
-        <translation type="unfinished"></translation>
+        <translation>{url} 不存在：数据线是否插好、控制板是否已上电？（请从列表中重新选择串口）</translation>
     </message>
     <message>
         <source>{url} is busy: another program (a ROS driver, another serial tool) has it open; close that program first</source>
-        <translation type="unfinished"></translation>
+        <translation>{url} 被占用：另一个程序（ROS 驱动或其他串口工具）已打开它；请先关闭该程序</translation>
     </message>
     <message>
         <source>{url} is in use by another program (Windows: access denied); close that program first</source>
-        <translation type="unfinished"></translation>
+        <translation>{url} 正被另一个程序使用（Windows：拒绝访问）；请先关闭该程序</translation>
     </message>
     <message>
         <source>permission denied on {url}: your user is not in the &apos;dialout&apos; group. Fix: sudo usermod -aG dialout {user} , then log out and back in</source>
-        <translation type="unfinished"></translation>
+        <translation>没有 {url} 的访问权限：当前用户不在 &apos;dialout&apos; 组中。解决方法：sudo usermod -aG dialout {user} ，然后注销并重新登录</translation>
     </message>
     <message>
         <source>{url} refused the line settings: {error}</source>
-        <translation type="unfinished"></translation>
+        <translation>{url} 不接受当前串口参数：{error}</translation>
     </message>
     <message>
         <source>could not open {url}: {error}</source>
-        <translation type="unfinished"></translation>
+        <translation>无法打开 {url}：{error}</translation>
     </message>
     <message>
         <source>this port has no modem lines ({line} not set)</source>
-        <translation type="unfinished"></translation>
+        <translation>此串口没有控制线（未设置 {line}）</translation>
     </message>
     <message>
         <source>could not set {line}: {error}</source>
-        <translation type="unfinished"></translation>
+        <translation>无法设置 {line}：{error}</translation>
     </message>
 </context>
 </TS>
