@@ -181,10 +181,13 @@ def route_qt_messages() -> None:
     console = sys.__stderr__  # the real one, if this process has it
 
     def handler(kind, context, message):
-        qt_log.log(levels.get(kind, logging.WARNING), message)
+        # Qt's own default format: "qt.qpa.plugin: Could not load the Qt platform plugin ..."
+        category = getattr(context, "category", None)
+        text = f"{category}: {message}" if category and category != "default" else message
+        qt_log.log(levels.get(kind, logging.WARNING), text)
         if console is not None:  # keep what a terminal user sees today
             try:
-                console.write(message + "\n")
+                console.write(text + "\n")
                 console.flush()
             except (OSError, ValueError):
                 pass
