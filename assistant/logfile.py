@@ -57,6 +57,7 @@ class _LogStream(io.TextIOBase):
         self._logger, self._level = logger, level
         self._pending = ""
         self._lock = threading.Lock()
+        self._inside = threading.local()
 
     @property
     def encoding(self) -> str:  # code that checks the stream's encoding before printing
@@ -69,12 +70,21 @@ class _LogStream(io.TextIOBase):
         return False
 
     def write(self, text: str) -> int:
+        # A handler that fails (disk full; Windows refusing to rotate a file another copy of
+        # the program holds) reports on sys.stderr, which is this stream: drop that report
+        # instead of recursing.
+        if getattr(self._inside, "active", False):
+            return len(text)
         with self._lock:
             lines = (self._pending + text).split("\n")
             self._pending = lines.pop()
-        for line in lines:
-            if line.strip():
-                self._logger.log(self._level, line.rstrip())
+        self._inside.active = True
+        try:
+            for line in lines:
+                if line.strip():
+                    self._logger.log(self._level, line.rstrip())
+        finally:
+            self._inside.active = False
         return len(text)
 
     def flush(self) -> None:
