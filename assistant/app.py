@@ -40,6 +40,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     from PySide6.QtWidgets import QApplication
 
     from .link import install_exit_guards
+    from .translation import LANGUAGES, Translations
     from .ui.main_window import MainWindow
 
     app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])
@@ -57,7 +58,10 @@ def run_window(port: str | None = None, lang: str | None = None,
     idle.timeout.connect(lambda: None)
     idle.start()
 
-    window = MainWindow(settings, lang=str(lang))
+    translations = Translations(app)
+    lang = str(lang) if str(lang) in LANGUAGES else "en"
+    translations.install(lang)
+    window = MainWindow(settings, lang=lang, translations=translations)
     app.aboutToQuit.connect(window.shutdown)
     window.show()
     if port:

@@ -520,6 +520,11 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>连接丢失</translation>
     </message>
     <message>
+        <source>Open</source>
+        <comment>link state</comment>
+        <translation>已打开</translation>
+    </message>
+    <message>
         <source>Reconnecting…</source>
         <translation>正在重连…</translation>
     </message>
@@ -852,6 +857,10 @@ Text: characters with a line ending.</source>
     <message>
         <source>text to send</source>
         <translation>要发送的文本</translation>
+    </message>
+    <message>
+        <source>nothing to send</source>
+        <translation>没有要发送的内容</translation>
     </message>
     <message>
         <source>Repeat stopped: the entry is not valid.</source>

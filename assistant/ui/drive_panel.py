@@ -300,6 +300,8 @@ class DrivePanel(QWidget):
         self.stop_button.setToolTip(self.tr(
             "Send zero now and disarm. Space and Esc do the same anywhere in the window."))
         self._refresh()
+        if hasattr(self, "hint_label"):
+            self._show_hint()
 
     def changeEvent(self, event: QEvent) -> None:
         if event.type() == QEvent.Type.LanguageChange:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 
-from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer, Slot
+from PySide6.QtCore import QByteArray, QCoreApplication, QEvent, QSettings, Qt, QTimer, Slot
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QSplitter,
                                QTabWidget, QVBoxLayout, QWidget)
@@ -17,6 +17,8 @@ from .. import __version__
 from ..link import LineSettings, LinkState, LinkStatus
 from ..link.hotplug import PortWatcher
 from ..link.worker import LinkController
+from ..messages import as_text
+from ..translation import Translations
 from ..session import Session
 from .drive_panel import DrivePanel
 from .link_quality import LinkQuality
@@ -41,8 +43,10 @@ APP_TITLE = "WHEELTEC Serial Assistant"
 
 class MainWindow(QMainWindow):
     def __init__(self, settings: QSettings | None = None, *,
-                 watcher: PortWatcher | None = None, lang: str = "en") -> None:
+                 watcher: PortWatcher | None = None, lang: str = "en",
+                 translations: Translations | None = None) -> None:
         super().__init__()
+        self.translations = translations
         self.setObjectName("mainWindow")
         self.settings = settings if settings is not None else QSettings()
         self.lang = lang
@@ -158,9 +162,19 @@ class MainWindow(QMainWindow):
         self.help_menu.setTitle(self.tr("&Help"))
         self.about_action.setText(self.tr("&About"))
         self.receive_pane.retranslate()
+        if hasattr(self, "_status_timer"):
+            self.update_status()
+
+    def changeEvent(self, event) -> None:
+        if event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        super().changeEvent(event)
 
     def set_language(self, lang: str) -> None:
-        """Field labels and explanations follow at once (they come from the field tables)."""
+        """Switch the window's language live: Qt's catalogs (every widget re-reads its texts
+        on the LanguageChange that follows) and the field tables' labels and explanations."""
+        if self.translations is not None:
+            self.translations.install(lang)
         self.lang = lang
         self.receive_pane.set_language(lang)
         self.send_pane.set_language(lang)
@@ -200,7 +214,7 @@ class MainWindow(QMainWindow):
 
     @Slot(str)
     def _on_notice(self, text: str) -> None:
-        self.statusBar().showMessage(text, 8000)
+        self.statusBar().showMessage(as_text(text, QCoreApplication.translate), 8000)
 
     @Slot()
     def _schedule_drain(self) -> None:

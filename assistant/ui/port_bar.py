@@ -8,7 +8,7 @@ thread; the port list arrives from a ``PortWatcher`` that polls on a thread of i
 """
 from __future__ import annotations
 
-from PySide6.QtCore import QEvent, QPoint, QSettings, QSize, Qt, Signal
+from PySide6.QtCore import QCoreApplication, QEvent, QPoint, QSettings, QSize, Qt, Signal
 from PySide6.QtGui import QPainter
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QFrame, QHBoxLayout, QLabel,
                                QPushButton, QSizePolicy, QToolButton, QVBoxLayout, QWidget)
@@ -17,6 +17,7 @@ from assistant.link.core import LinkState, LinkStatus
 from assistant.link.hotplug import PortWatcher
 from assistant.link.line import COMMON_BAUDS, FLOW_CONTROLS, PARITIES, LineSettings
 from assistant.link.ports import CONTROLLER_LINK, PortInfo
+from assistant.messages import as_text
 from assistant.sim import MODELS as SIM_MODELS
 
 DEFAULT_URL = "sim://diff"  # what a first-time user with no robot can open at once
@@ -390,7 +391,7 @@ class PortBar(QWidget):
         previous = self._status.state
         self._status = status
         state = status.state
-        reason = status.reason
+        reason = as_text(status.reason, QCoreApplication.translate)
         if state is LinkState.CLOSED:
             if status.failure:
                 self._look = "failed"
@@ -423,17 +424,17 @@ class PortBar(QWidget):
         status = self._status
         words = {"closed": self.tr("Closed"), "failed": self.tr("Open failed"),
                  "ended_by_loss": self.tr("Closed"), "opening": self.tr("Opening…"),
-                 "open": self.tr("Open"), "lost": self.tr("Lost"),
+                 "open": self.tr("Open", "link state"), "lost": self.tr("Lost"),
                  "reconnecting": self.tr("Reconnecting…")}
         colours = {"failed": "problem", "ended_by_loss": "problem", "lost": "problem"}
         inline = ""
         if self._look == "opening":
             inline = status.url
         elif self._look == "open":
-            inline = status.reason
+            inline = as_text(status.reason, QCoreApplication.translate)
             if status.device and status.device != status.url:
                 # A replugged adapter may come back under another name: say which.
-                inline = self.tr("{reason} on {device}").format(reason=status.reason,
+                inline = self.tr("{reason} on {device}").format(reason=inline,
                                                                 device=status.device)
         word = words[self._look]
         text = f"{word} — {inline}" if inline else word
@@ -466,7 +467,7 @@ class PortBar(QWidget):
         metrics = self.fontMetrics()
         self.state_label.setMinimumWidth(8 + max(
             metrics.horizontalAdvance(self.tr("Reconnecting…")),
-            metrics.horizontalAdvance(self.tr("Open") + " — 921600 8N1")))
+            metrics.horizontalAdvance(self.tr("Open", "link state") + " — 921600 8N1")))
         self._rebuild_port_list()
         self._show_baud_validity()
         self._update_settings_tooltip()

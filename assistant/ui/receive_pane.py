@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import codecs
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QEvent, Qt, Signal
 from PySide6.QtGui import QColor, QFontDatabase, QGuiApplication
 from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QHBoxLayout,
                                QHeaderView, QLabel, QPlainTextEdit, QSplitter, QStackedWidget,
@@ -114,6 +114,11 @@ class ReceivePane(QWidget):
                                               self.tr("Value"), self.tr("Meaning")])
         self._update_paused_label(0)
         self.view.invalidate()
+
+    def changeEvent(self, event) -> None:
+        if event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        super().changeEvent(event)
 
     def set_language(self, lang: str) -> None:
         """Field labels and explanations come from the field tables in this language."""

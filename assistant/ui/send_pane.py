@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import html
 
-from PySide6.QtCore import QLocale, QPoint, QSettings, QSignalBlocker, Qt, QTimer, Signal, Slot
+from PySide6.QtCore import (QCoreApplication, QEvent, QLocale, QPoint, QSettings, QSignalBlocker,
+                            Qt, QTimer, Signal, Slot)
 from PySide6.QtGui import QAction, QColor, QFontDatabase, QPalette
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QHBoxLayout, QInputDialog, QLabel,
                                QLineEdit, QMenu, QPushButton, QSizePolicy, QSpinBox,
@@ -16,6 +17,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QHBoxLayout, QInputDialog, 
 
 from ..protocol.compose import (ENCODINGS, ComposeError, Composition, LineEnding, SendEntry,
                                 SendMode, compose)
+from ..messages import as_text
 from ..protocol.hextext import format_hex
 from .palette import BAD, SENT
 
@@ -57,6 +59,45 @@ class SendPane(QWidget):
         self._on_mode_changed()
         self._say(self.tr("Open a port first."))
         self._showing_port_hint = True
+        self.retranslate()
+
+    def retranslate(self) -> None:
+        """Every text in the current language (also on Qt's LanguageChange)."""
+        for i, text in enumerate((self.tr("WHEELTEC frame (auto BCC)"), self.tr("Raw hex"),
+                                  self.tr("Text"))):
+            self.mode_combo.setItemText(i, text)
+        self.mode_combo.setToolTip(self.tr(
+            "WHEELTEC frame: type the 9 bytes of a command frame, the BCC and the 7D tail are "
+            "added (or type all 11 and they are checked).\nRaw hex: any bytes, sent as typed.\n"
+            "Text: characters with a line ending."))
+        self.ending_combo.setItemText(0, self.tr("No line ending"))
+        self.send_button.setText(self.tr("Send"))
+        self.repeat_check.setText(self.tr("Send every"))
+        self.repeat_interval.setSuffix(self.tr(" ms"))
+        self.history_combo.setToolTip(self.tr(
+            "The last {limit} distinct payloads sent; pick one to put it back in the box").format(
+            limit=HISTORY_LIMIT))
+        self.save_button.setText(self.tr("Save…"))
+        self.save_button.setToolTip(self.tr("Save the entry as a quick-send button"))
+        self.history_label.setText(self.tr("History"))
+        self.quick_label.setText(self.tr("Quick send"))
+        self._rebuild_history()
+        # The preset buttons are renamed in place: rebuilding them would delete actions that
+        # may be in the middle of being triggered (a first show sends LanguageChange too).
+        names = dict(zip(("quickSendStop", "quickSendManualExample"),
+                         (name for name, _ in self._presets())))
+        for action in self.quick_bar.actions():
+            if action.objectName() in names:
+                action.setText(names[action.objectName()])
+        self._on_mode_changed()
+        if self._showing_port_hint:
+            self._say(self.tr("Open a port first."))
+            self._showing_port_hint = True  # _say forgets it; it is still the hint
+
+    def changeEvent(self, event: QEvent) -> None:
+        if event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        super().changeEvent(event)
 
     # -- building ---------------------------------------------------------------------------
 
@@ -145,10 +186,12 @@ class SendPane(QWidget):
         repeat.addWidget(self.repeat_check)
         repeat.addWidget(self.repeat_interval)
         repeat.addWidget(self.status, 1)
-        repeat.addWidget(QLabel(self.tr("History")))
+        self.history_label = QLabel()
+        repeat.addWidget(self.history_label)
         repeat.addWidget(self.history_combo, 2)
         quick = QHBoxLayout()
-        quick.addWidget(QLabel(self.tr("Quick send")))
+        self.quick_label = QLabel()
+        quick.addWidget(self.quick_label)
         quick.addWidget(self.quick_bar, 1)
         quick.addWidget(self.save_button)
         outer = QVBoxLayout(self)
@@ -303,12 +346,13 @@ class SendPane(QWidget):
         comp = self._composition
         if comp is None:
             self.preview.setText(self._marked_entry(entry.text, self._error))
-            self.error_label.setText(self._error.message)
-            self.error_label.setToolTip(self._error.message)  # the line may be cut short
+            message = as_text(self._error.message, QCoreApplication.translate)
+            self.error_label.setText(message)
+            self.error_label.setToolTip(message)  # the line may be cut short
             self.detail.setCurrentWidget(self.error_label)
         elif comp.empty:
-            self.preview.setText(
-                f'<span style="color:{self._muted}">{self.tr("nothing to send")}</span>')
+            nothing = self.tr("nothing to send")  # outside the f-string, where lupdate sees it
+            self.preview.setText(f'<span style="color:{self._muted}">{nothing}</span>')
             self.meaning.setText("")
             self.detail.setCurrentWidget(self.meaning)
         else:
@@ -376,7 +420,8 @@ class SendPane(QWidget):
 
     def _note(self, comp: Composition) -> str:
         n = self._bytes(len(comp.data))
-        return f"{n}; {comp.note}" if comp.note else n
+        note = as_text(comp.note, QCoreApplication.translate)
+        return f"{n}; {note}" if note else n
 
     def _plain_meaning(self, entry: SendEntry, comp: Composition) -> str:
         if entry.mode is SendMode.TEXT:
@@ -408,7 +453,7 @@ class SendPane(QWidget):
         try:
             comp = compose(entry)
         except ComposeError as e:  # a hand-edited settings file
-            self._say(e.message)
+            self._say(as_text(e.message, QCoreApplication.translate))
             return False
         if comp.empty:
             return False
@@ -519,7 +564,7 @@ class SendPane(QWidget):
             if comp.describe(self._lang):
                 tip += "\n" + comp.describe(self._lang)
         except ComposeError as e:
-            tip = e.message
+            tip = as_text(e.message, QCoreApplication.translate)
         action.setToolTip(f"{name}\n{tip}")
         action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
         return action
