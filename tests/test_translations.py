@@ -102,13 +102,14 @@ print(QCoreApplication.translate("MainWindow", "WHEELTEC Serial Assistant"))
 # field names that are deliberately both (vx, flag_stop ...), and what the user typed.
 ALLOWED_ASCII = re.compile(
     r"^(?:[0-9A-F]{2}(?: [0-9A-F]{2})*|[\d.,:+\-–%×/ ]+|WHEELTEC|BCC|DTR|RTS|CTS|ROS|PNG|UTF-8|"
-    r"GBK|UTF|LF|CR|CRLF|USB|VID|PID|ID|IMU|Hz|ms|min|m/s|mm/s|rad/s|m/s²|V|A|B|B/s|s|mm|m|mV|LSB|sim|"
+    r"GBK|UTF|LF|CR|CRLF|USB|VID|PID|ID|IMU|REP-103|Hz|ms|min|m/s|mm/s|rad/s|mrad/s|m/s²|V|A|B|B/s|s|mm|m|mV|LSB|sim|"
     r"diff|akm|mec|omni|4wd|vx|vy|vz|ax|ay|az|gx|gy|gz|flag_stop|battery|mode|flag|x|y|z|θ|"
     r"X|Y|Z|W|S|A|D|Q|E|Esc|Enter|Ctrl|Shift|Space|N|\u2014|\u2026)$")
 
 
 def _texts(window):
-    from PySide6.QtWidgets import QAbstractButton, QComboBox, QGroupBox, QLabel, QTabWidget
+    from PySide6.QtWidgets import (QAbstractButton, QComboBox, QGroupBox, QLabel, QTableWidget,
+                                   QTabWidget)
     for w in window.findChildren(QLabel):
         if w.isVisibleTo(window) and w.text():
             yield w, w.text()
@@ -121,6 +122,11 @@ def _texts(window):
         if w.isVisibleTo(window) and w.objectName() not in ("portCombo", "historyCombo"):
             for i in range(w.count()):
                 yield w, w.itemText(i)
+    for w in window.findChildren(QTableWidget):
+        for r in range(w.rowCount()):
+            for c in range(w.columnCount()):
+                if w.item(r, c) is not None:
+                    yield w, w.item(r, c).text()
     for w in window.findChildren(QTabWidget):
         for i in range(w.count()):
             yield w, w.tabText(i)
@@ -151,6 +157,17 @@ def window(qtbot, tmp_path):
 
 
 def test_switching_to_chinese_live_leaves_no_english_and_back(window, qtbot):
+    import time
+
+    from wire import MANUAL_UPLINK
+
+    from assistant.link.core import Received
+    from assistant.protocol import StreamParser
+    p = StreamParser()
+    window.session.ingest([Received(time.time(), time.monotonic(), 0, MANUAL_UPLINK * 2,
+                                    p.feed(MANUAL_UPLINK * 2))])
+    window.receive_pane.pull(window.session)
+    window.receive_pane.view.set_current(0)  # the decoded table shows the manual's frame
     window.set_language("zh")
     qtbot.wait(10)  # LanguageChange is posted
     assert window.windowTitle() == "WHEELTEC 串口助手"

@@ -122,6 +122,7 @@ class MainWindow(QMainWindow):
         self.receive_pane.pause_button.toggled.connect(lambda _on: self._schedule_drain())
 
         self._restore()
+        self.set_language(lang)  # the panes' field labels, and the catalogs if not yet in
         self.retranslate()
         self.update_status()
         if self._owns_watcher:
