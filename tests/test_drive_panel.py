@@ -420,3 +420,14 @@ def test_hiding_the_panel_stops_and_disarms(qtbot, window, opened):
     window.panel.hide()
     assert not window.panel.armed
     settles_at_zero(opened)
+
+
+@pytest.mark.parametrize("key", [Qt.Key.Key_Space, Qt.Key.Key_Escape])
+def test_disarmed_space_and_esc_still_send_zero_without_watching_every_event(
+        qtbot, window, opened, key):
+    window.panel.arm_check.click()  # disarm
+    assert not window.panel.armed
+    assert not window.panel._filtering  # no Python call on every event while disarmed
+    opened.read_for(0.3)
+    qtbot.keyClick(window.panel.stop_button, key)
+    assert opened.read_until(lambda b: STOP_COMMAND in b).endswith(STOP_COMMAND)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 
 from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, Signal, Slot
-from PySide6.QtGui import QColor, QFontDatabase, QKeyEvent, QPalette
+from PySide6.QtGui import QColor, QFontDatabase, QKeyEvent, QKeySequence, QPalette, QShortcut
 from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QComboBox,
                                QDoubleSpinBox, QGridLayout, QGroupBox, QHBoxLayout,
                                QLabel, QLineEdit, QPlainTextEdit, QPushButton, QSizePolicy,
@@ -124,6 +124,7 @@ class DrivePanel(QWidget):
         self._flag_stop: int | None = None
         self._flag_was_set = False
         self._filtering = False
+        self._shortcuts: list[QShortcut] = []
         self._build(key_speed)
         self.retranslate()
         controller.status_changed.connect(self._on_link_status)
@@ -441,6 +442,7 @@ class DrivePanel(QWidget):
             with QSignalBlocker(self.arm_check):
                 self.arm_check.setChecked(False)
             return
+        self._filter_events(armed and self.isVisible())
         self._update_enabled()
         self.armed_changed.emit(armed)
 
@@ -455,19 +457,31 @@ class DrivePanel(QWidget):
 
     # -- keys and window events, for the whole window ---------------------------------------
 
-    def showEvent(self, event) -> None:
-        if not self._filtering:
+    def _filter_events(self, on: bool) -> None:
+        """The application-wide event filter, only while armed: it sees every event of the
+        program (thousands a second while the plots redraw), and costs a Python call each.
+        Disarmed, the window's Space and Esc shortcuts are all the panel needs."""
+        if on and not self._filtering:
             QApplication.instance().installEventFilter(self)
-            self._filtering = True
+        elif not on and self._filtering:
+            QApplication.instance().removeEventFilter(self)
+        self._filtering = on
+
+    def showEvent(self, event) -> None:
+        if not self._shortcuts and self.window() is not self:
+            for key in (Qt.Key.Key_Space, Qt.Key.Key_Escape):
+                shortcut = QShortcut(QKeySequence(key), self.window())
+                shortcut.setContext(Qt.ShortcutContext.WindowShortcut)
+                shortcut.activated.connect(self.stop)
+                self._shortcuts.append(shortcut)
+        self._filter_events(self.armed)
         super().showEvent(event)
 
     def hideEvent(self, event) -> None:
         # Hidden (another tab, the window minimised or closing): nobody can see what is sent.
         self._zero()
         self.arm_check.setChecked(False)
-        if self._filtering:
-            QApplication.instance().removeEventFilter(self)
-            self._filtering = False
+        self._filter_events(False)
         super().hideEvent(event)
 
     def eventFilter(self, obj: QObject, event: QEvent) -> bool:

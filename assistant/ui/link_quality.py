@@ -22,6 +22,9 @@ class LinkQuality(QGroupBox):
                        ("rate", "jitter", "bad", "stray", "gaps", "age")}
         self._names = {k: QLabel() for k in self.values}
         for k, label in self.values.items():
+            # A fixed width: a text that changes four times a second must not make the whole
+            # dock (drive panel included) lay itself out and repaint each time.
+            label.setMinimumWidth(label.fontMetrics().horizontalAdvance("0" * 24))
             self._form.addRow(self._names[k], label)
         self.retranslate()
         self.show_stats(None)

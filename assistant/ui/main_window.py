@@ -95,6 +95,8 @@ class MainWindow(QMainWindow):
         self._status_labels = {k: QLabel(objectName=f"status_{k}") for k in
                                ("rate", "bytes", "bad", "stray", "age", "sent")}
         for label in self._status_labels.values():
+            # Room for the longest text up front, so the bar is not laid out at every tick.
+            label.setMinimumWidth(label.fontMetrics().horizontalAdvance("0" * 14))
             self.statusBar().addPermanentWidget(label)
         self._build_menus()
 
