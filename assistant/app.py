@@ -27,6 +27,15 @@ def window_icon():
     return icon
 
 
+def settle_memory() -> None:
+    """Once the window is built: what exists now (Qt wrappers, modules, field tables) is
+    moved out of the garbage collector's sight, so a full collection — triggered by the log's
+    churn during a flood — scans only newer objects and does not stall the window."""
+    import gc
+    gc.collect()
+    gc.freeze()
+
+
 def run_window(port: str | None = None, lang: str | None = None,
                argv: list[str] | None = None) -> int:
     from .logfile import start_window_log
@@ -63,6 +72,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     translations.install(lang)
     window = MainWindow(settings, lang=lang, translations=translations)
     app.aboutToQuit.connect(window.shutdown)
+    settle_memory()
     window.show()
     if port:
         window.port_bar.select_url(port)

@@ -95,6 +95,7 @@ def main() -> int:
     from PySide6.QtCore import QElapsedTimer, QEventLoop, QSettings, Qt, QTimer
     from PySide6.QtWidgets import QApplication
 
+    from assistant.app import settle_memory
     from assistant.link import LineSettings, LinkState
     from assistant.link.hotplug import PortWatcher
     from assistant.ui.main_window import MainWindow
@@ -112,6 +113,7 @@ def main() -> int:
     window = MainWindow(settings, watcher=watcher)
     window.resize(1200, 760)
     window.show()
+    settle_memory()  # as the program does once its window is up
     watcher.start()
 
     master, slave = os.openpty()

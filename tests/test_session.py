@@ -110,3 +110,22 @@ def test_the_fitted_rate_and_jitter_come_from_frame_counts_and_arrival_times():
     assert 0.3 < s.jitter_ms < 2.5
     stats.ingest([Gap(0, 1, 0)])
     assert stats.snapshot().jitter_ms is None  # a gap starts a new run
+
+
+def test_a_flood_of_reads_is_one_read_to_the_series_and_every_read_to_the_log():
+    from assistant.session import merge_reads
+    p = StreamParser()
+    reads = [received(p, uplink(vx=i) + (b"x" if i % 3 == 0 else b""), mono=10.0 + i * 0.001)
+             for i in range(20)]
+    merged = merge_reads(reads + [Sent(0, 11.0, STOP_COMMAND, "zero")])
+    assert len(merged) == 2 and isinstance(merged[1], Sent)
+    one = merged[0]
+    assert one.offset == 0 and one.data == b"".join(r.data for r in reads)
+    assert one.mono == reads[-1].mono
+    up = one.batch.blocks["uplink"]
+    assert list(up.offsets) == [f.offset for r in reads for f in r.batch.blocks["uplink"].frames()]
+    assert [round(v * 1000) for v in up.si("vx")] == list(range(20))
+    session = Session()
+    session.ingest(reads)
+    assert session.telemetry.frames == len(up) and session.stats.frames == len(up)
+    assert len(session.log) == len(up) + sum(len(r.batch.stray) for r in reads)

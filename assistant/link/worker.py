@@ -174,20 +174,27 @@ class LinkController(QObject):
         if self.link is not None and self.active:
             self.link.set_modem_line(line, on)
 
-    def drain(self) -> list[Traffic]:
-        """Everything received and sent since the last drain, oldest first (GUI thread)."""
+    def drain(self, limit: int | None = None) -> list[Traffic]:
+        """What was received and sent since the last drain, oldest first, at most ``limit``
+        items (GUI thread; see ``backlog`` for what is left)."""
         inbox = self._inbox
         if inbox is None:
             return []
         inbox.pending.clear()  # before popping: a read landing now signals again
         items = []
         pop = inbox.items.popleft
+        n = len(inbox.items) if limit is None else min(limit, len(inbox.items))
         try:
-            while True:
+            for _ in range(n):
                 items.append(pop())
         except IndexError:
             pass
         return items
+
+    @property
+    def backlog(self) -> int:
+        """Items waiting in the inbox."""
+        return len(self._inbox.items) if self._inbox is not None else 0
 
     # -- from the worker (queued into the GUI thread) --------------------------------------
 

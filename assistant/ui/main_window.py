@@ -32,6 +32,7 @@ from .send_pane import SendPane
 # 480 lines a second, every refresh repaints each visible line (they all scroll), and on
 # these machines every timer wake-up has a price.  (Plots that need 30 Hz ask for it.)
 TICK_MS = 100
+DRAIN_SLICE = 48  # reads per slice: at most ~200 KB, ~20 ms of parsing into the session
 # While the plots or the path are shown, data must be fresh at their ~30 Hz redraw.
 LIVE_TICK_MS = 33
 # Above this many new lines a second the pane refreshes at half the rate: the lines scroll
@@ -227,7 +228,11 @@ class MainWindow(QMainWindow):
     @Slot()
     def drain(self) -> None:
         """Move what the link reported into the session and let the visible views sample."""
-        items = self.controller.drain()
+        # A flood is taken in slices, the event loop running between them, so no slice keeps
+        # the window from answering for long; what is left is taken at once after.
+        items = self.controller.drain(DRAIN_SLICE)
+        if self.controller.backlog:
+            QTimer.singleShot(1, self.drain)  # a real timer: it lets other timers run first
         if items:
             self.session.ingest(items)
             self.drive_panel.set_flag_stop(self.session.telemetry.last("flag_stop"))
