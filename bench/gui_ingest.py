@@ -12,6 +12,8 @@ For each: ``cpu_percent`` (this process — the window, its link thread and its 
 share of one core; the feeder is a separate process), ``frames_per_s`` decoded, RSS at the
 start and end in KiB, and ``max_stall_ms``: the worst lateness of a 10 ms timer on the GUI
 thread (how long the window could not answer).  Run it offscreen or under Xvfb.
+The frames come from the simulated chassis driving about (``--stream random``: random
+payloads, every field noise).
 """
 from __future__ import annotations
 
@@ -55,6 +57,22 @@ print(sent, flush=True)
 """
 
 
+def chassis_stream(n: int) -> bytes:
+    """n uplink frames as a chassis sends them while it drives about: the simulator's."""
+    from assistant.protocol import encode_command
+    from assistant.sim import Chassis, SimConfig
+    chassis = Chassis(SimConfig(model="mec", rate=100.0, seed=3))
+    out = bytearray()
+    t = 0.0
+    while len(out) < 24 * n:
+        phase = int(t // 4) % 4  # forward, turn, strafe, stop: something to plot
+        vx, vy, vz = ((0.3, 0, 0), (0.2, 0, 0.6), (0, 0.2, 0), (0, 0, 0))[phase]
+        chassis.receive(encode_command(vx, vy, vz))
+        t += 0.5
+        out += chassis.advance_to(t)
+    return bytes(out[:24 * n])
+
+
 def rss_kib() -> int:
     with open("/proc/self/status") as f:
         for line in f:
@@ -90,6 +108,9 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--flood-seconds", type=float, default=10.0)
     ap.add_argument("--phases", default="slow,line,flood,plots")
+    ap.add_argument("--stream", choices=("chassis", "random"), default="chassis",
+                    help="frames from the simulated chassis driving about (default), or frames "
+                         "with random payloads (every field noise: the parser's worst case)")
     args = ap.parse_args()
 
     from PySide6.QtCore import QElapsedTimer, QEventLoop, QSettings, Qt, QTimer
@@ -105,7 +126,7 @@ def main() -> int:
     tmp = tempfile.mkdtemp(prefix="gui_ingest_")
     stream_path = os.path.join(tmp, "stream.bin")
     with open(stream_path, "wb") as f:
-        f.write(clean_uplink(20_000).data)
+        f.write(chassis_stream(20_000) if args.stream == "chassis" else clean_uplink(20_000).data)
 
     app = QApplication([])  # noqa: F841 - kept alive as long as the window
     settings = QSettings(os.path.join(tmp, "settings.ini"), QSettings.Format.IniFormat)

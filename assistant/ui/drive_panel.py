@@ -21,6 +21,8 @@ the model settles on.  It runs in the GUI thread only.  Safety rules it keeps:
 """
 from __future__ import annotations
 
+import time
+
 import math
 
 from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, Signal, Slot
@@ -122,6 +124,7 @@ class DrivePanel(QWidget):
         self._last_frame: bytes | None = None  # the frame the link was last given
         self._link_open = False
         self._flag_stop: int | None = None
+        self._hint_shown = 0.0
         self._flag_was_set = False
         self._filtering = False
         self._shortcuts: list[QShortcut] = []
@@ -379,9 +382,16 @@ class DrivePanel(QWidget):
         so the window may call it for every frame."""
         if value == self._flag_stop:
             return
+        now = time.monotonic()
+        if value and self._flag_stop and now - self._hint_shown < 1.0:
+            # Still set, another code: a stream of garbage must not re-lay the panel out for
+            # every frame; the text catches up within a second.
+            self._flag_stop = value
+            return
         if self._flag_stop:
             self._flag_was_set = True
         self._flag_stop = value
+        self._hint_shown = now
         self._show_hint()
 
     # -- what the person does ---------------------------------------------------------------
