@@ -35,9 +35,11 @@ TICK_MS = 100
 DRAIN_SLICE = 48  # reads per slice: at most ~200 KB, ~20 ms of parsing into the session
 # While the plots or the path are shown, data must be fresh at their ~30 Hz redraw.
 LIVE_TICK_MS = 33
-# Above this many new lines a second the pane refreshes at half the rate: the lines scroll
-# too fast to read either way (pause to read them), and each refresh repaints the view.
+# Above this many new lines a second the pane refreshes every third tick only: the lines
+# scroll too fast to read either way (pause to read them), and each refresh paints a whole
+# screen of new lines.
 FAST_LINES_PER_S = 50
+FAST_PANE_TICKS = 3
 STATUS_MS = 250
 APP_TITLE = "WHEELTEC Serial Assistant"
 
@@ -240,7 +242,7 @@ class MainWindow(QMainWindow):
             return
         now = time.monotonic()
         fast = self.session.stats.snapshot().frames_per_s > FAST_LINES_PER_S
-        if fast and now - self._last_pull < 2 * TICK_MS / 1000 - 0.01:
+        if fast and now - self._last_pull < FAST_PANE_TICKS * TICK_MS / 1000 - 0.01:
             self._schedule_drain()  # the lines still waiting are shown at the next tick
             return
         self._last_pull = now
