@@ -251,3 +251,14 @@ def test_line_settings_are_applied_before_the_port_opens(peer):
 def test_bad_line_settings_are_refused_with_the_choices(kwargs):
     with pytest.raises(ValueError):
         LineSettings("/dev/ttyUSB0", **kwargs)
+
+
+def test_bytes_queued_just_before_close_go_out_before_the_final_zero(peer):
+    rec = Recorder()
+    link = Link(LineSettings(peer.path), rec)
+    runner = LinkRunner(link)
+    runner.thread.start()
+    rec.wait_state(LinkState.OPEN)
+    link.send(b"AT+RESET\r\n")
+    runner.stop()  # close() right after: the loop may not have written it yet
+    assert peer.read_for(0.2) == b"AT+RESET\r\n" + STOP_COMMAND

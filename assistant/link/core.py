@@ -341,7 +341,10 @@ class Link:
     def _streaming(self) -> bool:
         return not self._command.is_zero or self._zeros_left > 0 or self._command_changed
 
-    def _do_writes(self, port: serial.SerialBase) -> None:
+    def _do_writes(self, port: serial.SerialBase, closing: bool = False) -> None:
+        """Queued writes and modem-line changes, then the command stream's frame if one is
+        due.  ``closing``: only the bytes the user queued just before closing (they still go
+        out, before the final zero)."""
         while True:
             try:
                 kind, payload = self._writes.get_nowait()
@@ -349,12 +352,16 @@ class Link:
                 break
             if kind == "raw":
                 self._write(port, payload, "raw")
+            elif closing:
+                continue
             else:
                 note = set_modem_line(port, kind, bool(payload))
                 self.listener.on_notice(note or (
                     Message("link", QT_TRANSLATE_NOOP("link", "{line} on"), line=kind.upper())
                     if payload else
                     Message("link", QT_TRANSLATE_NOOP("link", "{line} off"), line=kind.upper())))
+        if closing:
+            return
         now = time.monotonic()
         with self._lock:
             changed, self._command_changed = self._command_changed, False
@@ -455,7 +462,7 @@ class Link:
         port = self._port
         if port is not None:
             try:
-                self._do_raw_writes_only(port)
+                self._do_writes(port, closing=True)
                 if self.zero_on_close:
                     self._write_command(port, ZERO)
                 port.flush()
@@ -466,16 +473,6 @@ class Link:
         elif self._status.state not in (LinkState.CLOSED,):
             self._set_status(LinkState.CLOSED, self._status.reason)
         _live_links.discard(self)
-
-    def _do_raw_writes_only(self, port: serial.SerialBase) -> None:
-        """Bytes the user queued just before closing still go out (before the final zero)."""
-        while True:
-            try:
-                kind, payload = self._writes.get_nowait()
-            except queue.Empty:
-                return
-            if kind == "raw":
-                self._write(port, payload, "raw")
 
 
 def stop_all_links(timeout: float = 1.0) -> None:
