@@ -90,6 +90,14 @@ class LinkStats:
                 self.gaps += 1
                 self._arrivals.clear()  # a new run: the old clock says nothing about it
 
+    def frames_per_s(self) -> float:
+        """Good frames over the last second, without the rest of a snapshot (cheap)."""
+        now = self._clock()
+        recent = self._recent
+        while recent and recent[0][0] < now - RATE_WINDOW_S:
+            recent.popleft()
+        return sum(r[1] for r in recent) / RATE_WINDOW_S
+
     def snapshot(self) -> StatsSnapshot:
         now = self._clock()
         recent = self._recent

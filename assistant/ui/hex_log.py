@@ -14,7 +14,7 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 from PySide6.QtCore import QEvent, QPoint, QPointF, QRect, Qt, Signal
-from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QKeySequence, QPainter,
+from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QKeySequence, QPainter, QPixmap,
                            QTextCharFormat, QTextLayout)
 from PySide6.QtWidgets import QAbstractScrollArea, QToolTip, QWidget
 
@@ -110,6 +110,12 @@ class _ColourFormats(dict):
         return fmt
 
 
+class _ColourPens(dict):
+    def __missing__(self, colour: str) -> QColor:
+        c = self[colour] = QColor(colour)
+        return c
+
+
 class RowPainter:
     """Paints one row: time, direction tag, coloured hex, then a short reading.  Every
     character is one cell wide, so a byte's position is arithmetic (hover, selection)."""
@@ -125,6 +131,8 @@ class RowPainter:
         self.tr_gap = "link lost for {seconds} s"
         self._cache: OrderedDict[tuple, QTextLayout] = OrderedDict()
         self._formats: dict[str, QTextCharFormat] = _ColourFormats()
+        self._glyphs: dict[tuple, QPixmap] = {}  # at most 256 values x the field colours
+        self._pens = _ColourPens()
 
     @property
     def row_height(self) -> int:
@@ -224,7 +232,53 @@ class RowPainter:
         background = _BACKGROUND.get(row.entry.kind)
         if background is not None:
             painter.fillRect(rect, background)
-        self._layout(row).draw(painter, QPointF(rect.x() + 4, rect.y() + 1))
+        e = row.entry
+        if e.kind == FRAME and e.spec is not None and len(e.data) == e.spec.length:
+            self._paint_frame(painter, row, rect)
+        else:
+            self._layout(row).draw(painter, QPointF(rect.x() + 4, rect.y() + 1))
+
+    def _paint_frame(self, painter: QPainter, row: Row, rect: QRect) -> None:
+        """A good frame, the most common row by far: its bytes are drawn from pre-rendered
+        glyphs (one pixmap per byte value and colour) and the rest as two plain texts, which
+        costs a fraction of laying the line out with a format per field."""
+        e = row.entry
+        x = rect.x() + 4.0
+        top = rect.y() + 1.0
+        base = top + self.metrics.ascent()
+        cw = self.cw
+        painter.setFont(self.font)
+        if self.show_time:
+            painter.setPen(self._pens[palette.TIME])
+            painter.drawText(QPointF(x, base), clock_text(e.t))
+            x += 13 * cw
+        painter.setPen(self._pens[palette.TIME])
+        painter.drawText(QPointF(x, base), "RX")
+        x += 3 * cw
+        data = e.data
+        dpr = painter.device().devicePixelRatioF()
+        for lo, hi, colour in _field_runs(e.spec, len(data)):
+            for b in data[lo:hi]:
+                painter.drawPixmap(QPointF(x, top), self._glyph(b, colour, dpr))
+                x += 3 * cw
+        painter.setPen(self._pens[palette.DEFAULT])
+        painter.drawText(QPointF(x + cw, base), _summary(e, self.lang))
+
+    def _glyph(self, value: int, colour: str, dpr: float) -> QPixmap:
+        key = (value, colour, dpr)
+        glyph = self._glyphs.get(key)
+        if glyph is None:
+            w, h = 2 * self.cw + 1, self.row_height
+            glyph = QPixmap(int(w * dpr + 1), int(h * dpr + 1))
+            glyph.setDevicePixelRatio(dpr)
+            glyph.fill(Qt.GlobalColor.transparent)
+            p = QPainter(glyph)
+            p.setFont(self.font)
+            p.setPen(QColor(colour))
+            p.drawText(QPointF(0, self.metrics.ascent()), f"{value:02X}")
+            p.end()
+            self._glyphs[key] = glyph
+        return glyph
 
     def invalidate(self) -> None:
         self._cache.clear()

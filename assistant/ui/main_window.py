@@ -40,7 +40,7 @@ LIVE_TICK_MS = 33
 # screen of new lines.
 FAST_LINES_PER_S = 50
 FAST_PANE_TICKS = 3
-STATUS_MS = 250
+STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
 APP_TITLE = "WHEELTEC Serial Assistant"
 
 
@@ -241,7 +241,7 @@ class MainWindow(QMainWindow):
         if not self.receive_pane.isVisible():
             return
         now = time.monotonic()
-        fast = self.session.stats.snapshot().frames_per_s > FAST_LINES_PER_S
+        fast = self.session.stats.frames_per_s() > FAST_LINES_PER_S
         if fast and now - self._last_pull < FAST_PANE_TICKS * TICK_MS / 1000 - 0.01:
             self._schedule_drain()  # the lines still waiting are shown at the next tick
             return
