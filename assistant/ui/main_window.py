@@ -33,8 +33,10 @@ from .send_pane import SendPane
 # these machines every timer wake-up has a price.  (Plots that need 30 Hz ask for it.)
 TICK_MS = 100
 DRAIN_SLICE = 48  # reads per slice: at most ~200 KB, ~20 ms of parsing into the session
-# While the plots or the path are shown, data must be fresh at their ~30 Hz redraw.
-LIVE_TICK_MS = 33
+# While the plots or the path are shown, data is taken at 20 Hz: fresh enough for their
+# redraw (which waits until the curves have moved two pixels), with two thirds of the
+# wake-ups 30 Hz would cost.
+LIVE_TICK_MS = 50
 # Above this many new lines a second the pane refreshes every third tick only: the lines
 # scroll too fast to read either way (pause to read them), and each refresh paints a whole
 # screen of new lines.
