@@ -9,11 +9,6 @@ ORGANIZATION = "WHEELTEC"
 APPLICATION = "WHEELTEC Serial Assistant"
 
 
-def system_language() -> str:
-    from PySide6.QtCore import QLocale
-    return "zh" if QLocale.system().language() == QLocale.Language.Chinese else "en"
-
-
 def window_icon():
     """The application icon, every rendered size (Qt picks the one that fits the title bar,
     the task bar or Alt-Tab)."""
@@ -49,7 +44,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     from PySide6.QtWidgets import QApplication
 
     from .link import install_exit_guards
-    from .translation import LANGUAGES, Translations
+    from .translation import LANGUAGES, Translations, system_language
     from .ui.main_window import MainWindow
 
     app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])

@@ -11,13 +11,12 @@ import json
 import math
 import re
 import sys
-import time
 from typing import Iterator, NoReturn, Sequence, TextIO
 
 from . import __version__
 from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, Frame, HexError, ParseBatch,
                        ProtocolError, StreamParser, encode_command, format_hex, parse_hex)
-from .protocol.annotate import render_event, render_summary
+from .protocol.annotate import clock_text, render_event, render_summary
 from .protocol.parser import BadChecksum, Event, Stray
 
 PROG = "wheeltec-assistant"
@@ -229,7 +228,7 @@ class _Reporter:
             self.last_t = item.t
         if not self.show:
             return
-        clock = time.strftime("%H:%M:%S", time.localtime(item.t)) + f".{int(item.t % 1 * 1000):03d}"
+        clock = clock_text(item.t)
         for event in item.batch.events():
             self._emit(dict(event_json(event), t=round(item.t, 6)),
                        f"{clock} {render_event(event, self.lang, explain=False)}")

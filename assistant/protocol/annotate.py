@@ -7,6 +7,7 @@ table and hover text read the same ``FieldReading`` objects.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 from .codec import battery_percent, bcc, raw_values
@@ -82,6 +83,11 @@ def read_fields(spec: FrameSpec, data: bytes, lang: str = "en") -> list[FieldRea
                 note = f"{soc[0]:.0f} %, {soc[1]}"
         out.append(FieldReading(f, data[f.offset:f.offset + f.size], raw, f.si(raw), note))
     return out
+
+
+def clock_text(t: float) -> str:
+    """A host time as HH:MM:SS.mmm in local time: how monitor and the hex log stamp lines."""
+    return time.strftime("%H:%M:%S", time.localtime(t)) + f".{int(t % 1 * 1000):03d}"
 
 
 def printable(data: bytes) -> str:

@@ -8,8 +8,6 @@ QTextLayouts), so a refresh costs about what its new rows cost.
 """
 from __future__ import annotations
 
-import struct
-import time
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -18,7 +16,8 @@ from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QKeySequence, QPainter,
                            QTextCharFormat, QTextLayout)
 from PySide6.QtWidgets import QAbstractScrollArea, QToolTip, QWidget
 
-from ..protocol.annotate import format_si, printable
+from ..protocol.annotate import clock_text, format_si, printable
+from ..protocol.codec import raw_values
 from ..protocol.fields import FrameSpec
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry
 from . import palette
@@ -61,26 +60,18 @@ def _field_at(spec: FrameSpec, index: int):
     return None
 
 
-def clock_text(t: float) -> str:
-    return time.strftime("%H:%M:%S", time.localtime(t)) + f".{int(t % 1 * 1000):03d}"
-
-
 def _summary(entry: LogEntry, lang: str) -> str:
     """The few values worth reading without selecting the line."""
     spec = entry.spec
     if spec is None or len(entry.data) != spec.length:
         return ""
-    raws = dict(zip((f.name for f in spec.fields),
-                    struct.unpack(">" + "".join(_FMT[f.kind] for f in spec.fields), entry.data)))
+    raws = raw_values(spec, entry.data)
     parts = []
     for f in spec.value_fields:
         if f.group in ("accel", "gyro"):
             continue  # too many to read in a line; the table has them
         parts.append(f"{f.name} {format_si(f, f.si(raws[f.name]))}")
     return "  ".join(parts)
-
-
-_FMT = {"const": "B", "bcc": "B", "u8": "B", "i16": "h", "u16": "H", "u32": "I"}
 
 
 def row_text(row: Row, with_time: bool = True, lang: str = "en") -> str:

@@ -43,7 +43,6 @@ LIVE_TICK_MS = 50
 FAST_LINES_PER_S = 50
 FAST_PANE_TICKS = 3
 STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
-APP_TITLE = "WHEELTEC Serial Assistant"
 
 
 class MainWindow(QMainWindow):

@@ -47,7 +47,3 @@ def field_color_name(f: Field) -> str:
 
 def field_color(f: Field) -> QColor:
     return QColor(field_color_name(f))
-
-
-def color(name: str) -> QColor:
-    return QColor(name)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import html
 
-from PySide6.QtCore import (QCoreApplication, QEvent, QLocale, QPoint, QSettings, QSignalBlocker,
+from PySide6.QtCore import (QCoreApplication, QEvent, QPoint, QSettings, QSignalBlocker,
                             Qt, QTimer, Signal, Slot)
 from PySide6.QtGui import QAction, QColor, QFontDatabase, QPalette
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QHBoxLayout, QInputDialog, QLabel,
@@ -18,6 +18,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QHBoxLayout, QInputDialog, 
 from ..protocol.compose import (ENCODINGS, ComposeError, Composition, LineEnding, SendEntry,
                                 SendMode, compose)
 from ..messages import as_text
+from ..translation import system_language
 from ..protocol.hextext import format_hex
 from .palette import BAD, SENT
 
@@ -40,7 +41,7 @@ class SendPane(QWidget):
     def __init__(self, settings: QSettings | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self._settings = settings if settings is not None else QSettings()
-        self._lang = "zh" if QLocale().language() == QLocale.Language.Chinese else "en"
+        self._lang = system_language()  # until the window says which language it shows
         self._link_open = False
         self._composition: Composition | None = None
         self._error: ComposeError | None = None
