@@ -10,6 +10,15 @@ sys.path.insert(0, os.path.dirname(__file__))
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 
+@pytest.fixture
+def peer():
+    """The far end of a pty pair: the test plays the chassis (tests/peers.py)."""
+    from peers import PtyPeer
+    p = PtyPeer()
+    yield p
+    p.close()
+
+
 @pytest.fixture(autouse=True)
 def no_thread_left_behind(request):
     """Fail any test that leaves a QThread or a Python thread running (napari's habit): a

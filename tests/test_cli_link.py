@@ -24,13 +24,6 @@ from assistant.link.ports import CONTROLLER_LINK, UsbIdentity, find_again, ident
 posix_only = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
 
 
-@pytest.fixture
-def peer():
-    p = PtyPeer()
-    yield p
-    p.close()
-
-
 @pytest.fixture(autouse=True)
 def no_process_wide_guards(monkeypatch):
     # In-process runs must not leave signal handlers and hooks in the test runner; the

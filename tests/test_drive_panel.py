@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 
 import pytest
-from peers import PtyPeer
 from PySide6.QtCore import QEvent, QSettings, Qt
 from PySide6.QtGui import QKeyEvent
 from PySide6.QtWidgets import QApplication, QLineEdit, QMainWindow, QVBoxLayout, QWidget
@@ -20,13 +19,6 @@ pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX"
 
 FRAME = 11
 FORWARD = command(vx=300)  # W at the default limit of 0.3 m/s
-
-
-@pytest.fixture
-def peer():
-    p = PtyPeer()
-    yield p
-    p.close()
 
 
 @pytest.fixture

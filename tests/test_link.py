@@ -16,13 +16,6 @@ from assistant.link.line import open_port
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
 
 
-@pytest.fixture
-def peer():
-    p = PtyPeer()
-    yield p
-    p.close()
-
-
 def frames_in(data: bytes, frame: bytes) -> int:
     return data.count(frame)
 

@@ -15,13 +15,6 @@ pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX"
 
 
 @pytest.fixture
-def peer():
-    p = PtyPeer()
-    yield p
-    p.close()
-
-
-@pytest.fixture
 def controller(qtbot):
     c = LinkController()
     yield c

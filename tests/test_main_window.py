@@ -6,7 +6,6 @@ import os
 
 import pytest
 from PySide6.QtCore import QSettings, Qt
-from peers import PtyPeer
 from wire import MANUAL_UPLINK, STOP_COMMAND, uplink
 
 from assistant.link import LineSettings, LinkState
@@ -15,13 +14,6 @@ from assistant.session import BAD, FRAME, SENT
 from assistant.ui.main_window import MainWindow
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
-
-
-@pytest.fixture
-def peer():
-    p = PtyPeer()
-    yield p
-    p.close()
 
 
 @pytest.fixture

@@ -18,16 +18,20 @@ sys.meta_path.insert(0, Blocked())
 """
 
 
+def run_with_qt_blocked(code: str) -> subprocess.CompletedProcess:
+    """Run ``code`` in a fresh interpreter where importing Qt or pyqtgraph fails."""
+    return subprocess.run([sys.executable, "-c", BLOCKER + code], capture_output=True,
+                          text=True, timeout=60)
+
+
 def test_protocol_and_cli_import_and_run_with_pyside6_unimportable():
-    code = BLOCKER + """
+    result = run_with_qt_blocked("""
 import assistant.protocol, assistant.sim, assistant.cli
 from assistant.cli import main
 assert main(['decode', '--json', '7B0000000064000000001F7D', '--commands']) == 0
 assert not any(m.split('.')[0] in ('PySide6', 'shiboken6') for m in sys.modules)
 print('qt-free')
-"""
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            timeout=60)
+""")
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().endswith("qt-free")
 

@@ -254,21 +254,14 @@ def test_the_sim_command_in_a_process_removes_its_link_on_sigterm(tmp_path):
 
 
 def test_every_sim_module_imports_and_runs_with_qt_blocked():
-    code = """
-import sys
-class Blocked:
-    def find_spec(self, name, path=None, target=None):
-        if name.split('.')[0] in ('PySide6', 'shiboken6', 'PyQt5', 'PyQt6', 'pyqtgraph'):
-            raise ImportError('blocked by the test: ' + name)
-sys.meta_path.insert(0, Blocked())
+    from test_qt_free import run_with_qt_blocked
+    result = run_with_qt_blocked("""
 import serial
 import assistant.sim, assistant.sim.serve, assistant.sim.cli, assistant.sim.protocol_sim
 port = serial.serial_for_url('sim://omni?rate=100', timeout=1)
 assert len(port.read(24)) == 24
 port.close()
 print('qt-free')
-"""
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            timeout=60)
+""")
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "qt-free"

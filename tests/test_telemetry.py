@@ -180,18 +180,14 @@ def test_the_version_changes_only_when_something_arrives():
 
 
 def test_telemetry_and_odometry_work_where_qt_cannot_be_imported():
-    import subprocess
-    import sys
 
-    from test_qt_free import BLOCKER
-    code = BLOCKER + """
+    from test_qt_free import run_with_qt_blocked
+    result = run_with_qt_blocked("""
 from assistant.session.telemetry import Telemetry
 from assistant.session.odometry import Odometry
 Telemetry(recent_frames=10, long_bins=10); Odometry()
 assert not any(m.split('.')[0] in ('PySide6', 'pyqtgraph') for m in sys.modules)
 print('qt-free')
-"""
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            timeout=60)
+""")
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().endswith("qt-free")
