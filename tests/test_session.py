@@ -129,3 +129,10 @@ def test_a_flood_of_reads_is_one_read_to_the_series_and_every_read_to_the_log():
     session.ingest(reads)
     assert session.telemetry.frames == len(up) and session.stats.frames == len(up)
     assert len(session.log) == len(up) + sum(len(r.batch.stray) for r in reads)
+
+
+def test_a_new_link_sets_the_baud_everywhere_frame_times_are_put_back():
+    session = Session()
+    session.new_link(9600)
+    assert session.stats.byte_rate == session.telemetry.clock.byte_rate == 960.0
+    assert session.odometry.clock.byte_rate == 960.0

@@ -24,6 +24,7 @@ class Session:
         """A port is being opened: counts, plots and the path start again; the log goes on
         (what the last port said stays readable above)."""
         self.stats.reset()
+        self.stats.set_baud(baud)  # its arrival times are put back by the bytes that followed
         self.telemetry.reset()
         self.telemetry.set_baud(baud)
         self.odometry.reset()

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..link.core import Gap, Received, Sent, Traffic
+from .telemetry import BITS_PER_BYTE, line_times
 
 RATE_WINDOW_S = 1.0
 FIT_READS = 256  # reads kept for the rate/jitter fit
 FIT_MIN_SPAN_S = 1.0
-BITS_PER_BYTE = 10
 
 
 @dataclass(frozen=True)
@@ -78,10 +78,10 @@ class LinkStats:
                 if n:
                     self.last_frame_mono = item.mono
                     # when the newest frame of the read ended on the line
-                    end = max(int(b.offsets[-1]) + b.spec.length
-                              for b in batch.blocks.values() if len(b))
-                    after = item.offset + len(item.data) - end
-                    self._arrivals.append((self.frames, item.mono - max(0, after) / self.byte_rate))
+                    newest = max((b for b in batch.blocks.values() if len(b)),
+                                 key=lambda b: int(b.offsets[-1]) + b.spec.length)
+                    arrived = float(line_times(item, newest, self.byte_rate)[-1])
+                    self._arrivals.append((self.frames, arrived))
                 self._recent.append((item.mono, n, len(item.data)))
             elif isinstance(item, Sent):
                 self.bytes_out += len(item.data)

@@ -58,6 +58,13 @@ BREAK_MIN_S = 0.3
 BREAK_FIRST_S = 2.0
 
 
+def line_times(item: Received, block: FrameBlock, byte_rate: float) -> np.ndarray:
+    """When each frame of ``block`` finished arriving: the read's time less the time the
+    bytes after the frame took on the line."""
+    after = item.offset + len(item.data) - (block.offsets + block.spec.length)
+    return item.mono - np.maximum(after, 0) / byte_rate
+
+
 class FrameClock:
     """Per-frame times for the frames of one read (monotonic seconds, non-decreasing).
 
@@ -77,10 +84,8 @@ class FrameClock:
         self.last = -math.inf
 
     def times(self, item: Received, block: FrameBlock) -> np.ndarray:
-        end = item.offset + len(item.data)
-        after = end - (block.offsets + block.spec.length)
-        t = item.mono - np.maximum(after, 0) / self.byte_rate
-        t = np.maximum.accumulate(np.maximum(t, self.last))
+        t = np.maximum.accumulate(np.maximum(line_times(item, block, self.byte_rate),
+                                             self.last))
         if t.size:
             self.last = float(t[-1])
         return t
