@@ -481,6 +481,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>时间（s，相对最新样本）</translation>
     </message>
     <message>
+        <source>command</source>
+        <translation>指令</translation>
+    </message>
+    <message>
         <source>cursor: %1 s</source>
         <translation>光标：%1 s</translation>
     </message>

@@ -130,13 +130,15 @@ def _texts(window):
     for w in window.findChildren(QTabWidget):
         for i in range(w.count()):
             yield w, w.tabText(i)
+    for plot in window.plots.plots.values():  # pyqtgraph headers: legend and read-out
+        yield window.plots, plot.titleLabel.text
     for action in window.menuBar().actions():
         yield window, action.text()
     yield window, window.windowTitle()
 
 
 def _english_words(text: str) -> list[str]:
-    plain = re.sub(r"<[^>]+>", " ", text).replace("&", "")
+    plain = re.sub(r"&[a-z]+;", " ", re.sub(r"<[^>]+>", " ", text)).replace("&", "")
     words = re.findall(r"[A-Za-z0-9][A-Za-z0-9_]*(?:[-/][A-Za-z0-9²]+)*", plain)
     return [w for w in words if re.search("[A-Za-z]{2}", w) and not ALLOWED_ASCII.match(w)]
 

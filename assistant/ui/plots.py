@@ -307,7 +307,8 @@ class PlotsPanel(QWidget):
             html.append(f'<span style="color:{color}">── {escape(entry)}</span>')
             text.append(plain)
         if commanded and x is None:
-            html.append(f'<span style="color:{palette.TIME}">╌╌ {escape(self.tr("command"))}</span>')
+            word = escape(self.tr("command"))  # outside the f-string, where lupdate sees it
+            html.append(f'<span style="color:{palette.TIME}">╌╌ {word}</span>')
         self.plots[group].setTitle("&nbsp;&nbsp;&nbsp;".join(html), size="8pt")
         self.plots[group].layout.setRowFixedHeight(0, _HEADER_PX)
         return "  ".join(text)
