@@ -85,9 +85,58 @@ def read_fields(spec: FrameSpec, data: bytes, lang: str = "en") -> list[FieldRea
     return out
 
 
+# Groups left out of a line's summary: six values too many to read in a line (the decoded
+# table has them).
+SUMMARY_SKIPS = ("accel", "gyro")
+
+
+def line_summary(spec: FrameSpec, data: bytes) -> str:
+    """The few values worth reading on a frame's line, as ``name value unit``: every value field
+    but the accelerations and angular rates.  '' when ``data`` is not one whole frame."""
+    if len(data) != spec.length:
+        return ""
+    template, picks, spec_ = _summary_plan(spec)
+    raws = spec.wire_struct.unpack(data)
+    # One unpack and one format call: the hex pane writes a summary for every line it paints.
+    return template.format(*[raws[i] if d is None else raws[i] / d for i, d in picks])
+
+
+_PLANS: dict[int, tuple[str, list[tuple[int, float | None]], FrameSpec]] = {}
+
+
+def _summary_plan(spec: FrameSpec) -> tuple[str, list[tuple[int, float | None]], FrameSpec]:
+    """The summary as one format template and, per placeholder, (field index, divisor or
+    None): what ``format_si`` would print for each field, compiled once per frame type."""
+    plan = _PLANS.get(id(spec))
+    if plan is None or plan[2] is not spec:
+        parts, picks = [], []
+        for i, f in enumerate(spec.fields):
+            if not f.is_value or f.group in SUMMARY_SKIPS:
+                continue
+            unit = f.unit.replace("{", "{{").replace("}", "}}")
+            if f.scaled:
+                parts.append(f"{f.name} {{{len(picks)}:.{decimals(f)}f}} {unit}")
+                picks.append((i, float(f.divisor)))
+            else:
+                parts.append(f"{f.name} {{{len(picks)}:d}}")
+                picks.append((i, None))
+        plan = _PLANS[id(spec)] = ("  ".join(parts), picks, spec)
+    return plan
+
+
+_clock_second: tuple[int, str] = (-1, "")
+
+
 def clock_text(t: float) -> str:
     """A host time as HH:MM:SS.mmm in local time: how monitor and the hex log stamp lines."""
-    return time.strftime("%H:%M:%S", time.localtime(t)) + f".{int(t % 1 * 1000):03d}"
+    global _clock_second
+    second = math.floor(t)
+    cached = _clock_second  # one read: another thread may be replacing it
+    if cached[0] != second:
+        # Only the milliseconds change between lines of the same second; localtime and
+        # strftime are the dearest part of a stamp.
+        cached = _clock_second = (second, time.strftime("%H:%M:%S", time.localtime(second)))
+    return cached[1] + f".{int(t % 1 * 1000):03d}"
 
 
 def printable(data: bytes) -> str:

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import struct
 from functools import reduce
 from operator import xor
 from typing import Mapping
@@ -17,13 +16,6 @@ class ProtocolError(ValueError):
 def bcc(data: bytes | bytearray | memoryview) -> int:
     """The WHEELTEC checksum: XOR of every byte given (callers pass bytes 0 .. length-3)."""
     return reduce(xor, bytes(data), 0)
-
-
-_STRUCT = {"const": "B", "bcc": "B", "u8": "B", "i16": "h", "u16": "H", "u32": "I"}
-
-
-def _struct_format(spec: FrameSpec) -> str:
-    return ">" + "".join(_STRUCT[f.kind] for f in spec.fields)
 
 
 _C_TYPE = {"u8": "uint8", "i16": "int16", "u16": "uint16", "u32": "uint32"}
@@ -69,7 +61,7 @@ def encode(spec: FrameSpec, values: Mapping[str, float | int]) -> bytes:
             raws.append(0)  # filled in below
         else:
             raws.append(to_raw(f, values.get(f.name, 0)))
-    frame = bytearray(struct.pack(_struct_format(spec), *raws))
+    frame = bytearray(spec.wire_struct.pack(*raws))
     frame[spec.bcc_index] = bcc(frame[: spec.bcc_index])
     return bytes(frame)
 
@@ -99,7 +91,7 @@ def check_frame(spec: FrameSpec, data: bytes) -> None:
 
 def raw_values(spec: FrameSpec, data: bytes) -> dict[str, int]:
     """Every field's raw integer, header and tail included (no validation)."""
-    return dict(zip((f.name for f in spec.fields), struct.unpack(_struct_format(spec), data)))
+    return dict(zip((f.name for f in spec.fields), spec.wire_struct.unpack(data)))
 
 
 def decode(spec: FrameSpec, data: bytes, *, validate: bool = True) -> dict[str, int | float]:

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Mapping
 
+import struct
+
 import numpy as np
 
 
@@ -33,6 +35,7 @@ _KIND_DTYPE = {
     "u16": ">u2",
     "u32": ">u4",
 }
+_KIND_STRUCT = {"const": "B", "bcc": "B", "u8": "B", "i16": "h", "u16": "H", "u32": "I"}
 _KIND_SIZE = {"const": 1, "bcc": 1, "u8": 1, "i16": 2, "u16": 2, "u32": 4}
 _KIND_RANGE = {
     "u8": (0, 0xFF),
@@ -158,11 +161,20 @@ class FrameSpec:
         block viewed through it gives every field of k frames at once."""
         return np.dtype([(f.name, f.dtype) for f in self.fields])
 
+    @cached_property
+    def wire_struct(self) -> struct.Struct:
+        """The whole frame as a compiled big-endian struct, one item per field in order."""
+        return struct.Struct(">" + "".join(_KIND_STRUCT[f.kind] for f in self.fields))
+
+    @cached_property
+    def _by_name(self) -> dict[str, Field]:
+        return {f.name: f for f in self.fields}
+
     def field(self, name: str) -> Field:
-        for f in self.fields:
-            if f.name == name:
-                return f
-        raise KeyError(f"{self.name} has no field {name!r}")
+        f = self._by_name.get(name)
+        if f is None:
+            raise KeyError(f"{self.name} has no field {name!r}")
+        return f
 
 
 def _header(value: int) -> Field:

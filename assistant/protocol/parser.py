@@ -108,6 +108,18 @@ class FrameBlock:
         col = self.raw[name]
         return col / f.divisor if f.scaled else col.astype(np.int64)
 
+    def si_rows(self, names: Sequence[str]) -> np.ndarray:
+        """Several fields for every frame as one float64 array, a row per field (SI units, or
+        the integers as floats): what ``si`` gives, without an array per field."""
+        out = np.empty((len(names), len(self)))
+        for row, name in zip(out, names):
+            f = self.spec.field(name)
+            if f.scaled:
+                np.divide(self.raw[name], f.divisor, out=row)
+            else:
+                row[:] = self.raw[name]
+        return out
+
     def frames(self) -> Iterator[Frame]:
         data = self.raw.tobytes()
         n = self.spec.length

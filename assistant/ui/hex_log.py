@@ -16,8 +16,7 @@ from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QKeySequence, QPainter,
                            QTextCharFormat, QTextLayout)
 from PySide6.QtWidgets import QAbstractScrollArea, QToolTip, QWidget
 
-from ..protocol.annotate import clock_text, format_si, printable
-from ..protocol.codec import raw_values
+from ..protocol.annotate import clock_text, line_summary, printable
 from ..protocol.fields import FrameSpec
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry
 from . import palette
@@ -60,18 +59,9 @@ def _field_at(spec: FrameSpec, index: int):
     return None
 
 
-def _summary(entry: LogEntry, lang: str) -> str:
+def _summary(entry: LogEntry) -> str:
     """The few values worth reading without selecting the line."""
-    spec = entry.spec
-    if spec is None or len(entry.data) != spec.length:
-        return ""
-    raws = raw_values(spec, entry.data)
-    parts = []
-    for f in spec.value_fields:
-        if f.group in ("accel", "gyro"):
-            continue  # too many to read in a line; the table has them
-        parts.append(f"{f.name} {format_si(f, f.si(raws[f.name]))}")
-    return "  ".join(parts)
+    return "" if entry.spec is None else line_summary(entry.spec, entry.data)
 
 
 def row_text(row: Row, with_time: bool = True, lang: str = "en") -> str:
@@ -80,14 +70,14 @@ def row_text(row: Row, with_time: bool = True, lang: str = "en") -> str:
     stamp = clock_text(e.t) + " " if with_time else ""
     hexes = " ".join(f"{b:02X}" for b in row.data)
     if e.kind == FRAME:
-        return f"{stamp}RX {hexes}  {_summary(e, lang)}".rstrip()
+        return f"{stamp}RX {hexes}  {_summary(e)}".rstrip()
     if e.kind == BAD:
         return (f"{stamp}RX {hexes}  ✗ BCC 0x{e.actual:02X}, expected 0x{e.expected:02X}"
                 if e.actual >= 0 else f"{stamp}RX {hexes}  ✗ bad frame")
     if e.kind == STRAY:
         return f"{stamp}?? {hexes}  |{printable(row.data)}|"
     if e.kind == SENT:
-        return f"{stamp}TX {hexes}  {_summary(e, lang)}".rstrip()
+        return f"{stamp}TX {hexes}  {_summary(e)}".rstrip()
     return f"{stamp}-- link lost for {e.note} s --"
 
 
@@ -122,7 +112,10 @@ class RowPainter:
         self.tr_gap = "link lost for {seconds} s"
         self._cache: OrderedDict[tuple, QTextLayout] = OrderedDict()
         self._formats: dict[str, QTextCharFormat] = _ColourFormats()
-        self._glyphs: dict[tuple, QPixmap] = {}  # at most 256 values x the field colours
+        # colour -> byte value -> its two hex digits: at most 256 values x the field colours
+        self._glyphs: dict[str, dict[int, QPixmap]] = {}
+        self._glyph_dpr = 1.0
+        self._frame_columns: dict[str, tuple] = {}  # frame type -> _columns()
         self._pens = _ColourPens()
 
     @property
@@ -170,7 +163,7 @@ class RowPainter:
                 out.append((" " + (self.tr_bad.format(actual=e.actual, expected=e.expected)
                                    if e.actual >= 0 else "✗"), palette.BAD))
             else:
-                out.append((" " + _summary(e, self.lang), palette.DEFAULT))
+                out.append((" " + _summary(e), palette.DEFAULT))
         else:
             colour = palette.SENT if e.kind == SENT else palette.STRAY
             pad = 3 * max(0, STRAY_ROW_BYTES - len(data)) if e.kind == STRAY else 1
@@ -232,43 +225,60 @@ class RowPainter:
     def _paint_frame(self, painter: QPainter, row: Row, rect: QRect) -> None:
         """A good frame, the most common row by far: its bytes are drawn from pre-rendered
         glyphs (one pixmap per byte value and colour) and the rest as two plain texts, which
-        costs a fraction of laying the line out with a format per field."""
+        costs a fraction of laying the line out with a format per field.  At 100 frames/s
+        this is most of what the window does, hence the tables made once per frame type."""
         e = row.entry
         x = rect.x() + 4.0
-        top = rect.y() + 1.0
+        top = rect.y() + 1
         base = top + self.metrics.ascent()
-        cw = self.cw
         painter.setFont(self.font)
-        if self.show_time:
-            painter.setPen(self._pens[palette.TIME])
-            painter.drawText(QPointF(x, base), clock_text(e.t))
-            x += 13 * cw
         painter.setPen(self._pens[palette.TIME])
-        painter.drawText(QPointF(x, base), "RX")
-        x += 3 * cw
-        data = e.data
+        if self.show_time:  # the stamp and the tag share a colour: one text
+            painter.drawText(QPointF(x, base), clock_text(e.t) + " RX")
+        else:
+            painter.drawText(QPointF(x, base), "RX")
         dpr = painter.device().devicePixelRatioF()
-        for lo, hi, colour in _field_runs(e.spec, len(data)):
-            for b in data[lo:hi]:
-                painter.drawPixmap(QPointF(x, top), self._glyph(b, colour, dpr))
-                x += 3 * cw
+        if dpr != self._glyph_dpr:  # another screen: the glyphs are drawn again for it
+            self._glyph_dpr = dpr
+            for glyphs in self._glyphs.values():
+                glyphs.clear()
+        draw = painter.drawPixmap
+        left = int(self.hex_x() + rect.x())
+        data = e.data
+        for dx, colour, glyphs, b in zip(*self._columns(e.spec), data):
+            glyph = glyphs.get(b)
+            draw(left + dx, top, glyph if glyph is not None else self._glyph(colour, b))
         painter.setPen(self._pens[palette.DEFAULT])
-        painter.drawText(QPointF(x + cw, base), _summary(e, self.lang))
+        painter.drawText(QPointF(x + self.hex_x() - 4 + 3 * self.cw * len(data) + self.cw, base),
+                         _summary(e))
 
-    def _glyph(self, value: int, colour: str, dpr: float) -> QPixmap:
-        key = (value, colour, dpr)
-        glyph = self._glyphs.get(key)
-        if glyph is None:
-            w, h = 2 * self.cw + 1, self.row_height
-            glyph = QPixmap(int(w * dpr + 1), int(h * dpr + 1))
-            glyph.setDevicePixelRatio(dpr)
-            glyph.fill(Qt.GlobalColor.transparent)
-            p = QPainter(glyph)
-            p.setFont(self.font)
-            p.setPen(QColor(colour))
-            p.drawText(QPointF(0, self.metrics.ascent()), f"{value:02X}")
-            p.end()
-            self._glyphs[key] = glyph
+    def _columns(self, spec: FrameSpec) -> tuple[list[int], list[str], list[dict[int, QPixmap]]]:
+        """Per byte of a frame: its x offset from the first hex digit (whole pixels, so the
+        glyphs stay crisp), its field's colour and that colour's glyphs."""
+        cols = self._frame_columns.get(spec.name)
+        if cols is None or cols[3] is not spec:
+            offsets, colours = [], []
+            for lo, hi, colour in _field_runs(spec, spec.length):
+                for i in range(lo, hi):
+                    offsets.append(round(3 * self.cw * i))
+                    colours.append(colour)
+            tables = [self._glyphs.setdefault(c, {}) for c in colours]
+            cols = self._frame_columns[spec.name] = (offsets, colours, tables, spec)
+        return cols[0], cols[1], cols[2]
+
+    def _glyph(self, colour: str, value: int) -> QPixmap:
+        """A byte's two hex digits in one colour, rendered once."""
+        dpr = self._glyph_dpr
+        w, h = 2 * self.cw + 1, self.row_height
+        glyph = QPixmap(int(w * dpr + 1), int(h * dpr + 1))
+        glyph.setDevicePixelRatio(dpr)
+        glyph.fill(Qt.GlobalColor.transparent)
+        p = QPainter(glyph)
+        p.setFont(self.font)
+        p.setPen(QColor(colour))
+        p.drawText(QPointF(0, self.metrics.ascent()), f"{value:02X}")
+        p.end()
+        self._glyphs[colour][value] = glyph
         return glyph
 
     def invalidate(self) -> None:
