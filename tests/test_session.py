@@ -1,11 +1,14 @@
 """The session's traffic log and statistics, without a display."""
 from __future__ import annotations
 
+import numpy as np
+
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
 from assistant.link.core import Gap, Received, Sent
 from assistant.protocol import StreamParser
-from assistant.session import BAD, FRAME, GAP, SENT, STRAY, LinkStats, Session, TrafficLog
+from assistant.session import (BAD, FRAME, GAP, PENDING_LIMIT, SENT, STRAY, LinkStats, Session,
+                               TrafficLog)
 
 
 def received(parser: StreamParser, data: bytes, t: float = 100.0, mono: float = 10.0) -> Received:
@@ -112,23 +115,33 @@ def test_the_fitted_rate_and_jitter_come_from_frame_counts_and_arrival_times():
     assert stats.snapshot().jitter_ms is None  # a gap starts a new run
 
 
-def test_a_flood_of_reads_is_one_read_to_the_series_and_every_read_to_the_log():
-    from assistant.session import merge_reads
+def test_a_flood_of_reads_reaches_the_series_whole_and_in_time_order():
     p = StreamParser()
     reads = [received(p, uplink(vx=i) + (b"x" if i % 3 == 0 else b""), mono=10.0 + i * 0.001)
              for i in range(20)]
-    merged = merge_reads(reads + [Sent(0, 11.0, STOP_COMMAND, "zero")])
-    assert len(merged) == 2 and isinstance(merged[1], Sent)
-    one = merged[0]
-    assert one.offset == 0 and one.data == b"".join(r.data for r in reads)
-    assert one.mono == reads[-1].mono
-    up = one.batch.blocks["uplink"]
-    assert list(up.offsets) == [f.offset for r in reads for f in r.batch.blocks["uplink"].frames()]
-    assert [round(v * 1000) for v in up.si("vx")] == list(range(20))
     session = Session()
-    session.ingest(reads)
-    assert session.telemetry.frames == len(up) and session.stats.frames == len(up)
-    assert len(session.log) == len(up) + sum(len(r.batch.stray) for r in reads)
+    session.ingest(reads + [Sent(0, 11.0, STOP_COMMAND, "zero")])
+    tel = session.telemetry
+    assert tel.frames == 20 and session.stats.frames == 20 and session.stats.writes == 1
+    s = tel.series(60.0)
+    assert [round(v * 1000) for v in s.values["vx"]] == list(range(20))
+    assert np.all(np.diff(s.t) >= 0) and s.t[-1] <= reads[-1].mono
+    assert len(session.log) == 20 + sum(len(r.batch.stray) for r in reads) + 1
+
+
+def test_the_series_catch_up_when_read_and_never_run_behind_the_log():
+    p = StreamParser()
+    session = Session()
+    for i in range(PENDING_LIMIT + 10):
+        session.ingest([received(p, uplink(vx=i % 100), mono=10.0 + i * 0.05)])
+        if i == 3:
+            assert session.telemetry.frames == 4  # reading it gave it what was pending
+    # what piled up past the limit was handed over without anyone reading
+    assert len(session._pending) <= PENDING_LIMIT
+    assert session.odometry.pose.x > 0 and session.stats.frames == PENDING_LIMIT + 10
+    session.new_link(115200)
+    session.ingest([received(p, uplink(vx=5), mono=20.0)])
+    assert session.stats.frames == 1 and session.telemetry.frames == 1
 
 
 def test_a_new_link_sets_the_baud_everywhere_frame_times_are_put_back():

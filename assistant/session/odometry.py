@@ -16,6 +16,7 @@ import numpy as np
 
 from ..link.core import Gap, Received, Traffic
 from ..protocol.fields import UPLINK
+from ..protocol.parser import FrameBlock
 from .telemetry import DEFAULT_BAUD, FrameClock
 
 # A frame's velocity is integrated over at most this long: frames lost to noise or a host that
@@ -86,17 +87,31 @@ class Odometry:
     # -- feeding ---------------------------------------------------------------------------
 
     def ingest(self, items: Iterable[Traffic]) -> int:
-        """Traffic drained from the link; the number of uplink frames integrated."""
+        """Traffic drained from the link; the number of uplink frames integrated.  The reads
+        between two gaps are integrated in one pass (each frame keeps its own time)."""
         n = 0
+        times: list[np.ndarray] = []
+        blocks: list[FrameBlock] = []
+
+        def integrate() -> None:
+            if blocks:
+                block = blocks[0] if len(blocks) == 1 else FrameBlock.concat(UPLINK, blocks)
+                v = block.si_rows(("vx", "vy", "vz"))
+                self.integrate(times[0] if len(times) == 1 else np.concatenate(times), *v)
+                times.clear()
+                blocks.clear()
+
         for item in items:
             if isinstance(item, Received):
                 block = item.batch.blocks.get(UPLINK.name)
                 if block is not None and len(block):
-                    self.integrate(self.clock.times(item, block), block.si("vx"),
-                                   block.si("vy"), block.si("vz"))
+                    times.append(self.clock.times(item, block))
+                    blocks.append(block)
                     n += len(block)
             elif isinstance(item, Gap):
+                integrate()
                 self.mark_gap()
+        integrate()
         return n
 
     def mark_gap(self) -> None:
@@ -110,7 +125,10 @@ class Odometry:
         if t.size == 0:
             return
         prev = t[0] if self._last_t is None else self._last_t
-        dt = np.clip(np.diff(t, prepend=prev), 0.0, self.max_dt)
+        dt = np.empty_like(t)
+        dt[0] = t[0] - prev
+        np.subtract(t[1:], t[:-1], out=dt[1:])
+        np.clip(dt, 0.0, self.max_dt, out=dt)
         self._last_t = float(t[-1])
         dtheta = np.asarray(vz, dtype=np.float64) * dt
         theta = self._theta + np.cumsum(dtheta)
@@ -127,8 +145,9 @@ class Odometry:
         # A path point wherever another distance or turn step has been completed.
         step_k = np.floor(travelled / self.path_step).astype(np.int64)
         turn_k = np.floor(turned / self.path_turn).astype(np.int64)
-        keep = (np.diff(step_k, prepend=self._step_k) != 0) | \
-            (np.diff(turn_k, prepend=self._turn_k) != 0)
+        keep = np.empty(t.size, dtype=bool)
+        keep[0] = step_k[0] != self._step_k or turn_k[0] != self._turn_k
+        keep[1:] = (step_k[1:] != step_k[:-1]) | (turn_k[1:] != turn_k[:-1])
         if keep.any():
             self._append_path(x[keep], y[keep])
             self._step_k, self._turn_k = int(step_k[-1]), int(turn_k[-1])

@@ -120,8 +120,11 @@ class LinkStats:
         n, t = a[:, 0], a[:, 1]
         if t[-1] - t[0] < FIT_MIN_SPAN_S or n[-1] == n[0]:
             return None, None
-        period, offset = np.polyfit(n, t, 1)
+        # The least-squares line, in closed form about the means (polyfit's general solver
+        # costs ten times as much, twice a second).
+        dn, dt = n - n.mean(), t - t.mean()
+        period = float(dn @ dt) / float(dn @ dn)
         if period <= 0:
             return None, None
-        residual = t - (period * n + offset)
-        return 1.0 / period, float(np.std(residual) * 1000.0)
+        residual = dt - period * dn
+        return 1.0 / period, float(np.sqrt(np.mean(residual * residual)) * 1000.0)

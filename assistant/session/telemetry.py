@@ -253,21 +253,36 @@ class Telemetry:
     # -- feeding ---------------------------------------------------------------------------
 
     def ingest(self, items: Iterable[Traffic]) -> int:
-        """Everything one drain of the link returned; the number of uplink frames added."""
+        """Everything one drain of the link returned; the number of uplink frames added.
+        The reads between two gaps are stored in one pass (each frame keeps its own time):
+        the arrays are small and most of the cost is per call."""
         added = 0
         changed = False
+        times: list[np.ndarray] = []
+        blocks: list[FrameBlock] = []
+
+        def store() -> None:
+            if blocks:
+                block = blocks[0] if len(blocks) == 1 else FrameBlock.concat(UPLINK, blocks)
+                self._add_frames(times[0] if len(times) == 1 else np.concatenate(times), block)
+                times.clear()
+                blocks.clear()
+
         for item in items:
             if isinstance(item, Received):
                 block = item.batch.blocks.get(UPLINK.name)
                 if block is not None and len(block):
-                    self._add_frames(self.clock.times(item, block), block)
+                    times.append(self.clock.times(item, block))
+                    blocks.append(block)
                     added += len(block)
                     changed = True
-            elif isinstance(item, Sent):
+            elif isinstance(item, Sent):  # commands are a series of their own
                 changed |= self._add_command(item)
             elif isinstance(item, Gap):
+                store()
                 self._break_pending = True
                 changed = True
+        store()
         if changed:
             self.version += 1
         return added
@@ -279,25 +294,28 @@ class Telemetry:
         return max(BREAK_MIN_S, BREAK_PERIODS * period)
 
     def _add_frames(self, t: np.ndarray, block: FrameBlock) -> None:
-        v = np.empty((len(CHANNELS), t.size))
-        for i, name in enumerate(CHANNELS):
-            v[i] = block.si(name)
+        v = block.si_rows(CHANNELS)
         has_prev = math.isfinite(self._last_t)
-        dt = np.diff(t, prepend=self._last_t if has_prev else t[0])
-        cuts = set(np.flatnonzero(dt > self._break_threshold()).tolist())
-        if self._break_pending and has_prev:
-            cuts.add(0)
+        dt = np.empty_like(t)
+        dt[0] = t[0] - self._last_t if has_prev else 0.0
+        np.subtract(t[1:], t[:-1], out=dt[1:])
+        cuts = np.flatnonzero(dt > self._break_threshold()).tolist()
+        if self._break_pending and has_prev and cuts[:1] != [0]:
+            cuts.insert(0, 0)
         self._break_pending = False
-        # Split at every break; each piece after a break starts with a NaN row.
-        bounds = sorted(cuts | {0, t.size})
-        for lo, hi in zip(bounds[:-1], bounds[1:]):
-            if lo in cuts:
+        if not cuts:
+            self._store(t, v)  # the usual case: one unbroken piece
+        else:
+            # Split at every break; each piece after a break starts with a NaN row.
+            if cuts[0] != 0:
+                self._store(t[:cuts[0]], v[:, :cuts[0]])
+            for lo, hi in zip(cuts, cuts[1:] + [t.size]):
                 self._store_break(float(t[lo]))
-            self._store(t[lo:hi], v[:, lo:hi])
+                self._store(t[lo:hi], v[:, lo:hi])
         self.frames += t.size
+        last = v[:, -1].tolist()
         self._latest = Reading(float(t[-1]), {
-            name: (int(v[i, -1]) if name in self._integer else float(v[i, -1]))
-            for i, name in enumerate(CHANNELS)})
+            name: (int(x) if name in self._integer else x) for name, x in zip(CHANNELS, last)})
 
     def _store_break(self, t: float) -> None:
         self._close_bin()
@@ -317,8 +335,11 @@ class Telemetry:
     def _bin(self, t: np.ndarray, v: np.ndarray) -> None:
         """Means per 10 ms bin into the long store; the last bin stays open for later frames."""
         k = np.floor(t / BIN_S).astype(np.int64)
-        starts = np.flatnonzero(np.diff(k, prepend=k[0] - 1))
-        counts = np.diff(starts, append=t.size)
+        starts = np.flatnonzero(k[1:] != k[:-1]) + 1
+        starts = np.concatenate(([0], starts)) if starts.size else np.zeros(1, np.int64)
+        counts = np.empty(starts.size, np.int64)
+        counts[:-1] = starts[1:] - starts[:-1]
+        counts[-1] = t.size - starts[-1]
         sum_t = np.add.reduceat(t, starts)
         sum_v = np.add.reduceat(v, starts, axis=1)
         if self._bin_n and int(k[0]) == self._bin_k:

@@ -7,6 +7,7 @@ here reads per frame, and nothing here touches pyserial.
 from __future__ import annotations
 
 import time
+from collections import deque
 
 from PySide6.QtCore import QByteArray, QCoreApplication, QEvent, QSettings, Qt, QTimer, Slot
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
@@ -109,6 +110,7 @@ class MainWindow(QMainWindow):
         self._tick = QTimer(self, singleShot=True, interval=TICK_MS)
         self._tick.timeout.connect(self.drain)
         self._last_pull = 0.0
+        self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
         self._status_timer = QTimer(self, interval=STATUS_MS)
         self._status_timer.timeout.connect(self.update_status)
         self._status_timer.start()
@@ -238,16 +240,29 @@ class MainWindow(QMainWindow):
             QTimer.singleShot(1, self.drain)  # a real timer: it lets other timers run first
         if items:
             self.session.ingest(items)
-            self.drive_panel.set_flag_stop(self.session.telemetry.last("flag_stop"))
+        if self.tabs.currentWidget() is not self.splitter:
+            self.session.catch_up()  # the plots or the path sample the series at this tick
         if not self.receive_pane.isVisible():
             return
         now = time.monotonic()
-        fast = self.session.stats.frames_per_s() > FAST_LINES_PER_S
+        fast = self._lines_per_s(now) > FAST_LINES_PER_S
+        # Lines too fast to read: drain at the pane's pace, one wake-up per refresh.
+        self._tick.setInterval(FAST_PANE_TICKS * TICK_MS if fast else TICK_MS)
         if fast and now - self._last_pull < FAST_PANE_TICKS * TICK_MS / 1000 - 0.01:
             self._schedule_drain()  # the lines still waiting are shown at the next tick
             return
         self._last_pull = now
         self.receive_pane.pull(self.session)
+
+    def _lines_per_s(self, now: float) -> float:
+        """New log lines a second, over about the last second (from the log alone: reading
+        the statistics would make them catch up at every tick)."""
+        marks = self._line_marks
+        marks.append((now, self.session.log.next_seq))
+        while len(marks) > 2 and marks[1][0] < now - 1.0:
+            marks.popleft()
+        span = now - marks[0][0]
+        return (marks[-1][1] - marks[0][1]) / span if span >= 0.2 else 0.0
 
     def _set_status_text(self, key: str, text: str, style: str = "") -> None:
         label = self._status_labels[key]
@@ -258,6 +273,7 @@ class MainWindow(QMainWindow):
 
     def update_status(self) -> None:
         s = self.session.stats.snapshot()
+        self.drive_panel.set_flag_stop(self.session.telemetry.last("flag_stop"))
         put = self._set_status_text
         put("rate", self.tr("%1 frames/s").replace("%1", f"{s.frames_per_s:.0f}"))
         put("bytes", self.tr("%1 B/s").replace("%1", f"{s.bytes_per_s:.0f}"))
