@@ -10,7 +10,8 @@ import pytest
 from peers import LinkRunner, PtyPeer, Recorder
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
-from assistant.link import Gap, LineSettings, Link, LinkState, PortOpenError, describe_open_error
+from assistant.link import (Gap, LineSettings, Link, LinkState, PortOpenError, Received,
+                            describe_open_error)
 from assistant.link.line import open_port
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
@@ -255,3 +256,50 @@ def test_bytes_queued_just_before_close_go_out_before_the_final_zero(peer):
     link.send(b"AT+RESET\r\n")
     runner.stop()  # close() right after: the loop may not have written it yet
     assert peer.read_for(0.2) == b"AT+RESET\r\n" + STOP_COMMAND
+
+
+def test_a_longer_poll_is_granted_only_while_the_line_is_slow_enough_for_it():
+    from assistant.link.core import POLL_S, READ_TARGET_BYTES
+    link = Link(LineSettings("loop://"), Recorder())
+    link.set_poll_interval(0.3)
+    assert link._poll_wait() == POLL_S  # nothing read yet: the rate is not known
+    now = 100.0
+    link._measure_rate(0, now)
+    for i in range(1, 20):  # 100 frames/s, read every 0.3 s: 720 bytes a read
+        link._measure_rate(720, now + 0.3 * i)
+    assert link._byte_rate == pytest.approx(2400)
+    assert link._poll_wait() == 0.3
+    link._measure_rate(READ_TARGET_BYTES * 4, now + 0.3 * 20)  # the line speeds up
+    assert link._poll_wait() == POLL_S  # believed at once
+    link.set_poll_interval(0.05)
+    assert link._poll_wait() == 0.05  # shorter than POLL_S is always granted
+    link.set_poll_interval(0.3)
+    link._measure_rate(720, now + 100)  # after a silence the rate is unknown again
+    assert link._poll_wait() == POLL_S
+
+
+def test_a_slow_line_read_at_the_asked_pace_and_a_busy_one_every_poll(peer):
+    import threading
+
+    def feed(frames_per_tick: int, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            peer.write(uplink(vx=1) * frames_per_tick)
+            time.sleep(0.01)
+
+    counts = {}
+    for name, per_tick in (("slow", 1), ("busy", 5)):  # about 100 and 500 frames/s
+        rec = Recorder()
+        link = Link(LineSettings(peer.path), rec)
+        link.set_poll_interval(0.3)
+        with LinkRunner(link):
+            rec.wait_state(LinkState.OPEN)
+            writer = threading.Thread(target=feed, args=(per_tick, 3.0))
+            writer.start()
+            writer.join()
+            time.sleep(0.4)
+        counts[name] = sum(1 for t in rec.traffic if isinstance(t, Received) and t.data)
+        assert len(rec.frames()) > 0
+    # 3 s: about 10 reads at 0.3 s (a few more while the rate is learnt), 30 at POLL_S
+    assert counts["slow"] <= 18, counts
+    assert counts["busy"] >= 20, counts

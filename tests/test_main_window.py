@@ -127,3 +127,21 @@ def test_closing_the_window_leaves_zero_on_the_wire_and_saves_settings(qtbot, wi
     assert peer.received.endswith(STOP_COMMAND)
     assert window.settings.value("port/lastUrl") == peer.path
     assert not window.controller.active
+
+
+def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(qtbot, window):
+    from assistant.ui.main_window import FAST_PANE_TICKS, LIVE_TICK_MS, TICK_MS
+    open_on(qtbot, window, "sim://diff?rate=100")
+    qtbot.waitUntil(lambda: window._poll_asked == FAST_PANE_TICKS * TICK_MS / 1000, timeout=5000)
+    assert window.controller.link.poll_interval == pytest.approx(FAST_PANE_TICKS * TICK_MS / 1000)
+    before = window.session.log.next_seq
+    qtbot.wait(1500)
+    window.drain()
+    shown = [r.entry.seq for r in rows(window)]
+    assert shown[-1] >= before + 100 and shown == list(range(shown[0], shown[-1] + 1))
+    window.tabs.setCurrentWidget(window.plots)  # live plots: fresh data again
+    assert window.controller.link.poll_interval == pytest.approx(LIVE_TICK_MS / 1000)
+    window.tabs.setCurrentWidget(window.splitter)
+    open_on(qtbot, window, "sim://diff?rate=20")
+    qtbot.wait(1500)
+    assert window._poll_asked == TICK_MS / 1000

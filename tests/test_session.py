@@ -137,10 +137,14 @@ def test_the_series_catch_up_when_read_and_never_run_behind_the_log():
         if i == 3:
             assert session.telemetry.frames == 4  # reading it gave it what was pending
     # what piled up past the limit was handed over without anyone reading
-    assert len(session._pending) <= PENDING_LIMIT
+    assert len(session._series_pending) <= PENDING_LIMIT
     assert session.odometry.pose.x > 0 and session.stats.frames == PENDING_LIMIT + 10
+    assert session.flag_stop == 0
     session.new_link(115200)
-    session.ingest([received(p, uplink(vx=5), mono=20.0)])
+    assert session.flag_stop is None
+    session.ingest([received(p, uplink(flag_stop=1, vx=5), mono=20.0),
+                    Sent(0, 20.01, STOP_COMMAND, "zero")])
+    assert session.flag_stop == 1  # known before the series catch up
     assert session.stats.frames == 1 and session.telemetry.frames == 1
 
 

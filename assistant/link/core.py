@@ -42,6 +42,10 @@ MAX_COMMAND = 3.5  # |v| beyond the firmware's clamp is certainly a mistake
 # and the window shows the log at 10 Hz anyway; a view that needs fresher data (live plots)
 # asks for a shorter interval with set_poll_interval().
 POLL_S = 0.1
+# A view may allow a longer wait (the hex pane, when lines come faster than anyone reads);
+# it is granted only while a wait gathers no more than this much, so the kernel's buffer
+# (4 KB on a pty) is never near full and a read stays small.
+READ_TARGET_BYTES = 1024
 BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
 FAST_POLL_S = 0.002
 BUSY_HOLD_S = 0.5
@@ -169,6 +173,8 @@ class Link:
         self._last_byte = 0.0
         self._busy_until = 0.0
         self.poll_interval = POLL_S
+        self._byte_rate = 0.0  # bytes/s the line has been delivering (a running estimate)
+        self._last_read = 0.0
         self._lost_at = 0.0
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
@@ -308,6 +314,7 @@ class Link:
         data = port.read(max(port.in_waiting, 1))
         now = time.monotonic()
         if data:
+            self._measure_rate(len(data), now)
             self._ingest(data)
             if len(data) >= BURST_BYTES:
                 self._busy_until = now + BUSY_HOLD_S
@@ -316,13 +323,31 @@ class Link:
             self._emit_batch(self.parser.flush(), b"")
         # A line that just delivered a burst is polled fast for a while: a flood arrives in
         # pieces of any size, and a full poll period between them would throttle it.
-        wait = FAST_POLL_S if now < self._busy_until else self.poll_interval
+        wait = FAST_POLL_S if now < self._busy_until else self._poll_wait()
         if self._streaming():
             wait = min(wait, self._next_command - now)
         if deadline is not None:
             wait = min(wait, deadline - now)
         if wait > 0:
             self._wakeup.wait(wait)
+
+    def _measure_rate(self, size: int, now: float) -> None:
+        elapsed = now - self._last_read
+        self._last_read = now
+        if 0 < elapsed < 2.0:
+            rate = size / elapsed
+            self._byte_rate = rate if rate > self._byte_rate else 0.7 * self._byte_rate + 0.3 * rate
+        else:
+            self._byte_rate = 0.0  # after a silence: not known yet
+
+    def _poll_wait(self) -> float:
+        """The asked interval; beyond POLL_S only while the line is slow enough for it (a
+        rise in the rate is believed at once, a fall gradually)."""
+        if self.poll_interval <= POLL_S:
+            return self.poll_interval
+        if self._byte_rate <= 0:
+            return POLL_S
+        return min(self.poll_interval, max(POLL_S, READ_TARGET_BYTES / self._byte_rate))
 
     def _ingest(self, data: bytes) -> None:
         mono = time.monotonic()

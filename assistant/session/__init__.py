@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from ..link.core import Traffic
+from ..link.core import Received, Traffic
+from ..protocol.fields import UPLINK
 from .log import BAD, DEFAULT_CAPACITY, FRAME, GAP, SENT, STRAY, LogEntry, TrafficLog
 from .odometry import Odometry
 from .stats import LinkStats, StatsSnapshot
@@ -14,9 +15,10 @@ from .telemetry import Telemetry
 
 # The log takes every drain at once (the hex pane shows it); the statistics, the telemetry and
 # the odometry take what piled up only when somebody reads them, or when this many items wait.
-# A window showing only the hex pane reads them twice a second, so each runs a fifth as often
-# as the drain, on five reads at a time: at 100 frames/s most of their cost is per call.
-PENDING_LIMIT = 64
+# Behind the hex pane the statistics are read twice a second (the status bar) and the series
+# not at all, so they run on many reads at a time: at 100 frames/s most of their cost is per
+# call.  Behind the plots the window has the series catch up at every tick.
+PENDING_LIMIT = 32
 
 
 class Session:
@@ -25,30 +27,41 @@ class Session:
         self._stats = LinkStats()
         self._telemetry = Telemetry()
         self._odometry = Odometry()
-        self._pending: list[Traffic] = []
+        self._stats_pending: list[Traffic] = []
+        self._series_pending: list[Traffic] = []  # the telemetry's and the odometry's
+        self._flag_stop: int | None = None
 
     # Reading any of the three through the session first gives it what is pending, so what
     # is read is never behind the log.  (A view holding one directly is fed by the window's
     # tick, which catches up before it samples.)
     @property
     def stats(self) -> LinkStats:
-        self.catch_up()
+        self._catch_up_stats()
         return self._stats
 
     @property
     def telemetry(self) -> Telemetry:
-        self.catch_up()
+        self._catch_up_series()
         return self._telemetry
 
     @property
     def odometry(self) -> Odometry:
-        self.catch_up()
+        self._catch_up_series()
         return self._odometry
+
+    @property
+    def flag_stop(self) -> int | None:
+        """flag_stop of the newest status frame of this link (None before the first one):
+        what the drive panel shows, known without the series catching up."""
+        return self._flag_stop
 
     def new_link(self, baud: int) -> None:
         """A port is being opened: counts, plots and the path start again; the log goes on
         (what the last port said stays readable above)."""
-        self._pending.clear()  # the old port's: what it said is in the log, and it is gone
+        # What is pending is the old port's: it is in the log, and its counts start again.
+        self._stats_pending.clear()
+        self._series_pending.clear()
+        self._flag_stop = None
         self._stats.reset()
         self._stats.set_baud(baud)  # its arrival times are put back by the bytes that followed
         self._telemetry.reset()
@@ -59,17 +72,34 @@ class Session:
     def ingest(self, items: Iterable[Traffic]) -> int:
         """Everything one drain of the link returned; the number of new log entries."""
         items = list(items)
-        self._pending += items
-        if len(self._pending) > PENDING_LIMIT:
-            self.catch_up()
+        for item in reversed(items):
+            if isinstance(item, Received):
+                block = item.batch.blocks.get(UPLINK.name)
+                if block is not None and len(block):
+                    self._flag_stop = int(block.raw["flag_stop"][-1])
+                    break
+        self._stats_pending += items
+        self._series_pending += items
+        if len(self._stats_pending) > PENDING_LIMIT:
+            self._catch_up_stats()
+        if len(self._series_pending) > PENDING_LIMIT:
+            self._catch_up_series()
         return self.log.ingest(items)
 
     def catch_up(self) -> None:
         """Give the statistics, the telemetry and the odometry what is pending, in one call each
         (each keeps every read and its time)."""
-        if self._pending:
-            items, self._pending = self._pending, []
+        self._catch_up_stats()
+        self._catch_up_series()
+
+    def _catch_up_stats(self) -> None:
+        if self._stats_pending:
+            items, self._stats_pending = self._stats_pending, []
             self._stats.ingest(items)
+
+    def _catch_up_series(self) -> None:
+        if self._series_pending:
+            items, self._series_pending = self._series_pending, []
             self._telemetry.ingest(items)
             self._odometry.ingest(items)
 

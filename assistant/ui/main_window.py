@@ -38,9 +38,10 @@ DRAIN_SLICE = 48  # reads per slice: at most ~200 KB, ~20 ms of parsing into the
 # redraw (which waits until the curves have moved two pixels), with two thirds of the
 # wake-ups 30 Hz would cost.
 LIVE_TICK_MS = 50
-# Above this many new lines a second the pane refreshes every third tick only: the lines
-# scroll too fast to read either way (pause to read them), and each refresh paints a whole
-# screen of new lines.
+# Above this many new lines a second the pane refreshes every third tick only, and the link
+# is asked to read at that pace too: the lines scroll too fast to read either way (pause to
+# read them), each refresh paints a whole screen of new lines, and each read and parse costs
+# about the same whatever its size.
 FAST_LINES_PER_S = 50
 FAST_PANE_TICKS = 3
 STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
@@ -107,9 +108,11 @@ class MainWindow(QMainWindow):
 
         # Drain on a throttle: the first traffic after a quiet spell waits one tick, a flood
         # is drained once per tick (qutebrowser's throttle shape: one single-shot timer).
-        self._tick = QTimer(self, singleShot=True, interval=TICK_MS)
+        self._tick = QTimer(self, singleShot=True)
         self._tick.timeout.connect(self.drain)
+        self._tick_ms = TICK_MS
         self._last_pull = 0.0
+        self._poll_asked = TICK_MS / 1000  # the link's poll interval, as last asked
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
         self._status_timer = QTimer(self, interval=STATUS_MS)
         self._status_timer.timeout.connect(self.update_status)
@@ -228,7 +231,7 @@ class MainWindow(QMainWindow):
     @Slot()
     def _schedule_drain(self) -> None:
         if not self._tick.isActive():
-            self._tick.start()
+            self._tick.start(self._tick_ms)
 
     @Slot()
     def drain(self) -> None:
@@ -246,10 +249,17 @@ class MainWindow(QMainWindow):
             return
         now = time.monotonic()
         fast = self._lines_per_s(now) > FAST_LINES_PER_S
-        # Lines too fast to read: drain at the pane's pace, one wake-up per refresh.
-        self._tick.setInterval(FAST_PANE_TICKS * TICK_MS if fast else TICK_MS)
-        if fast and now - self._last_pull < FAST_PANE_TICKS * TICK_MS / 1000 - 0.01:
-            self._schedule_drain()  # the lines still waiting are shown at the next tick
+        # Lines too fast to read: the link may gather them for a whole refresh (as long as
+        # the line is slow enough for that), one read and one parse per refresh.
+        poll = (FAST_PANE_TICKS if fast else 1) * TICK_MS / 1000
+        if poll != self._poll_asked:
+            self._poll_asked = poll
+            self.controller.set_poll_interval(poll)
+        # (the reads come about that far apart, a little less now and then: hence the slack)
+        early = 0.8 * FAST_PANE_TICKS * TICK_MS / 1000 - (now - self._last_pull)
+        if fast and early > 0:
+            if not self._tick.isActive():  # the lines waiting are shown once it is time
+                self._tick.start(max(1, round(early * 1000)))
             return
         self._last_pull = now
         self.receive_pane.pull(self.session)
@@ -273,7 +283,7 @@ class MainWindow(QMainWindow):
 
     def update_status(self) -> None:
         s = self.session.stats.snapshot()
-        self.drive_panel.set_flag_stop(self.session.telemetry.last("flag_stop"))
+        self.drive_panel.set_flag_stop(self.session.flag_stop)
         put = self._set_status_text
         put("rate", self.tr("%1 frames/s").replace("%1", f"{s.frames_per_s:.0f}"))
         put("bytes", self.tr("%1 B/s").replace("%1", f"{s.bytes_per_s:.0f}"))
@@ -294,8 +304,9 @@ class MainWindow(QMainWindow):
     def _on_tab(self, index: int) -> None:
         """Plots and the path redraw at ~30 Hz: feed them that fresh, and only then."""
         live = self.tabs.widget(index) is not self.splitter
-        self._tick.setInterval(LIVE_TICK_MS if live else TICK_MS)
-        self.controller.set_poll_interval((LIVE_TICK_MS if live else TICK_MS) / 1000)
+        self._tick_ms = LIVE_TICK_MS if live else TICK_MS
+        self._poll_asked = (LIVE_TICK_MS if live else TICK_MS) / 1000
+        self.controller.set_poll_interval(self._poll_asked)
 
     # -- settings and closing --------------------------------------------------------------
 
