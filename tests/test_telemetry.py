@@ -50,6 +50,23 @@ def test_frames_of_one_read_are_spread_back_by_the_bytes_after_them():
     np.testing.assert_allclose(slow.window("vx", 10)[0][0], 10.0 - 53 * 10 / 9600, atol=1e-12)
 
 
+def test_frames_of_a_line_that_is_not_full_are_spread_at_the_chassis_period():
+    tel = Telemetry()
+    p = StreamParser()
+    for i in range(10):  # 100 frames/s read every 0.3 s: 30 frames a read
+        tel.ingest([received(p, uplink(vx=i) * 30, mono=10.0 + 0.3 * i)])
+    t = tel.series(60.0).t
+    first, later = np.diff(t[:30]), np.diff(t[60:])
+    assert np.allclose(first, 24 * BYTE_S)  # the first read: nothing known but the line
+    assert np.allclose(later, 0.01, rtol=0.05)  # then the period, learnt from the reads
+    assert t[-1] == pytest.approx(12.7) and np.all(np.diff(t) >= 0)
+    flood = Telemetry()  # a full line: back to back, whatever the reads
+    q = StreamParser()
+    for i in range(5):
+        flood.ingest([received(q, uplink() * 48, mono=1.0 + i * 48 * 24 * BYTE_S)])
+    assert np.allclose(np.diff(flood.series(60.0).t), 24 * BYTE_S)
+
+
 def test_a_late_read_timestamp_never_puts_a_frame_before_the_one_before_it():
     tel = Telemetry()
     p = StreamParser()
@@ -94,8 +111,8 @@ def test_far_more_frames_than_capacity_keep_the_newest_in_buffers_that_never_gro
                                                tel._long.v]))
     s = tel.series(1e9)
     assert s.binned and len(s) <= 300 + 1  # the long store, and its open bin
-    t, v = tel.window("vx", 1.9)  # the recent store covers 1.9 s: every frame
-    assert v.size == 400 and v[-1] == 9999 / 1000 and np.all(np.diff(t) >= 0)
+    t, v = tel.window("vx", 1.9)  # the recent store covers 1.9 s: every frame, 5 ms apart
+    assert v.size == 381 and v[-1] == 9999 / 1000 and np.all(np.diff(t) >= 0)
     x, _ = tel.command_steps(1e9)
     assert x.size <= 2 * 10 + 1
 

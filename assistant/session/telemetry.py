@@ -54,6 +54,8 @@ COMMAND_CAPACITY = 16384
 # period of the current unbroken run), and never for less than BREAK_MIN_S: host reads batch up
 # and a USB bridge can hold bytes for tens of ms.  Before a run has a period, BREAK_FIRST_S.
 BREAK_PERIODS = 5.0
+# Reads further apart than this say nothing about the frame period (a silence, a stall).
+PERIOD_SPAN_MAX_S = 1.0
 BREAK_MIN_S = 0.3
 BREAK_FIRST_S = 2.0
 
@@ -69,7 +71,11 @@ class FrameClock:
     """Per-frame times for the frames of one read (monotonic seconds, non-decreasing).
 
     A frame ended no later than the read's time minus the time the bytes after it took on the
-    line.  Read timestamps jitter, so a frame is never put before the one before it."""
+    line.  A line that is not full carries frames at the chassis's period, not back to back,
+    so once that period is known (from how far apart the newest frames of successive reads
+    are), the frames of a read are also put at least a period apart: a read every 0.3 s of
+    a 100 Hz stream gives 30 evenly spaced frames, not a clump of 30 in 62 ms.  Read
+    timestamps jitter, so a frame is never put before the one before it."""
 
     def __init__(self, baud: int = DEFAULT_BAUD) -> None:
         self.set_baud(baud)
@@ -82,13 +88,26 @@ class FrameClock:
 
     def reset(self) -> None:
         self.last = -math.inf
+        self.period = math.nan  # the chassis's frame period, once measured
+        self._newest = math.nan  # the newest frame's time, at the last read
 
     def times(self, item: Received, block: FrameBlock) -> np.ndarray:
-        t = np.maximum.accumulate(np.maximum(line_times(item, block, self.byte_rate),
-                                             self.last))
-        if t.size:
-            self.last = float(t[-1])
+        t = line_times(item, block, self.byte_rate)
+        newest = float(t[-1])
+        if t.size > 1 and self.period > 0:
+            t = np.minimum(t, newest - self.period * np.arange(t.size - 1, -1, -1))
+        self._learn_period(newest, t.size)
+        t = np.maximum.accumulate(np.maximum(t, self.last))
+        self.last = float(t[-1])
         return t
+
+    def _learn_period(self, newest: float, frames: int) -> None:
+        since = newest - self._newest
+        self._newest = newest
+        if not 0 < since < PERIOD_SPAN_MAX_S:
+            return  # the first read, or after a silence: nothing to learn from
+        period = since / frames
+        self.period = period if not self.period > 0 else 0.8 * self.period + 0.2 * period
 
 
 @dataclass(frozen=True)
