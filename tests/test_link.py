@@ -264,17 +264,17 @@ def test_a_longer_poll_is_granted_only_while_the_line_is_slow_enough_for_it():
     link.set_poll_interval(0.3)
     assert link._poll_wait() == POLL_S  # nothing read yet: the rate is not known
     now = 100.0
-    link._measure_rate(0, now)
+    link._arrival.update(now, 0)
     for i in range(1, 20):  # 100 frames/s, read every 0.3 s: 720 bytes a read
-        link._measure_rate(720, now + 0.3 * i)
-    assert link._byte_rate == pytest.approx(2400)
+        link._arrival.update(now + 0.3 * i, 720)
+    assert link._arrival.rate == pytest.approx(2400)
     assert link._poll_wait() == 0.3
-    link._measure_rate(READ_TARGET_BYTES * 4, now + 0.3 * 20)  # the line speeds up
+    link._arrival.update(now + 0.3 * 20, READ_TARGET_BYTES * 4)  # the line speeds up
     assert link._poll_wait() == POLL_S  # believed at once
     link.set_poll_interval(0.05)
     assert link._poll_wait() == 0.05  # shorter than POLL_S is always granted
     link.set_poll_interval(0.3)
-    link._measure_rate(720, now + 100)  # after a silence the rate is unknown again
+    link._arrival.update(now + 100, 720)  # after a silence the rate is unknown again
     assert link._poll_wait() == POLL_S
 
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
@@ -153,3 +154,35 @@ def test_a_new_link_sets_the_baud_everywhere_frame_times_are_put_back():
     session.new_link(9600)
     assert session.stats.byte_rate == session.telemetry.clock.byte_rate == 960.0
     assert session.odometry.clock.byte_rate == 960.0
+
+
+def test_log_lines_are_stamped_at_the_pace_the_line_keeps_not_all_at_the_read_time():
+    log = TrafficLog()
+    p = StreamParser()
+    for i in range(5):  # 100 frames/s read every 0.3 s: 30 lines a read
+        log.ingest([received(p, uplink(vx=i) * 30, t=1000.0 + 0.3 * i, mono=10.0 + 0.3 * i)])
+    t = np.array([e.t for e in log.entries_since(0)])
+    assert np.allclose(np.diff(t[:30]), 240 / 115200)  # nothing known yet but the line rate
+    assert np.allclose(np.diff(t[60:]), 0.01, rtol=0.05)  # then the pace of the reads
+    assert t[29] == 1000.0 and t[-1] == pytest.approx(1001.2) and np.all(np.diff(t) >= 0)
+    log.new_link(9600)  # another port: its pace is not known, its line is slower
+    log.ingest([received(p, uplink() * 2, t=2000.0, mono=20.0)])
+    a, b = log.entries_since(150)
+    assert b.t - a.t == pytest.approx(240 / 9600)
+
+
+def test_the_rate_holds_steady_when_reads_come_0_3_s_apart():
+    now = [0.0]
+    stats = LinkStats(clock=lambda: now[0])
+    p = StreamParser()
+    seen = []
+    for i in range(20):  # 100 frames/s, 30 frames a read
+        stats.ingest([received(p, uplink() * 30, mono=10.0 + 0.3 * i)])
+        for dt in (0.0, 0.1, 0.2, 0.29):
+            now[0] = 10.0 + 0.3 * i + dt
+            seen.append(stats.snapshot().frames_per_s)
+    assert all(99 <= r <= 101 for r in seen[8:]), seen  # not 90, 120, 90 ...
+    now[0] += 0.7
+    assert 0 < stats.snapshot().frames_per_s < 60  # gone quiet: falling
+    now[0] += 1.0
+    assert stats.snapshot().frames_per_s == 0

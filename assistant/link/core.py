@@ -8,6 +8,7 @@ link's thread.
 """
 from __future__ import annotations
 
+import math
 import os
 import queue
 import threading
@@ -46,9 +47,33 @@ POLL_S = 0.1
 # it is granted only while a wait gathers no more than this much, so the kernel's buffer
 # (4 KB on a pty) is never near full and a read stays small.
 READ_TARGET_BYTES = 1024
+SILENCE_S = 2.0  # reads further apart than this say nothing about the line's rate
 BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
 FAST_POLL_S = 0.002
 BUSY_HOLD_S = 0.5
+
+
+class ArrivalRate:
+    """The bytes/s a stream has been arriving at, from the sizes and times of successive
+    reads: a rise is believed at once, a fall gradually; after a silence it is not known (0)
+    until the next read.  One thread."""
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self.rate = 0.0
+        self._last = -math.inf
+
+    def update(self, mono: float, size: int) -> float:
+        elapsed = mono - self._last
+        self._last = mono
+        if 0 < elapsed < SILENCE_S:
+            rate = size / elapsed
+            self.rate = rate if rate > self.rate else 0.7 * self.rate + 0.3 * rate
+        else:
+            self.rate = 0.0
+        return self.rate
 
 
 class LinkState(str, Enum):
@@ -173,8 +198,7 @@ class Link:
         self._last_byte = 0.0
         self._busy_until = 0.0
         self.poll_interval = POLL_S
-        self._byte_rate = 0.0  # bytes/s the line has been delivering (a running estimate)
-        self._last_read = 0.0
+        self._arrival = ArrivalRate()  # how fast the line has been delivering
         self._lost_at = 0.0
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
@@ -314,7 +338,7 @@ class Link:
         data = port.read(max(port.in_waiting, 1))
         now = time.monotonic()
         if data:
-            self._measure_rate(len(data), now)
+            self._arrival.update(now, len(data))
             self._ingest(data)
             if len(data) >= BURST_BYTES:
                 self._busy_until = now + BUSY_HOLD_S
@@ -331,23 +355,15 @@ class Link:
         if wait > 0:
             self._wakeup.wait(wait)
 
-    def _measure_rate(self, size: int, now: float) -> None:
-        elapsed = now - self._last_read
-        self._last_read = now
-        if 0 < elapsed < 2.0:
-            rate = size / elapsed
-            self._byte_rate = rate if rate > self._byte_rate else 0.7 * self._byte_rate + 0.3 * rate
-        else:
-            self._byte_rate = 0.0  # after a silence: not known yet
-
     def _poll_wait(self) -> float:
         """The asked interval; beyond POLL_S only while the line is slow enough for it (a
         rise in the rate is believed at once, a fall gradually)."""
         if self.poll_interval <= POLL_S:
             return self.poll_interval
-        if self._byte_rate <= 0:
+        rate = self._arrival.rate
+        if rate <= 0:
             return POLL_S
-        return min(self.poll_interval, max(POLL_S, READ_TARGET_BYTES / self._byte_rate))
+        return min(self.poll_interval, max(POLL_S, READ_TARGET_BYTES / rate))
 
     def _ingest(self, data: bytes) -> None:
         mono = time.monotonic()

@@ -62,6 +62,7 @@ class Session:
         self._stats_pending.clear()
         self._series_pending.clear()
         self._flag_stop = None
+        self.log.new_link(baud)
         self._stats.reset()
         self._stats.set_baud(baud)  # its arrival times are put back by the bytes that followed
         self._telemetry.reset()

@@ -7,14 +7,16 @@ is still inside the cap.
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from ..link.core import Gap, Received, Sent, Traffic
+from ..link.core import ArrivalRate, Gap, Received, Sent, Traffic
 from ..protocol import COMMAND, ProtocolError, check_frame
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import BadChecksum, ParseBatch
+from .telemetry import BITS_PER_BYTE, DEFAULT_BAUD
 
 DEFAULT_CAPACITY = 5_000  # 4 min at 20 Hz, 10 s at the 480 frames/s line rate
 
@@ -25,7 +27,9 @@ FRAME, BAD, STRAY, SENT, GAP = "frame", "bad", "stray", "sent", "gap"
 class LogEntry:
     seq: int  # 0, 1, 2 ... over the whole session
     kind: str  # FRAME, BAD, STRAY, SENT or GAP
-    t: float  # host wall-clock time of the read or the write
+    # Host wall-clock time: of the write; of a read's line, when its last byte is thought to
+    # have arrived (the read's time, less the bytes after it at the pace the line keeps).
+    t: float
     offset: int  # received: stream offset of data[0]; sent: bytes sent before it
     data: bytes
     spec: FrameSpec | None = None  # frame; bad (the type it failed as); sent (a valid command)
@@ -58,6 +62,15 @@ class TrafficLog:
         self._entries: deque[LogEntry] = deque(maxlen=capacity)
         self._next_seq = 0
         self._bytes_sent = 0
+        self.new_link(DEFAULT_BAUD)
+
+    def new_link(self, baud: int) -> None:
+        """A port is being opened at ``baud``: what is known of the old line's pace goes."""
+        if not baud > 0:
+            raise ValueError(f"the baud rate must be positive, got {baud!r}")
+        self._line_rate = baud / BITS_PER_BYTE
+        self._arrival = ArrivalRate()
+        self._last_t = -math.inf
 
     def __len__(self) -> int:
         return len(self._entries)
@@ -104,20 +117,35 @@ class TrafficLog:
             if skip >= size:
                 skip -= size
                 self._next_seq += size
-                if isinstance(item, Sent):
+                if pieces is not None:
+                    self._arrival.update(item.mono, len(item.data))  # the pace goes on
+                elif isinstance(item, Sent):
                     self._bytes_sent += len(item.data)
                 continue
             if pieces is not None:
                 self._next_seq += skip
+                end = item.offset + len(item.data)
+                per_byte = self._seconds_per_byte(item)
+                last_t = self._last_t
                 for kind, offset, data, spec, expected in pieces.last(size - skip):
-                    self._entries.append(LogEntry(self._next_seq, kind, item.t, offset, data,
+                    t = max(last_t, item.t - max(0, end - offset - len(data)) * per_byte)
+                    self._entries.append(LogEntry(self._next_seq, kind, t, offset, data,
                                                   spec, expected))
                     self._next_seq += 1
+                    last_t = t
+                self._last_t = last_t
             else:
                 self._entries.append(self._entry(item))
                 self._next_seq += 1
             skip = 0
         return self._next_seq - first
+
+    def _seconds_per_byte(self, item: Received) -> float:
+        """How far apart in time a read's bytes are put: at the pace the line has been
+        delivering (a read gathers up to 0.3 s of a stream that is not full), never closer
+        than the line rate allows, and at the line rate when the pace is not known."""
+        rate = self._arrival.update(item.mono, len(item.data))
+        return 1.0 / (min(rate, self._line_rate) if rate > 0 else self._line_rate)
 
     def _entry(self, item: Sent | Gap) -> LogEntry:
         if isinstance(item, Sent):

@@ -91,25 +91,33 @@ class LinkStats:
                 self._arrivals.clear()  # a new run: the old clock says nothing about it
 
     def frames_per_s(self) -> float:
-        """Good frames over the last second, without the rest of a snapshot (cheap)."""
-        now = self._clock()
+        """Good frames a second, lately, without the rest of a snapshot (cheap)."""
+        return self._rates(self._clock())[0]
+
+    def _rates(self, now: float) -> tuple[float, float]:
+        """(frames/s, bytes/s) over the reads of the last second.  Reads may be 0.3 s apart,
+        so counting what falls in the window would swing by a read's worth: what the reads
+        after the first brought is divided by the time they took (or by the time since the
+        newest, once the line has gone quiet for longer than that)."""
         recent = self._recent
         while recent and recent[0][0] < now - RATE_WINDOW_S:
             recent.popleft()
-        return sum(r[1] for r in recent) / RATE_WINDOW_S
+        if len(recent) < 2:
+            return (recent[0][1] / RATE_WINDOW_S, recent[0][2] / RATE_WINDOW_S) if recent \
+                else (0.0, 0.0)
+        first, last = recent[0][0], recent[-1][0]
+        span = max(last - first, now - last)
+        frames = sum(r[1] for r in recent) - recent[0][1]
+        nbytes = sum(r[2] for r in recent) - recent[0][2]
+        return frames / span, nbytes / span
 
     def snapshot(self) -> StatsSnapshot:
         now = self._clock()
-        recent = self._recent
-        while recent and recent[0][0] < now - RATE_WINDOW_S:
-            recent.popleft()
-        frames = sum(r[1] for r in recent)
-        nbytes = sum(r[2] for r in recent)
+        frames_per_s, bytes_per_s = self._rates(now)
         fitted, jitter = self._fit()
         return StatsSnapshot(
             self.frames, dict(self.frames_by_type), self.bad_checksum, self.stray_bytes,
-            self.bytes_in, self.bytes_out, self.writes, self.gaps,
-            frames / RATE_WINDOW_S, nbytes / RATE_WINDOW_S,
+            self.bytes_in, self.bytes_out, self.writes, self.gaps, frames_per_s, bytes_per_s,
             None if self.last_frame_mono is None else max(0.0, now - self.last_frame_mono),
             fitted, jitter)
 
