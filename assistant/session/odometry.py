@@ -14,10 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..link.core import Gap, Received, Traffic
-from ..protocol.fields import UPLINK
-from ..protocol.parser import FrameBlock
-from .telemetry import DEFAULT_BAUD, FrameClock
+from ..link.core import Gap, Traffic
+from .telemetry import DEFAULT_BAUD, FrameClock, uplink_runs
 
 # A frame's velocity is integrated over at most this long: frames lost to noise or a host that
 # stalled are bridged, but the last velocity is never stretched over a long silence.
@@ -87,31 +85,15 @@ class Odometry:
     # -- feeding ---------------------------------------------------------------------------
 
     def ingest(self, items: Iterable[Traffic]) -> int:
-        """Traffic drained from the link; the number of uplink frames integrated.  The reads
-        between two gaps are integrated in one pass (each frame keeps its own time)."""
+        """Traffic drained from the link; the number of uplink frames integrated."""
         n = 0
-        times: list[np.ndarray] = []
-        blocks: list[FrameBlock] = []
-
-        def integrate() -> None:
-            if blocks:
-                block = blocks[0] if len(blocks) == 1 else FrameBlock.concat(UPLINK, blocks)
-                v = block.si_rows(("vx", "vy", "vz"))
-                self.integrate(times[0] if len(times) == 1 else np.concatenate(times), *v)
-                times.clear()
-                blocks.clear()
-
-        for item in items:
-            if isinstance(item, Received):
-                block = item.batch.blocks.get(UPLINK.name)
-                if block is not None and len(block):
-                    times.append(self.clock.times(item, block))
-                    blocks.append(block)
-                    n += len(block)
-            elif isinstance(item, Gap):
-                integrate()
+        for run in uplink_runs(items, self.clock):
+            if isinstance(run, Gap):
                 self.mark_gap()
-        integrate()
+            else:
+                t, block = run
+                self.integrate(t, *block.si_rows(("vx", "vy", "vz")))
+                n += len(block)
         return n
 
     def mark_gap(self) -> None:

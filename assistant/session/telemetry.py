@@ -24,7 +24,7 @@ curves: a NaN row is stored, which the plots draw as a break instead of a line a
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,6 +65,34 @@ def line_times(item: Received, block: FrameBlock, byte_rate: float) -> np.ndarra
     bytes after the frame took on the line."""
     after = item.offset + len(item.data) - (block.offsets + block.spec.length)
     return item.mono - np.maximum(after, 0) / byte_rate
+
+
+def uplink_runs(items: Iterable[Traffic], clock: "FrameClock"
+                ) -> Iterator[tuple[np.ndarray, FrameBlock] | Gap]:
+    """The status frames of all the reads between two gaps as one block, with each frame's
+    time from ``clock``, and the gaps, in order; other traffic is left out.  The series take
+    many reads in one pass: their arrays are small and most of their cost is per call."""
+    times: list[np.ndarray] = []
+    blocks: list[FrameBlock] = []
+    for item in items:
+        if isinstance(item, Received):
+            block = item.batch.blocks.get(UPLINK.name)
+            if block is not None and len(block):
+                times.append(clock.times(item, block))
+                blocks.append(block)
+        elif isinstance(item, Gap):
+            if blocks:
+                yield _joined(times, blocks)
+                times, blocks = [], []
+            yield item
+    if blocks:
+        yield _joined(times, blocks)
+
+
+def _joined(times: list[np.ndarray], blocks: list[FrameBlock]) -> tuple[np.ndarray, FrameBlock]:
+    if len(blocks) == 1:
+        return times[0], blocks[0]
+    return np.concatenate(times), FrameBlock.concat(UPLINK, blocks)
 
 
 class FrameClock:
@@ -272,36 +300,20 @@ class Telemetry:
     # -- feeding ---------------------------------------------------------------------------
 
     def ingest(self, items: Iterable[Traffic]) -> int:
-        """Everything one drain of the link returned; the number of uplink frames added.
-        The reads between two gaps are stored in one pass (each frame keeps its own time):
-        the arrays are small and most of the cost is per call."""
+        """Everything one drain of the link returned; the number of uplink frames added."""
+        items = list(items)
         added = 0
         changed = False
-        times: list[np.ndarray] = []
-        blocks: list[FrameBlock] = []
-
-        def store() -> None:
-            if blocks:
-                block = blocks[0] if len(blocks) == 1 else FrameBlock.concat(UPLINK, blocks)
-                self._add_frames(times[0] if len(times) == 1 else np.concatenate(times), block)
-                times.clear()
-                blocks.clear()
-
-        for item in items:
-            if isinstance(item, Received):
-                block = item.batch.blocks.get(UPLINK.name)
-                if block is not None and len(block):
-                    times.append(self.clock.times(item, block))
-                    blocks.append(block)
-                    added += len(block)
-                    changed = True
-            elif isinstance(item, Sent):  # commands are a series of their own
-                changed |= self._add_command(item)
-            elif isinstance(item, Gap):
-                store()
+        for run in uplink_runs(items, self.clock):
+            if isinstance(run, Gap):
                 self._break_pending = True
-                changed = True
-        store()
+            else:
+                self._add_frames(*run)
+                added += len(run[1])
+            changed = True
+        for item in items:
+            if isinstance(item, Sent):  # commands are a series of their own
+                changed |= self._add_command(item)
         if changed:
             self.version += 1
         return added

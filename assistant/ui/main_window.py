@@ -33,7 +33,11 @@ from .send_pane import SendPane
 # 480 lines a second, every refresh repaints each visible line (they all scroll), and on
 # these machines every timer wake-up has a price.  (Plots that need 30 Hz ask for it.)
 TICK_MS = 100
-DRAIN_SLICE = 48  # reads per slice: at most ~200 KB, ~20 ms of parsing into the session
+DRAIN_SLICE = 24  # reads per slice: at most ~100 KB, ~20 ms of logging and catching up
+# The next slice of a backlog waits this long, on one timer: slices chained on 1 ms timers
+# (and a tick starting a second chain) were measured to run back to back for 90 ms before
+# any other timer got a turn; a real pause lets input, paints and timers in.
+SLICE_GAP_MS = 4
 # While the plots or the path are shown, data is taken at 20 Hz: fresh enough for their
 # redraw (which waits until the curves have moved two pixels), with two thirds of the
 # wake-ups 30 Hz would cost.
@@ -111,6 +115,8 @@ class MainWindow(QMainWindow):
         self._tick = QTimer(self, singleShot=True)
         self._tick.timeout.connect(self.drain)
         self._tick_ms = TICK_MS
+        self._slice = QTimer(self, singleShot=True, interval=SLICE_GAP_MS)
+        self._slice.timeout.connect(self.drain)
         self._last_pull = 0.0
         self._poll_asked = TICK_MS / 1000  # the link's poll interval, as last asked
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
@@ -230,7 +236,7 @@ class MainWindow(QMainWindow):
 
     @Slot()
     def _schedule_drain(self) -> None:
-        if not self._tick.isActive():
+        if not self._tick.isActive() and not self._slice.isActive():
             self._tick.start(self._tick_ms)
 
     @Slot()
@@ -240,7 +246,8 @@ class MainWindow(QMainWindow):
         # the window from answering for long; what is left is taken at once after.
         items = self.controller.drain(DRAIN_SLICE)
         if self.controller.backlog:
-            QTimer.singleShot(1, self.drain)  # a real timer: it lets other timers run first
+            self._tick.stop()  # one chain of slices, a pause after each, whoever drained
+            self._slice.start()
         if items:
             self.session.ingest(items)
         if self.tabs.currentWidget() is not self.splitter:
@@ -258,7 +265,8 @@ class MainWindow(QMainWindow):
         # (the reads come about that far apart, a little less now and then: hence the slack)
         early = 0.8 * FAST_PANE_TICKS * TICK_MS / 1000 - (now - self._last_pull)
         if fast and early > 0:
-            if not self._tick.isActive():  # the lines waiting are shown once it is time
+            if not self._tick.isActive() and not self._slice.isActive():
+                # the lines waiting are shown once it is time
                 self._tick.start(max(1, round(early * 1000)))
             return
         self._last_pull = now
@@ -351,6 +359,7 @@ class MainWindow(QMainWindow):
             self.watcher.stop()
         self.port_bar.shutdown()
         self._tick.stop()
+        self._slice.stop()
         self._status_timer.stop()
 
     def closeEvent(self, event: QCloseEvent) -> None:
