@@ -186,3 +186,12 @@ def test_the_rate_holds_steady_when_reads_come_0_3_s_apart():
     assert 0 < stats.snapshot().frames_per_s < 60  # gone quiet: falling
     now[0] += 1.0
     assert stats.snapshot().frames_per_s == 0
+
+
+def test_a_wall_clock_set_back_does_not_freeze_the_stamps():
+    log = TrafficLog()
+    p = StreamParser()
+    log.ingest([received(p, uplink() * 2, t=5000.0, mono=10.0)])
+    log.ingest([received(p, uplink() * 2, t=1000.0, mono=10.1)])  # NTP set the clock back
+    t = [e.t for e in log.entries_since(0)]
+    assert t[1] == 5000.0 and t[3] == 1000.0 and t[2] < t[3]

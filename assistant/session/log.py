@@ -70,7 +70,7 @@ class TrafficLog:
             raise ValueError(f"the baud rate must be positive, got {baud!r}")
         self._line_rate = baud / BITS_PER_BYTE
         self._arrival = ArrivalRate()
-        self._last_t = -math.inf
+        self._last_mono = -math.inf
 
     def __len__(self) -> int:
         return len(self._entries)
@@ -126,14 +126,16 @@ class TrafficLog:
                 self._next_seq += skip
                 end = item.offset + len(item.data)
                 per_byte = self._seconds_per_byte(item)
-                last_t = self._last_t
+                # Never before the line above; kept in monotonic time, so that a wall clock
+                # set back does not freeze the stamps until it has caught up.
+                last = self._last_mono - item.mono
                 for kind, offset, data, spec, expected in pieces.last(size - skip):
-                    t = max(last_t, item.t - max(0, end - offset - len(data)) * per_byte)
-                    self._entries.append(LogEntry(self._next_seq, kind, t, offset, data,
-                                                  spec, expected))
+                    back = max(last, -max(0, end - offset - len(data)) * per_byte)
+                    self._entries.append(LogEntry(self._next_seq, kind, item.t + back, offset,
+                                                  data, spec, expected))
                     self._next_seq += 1
-                    last_t = t
-                self._last_t = last_t
+                    last = back
+                self._last_mono = item.mono + last
             else:
                 self._entries.append(self._entry(item))
                 self._next_seq += 1

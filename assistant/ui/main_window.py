@@ -243,7 +243,7 @@ class MainWindow(QMainWindow):
     def drain(self) -> None:
         """Move what the link reported into the session and let the visible views sample."""
         # A flood is taken in slices, the event loop running between them, so no slice keeps
-        # the window from answering for long; what is left is taken at once after.
+        # the window from answering for long.
         items = self.controller.drain(DRAIN_SLICE)
         if self.controller.backlog:
             self._tick.stop()  # one chain of slices, a pause after each, whoever drained
