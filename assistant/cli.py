@@ -191,7 +191,8 @@ class _Reporter:
 
     def __init__(self, out: TextIO, as_json: bool, lang: str = "en", show: bool = True) -> None:
         self.out, self.as_json, self.lang, self.show = out, as_json, lang, show
-        self.first_t: float | None = None
+        self.first_t: float | None = None  # monotonic time of the first read with frames
+        self.first_n = 0  # the frames it brought
         self.last_t: float | None = None
         self.uplink = 0
         self.gaps: list[float] = []
@@ -224,8 +225,9 @@ class _Reporter:
         n = len(item.batch.blocks["uplink"]) if "uplink" in item.batch.blocks else 0
         if n:
             self.uplink += n
-            self.first_t = item.t if self.first_t is None else self.first_t
-            self.last_t = item.t
+            if self.first_t is None:
+                self.first_t, self.first_n = item.mono, n
+            self.last_t = item.mono
         if not self.show:
             return
         clock = clock_text(item.t)
@@ -238,10 +240,12 @@ class _Reporter:
         self.out.flush()
 
     def rate_hz(self) -> float | None:
-        """Uplink frames per second between the first and the last arrival."""
-        if self.uplink < 2 or self.last_t is None or self.last_t <= self.first_t:
+        """Uplink frames per second between the first read that brought frames and the last:
+        the frames of the reads after the first arrived in that time (a read holds several
+        frames, so counting the first read's too would overstate the rate)."""
+        if self.first_t is None or self.last_t <= self.first_t:
             return None
-        return (self.uplink - 1) / (self.last_t - self.first_t)
+        return (self.uplink - self.first_n) / (self.last_t - self.first_t)
 
 
 def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:

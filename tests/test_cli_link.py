@@ -221,3 +221,15 @@ def test_ports_command_lists_and_mentions_the_simulator():
     assert main(["ports", "--json"], out=out) == 0
     for line in out.getvalue().splitlines():
         assert set(json.loads(line)) >= {"device", "vid", "pid", "likely_chassis"}
+
+
+def test_the_monitor_rate_does_not_count_the_first_reads_frames_as_arrived_in_the_span():
+    from assistant.cli import _Reporter
+    from assistant.link import Received
+    from assistant.protocol import StreamParser
+    reporter = _Reporter(io.StringIO(), as_json=True, show=False)
+    p = StreamParser()
+    for i in range(11):  # 20 Hz, read every 0.15 s: three frames a read
+        data = MANUAL_UPLINK * 3
+        reporter.on_traffic(Received(1000 + 0.15 * i, 5 + 0.15 * i, p.offset, data, p.feed(data)))
+    assert reporter.rate_hz() == pytest.approx(20.0)  # not 32 / 1.5 = 21.3
