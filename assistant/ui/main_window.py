@@ -29,9 +29,9 @@ from .port_bar import PortBar
 from .receive_pane import ReceivePane
 from .send_pane import SendPane
 
-# The link is drained into the session, and the hex pane refreshed, at 10 Hz: nobody reads
-# 480 lines a second, every refresh repaints each visible line (they all scroll), and on
-# these machines every timer wake-up has a price.  (Plots that need 30 Hz ask for it.)
+# The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
+# reads 480 lines a second, every refresh repaints each visible line (they all scroll), and on
+# these machines every wake-up has a price.  A read after a quiet tick is drained at once.
 TICK_MS = 100
 DRAIN_SLICE = 24  # reads per slice: at most ~100 KB, ~20 ms of logging and catching up
 # The next slice of a backlog waits this long, on one timer: slices chained on 1 ms timers
@@ -118,6 +118,7 @@ class MainWindow(QMainWindow):
         self._slice = QTimer(self, singleShot=True, interval=SLICE_GAP_MS)
         self._slice.timeout.connect(self.drain)
         self._last_pull = 0.0
+        self._last_drain = 0.0
         self._poll_asked = TICK_MS / 1000  # the link's poll interval, as last asked
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
         self._status_timer = QTimer(self, interval=STATUS_MS)
@@ -236,18 +237,33 @@ class MainWindow(QMainWindow):
 
     @Slot()
     def _schedule_drain(self) -> None:
-        if not self._tick.isActive() and not self._slice.isActive():
-            self._tick.start(self._tick_ms)
+        """A leading-edge throttle: traffic after a quiet tick is drained at once (one
+        wake-up per read, no latency added to the link's poll); traffic within a tick of the
+        last drain waits for the rest of that tick."""
+        if self._tick.isActive() or self._slice.isActive():
+            return
+        # (reads come about a poll apart, now and then a little less: hence the slack)
+        wait = 0.8 * self._tick_ms / 1000 - (time.monotonic() - self._last_drain)
+        if wait <= 0:
+            self.drain()
+        else:
+            self._tick.start(max(1, round(wait * 1000)))
 
     @Slot()
     def drain(self) -> None:
         """Move what the link reported into the session and let the visible views sample."""
         # A flood is taken in slices, the event loop running between them, so no slice keeps
         # the window from answering for long.
-        items = self.controller.drain(DRAIN_SLICE)
+        self._last_drain = time.monotonic()
+        self._take(self.controller.drain(DRAIN_SLICE))
         if self.controller.backlog:
-            self._tick.stop()  # one chain of slices, a pause after each, whoever drained
+            # One chain of slices, whoever drained, with the pause counted from the end of
+            # this one's work (counted from its start, it had passed before the work ended).
+            self._tick.stop()
             self._slice.start()
+
+    def _take(self, items: list) -> None:
+        """One slice into the session; the visible views sample it."""
         if items:
             self.session.ingest(items)
         if self.tabs.currentWidget() is not self.splitter:
