@@ -145,3 +145,16 @@ def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(q
     open_on(qtbot, window, "sim://diff?rate=20")
     qtbot.wait(1500)
     assert window._poll_asked == TICK_MS / 1000
+
+
+def test_traffic_after_a_quiet_tick_is_drained_at_once_and_a_burst_waits_for_the_tick(window):
+    import time
+    calls = []
+    real = window.drain
+    window.drain = lambda: (calls.append(time.monotonic()), real())
+    window._last_drain = time.monotonic() - 1.0  # quiet for a second
+    window._schedule_drain()
+    assert len(calls) == 1 and not window._tick.isActive()  # at once, no timer
+    window._schedule_drain()  # more, right after: throttled to the rest of the tick
+    assert len(calls) == 1 and window._tick.isActive()
+    assert window._tick.interval() <= 0.8 * window._tick_ms
