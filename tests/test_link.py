@@ -303,3 +303,23 @@ def test_a_slow_line_read_at_the_asked_pace_and_a_busy_one_every_poll(peer):
     # 3 s: about 10 reads at 0.3 s (a few more while the rate is learnt), 30 at POLL_S
     assert counts["slow"] <= 18, counts
     assert counts["busy"] >= 20, counts
+
+
+def test_a_taker_that_is_behind_makes_the_link_leave_the_bytes_in_the_port(peer):
+    class Behind(Recorder):
+        full = True
+
+        def saturated(self) -> bool:
+            return self.full
+
+    rec = Behind()
+    link = Link(LineSettings(peer.path), rec, command_rate=20)
+    with LinkRunner(link):
+        rec.wait_state(LinkState.OPEN)
+        link.set_command(vx=0.1)  # commands go out while nothing is read
+        peer.write(MANUAL_UPLINK * 10)
+        got = peer.read_until(lambda b: b.count(command(vx=100)) >= 3)
+        assert got.count(command(vx=100)) >= 3 and rec.frames() == []
+        rec.full = False  # caught up: everything that waited in the port arrives, whole
+        rec.wait(lambda r: len(r.frames()) == 10)
+        link.set_command()

@@ -48,6 +48,7 @@ POLL_S = 0.1
 # (4 KB on a pty) is never near full and a read stays small.
 READ_TARGET_BYTES = 1024
 SILENCE_S = 2.0  # reads further apart than this say nothing about the line's rate
+SATURATED_WAIT_S = 0.005  # how soon a link whose taker is behind looks again
 BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
 FAST_POLL_S = 0.002
 BUSY_HOLD_S = 0.5
@@ -137,6 +138,12 @@ class LinkListener:
     def on_traffic(self, item: Traffic) -> None: ...
 
     def on_notice(self, text: str) -> None: ...
+
+    def saturated(self) -> bool:
+        """True while the taker of the traffic is too far behind: the link then leaves new
+        bytes in the port until it is not.  No serial line is fast enough to get here; a pty
+        or a socket flooding faster than the window drains is, and its writer waits."""
+        return False
 
 
 @dataclass(frozen=True)
@@ -334,20 +341,30 @@ class Link:
         self._do_writes(port)
         if port.timeout != 0:
             port.timeout = 0
-        # read() rather than in_waiting alone: a hung-up pty only says so to a read
-        data = port.read(max(port.in_waiting, 1))
-        now = time.monotonic()
+        # (a listener need not subclass LinkListener: the command line's does not)
+        saturated = getattr(self.listener, "saturated", None)
+        if saturated is not None and saturated():
+            # The taker is behind: the bytes stay in the port (a pty or a socket makes its
+            # writer wait), commands still go out on time, and the read is tried again soon.
+            data, now = b"", time.monotonic()
+            wait = SATURATED_WAIT_S
+        else:
+            # read() rather than in_waiting alone: a hung-up pty only says so to a read
+            data = port.read(max(port.in_waiting, 1))
+            now = time.monotonic()
+            wait = None
         if data:
             self._arrival.update(now, len(data))
             self._ingest(data)
             if len(data) >= BURST_BYTES:
                 self._busy_until = now + BUSY_HOLD_S
                 return  # more is waiting: read again at once
-        elif self._holding and now - self._last_byte > IDLE_FLUSH_S:
+        elif wait is None and self._holding and now - self._last_byte > IDLE_FLUSH_S:
             self._emit_batch(self.parser.flush(), b"")
         # A line that just delivered a burst is polled fast for a while: a flood arrives in
         # pieces of any size, and a full poll period between them would throttle it.
-        wait = FAST_POLL_S if now < self._busy_until else self._poll_wait()
+        if wait is None:
+            wait = FAST_POLL_S if now < self._busy_until else self._poll_wait()
         if self._streaming():
             wait = min(wait, self._next_command - now)
         if deadline is not None:

@@ -18,8 +18,12 @@ from PySide6.QtCore import QObject, QThread, Signal, Slot
 from .core import Link, LinkListener, LinkState, LinkStatus, Traffic
 from .line import LineSettings
 
-# An inbox nobody drains for minutes must not eat the machine: past this many reads the
-# oldest are dropped and counted (a view that drains on a 30 Hz tick never gets near it).
+# Past this many reads waiting the link stops reading until the window has caught up (only a
+# pty or a socket can outrun the window; the bytes wait in it, and its writer with them), so a
+# flood costs a few MB, not whatever it sends.
+INBOX_HIGH = 256
+# An inbox nobody drains for minutes must not eat the machine: past this many items (a link
+# that is not reading still reports its writes) the oldest are dropped and counted.
 INBOX_LIMIT = 200_000
 _threads: "weakref.WeakSet[QThread]" = weakref.WeakSet()
 # Threads that would not stop in time: kept referenced, since destroying a running QThread
@@ -46,6 +50,9 @@ class _Inbox(LinkListener):
 
     def on_notice(self, text: str) -> None:
         self.worker.notice.emit(text)
+
+    def saturated(self) -> bool:
+        return len(self.items) >= INBOX_HIGH
 
     def on_traffic(self, item: Traffic) -> None:
         if len(self.items) >= INBOX_LIMIT:
