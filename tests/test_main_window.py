@@ -158,3 +158,28 @@ def test_traffic_after_a_quiet_tick_is_drained_at_once_and_a_burst_waits_for_the
     window._schedule_drain()  # more, right after: throttled to the rest of the tick
     assert len(calls) == 1 and window._tick.isActive()
     assert window._tick.interval() <= 0.8 * window._tick_ms
+
+
+def test_a_flood_from_a_pty_is_counted_whole_with_a_bounded_backlog(qtbot, window, peer,
+                                                                   monkeypatch):
+    import threading
+
+    import assistant.link.worker as worker
+    monkeypatch.setattr(worker, "INBOX_HIGH", 16)  # unchecked, this flood piles up ~350 reads
+    open_on(qtbot, window, peer.path)
+    frames = 100_000  # 2.4 MB, read 4 KB at a time
+    block = uplink(vx=7) * 1000
+    writer = threading.Thread(target=lambda: [peer.write(block) for _ in range(frames // 1000)])
+    most = [0]
+    real = window.controller.drain
+
+    def drain(limit=None):
+        most[0] = max(most[0], window.controller.backlog)
+        return real(limit)
+
+    window.controller.drain = drain
+    writer.start()
+    qtbot.waitUntil(lambda: window.session.stats.frames >= frames, timeout=60000)
+    writer.join()
+    assert window.session.stats.frames == frames and window.session.stats.bad_checksum == 0
+    assert most[0] <= 16 + 1  # the link waited for the window instead of piling up
