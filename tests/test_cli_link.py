@@ -171,6 +171,29 @@ def test_an_unhandled_exception_leaves_zero_as_the_last_frame(peer):
     assert wire.endswith(STOP_COMMAND)
 
 
+@posix_only
+def test_sigterm_inside_the_command_lock_still_stops_the_robot_and_exits(peer):
+    # Signal handlers run in the main thread between two bytecodes, so SIGTERM can arrive
+    # while the main thread holds a link's command lock (set_command does, from the window).
+    script = textwrap.dedent(f"""
+        import os, signal, threading, time
+        from assistant.link import Link, LineSettings, install_exit_guards
+        install_exit_guards()
+        link = Link(LineSettings({peer.path!r}))
+        threading.Thread(target=link.run, daemon=True).start()
+        link.set_command(vx=0.3)
+        time.sleep(0.5)
+        with link._lock:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)  # the handler runs here, lock held
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=30)
+    assert proc.returncode == 128 + signal.SIGTERM, proc.stderr
+    wire = peer.read_for(0.3)
+    assert command(vx=300) in wire and wire.endswith(STOP_COMMAND)
+
+
 # -- ports -------------------------------------------------------------------------------------
 
 def _fake(device, vid=None, pid=None, serial_number=None, location=None, description="n/a"):

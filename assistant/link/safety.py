@@ -13,6 +13,7 @@ from typing import Callable
 from .core import live_links, stop_all_links
 
 _installed = False
+STOP_WAIT_S = 1.5  # how long SIGTERM waits for the links to stop before the program goes on
 
 
 def _stop_everything_moving() -> None:
@@ -53,7 +54,14 @@ def install_exit_guards(on_terminate: Callable[[int], None] | None = None) -> No
 
     if threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGTERM"):
         def on_sigterm(signum, frame):
-            stop_all_links()
+            # The handler runs in the main thread between two bytecodes, possibly inside a
+            # lock that stopping a link takes (its command lock, an Event's): taken here, that
+            # hung the program with the robot still driving.  Another thread stops the links;
+            # if it waits on the main thread, the exit below lets it go (and a link whose loop
+            # runs in the main thread sends its zero on the way out).
+            helper = threading.Thread(target=stop_all_links, name="exit guard", daemon=True)
+            helper.start()
+            helper.join(STOP_WAIT_S)
             if on_terminate is not None:
                 on_terminate(signum)
             else:
