@@ -54,10 +54,10 @@ COMMAND_CAPACITY = 16384
 # period of the current unbroken run), and never for less than BREAK_MIN_S: host reads batch up
 # and a USB bridge can hold bytes for tens of ms.  Before a run has a period, BREAK_FIRST_S.
 BREAK_PERIODS = 5.0
-# Reads further apart than this say nothing about the frame period (a silence, a stall).
-PERIOD_SPAN_MAX_S = 1.0
 BREAK_MIN_S = 0.3
 BREAK_FIRST_S = 2.0
+# Reads further apart than this say nothing about the frame period (a silence, a stall).
+PERIOD_SPAN_MAX_S = 1.0
 
 
 def line_times(item: Received, block: FrameBlock, byte_rate: float) -> np.ndarray:
