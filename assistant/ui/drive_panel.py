@@ -41,6 +41,7 @@ from ..session.drive import (CHASSIS_MODELS, DEFAULT_CHASSIS, DEFAULT_MAX_ANGULA
                              DriveLimits, DriveModel, Velocity)
 from ..sim.kinematics import VELOCITY_LIMIT
 from .palette import BAD
+from .retranslating import Retranslating
 
 SETTINGS_GROUP = "drivePanel"
 MODEL_KEY = "model"  # one of CHASSIS_MODELS
@@ -101,7 +102,7 @@ class _Axis:
             self.spin.setValue(value)
 
 
-class DrivePanel(QWidget):
+class DrivePanel(Retranslating, QWidget):
     """Drive the chassis by sliders, spin boxes and keys (see the module's safety rules).
 
     Signals: ``command_changed(Velocity)`` whenever the requested velocity changes (after
@@ -306,11 +307,6 @@ class DrivePanel(QWidget):
         self._refresh()
         if hasattr(self, "hint_label"):
             self._show_hint()
-
-    def changeEvent(self, event: QEvent) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
 
     # -- settings ---------------------------------------------------------------------------
 

@@ -3,16 +3,16 @@ checksums, stray bytes, gaps and the age of the last frame — sampled from the 
 statistics on the window's status tick."""
 from __future__ import annotations
 
-from PySide6.QtCore import QEvent
 from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QWidget
 
 from ..session import StatsSnapshot
+from .retranslating import Retranslating
 
 WARN = "color: #b35900;"
 BAD = "color: #c62828;"
 
 
-class LinkQuality(QGroupBox):
+class LinkQuality(Retranslating, QGroupBox):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setObjectName("linkQuality")
@@ -40,11 +40,6 @@ class LinkQuality(QGroupBox):
             "How far frame arrivals stray from a steady clock fitted to them, measured on this "
             "computer: a frame waits in the serial buffer until it is read, so the read "
             "interval limits the resolution."))
-
-    def changeEvent(self, event) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
 
     def _put(self, key: str, text: str, style: str = "") -> None:
         label = self.values[key]

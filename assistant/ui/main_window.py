@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from collections import deque
 
-from PySide6.QtCore import QByteArray, QCoreApplication, QEvent, QSettings, Qt, QTimer, Slot
+from PySide6.QtCore import QByteArray, QCoreApplication, QSettings, Qt, QTimer, Slot
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QSplitter,
                                QTabWidget, QVBoxLayout, QWidget)
@@ -27,6 +27,7 @@ from .odometry_view import OdometryView
 from .plots import PlotsPanel
 from .port_bar import PortBar
 from .receive_pane import ReceivePane
+from .retranslating import Retranslating
 from .send_pane import SendPane
 
 # The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
@@ -51,7 +52,7 @@ FAST_PANE_TICKS = 3
 STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
 
 
-class MainWindow(QMainWindow):
+class MainWindow(Retranslating, QMainWindow):
     def __init__(self, settings: QSettings | None = None, *,
                  watcher: PortWatcher | None = None, lang: str = "en",
                  translations: Translations | None = None) -> None:
@@ -183,11 +184,6 @@ class MainWindow(QMainWindow):
         self.receive_pane.retranslate()
         if hasattr(self, "_status_timer"):
             self.update_status()
-
-    def changeEvent(self, event) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
 
     def set_language(self, lang: str) -> None:
         """Switch the window's language live: Qt's catalogs (every widget re-reads its texts

@@ -7,13 +7,14 @@ import math
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QEvent, QPointF, Qt, QTimer
+from PySide6.QtCore import QPointF, Qt, QTimer
 from PySide6.QtGui import QPolygonF
 from PySide6.QtWidgets import (QGraphicsPolygonItem, QHBoxLayout, QLabel, QPushButton,
                                QVBoxLayout, QWidget)
 
 from ..session.odometry import Odometry, Pose
 from . import palette
+from .retranslating import Retranslating
 
 REFRESH_MS = 100  # a path grows slowly: 10 Hz looks smooth
 PATH_COLOR = "#1f5fbf"
@@ -35,7 +36,7 @@ def triangle(pose: Pose, length: float) -> tuple[np.ndarray, np.ndarray]:
     return x, y
 
 
-class OdometryView(QWidget):
+class OdometryView(Retranslating, QWidget):
     """Attributes: ``plot`` (the pyqtgraph PlotItem), ``path_curve``, ``robot``, ``readout``
     (QLabel), ``reset_button``, ``redraws``."""
 
@@ -88,11 +89,6 @@ class OdometryView(QWidget):
         self.plot.setLabel("left", self.tr("y (m, left)"))
         self.plot.setLabel("bottom", self.tr("x (m, forward at the start)"))
         self._show_readout()
-
-    def changeEvent(self, event: QEvent) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
 
     def set_odometry(self, odometry: Odometry | None) -> None:
         self.odometry = odometry

@@ -16,7 +16,7 @@ from html import escape
 import numpy as np
 import pyqtgraph as pg
 from pyqtgraph.exporters import ImageExporter
-from PySide6.QtCore import QEvent, QPointF, Qt, QTimer, Signal
+from PySide6.QtCore import QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (QComboBox, QFileDialog, QHBoxLayout, QLabel, QMenu,
                                QToolButton, QVBoxLayout, QWidget)
@@ -24,6 +24,7 @@ from PySide6.QtWidgets import (QComboBox, QFileDialog, QHBoxLayout, QLabel, QMen
 from ..protocol.fields import UPLINK, Field
 from ..session.telemetry import COMMAND_CHANNELS, Telemetry
 from . import palette
+from .retranslating import Retranslating
 
 REFRESH_MS = 33  # ~30 Hz: smooth to the eye, and never per frame
 REDRAW_PIXELS = 2  # ...but only once the newest data has moved the curves this far
@@ -71,7 +72,7 @@ def _format(value: float) -> str:
     return "–" if not math.isfinite(value) else f"{value:.3f}"
 
 
-class PlotsPanel(QWidget):
+class PlotsPanel(Retranslating, QWidget):
     """Four stacked plots with a window selector, pause, a cursor read-out and PNG export.
 
     ``groups`` picks which plots it holds (default all four, always top to bottom).
@@ -312,11 +313,6 @@ class PlotsPanel(QWidget):
         self.plots[group].setTitle("&nbsp;&nbsp;&nbsp;".join(html), size="8pt")
         self.plots[group].layout.setRowFixedHeight(0, _HEADER_PX)
         return "  ".join(text)
-
-    def changeEvent(self, event: QEvent) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
 
     # -- controls --------------------------------------------------------------------------
 

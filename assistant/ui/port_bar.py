@@ -8,7 +8,7 @@ thread; the port list arrives from a ``PortWatcher`` that polls on a thread of i
 """
 from __future__ import annotations
 
-from PySide6.QtCore import QCoreApplication, QEvent, QPoint, QSettings, QSize, Qt, Signal
+from PySide6.QtCore import QCoreApplication, QPoint, QSettings, QSize, Qt, Signal
 from PySide6.QtGui import QPainter
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QFrame, QHBoxLayout, QLabel,
                                QPushButton, QSizePolicy, QToolButton, QVBoxLayout, QWidget)
@@ -19,6 +19,8 @@ from assistant.link.line import COMMON_BAUDS, FLOW_CONTROLS, PARITIES, LineSetti
 from assistant.link.ports import CONTROLLER_LINK, PortInfo
 from assistant.messages import as_text
 from assistant.sim import MODELS as SIM_MODELS
+
+from .retranslating import Retranslating
 
 DEFAULT_URL = "sim://diff"  # what a first-time user with no robot can open at once
 _DEFAULTS = LineSettings(DEFAULT_URL)
@@ -81,7 +83,7 @@ class PortCombo(QComboBox):
         self.popup_hidden.emit()
 
 
-class LineSettingsPopup(QFrame):
+class LineSettingsPopup(Retranslating, QFrame):
     """The "Settings…" pop-up: data bits, parity, stop bits, flow control, DTR and RTS."""
 
     def __init__(self, parent: QWidget) -> None:
@@ -146,11 +148,6 @@ class LineSettingsPopup(QFrame):
             "opens. DTR and RTS change at once while it is open."))
         self.defaults.setText(self.tr("Defaults (8N1, DTR on, RTS off)"))
 
-    def changeEvent(self, event: QEvent) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
-
     def restore_defaults(self) -> None:
         """Back to 8N1, no flow control, DTR on, RTS off.  DTR and RTS are changed only through
         ``clicked`` (a user's action), so this never pulses a line on an open port by itself."""
@@ -197,7 +194,7 @@ def _select_data(combo: QComboBox, value: object) -> None:
         combo.setCurrentIndex(index)
 
 
-class PortBar(QWidget):
+class PortBar(Retranslating, QWidget):
     """Port picker, baud rate, line settings, Open/Close, auto-reconnect and the link's state.
 
     Signals (all emitted in the GUI thread):
@@ -472,11 +469,6 @@ class PortBar(QWidget):
         self._show_baud_validity()
         self._update_settings_tooltip()
         self._render_status()
-
-    def changeEvent(self, event: QEvent) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
 
     def save_state(self, settings: QSettings) -> None:
         """Remember the port, baud rate, line settings and auto-reconnect (keys under port/)."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import codecs
 
-from PySide6.QtCore import QEvent, Qt, Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QColor, QFontDatabase, QGuiApplication
 from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QHBoxLayout,
                                QHeaderView, QLabel, QPlainTextEdit, QSplitter, QStackedWidget,
@@ -19,11 +19,12 @@ from ..protocol.annotate import format_si, printable, read_fields
 from ..session import BAD, GAP, SENT, STRAY, LogEntry, Session
 from . import palette
 from .hex_log import VIEW_ROWS, HexLogView, Row, _field_at, row_text
+from .retranslating import Retranslating
 
 TEXT_BLOCKS = 5_000  # plain-text mode scrollback
 
 
-class ReceivePane(QWidget):
+class ReceivePane(Retranslating, QWidget):
     """The receive side of the window."""
     entry_selected = Signal(object)  # LogEntry
 
@@ -114,11 +115,6 @@ class ReceivePane(QWidget):
                                               self.tr("Value"), self.tr("Meaning")])
         self._update_paused_label(0)
         self.view.invalidate()
-
-    def changeEvent(self, event) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
 
     def set_language(self, lang: str) -> None:
         """Field labels and explanations come from the field tables in this language."""

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import html
 
-from PySide6.QtCore import (QCoreApplication, QEvent, QPoint, QSettings, QSignalBlocker,
+from PySide6.QtCore import (QCoreApplication, QPoint, QSettings, QSignalBlocker,
                             Qt, QTimer, Signal, Slot)
 from PySide6.QtGui import QAction, QColor, QFontDatabase, QPalette
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QHBoxLayout, QInputDialog, QLabel,
@@ -21,6 +21,7 @@ from ..messages import as_text
 from ..translation import system_language
 from ..protocol.hextext import format_hex
 from .palette import BAD, SENT
+from .retranslating import Retranslating
 
 HISTORY_LIMIT = 50
 MIN_INTERVAL_MS = 10
@@ -32,7 +33,7 @@ QUICK_SENDS_KEY = "quickSends"  # array of {name, mode, text, ending, encoding}
 _ENTRY_KEYS = ("mode", "text", "ending", "encoding")
 
 
-class SendPane(QWidget):
+class SendPane(Retranslating, QWidget):
     """The send box of the window.  Connect ``send_requested`` to the link and call
     ``set_link_open`` whenever the link opens or closes."""
 
@@ -94,11 +95,6 @@ class SendPane(QWidget):
         if self._showing_port_hint:
             self._say(self.tr("Open a port first."))
             self._showing_port_hint = True  # _say forgets it; it is still the hint
-
-    def changeEvent(self, event: QEvent) -> None:
-        if event.type() == QEvent.Type.LanguageChange:
-            self.retranslate()
-        super().changeEvent(event)
 
     # -- building ---------------------------------------------------------------------------
 

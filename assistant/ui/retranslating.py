@@ -1,0 +1,15 @@
+"""Live language switching for the window's widgets."""
+from __future__ import annotations
+
+from PySide6.QtCore import QEvent
+
+
+class Retranslating:
+    """Mixed in before the Qt class by a widget that has ``retranslate()``: Qt sends every
+    widget a LanguageChange event when a translator is installed or removed, and the widget
+    sets its texts again."""
+
+    def changeEvent(self, event: QEvent) -> None:
+        if event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        super().changeEvent(event)
