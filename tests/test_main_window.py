@@ -132,7 +132,8 @@ def test_closing_the_window_leaves_zero_on_the_wire_and_saves_settings(qtbot, wi
 def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(qtbot, window):
     from assistant.ui.main_window import FAST_PANE_TICKS, LIVE_TICK_MS, TICK_MS
     open_on(qtbot, window, "sim://diff?rate=100")
-    qtbot.waitUntil(lambda: window._poll_asked == FAST_PANE_TICKS * TICK_MS / 1000, timeout=5000)
+    qtbot.waitUntil(lambda: window.controller.poll_interval == FAST_PANE_TICKS * TICK_MS / 1000,
+                    timeout=5000)
     assert window.controller.link.poll_interval == pytest.approx(FAST_PANE_TICKS * TICK_MS / 1000)
     before = window.session.log.next_seq
     qtbot.wait(1500)
@@ -144,7 +145,7 @@ def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(q
     window.tabs.setCurrentWidget(window.splitter)
     open_on(qtbot, window, "sim://diff?rate=20")
     qtbot.wait(1500)
-    assert window._poll_asked == TICK_MS / 1000
+    assert window.controller.poll_interval == TICK_MS / 1000
 
 
 def test_traffic_after_a_quiet_tick_is_drained_at_once_and_a_burst_waits_for_the_tick(window):

@@ -15,7 +15,7 @@ from collections import deque
 
 from PySide6.QtCore import QObject, QThread, Signal, Slot
 
-from .core import Link, LinkListener, LinkState, LinkStatus, Traffic
+from .core import POLL_S, Link, LinkListener, LinkState, LinkStatus, Traffic
 from .line import LineSettings
 
 # Past this many reads waiting the link stops reading until the window has caught up (only a
@@ -99,7 +99,7 @@ class LinkController(QObject):
         self._worker: LinkWorker | None = None
         self._inbox: _Inbox | None = None
         self._status: LinkStatus | None = None
-        self._poll_interval: float | None = None
+        self._poll_interval: float = POLL_S
 
     # -- state -----------------------------------------------------------------------------
 
@@ -123,8 +123,7 @@ class LinkController(QObject):
         with the reason, never as an exception."""
         self.close()
         link = Link(settings, **link_options)
-        if self._poll_interval is not None:
-            link.set_poll_interval(self._poll_interval)
+        link.set_poll_interval(self._poll_interval)
         worker = LinkWorker(link)
         inbox = _Inbox(worker)
         link.listener = inbox
@@ -170,6 +169,11 @@ class LinkController(QObject):
     def stop_motion(self) -> None:
         if self.link is not None and self.active:
             self.link.stop_motion()
+
+    @property
+    def poll_interval(self) -> float:
+        """What the views last asked for (each new link is given it too)."""
+        return self._poll_interval
 
     def set_poll_interval(self, seconds: float) -> None:
         """Live plots want fresher data than the log: see Link.set_poll_interval."""

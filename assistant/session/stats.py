@@ -90,10 +90,6 @@ class LinkStats:
                 self.gaps += 1
                 self._arrivals.clear()  # a new run: the old clock says nothing about it
 
-    def frames_per_s(self) -> float:
-        """Good frames a second, lately, without the rest of a snapshot (cheap)."""
-        return self._rates(self._clock())[0]
-
     def _rates(self, now: float) -> tuple[float, float]:
         """(frames/s, bytes/s) over the reads of the last second.  Reads may be 0.3 s apart,
         so counting what falls in the window would swing by a read's worth: what the reads

@@ -111,8 +111,7 @@ class MainWindow(Retranslating, QMainWindow):
             self.statusBar().addPermanentWidget(label)
         self._build_menus()
 
-        # Drain on a throttle: the first traffic after a quiet spell waits one tick, a flood
-        # is drained once per tick (qutebrowser's throttle shape: one single-shot timer).
+        # Drain on a throttle (see _schedule_drain), and a flood in slices (see drain).
         self._tick = QTimer(self, singleShot=True)
         self._tick.timeout.connect(self.drain)
         self._tick_ms = TICK_MS
@@ -120,7 +119,6 @@ class MainWindow(Retranslating, QMainWindow):
         self._slice.timeout.connect(self.drain)
         self._last_pull = 0.0
         self._last_drain = 0.0
-        self._poll_asked = TICK_MS / 1000  # the link's poll interval, as last asked
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
         self._status_timer = QTimer(self, interval=STATUS_MS)
         self._status_timer.timeout.connect(self.update_status)
@@ -271,8 +269,7 @@ class MainWindow(Retranslating, QMainWindow):
         # Lines too fast to read: the link may gather them for a whole refresh (as long as
         # the line is slow enough for that), one read and one parse per refresh.
         poll = (FAST_PANE_TICKS if fast else 1) * TICK_MS / 1000
-        if poll != self._poll_asked:
-            self._poll_asked = poll
+        if poll != self.controller.poll_interval:
             self.controller.set_poll_interval(poll)
         # (the reads come about that far apart, a little less now and then: hence the slack)
         early = 0.8 * FAST_PANE_TICKS * TICK_MS / 1000 - (now - self._last_pull)
@@ -325,8 +322,7 @@ class MainWindow(Retranslating, QMainWindow):
         """Plots and the path redraw at ~30 Hz: feed them that fresh, and only then."""
         live = self.tabs.widget(index) is not self.splitter
         self._tick_ms = LIVE_TICK_MS if live else TICK_MS
-        self._poll_asked = (LIVE_TICK_MS if live else TICK_MS) / 1000
-        self.controller.set_poll_interval(self._poll_asked)
+        self.controller.set_poll_interval((LIVE_TICK_MS if live else TICK_MS) / 1000)
 
     # -- settings and closing --------------------------------------------------------------
 
