@@ -151,20 +151,27 @@ def test_a_signal_while_sending_leaves_zero_as_the_last_frame(peer, sig, code):
     assert "Traceback" not in err
 
 
-@posix_only
-def test_an_unhandled_exception_leaves_zero_as_the_last_frame(peer):
+def run_driving_script(peer, ending: str) -> subprocess.CompletedProcess:
+    """A program with the exit guards and a link driving at vx 0.3 on its own thread, which
+    then runs ``ending``."""
     script = textwrap.dedent(f"""
-        import threading, time
+        import os, signal, threading, time
         from assistant.link import Link, LineSettings, install_exit_guards
         install_exit_guards()
         link = Link(LineSettings({peer.path!r}))
         threading.Thread(target=link.run, daemon=True).start()
         link.set_command(vx=0.3)
         time.sleep(0.5)
+    """) + textwrap.dedent(ending)
+    return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=30)
+
+
+@posix_only
+def test_an_unhandled_exception_leaves_zero_as_the_last_frame(peer):
+    proc = run_driving_script(peer, """
         raise RuntimeError("a bug somewhere in the program")
     """)
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                          timeout=30)
     assert proc.returncode == 1 and "a bug somewhere" in proc.stderr
     wire = peer.read_for(0.3)
     assert command(vx=300) in wire
@@ -175,20 +182,11 @@ def test_an_unhandled_exception_leaves_zero_as_the_last_frame(peer):
 def test_sigterm_inside_the_command_lock_still_stops_the_robot_and_exits(peer):
     # Signal handlers run in the main thread between two bytecodes, so SIGTERM can arrive
     # while the main thread holds a link's command lock (set_command does, from the window).
-    script = textwrap.dedent(f"""
-        import os, signal, threading, time
-        from assistant.link import Link, LineSettings, install_exit_guards
-        install_exit_guards()
-        link = Link(LineSettings({peer.path!r}))
-        threading.Thread(target=link.run, daemon=True).start()
-        link.set_command(vx=0.3)
-        time.sleep(0.5)
+    proc = run_driving_script(peer, """
         with link._lock:
             os.kill(os.getpid(), signal.SIGTERM)
             time.sleep(5)  # the handler runs here, lock held
     """)
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                          timeout=30)
     assert proc.returncode == 128 + signal.SIGTERM, proc.stderr
     wire = peer.read_for(0.3)
     assert command(vx=300) in wire and wire.endswith(STOP_COMMAND)
