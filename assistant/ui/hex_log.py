@@ -64,7 +64,7 @@ def _summary(entry: LogEntry) -> str:
     return "" if entry.spec is None else line_summary(entry.spec, entry.data)
 
 
-def row_text(row: Row, with_time: bool = True, lang: str = "en") -> str:
+def row_text(row: Row, with_time: bool = True) -> str:
     """The line as plain text (copy, accessibility)."""
     e = row.entry
     stamp = clock_text(e.t) + " " if with_time else ""
@@ -249,8 +249,8 @@ class RowPainter:
             glyph = glyphs.get(b)
             draw(left + dx, top, glyph if glyph is not None else self._glyph(colour, b))
         painter.setPen(self._pens[palette.DEFAULT])
-        painter.drawText(QPointF(x + self.hex_x() - 4 + 3 * self.cw * len(data) + self.cw, base),
-                         _summary(e))
+        summary_x = rect.x() + self.hex_x() + self.cw * (3 * len(data) + 1)
+        painter.drawText(QPointF(summary_x, base), _summary(e))
 
     def _columns(self, spec: FrameSpec) -> tuple[list[int], list[str], list[dict[int, QPixmap]]]:
         """Per byte of a frame: its x offset from the first hex digit (whole pixels, so the

@@ -190,7 +190,7 @@ class ReceivePane(Retranslating, QWidget):
         rows = self.view.selected_rows()
         if not rows and self.view.current() is not None:
             rows = [self.view.rows[self.view.current()]]
-        text = "\n".join(row_text(r, self.delegate.show_time, self.lang) for r in rows)
+        text = "\n".join(row_text(r, self.delegate.show_time) for r in rows)
         if text:
             QGuiApplication.clipboard().setText(text + "\n")
 
