@@ -247,3 +247,31 @@ def test_clicks_and_keys_select_lines_and_selection_survives_the_cap(pane, qtbot
     pane.pull(feed.session)
     assert len(view.rows) == 50 and [r.entry.data[3] for r in view.selected_rows()] == [16]
     assert view.rows[view.current()].entry.data[3] == 16
+
+
+def test_following_leaves_on_screen_exactly_what_a_fresh_paint_would(pane, qtbot):
+    from PySide6.QtWidgets import QApplication
+    h = pane.delegate.row_height
+    for height in range(500, 500 + h):  # a viewport that is not a whole number of rows
+        pane.resize(1100, height)
+        QApplication.processEvents()
+        if pane.view.viewport().height() % h >= 3:
+            break
+    assert pane.view.viewport().height() % h >= 3
+    feed = Feed()
+    feed.rx(uplink() * 100)
+    pane.pull(feed.session)
+    qtbot.wait(20)
+    for i in range(12):  # two lines at a time, as a 20 Hz chassis read every 0.1 s gives
+        feed.rx(uplink(vx=i) + uplink(vx=100 + i))
+        pane.pull(feed.session)
+        qtbot.wait(10)
+    vp = pane.view.viewport()
+    origin = vp.mapTo(pane.window(), QPoint(0, 0))
+    shown = vp.screen().grabWindow(pane.window().winId(), origin.x(), origin.y(),
+                                   vp.width(), vp.height()).toImage()
+    fresh = vp.grab().toImage()  # painted from scratch
+    assert shown.size() == fresh.size()
+    wrong = [y for y in range(shown.height())
+             if any(shown.pixel(x, y) != fresh.pixel(x, y) for x in range(0, shown.width(), 2))]
+    assert wrong == [], f"pixel rows that scrolling left stale: {wrong[:12]}"

@@ -343,7 +343,13 @@ class HexLogView(QAbstractScrollArea):
             bar.blockSignals(False)
             shift = bar.value() - (top - dropped)
             if 0 < shift < self._visible_rows():
-                self.viewport().scroll(0, -shift * self.painter.row_height)
+                viewport, h = self.viewport(), self.painter.row_height
+                viewport.scroll(0, -shift * h)
+                # The viewport is seldom a whole number of rows: the blank strip below the
+                # last whole row moved up with the pixels, over the top of the first new row,
+                # where the scroll's own exposed strip does not reach.  Paint the new rows whole.
+                top = (self._visible_rows() - shift) * h
+                viewport.update(QRect(0, top, viewport.width(), viewport.height() - top))
             else:
                 self.viewport().update()
         else:
