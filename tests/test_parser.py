@@ -102,8 +102,11 @@ def test_after_a_failed_candidate_the_scan_moves_one_byte():
     data = b"\x7b" + rc + filler + b"\x7d" + uplink(vx=1)
     events = as_tuples(StreamParser().parse(data).events())
     assert ("frame", "recharge", 1, rc) in events
-    assert [e for e in events if e[0] == "bad"][0][:3] == ("bad", "uplink", 0)
     assert events[-1] == ("frame", "uplink", 24, uplink(vx=1))
+    # The failed candidate runs into the recharge frame: it is what is left of a broken
+    # frame, so its header byte is stray, not a bad frame that would overlap a good one.
+    assert [e for e in events if e[0] == "bad"] == []
+    assert events[0] == ("stray", 0, b"\x7b")
 
 
 def test_a_fault_laden_stream_gives_back_every_good_frame_with_its_offset_and_values():

@@ -53,37 +53,57 @@ COMMAND_TYPES = (("command", 11, 0x7B, 0x7D),)
 
 def reference_scan(data: bytes, types=UPLINK_TYPES, max_stray_run: int = 4096) -> list[tuple]:
     """The obvious, slow reader protocol.md describes: at each position try every frame
-    type; accept a full match and jump over it, else note a bad BCC and move ONE byte on.
+    type; accept a full match and jump over it, else note a failed candidate and move ONE
+    byte on.  A failed candidate counts as a bad frame only when all its bytes are stray (it
+    does not run into a good frame, nor start inside a bad frame counted before it); stray
+    runs are cut every ``max_stray_run`` bytes, but never inside a bad frame (the piece ends
+    before it, or after it when it starts the piece).
     Returns ('stray', offset, bytes) / ('bad', name, offset, expected, actual) /
     ('frame', name, offset, bytes) tuples in stream order."""
-    events: list[tuple] = []
-    stray_start = None
+    frames: list[tuple] = []
+    candidates: list[tuple] = []
     p = 0
     n = len(data)
-
-    def end_stray(at: int) -> None:
-        nonlocal stray_start
-        if stray_start is None:
-            return
-        for s in range(stray_start, at, max_stray_run):
-            events.append(("stray", s, data[s:min(at, s + max_stray_run)]))
-        stray_start = None
-
     while p < n:
         for name, length, header, tail in types:
             if data[p] == header and p + length <= n and data[p + length - 1] == tail:
                 expected = xor_all(data[p:p + length - 2])
                 if expected == data[p + length - 2]:
-                    end_stray(p)
-                    events.append(("frame", name, p, data[p:p + length]))
+                    frames.append(("frame", name, p, data[p:p + length]))
                     p += length
                     break
-                events.append(("bad", name, p, expected, data[p + length - 2]))
+                candidates.append((name, p, length, expected, data[p + length - 2]))
         else:
-            if stray_start is None:
-                stray_start = p
             p += 1
-    end_stray(n)
+    owner = bytearray(n)  # 1 where a good frame's byte sits
+    for _, _, at, frame in frames:
+        owner[at:at + len(frame)] = b"\x01" * len(frame)
+    bad: list[tuple] = []
+    last_end = 0
+    for name, at, length, expected, actual in candidates:
+        if at < last_end or any(owner[at:at + length]):
+            continue
+        bad.append(("bad", name, at, expected, actual, length))
+        last_end = at + length
+    events: list[tuple] = [f for f in frames]
+    # the stray runs between frames, cut into pieces
+    run_start = None
+    for at in range(n + 1):
+        stray = at < n and not owner[at]
+        if stray and run_start is None:
+            run_start = at
+        elif not stray and run_start is not None:
+            s = run_start
+            while s < at:
+                cut = min(at, s + max_stray_run)
+                for b in bad:
+                    if b[2] < cut < b[2] + b[5]:
+                        cut = b[2] if b[2] > s else b[2] + b[5]
+                        break
+                events.append(("stray", s, data[s:cut]))
+                s = cut
+            run_start = None
+    events += [b[:5] for b in bad]
     rank = {"stray": 0, "bad": 1, "frame": 2}
     events.sort(key=lambda e: (e[1] if e[0] == "stray" else e[2], rank[e[0]]))
     return events

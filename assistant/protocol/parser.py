@@ -14,6 +14,7 @@ decisions that need bytes not yet seen are carried over to the next ``feed``.
 """
 from __future__ import annotations
 
+import bisect
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Iterator, Sequence, Union
@@ -286,6 +287,12 @@ class StreamParser:
                 if not _covered(starts, ends, u):
                     stop = u
                     break
+
+        # bad candidates the scan reaches (outside good frames), of which only those whose
+        # whole span is stray are reported; one whose span reaches past the stop moves the
+        # stop back to it, since a frame not decided yet may start inside it
+        bad_events, stop = self._reported_bad(a, base, bad_found, starts, ends, stop)
+
         cut = int(np.searchsorted(starts, stop, side="left"))
         starts, kinds, ends = starts[:cut], kinds[:cut], ends[:cut]
 
@@ -298,20 +305,6 @@ class StreamParser:
             raw = rows.view(spec.dtype).reshape(sel.size)
             batch.blocks[spec.name] = FrameBlock(spec, sel + base, raw)
             self.frames[spec.name] += int(sel.size)
-
-        # bad candidates the scan actually reaches: before the stop, outside good frames
-        bad_events: list[BadChecksum] = []
-        for cand, k, expected, actual in bad_found:
-            mask = cand < stop
-            if starts.size:
-                j = np.searchsorted(starts, cand, side="right") - 1
-                inside = (j >= 0) & (ends[np.maximum(j, 0)] > cand)
-                mask &= ~inside
-            spec = self.specs[k]
-            for c, e, x in zip(cand[mask].tolist(), expected[mask].tolist(),
-                               actual[mask].tolist()):
-                bad_events.append(BadChecksum(spec, base + c, a[c:c + spec.length].tobytes(), e, x))
-        bad_events.sort(key=lambda b: b.offset)
 
         # stray runs: the gaps between good frames, up to the stop
         gap_lo = np.concatenate(([0], ends))
@@ -338,6 +331,48 @@ class StreamParser:
         self._base = base + stop
         return batch
 
+    def _reported_bad(self, a: np.ndarray, base: int, bad_found: list, starts: np.ndarray,
+                      ends: np.ndarray, stop: int) -> tuple[list[BadChecksum], int]:
+        """The bad-checksum candidates to report, in stream order, and the stop.
+
+        A candidate is a bad frame only when every byte of it is stray: one that runs into a
+        good frame is the remains of a broken frame whose last bytes are missing (the 0x7D at
+        its tail position is a payload byte of the frame after it), and one that starts inside
+        a reported candidate is part of that one.  So each reported candidate owns its whole
+        span, and the log can show it whole, wherever its stray run is cut.
+        """
+        found = []
+        for cand, k, expected, actual in bad_found:
+            mask = cand < stop
+            if starts.size:
+                j = np.searchsorted(starts, cand, side="right") - 1
+                mask &= ~((j >= 0) & (ends[np.maximum(j, 0)] > cand))  # inside a good frame
+            if mask.any():
+                found += zip(cand[mask].tolist(), [k] * int(mask.sum()),
+                             expected[mask].tolist(), actual[mask].tolist())
+        if not found:
+            return [], stop
+        found.sort()
+        reported: list[BadChecksum] = []
+        starts_list = starts.tolist()
+        last_end = 0  # reported candidates end at or before the stop: nothing carries over
+        for c, k, e, x in found:
+            if c >= stop:
+                break
+            spec = self.specs[k]
+            end = c + spec.length
+            if c < last_end:
+                continue  # inside the candidate before it
+            if end > stop:
+                stop = c  # a frame that starts at or after the stop may run into it
+                break
+            j = bisect.bisect_right(starts_list, c)
+            if j < len(starts_list) and starts_list[j] < end:
+                continue  # runs into a good frame: stray bytes, not a frame
+            reported.append(BadChecksum(spec, base + c, a[c:end].tobytes(), e, x))
+            last_end = end
+        return reported, stop
+
     def _emit_piece(self, batch: ParseBatch, size: int) -> None:
         piece = Stray(self._pending_offset, bytes(self._pending[:size]))
         end = piece.offset + size
@@ -352,7 +387,20 @@ class StreamParser:
 
     def _emit_full_pieces(self, batch: ParseBatch) -> None:
         while len(self._pending) >= self.max_stray_run:
-            self._emit_piece(batch, self.max_stray_run)
+            self._emit_piece(batch, self._piece_size(self.max_stray_run))
+
+    def _piece_size(self, size: int) -> int:
+        """A cut never splits a bad candidate: the piece ends before the one the cut would
+        fall in (or, when that one starts the piece, after it), so the candidate and the
+        stray bytes it is shown with travel in one piece and one batch."""
+        cut = self._pending_offset + size
+        for bad in self._pending_bad:
+            if bad.offset >= cut:
+                break
+            end = bad.offset + len(bad.data)
+            if end > cut:
+                return bad.offset - self._pending_offset or end - self._pending_offset
+        return size
 
     def _close_pending(self, batch: ParseBatch) -> None:
         self._emit_full_pieces(batch)

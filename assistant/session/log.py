@@ -38,8 +38,10 @@ class LogEntry:
 
     @property
     def actual(self) -> int:
-        """bad: the BCC that arrived."""
-        return self.data[self.spec.bcc_index] if self.kind == BAD and self.spec else -1
+        """bad: the BCC that arrived (-1 when the entry does not hold it)."""
+        if self.kind != BAD or self.spec is None or len(self.data) <= self.spec.bcc_index:
+            return -1
+        return self.data[self.spec.bcc_index]
 
 
 def _sent_spec(data: bytes) -> FrameSpec | None:
@@ -163,7 +165,9 @@ class _Pieces:
     """The log lines of one parse batch, in stream order, counted without building them.
 
     A bad-checksum candidate is a line of its own and the stray bytes around it are stray
-    lines, so every byte appears once (the parser reports a candidate inside its stray run).
+    lines, so every byte appears once.  The parser reports a candidate only when its whole
+    span is stray, and never cuts a stray run inside one, so each candidate lies whole inside
+    one stray run of the same batch.
     """
 
     def __init__(self, batch: ParseBatch) -> None:
@@ -199,9 +203,11 @@ def _stray_and_bad(batch: ParseBatch) -> list[tuple]:
         while bi < len(bad) and bad[bi].offset < end:
             b: BadChecksum = bad[bi]
             bi += 1
-            if b.offset < at:
-                continue  # overlaps the candidate before it, whose bytes are shown already
-            b_end = min(end, b.offset + len(b.data))
+            b_end = b.offset + len(b.data)
+            if b.offset < at or b_end > end:
+                # Not whole inside this run (the parser guarantees it is): its bytes stay
+                # stray rather than make a line shorter than its frame.
+                continue
             if b.offset > at:
                 pieces.append((STRAY, at, event.data[at - start:b.offset - start], None, -1))
             pieces.append((BAD, b.offset, event.data[b.offset - start:b_end - start],
