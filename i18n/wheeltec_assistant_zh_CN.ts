@@ -1052,6 +1052,14 @@ Text: characters with a line ending.</source>
         <translation>无法打开 {url}：{error}</translation>
     </message>
     <message>
+        <source>{url} is in use by {holders}: close {holders} or pick another port</source>
+        <translation>{url} 正被 {holders} 占用：请关闭 {holders}，或选择其他串口</translation>
+    </message>
+    <message>
+        <source>{url} is already open in this program ({holder}): close it there or pick another port</source>
+        <translation>{url} 已在本程序（{holder}）中打开：请先在那里关闭它，或选择其他串口</translation>
+    </message>
+    <message>
         <source>this port has no modem lines ({line} not set)</source>
         <translation>此串口没有控制线（未设置 {line}）</translation>
     </message>

@@ -315,3 +315,29 @@ def test_the_chinese_readme_has_the_same_commands_and_links_back():
     assert _commands(zh) == _commands(en)
     assert "README.zh-CN.md" in en.read_text(encoding="utf-8")
     assert "README.md" in zh.read_text(encoding="utf-8")
+
+
+# -- POSIX-only names stay where they are used ----------------------------------------------------
+
+def test_the_link_imports_and_explains_a_held_port_without_the_posix_only_modules():
+    """On Windows there is no fcntl, termios, tty or os.openpty: the link, its port locking and
+    the words for a busy port must not need them to import or to explain a refusal."""
+    code = textwrap.dedent("""
+        import errno, os, sys
+        import serial  # pyserial's own POSIX back end may have them; ours must not
+        for name in ("fcntl", "termios", "tty", "pty"):
+            sys.modules[name] = None  # importing it now raises ImportError
+        del os.openpty
+        import assistant.link
+        from assistant.link import core, exclusive, line
+        from assistant.link.line import describe_open_error
+        os.name = "nt"
+        assert exclusive.holders_of("COM3") == []
+        err = describe_open_error("COM3", serial.SerialException(errno.EBUSY, "busy"))
+        assert err.reason == "busy" and "COM3" in str(err), err
+        print("imported without them")
+    """)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=60, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "imported without them"

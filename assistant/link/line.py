@@ -1,7 +1,8 @@
 """Line settings, opening a port by URL with them, and saying in plain words why it failed.
 
-Everything is opened through pyserial's ``serial_for_url``, so a device path, a COM port,
-``sim://``, ``socket://`` and ``loop://`` go through the same code.
+Everything is opened through pyserial, so a device path, a COM port, ``sim://``,
+``socket://`` and ``loop://`` go through the same code; a device path on POSIX is opened so
+that no other program shares it (``exclusive.py``).
 """
 from __future__ import annotations
 
@@ -14,8 +15,10 @@ import serial
 
 from .. import sim  # registers the sim:// URL scheme with pyserial
 from ..messages import QT_TRANSLATE_NOOP, Message
+from .exclusive import BUSY_ERRNOS, ClaimedSerial, holders_of
 
 COMMON_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
+MAX_BAUD = 100_000_000
 PARITIES = {"none": serial.PARITY_NONE, "even": serial.PARITY_EVEN, "odd": serial.PARITY_ODD,
             "mark": serial.PARITY_MARK, "space": serial.PARITY_SPACE}
 FLOW_CONTROLS = ("none", "rtscts", "xonxoff")
@@ -45,6 +48,9 @@ class LineSettings:
             raise ValueError("no port given")
         if self.baud <= 0:
             raise ValueError(f"baud rate must be positive, got {self.baud}")
+        if self.baud > MAX_BAUD:  # pyserial would raise OverflowError from 2**31 on
+            raise ValueError(f"baud rate {self.baud} is beyond any serial port (at most "
+                             f"{MAX_BAUD}; USB bridges top out near 12000000)")
         if self.data_bits not in (5, 6, 7, 8):
             raise ValueError(f"data bits must be 5, 6, 7 or 8, got {self.data_bits}")
         if self.parity not in PARITIES:
@@ -81,7 +87,11 @@ def open_port(settings: LineSettings) -> serial.SerialBase:
     """Open ``settings.url`` with every line setting applied before the port opens (so DTR and
     RTS never glitch), or raise PortOpenError."""
     try:
-        port = serial.serial_for_url(settings.url, do_not_open=True)
+        if os.name == "posix" and "://" not in settings.url:
+            port = ClaimedSerial()  # a device path: opened so no other program shares it
+            port.port = settings.url
+        else:  # a URL, or a COM port (Windows opens those exclusively itself)
+            port = serial.serial_for_url(settings.url, do_not_open=True)
         port.baudrate = settings.baud
         port.bytesize = settings.data_bits
         port.parity = PARITIES[settings.parity]
@@ -108,7 +118,10 @@ def describe_open_error(url: str, error: BaseException) -> PortOpenError:
         return PortOpenError(_say(QT_TRANSLATE_NOOP(
             "link", "{url} does not exist: is the cable plugged in and the board powered? "
                     "(pick the port again from the list)"), url=url), reason="missing")
-    if code == errno.EBUSY or "busy" in lowered:
+    if code in BUSY_ERRNOS or "busy" in lowered or "exclusively lock" in lowered:
+        held = _held_by(url)
+        if held is not None:
+            return held
         return PortOpenError(_say(QT_TRANSLATE_NOOP(
             "link", "{url} is busy: another program (a ROS driver, another serial tool) has it "
                     "open; close that program first"), url=url), reason="busy")
@@ -129,6 +142,27 @@ def describe_open_error(url: str, error: BaseException) -> PortOpenError:
             reason="settings")
     return PortOpenError(_say(QT_TRANSLATE_NOOP("link", "could not open {url}: {error}"),
                               url=url, error=text), reason="other")
+
+
+def _held_by(url: str) -> PortOpenError | None:
+    """The busy message naming who holds ``url``, when that can be found."""
+    if "://" in url:
+        return None
+    try:
+        holders = holders_of(url)
+    except Exception:  # noqa: BLE001 - naming the holder is a nicety; the refusal stands
+        return None
+    others = [h for h in holders if not h.is_self]
+    if others:
+        names = ", ".join(str(h) for h in others[:3])
+        return PortOpenError(_say(QT_TRANSLATE_NOOP(
+            "link", "{url} is in use by {holders}: close {holders} or pick another port"),
+            url=url, holders=names), reason="busy")
+    if holders:
+        return PortOpenError(_say(QT_TRANSLATE_NOOP(
+            "link", "{url} is already open in this program ({holder}): close it there or pick "
+                    "another port"), url=url, holder=str(holders[0])), reason="busy")
+    return None
 
 
 def _user() -> str:
