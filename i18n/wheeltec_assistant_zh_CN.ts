@@ -187,6 +187,13 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
 </context>
 <context>
+    <name>HexLogView</name>
+    <message>
+        <source>⚠ this line could not be drawn (the log file has the details)</source>
+        <translation>⚠ 这一行无法显示（详情见日志文件）</translation>
+    </message>
+</context>
+<context>
     <name>LineSettingsPopup</name>
     <message>
         <source>Data bits:</source>
@@ -1022,6 +1029,10 @@ Text: characters with a line ending.</source>
     <message>
         <source>reconnected after {seconds:.1f} s</source>
         <translation>断开 {seconds:.1f} s 后已重连</translation>
+    </message>
+    <message>
+        <source>a device came back at {device} but did not answer like a chassis (no uplink frame in {seconds:.1f} s): nothing was sent to it; still waiting for the chassis</source>
+        <translation>{device} 上重新出现了一个设备，但它不像底盘那样应答（{seconds:.1f} s 内没有上行帧）：没有向它发送任何数据；仍在等待底盘</translation>
     </message>
     <message>
         <source>closed</source>

@@ -517,6 +517,10 @@ class Link:
                 pass
 
     def _shutdown(self) -> None:
+        if self._holding:
+            # The bytes the parser still holds (an open stray run, a frame's start) are shown
+            # and counted before the link reports itself closed.
+            self._emit_batch(self.parser.flush(), b"")
         port = self._port
         if port is not None:
             try:

@@ -40,6 +40,7 @@ from ..session.drive import (CHASSIS_MODELS, DEFAULT_CHASSIS, DEFAULT_MAX_ANGULA
                              DEFAULT_MAX_LINEAR, MIN_LIMIT, AckermannPreview, DriveKey,
                              DriveLimits, DriveModel, Velocity)
 from ..sim.kinematics import VELOCITY_LIMIT
+from .boundary import qt_override
 from .palette import BAD
 from .retranslating import Retranslating
 
@@ -473,6 +474,7 @@ class DrivePanel(Retranslating, QWidget):
             QApplication.instance().removeEventFilter(self)
         self._filtering = on
 
+    @qt_override()
     def showEvent(self, event) -> None:
         if not self._shortcuts and self.window() is not self:
             for key in (Qt.Key.Key_Space, Qt.Key.Key_Escape):
@@ -483,6 +485,7 @@ class DrivePanel(Retranslating, QWidget):
         self._filter_events(self.armed)
         super().showEvent(event)
 
+    @qt_override(degrade=lambda self, event: self._zero())
     def hideEvent(self, event) -> None:
         # Hidden (another tab, the window minimised or closing): nobody can see what is sent.
         self._zero()
@@ -490,6 +493,9 @@ class DrivePanel(Retranslating, QWidget):
         self._filter_events(False)
         super().hideEvent(event)
 
+    # A key the panel failed to handle may have been a release: driving stops, the event
+    # goes on to its widget.
+    @qt_override(False, degrade=lambda self, obj, event: self._zero())
     def eventFilter(self, obj: QObject, event: QEvent) -> bool:
         kind = event.type()
         if kind not in _FILTERED:

@@ -20,6 +20,7 @@ from ..protocol.annotate import clock_text, line_summary, printable
 from ..protocol.fields import FrameSpec
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry
 from . import palette
+from .boundary import qt_override, report_failure
 
 VIEW_ROWS = 5_000  # the view's scrollback (capture to a file for long sessions)
 STRAY_ROW_BYTES = 32  # long stray runs wrap, xxd-like
@@ -386,6 +387,7 @@ class HexLogView(QAbstractScrollArea):
         h.setRange(0, max(0, self.painter.row_width - self.viewport().width()))
         h.setPageStep(self.viewport().width())
 
+    @qt_override()
     def resizeEvent(self, event) -> None:
         at_bottom = self.verticalScrollBar().value() >= self.verticalScrollBar().maximum()
         super().resizeEvent(event)
@@ -393,6 +395,7 @@ class HexLogView(QAbstractScrollArea):
         if at_bottom:
             self.verticalScrollBar().setValue(self.verticalScrollBar().maximum())
 
+    @qt_override(lambda self, dx, dy: self.viewport().update())
     def scrollContentsBy(self, dx: int, dy: int) -> None:
         self.viewport().scroll(dx, dy * self.painter.row_height)
 
@@ -421,20 +424,39 @@ class HexLogView(QAbstractScrollArea):
 
     # -- painting --------------------------------------------------------------------------
 
+    @qt_override()
     def paintEvent(self, event) -> None:
         p = QPainter(self.viewport())
-        h = self.painter.row_height
-        first = self.verticalScrollBar().value()
-        area = event.rect()
-        lo = first + area.top() // h
-        hi = min(len(self.rows), first + area.bottom() // h + 1)
-        pal = self.palette()
-        highlight, highlighted = pal.highlight().color(), pal.highlightedText().color()
-        for i in range(lo, hi):
-            row = self.rows[i]
-            selected = (row.entry.seq, row.lo) in self._selected
-            self.painter.paint(p, row, self.row_rect(i), selected, highlight, highlighted)
-        p.end()
+        try:
+            h = self.painter.row_height
+            first = self.verticalScrollBar().value()
+            area = event.rect()
+            lo = first + area.top() // h
+            hi = min(len(self.rows), first + area.bottom() // h + 1)
+            pal = self.palette()
+            highlight, highlighted = pal.highlight().color(), pal.highlightedText().color()
+            for i in range(lo, hi):
+                row = self.rows[i]
+                rect = self.row_rect(i)
+                try:
+                    selected = (row.entry.seq, row.lo) in self._selected
+                    self.painter.paint(p, row, rect, selected, highlight, highlighted)
+                except Exception as error:
+                    # One line that cannot be drawn must not take the view (or the window)
+                    # with it: it says so in place and the log has the traceback.
+                    report_failure("HexLogView.paintEvent (a line)", error)
+                    self._paint_unreadable(p, rect)
+        finally:
+            p.end()
+
+    def _paint_unreadable(self, p: QPainter, rect: QRect) -> None:
+        p.resetTransform()
+        p.setClipping(False)
+        p.fillRect(rect, _BACKGROUND[BAD])
+        p.setPen(QColor(palette.BAD))
+        p.setFont(self.painter.font)
+        p.drawText(QPointF(rect.x() + 4, rect.y() + 1 + self.painter.metrics.ascent()),
+                   self.tr("⚠ this line could not be drawn (the log file has the details)"))
 
     # -- selection -------------------------------------------------------------------------
 
@@ -473,6 +495,7 @@ class HexLogView(QAbstractScrollArea):
         elif i >= bar.value() + self._visible_rows():
             bar.setValue(i - self._visible_rows() + 1)
 
+    @qt_override()
     def mousePressEvent(self, event) -> None:
         if event.button() == Qt.MouseButton.LeftButton:
             i = self.row_at(event.position().toPoint())
@@ -482,6 +505,7 @@ class HexLogView(QAbstractScrollArea):
                                  toggle=bool(mods & Qt.KeyboardModifier.ControlModifier))
         super().mousePressEvent(event)
 
+    @qt_override()
     def keyPressEvent(self, event) -> None:
         if event.matches(QKeySequence.StandardKey.SelectAll):
             self.select_all()
@@ -500,6 +524,7 @@ class HexLogView(QAbstractScrollArea):
             return
         super().keyPressEvent(event)
 
+    @qt_override(lambda self, event: QAbstractScrollArea.viewportEvent(self, event))
     def viewportEvent(self, event) -> bool:
         if event.type() == QEvent.Type.ToolTip:
             text = self.hover_text(event.pos())

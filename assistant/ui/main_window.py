@@ -21,6 +21,7 @@ from ..link.worker import LinkController
 from ..messages import as_text
 from ..translation import Translations
 from ..session import Session
+from .boundary import qt_override
 from .drive_panel import DrivePanel
 from .link_quality import LinkQuality
 from .odometry_view import OdometryView
@@ -370,8 +371,11 @@ class MainWindow(Retranslating, QMainWindow):
         self._slice.stop()
         self._status_timer.stop()
 
+    @qt_override(degrade=lambda self, event: self.shutdown())
     def closeEvent(self, event: QCloseEvent) -> None:
-        self.save_settings()
-        self.shutdown()
+        try:
+            self.save_settings()
+        finally:
+            self.shutdown()  # zero on the wire, whatever saving the settings did
         super().closeEvent(event)
 

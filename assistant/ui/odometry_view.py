@@ -14,6 +14,7 @@ from PySide6.QtWidgets import (QGraphicsPolygonItem, QHBoxLayout, QLabel, QPushB
 
 from ..session.odometry import Odometry, Pose
 from . import palette
+from .boundary import qt_override
 from .retranslating import Retranslating
 
 REFRESH_MS = 100  # a path grows slowly: 10 Hz looks smooth
@@ -100,11 +101,13 @@ class OdometryView(Retranslating, QWidget):
             self.odometry.reset()
             self.refresh()
 
+    @qt_override()
     def showEvent(self, event) -> None:
         super().showEvent(event)
         self.timer.start()
         self.refresh()
 
+    @qt_override()
     def hideEvent(self, event) -> None:
         self.timer.stop()
         super().hideEvent(event)

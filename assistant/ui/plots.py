@@ -24,6 +24,7 @@ from PySide6.QtWidgets import (QComboBox, QFileDialog, QHBoxLayout, QLabel, QMen
 from ..protocol.fields import UPLINK, Field
 from ..session.telemetry import COMMAND_CHANNELS, Telemetry
 from . import palette
+from .boundary import qt_override
 from .retranslating import Retranslating
 
 REFRESH_MS = 33  # ~30 Hz: smooth to the eye, and never per frame
@@ -353,11 +354,13 @@ class PlotsPanel(Retranslating, QWidget):
 
     # -- drawing ---------------------------------------------------------------------------
 
+    @qt_override()
     def showEvent(self, event) -> None:
         super().showEvent(event)
         self.timer.start()
         self.refresh()
 
+    @qt_override()
     def hideEvent(self, event) -> None:
         self.timer.stop()
         super().hideEvent(event)
@@ -497,6 +500,7 @@ class PlotsPanel(Retranslating, QWidget):
             self.cursor_lines[group].setVisible(False)
             self._set_header(group, None)
 
+    @qt_override()
     def leaveEvent(self, event) -> None:
         self.hide_cursor()
         super().leaveEvent(event)

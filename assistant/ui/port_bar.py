@@ -20,6 +20,7 @@ from assistant.link.ports import CONTROLLER_LINK, PortInfo
 from assistant.messages import as_text
 from assistant.sim import MODELS as SIM_MODELS
 
+from .boundary import qt_override
 from .retranslating import Retranslating
 
 DEFAULT_URL = "sim://diff"  # what a first-time user with no robot can open at once
@@ -52,17 +53,20 @@ class ElidedLabel(QLabel):
         super().setText(text)
         self.setToolTip(text)
 
+    @qt_override(lambda self: QSize(self.minimumWidth(), 0))
     def minimumSizeHint(self) -> QSize:
         # However long the text, the label asks only for its minimum width: it elides.
         hint = super().minimumSizeHint()
         hint.setWidth(self.minimumWidth())
         return hint
 
+    @qt_override(lambda self: QSize(self.minimumWidth(), 0))
     def sizeHint(self) -> QSize:
         hint = super().sizeHint()
         hint.setWidth(self.minimumWidth())
         return hint
 
+    @qt_override()
     def paintEvent(self, event) -> None:
         painter = QPainter(self)
         rect = self.contentsRect()

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from PySide6.QtCore import QEvent
+from .boundary import qt_override
 
 
 class Retranslating:
@@ -9,6 +10,7 @@ class Retranslating:
     widget a LanguageChange event when a translator is installed or removed, and the widget
     sets its texts again."""
 
+    @qt_override()
     def changeEvent(self, event: QEvent) -> None:
         if event.type() == QEvent.Type.LanguageChange:
             self.retranslate()

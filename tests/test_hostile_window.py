@@ -1,0 +1,148 @@
+"""The window against a hostile line, and the boundary that keeps an exception inside a Qt
+override from killing it: PySide6 dies with SIGSEGV when one escapes ``paintEvent``, with no
+zero frame sent."""
+from __future__ import annotations
+
+import importlib
+import inspect
+import json
+import os
+import pkgutil
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from PySide6.QtCore import QAbstractItemModel, QObject, QSettings
+from wire import MANUAL_UPLINK
+
+import assistant.ui
+from assistant.link.core import Received
+from assistant.link.hotplug import PortWatcher
+from assistant.protocol import StreamParser
+from assistant.session import BAD
+from assistant.ui import boundary
+from assistant.ui.hex_log import RowPainter
+from assistant.ui.main_window import MainWindow
+
+HERE = Path(__file__).resolve().parent
+CHILD = HERE / "hostile_window.py"
+SOAK_S = float(os.environ.get("HOSTILE_SECONDS", "60"))
+
+# What Qt calls from C++ on a QObject subclass: an exception escaping one of these is fatal.
+VIRTUAL = re.compile(r"^(\w+Event|event|eventFilter|sizeHint|minimumSizeHint|scrollContentsBy|"
+                     r"viewportEvent|paint)$")
+MODEL_VIRTUAL = {"data", "rowCount", "columnCount", "headerData", "flags", "index", "parent",
+                 "setData", "roleNames"}
+
+
+def test_every_qt_override_in_the_window_is_guarded():
+    unguarded = []
+    checked = 0
+    for info in pkgutil.iter_modules(assistant.ui.__path__):
+        module = importlib.import_module(f"assistant.ui.{info.name}")
+        for _, cls in inspect.getmembers(module, inspect.isclass):
+            if cls.__module__ != module.__name__:
+                continue
+            is_qt = issubclass(cls, QObject)
+            is_model = issubclass(cls, QAbstractItemModel)
+            mixin = cls.__name__ == "Retranslating"  # mixed into Qt classes
+            if not (is_qt or mixin):
+                continue
+            for name, func in vars(cls).items():
+                if not callable(func) or not (VIRTUAL.match(name) or
+                                              (is_model and name in MODEL_VIRTUAL)):
+                    continue
+                checked += 1
+                if not hasattr(func, "__wrapped__"):
+                    unguarded.append(f"{cls.__qualname__}.{name}")
+    assert checked >= 15
+    assert unguarded == [], "decorate these with ui.boundary.qt_override: " + ", ".join(unguarded)
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
+    qtbot.addWidget(w)
+    w.show()
+    yield w
+    w.close()
+
+
+def test_a_line_that_fails_to_paint_is_shown_unreadable_and_the_window_goes_on(
+        qtbot, window, monkeypatch, caplog):
+    bad = MANUAL_UPLINK[:22] + bytes([MANUAL_UPLINK[22] ^ 1]) + MANUAL_UPLINK[23:]
+    data = MANUAL_UPLINK + bad + MANUAL_UPLINK
+    parser = StreamParser()
+    window.session.ingest([Received(100.0, 10.0, 0, data, parser.parse(data))])
+    view = window.receive_pane.view
+    window.drain()
+    qtbot.waitUntil(lambda: any(r.entry.kind == BAD for r in view.rows), timeout=3000)
+
+    real = RowPainter.paint
+
+    def paint(self, painter, row, *args):
+        if row.entry.kind == BAD:
+            raise IndexError("a line this painter cannot draw")
+        return real(self, painter, row, *args)
+
+    unreadable = []
+    monkeypatch.setattr(RowPainter, "paint", paint)
+    real_unreadable = type(view)._paint_unreadable
+    monkeypatch.setattr(type(view), "_paint_unreadable",
+                        lambda self, p, rect: (unreadable.append(rect), real_unreadable(self, p, rect)))
+    before = sum(boundary.failures.values())
+    view.viewport().repaint()
+    image = view.viewport().grab()
+    assert not image.isNull()
+    assert unreadable, "the failing line was not drawn as unreadable"
+    assert sum(boundary.failures.values()) > before
+    assert "IndexError: a line this painter cannot draw" in caplog.text  # the traceback
+    # and the view goes on painting what comes next
+    monkeypatch.setattr(RowPainter, "paint", real)
+    view.viewport().repaint()
+
+
+def test_an_exception_in_the_drive_panels_key_filter_stops_driving(qtbot, window, monkeypatch):
+    panel = window.drive_panel
+    zeroed = []
+    monkeypatch.setattr(type(panel), "_zero", lambda self, force_wire=False: zeroed.append(1))
+
+    def broken(self, obj, event):
+        raise RuntimeError("a key handler bug")
+
+    monkeypatch.setattr(type(panel), "_key_event", broken)
+    from PySide6.QtCore import QEvent, Qt
+    from PySide6.QtGui import QKeyEvent
+    event = QKeyEvent(QEvent.Type.KeyRelease, Qt.Key.Key_W, Qt.KeyboardModifier.NoModifier)
+    assert panel.eventFilter(window, event) is False  # the event goes on its way
+    assert zeroed
+
+
+def run_children(*argvs: list[str], seconds: float) -> list[dict]:
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen", PYTHONPATH=str(HERE.parent))
+    procs = [subprocess.Popen([sys.executable, str(CHILD), *argv[:1], str(seconds), *argv[1:]],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                              text=True) for argv in argvs]
+    out = []
+    for proc in procs:
+        stdout, stderr = proc.communicate(timeout=seconds + 60)
+        assert proc.returncode == 0, f"the window died (exit {proc.returncode}):\n{stderr[-3000:]}"
+        out.append(json.loads(stdout.strip().splitlines()[-1]))
+    return out
+
+
+@pytest.mark.skipif(os.name != "posix", reason="the random line is fed through a pty")
+def test_the_window_stays_up_on_a_wrong_baud_rate_and_a_noisy_chassis_every_byte_counted():
+    random_line, noisy = run_children(
+        ["random"], ["sim", "sim://diff?noise=0.3&bad_bcc=0.05&rate=200"], seconds=SOAK_S)
+    # random bytes (what a wrong baud rate looks like): every byte fed was read and counted
+    assert random_line["fed"] > 0.8 * 11520 * SOAK_S
+    assert random_line["bytes_in"] == random_line["fed"] == random_line["accounted"]
+    assert random_line["caught"] == 0  # nothing even had to be caught
+    # the noisy simulator: frames, bad BCCs and stray bytes, each byte counted once
+    assert noisy["frames"] > 100 * SOAK_S and noisy["bad"] > 0 and noisy["stray"] > 0
+    assert noisy["bytes_in"] == noisy["accounted"]
+    assert noisy["caught"] == 0
