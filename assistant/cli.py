@@ -7,10 +7,15 @@ one line on stderr naming the problem and exits with status 2, never a traceback
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import math
+import os
 import re
+import stat
 import sys
+import threading
+import time
 from typing import Iterator, NoReturn, Sequence, TextIO
 
 from . import __version__
@@ -22,6 +27,8 @@ from .protocol.parser import BadChecksum, Event, Stray
 PROG = "wheeltec-assistant"
 EXIT_USAGE = 2
 FILE_CHUNK = 1 << 20
+MAX_HEX_TEXT = 64 << 20  # characters of hex text read from standard input (a capture is binary)
+FIFO_WAIT_S = 3.0  # how long decode --file waits for a FIFO's writer to start
 # The firmware clamps every commanded |v| to this (m/s or rad/s; 6.0 on high-speed Ackermann).
 FIRMWARE_CLAMP = 3.5
 
@@ -34,6 +41,45 @@ _BINARY_STDIN = ("standard input holds binary bytes, not hex text; "
 
 class UsageError(Exception):
     """Bad input from the user: one line on stderr, exit status 2."""
+
+
+EXIT_OUTPUT = 1  # standard output failed (a full disk); a closed pipe (| head) ends quietly
+
+
+class OutputError(Exception):
+    """Standard output failed.  Not an OSError on purpose: the link's loop takes an OSError
+    for a lost port (and would reconnect), while this one ends the program, zero sent."""
+
+    def __init__(self, error: OSError) -> None:
+        super().__init__(error.strerror or str(error))
+        self.error = error
+
+
+class _Output:
+    """A text stream whose write and flush raise OutputError instead of OSError; ``None``
+    (a closed standard output) fails at the first write."""
+
+    def __init__(self, stream: TextIO | None) -> None:
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        if self.stream is None:
+            raise OutputError(OSError(errno.EBADF, "standard output is closed"))
+        try:
+            return self.stream.write(text)
+        except OSError as e:
+            raise OutputError(e) from None
+
+    def flush(self) -> None:
+        if self.stream is None:
+            return
+        try:
+            self.stream.flush()
+        except OSError as e:
+            raise OutputError(e) from None
+
+    def __getattr__(self, name: str):
+        return getattr(self.stream, name)
 
 
 class _ArgParser(argparse.ArgumentParser):
@@ -56,21 +102,21 @@ def event_json(event: Event) -> dict:
 
 
 def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
-    if args.hex and args.file:
+    if args.hex and args.file is not None:
         raise UsageError("give hex bytes or --file, not both")
     if args.hex:
         yield _hex(" ".join(args.hex), "the arguments")
         return
+    if args.file == "":
+        raise UsageError("--file needs a path ('-' for binary bytes on standard input)")
     if args.file:
         if args.file == "-":  # a binary stream on standard input: cat /dev/ttyUSB0 | decode --file -
             f = getattr(stdin, "buffer", None)
             if f is None:
                 raise UsageError("standard input is not a byte stream here")
+            _refuse_endless(_fd_stat(stdin), "standard input", tty=_isatty(stdin))
         else:
-            try:
-                f = open(args.file, "rb")
-            except OSError as e:
-                raise UsageError(f"cannot read '{args.file}': {e.strerror or e}") from None
+            f = _open_capture(args.file)
         with f:
             while True:
                 try:
@@ -82,15 +128,101 @@ def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
                 yield chunk
     if stdin is None:
         raise UsageError("no input: give hex bytes, --file PATH, or hex on standard input")
+    _refuse_endless(_fd_stat(stdin), "standard input", tty=_isatty(stdin))
     if stdin.isatty():
         print("reading hex from standard input; end with Ctrl-D", file=sys.stderr)
+    pieces, size = [], 0
+    while True:  # in pieces, so that binary bytes or an endless stream are refused early
+        try:
+            piece = stdin.read(FILE_CHUNK)
+        except UnicodeDecodeError:
+            raise UsageError(_BINARY_STDIN) from None
+        if not piece:
+            break
+        if _UNDECODABLE.search(piece):
+            raise UsageError(_BINARY_STDIN)
+        size += len(piece)
+        if size > MAX_HEX_TEXT:
+            raise UsageError(f"standard input holds more than {MAX_HEX_TEXT >> 20} M characters "
+                             f"of hex text; for a capture that big use a binary file: "
+                             f"--file PATH")
+        pieces.append(piece)
+    yield _hex("".join(pieces), "standard input")
+
+
+def _isatty(stream) -> bool:
     try:
-        text = stdin.read()
-    except UnicodeDecodeError:
-        raise UsageError(_BINARY_STDIN) from None
-    if _UNDECODABLE.search(text):
-        raise UsageError(_BINARY_STDIN)
-    yield _hex(text, "standard input")
+        return stream.isatty()
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
+def _fd_stat(stream) -> os.stat_result | None:
+    """The stat of the file descriptor under ``stream``, or None (a StringIO has none)."""
+    try:
+        return os.fstat(stream.fileno())
+    except (AttributeError, OSError, ValueError):  # io.UnsupportedOperation is both
+        return None
+
+
+def _refuse_endless(st: os.stat_result | None, name: str, *, tty: bool = False) -> None:
+    """Refuse input that never ends or is not a capture: a directory, a disk, and a character
+    device other than the null device (``/dev/zero`` would be read for ever, a serial port
+    is for ``monitor``).  ``tty``: standard input is a terminal, where a person may type."""
+    if st is None:
+        return
+    mode = st.st_mode
+    if stat.S_ISDIR(mode):
+        raise UsageError(f"cannot read {name}: it is a directory, not a capture file")
+    if stat.S_ISBLK(mode):
+        raise UsageError(f"cannot read {name}: it is a disk, not a capture file")
+    if stat.S_ISCHR(mode) and not tty and not _is_null_device(st):
+        raise UsageError(f"cannot read {name}: it is a device, not a capture file, and its "
+                         f"bytes would never end (a serial port is decoded live: "
+                         f"{PROG} monitor PORT)")
+
+
+def _is_null_device(st: os.stat_result) -> bool:
+    try:
+        null = os.stat(os.devnull)
+    except OSError:
+        return False
+    return stat.S_ISCHR(null.st_mode) and st.st_rdev == null.st_rdev
+
+
+def _open_capture(path: str):
+    """Open a binary capture for reading, refusing what would never end or never start:
+    devices (``/dev/zero``), directories, and a FIFO that no program writes to within
+    FIFO_WAIT_S (opening one would otherwise wait for a writer for ever)."""
+    name = f"'{path}'"
+    try:
+        st = os.stat(path)
+    except OSError as e:
+        raise UsageError(f"cannot read {name}: {e.strerror or e}") from None
+    _refuse_endless(st, name)
+    try:
+        if stat.S_ISFIFO(st.st_mode) and hasattr(os, "O_NONBLOCK"):
+            return _open_fifo(path, name)
+        return open(path, "rb")
+    except OSError as e:
+        raise UsageError(f"cannot read {name}: {e.strerror or e}") from None
+
+
+def _open_fifo(path: str, name: str):
+    import select
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # does not wait for a writer
+    try:
+        # Readable once a writer has written or has come and gone; never, with no writer.
+        ready, _, _ = select.select([fd], [], [], FIFO_WAIT_S)
+        if not ready:
+            raise UsageError(f"cannot read {name}: it is a FIFO that no program wrote to in "
+                             f"{FIFO_WAIT_S:g} s; start the writer first "
+                             f"(e.g. cat /dev/ttyUSB0 > {path})")
+        os.set_blocking(fd, True)  # from here on, a quiet writer is waited for like a pipe
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def _hex(text: str, where: str) -> bytes:
@@ -124,7 +256,8 @@ def cmd_decode(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     emit(parser.flush())
     summary = parser.summary()
     out.write((json.dumps(summary) if args.json else render_summary(summary, args.lang)) + "\n")
-    if args.file and not any(parser.frames.values()) and _looks_like_hex_text(head):
+    if args.file and args.file != "-" and not any(parser.frames.values()) \
+            and _looks_like_hex_text(head):
         print(f"note: '{args.file}' looks like hex text, not a binary capture; "
               f"pass it on standard input instead: {PROG} decode < {args.file}", file=sys.stderr)
     return 0
@@ -144,9 +277,15 @@ def cmd_encode(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
             print(f"note: the firmware clamps |{name}| to {FIRMWARE_CLAMP} {unit}; "
                   f"{value:g} {unit} will not be reached", file=sys.stderr)
     if args.binary:
-        sys.stdout.flush()
-        sys.stdout.buffer.write(frame)
-        sys.stdout.buffer.flush()
+        out.flush()
+        binary = getattr(sys.stdout, "buffer", None)
+        if binary is None:
+            raise OutputError(OSError(errno.EBADF, "standard output is closed"))
+        try:
+            binary.write(frame)
+            binary.flush()
+        except OSError as e:
+            raise OutputError(e) from None
     else:
         out.write(format_hex(frame) + "\n")
     return 0
@@ -196,6 +335,11 @@ class _Reporter:
         self.last_t: float | None = None
         self.uplink = 0
         self.gaps: list[float] = []
+        # The connected stretches before the last gap: frames after each one's first read,
+        # and the time they took (a gap is not time the chassis was heard in).
+        self._done_frames = 0
+        self._done_s = 0.0
+        self._segment_start = 0  # self.uplink when the current stretch began
         self.last_status = None
 
     def on_status(self, status) -> None:
@@ -214,6 +358,7 @@ class _Reporter:
     def on_traffic(self, item) -> None:
         from .link import Gap, Received
         if isinstance(item, Gap):
+            self._end_segment()
             self.gaps.append(item.duration)
             if self.show:
                 self._emit({"kind": "gap", "t": round(item.t_back, 6), "offset": item.offset,
@@ -224,9 +369,10 @@ class _Reporter:
             return
         n = len(item.batch.blocks["uplink"]) if "uplink" in item.batch.blocks else 0
         if n:
-            self.uplink += n
             if self.first_t is None:
                 self.first_t, self.first_n = item.mono, n
+                self._segment_start = self.uplink
+            self.uplink += n
             self.last_t = item.mono
         if not self.show:
             return
@@ -239,13 +385,27 @@ class _Reporter:
         self.out.write((json.dumps(obj) if self.as_json else text) + "\n")
         self.out.flush()
 
-    def rate_hz(self) -> float | None:
-        """Uplink frames per second between the first read that brought frames and the last:
-        the frames of the reads after the first arrived in that time (a read holds several
-        frames, so counting the first read's too would overstate the rate)."""
+    def _end_segment(self) -> None:
+        frames, seconds = self._segment()
+        self._done_frames += frames
+        self._done_s += seconds
+        self.first_t = self.last_t = None
+
+    def _segment(self) -> tuple[int, float]:
+        """The current connected stretch: the frames of its reads after the first, and the
+        time from its first read with frames to its last (a read holds several frames, so
+        counting the first read's too would overstate the rate)."""
         if self.first_t is None or self.last_t <= self.first_t:
-            return None
-        return (self.uplink - self.first_n) / (self.last_t - self.first_t)
+            return 0, 0.0
+        return self.uplink - self._segment_start - self.first_n, self.last_t - self.first_t
+
+    def rate_hz(self) -> float | None:
+        """Uplink frames per second while connected: each stretch between gaps counted as
+        above, the gaps themselves left out."""
+        frames, seconds = self._segment()
+        frames += self._done_frames
+        seconds += self._done_s
+        return frames / seconds if seconds > 0 else None
 
 
 def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
@@ -275,34 +435,105 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     return EXIT_LINK if lost else 0
 
 
+class _SendReporter(_Reporter):
+    """``send``'s listener: announces the drive once the port is open and ends it after its
+    duration; when the port goes away it keeps the link trying for ``wait`` seconds, and
+    ends it as soon as a zero frame has reached the port that came back.
+
+    Runs in the link's thread, except the timers, which only call ``link.close()``."""
+
+    def __init__(self, out: TextIO, duration: float, wait: float) -> None:
+        super().__init__(out, False, show=False)
+        self.duration, self.wait = duration, wait
+        self.link = None
+        self.announce = ""
+        self.lost_after: float | None = None  # seconds of driving before the port went away
+        self.back_after: float | None = None  # seconds from then until it was open again
+        self.zero_after_return = False
+        self._opened_at: float | None = None
+        self._lost_at: float | None = None
+        self._timer: threading.Timer | None = None
+
+    def on_status(self, status) -> None:
+        from .link import LinkState
+        super().on_status(status)
+        now = time.monotonic()
+        if status.state == LinkState.OPEN and self._opened_at is None:
+            self._opened_at = now
+            print(self.announce, file=sys.stderr)
+            self._close_in(self.duration)
+        elif status.state == LinkState.LOST and self._lost_at is None:
+            self._lost_at = now
+            self.lost_after = now - self._opened_at
+            self._close_in(self.wait)  # the drive is over; this is how long to look for it
+        elif status.state == LinkState.OPEN and self._lost_at is not None \
+                and self.back_after is None:
+            self.back_after = now - self._lost_at  # the link sends zero to it next
+
+    def on_traffic(self, item) -> None:
+        from .link import Sent
+        if isinstance(item, Sent) and item.kind == "zero" and self.back_after is not None:
+            self.zero_after_return = True
+            self.link.close()  # which sends one more zero
+        else:
+            super().on_traffic(item)
+
+    def _close_in(self, seconds: float) -> None:
+        self.cancel()
+        self._timer = threading.Timer(seconds, self.link.close)
+        self._timer.daemon = True
+        self._timer.start()
+
+    def cancel(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+            if self._timer is not threading.current_thread():
+                self._timer.join()
+            self._timer = None
+
+
 def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .link import Link, install_exit_guards
     if not args.duration > 0:
         raise UsageError("--duration must be positive")
     if not 0 < args.rate <= 1000:
         raise UsageError("--rate must be between 0 and 1000 Hz")
+    if not 0 <= args.reconnect_for <= 3600:
+        raise UsageError("--reconnect-for must be between 0 and 3600 s")
     install_exit_guards()
-    reporter = _Reporter(out, False, show=False)
-    link = Link(_line_settings(args), reporter, reconnect=False, command_rate=args.rate,
-                preamble=args.preamble)
+    reporter = _SendReporter(out, args.duration, args.reconnect_for)
+    link = Link(_line_settings(args), reporter, reconnect=args.reconnect_for > 0,
+                command_rate=args.rate, preamble=args.preamble)
+    reporter.link = link
     try:
         frame = link.set_command(args.vx, args.vy, args.vz)
     except (ValueError, ProtocolError) as e:
         raise UsageError(str(e)) from None
-    print(f"{PROG}: sending {format_hex(frame)} at {args.rate:g} Hz for {args.duration:g} s",
-          file=sys.stderr)
+    # said once the port is open: a port that cannot be opened was never sent anything
+    reporter.announce = (f"{PROG}: sending {format_hex(frame)} at {args.rate:g} Hz "
+                         f"for {args.duration:g} s")
     try:
-        status = link.run(args.duration)
+        status = link.run()  # ended by the reporter's timers: the drive, or the wait for the port
     except KeyboardInterrupt:
         # The loop sent zero and closed the port on its way out.
         print(f"{PROG}: interrupted; sent {link.frames_sent} frames, the last one zero",
               file=sys.stderr)
         return 130
+    finally:
+        reporter.cancel()
     if status.failure:
         return EXIT_LINK
-    if reporter.last_status and "went away" in reporter.last_status.reason:
-        print(f"{PROG}: the port went away while sending: the chassis may still be executing "
-              f"the last command; stop it by hand", file=sys.stderr)
+    if reporter.lost_after is not None:
+        if reporter.zero_after_return:
+            print(f"{PROG}: the port went away after {reporter.lost_after:.1f} s of driving and "
+                  f"came back {reporter.back_after:.1f} s later; zero was sent to it, so the "
+                  f"chassis has been told to stop (the drive was cut short)", file=sys.stderr)
+        else:
+            waited = (f" and did not come back within {args.reconnect_for:g} s"
+                      if args.reconnect_for > 0 else "")
+            print(f"{PROG}: the port went away after {reporter.lost_after:.1f} s of driving"
+                  f"{waited}: the chassis may still be driving the last command; stop it by "
+                  f"hand", file=sys.stderr)
         return EXIT_LINK
     out.write(f"sent {link.frames_sent} frames; last: {format_hex(link.last_command_frame)}\n")
     return 0
@@ -442,6 +673,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--rate", type=_finite_float, default=20.0, metavar="HZ",
                    help="frames per second (default 20)")
     s.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
+    s.add_argument("--reconnect-for", type=_finite_float, default=10.0, metavar="S",
+                   help="if the port goes away while driving, keep trying to reopen it for S "
+                        "seconds and send zero there (default 10; 0 = do not wait)")
     s.add_argument("--preamble", action="store_true",
                    help="9 zero bytes before every frame: re-aligns a receiver that is out of phase")
     s.set_defaults(run=cmd_send)
@@ -474,7 +708,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
          stdin: TextIO | None = None) -> int:
-    out = out if out is not None else sys.stdout
+    real_stdout = out is None
+    if real_stdout:
+        _fill_closed_std_fds()
+    out = _Output(out if out is not None else sys.stdout)
     stdin = stdin if stdin is not None else sys.stdin
     parser = build_parser()
     try:
@@ -482,7 +719,19 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         if not getattr(args, "run", None):
             from .app import run_window  # Qt is imported only when the window opens
             return run_window(args.port, args.ui_lang)
-        return args.run(args, out, stdin)
+        if out.stream is None:  # refused before a port is opened or a wheel turns
+            raise OutputError(OSError(errno.EBADF, "it is closed (give it somewhere to go: "
+                                                   "> /dev/null discards it)"))
+        code = args.run(args, out, stdin)
+        out.flush()  # a full disk shows here, not in an "Exception ignored" at exit
+        return code
+    except OutputError as e:
+        if real_stdout:
+            _silence_stdout()  # what is still buffered must not fail again at exit
+        if isinstance(e.error, BrokenPipeError):
+            return 0  # the reader went away (| head): not an error of ours
+        print(f"{PROG}: error: cannot write to standard output: {e}", file=sys.stderr)
+        return EXIT_OUTPUT
     except (UsageError, ValueError) as e:
         # ValueError: the option checks of sub-commands that cannot import this module's
         # UsageError (the simulator's), always one line of plain words.
@@ -496,9 +745,24 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
 
 
 def _silence_stdout() -> None:
-    import os
     try:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
-    except (OSError, ValueError):
+    except (AttributeError, OSError, ValueError):
         pass
+
+
+def _fill_closed_std_fds() -> None:
+    """Put the null device where standard input, output or error is closed (``>&-``): else
+    the serial port opened next would get that number, and whatever writes to "stderr" (a
+    library's warning, a crash report) would write to the robot."""
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            try:
+                null = os.open(os.devnull, os.O_RDWR)
+            except OSError:
+                return
+            if null != fd:  # a lower one was free after all: do not leak it
+                os.close(null)

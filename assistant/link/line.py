@@ -16,6 +16,7 @@ import serial
 from .. import sim  # registers the sim:// URL scheme with pyserial
 from ..messages import QT_TRANSLATE_NOOP, Message
 from .exclusive import BUSY_ERRNOS, ClaimedSerial, holders_of
+from .urls import url_problem
 
 COMMON_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 MAX_BAUD = 100_000_000
@@ -80,7 +81,7 @@ class PortOpenError(Exception):
     def __init__(self, message: Message, *, reason: str) -> None:
         super().__init__(message)
         self.message = message
-        self.reason = reason  # missing | busy | permission | settings | other
+        self.reason = reason  # missing | busy | permission | settings | url | other
 
 
 def open_port(settings: LineSettings) -> serial.SerialBase:
@@ -103,7 +104,8 @@ def open_port(settings: LineSettings) -> serial.SerialBase:
         port.timeout = READ_TIMEOUT_S
         port.write_timeout = 1.0
         port.open()
-    except (serial.SerialException, OSError, ValueError) as e:
+    except (serial.SerialException, OSError, ValueError,
+            LookupError, TypeError, ArithmeticError) as e:  # a URL handler's own slips
         raise describe_open_error(settings.url, e) from e
     return port
 
@@ -113,6 +115,10 @@ def describe_open_error(url: str, error: BaseException) -> PortOpenError:
     code = getattr(error, "errno", None)
     text = str(error)
     lowered = text.lower()
+    problem = url_problem(url, error)
+    if problem is not None:  # the URL itself, whatever error it happened to raise
+        return PortOpenError(_say(QT_TRANSLATE_NOOP("link", "could not open {url}: {error}"),
+                                  url=url, error=problem), reason="url")
     if code == errno.ENOENT or "no such file" in lowered or "filenotfounderror" in lowered \
             or "cannot find the file" in lowered:
         return PortOpenError(_say(QT_TRANSLATE_NOOP(

@@ -154,10 +154,7 @@ def serve_tcp(config: SimConfig, port: int, host: str = "127.0.0.1",
     one client latched never leaks to the next.
     """
     stop = stop if stop is not None else threading.Event()
-    try:
-        listener = socket.create_server((host, port))
-    except OSError as e:
-        raise ServeError(f"cannot listen on {host}:{port}: {e.strerror or e}") from None
+    listener = _listen(host, port)
     client: socket.socket | None = None
     try:
         listener.setblocking(False)
@@ -190,6 +187,22 @@ def serve_tcp(config: SimConfig, port: int, host: str = "127.0.0.1",
         if client is not None:
             client.close()
         listener.close()
+
+
+def _listen(host: str, port: int) -> socket.socket:
+    """A socket listening on ``host`` (a name, an IPv4 or an IPv6 address; "" for every IPv4
+    interface) in the address family the host has, or ServeError saying why not."""
+    where = f"[{host}]:{port}" if ":" in host else f"{host}:{port}"
+    try:
+        family, _, _, _, address = socket.getaddrinfo(
+            host or None, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
+        return socket.create_server(address, family=family)
+    except UnicodeError as e:  # a name the IDNA codec cannot encode (a label over 63 letters)
+        raise ServeError(f"cannot listen on {host!r}: not a host name ({e})") from None
+    except OSError as e:
+        raise ServeError(f"cannot listen on {where}: {e.strerror or e}") from None
+    except ValueError as e:  # a NUL in the name
+        raise ServeError(f"cannot listen on {host!r}: not a host name ({e})") from None
 
 
 def _pump_tcp(powered: _Powered, client: socket.socket, readable: bool) -> bool:

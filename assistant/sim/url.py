@@ -22,7 +22,10 @@ class SimUrlError(SimConfigError, serial.SerialException):
 def parse_sim_url(url: str) -> SimConfig:
     """``sim://MODEL?rate=HZ&battery=V&boot=S&watchdog=S&bad_bcc=P&noise=P&seed=N&recharge=0|1``;
     every part optional, the model defaults to ``diff``."""
-    parts = urllib.parse.urlsplit(url)
+    try:
+        parts = urllib.parse.urlsplit(url)
+    except ValueError as e:  # "Invalid IPv6 URL": a '[' in the model's place
+        raise SimUrlError("url", f"sim:// takes a model name, got {url!r} ({e})") from None
     if parts.scheme.lower() != SCHEME:
         raise SimUrlError("url", f"expected a sim:// URL, got {url!r}")
     model = (parts.netloc or parts.path.strip("/")).lower() or "diff"
