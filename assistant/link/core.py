@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 import queue
+import sys
 import threading
 import time
 import weakref
@@ -52,6 +53,12 @@ SATURATED_WAIT_S = 0.005  # how soon a link whose taker is behind looks again
 BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
 FAST_POLL_S = 0.002
 BUSY_HOLD_S = 0.5
+# A link shares the interpreter with whatever else runs (the window's GUI thread).  When a
+# command is due or set_command wakes the loop, the loop must take the GIL before it can write,
+# and a busy thread is made to hand it over only after the switch interval: Python's 5 ms
+# became the latency and the jitter of the commands (7-30 ms with the caller busy).  While a
+# link runs, the interval is at most this; it costs a switch only when a thread is waiting.
+SWITCH_INTERVAL_S = 0.0005
 
 
 class ArrivalRate:
@@ -164,6 +171,33 @@ class Command:
 
 ZERO = Command()
 _live_links: "weakref.WeakSet[Link]" = weakref.WeakSet()
+
+
+class _SwitchInterval:
+    """Holds the interpreter's switch interval at SWITCH_INTERVAL_S or less while any link
+    runs, and puts back what it was when the last one ends."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._users = 0
+        self._before = 0.0
+
+    def hold(self) -> None:
+        with self._lock:
+            if self._users == 0:
+                self._before = sys.getswitchinterval()
+                if self._before > SWITCH_INTERVAL_S:
+                    sys.setswitchinterval(SWITCH_INTERVAL_S)
+            self._users += 1
+
+    def release(self) -> None:
+        with self._lock:
+            self._users -= 1
+            if self._users == 0:
+                sys.setswitchinterval(self._before)
+
+
+_switch_interval = _SwitchInterval()
 
 
 def live_links() -> list["Link"]:
@@ -283,6 +317,7 @@ class Link:
         deadline = None if duration is None else time.monotonic() + duration
         self._running = True
         _live_links.add(self)
+        _switch_interval.hold()
         try:
             if not self._open_first():
                 return self._status
@@ -301,6 +336,7 @@ class Link:
         finally:
             self._shutdown()
             self._running = False
+            _switch_interval.release()
 
     def _set_status(self, state: LinkState, reason: str = "", failure: str = "") -> None:
         self._status = LinkStatus(state, self.settings.url, self._device, reason, failure)
@@ -366,7 +402,9 @@ class Link:
         if wait is None:
             wait = FAST_POLL_S if now < self._busy_until else self._poll_wait()
         if self._streaming():
-            wait = min(wait, self._next_command - now)
+            # From the clock now, not from before the read was parsed and handed over: that
+            # took time (a burst, a listener), and the next frame would be late by all of it.
+            wait = min(wait, self._next_command - time.monotonic())
         if deadline is not None:
             wait = min(wait, deadline - now)
         if wait > 0:

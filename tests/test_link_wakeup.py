@@ -1,0 +1,84 @@
+"""What keeps a command on time: the loop's next wait ends at the command's tick whatever the
+read before it cost, and a link running beside a busy thread can take the interpreter back
+soon enough to write its frame (bench/link.py measures the figures; these check the behaviour)."""
+from __future__ import annotations
+
+import sys
+import types
+
+import pytest
+from peers import LinkRunner, Recorder
+from wire import command, uplink
+
+from assistant.link import LineSettings, Link, LinkListener, LinkState, Received
+from assistant.link import core
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def monotonic(self) -> float:
+        return self.now
+
+    def time(self) -> float:
+        return 1.7e9 + self.now
+
+
+class OnePort:
+    """A port with one uplink frame waiting; records what is written."""
+    timeout = 0
+
+    def __init__(self) -> None:
+        self.waiting = uplink(vx=100)
+        self.written = bytearray()
+
+    @property
+    def in_waiting(self) -> int:
+        return len(self.waiting)
+
+    def read(self, size: int) -> bytes:
+        data, self.waiting = self.waiting[:size], self.waiting[size:]
+        return data
+
+    def write(self, data: bytes) -> int:
+        self.written += data
+        return len(data)
+
+
+def test_the_wait_for_the_next_command_ends_at_its_tick_however_long_the_read_took(monkeypatch):
+    clock = FakeClock()
+    monkeypatch.setattr(core, "time", types.SimpleNamespace(monotonic=clock.monotonic,
+                                                            time=clock.time))
+
+    class SlowTaker(LinkListener):
+        def on_traffic(self, item) -> None:
+            if isinstance(item, Received):
+                clock.now += 0.03  # the read took 30 ms to parse and hand over
+
+    port = OnePort()
+    link = Link(LineSettings("loop://"), SlowTaker(), command_rate=20)
+    link._port = port
+    waits: list[float] = []
+    link._wakeup = types.SimpleNamespace(clear=lambda: None, set=lambda: None,
+                                         wait=waits.append)
+    link.set_command(vx=0.1)
+    link._serve_once(None)
+    assert bytes(port.written) == command(vx=100)  # the new command went out at once
+    # The next frame is due 50 ms after the first; 30 of them went on the read, so the loop
+    # waits 20 ms, not 50 (which would put the frame 30 ms late).
+    assert waits == [pytest.approx(0.02)]
+
+
+def test_a_running_link_keeps_the_switch_interval_short_and_puts_it_back_after():
+    before = sys.getswitchinterval()
+    assert before > core.SWITCH_INTERVAL_S  # Python's default, 5 ms
+    first, second = Recorder(), Recorder()
+    with LinkRunner(Link(LineSettings("loop://"), first)):
+        first.wait_state(LinkState.OPEN)
+        assert sys.getswitchinterval() <= core.SWITCH_INTERVAL_S
+        with LinkRunner(Link(LineSettings("loop://"), second)):
+            second.wait_state(LinkState.OPEN)
+        # one link still runs: the interval stays short until the last one ends
+        assert sys.getswitchinterval() <= core.SWITCH_INTERVAL_S
+    assert sys.getswitchinterval() == before
