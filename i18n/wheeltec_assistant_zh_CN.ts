@@ -328,6 +328,45 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
 </context>
 <context>
+    <name>LiveReadout</name>
+    <message>
+        <source>Live values</source>
+        <translation>实时数值</translation>
+    </message>
+    <message>
+        <source>Velocity</source>
+        <translation>速度</translation>
+    </message>
+    <message>
+        <source>Accel (m/s²)</source>
+        <translation>加速度（m/s²）</translation>
+    </message>
+    <message>
+        <source>Gyro (rad/s)</source>
+        <translation>角速度（rad/s）</translation>
+    </message>
+    <message>
+        <source>Battery</source>
+        <translation>电池</translation>
+    </message>
+    <message>
+        <source>vx and vy in m/s, vz (yaw rate) in rad/s</source>
+        <translation>vx、vy 单位 m/s，vz（偏航角速度）单位 rad/s</translation>
+    </message>
+    <message>
+        <source>no status frame yet</source>
+        <translation>尚未收到状态帧</translation>
+    </message>
+    <message>
+        <source>stale: the newest status frame is %1 s old</source>
+        <translation>已过期：最新状态帧是 %1 s 前的</translation>
+    </message>
+    <message>
+        <source>live: the newest status frame is %1 s old</source>
+        <translation>实时：最新状态帧是 %1 s 前的</translation>
+    </message>
+</context>
+<context>
     <name>MainWindow</name>
     <message>
         <source>WHEELTEC Serial Assistant</source>
@@ -486,6 +525,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>Time (s before the newest sample)</source>
         <translation>时间（s，相对最新样本）</translation>
+    </message>
+    <message>
+        <source>(right axis)</source>
+        <translation>（右侧坐标轴）</translation>
     </message>
     <message>
         <source>command</source>

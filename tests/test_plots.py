@@ -171,3 +171,21 @@ def test_the_cursor_shows_nothing_across_a_break(panel):
     assert "X velocity – m/s" in text
     x, y = panel.curves["vx"].getData()
     assert np.isnan(y).sum() == 1 and panel.curves["vx"].opts["connect"] == "finite"
+
+
+def test_each_axis_of_a_sensor_is_its_own_hue_and_the_right_axis_wears_accel_zs(panel):
+    def pen_of(key):
+        return panel.curves[key].opts["pen"].color().name()
+
+    for group in (("vx", "vy", "vz"), ("ax", "ay", "az"), ("gx", "gy", "gz")):
+        colours = [pen_of(k) for k in group]
+        assert len(set(colours)) == 3, (group, colours)  # not three shades of one: three hues
+    hues = [_hue(pen_of(k)) for k in ("ax", "ay", "az")]
+    assert min(abs(a - b) % 360 for a in hues for b in hues if a != b) >= 60
+    plot = panel.plots["accel"]
+    assert plot.getAxis("right").textPen().color().name() == pen_of("az")
+
+
+def _hue(name: str) -> int:
+    from PySide6.QtGui import QColor
+    return QColor(name).hsvHue()

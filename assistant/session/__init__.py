@@ -4,9 +4,10 @@ feeds it what the link worker reported."""
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 from ..link.core import Received, Traffic
-from ..protocol.fields import UPLINK
+from ..protocol.fields import UPLINK, UPLINK_SPECS
 from .log import BAD, DEFAULT_CAPACITY, FRAME, GAP, SENT, STRAY, LogEntry, TrafficLog
 from .odometry import Odometry
 from .stats import LinkStats, StatsSnapshot
@@ -21,6 +22,13 @@ from .telemetry import Telemetry
 PENDING_LIMIT = 32
 
 
+@dataclass(frozen=True)
+class NewestFrame:
+    data: bytes  # the frame's wire bytes
+    t: float  # host wall-clock time of the read that brought it
+    mono: float  # host monotonic time of that read
+
+
 class Session:
     def __init__(self, capacity: int = DEFAULT_CAPACITY) -> None:
         self.log = TrafficLog(capacity)
@@ -30,6 +38,8 @@ class Session:
         self._stats_pending: list[Traffic] = []
         self._series_pending: list[Traffic] = []  # the telemetry's and the odometry's
         self._flag_stop: int | None = None
+        self._newest: dict[str, NewestFrame] = {}
+        self._newest_specs = tuple(s.name for s in UPLINK_SPECS)
 
     # Reading any of the three through the session first gives it what is pending, so what
     # is read is never behind the log.  (A view holding one directly is fed by the window's
@@ -55,6 +65,11 @@ class Session:
         what the drive panel shows, known without the series catching up."""
         return self._flag_stop
 
+    def newest(self, name: str = UPLINK.name) -> NewestFrame | None:
+        """The newest good frame of a type on this link (None before the first one): what the
+        live readout shows, known without the series catching up."""
+        return self._newest.get(name)
+
     def new_link(self, baud: int) -> None:
         """A port is being opened: counts, plots and the path start again; the log goes on
         (what the last port said stays readable above)."""
@@ -62,6 +77,7 @@ class Session:
         self._stats_pending.clear()
         self._series_pending.clear()
         self._flag_stop = None
+        self._newest.clear()
         self.log.new_link(baud)
         self._stats.reset()
         self._stats.set_baud(baud)  # its arrival times are put back by the bytes that followed
@@ -73,12 +89,19 @@ class Session:
     def ingest(self, items: Iterable[Traffic]) -> int:
         """Everything one drain of the link returned; the number of new log entries."""
         items = list(items)
+        missing = len(self._newest_specs)
+        found: set[str] = set()
         for item in reversed(items):
-            if isinstance(item, Received):
-                block = item.batch.blocks.get(UPLINK.name)
-                if block is not None and len(block):
-                    self._flag_stop = int(block.raw["flag_stop"][-1])
-                    break
+            if not isinstance(item, Received):
+                continue
+            for name, block in item.batch.blocks.items():
+                if name not in found and len(block):
+                    found.add(name)
+                    self._newest[name] = NewestFrame(block.raw[-1:].tobytes(), item.t, item.mono)
+                    if name == UPLINK.name:
+                        self._flag_stop = int(block.raw["flag_stop"][-1])
+            if len(found) == missing:
+                break
         self._stats_pending += items
         self._series_pending += items
         if len(self._stats_pending) > PENDING_LIMIT:
@@ -105,5 +128,5 @@ class Session:
             self._odometry.ingest(items)
 
 
-__all__ = ["BAD", "FRAME", "GAP", "PENDING_LIMIT", "SENT", "STRAY", "LinkStats", "LogEntry", "Odometry",
+__all__ = ["BAD", "FRAME", "GAP", "NewestFrame", "PENDING_LIMIT", "SENT", "STRAY", "LinkStats", "LogEntry", "Odometry",
            "Session", "StatsSnapshot", "Telemetry", "TrafficLog"]

@@ -27,6 +27,7 @@ from .link_quality import LinkQuality
 from .odometry_view import OdometryView
 from .plots import PlotsPanel
 from .port_bar import PortBar
+from .readout import LiveReadout
 from .receive_pane import ReceivePane
 from .retranslating import Retranslating
 from .send_pane import SendPane
@@ -92,10 +93,12 @@ class MainWindow(Retranslating, QMainWindow):
         # plots, and the Stop button must always be in reach.
         self.drive_panel = DrivePanel(self.controller, self.settings, self)
         self.link_quality = LinkQuality(self)
+        self.readout = LiveReadout(self.session, self, lang=self.lang)
         side = QWidget(self)
         side_layout = QVBoxLayout(side)
         side_layout.setContentsMargins(4, 4, 4, 4)
         side_layout.addWidget(self.drive_panel)
+        side_layout.addWidget(self.readout)
         side_layout.addWidget(self.link_quality)
         side_layout.addStretch(1)
         self.drive_dock = QDockWidget(self, objectName="driveDock")
@@ -193,6 +196,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.receive_pane.set_language(lang)
         self.send_pane.set_language(lang)
         self.plots.set_language(lang)
+        self.readout.set_language(lang)
         action = self.language_actions.get(lang)
         if action is not None:
             action.setChecked(True)

@@ -33,9 +33,11 @@ WINDOWS_S: tuple[float, ...] = (10.0, 60.0, 600.0)
 DEFAULT_WINDOW_S = 60.0
 # The plots, top to bottom: one per field group of the status frame.
 PLOT_GROUPS: tuple[str, ...] = ("velocity", "accel", "gyro", "battery")
-# X, Y, Z of one sensor share its group colour in three shades (dashed pens over thousands of
-# points are slow to stroke; shades cost nothing).
-_AXIS_SHADE = {"x": 135, "y": 100, "z": 60}  # QColor.darker() factors; < 100 is lighter
+# X, Y and Z of one sensor in three hues that cannot be mistaken for each other, the same in
+# every plot — red, green, blue as RViz and most robotics tools draw the axes (three shades
+# of one colour were indistinguishable where accel Z crosses X and Y).  Solid pens: dashes
+# over thousands of points are slow to stroke.
+_AXIS_HUE = {"x": "#d62728", "y": "#2ca02c", "z": "#1f63c6"}
 # accel Z keeps gravity (about +9.8 m/s² at rest): on the axis of accel X and Y it would flatten
 # them to a line at 0, so it gets its own axis on the right.
 _OWN_AXIS = frozenset({"az"})
@@ -62,11 +64,9 @@ class Channel:
 
 
 def _pen_color(f: Field) -> QColor:
-    color = palette.field_color(f)
-    if f.group in ("accel", "gyro"):
-        factor = _AXIS_SHADE[f.name[-1]]
-        color = color.darker(factor) if factor >= 100 else color.lighter(200 - factor)
-    return color
+    if f.group in ("velocity", "accel", "gyro") and f.name[-1] in _AXIS_HUE:
+        return QColor(_AXIS_HUE[f.name[-1]])
+    return palette.field_color(f)
 
 
 def _format(value: float) -> str:
@@ -280,7 +280,12 @@ class PlotsPanel(Retranslating, QWidget):
             units = ", ".join(dict.fromkeys(f.unit for f in left))
             plot.setLabel("left", f"{self.group_title(group)} ({units})")
             for f in [ch.field for ch in self.channels[group] if ch.field.name in _OWN_AXIS]:
-                plot.setLabel("right", f"{f.label.get(self.lang)} ({f.unit})")
+                # the right axis in its trace's colour: which curve it scales is seen at once
+                color = _pen_color(f).name()
+                plot.setLabel("right", f"{f.label.get(self.lang)} ({f.unit})", color=color)
+                axis = plot.getAxis("right")
+                axis.setPen(pg.mkPen(color))
+                axis.setTextPen(pg.mkPen(color))
             self._set_header(group, None)
         self.plots[self.groups[-1]].setLabel("bottom", self.tr("Time (s before the newest sample)"))
         if self._cursor_x is not None:
@@ -296,6 +301,8 @@ class PlotsPanel(Retranslating, QWidget):
             if ch.commanded or not self.curves[ch.key].isVisible():
                 continue
             entry = ch.field.label.get(self.lang)
+            if ch.field.name in _OWN_AXIS and x is None:
+                entry += " " + self.tr("(right axis)")
             plain = entry
             if x is not None:
                 entry += f" {_format(self.value_at(ch.key, x))} {ch.field.unit}"
