@@ -45,6 +45,7 @@ def run_window(port: str | None = None, lang: str | None = None,
 
     from .link import install_exit_guards
     from .translation import LANGUAGES, Translations, system_language
+    from .ui import startup_probe
     from .ui.main_window import MainWindow
 
     app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])
@@ -68,6 +69,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     window = MainWindow(settings, lang=lang, translations=translations)
     app.aboutToQuit.connect(window.shutdown)
     settle_memory()
+    startup_probe.install(window)  # bench/startup.py's, only when asked for
     window.show()
     if port:
         window.port_bar.select_url(port)

@@ -24,8 +24,6 @@ from ..session import Session
 from .boundary import qt_override
 from .drive_panel import DrivePanel
 from .link_quality import LinkQuality
-from .odometry_view import OdometryView
-from .plots import PlotsPanel
 from .port_bar import PortBar
 from .readout import LiveReadout
 from .receive_pane import ReceivePane
@@ -51,6 +49,7 @@ LIVE_TICK_MS = 50
 # about the same whatever its size.
 FAST_LINES_PER_S = 50
 FAST_PANE_TICKS = 3
+PLOTS_TAB, PATH_TAB = 1, 2  # the tabs after Traffic, built when first shown
 STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
 
 
@@ -76,12 +75,14 @@ class MainWindow(Retranslating, QMainWindow):
         self.splitter.addWidget(self.send_pane)
         self.splitter.setStretchFactor(0, 4)
         self.splitter.setStretchFactor(1, 1)
-        self.plots = PlotsPanel(self.session.telemetry, self, lang=lang)
-        self.odometry_view = OdometryView(self.session.odometry, self)
+        # The plots and the path are built the first time their tab is shown (or asked for):
+        # pyqtgraph and four plots were a third of the start-up, and a session that only
+        # talks to a chassis never looks at them.  See the plots and odometry_view properties.
+        self._plots = self._odometry_view = None
         self.tabs = QTabWidget(objectName="mainTabs")
         self.tabs.addTab(self.splitter, "")
-        self.tabs.addTab(self.plots, "")
-        self.tabs.addTab(self.odometry_view, "")
+        self.tabs.addTab(QWidget(objectName="plotsPlaceholder"), "")
+        self.tabs.addTab(QWidget(objectName="pathPlaceholder"), "")
         central = QWidget(self)
         layout = QVBoxLayout(central)
         layout.setContentsMargins(6, 6, 6, 6)
@@ -195,7 +196,8 @@ class MainWindow(Retranslating, QMainWindow):
         self.lang = lang
         self.receive_pane.set_language(lang)
         self.send_pane.set_language(lang)
-        self.plots.set_language(lang)
+        if self._plots is not None:  # one built later takes the language then
+            self._plots.set_language(lang)
         self.readout.set_language(lang)
         action = self.language_actions.get(lang)
         if action is not None:
@@ -322,9 +324,48 @@ class MainWindow(Retranslating, QMainWindow):
         if self.link_quality.isVisible():
             self.link_quality.show_stats(s)
 
+    # -- the pages built when first shown -------------------------------------------------
+
+    @property
+    def plots(self):
+        """The Plots tab's PlotsPanel; built (and pyqtgraph imported) on first use."""
+        if self._plots is None:
+            from .plots import PlotsPanel
+            self._plots = self._put_page(PLOTS_TAB, PlotsPanel(self.session.telemetry, self,
+                                                               lang=self.lang))
+        return self._plots
+
+    @property
+    def odometry_view(self):
+        """The Path tab's OdometryView; built (and pyqtgraph imported) on first use."""
+        if self._odometry_view is None:
+            from .odometry_view import OdometryView
+            self._odometry_view = self._put_page(PATH_TAB,
+                                                 OdometryView(self.session.odometry, self))
+        return self._odometry_view
+
+    def _put_page(self, index: int, page: QWidget) -> QWidget:
+        """Put a built page where its placeholder was, with its tab's text; the current tab
+        stays what it was, and nobody hears of the swap."""
+        placeholder, text = self.tabs.widget(index), self.tabs.tabText(index)
+        current = self.tabs.currentIndex()
+        blocked = self.tabs.blockSignals(True)
+        try:
+            self.tabs.removeTab(index)
+            self.tabs.insertTab(index, page, text)
+            self.tabs.setCurrentIndex(current)
+        finally:
+            self.tabs.blockSignals(blocked)
+        placeholder.deleteLater()
+        return page
+
     @Slot(int)
     def _on_tab(self, index: int) -> None:
         """Plots and the path redraw at ~30 Hz: feed them that fresh, and only then."""
+        if index == PLOTS_TAB:
+            self.plots  # noqa: B018 (built on first sight)
+        elif index == PATH_TAB:
+            self.odometry_view  # noqa: B018
         live = self.tabs.widget(index) is not self.splitter
         self._tick_ms = LIVE_TICK_MS if live else TICK_MS
         self.controller.set_poll_interval((LIVE_TICK_MS if live else TICK_MS) / 1000)

@@ -1,0 +1,117 @@
+"""A prompt start: the first screen (the traffic tab) is built and shown without pyqtgraph,
+which the Plots and Path tabs import when they are first shown; and the window reports its
+first frame on screen to bench/startup.py when asked to."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+from PySide6.QtCore import QSettings
+
+from assistant.link.hotplug import PortWatcher
+from assistant.ui.main_window import LIVE_TICK_MS, PATH_TAB, PLOTS_TAB, TICK_MS, MainWindow
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run_python(code: str, tmp_path, **env) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)], cwd=ROOT, capture_output=True,
+        text=True, timeout=60,
+        env={**os.environ, "QT_QPA_PLATFORM": "offscreen",
+             "WHEELTEC_ASSISTANT_LOG_DIR": str(tmp_path / "logs"), **env})
+
+
+def test_the_window_is_shown_without_pyqtgraph_and_its_tabs_import_it_when_shown(tmp_path):
+    result = run_python(f"""
+        import sys
+        from PySide6.QtCore import QSettings
+        from PySide6.QtWidgets import QApplication
+        app = QApplication([])
+        from assistant.ui.main_window import MainWindow
+        window = MainWindow(QSettings({str(tmp_path / "s.ini")!r}, QSettings.Format.IniFormat))
+        window.show()
+        app.processEvents()
+        print("shown", window.isVisible(), "pyqtgraph" in sys.modules)
+        window.tabs.setCurrentIndex(1)
+        app.processEvents()
+        print("plots", window.plots.isVisible(), "pyqtgraph" in sys.modules)
+        window.shutdown()
+    """, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "shown True False" in result.stdout
+    assert "plots True True" in result.stdout
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=50))
+    qtbot.addWidget(w)
+    w.show()
+    yield w
+    w.close()
+
+
+def test_the_plots_and_the_path_are_built_when_their_tab_is_first_shown(window):
+    assert window._plots is None and window._odometry_view is None
+    texts = [window.tabs.tabText(i) for i in range(window.tabs.count())]
+    window.tabs.setCurrentIndex(PLOTS_TAB)
+    assert window.tabs.currentWidget() is window.plots and window.plots.isVisible()
+    assert window._tick_ms == LIVE_TICK_MS  # fed fresh while shown, as before
+    window.tabs.setCurrentIndex(PATH_TAB)
+    assert window.tabs.currentWidget() is window.odometry_view
+    assert window.odometry_view.isVisible()
+    assert [window.tabs.tabText(i) for i in range(window.tabs.count())] == texts
+    plots = window.plots
+    window.tabs.setCurrentIndex(0)
+    assert window._tick_ms == TICK_MS
+    window.tabs.setCurrentWidget(window.plots)  # built once: the same panel comes back
+    assert window.plots is plots and window.tabs.currentIndex() == PLOTS_TAB
+
+
+def test_asking_for_the_plots_builds_them_in_their_tab_without_switching_to_it(window):
+    plots = window.plots
+    assert window.tabs.currentIndex() == 0 and window.tabs.widget(PLOTS_TAB) is plots
+    assert not plots.isVisible()
+
+
+def test_a_window_closed_on_the_plots_tab_opens_on_it_again(qtbot, tmp_path):
+    path = str(tmp_path / "settings.ini")
+    first = MainWindow(QSettings(path, QSettings.Format.IniFormat),
+                       watcher=PortWatcher(scan=lambda: [], interval_ms=50))
+    qtbot.addWidget(first)
+    first.tabs.setCurrentIndex(PLOTS_TAB)
+    first.close()
+    again = MainWindow(QSettings(path, QSettings.Format.IniFormat),
+                       watcher=PortWatcher(scan=lambda: [], interval_ms=50))
+    qtbot.addWidget(again)
+    assert again.tabs.currentIndex() == PLOTS_TAB
+    assert again.tabs.currentWidget() is again.plots
+    again.close()
+
+
+def test_the_window_reports_its_first_frame_on_screen_when_asked(tmp_path):
+    probe = tmp_path / "probe.txt"
+    result = run_python(f"""
+        import os, time
+        from PySide6.QtCore import QTimer
+        from PySide6.QtWidgets import QApplication
+        app = QApplication([])
+        start = time.monotonic()
+        def look():
+            if os.path.exists({str(probe)!r}) or time.monotonic() - start > 20:
+                app.quit()
+        timer = QTimer(interval=50)
+        timer.timeout.connect(look)
+        timer.start()
+        from assistant.app import run_window
+        raise SystemExit(run_window("sim://diff"))
+    """, tmp_path, WHEELTEC_STARTUP_PROBE=str(probe),
+        XDG_CONFIG_HOME=str(tmp_path / "config"))
+    assert result.returncode == 0, result.stderr
+    name, t = probe.read_text().split()
+    assert name == "first_frame" and float(t) > 0
