@@ -92,6 +92,13 @@ def settles_at_zero(peer, seconds: float = 0.3) -> None:
     assert peer.received.endswith(STOP_COMMAND)
 
 
+def release(qtbot, widget, key) -> None:
+    """Let go of a key: it counts once no press of it followed within the auto-repeat
+    debounce (X11 sends unflagged release+press pairs while a key is held)."""
+    qtbot.keyRelease(widget, key)
+    qtbot.waitUntil(lambda: not widget.window().panel.releasing, timeout=1000)
+
+
 def wire_hex(frame: bytes) -> str:
     return " ".join(f"{b:02X}" for b in frame)
 
@@ -105,7 +112,7 @@ def test_holding_w_streams_forward_at_the_stream_rate_and_releasing_sends_zero(q
     assert 12 <= len(sent) <= 30  # 20 Hz, generously
     assert window.panel.frame_label.text() == wire_hex(FORWARD)
     assert window.panel.frame_state.text() == "streaming at 20 Hz"
-    qtbot.keyRelease(window, Qt.Key.Key_W)
+    release(qtbot, window, Qt.Key.Key_W)
     settles_at_zero(opened)
     assert window.panel.frame_state.text() == "stopped"
     assert window.panel.frame_label.text() == wire_hex(STOP_COMMAND)
@@ -115,13 +122,13 @@ def test_keys_combine_and_each_release_counts(qtbot, window, opened):
     qtbot.keyPress(window, Qt.Key.Key_W)
     qtbot.keyPress(window, Qt.Key.Key_A)
     opened.read_until(lambda b: command(vx=300, vz=1000) in b)
-    qtbot.keyRelease(window, Qt.Key.Key_W)
+    release(qtbot, window, Qt.Key.Key_W)
     opened.read_until(lambda b: command(vz=1000) in b)
     qtbot.keyPress(window, Qt.Key.Key_D)  # left and right cancel: nothing turns
     settles_at_zero(opened)
-    qtbot.keyRelease(window, Qt.Key.Key_A)
+    release(qtbot, window, Qt.Key.Key_A)
     opened.read_until(lambda b: command(vz=-1000) in b)
-    qtbot.keyRelease(window, Qt.Key.Key_D)
+    release(qtbot, window, Qt.Key.Key_D)
     settles_at_zero(opened)
 
 
@@ -140,7 +147,7 @@ def test_auto_repeat_is_ignored_so_a_held_key_is_sent_once_to_the_link(qtbot, wi
     assert window.panel.velocity.vx == 0.3
     opened.read_for(0.2)
     assert opened.received.endswith(FORWARD)
-    qtbot.keyRelease(window, Qt.Key.Key_W)
+    release(qtbot, window, Qt.Key.Key_W)
     settles_at_zero(opened)
 
 
@@ -149,11 +156,11 @@ def test_strafe_keys_move_a_mecanum_chassis_sideways_only(qtbot, window, opened)
     qtbot.keyPress(window, Qt.Key.Key_Q)
     opened.read_for(0.2)
     assert opened.received == b""  # diff: Q has no axis, so nothing is asked for
-    qtbot.keyRelease(window, Qt.Key.Key_Q)
+    release(qtbot, window, Qt.Key.Key_Q)
     panel.model_combo.setCurrentIndex(panel.model_combo.findData("mec"))
     qtbot.keyPress(window, Qt.Key.Key_E)
     opened.read_until(lambda b: command(vy=-300) in b)
-    qtbot.keyRelease(window, Qt.Key.Key_E)
+    release(qtbot, window, Qt.Key.Key_E)
     settles_at_zero(opened)
 
 
@@ -164,7 +171,7 @@ def test_the_stop_button_sends_zero_and_disarms(qtbot, window, opened):
     qtbot.mouseClick(panel.stop_button, Qt.MouseButton.LeftButton)
     assert not panel.armed
     settles_at_zero(opened)
-    qtbot.keyRelease(window, Qt.Key.Key_W)
+    release(qtbot, window, Qt.Key.Key_W)
     qtbot.keyPress(window, Qt.Key.Key_W)  # disarmed: the key does nothing now
     assert opened.read_for(0.3) == b""
 
@@ -211,7 +218,7 @@ def test_unarmed_keys_send_nothing_and_letters_still_type(qtbot, window, control
     assert not window.panel.armed
     for key in (Qt.Key.Key_W, Qt.Key.Key_A, Qt.Key.Key_S, Qt.Key.Key_D):
         qtbot.keyPress(window, key)
-        qtbot.keyRelease(window, key)
+        release(qtbot, window, key)
     window.hex_box.setFocus()
     qtbot.keyClicks(window.hex_box, "wasdqe")
     assert window.hex_box.text() == "wasdqe"
@@ -229,7 +236,7 @@ def test_armed_letters_typed_in_a_text_box_are_typed_not_driven(qtbot, window, o
 def test_a_key_released_in_a_text_box_still_stops(qtbot, window, opened):
     qtbot.keyPress(window, Qt.Key.Key_W)
     opened.read_until(lambda b: FORWARD in b)
-    qtbot.keyRelease(window.hex_box, Qt.Key.Key_W)
+    release(qtbot, window.hex_box, Qt.Key.Key_W)
     settles_at_zero(opened)
 
 
@@ -314,7 +321,7 @@ def test_losing_the_port_resets_and_disarms(qtbot, window, opened, controller):
     assert panel.velocity.is_zero and not panel.arm_check.isEnabled()
     assert panel.axes["X"].slider.value() == 0
     assert controller.link.command.is_zero
-    qtbot.keyRelease(window, Qt.Key.Key_W)
+    release(qtbot, window, Qt.Key.Key_W)
 
 
 def test_focus_loss_in_hold_mode_sends_zero(qtbot, window, opened):
@@ -323,7 +330,7 @@ def test_focus_loss_in_hold_mode_sends_zero(qtbot, window, opened):
     QApplication.sendEvent(window, QEvent(QEvent.Type.WindowDeactivate))
     settles_at_zero(opened)
     assert window.panel.armed  # focus loss stops but does not disarm
-    qtbot.keyRelease(window, Qt.Key.Key_W)
+    release(qtbot, window, Qt.Key.Key_W)
     assert opened.read_for(0.2) == b""
 
 
@@ -423,3 +430,52 @@ def test_disarmed_space_and_esc_still_send_zero_without_watching_every_event(
     opened.read_for(0.3)
     qtbot.keyClick(window.panel.stop_button, key)
     assert opened.read_until(lambda b: STOP_COMMAND in b).endswith(STOP_COMMAND)
+
+
+def x11_repeat_pair(window, key: Qt.Key, text: str, flagged: bool) -> None:
+    """What X11 delivers about every 33 ms while a key is held with auto-repeat on: a release
+    and a press together, which Qt flags as auto-repeat most of the time, not always."""
+    for kind in (QEvent.Type.KeyRelease, QEvent.Type.KeyPress):
+        QApplication.sendEvent(window, QKeyEvent(kind, key, Qt.KeyboardModifier.NoModifier,
+                                                 text, flagged))
+        # The press may come in a later turn of the event loop than its release (when Qt
+        # did not see it queued, it did not flag the pair): whatever is due now runs first.
+        QApplication.processEvents()
+
+
+@pytest.mark.parametrize("flagged", [False, True], ids=["unflagged", "flagged"])
+@pytest.mark.parametrize("chassis, keys, expected", [
+    ("diff", ((Qt.Key.Key_W, "w"),), command(vx=300)),
+    ("mec", ((Qt.Key.Key_W, "w"), (Qt.Key.Key_E, "e")), command(vx=300, vy=-300)),
+], ids=["W", "W+E"])
+def test_a_key_held_under_x11_auto_repeat_sends_no_zero_until_its_real_release(
+        qtbot, window, opened, monkeypatch, flagged, chassis, keys, expected):
+    panel = window.panel
+    panel.model_combo.setCurrentIndex(panel.model_combo.findData(chassis))
+    handed = []  # every command the panel hands to the link, in order
+    controller = panel.controller
+    set_command, stop_motion = controller.set_command, controller.stop_motion
+    monkeypatch.setattr(controller, "set_command",
+                        lambda *a: handed.append(a) or set_command(*a))
+    monkeypatch.setattr(controller, "stop_motion",
+                        lambda *a, **k: handed.append("zero") or stop_motion(*a, **k))
+    for key, text in keys:
+        QApplication.sendEvent(window, QKeyEvent(QEvent.Type.KeyPress, key,
+                                                 Qt.KeyboardModifier.NoModifier, text))
+    key, text = keys[-1]  # X11 repeats the key pressed last
+    for i in range(8):
+        x11_repeat_pair(window, key, text, flagged)
+        # the event loop runs (and the debounce could fire) until the next frame is out
+        qtbot.waitUntil(lambda: opened.read_for(0.005) is not None
+                        and opened.received.count(expected) >= i + 1, timeout=2000)
+    assert "zero" not in handed
+    assert len(handed) == len(keys)  # one command per real press, none for the repeats
+    assert STOP_COMMAND not in opened.received
+    received = bytes(opened.received)  # (W may go out alone before E is pressed)
+    assert set(frames(received[received.index(expected):])) == {expected}
+    for key, text in reversed(keys):  # the real releases
+        QApplication.sendEvent(window, QKeyEvent(QEvent.Type.KeyRelease, key,
+                                                 Qt.KeyboardModifier.NoModifier, text))
+    qtbot.waitUntil(lambda: "zero" in handed, timeout=1000)
+    assert panel.velocity.is_zero and not panel.held_keys
+    settles_at_zero(opened)

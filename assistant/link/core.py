@@ -276,9 +276,16 @@ class Link:
         self._wake()
         return frame
 
-    def stop_motion(self) -> None:
-        """Zero velocity, now."""
-        self.set_command()
+    def stop_motion(self, resend: bool = False) -> None:
+        """Zero velocity, now.  ``resend``: the zero frames go out even when the command is
+        zero already (a Stop: the firmware keeps a velocity another sender gave it)."""
+        if not resend:
+            self.set_command()
+            return
+        with self._lock:
+            self._command = ZERO
+            self._command_changed = True
+        self._wake()
 
     def set_poll_interval(self, seconds: float) -> None:
         """How long a quiet line may wait before it is read (a burst is read at once)."""

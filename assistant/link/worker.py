@@ -15,7 +15,8 @@ from collections import deque
 
 from PySide6.QtCore import QObject, QThread, Signal, Slot
 
-from .core import POLL_S, Link, LinkListener, LinkState, LinkStatus, Traffic
+from .core import (DEFAULT_COMMAND_RATE_HZ, POLL_S, Link, LinkListener, LinkState, LinkStatus,
+                   Traffic)
 from .line import LineSettings
 
 # Past this many reads waiting the link stops reading until the window has caught up (only a
@@ -100,6 +101,8 @@ class LinkController(QObject):
         self._inbox: _Inbox | None = None
         self._status: LinkStatus | None = None
         self._poll_interval: float = POLL_S
+        self._command_rate: float = DEFAULT_COMMAND_RATE_HZ  # stream options (window settings)
+        self._preamble = False
 
     # -- state -----------------------------------------------------------------------------
 
@@ -122,6 +125,8 @@ class LinkController(QObject):
         """Start a link (closing the previous one first).  Failures arrive as a CLOSED status
         with the reason, never as an exception."""
         self.close()
+        link_options.setdefault("command_rate", self._command_rate)
+        link_options.setdefault("preamble", self._preamble)
         link = Link(settings, **link_options)
         link.set_poll_interval(self._poll_interval)
         worker = LinkWorker(link)
@@ -166,9 +171,19 @@ class LinkController(QObject):
             return self.link.set_command(vx, vy, vz)
         return None
 
-    def stop_motion(self) -> None:
+    def stop_motion(self, resend: bool = False) -> None:
         if self.link is not None and self.active:
-            self.link.stop_motion()
+            self.link.stop_motion(resend)
+
+    def set_stream_options(self, command_rate: float, preamble: bool) -> None:
+        """The command stream's rate (Hz) and the nine-zero preamble, for the open link (from
+        its next frame) and every link opened after."""
+        if not command_rate > 0:
+            raise ValueError("the command rate must be positive")
+        self._command_rate, self._preamble = float(command_rate), bool(preamble)
+        link = self.link
+        if link is not None:
+            link.command_rate, link.preamble = self._command_rate, self._preamble
 
     @property
     def poll_interval(self) -> float:

@@ -110,6 +110,65 @@ class AckermannPreview:
         return AckermannWarning.PURE_ROTATION in self.warnings
 
 
+# X11 key auto-repeat arrives as KeyRelease+KeyPress pairs, and Qt flags them as repeats only
+# most of the time.  A release takes effect this long after it arrives, unless a press of the
+# same key comes first: a held key is one command until its real release, and zero follows
+# that release within RELEASE_DEBOUNCE_S plus one pass of the link's loop (well under 60 ms).
+RELEASE_DEBOUNCE_S = 0.035
+
+
+class HeldKeys:
+    """The drive keys a person holds, with releases deferred by ``debounce_s`` (see above).
+
+    Times are whatever clock the caller reads (seconds); nothing here reads one, so a test
+    drives it with a virtual clock.  A key whose release is pending still counts as held.
+    """
+
+    def __init__(self, debounce_s: float = RELEASE_DEBOUNCE_S) -> None:
+        self.debounce_s = debounce_s
+        self._held: set[DriveKey] = set()
+        self._releasing: dict[DriveKey, float] = {}  # key -> when its release takes effect
+
+    @property
+    def held(self) -> frozenset[DriveKey]:
+        return frozenset(self._held)
+
+    def __bool__(self) -> bool:
+        return bool(self._held)
+
+    def __contains__(self, key: DriveKey) -> bool:
+        return key in self._held
+
+    def press(self, key: DriveKey) -> bool:
+        """A press; True when the set of held keys changed (not for a repeat's press)."""
+        self._releasing.pop(key, None)
+        if key in self._held:
+            return False
+        self._held.add(key)
+        return True
+
+    def release(self, key: DriveKey, now: float) -> None:
+        """A release arrived at ``now``: it takes effect at ``now + debounce_s``."""
+        if key in self._held:
+            self._releasing[key] = now + self.debounce_s
+
+    def next_due(self) -> float | None:
+        """When the next pending release takes effect, or None."""
+        return min(self._releasing.values(), default=None)
+
+    def settle(self, now: float) -> bool:
+        """Let the releases due by ``now`` take effect; True when a key was let go."""
+        due = [k for k, t in self._releasing.items() if t <= now]
+        for key in due:
+            del self._releasing[key]
+            self._held.discard(key)
+        return bool(due)
+
+    def clear(self) -> None:
+        self._held.clear()
+        self._releasing.clear()
+
+
 def ackermann_preview(geometry: Geometry, vx: float, vz: float) -> AckermannPreview:
     """The steering the firmware will compute for a (vx, vz) request on this geometry."""
     L = geometry.axle_spacing
@@ -228,4 +287,4 @@ class DriveModel:
 
 __all__ = ["AckermannPreview", "AckermannWarning", "CHASSIS_MODELS", "DEFAULT_CHASSIS",
            "DEFAULT_MAX_ANGULAR", "DEFAULT_MAX_LINEAR", "DriveKey", "DriveLimits", "DriveModel",
-           "MIN_LIMIT", "STOPPED", "Velocity", "ackermann_preview"]
+           "HeldKeys", "MIN_LIMIT", "RELEASE_DEBOUNCE_S", "STOPPED", "Velocity", "ackermann_preview"]

@@ -18,6 +18,12 @@ the model settles on.  It runs in the GUI thread only.  Safety rules it keeps:
 * Stop (the button, Space, Esc) also **disarms**, so a stray key after an emergency stop cannot
   start the robot again; arming again is one click.  It always puts a zero frame on the wire,
   even when the panel was not driving (the hex box may have sent a velocity the firmware latched).
+* Stop ends **everything** that goes out, whichever pane sends it (the send pane's repeat, a
+  file, a paced entry): the panes share one ``Outgoing`` (``session/outgoing.py``), which keeps
+  those rules, and the panel's state line says what really goes out.
+* A drive key is held until its **real** release: X11 auto-repeat sends release+press pairs
+  that Qt does not always flag, so a release waits ``RELEASE_DEBOUNCE_S`` for a press of the
+  same key before it counts (``HeldKeys`` in ``session/drive.py``).
 """
 from __future__ import annotations
 
@@ -25,7 +31,7 @@ import time
 
 import math
 
-from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, Signal, Slot
+from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, QTimer, Signal, Slot
 from PySide6.QtGui import QColor, QFontDatabase, QKeyEvent, QKeySequence, QPalette, QShortcut
 from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QComboBox,
                                QDoubleSpinBox, QGridLayout, QGroupBox, QHBoxLayout,
@@ -35,11 +41,14 @@ from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QCombo
 from ..link.core import DEFAULT_COMMAND_RATE_HZ, LinkState, LinkStatus
 from ..link.worker import LinkController
 from ..protocol.codec import encode_command
+from ..protocol.compose import describe_command
 from ..protocol.hextext import format_hex
 from ..session.drive import (CHASSIS_MODELS, DEFAULT_CHASSIS, DEFAULT_MAX_ANGULAR,
                              DEFAULT_MAX_LINEAR, MIN_LIMIT, AckermannPreview, DriveKey,
-                             DriveLimits, DriveModel, Velocity)
+                             DriveLimits, DriveModel, HeldKeys, Velocity)
+from ..session.outgoing import Activity, Outgoing, Source, StopCause
 from ..sim.kinematics import VELOCITY_LIMIT
+from ..translation import system_language
 from .boundary import qt_override
 from .palette import BAD
 from .retranslating import Retranslating
@@ -50,10 +59,17 @@ MAX_LINEAR_KEY = "maxLinear"  # m/s
 MAX_ANGULAR_KEY = "maxAngular"  # rad/s
 KEY_SPEED_KEY = "keySpeedPercent"  # 10..100: a held key drives at this share of the limit
 DEFAULT_KEY_SPEED = 100
+COMMAND_RATE_KEY = "commandRateHz"  # the link's command stream rate
+PREAMBLE_KEY = "preamble"  # nine zero bytes before every command frame
+MIN_COMMAND_RATE, MAX_COMMAND_RATE = 1, 100  # Hz
+# The Ackermann preview's room, in lines, kept whether or not it says anything: a warning
+# appearing must not move the STOP button (nor anything else) under the person's pointer.
+ACKERMANN_LINES = 5
 
 # Sliders are integers: thousandths, i.e. mm/s and mrad/s, the wire's own resolution.
 _SCALE = 1000
 _WARN = "#b35900"
+_SHOWN_BYTES = 11  # of a payload another pane repeats: a whole command frame
 
 _DRIVE_KEYS: dict[int, DriveKey] = {
     Qt.Key.Key_W: DriveKey.FORWARD, Qt.Key.Key_S: DriveKey.BACK,
@@ -116,13 +132,21 @@ class DrivePanel(Retranslating, QWidget):
     armed_changed = Signal(bool)
 
     def __init__(self, controller: LinkController, settings: QSettings | None = None,
-                 parent: QWidget | None = None) -> None:
+                 parent: QWidget | None = None, *, outgoing: Outgoing | None = None,
+                 clock=time.monotonic) -> None:
         super().__init__(parent)
         self.controller = controller
         self._settings = settings if settings is not None else QSettings()
         chassis, limits, key_speed = self._load_settings()
         self.model = DriveModel(chassis, limits)
-        self._held: set[DriveKey] = set()
+        # Shared with the send pane in the window: what goes out, and what Stop ends.
+        self.outgoing = outgoing if outgoing is not None else Outgoing()
+        self._clock = clock
+        self._lang = system_language()  # of the decoded values; the window sets it
+        self._held = HeldKeys()
+        self._release_timer = QTimer(self, singleShot=True)
+        self._release_timer.setTimerType(Qt.TimerType.PreciseTimer)
+        self._release_timer.timeout.connect(self._settle_releases)
         self._last_frame: bytes | None = None  # the frame the link was last given
         self._link_open = False
         self._flag_stop: int | None = None
@@ -131,7 +155,9 @@ class DrivePanel(Retranslating, QWidget):
         self._filtering = False
         self._shortcuts: list[QShortcut] = []
         self._build(key_speed)
+        self._apply_stream_options()
         self.retranslate()
+        self.outgoing.subscribe(self._on_outgoing)
         controller.status_changed.connect(self._on_link_status)
         self._on_link_status(controller.status)
         self._refresh()
@@ -191,6 +217,17 @@ class DrivePanel(Retranslating, QWidget):
         limits.addWidget(self.max_angular, 0, 3)
         limits.addWidget(self._limit_labels[2], 1, 0)
         limits.addWidget(self.key_speed, 1, 1)
+        rate, preamble = self._load_stream_options()
+        self.command_rate = QSpinBox(objectName="commandRate")
+        self.command_rate.setRange(MIN_COMMAND_RATE, MAX_COMMAND_RATE)
+        self.command_rate.setKeyboardTracking(False)
+        self.command_rate.setValue(rate)
+        self.preamble_check = QCheckBox(objectName="preambleCheck")
+        self.preamble_check.setChecked(preamble)
+        self._limit_labels.append(QLabel())
+        limits.addWidget(self._limit_labels[3], 2, 0)
+        limits.addWidget(self.command_rate, 2, 1)
+        limits.addWidget(self.preamble_check, 2, 2, 1, 3)
         limits.setColumnStretch(4, 1)
         self.limits_box = QGroupBox()
         self.limits_box.setLayout(limits)
@@ -198,7 +235,10 @@ class DrivePanel(Retranslating, QWidget):
         self.ackermann_label = QLabel(objectName="ackermannLabel")
         self.ackermann_label.setWordWrap(True)
         self.ackermann_label.setTextFormat(Qt.TextFormat.RichText)
-        grid.addWidget(self.ackermann_label, len(self.axes), 0, 1, 3)
+        self.ackermann_label.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
+        # Below STOP and of one height whatever it says (see ACKERMANN_LINES).
+        self.ackermann_label.setFixedHeight(
+            self.ackermann_label.fontMetrics().lineSpacing() * ACKERMANN_LINES + 4)
         self.keys_label = QLabel(objectName="keysLabel")
         self.keys_label.setWordWrap(True)
         self.keys_label.setStyleSheet(f"color: {self._muted};")
@@ -242,6 +282,7 @@ class DrivePanel(Retranslating, QWidget):
         outer.addWidget(self.limits_box)
         outer.addWidget(self.stop_button)
         outer.addLayout(frame)
+        outer.addWidget(self.ackermann_label)
         outer.addWidget(self.hint_label)
         outer.addStretch(1)
 
@@ -256,6 +297,8 @@ class DrivePanel(Retranslating, QWidget):
         self.max_linear.valueChanged.connect(self._on_limits_changed)
         self.max_angular.valueChanged.connect(self._on_limits_changed)
         self.key_speed.valueChanged.connect(self._on_key_speed_changed)
+        self.command_rate.valueChanged.connect(self._on_stream_options_changed)
+        self.preamble_check.toggled.connect(self._on_stream_options_changed)
         self.stop_button.clicked.connect(self.stop)
 
     def retranslate(self) -> None:
@@ -289,8 +332,19 @@ class DrivePanel(Retranslating, QWidget):
         self.limits_box.setTitle(self.tr("Limits"))
         for label, text in zip(self._limit_labels, (self.tr("Max speed:"),
                                                     self.tr("Max turn:"),
-                                                    self.tr("Keys drive at:"))):
+                                                    self.tr("Keys drive at:"),
+                                                    self.tr("Commands at:"))):
             label.setText(text)
+        self.command_rate.setSuffix(self.tr(" Hz"))
+        self.command_rate.setToolTip(self.tr(
+            "How often the link re-sends the drive command while it is not zero (the "
+            "command line's send --rate). Most firmware has no watchdog; 20 Hz is the "
+            "vendor's ROS driver's pace."))
+        self.preamble_check.setText(self.tr("9 zero bytes before each frame"))
+        self.preamble_check.setToolTip(self.tr(
+            "Sends nine 00 bytes before every drive and stop frame (send --preamble): a "
+            "chassis that began listening mid-frame can lock onto a 7B inside a frame and "
+            "stay out of step; nine bytes that are not 7B always put it back in step."))
         self.max_linear.setSuffix(self.tr(" m/s"))
         self.max_angular.setSuffix(self.tr(" rad/s"))
         self.key_speed.setSuffix(self.tr(" %"))
@@ -332,6 +386,29 @@ class DrivePanel(Retranslating, QWidget):
         key_speed = int(max(10, min(100, number(KEY_SPEED_KEY, DEFAULT_KEY_SPEED))))
         return chassis, limits, key_speed
 
+    def _load_stream_options(self) -> tuple[int, bool]:
+        s = self._settings
+        try:
+            rate = float(s.value(self._key(COMMAND_RATE_KEY), DEFAULT_COMMAND_RATE_HZ))
+        except (TypeError, ValueError):
+            rate = DEFAULT_COMMAND_RATE_HZ
+        if not math.isfinite(rate):
+            rate = DEFAULT_COMMAND_RATE_HZ
+        rate = int(max(MIN_COMMAND_RATE, min(MAX_COMMAND_RATE, round(rate))))
+        preamble = str(s.value(self._key(PREAMBLE_KEY), "false")).lower() in ("true", "1")
+        return rate, preamble
+
+    def _apply_stream_options(self) -> None:
+        self.controller.set_stream_options(float(self.command_rate.value()),
+                                           self.preamble_check.isChecked())
+
+    def _on_stream_options_changed(self) -> None:
+        self._settings.setValue(self._key(COMMAND_RATE_KEY), self.command_rate.value())
+        self._settings.setValue(self._key(PREAMBLE_KEY), self.preamble_check.isChecked())
+        self._apply_stream_options()
+        self._send_drive_activity()
+        self._refresh()
+
     def _save_settings(self) -> None:
         s = self._settings
         s.setValue(self._key(MODEL_KEY), self.model.chassis)
@@ -353,14 +430,36 @@ class DrivePanel(Retranslating, QWidget):
     def velocity(self) -> Velocity:
         return self.model.velocity
 
+    @property
+    def held_keys(self) -> frozenset[DriveKey]:
+        """The drive keys held now (one whose release is still being debounced included)."""
+        return self._held.held
+
+    @property
+    def releasing(self) -> bool:
+        """A key release is waiting out the auto-repeat debounce."""
+        return self._held.next_due() is not None
+
     def set_armed(self, armed: bool) -> None:
         """Arm (only while the port is open) or disarm (which sends zero)."""
         self.arm_check.setChecked(armed and self._link_open)
 
+    def set_language(self, lang: str) -> None:
+        """'en' or 'zh': the language of decoded values (the field table's)."""
+        self._lang = lang
+        self._refresh()
+
     @Slot()
     def stop(self) -> None:
-        """Stop now: zero on the wire even when the panel was not driving, and disarm."""
-        self._zero(force_wire=True)
+        """Stop now: every pane's repeat and stream ends, zero goes on the wire even when the
+        panel was not driving, and the panel disarms."""
+        self.stop_everything(StopCause.STOP)
+
+    def stop_everything(self, cause: StopCause) -> None:
+        """End what every pane sends (see ``Outgoing.stop``), then zero the panel's command;
+        zero is put on the wire when the cause calls for it."""
+        outcome = self.outgoing.stop(cause)
+        self._zero(force_wire=outcome.send_zero)
         self.arm_check.setChecked(False)
 
     @Slot()
@@ -433,14 +532,14 @@ class DrivePanel(Retranslating, QWidget):
             axis.set_limit(self._axis_limit(axis.name))
         self._save_settings()
         if self._held:  # held keys drive at the new limit
-            self._drive(self.model.key_velocity(self._held, self._key_fraction()))
+            self._drive(self.model.key_velocity(self._held.held, self._key_fraction()))
         else:
             self._send()
 
     def _on_key_speed_changed(self) -> None:
         self._save_settings()
         if self._held:
-            self._drive(self.model.key_velocity(self._held, self._key_fraction()))
+            self._drive(self.model.key_velocity(self._held.held, self._key_fraction()))
 
     def _on_arm_toggled(self, armed: bool) -> None:
         if not armed:
@@ -468,6 +567,7 @@ class DrivePanel(Retranslating, QWidget):
         """The application-wide event filter, only while armed: it sees every event of the
         program (thousands a second while the plots redraw), and costs a Python call each.
         Disarmed, the window's Space and Esc shortcuts are all the panel needs."""
+        on = on or (self.outgoing.busy and self.isVisible())  # a space typed still stops it
         if on and not self._filtering:
             QApplication.instance().installEventFilter(self)
         elif not on and self._filtering:
@@ -529,10 +629,9 @@ class DrivePanel(Retranslating, QWidget):
                 return True
             if kind == QEvent.Type.KeyPress and not event.isAutoRepeat():
                 if typing:
-                    # Stop and disarm, but a space typed in the hex box must not put a raw
-                    # zero frame on the wire each time: only a real change is sent.
-                    self._zero()
-                    self.arm_check.setChecked(False)
+                    # Stop everything and disarm, but a space typed in the hex box must not
+                    # put a raw zero frame on the wire each time (see zero_needed).
+                    self.stop_everything(StopCause.TYPED_SPACE)
                 else:
                     self.stop()
             return not typing  # in a text box the space is typed too
@@ -545,18 +644,31 @@ class DrivePanel(Retranslating, QWidget):
             if drive_key not in self._held:
                 return False
             if not event.isAutoRepeat():
-                self._held.discard(drive_key)
-                self._drive(self.model.key_velocity(self._held, self._key_fraction()))
+                # It counts once no press of the same key follows it (an unflagged repeat).
+                self._held.release(drive_key, self._clock())
+                self._schedule_release()
             return not typing
         if not self.armed or typing:
             return False  # unarmed, or typing: the letter is the widget's
         if kind == QEvent.Type.ShortcutOverride:
             event.accept()
             return True
-        if not event.isAutoRepeat() and drive_key not in self._held:
-            self._held.add(drive_key)
-            self._drive(self.model.key_velocity(self._held, self._key_fraction()))
+        if not event.isAutoRepeat() and self._held.press(drive_key):
+            self._drive(self.model.key_velocity(self._held.held, self._key_fraction()))
         return True
+
+    def _schedule_release(self) -> None:
+        due = self._held.next_due()
+        if due is None:
+            self._release_timer.stop()
+            return
+        self._release_timer.start(max(0, math.ceil((due - self._clock()) * 1000)))
+
+    @Slot()
+    def _settle_releases(self) -> None:
+        if self._held.settle(self._clock()):
+            self._drive(self.model.key_velocity(self._held.held, self._key_fraction()))
+        self._schedule_release()  # one not yet due (the timer may round down)
 
     @Slot()
     def focus_lost(self) -> None:
@@ -581,6 +693,7 @@ class DrivePanel(Retranslating, QWidget):
         self._link_open = False
         self._held.clear()
         self.model.stop()
+        self.outgoing.end(Source.DRIVE)
         self._last_frame = None
         self.arm_check.setChecked(False)
         self._flag_stop = None
@@ -609,20 +722,34 @@ class DrivePanel(Retranslating, QWidget):
             link = self.controller.link
             link_was_zero = link is None or link.command.is_zero
             if v.is_zero:
-                self.controller.stop_motion()
-                if force_wire and link_was_zero:
-                    # The link would send nothing for a zero it already holds, yet the
-                    # firmware may be latched on a frame the hex box sent.
-                    self.controller.send(frame)
+                # The link would send nothing for a zero it already holds, yet the firmware
+                # may be latched on a frame the hex box sent: a Stop resends the zeros.
+                self.controller.stop_motion(resend=force_wire and link_was_zero)
             else:
                 self.controller.set_command(v.vx, v.vy, v.vz)
             self._last_frame = frame if self._link_open else None
             self.command_changed.emit(v)
         elif force_wire:
-            self.controller.stop_motion()
-            self.controller.send(frame)
+            self.controller.stop_motion(resend=True)
+        if v.is_zero and (changed or force_wire) and self._link_open:
+            self.outgoing.note_zero()
+        self._send_drive_activity()
         self._show_velocity()
         self._refresh()
+
+    def _send_drive_activity(self) -> None:
+        v = self.model.velocity
+        if v.is_zero or not self._link_open:
+            self.outgoing.end(Source.DRIVE)
+        else:
+            self.outgoing.show(Activity(Source.DRIVE, encode_command(v.vx, v.vy, v.vz),
+                                        1.0 / self.command_rate.value()))
+
+    def _on_outgoing(self, activities) -> None:
+        # A pane began or stopped sending: a space typed in a text box must stop it too.
+        self._filter_events(self.armed and self.isVisible())
+        if hasattr(self, "frame_state"):
+            self._refresh()
 
     # -- what the panel shows ---------------------------------------------------------------
 
@@ -648,19 +775,38 @@ class DrivePanel(Retranslating, QWidget):
         v = self.model.velocity
         frame = encode_command(v.vx, v.vy, v.vz)
         self.frame_label.setText(format_hex(frame))
-        link = self.controller.link
-        rate = link.command_rate if link is not None else DEFAULT_COMMAND_RATE_HZ
         if not self._link_open:
             state, colour = self.tr("no port open: nothing is sent"), self._muted
-        elif v.is_zero:
-            state, colour = self.tr("stopped"), self._muted
         else:
-            state, colour = self.tr("streaming at {rate:g} Hz").format(rate=rate), BAD
+            parts = [self._activity_text(a) for a in self.outgoing.activities()]
+            latched = self.outgoing.latched()
+            if not parts and latched is not None:
+                parts.append(self.tr(
+                    "the chassis keeps the last frame the send pane sent: {values}. "
+                    "STOP sends zero").format(values=describe_command(latched[1], self._lang)))
+            state = "; ".join(parts) if parts else self.tr("stopped")
+            colour = BAD if parts else self._muted
         self.frame_state.setText(state)
+        self.frame_state.setToolTip(state)
         self.frame_state.setStyleSheet(f"color: {colour};")
         self.frame_label.setToolTip(self.tr(
             "The exact 11-byte command frame (BCC and tail included) the link is sending"))
         self._show_ackermann(self.model.preview())
+
+    def _activity_text(self, a: Activity) -> str:
+        """What one pane puts on the wire, for the state line."""
+        if a.source is Source.DRIVE:
+            link = self.controller.link
+            rate = link.command_rate if link is not None else self.command_rate.value()
+            return self.tr("streaming at {rate:g} Hz").format(rate=rate)
+        shown = format_hex(a.data[:_SHOWN_BYTES]) + (" …" if len(a.data) > _SHOWN_BYTES else "")
+        if a.source is Source.REPEAT:
+            return self.tr("sending {bytes} every {ms:g} ms from the send pane").format(
+                bytes=shown, ms=round(a.period_s * 1000, 1))
+        if a.source is Source.FILE:
+            return self.tr("sending the file {name} from the send pane: {percent:.0f} %").format(
+                name=a.name, percent=100 * a.fraction)
+        return self.tr("sending {bytes} from the send pane, byte by byte").format(bytes=shown)
 
     def _show_ackermann(self, p: AckermannPreview | None) -> None:
         self.ackermann_label.setVisible(p is not None)

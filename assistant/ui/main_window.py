@@ -21,6 +21,7 @@ from ..link.worker import LinkController
 from ..messages import as_text
 from ..translation import Translations
 from ..session import Session
+from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .drive_panel import DrivePanel
 from .link_quality import LinkQuality
@@ -69,7 +70,9 @@ class MainWindow(Retranslating, QMainWindow):
 
         self.port_bar = PortBar(self.watcher, self)
         self.receive_pane = ReceivePane(self)
-        self.send_pane = SendPane(self.settings, self)
+        # What every pane sends, and what Stop ends (the send pane's and the drive panel's).
+        self.outgoing = Outgoing()
+        self.send_pane = SendPane(self.settings, self, outgoing=self.outgoing)
         self.splitter = QSplitter(Qt.Orientation.Vertical, objectName="mainSplitter")
         self.splitter.addWidget(self.receive_pane)
         self.splitter.addWidget(self.send_pane)
@@ -92,7 +95,8 @@ class MainWindow(Retranslating, QMainWindow):
 
         # Drive and link quality sit beside every tab: an engineer drives while watching the
         # plots, and the Stop button must always be in reach.
-        self.drive_panel = DrivePanel(self.controller, self.settings, self)
+        self.drive_panel = DrivePanel(self.controller, self.settings, self,
+                                      outgoing=self.outgoing)
         self.link_quality = LinkQuality(self)
         self.readout = LiveReadout(self.session, self, lang=self.lang)
         side = QWidget(self)
@@ -136,9 +140,6 @@ class MainWindow(Retranslating, QMainWindow):
         self.port_bar.close_requested.connect(self.close_port)
         self.port_bar.modem_line_changed.connect(self.controller.set_modem_line)
         self.send_pane.send_requested.connect(self.controller.send)
-        # Stop means stop: a velocity frame repeating from the send box ends too.
-        self.drive_panel.stop_button.clicked.connect(
-            lambda: self.send_pane.repeat_check.setChecked(False))
         self.tabs.currentChanged.connect(self._on_tab)
         # Resuming shows what arrived while paused at once, not at the next frame.
         self.receive_pane.pause_button.toggled.connect(lambda _on: self._schedule_drain())
@@ -196,6 +197,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.lang = lang
         self.receive_pane.set_language(lang)
         self.send_pane.set_language(lang)
+        self.drive_panel.set_language(lang)
         if self._plots is not None:  # one built later takes the language then
             self._plots.set_language(lang)
         self.readout.set_language(lang)
@@ -215,10 +217,13 @@ class MainWindow(Retranslating, QMainWindow):
     def open_port(self, settings: LineSettings, reconnect: bool = True) -> None:
         self.drain()  # what the previous link said stays in the log, before the new one
         self.session.new_link(settings.baud)
+        self.send_pane.set_baud(settings.baud)
         self.controller.open(settings, reconnect=reconnect)
 
     @Slot()
     def close_port(self) -> None:
+        # Every repeat and stream ends first; the link sends zero as it closes, last.
+        self.drive_panel.stop_everything(StopCause.PORT_CLOSED)
         self.controller.close()
         self.drain()
         status = self.controller.status
@@ -408,7 +413,10 @@ class MainWindow(Retranslating, QMainWindow):
 
     def shutdown(self) -> None:
         """Zero on the wire, threads joined, settings saved.  Safe to call twice."""
-        self.controller.close()
+        try:
+            self.drive_panel.stop_everything(StopCause.WINDOW_CLOSED)  # nothing sends after zero
+        finally:
+            self.controller.close()
         if self._owns_watcher:
             self.watcher.stop()
         self.port_bar.shutdown()

@@ -1,25 +1,32 @@
 """The send box: type a command frame, raw hex or text, see the exact bytes that will go out,
-send them once, every N ms, from history or from a quick-send button.
+send them once, every N ms, from history or from a quick-send button, with a delay between
+characters if asked (CuteCom's "char delay"), or send a file's raw bytes in chunks.
 
 The pane never touches a port: it emits ``send_requested(bytes)`` and the window hands the
-bytes to the link.  Everything here runs in the GUI thread.
+bytes to the link.  What it sends while it sends it is shown in the window's ``Outgoing``
+(``session/outgoing.py``), whose ``stop()`` ends the repeat, the file and a paced entry before
+the zero goes out.  Everything here runs in the GUI thread.
 """
 from __future__ import annotations
 
 import html
+import os
 
 from PySide6.QtCore import (QCoreApplication, QPoint, QSettings, QSignalBlocker,
                             Qt, QTimer, Signal, Slot)
 from PySide6.QtGui import QAction, QColor, QFontDatabase, QPalette
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QHBoxLayout, QInputDialog, QLabel,
-                               QLineEdit, QMenu, QPushButton, QSizePolicy, QSpinBox,
-                               QStackedWidget, QToolBar, QToolButton, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QHBoxLayout, QInputDialog,
+                               QLabel, QLineEdit, QMenu, QProgressBar, QPushButton, QSizePolicy,
+                               QSpinBox, QStackedWidget, QToolBar, QToolButton, QVBoxLayout,
+                               QWidget)
 
 from ..protocol.compose import (ENCODINGS, ComposeError, Composition, LineEnding, SendEntry,
                                 SendMode, compose)
 from ..messages import as_text
 from ..translation import system_language
 from ..protocol.hextext import format_hex
+from ..session.outgoing import (DEFAULT_BAUD, MAX_CHARACTER_DELAY_MS, Activity, Outgoing, Source,
+                                StopCause, Transmission)
 from .palette import BAD, SENT
 from .retranslating import Retranslating
 
@@ -31,6 +38,9 @@ SETTINGS_GROUP = "sendPane"
 HISTORY_KEY = "history"  # array of {mode, text, ending, encoding}
 QUICK_SENDS_KEY = "quickSends"  # array of {name, mode, text, ending, encoding}
 _ENTRY_KEYS = ("mode", "text", "ending", "encoding")
+CHARACTER_DELAY_KEY = "characterDelayMs"
+# A file is read whole before it is sent; past this it is surely not meant for a chassis.
+MAX_FILE_BYTES = 16 * 1024 * 1024
 
 
 class SendPane(Retranslating, QWidget):
@@ -39,9 +49,20 @@ class SendPane(Retranslating, QWidget):
 
     send_requested = Signal(bytes)
 
-    def __init__(self, settings: QSettings | None = None, parent: QWidget | None = None) -> None:
+    def __init__(self, settings: QSettings | None = None, parent: QWidget | None = None, *,
+                 outgoing: Outgoing | None = None) -> None:
         super().__init__(parent)
         self._settings = settings if settings is not None else QSettings()
+        # Shared with the drive panel in the window: what goes out, and what Stop ends.
+        self.outgoing = outgoing if outgoing is not None else Outgoing()
+        self.outgoing.add_stopper(self._on_stop)
+        self._transmission: Transmission | None = None  # a file or a paced entry going out
+        self._transmission_source: Source | None = None
+        self._stop_said = False  # the status line says what a stop just ended
+        self._baud = DEFAULT_BAUD
+        self._pieces = QTimer(self)
+        self._pieces.setTimerType(Qt.TimerType.PreciseTimer)
+        self._pieces.timeout.connect(self._piece_tick)
         self._lang = system_language()  # until the window says which language it shows
         self._link_open = False
         self._composition: Composition | None = None
@@ -83,6 +104,17 @@ class SendPane(Retranslating, QWidget):
         self.save_button.setToolTip(self.tr("Save the entry as a quick-send button"))
         self.history_label.setText(self.tr("History"))
         self.quick_label.setText(self.tr("Quick send"))
+        self.delay_label.setText(self.tr("Delay between bytes:"))
+        self.character_delay.setSuffix(self.tr(" ms"))
+        self.character_delay.setSpecialValueText(self.tr("none"))
+        self.character_delay.setToolTip(self.tr(
+            "Wait this long between bytes (as CuteCom's char delay), for a receiver that "
+            "cannot take bytes back to back. 0: the bytes go out together."))
+        self.file_button.setText(self.tr("Send file…"))
+        self.file_button.setToolTip(self.tr(
+            "Send a file's bytes exactly as they are, in chunks paced to the line; STOP, "
+            "Space or Esc ends it"))
+        self.cancel_button.setText(self.tr("Cancel"))
         self._rebuild_history()
         # The preset buttons are renamed in place: rebuilding them would delete actions that
         # may be in the middle of being triggered (a first show sends LanguageChange too).
@@ -186,6 +218,27 @@ class SendPane(Retranslating, QWidget):
         self.history_label = QLabel()
         repeat.addWidget(self.history_label)
         repeat.addWidget(self.history_combo, 2)
+        self.delay_label = QLabel()
+        self.character_delay = QSpinBox(objectName="characterDelay")
+        self.character_delay.setRange(0, MAX_CHARACTER_DELAY_MS)
+        self.character_delay.setValue(self._load_character_delay())
+        self.file_button = QPushButton(objectName="sendFileButton")
+        self.file_button.setAutoDefault(False)
+        self.progress = QProgressBar(objectName="fileProgress")
+        self.progress.setRange(0, 1000)
+        self.progress.setTextVisible(True)
+        self.cancel_button = QPushButton(objectName="cancelSendButton")
+        self.cancel_button.setAutoDefault(False)
+        # Always there, enabled while something goes out: the row does not jump.
+        self.progress.setEnabled(False)
+        self.cancel_button.setEnabled(False)
+        paced = QHBoxLayout()
+        paced.addWidget(self.delay_label)
+        paced.addWidget(self.character_delay)
+        paced.addSpacing(12)
+        paced.addWidget(self.file_button)
+        paced.addWidget(self.progress, 1)
+        paced.addWidget(self.cancel_button)
         quick = QHBoxLayout()
         self.quick_label = QLabel()
         quick.addWidget(self.quick_label)
@@ -198,6 +251,7 @@ class SendPane(Retranslating, QWidget):
         outer.addWidget(self.preview)
         outer.addWidget(self.detail)
         outer.addLayout(repeat)
+        outer.addLayout(paced)
         outer.addLayout(quick)
         outer.addStretch(1)  # in a tall splitter slot the rows stay together at the top
 
@@ -211,6 +265,10 @@ class SendPane(Retranslating, QWidget):
         self.repeat_interval.valueChanged.connect(self._repeat.setInterval)
         self.history_combo.activated.connect(self._on_history_picked)
         self.save_button.clicked.connect(self._ask_quick_send_name)
+        self.character_delay.valueChanged.connect(self._on_character_delay_changed)
+        self.file_button.clicked.connect(self._ask_file)
+        self.cancel_button.clicked.connect(lambda: self._cancel_transmission(
+            self.tr("Cancelled.")))
 
     # -- the public face --------------------------------------------------------------------
 
@@ -221,8 +279,14 @@ class SendPane(Retranslating, QWidget):
         if is_open == self._link_open:
             return
         self._link_open = is_open
-        if not is_open and self._repeat.isActive():
+        stop_said, self._stop_said = self._stop_said, False
+        if not is_open and self._transmission is not None:
+            self._stop_repeat(self.tr("Stopped: the link closed."))
+            self._cancel_transmission(self.tr("Stopped: the link closed."))
+        elif not is_open and self._repeat.isActive():
             self._stop_repeat(self.tr("Repeat stopped: the link closed."))
+        elif not is_open and stop_said:
+            pass  # what the stop ended stays said; the buttons' tips say to open a port
         elif not is_open:
             self._say(self.tr("Open a port first."))
             self._showing_port_hint = True
@@ -265,14 +329,59 @@ class SendPane(Retranslating, QWidget):
 
     @Slot()
     def send(self) -> bool:
-        """Send the entry once, if it is valid and the link is open."""
+        """Send the entry once, if it is valid, the link is open and no file is going out."""
         comp = self._sendable()
-        if comp is None:
+        if comp is None or self._transmission is not None:
             return False
-        self._emit(comp.data)
         self._remember(self.entry(), comp.data)
+        if self._paced(comp.data, Source.PACED):
+            return True
+        self._emit(comp.data, Source.PACED)
         self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
         return True
+
+    def set_baud(self, baud: int) -> None:
+        """The line's baud rate: a file is paced to what it carries."""
+        self._baud = max(1, int(baud))
+
+    def character_delay_ms(self) -> int:
+        return self.character_delay.value()
+
+    def send_file(self, path: str) -> bool:
+        """Send the raw bytes of the file at ``path`` in chunks (progress below the box,
+        Cancel or Stop ends it).  A file that cannot be read is said so, and nothing is sent."""
+        name = os.path.basename(path) or path
+        if not self._link_open:
+            self._say(self.tr("Open a port first: nothing was sent."))
+            return False
+        if self._transmission is not None:
+            self._say(self.tr("Something is still being sent: cancel it first."), bad=True)
+            return False
+        try:
+            size = os.path.getsize(path)
+            if size > MAX_FILE_BYTES:
+                self._say(self.tr("{name} is {size} MB: files up to {limit} MB can be sent.")
+                          .format(name=name, size=round(size / 2**20, 1),
+                                  limit=MAX_FILE_BYTES // 2**20), bad=True)
+                return False
+            with open(path, "rb") as f:
+                data = f.read(MAX_FILE_BYTES + 1)
+        except OSError as e:
+            self._say(self.tr("Cannot read {name}: {reason}").format(
+                name=name, reason=e.strerror or str(e)), bad=True)
+            return False
+        if not data:
+            self._say(self.tr("{name} is empty: nothing was sent.").format(name=name), bad=True)
+            return False
+        if self._repeat.isActive():  # one stream at a time: their bytes must not interleave
+            self._stop_repeat(self.tr("Repeat stopped: a file is being sent."))
+        self._start(Transmission(data, character_delay_ms=self.character_delay.value(),
+                                 baud=self._baud, name=name), Source.FILE)
+        return True
+
+    def transmission(self) -> Transmission | None:
+        """The file or paced entry going out now, or None."""
+        return self._transmission
 
     def history(self) -> list[SendEntry]:
         """The entries sent, most recent first, one per distinct payload."""
@@ -387,11 +496,19 @@ class SendPane(Retranslating, QWidget):
             "Send the entry again and again at this interval; it stops when the entry becomes "
             "invalid or the link closes"))
         self.save_button.setEnabled(valid)
+        sending_file = self._transmission_source is Source.FILE and self._transmission is not None
+        if sending_file:
+            self.send_button.setEnabled(False)
+            self.repeat_check.setEnabled(False)
+        self.file_button.setEnabled(self._link_open and not sending_file)
 
-    def _say(self, text: str) -> None:
+    def _say(self, text: str, bad: bool = False) -> None:
         """The status line: what just happened (sent, repeat stopped, why nothing was sent)."""
         self.status.setText(text)
+        self.status.setToolTip(text)  # the line may be cut short
+        self.status.setStyleSheet(f"color: {BAD if bad else self._muted};")
         self._showing_port_hint = False
+        self._stop_said = False
 
     # -- rendering --------------------------------------------------------------------------
 
@@ -440,8 +557,96 @@ class SendPane(Retranslating, QWidget):
 
     # -- sending ----------------------------------------------------------------------------
 
-    def _emit(self, data: bytes) -> None:
+    def _emit(self, data: bytes, source: Source) -> None:
         self.send_requested.emit(bytes(data))
+        self.outgoing.note_sent(source, data)
+
+    def _paced(self, data: bytes, source: Source) -> bool:
+        """With a character delay, start sending ``data`` byte by byte; False without one."""
+        if self.character_delay.value() <= 0:
+            return False
+        self._start(Transmission(data, character_delay_ms=self.character_delay.value()), source)
+        return True
+
+    def _start(self, transmission: Transmission, source: Source) -> None:
+        self._transmission, self._transmission_source = transmission, source
+        self._pieces.start(max(1, round(transmission.gap_s * 1000)))
+        self.progress.setEnabled(True)
+        self.cancel_button.setEnabled(True)
+        self._update_controls()
+        self._piece_tick()  # the first piece now, not a gap later
+
+    @Slot()
+    def _piece_tick(self) -> None:
+        t = self._transmission
+        if t is None:
+            self._pieces.stop()
+            return
+        piece = t.next_piece()
+        if piece:
+            self._emit(piece, self._transmission_source)
+        self.progress.setValue(round(1000 * t.fraction))
+        self.progress.setFormat(f"{t.sent} / {t.total}")
+        if t.finished:
+            self._end_transmission()
+            if self._transmission_source is Source.FILE:
+                self._say(self.tr("Sent the file {name}: {bytes}.").format(
+                    name=t.name, bytes=self._bytes(t.total)))
+            elif not self._repeat.isActive():
+                self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(t.total)))
+        elif self._transmission_source is not Source.REPEAT:
+            self.outgoing.show(Activity(self._transmission_source, t.data[:11], None, t.sent,
+                                        t.total, t.name))
+
+    def _end_transmission(self) -> None:
+        self._pieces.stop()
+        source = getattr(self, "_transmission_source", None)
+        self._transmission = None
+        self.progress.setEnabled(False)
+        self.cancel_button.setEnabled(False)
+        if source in (Source.FILE, Source.PACED):
+            self.outgoing.end(source)
+        self._update_controls()
+
+    def _cancel_transmission(self, reason: str) -> None:
+        t = self._transmission
+        if t is None:
+            return
+        self._end_transmission()
+        self._say(reason + " " + self.tr("{sent} of {total} sent.").format(
+            sent=self._bytes(t.sent), total=self._bytes(t.total)))
+
+    def _on_stop(self, cause: StopCause) -> None:
+        """Outgoing.stop: the repeat, the file and a paced entry end here and now, before the
+        window puts zero on the wire."""
+        reason = {StopCause.STOP: self.tr("Stopped by STOP."),
+                  StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
+                  StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
+                  StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
+                  StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed.")}[cause]
+        if self._repeat.isActive() or self.repeat_check.isChecked():
+            self._stop_repeat(reason)
+            self._stop_said = True
+        if self._transmission is not None:
+            self._cancel_transmission(reason)
+            self._stop_said = True
+
+    @Slot()
+    def _ask_file(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, self.tr("Send a file"))
+        if path:
+            self.send_file(path)
+
+    @Slot(int)
+    def _on_character_delay_changed(self, ms: int) -> None:
+        self._settings.setValue(f"{SETTINGS_GROUP}/{CHARACTER_DELAY_KEY}", ms)
+
+    def _load_character_delay(self) -> int:
+        try:
+            ms = int(float(self._settings.value(f"{SETTINGS_GROUP}/{CHARACTER_DELAY_KEY}", 0)))
+        except (TypeError, ValueError, OverflowError):
+            return 0
+        return max(0, min(MAX_CHARACTER_DELAY_MS, ms))
 
     def _send_entry(self, entry: SendEntry) -> bool:
         if not self._link_open:
@@ -452,10 +657,12 @@ class SendPane(Retranslating, QWidget):
         except ComposeError as e:  # a hand-edited settings file
             self._say(as_text(e.message, QCoreApplication.translate))
             return False
-        if comp.empty:
+        if comp.empty or self._transmission is not None:
             return False
-        self._emit(comp.data)
         self._remember(entry, comp.data)
+        if self._paced(comp.data, Source.PACED):
+            return True
+        self._emit(comp.data, Source.PACED)
         self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
         return True
 
@@ -463,10 +670,14 @@ class SendPane(Retranslating, QWidget):
     def _on_repeat_toggled(self, checked: bool) -> None:
         if not checked:
             self._repeat.stop()
+            self.outgoing.end(Source.REPEAT)
+            if self._transmission is not None and self._transmission_source is Source.REPEAT:
+                self._end_transmission()
             self._update_controls()
             return
         comp = self._sendable()
-        if comp is None:
+        if comp is None or (self._transmission is not None
+                            and self._transmission_source is Source.FILE):
             self.repeat_check.setChecked(False)
             return
         self._repeat_count = 0
@@ -480,13 +691,19 @@ class SendPane(Retranslating, QWidget):
         if comp is None:
             self._stop_repeat(self.tr("Repeat stopped."))
             return
-        self._emit(comp.data)
+        self.outgoing.show(Activity(Source.REPEAT, comp.data,
+                                    self.repeat_interval.value() / 1000.0))
+        if self._transmission is not None:
+            return  # the last one is still going out byte by byte: this tick is skipped
+        if not self._paced(comp.data, Source.REPEAT):
+            self._emit(comp.data, Source.REPEAT)
         self._repeat_count += 1
         self._say(self.tr("Sent {count} times.").format(count=self._repeat_count))
 
     def _stop_repeat(self, reason: str) -> None:
         self._repeat.stop()
-        self.repeat_check.setChecked(False)
+        self.repeat_check.setChecked(False)  # (ends the repeat's activity, and its pacing)
+        self.outgoing.end(Source.REPEAT)
         self._say(reason)
 
     # -- history ----------------------------------------------------------------------------
