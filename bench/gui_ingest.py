@@ -8,10 +8,15 @@ the firmware's 20 Hz can be asked for too):
   line   480 frames/s (the 115200-baud line rate) for --seconds
   flood  as fast as the window drains, for --flood-seconds; every frame must be counted
   plots  100 frames/s for --seconds with the Plots tab shown (all four plots redrawing)
+  flood_plots  the flood with the Plots tab shown (not in the default phases)
 For each: ``cpu_percent`` (this process — the window, its link thread and its parser — as a
 share of one core; the feeder is a separate process), ``frames_per_s`` decoded, RSS at the
 start and end in KiB, and ``max_stall_ms``: the worst lateness of a 10 ms timer on the GUI
 thread (how long the window could not answer).  Run it offscreen or under Xvfb.
+``--trace`` also times every event the application delivers (what it went to, the event's
+type, or the timer's slot) and every garbage collection, and names what filled the worst
+stall of each phase (``worst_stall``: the handlers and collections inside it, longest first,
+and how the GUI thread spent it: on a CPU, runnable but waiting for one, or blocked).
 The frames come from the simulated chassis driving about (``--stream random``: random
 payloads, every field noise).
 """
@@ -98,6 +103,93 @@ def thread_cpu_s() -> dict[str, float]:
     return out
 
 
+class StallTracer:
+    """Spans of work on the GUI thread: every top-level event delivery (through
+    QApplication.notify) and every garbage collection, so the worst gap of the ping timer can
+    be put down to what ran inside it."""
+
+    MIN_S = 0.001  # shorter spans are not kept
+
+    def __init__(self) -> None:
+        self.spans: list[tuple[float, float, str]] = []
+        self._depth = 0
+        self._gc_start = 0.0
+        self._names: dict[int, str] = {}
+
+    def name_timer(self, timer, name: str) -> None:
+        self._names[id(timer)] = name
+
+    def gc_callback(self, phase: str, info: dict) -> None:
+        now = time.perf_counter()
+        if phase == "start":
+            self._gc_start = now
+        elif now - self._gc_start >= self.MIN_S:
+            self.spans.append((self._gc_start, now,
+                               f"gc gen{info['generation']} ({info['collected']} collected)"))
+
+    def notify(self, base_notify, receiver, event) -> bool:
+        if self._depth:
+            return base_notify(receiver, event)
+        self._depth += 1
+        t0 = time.perf_counter()
+        try:
+            return base_notify(receiver, event)
+        finally:
+            t1 = time.perf_counter()
+            self._depth -= 1
+            if t1 - t0 >= self.MIN_S:
+                self.spans.append((t0, t1, self._label(receiver, event)))
+
+    def _label(self, receiver, event) -> str:
+        try:
+            name = self._names.get(id(receiver))
+            if name is None:
+                name = type(receiver).__name__
+                if receiver.objectName():
+                    name += f"#{receiver.objectName()}"
+            return f"{name} {event.type().name}"
+        except Exception:  # a receiver being deleted
+            return "?"
+
+    def explain(self, t0: float, t1: float) -> list[dict]:
+        """What ran in [t0, t1]: the time of each kind of span inside it, longest first."""
+        totals: dict[str, float] = {}
+        for a, b, label in self.spans:
+            overlap = min(b, t1) - max(a, t0)
+            if overlap > 0:
+                totals[label] = totals.get(label, 0.0) + overlap
+        covered = sum(v for k, v in totals.items() if not k.startswith("gc "))
+        out = [{"what": k, "ms": round(v * 1000, 1)}
+               for k, v in sorted(totals.items(), key=lambda kv: -kv[1])[:6]]
+        out.append({"what": "no event (the loop itself, the GIL, the link thread)",
+                    "ms": round(max(0.0, (t1 - t0) - covered) * 1000, 1)})
+        return out
+
+    @staticmethod
+    def sched() -> tuple[float, float]:
+        """(seconds on a CPU, seconds runnable but waiting for one) of the calling thread so
+        far (Linux schedstat; zeros elsewhere).  Over a stall, what is neither was spent
+        blocked: waiting for the GIL, mostly."""
+        try:
+            with open("/proc/thread-self/schedstat") as f:
+                run, wait, _ = f.read().split()
+            return int(run) / 1e9, int(wait) / 1e9
+        except (OSError, ValueError):
+            return 0.0, 0.0
+
+    @staticmethod
+    def where(gap_s: float, before: tuple[float, float], after: tuple[float, float]) -> dict:
+        """How the GUI thread spent a stall: running, waiting for a CPU, or blocked."""
+        if before is None or after is None:
+            return {}
+        run, wait = after[0] - before[0], after[1] - before[1]
+        return {"on_cpu_ms": round(run * 1000, 1), "waiting_for_a_cpu_ms": round(wait * 1000, 1),
+                "blocked_ms": round(max(0.0, gap_s - run - wait) * 1000, 1)}
+
+    def forget_before(self, t: float) -> None:
+        self.spans = [s for s in self.spans if s[1] >= t]
+
+
 def cpu_s() -> float:
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime
@@ -108,6 +200,9 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--flood-seconds", type=float, default=10.0)
     ap.add_argument("--phases", default="slow,line,flood,plots")
+    ap.add_argument("--trace", action="store_true",
+                    help="time every event and garbage collection on the GUI thread and name "
+                         "what filled each phase's worst stall")
     ap.add_argument("--stream", choices=("chassis", "random"), default="chassis",
                     help="frames from the simulated chassis driving about (default), or frames "
                          "with random payloads (every field noise: the parser's worst case)")
@@ -128,7 +223,18 @@ def main() -> int:
     with open(stream_path, "wb") as f:
         f.write(chassis_stream(20_000) if args.stream == "chassis" else clean_uplink(20_000).data)
 
-    app = QApplication([])  # noqa: F841 - kept alive as long as the window
+    tracer = StallTracer() if args.trace else None
+    if tracer is not None:
+        import gc
+
+        class TracingApplication(QApplication):
+            def notify(self, receiver, event):  # noqa: N802 - Qt's name
+                return tracer.notify(super().notify, receiver, event)
+
+        gc.callbacks.append(tracer.gc_callback)
+        app = TracingApplication([])  # noqa: F841 - kept alive as long as the window
+    else:
+        app = QApplication([])  # noqa: F841 - kept alive as long as the window
     settings = QSettings(os.path.join(tmp, "settings.ini"), QSettings.Format.IniFormat)
     watcher = PortWatcher(scan=lambda: [], interval_ms=1000)
     window = MainWindow(settings, watcher=watcher)
@@ -136,22 +242,37 @@ def main() -> int:
     window.show()
     settle_memory()  # as the program does once its window is up
     watcher.start()
+    if tracer is not None:
+        for name in ("_tick", "_slice", "_status_timer"):
+            if hasattr(window, name):
+                tracer.name_timer(getattr(window, name), f"window.{name}")
 
     master, slave = os.openpty()
     tty.setraw(slave)
     window.open_port(LineSettings(os.ttyname(slave)), False)
+
+    # the worst of the phase, for the tracer: its span and the GUI thread's schedstat over it
+    worst_gap = {"ms": 0.0, "span": (0.0, 0.0), "sched": ((0.0, 0.0), (0.0, 0.0))}
 
     def run_for(seconds: float) -> float:
         """Spin the event loop; the worst lateness of a 10 ms timer, in ms."""
         loop = QEventLoop()
         clock = QElapsedTimer()
         clock.start()
-        state = {"last": 0, "worst": 0.0}
+        state = {"last": 0, "worst": 0.0, "last_pc": time.perf_counter(),
+                 "sched": tracer.sched() if tracer is not None else None}
 
         def tick() -> None:
             now = clock.elapsed()
-            state["worst"] = max(state["worst"], now - state["last"] - 10)
+            late = now - state["last"] - 10
+            state["worst"] = max(state["worst"], late)
             state["last"] = now
+            pc = time.perf_counter()
+            sched = tracer.sched() if tracer is not None else None
+            if late > worst_gap["ms"]:
+                worst_gap["ms"], worst_gap["span"] = late, (state["last_pc"], pc)
+                worst_gap["sched"] = (state["sched"], sched)
+            state["last_pc"], state["sched"] = pc, sched
 
         timer = QTimer(interval=10)
         timer.setTimerType(Qt.TimerType.PreciseTimer)
@@ -168,15 +289,21 @@ def main() -> int:
     phases = {"idle": (1.0, args.seconds), "chassis": (20.0, args.seconds),
               "plots": (100.0, args.seconds),
               "slow": (100.0, args.seconds), "line": (480.0, args.seconds),
-              "flood": (0.0, args.flood_seconds)}
+              "flood": (0.0, args.flood_seconds), "flood_plots": (0.0, args.flood_seconds)}
     for name in args.phases.split(","):
         rate, seconds = phases[name]
-        # "plots": the same 100 frames/s with the Plots tab shown, every plot redrawing
-        window.tabs.setCurrentWidget(window.plots if name == "plots" else window.splitter)
+        # "plots": the same 100 frames/s with the Plots tab shown, every plot redrawing;
+        # "flood_plots": the flood with the plots shown
+        window.tabs.setCurrentWidget(window.plots if name in ("plots", "flood_plots")
+                                     else window.splitter)
         run_for(0.5)
+        worst_gap["ms"] = 0.0
+        if tracer is not None:
+            tracer.forget_before(time.perf_counter())
         frames0 = window.session.stats.frames
         bytes0 = window.session.stats.bytes_in
         rss0, cpu0, t0 = rss_kib(), cpu_s(), time.monotonic()
+        t0_pc = time.perf_counter()
         threads0 = thread_cpu_s()
         feeder = subprocess.Popen([sys.executable, "-c", FEEDER, str(master), str(rate),
                                    str(seconds), stream_path], pass_fds=[master],
@@ -212,6 +339,13 @@ def main() -> int:
             "rss_growth_kib": rss_kib() - rss0,
             "max_stall_ms": round(stall, 1),
         }
+        if tracer is not None:
+            results[name]["worst_stall"] = {
+                "ms": round(worst_gap["ms"], 1),
+                "at_s": round(worst_gap["span"][1] - t0_pc, 2),
+                "during": tracer.explain(*worst_gap["span"]),
+                "gui_thread": tracer.where(worst_gap["span"][1] - worst_gap["span"][0],
+                                           *worst_gap["sched"])}
     results["bad_checksum"] = window.session.stats.bad_checksum
     window.close()
     watcher.stop()

@@ -1,0 +1,115 @@
+"""The window takes a flood in slices bounded by time: a slice stops taking reads once its
+budget is spent, the rest follows in later slices, and nothing is lost.  The clock the window
+reads is a fake one that the session's work advances, so these check the behaviour, not this
+machine's speed."""
+from __future__ import annotations
+
+import time
+from types import SimpleNamespace
+
+import pytest
+from PySide6.QtCore import QSettings
+from wire import uplink
+
+import assistant.ui.main_window as main_window
+from assistant.link.core import Received
+from assistant.link.hotplug import PortWatcher
+from assistant.link.worker import _Inbox
+from assistant.protocol import UPLINK_SPECS
+from assistant.protocol.parser import StreamParser
+from assistant.ui.main_window import DRAIN_SLICE, SLICE_BUDGET_S, SLICE_STEP, MainWindow
+
+FRAMES_PER_READ = 10
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
+    qtbot.addWidget(w)
+    w.show()
+    yield w
+    w.close()
+
+
+def flood(window, reads: int, cost_per_read: float, monkeypatch) -> list[float]:
+    """Put ``reads`` reads in the link's inbox, as a flood leaves them, and make the window's
+    clock advance ``cost_per_read`` for every read the session takes.  Returns the list the
+    time each drain spent is appended to."""
+    clock = [1000.0]
+
+    def monotonic() -> float:
+        clock[0] += 1e-6
+        return clock[0]
+
+    monkeypatch.setattr(main_window, "time", SimpleNamespace(monotonic=monotonic))
+    session = window.session
+    real_ingest = session.ingest
+
+    def ingest(items):
+        items = list(items)
+        clock[0] += cost_per_read * len(items)
+        return real_ingest(items)
+
+    monkeypatch.setattr(session, "ingest", ingest)
+    spent: list[float] = []
+    real_drain = window.drain
+
+    def drain():
+        t0 = clock[0]
+        real_drain()
+        spent.append(clock[0] - t0)
+
+    monkeypatch.setattr(window, "drain", drain)
+    window._slice.timeout.disconnect()
+    window._slice.timeout.connect(window.drain)
+    window._tick.timeout.disconnect()
+    window._tick.timeout.connect(window.drain)
+
+    parser = StreamParser(UPLINK_SPECS)
+    inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: None)))
+    for i in range(reads):
+        data = b"".join(uplink(vx=(i * FRAMES_PER_READ + k) % 1000)
+                        for k in range(FRAMES_PER_READ))
+        offset = parser.offset
+        inbox.items.append(Received(time.time(), time.monotonic(), offset, data,
+                                    parser.feed(data)))
+    window.controller._inbox = inbox
+    return spent
+
+
+def test_a_slice_of_costly_reads_stops_once_its_time_is_spent_and_the_rest_follows(
+        qtbot, window, monkeypatch):
+    reads, cost = 100, 0.003  # 4 reads are already 12 ms
+    spent = flood(window, reads, cost, monkeypatch)
+    telemetry_calls: list[int] = []
+    real = window.session._telemetry.ingest
+    monkeypatch.setattr(window.session._telemetry, "ingest",
+                        lambda items: (telemetry_calls.append(len(items)), real(items))[1])
+    window.drain()
+    assert window.controller.backlog == reads - SLICE_STEP  # one step, then the clock said stop
+    assert window._slice.isActive()  # the rest follows after a pause
+    qtbot.waitUntil(lambda: window.controller.backlog == 0, timeout=10000)
+    assert window.session.stats.frames == reads * FRAMES_PER_READ  # nothing lost
+    assert max(spent) <= SLICE_STEP * cost + 1e-3  # no slice ran on past one step's work
+    # the series took each step's share as it came, never the session's 32 reads at once
+    assert max(telemetry_calls) <= SLICE_STEP
+
+
+def test_cheap_reads_are_taken_a_whole_slice_at_a_time(qtbot, window, monkeypatch):
+    reads, cost = 60, 0.0001
+    flood(window, reads, cost, monkeypatch)
+    window.drain()
+    assert window.controller.backlog == reads - DRAIN_SLICE
+    qtbot.waitUntil(lambda: window.controller.backlog == 0, timeout=10000)
+    assert window.session.stats.frames == reads * FRAMES_PER_READ
+
+
+def test_a_slice_takes_reads_until_its_budget_would_be_passed(qtbot, window, monkeypatch):
+    cost = SLICE_BUDGET_S / 22  # a step of 4 reads is 2/11 of the budget
+    flood(window, 100, cost, monkeypatch)
+    window.drain()
+    taken = 100 - window.controller.backlog
+    # steps of 4 while the next one still fits: 5 steps (a 6th would end past the budget)
+    assert taken == 5 * SLICE_STEP
+    assert taken * cost <= SLICE_BUDGET_S
