@@ -138,3 +138,35 @@ class LinkRunner:
         self.link.close()
         self.thread.join(timeout)
         assert not self.thread.is_alive(), "the link's loop did not end"
+
+
+class Streaming(threading.Thread):
+    """The peer plays a powered chassis: ``frame`` every ``period`` s until stopped or the
+    pty is gone (written whether or not anyone has the slave open, as a chassis does)."""
+
+    def __init__(self, peer: PtyPeer, frame: bytes, period: float = 0.05) -> None:
+        super().__init__(daemon=True, name="test chassis")
+        self.peer, self.frame, self.period = peer, frame, period
+        self.stop_event = threading.Event()
+
+    def run(self) -> None:
+        while not self.stop_event.wait(self.period):
+            try:
+                os.set_blocking(self.peer.master, False)
+                self.peer.write(self.frame)
+            except BlockingIOError:
+                continue  # nobody reads and the pty is full: this frame is lost, as on a wire
+            except (OSError, TypeError):  # closed (TypeError: the master is None)
+                return
+
+    def stop(self) -> None:
+        self.stop_event.set()
+        if self.is_alive():
+            self.join()
+
+    def __enter__(self) -> "Streaming":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

@@ -7,7 +7,7 @@ import os
 import time
 
 import pytest
-from peers import LinkRunner, PtyPeer, Recorder
+from peers import LinkRunner, PtyPeer, Recorder, Streaming
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
 from assistant.link import (Gap, LineSettings, Link, LinkState, PortOpenError, Received,
@@ -156,13 +156,13 @@ def test_pulling_the_cable_gives_lost_then_the_same_path_reconnects_with_zero(tm
             rec.wait_state(LinkState.RECONNECTING)
             time.sleep(0.3)
             second = PtyPeer(link=path)  # it comes back, under a new /dev/pts name
-            rec.wait(lambda r: r.statuses[-1].state == LinkState.OPEN
-                     and "reconnected" in r.statuses[-1].reason)
-            # After a reconnect the chassis is told to stand still, not to resume.
-            got = second.read_until(lambda b: STOP_COMMAND in b)
-            assert command(vx=200) not in got
-            second.write(MANUAL_UPLINK)
-            rec.wait(lambda r: len(r.frames()) == 2)
+            with Streaming(second, MANUAL_UPLINK):  # and talks like a chassis
+                rec.wait(lambda r: r.statuses[-1].state == LinkState.OPEN
+                         and "reconnected" in r.statuses[-1].reason)
+                # After a reconnect the chassis is told to stand still, not to resume.
+                got = second.read_until(lambda b: STOP_COMMAND in b)
+                assert command(vx=200) not in got
+                rec.wait(lambda r: len(r.frames()) >= 2)
         gaps = [t for t in rec.traffic if isinstance(t, Gap)]
         assert len(gaps) == 1 and gaps[0].duration >= 0.3
         assert gaps[0].offset == 24

@@ -36,6 +36,15 @@ PREAMBLE = bytes(9)
 # lost to noise or to a receiver that was out of phase, and the robot would keep driving.
 ZERO_REPEATS = 3
 RECONNECT_INTERVAL_S = 0.5
+# While it waits, a lost link looks at the device's path (and the directory it sits in) this
+# often, and tries at once when anything there changed: a replugged adapter or a new pty is
+# taken in tens of ms, not at the next full attempt.  A few stat() calls; no inotify needed.
+WATCH_S = 0.02
+# A device at the same path whose identity cannot be confirmed (no USB identity: a pty, a
+# serial port without one) must answer like a chassis, an uplink frame, within this long
+# before anything is written to it (a chassis sends 20 frames/s); else it is let go.
+ANSWER_S = 1.5
+ANSWER_BYTES = 32768  # twice what 1.5 s of 115200 baud can carry: more, and no frame, is not one
 # No byte for this long and the parser still holds an open stray run or an unfinished frame:
 # decide it now, so a short boot banner shows up instead of waiting for the next frame.
 IDLE_FLUSH_S = 0.25
@@ -216,6 +225,7 @@ class Link:
         self.settings = settings
         self.listener = listener or LinkListener()
         self.parser = StreamParser(specs)
+        self._specs = specs
         self.reconnect = reconnect
         self.command_rate = command_rate
         self.preamble = preamble
@@ -241,6 +251,7 @@ class Link:
         self.poll_interval = POLL_S
         self._arrival = ArrivalRate()  # how fast the line has been delivering
         self._lost_at = 0.0
+        self._silent_node: tuple | None = None  # a device at the path that did not answer
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
         self.frames_sent = 0
@@ -310,6 +321,10 @@ class Link:
     def close(self) -> None:
         """Ask the loop to send zero, close the port and return.  Does not wait."""
         self._closing.set()
+        self._wake()
+
+    def retry_now(self) -> None:
+        """The port list changed (hotplug): a link waiting for its device looks at once."""
         self._wake()
 
     def _wake(self) -> None:
@@ -519,16 +534,23 @@ class Link:
         """One attempt; False when the loop should end (no reconnecting, or closing)."""
         if not self.reconnect or self._closing.is_set():
             return False
+        watched = self._watch()
         device = self._find_device()
-        if device is not None:
+        port, early = None, b""
+        if device is not None and not (self._must_answer(device)
+                                       and _node(device) in (None, self._silent_node)):
             try:
-                self._port = open_port(self.settings.with_url(device))
+                port = open_port(self.settings.with_url(device))
             except PortOpenError:
-                self._port = None
-        if self._port is None:
-            self._closing.wait(RECONNECT_INTERVAL_S)
+                port = None
+        if port is not None and self._must_answer(device):
+            port, early = self._await_answer(port, device)
+        if port is None:
+            self._wait_for_change(watched, RECONNECT_INTERVAL_S)
             return True
+        self._port = port
         self._device = device
+        self._silent_node = None
         t_back = time.time()
         gap = Gap(self._lost_at, t_back, self.parser.offset)
         self.listener.on_traffic(gap)
@@ -536,11 +558,81 @@ class Link:
             "link", QT_TRANSLATE_NOOP("link", "reconnected after {seconds:.1f} s"),
             seconds=gap.duration))
         self._last_byte = time.monotonic()
-        # Whatever the chassis was told before the loss, it is told to stand still now.
-        with self._lock:
-            self._command = ZERO
-            self._command_changed = True
+        self._busy_until = self._last_byte + BUSY_HOLD_S  # the first frames, read at once
+        if early:
+            self._ingest(early)  # the frames it answered with are the first after the gap
+        if self.zero_on_close:
+            # Whatever the chassis was told before the loss, it is told to stand still now.
+            with self._lock:
+                self._command = ZERO
+                self._command_changed = True
         return True
+
+    def _must_answer(self, device: str) -> bool:
+        """A device path whose identity cannot be confirmed: the number of a pty that is gone
+        can be reused by an unrelated one (a terminal), and a chassis link writes to it."""
+        return self._identity is None and "://" not in device and self.zero_on_close
+
+    def _await_answer(self, port: serial.SerialBase, device: str
+                      ) -> tuple[serial.SerialBase | None, bytes]:
+        """Listen to a newly opened ``port`` for up to ANSWER_S, writing nothing: the port and
+        what it sent once a frame parses, or (None, b"") with the port closed when it stays
+        silent or talks nonsense (then it is not tried again while the same node stays)."""
+        node = _node(device)
+        probe = StreamParser(self._specs)
+        heard = bytearray()
+        end = time.monotonic() + ANSWER_S
+        try:
+            port.timeout = 0.02
+            while (not self._closing.is_set() and time.monotonic() < end
+                   and len(heard) < ANSWER_BYTES):
+                data = port.read(max(port.in_waiting, 1))
+                if data:
+                    heard += data
+                    if probe.feed(data).frame_count:
+                        return port, bytes(heard)
+        except (serial.SerialException, OSError):
+            self._close_quietly(port)  # gone again before it said anything
+            return None, b""
+        self._close_quietly(port)
+        if self._closing.is_set():
+            return None, b""
+        self._silent_node = node
+        self.listener.on_notice(Message("link", QT_TRANSLATE_NOOP(
+            "link", "a device came back at {device} but did not answer like a chassis (no "
+                    "uplink frame in {seconds:.1f} s): nothing was sent to it; still waiting "
+                    "for the chassis"), device=device, seconds=ANSWER_S))
+        return None, b""
+
+    def _close_quietly(self, port: serial.SerialBase) -> None:
+        try:
+            port.close()
+        except Exception:  # noqa: BLE001 - it may be gone already
+            pass
+
+    def _watch(self) -> tuple | None:
+        """What the path looks like now: a change means a device may have come (or a USB
+        adapter may have come back under a new name in /dev)."""
+        url = self.settings.url
+        if "://" in url or os.name != "posix":
+            return None
+        dirs = [os.path.dirname(os.path.abspath(url))]
+        if self._identity is not None:
+            dirs.append("/dev")  # where the adapter's new name appears
+        return (_node(url, follow=False), _node(url), *(_mtime(d) for d in dirs))
+
+    def _wait_for_change(self, watched: tuple | None, seconds: float) -> None:
+        """Until ``seconds`` have passed, the path changed, retry_now() or close()."""
+        end = time.monotonic() + seconds
+        self._wakeup.clear()
+        while not self._closing.is_set():
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            if self._wakeup.wait(min(WATCH_S, left) if watched is not None else left):
+                return
+            if watched is not None and self._watch() != watched:
+                return
 
     def _find_device(self) -> str | None:
         url = self.settings.url
@@ -580,6 +672,25 @@ class Link:
         elif self._status.state not in (LinkState.CLOSED,):
             self._set_status(LinkState.CLOSED, self._status.reason)
         _live_links.discard(self)
+
+
+def _node(path: str, follow: bool = True) -> tuple | None:
+    """Which file ``path`` is, to tell a new device node from the old one (a reused pty number
+    is a new inode with a new ctime; a re-pointed symlink is a new link); None when there is
+    nothing there.  Not its mtime, which a tty's traffic moves."""
+    try:
+        st = os.stat(path) if follow else os.lstat(path)
+    except (OSError, ValueError):
+        return None
+    return (st.st_dev, st.st_ino, st.st_rdev, st.st_ctime_ns)
+
+
+def _mtime(directory: str) -> int | None:
+    """A directory's mtime moves when an entry is added or removed."""
+    try:
+        return os.stat(directory).st_mtime_ns
+    except (OSError, ValueError):
+        return None
 
 
 def stop_all_links(timeout: float = 1.0) -> None:

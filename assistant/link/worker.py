@@ -196,6 +196,13 @@ class LinkController(QObject):
         if self.link is not None:
             self.link.set_poll_interval(seconds)
 
+    @Slot(object)
+    def ports_changed(self, ports: object = None) -> None:
+        """Connect the port watcher here: a port appeared or went (hotplug), so a link that
+        waits for its device looks at once instead of at its next attempt."""
+        if self.link is not None and self.active:
+            self.link.retry_now()
+
     def set_modem_line(self, line: str, on: bool) -> None:
         if self.link is not None and self.active:
             self.link.set_modem_line(line, on)
