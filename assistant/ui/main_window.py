@@ -35,7 +35,13 @@ from .send_pane import SendPane
 # reads 480 lines a second, every refresh repaints each visible line (they all scroll), and on
 # these machines every wake-up has a price.  A read after a quiet tick is drained at once.
 TICK_MS = 100
-DRAIN_SLICE = 24  # reads per slice: at most ~100 KB, ~20 ms of logging and catching up
+DRAIN_SLICE = 24  # reads per slice at most
+# A slice also ends once its time is spent: it takes the reads a few at a time and looks at
+# the clock in between.  A flood's reads are ~4 KB (~150 lines each for the log to build and
+# frames for the series to decode), and a fixed 24 of them, with the series catching up on 32
+# reads at once and the pane's pull in the same slice, ran for 30-46 ms.
+SLICE_BUDGET_S = 0.012
+SLICE_STEP = 4  # reads taken between two looks at the clock
 # The next slice of a backlog waits this long, on one timer: slices chained on 1 ms timers
 # (and a tick starting a second chain) were measured to run back to back for 90 ms before
 # any other timer got a turn; a real pause lets input, paints and timers in.
@@ -127,6 +133,7 @@ class MainWindow(Retranslating, QMainWindow):
         self._slice = QTimer(self, singleShot=True, interval=SLICE_GAP_MS)
         self._slice.timeout.connect(self.drain)
         self._last_pull = 0.0
+        self._pull_cost = 0.0  # how long the pane's last pull took
         self._last_drain = 0.0
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
         self._status_timer = QTimer(self, interval=STATUS_MS)
@@ -259,25 +266,46 @@ class MainWindow(Retranslating, QMainWindow):
     @Slot()
     def drain(self) -> None:
         """Move what the link reported into the session and let the visible views sample."""
-        # A flood is taken in slices, the event loop running between them, so no slice keeps
-        # the window from answering for long.
-        self._last_drain = time.monotonic()
-        self._take(self.controller.drain(DRAIN_SLICE))
+        # A flood is taken in slices, the event loop running between them, and a slice stops
+        # taking reads once SLICE_BUDGET_S is spent (the pane's pull, when due, counting as
+        # much as it took last time), so no slice keeps the window from answering for long.
+        start = time.monotonic()
+        self._last_drain = start
+        pull = self._pane_due(start)
+        deadline = start + SLICE_BUDGET_S - (self._pull_cost if pull else 0.0)
+        taken, now = 0, start
+        while True:
+            step_start = now
+            items = self.controller.drain(min(SLICE_STEP, DRAIN_SLICE - taken))
+            taken += len(items)
+            if items:
+                self.session.ingest(items)
+            more = self.controller.backlog > 0
+            if more:
+                # A flood: each step brings the series its own share, not the 32 reads'
+                # worth the session gathers otherwise (one step doing that took 16 ms).
+                self.session.catch_up()
+            now = time.monotonic()
+            # the next step would take about as long as this one
+            if not more or not items or taken >= DRAIN_SLICE or 2 * now - step_start > deadline:
+                break
+        if self.tabs.currentWidget() is not self.splitter:
+            self.session.catch_up()  # the plots or the path sample the series at this tick
+        if pull:
+            self._last_pull = now
+            self.receive_pane.pull(self.session)
+            self._pull_cost = time.monotonic() - now
         if self.controller.backlog:
             # One chain of slices, whoever drained, with the pause counted from the end of
             # this one's work (counted from its start, it had passed before the work ended).
             self._tick.stop()
             self._slice.start()
 
-    def _take(self, items: list) -> None:
-        """One slice into the session; the visible views sample it."""
-        if items:
-            self.session.ingest(items)
-        if self.tabs.currentWidget() is not self.splitter:
-            self.session.catch_up()  # the plots or the path sample the series at this tick
+    def _pane_due(self, now: float) -> bool:
+        """Whether the hex pane shows what is new at this drain; sets the link's pace to the
+        pane's, and the tick that shows lines held back."""
         if not self.receive_pane.isVisible():
-            return
-        now = time.monotonic()
+            return False
         fast = self._lines_per_s(now) > FAST_LINES_PER_S
         # Lines too fast to read: the link may gather them for a whole refresh (as long as
         # the line is slow enough for that), one read and one parse per refresh.
@@ -290,9 +318,8 @@ class MainWindow(Retranslating, QMainWindow):
             if not self._tick.isActive() and not self._slice.isActive():
                 # the lines waiting are shown once it is time
                 self._tick.start(max(1, round(early * 1000)))
-            return
-        self._last_pull = now
-        self.receive_pane.pull(self.session)
+            return False
+        return True
 
     def _lines_per_s(self, now: float) -> float:
         """New log lines a second, over about the last second (from the log alone: reading
