@@ -31,6 +31,17 @@ def settle_memory() -> None:
     gc.freeze()
 
 
+def end_with_the_session(app, window) -> None:
+    """The desktop session is ending (log-out, shut-down; on Windows the WM_QUERYENDSESSION that
+    a process with a window gets instead of the console's events): the path SIGTERM takes.  The
+    zero is on the wire and the port closed before the session manager hears back; the window
+    quits just after (Qt asks that a program not exit inside commitDataRequest itself)."""
+    from PySide6.QtCore import QTimer
+    window.save_settings()
+    window.shutdown()
+    QTimer.singleShot(0, app.quit)
+
+
 def run_window(port: str | None = None, lang: str | None = None,
                argv: list[str] | None = None) -> int:
     from .logfile import start_window_log
@@ -55,7 +66,9 @@ def run_window(port: str | None = None, lang: str | None = None,
     app.setDesktopFileName("wheeltec-assistant")  # Wayland docks match the window to its entry
     settings = QSettings()
     lang = lang or settings.value("ui/language") or system_language()
-    install_exit_guards(on_terminate=lambda signum: app.quit())
+    # SIGTERM, SIGHUP (the terminal that started us closed), SIGQUIT, Windows' console events:
+    # the guards have closed the link (zero on the wire); the window then quits, 128 + signum.
+    install_exit_guards(on_terminate=lambda signum: app.exit(128 + signum))
     # Ctrl-C in the terminal: quit through the window's close path (zero on the wire).  The
     # idle timer lets the interpreter run its signal handlers while Qt's loop is waiting.
     signal.signal(signal.SIGINT, lambda *_: app.quit())
@@ -68,6 +81,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     translations.install(lang)
     window = MainWindow(settings, lang=lang, translations=translations)
     app.aboutToQuit.connect(window.shutdown)
+    app.commitDataRequest.connect(lambda manager: end_with_the_session(app, window))
     settle_memory()
     startup_probe.install(window)  # bench/startup.py's, only when asked for
     window.show()

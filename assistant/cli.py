@@ -410,16 +410,21 @@ class _Reporter:
 
 def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .link import Link, LinkState, install_exit_guards
+    from .link.safety import Terminated, raise_if_terminated
     if args.duration is not None and args.duration <= 0:
         raise UsageError("--duration must be positive")
     install_exit_guards()
     reporter = _Reporter(out, args.json, args.lang)
     link = Link(_line_settings(args), reporter, reconnect=not args.no_reconnect,
                 zero_on_close=not args.no_stop_frame)
+    terminated = None
     try:
         status = link.run(args.duration)
+        raise_if_terminated()  # a signal that came while the loop was on its way out
     except KeyboardInterrupt:
         status = link.status  # the loop sent zero and closed the port on its way out
+    except Terminated as e:  # SIGTERM, SIGHUP, SIGQUIT: the same, and the summary still
+        status, terminated = link.status, e.signum
     if status.failure:
         return EXIT_LINK
     summary = link.parser.summary()
@@ -431,6 +436,8 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
                + (f"; {rate:.2f} frames/s" if rate is not None else "")
                + (f"; {len(reporter.gaps)} gap(s)" if reporter.gaps else "")) + "\n")
     out.flush()
+    if terminated is not None:
+        return 128 + terminated
     lost = status.state == LinkState.CLOSED and status.reason.startswith("the port went away")
     return EXIT_LINK if lost else 0
 
@@ -494,6 +501,7 @@ class _SendReporter(_Reporter):
 
 def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .link import Link, install_exit_guards
+    from .link.safety import Terminated, raise_if_terminated, signal_name
     if not args.duration > 0:
         raise UsageError("--duration must be positive")
     if not 0 < args.rate <= 1000:
@@ -514,11 +522,19 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
                          f"for {args.duration:g} s")
     try:
         status = link.run()  # ended by the reporter's timers: the drive, or the wait for the port
+        raise_if_terminated()  # a signal that came while the loop was on its way out
     except KeyboardInterrupt:
         # The loop sent zero and closed the port on its way out.
         print(f"{PROG}: interrupted; sent {link.frames_sent} frames, the last one zero",
               file=sys.stderr)
         return 130
+    except Terminated as e:  # SIGTERM, SIGHUP (the terminal closed), SIGQUIT: the same
+        try:
+            print(f"{PROG}: {signal_name(e.signum)}; sent {link.frames_sent} frames, the last "
+                  f"one zero", file=sys.stderr)
+        except (OSError, ValueError):  # the terminal that closed was stderr too
+            pass
+        return e.code
     finally:
         reporter.cancel()
     if status.failure:

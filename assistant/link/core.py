@@ -246,6 +246,11 @@ class Link:
         self._device = settings.url
         self._status = LinkStatus(LinkState.CLOSED, settings.url)
         self._running = False
+        # The thread running the loop, and whether it is still in the loop proper: until its
+        # way out begins, an exception raised in that thread (a signal's, in ``send`` and
+        # ``monitor``) meets the zero on its way out; after, it could only cut the zero short.
+        self.loop_thread: int | None = None
+        self.serving = False
         self._last_byte = 0.0
         self._busy_until = 0.0
         self.poll_interval = POLL_S
@@ -338,9 +343,11 @@ class Link:
         closes — KeyboardInterrupt and exceptions included."""
         deadline = None if duration is None else time.monotonic() + duration
         self._running = True
+        self.loop_thread = threading.get_ident()
         _live_links.add(self)
         _switch_interval.hold()
         try:
+            self.serving = True
             if not self._open_first():
                 return self._status
             while not self._closing.is_set():
@@ -356,6 +363,7 @@ class Link:
                     self._lost(e)
             return self._status
         finally:
+            self.serving = False  # first: nothing may interrupt what follows
             self._shutdown()
             self._running = False
             _switch_interval.release()

@@ -1,0 +1,311 @@
+"""Every way a program is told to end stops the robot: SIGTERM, SIGHUP (its terminal closed, an
+ssh session dropped) and SIGQUIT, in the window, ``send`` and ``monitor`` as real processes
+against a pty; Windows' console events through the same path; the desktop session ending.
+The last frame on the wire is the stop frame, and it is there within a few milliseconds."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import pytest
+from wire import MANUAL_UPLINK, STOP_COMMAND, command
+
+posix_only = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
+SIGNALS = [pytest.param(getattr(signal, name), id=name) for name in ("SIGHUP", "SIGQUIT", "SIGTERM")
+           if hasattr(signal, name)]
+# The zero is on the wire in about a millisecond here; the bound leaves room for a loaded CI
+# machine while catching the 1.0 s a signal used to wait for a helper thread's join.
+ZERO_WITHIN_S = 0.5
+DRIVING = command(vx=200)
+
+# The window, offscreen, on the pty; it drives at vx 0.2 once it is up, as the drive panel would.
+WINDOW = textwrap.dedent("""
+    import sys
+    from PySide6.QtCore import SIGNAL, QThread, QTimer
+    from PySide6.QtWidgets import QApplication
+    from assistant.app import run_window
+    from assistant.ui.main_window import MainWindow
+
+    def window():
+        return next(w for w in QApplication.topLevelWidgets() if isinstance(w, MainWindow))
+
+    def drive():
+        window().controller.set_command(vx=0.2)
+        print("session receivers", app.receivers(SIGNAL("commitDataRequest(QSessionManager&)")),
+              flush=True)
+        if sys.argv[2] == "quit":  # aboutToQuit, a moment after the drive began
+            QTimer.singleShot(300, app.quit)
+        elif sys.argv[2] == "busy":  # a GUI thread stuck in C++ for 2 s (a paint, a driver)
+            QTimer.singleShot(300, busy)
+
+    def busy():
+        print("busy", flush=True)
+        QThread.msleep(2000)
+
+    app = QApplication(sys.argv[:1])  # run_window takes it; the timer needs it first
+    QTimer.singleShot(300, drive)
+    raise SystemExit(run_window(sys.argv[1]))
+""")
+
+
+def _default_dispositions() -> None:
+    # A test runner started under nohup (or as a background job) passes SIGHUP (or SIGQUIT)
+    # on ignored, and the guards rightly leave an ignored signal alone.
+    for sig in SIGNALS:
+        signal.signal(sig.values[0], signal.SIG_DFL)
+
+
+def _start(argv: list[str], tmp_path, preexec=_default_dispositions) -> subprocess.Popen:
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen", HOME=str(tmp_path),
+               XDG_CONFIG_HOME=str(tmp_path), WHEELTEC_ASSISTANT_LOG_DIR=str(tmp_path / "logs"))
+    return subprocess.Popen([sys.executable, *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, preexec_fn=preexec)
+
+
+class _Finish:
+    """Kills the process if the test did not see it end, so nothing is left behind."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        self.proc = proc
+
+    def __enter__(self) -> subprocess.Popen:
+        return self.proc
+
+    def __exit__(self, *exc) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.communicate(timeout=10)
+
+
+def _signal_and_time_the_zero(proc, peer, sig) -> float:
+    """Send ``sig`` and return the seconds until the stop frame is readable at the far end."""
+    before = len(peer.received)
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    peer.read_until(lambda b: STOP_COMMAND in b, timeout=5)
+    latency = time.monotonic() - t0
+    assert STOP_COMMAND in peer.received[before:]
+    return latency
+
+
+def _feed_uplink(peer, stop: threading.Event) -> None:
+    while not stop.wait(0.05):
+        try:
+            peer.write(MANUAL_UPLINK)
+        except OSError:
+            return
+
+
+@posix_only
+@pytest.mark.parametrize("sig", SIGNALS)
+def test_send_stops_the_robot_at_once_on_a_termination_signal(peer, tmp_path, sig):
+    with _Finish(_start(["-m", "assistant", "send", peer.path, "--vx", "0.2", "--duration", "60"],
+                        tmp_path)) as proc:
+        peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=20)
+        latency = _signal_and_time_the_zero(proc, peer, sig)
+        out, err = proc.communicate(timeout=10)
+    peer.read_for(0.1)
+    assert latency < ZERO_WITHIN_S, f"zero {latency * 1000:.0f} ms after {sig.name}"
+    assert peer.received.endswith(STOP_COMMAND), err
+    assert proc.returncode == 128 + sig, err
+    assert f"{sig.name}; sent" in err and "the last one zero" in err and "Traceback" not in err
+
+
+@posix_only
+@pytest.mark.parametrize("sig", SIGNALS)
+def test_monitor_sends_zero_at_once_and_still_prints_its_summary(peer, tmp_path, sig):
+    stop = threading.Event()
+    feeder = threading.Thread(target=_feed_uplink, args=(peer, stop), daemon=True)
+    with _Finish(_start(["-m", "assistant", "monitor", peer.path, "--json"], tmp_path)) as proc:
+        try:
+            assert "open:" in proc.stderr.readline()
+            feeder.start()
+            first = proc.stdout.readline()  # a frame decoded: it is reading
+            assert '"uplink"' in first
+            latency = _signal_and_time_the_zero(proc, peer, sig)
+        finally:
+            stop.set()
+            if feeder.is_alive():
+                feeder.join()
+        out, err = proc.communicate(timeout=10)
+    peer.read_for(0.1)
+    assert latency < ZERO_WITHIN_S, f"zero {latency * 1000:.0f} ms after {sig.name}"
+    assert peer.received.endswith(STOP_COMMAND), err
+    assert proc.returncode == 128 + sig, err
+    summary = out.strip().splitlines()[-1]
+    assert '"kind": "summary"' in summary and '"uplink":' in summary, out
+    assert "Traceback" not in err
+
+
+@posix_only
+@pytest.mark.parametrize("sig", SIGNALS)
+def test_the_window_stops_the_robot_at_once_on_a_termination_signal(peer, tmp_path, sig):
+    # Signalled while its GUI thread is busy: the zero must not wait for the GUI thread (the
+    # signal's Python handler can only run there, after the 2 s).
+    with _Finish(_start(["-c", WINDOW, peer.path, "busy"], tmp_path)) as proc:
+        peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=30)
+        while proc.stdout.readline().strip() != "busy":
+            pass
+        latency = _signal_and_time_the_zero(proc, peer, sig)
+        out, err = proc.communicate(timeout=10)
+    peer.read_for(0.1)
+    assert latency < ZERO_WITHIN_S, f"zero {latency * 1000:.0f} ms after {sig.name}"
+    assert peer.received.endswith(STOP_COMMAND), err
+    assert proc.returncode == 128 + sig, err
+    assert "Traceback" not in err
+
+
+@posix_only
+def test_the_window_quits_with_zero_and_ends_with_the_desktop_session(peer, tmp_path):
+    # aboutToQuit sends the zero; commitDataRequest (the session ending, which Qt cannot be
+    # made to emit offscreen) is connected: test_the_session_ending_stops_the_robot runs it.
+    with _Finish(_start(["-c", WINDOW, peer.path, "quit"], tmp_path)) as proc:
+        peer.read_until(lambda b: DRIVING in b, timeout=30)
+        out, err = proc.communicate(timeout=10)
+    peer.read_for(0.1)
+    assert proc.returncode == 0, err
+    assert peer.received.endswith(STOP_COMMAND), err
+    assert "session receivers 1" in out, out
+
+
+@posix_only
+def test_the_session_ending_stops_the_robot_before_it_returns_and_then_quits(qtbot, tmp_path,
+                                                                             peer):
+    from PySide6.QtCore import QSettings
+
+    from assistant.app import end_with_the_session
+    from assistant.link import LineSettings, LinkState
+    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.main_window import MainWindow
+
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    watcher = PortWatcher(scan=lambda: [], interval_ms=50)
+    window = MainWindow(settings, watcher=watcher)
+    qtbot.addWidget(window)
+    window.show()
+    quits = []
+
+    class App:  # the test's QApplication must not quit; this one records the request
+        def quit(self):
+            quits.append(True)
+
+    try:
+        window.open_port(LineSettings(peer.path), False)
+        qtbot.waitUntil(lambda: window.controller.status is not None
+                        and window.controller.status.state == LinkState.OPEN, timeout=5000)
+        window.controller.set_command(vx=0.2)
+        peer.read_until(lambda b: DRIVING in b, timeout=5)
+        end_with_the_session(App(), window)
+        wire = peer.read_for(0.2)  # the zero was written before the call returned
+        assert wire.endswith(STOP_COMMAND) and not window.controller.active
+        assert not quits  # not inside the session manager's call
+        qtbot.waitUntil(lambda: quits == [True], timeout=2000)
+    finally:
+        window.close()
+        watcher.stop()
+
+
+DRIVING_IN_THE_MAIN_THREAD = """
+    import sys, threading
+    from assistant.link import Link, LineSettings, install_exit_guards
+    from assistant.link import safety
+    from assistant.link.safety import Terminated
+    install_exit_guards()
+    link = Link(LineSettings(sys.argv[1]))
+    link.set_command(vx=0.2)
+    event = int(sys.argv[2])
+    # Windows calls the console handler in a thread of its own.
+    threading.Timer(0.5, safety._on_console_event, [event]).start()
+    try:
+        link.run(5)
+        safety.raise_if_terminated()
+    except Terminated as e:
+        print("terminated", e.signum)
+        raise
+"""
+
+
+@posix_only
+@pytest.mark.parametrize("event", [2, 5, 6], ids=["close", "logoff", "shutdown"])
+def test_a_windows_console_event_takes_the_sigterm_path(peer, tmp_path, event):
+    # The console handler's logic, run here the way Windows runs it: from another thread,
+    # while the link's loop runs in the main thread as in send and monitor.
+    with _Finish(_start(["-c", textwrap.dedent(DRIVING_IN_THE_MAIN_THREAD), peer.path,
+                         str(event)], tmp_path)) as proc:
+        out, err = proc.communicate(timeout=20)
+    wire = peer.read_for(0.2)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert f"terminated {int(signal.SIGTERM)}" in out
+    assert DRIVING in peer.received and wire.endswith(STOP_COMMAND)
+    assert peer.received.count(DRIVING) <= 15  # stopped at 0.5 s, not at the 5 s the run had
+
+
+@posix_only
+def test_a_drive_started_under_nohup_outlives_its_terminal_and_still_stops_on_sigterm(
+        peer, tmp_path):
+    def nohup():
+        _default_dispositions()
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+    with _Finish(_start(["-m", "assistant", "send", peer.path, "--vx", "0.2", "--duration", "60"],
+                        tmp_path, preexec=nohup)) as proc:
+        peer.read_until(lambda b: DRIVING in b, timeout=20)
+        proc.send_signal(signal.SIGHUP)
+        peer.read_for(0.3)
+        assert proc.poll() is None  # asked for: the drive goes on
+        assert peer.read_for(0.3).count(DRIVING) >= 3
+        latency = _signal_and_time_the_zero(proc, peer, signal.SIGTERM)
+        out, err = proc.communicate(timeout=10)
+    assert latency < ZERO_WITHIN_S
+    assert proc.returncode == 128 + signal.SIGTERM, err
+
+
+@posix_only
+def test_a_second_signal_does_not_cut_the_first_ones_zero_short(peer, tmp_path):
+    with _Finish(_start(["-m", "assistant", "send", peer.path, "--vx", "0.2", "--duration", "60"],
+                        tmp_path)) as proc:
+        peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=20)
+        proc.send_signal(signal.SIGHUP)  # what a closing terminal sends, then often SIGTERM
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=10)
+    peer.read_for(0.1)
+    assert peer.received.endswith(STOP_COMMAND), err
+    assert proc.returncode == 128 + signal.SIGHUP, err
+
+
+def test_the_exit_guards_install_without_the_posix_signals_and_use_the_windows_console():
+    """Windows has no SIGHUP and no SIGQUIT, and the console's events come through
+    SetConsoleCtrlHandler: the guards import and install with the POSIX names gone and a
+    kernel32 that records the call."""
+    code = textwrap.dedent("""
+        import ctypes, signal, sys, types
+        for name in ("SIGHUP", "SIGQUIT", "SIGKILL", "SIGUSR1", "SIGALRM", "pthread_sigmask",
+                     "setitimer", "siginterrupt"):
+            if hasattr(signal, name):
+                delattr(signal, name)
+        signal.SIGBREAK = 21  # Windows' Ctrl-Break; SIGTERM exists on Windows too
+        calls = []
+        kernel32 = types.SimpleNamespace(SetConsoleCtrlHandler=lambda f, add: calls.append((f, add)) or 1)
+        ctypes.windll = types.SimpleNamespace(kernel32=kernel32)
+        ctypes.WINFUNCTYPE = lambda *types_: (lambda f: ("callback", f))
+        import assistant.link
+        from assistant.link import safety
+        sys.platform = "win32"  # after pyserial chose its back end
+        assert safety.TERMINATION_SIGNALS == (signal.SIGTERM, 21), safety.TERMINATION_SIGNALS
+        assistant.link.install_exit_guards()
+        assert len(calls) == 1 and calls[0][1] is True, calls
+        assert calls[0][0] == ("callback", safety._on_console_event)
+        assert signal.getsignal(signal.SIGTERM) is signal.getsignal(21)
+        assert callable(signal.getsignal(21))
+        assert safety._on_console_event(0) is False  # Ctrl-C: Python's own SIGINT
+        print("installed")
+    """)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "installed"
