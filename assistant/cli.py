@@ -105,7 +105,7 @@ def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
     if args.hex and args.file is not None:
         raise UsageError("give hex bytes or --file, not both")
     if args.hex:
-        yield _hex(" ".join(args.hex), "the arguments")
+        yield _hex(" ".join(args.hex), "the arguments", _pane_tags(args))
         return
     if args.file == "":
         raise UsageError("--file needs a path ('-' for binary bytes on standard input)")
@@ -147,7 +147,7 @@ def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
                              f"of hex text; for a capture that big use a binary file: "
                              f"--file PATH")
         pieces.append(piece)
-    yield _hex("".join(pieces), "standard input")
+    yield _hex("".join(pieces), "standard input", _pane_tags(args))
 
 
 def _isatty(stream) -> bool:
@@ -225,9 +225,15 @@ def _open_fifo(path: str, name: str):
         raise
 
 
-def _hex(text: str, where: str) -> bytes:
+def _pane_tags(args: argparse.Namespace) -> tuple[str, ...]:
+    """Of lines copied from the window's traffic pane, the ones decode reads: what was sent
+    with --commands, else what was received (frames, bad frames, stray bytes)."""
+    return ("TX",) if args.commands else ("RX", "??")
+
+
+def _hex(text: str, where: str, tags: tuple[str, ...] | None = None) -> bytes:
     try:
-        return parse_hex(text)
+        return parse_hex(text, tags)
     except HexError as e:
         raise UsageError(f"bad hex in {where}: {e}") from None
 
@@ -629,7 +635,9 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser(
         "decode", help="decode chassis traffic given as hex or as a binary capture",
         description="Decode WHEELTEC frames from hex bytes (arguments or standard input; "
-                    "spaces, commas and 0x prefixes allowed) or from a binary capture file. "
+                    "spaces, commas and 0x prefixes allowed; lines copied from the window's "
+                    "traffic pane too: their bytes are read, the rest skipped) or from a "
+                    "binary capture file. "
                     "Every good frame, every bad-checksum candidate and every run of stray "
                     "bytes is reported in stream order, then a summary.")
     d.add_argument("hex", nargs="*", metavar="HEX", help="hex bytes, e.g. 7B 00 00 9B ...")

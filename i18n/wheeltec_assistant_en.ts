@@ -2,6 +2,16 @@
 <!DOCTYPE TS>
 <TS version="2.1" language="en">
 <context>
+    <name>HexLogView</name>
+    <message numerus="yes">
+        <source>↓ %n new line(s)</source>
+        <translation>
+            <numerusform>↓ %n new line</numerusform>
+            <numerusform>↓ %n new lines</numerusform>
+        </translation>
+    </message>
+</context>
+<context>
     <name>ReceivePane</name>
     <message numerus="yes">
         <source>Paused: %n new line(s) waiting</source>

@@ -189,6 +189,20 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
 <context>
     <name>HexLogView</name>
     <message>
+        <source>Show the newest line and follow again (End)</source>
+        <translation>显示最新一行并重新跟随（End 键）</translation>
+    </message>
+    <message numerus="yes">
+        <source>↓ %n new line(s)</source>
+        <translation>
+            <numerusform>↓ %n 行新数据</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>↓ Newest line</source>
+        <translation>↓ 最新一行</translation>
+    </message>
+    <message>
         <source>⚠ this line could not be drawn (the log file has the details)</source>
         <translation>⚠ 这一行无法显示（详情见日志文件）</translation>
     </message>
@@ -746,8 +760,24 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>自动滚动</translation>
     </message>
     <message>
-        <source>Keep the newest line in view</source>
-        <translation>始终显示最新一行</translation>
+        <source>Keep the newest line in view; scrolling up stops following, End or the ↓ button takes it back</source>
+        <translation>让最新一行始终可见；向上滚动即停止跟随，按 End 键或 ↓ 按钮恢复</translation>
+    </message>
+    <message>
+        <source>Fields</source>
+        <translation>字段</translation>
+    </message>
+    <message>
+        <source>Which values a frame&apos;s line shows after its bytes (the decoded table has them all)</source>
+        <translation>每帧一行中字节之后显示哪些数值（解码表中有全部字段）</translation>
+    </message>
+    <message>
+        <source>Show the newest</source>
+        <translation>显示最新</translation>
+    </message>
+    <message>
+        <source>Show the newest frame here again, live</source>
+        <translation>在此重新实时显示最新一帧</translation>
     </message>
     <message>
         <source>WHEELTEC frames</source>
@@ -820,6 +850,42 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>bad frame</source>
         <translation>错误帧</translation>
+    </message>
+    <message>
+        <source>Newest frame, live: waiting for a frame</source>
+        <translation>最新帧（实时）：等待数据帧</translation>
+    </message>
+    <message>
+        <source>{time}, TX byte {offset}</source>
+        <translation>{time}，发送的第 {offset} 字节</translation>
+    </message>
+    <message>
+        <source>{time}, RX byte {offset}</source>
+        <translation>{time}，收到的第 {offset} 字节</translation>
+    </message>
+    <message>
+        <source>from an earlier connection</source>
+        <translation>来自之前的连接</translation>
+    </message>
+    <message>
+        <source>the port is closed</source>
+        <translation>串口已关闭</translation>
+    </message>
+    <message>
+        <source>the link is lost</source>
+        <translation>连接已中断</translation>
+    </message>
+    <message>
+        <source>Selected line: {where}</source>
+        <translation>选中的行：{where}</translation>
+    </message>
+    <message>
+        <source>Last frame: {where}</source>
+        <translation>最后一帧：{where}</translation>
+    </message>
+    <message>
+        <source>Newest frame, live: {where}</source>
+        <translation>最新帧（实时）：{where}</translation>
     </message>
 </context>
 <context>

@@ -49,3 +49,11 @@ def test_named_values_read_as_words():
     assert UPLINK.field("flag_stop").meaning(0) == "motors enabled"
     assert UPLINK.field("flag_stop").meaning(1).startswith("stopped")
     assert COMMAND.field("mode").meaning(4, "zh").startswith("RGB")
+
+
+def test_every_value_field_is_in_exactly_one_group_of_the_line_summary():
+    from assistant.protocol.fields import SUMMARY_GROUPS
+    for spec in ALL_SPECS:
+        for f in spec.value_fields:
+            owners = [g.key for g in SUMMARY_GROUPS if f.group in g.groups]
+            assert len(owners) == 1, (spec.name, f.name, owners)

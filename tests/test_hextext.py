@@ -60,3 +60,27 @@ def test_the_fast_path_accepts_and_refuses_exactly_what_the_token_walk_does(text
     except HexError:
         got = None
     assert got == expected
+
+
+PANE_LINES = """12:00:01.250 RX 7B 00 00 9B 00 00 FF DF 00 60 00 0C 40 A8 FF FD 00 06 00 1E 5B 87 82 7D  flag_stop 0  vx 0.155 m/s  battery 23.431 V
+12:00:01.260 TX 7B 00 00 00 64 00 00 00 00 1F 7D  mode 0  flag 0  vx 0.100 m/s
+12:00:01.270 ?? 68 69 0D 0A                                                                                            |hi..|
+12:00:01.280 -- link lost for 2.5 s --
+RX 7D
+"""
+
+
+def test_lines_copied_from_the_traffic_pane_give_their_bytes_only():
+    manual = bytes.fromhex("7B 00 00 9B 00 00 FF DF 00 60 00 0C 40 A8 FF FD 00 06 00 1E 5B 87 82 7D")
+    command = bytes.fromhex("7B 00 00 00 64 00 00 00 00 1F 7D")
+    assert parse_hex(PANE_LINES) == manual + command + b"hi\r\n\x7d"
+    assert parse_hex(PANE_LINES, ("RX", "??")) == manual + b"hi\r\n\x7d"
+    assert parse_hex(PANE_LINES, ("TX",)) == command
+
+
+def test_a_mistake_in_a_copied_line_is_named_where_it_is():
+    with pytest.raises(HexError) as err:
+        parse_hex("12:00:01.250 RX 7B 0G  vx 0.1 m/s\n7B 00")
+    assert "'G' at line 1, column 21" in str(err.value) and err.value.column == 21
+    with pytest.raises(HexError):
+        parse_hex("RXX 7B")  # not a tag: no line of the pane

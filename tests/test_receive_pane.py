@@ -11,7 +11,7 @@ from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
 from assistant.link.core import Gap, Received, Sent
 from assistant.protocol import UPLINK, StreamParser
-from assistant.session import Session
+from assistant.session import SENT, Session
 from assistant.ui import palette
 from assistant.ui.receive_pane import ReceivePane, row_text
 
@@ -275,3 +275,227 @@ def test_following_leaves_on_screen_exactly_what_a_fresh_paint_would(pane, qtbot
     wrong = [y for y in range(shown.height())
              if any(shown.pixel(x, y) != fresh.pixel(x, y) for x in range(0, shown.width(), 2))]
     assert wrong == [], f"pixel rows that scrolling left stale: {wrong[:12]}"
+
+
+# -- following, fields, the decoded table, copy (issue 12, points 3, 5, 6, 7) ---------------
+
+def _wheel(view, notches: int) -> None:
+    """Turn the mouse wheel over the rows (positive: up, away from the newest line)."""
+    from PySide6.QtCore import QPointF
+    from PySide6.QtGui import QWheelEvent
+    from PySide6.QtWidgets import QApplication
+    vp = view.viewport()
+    at = QPointF(vp.rect().center())
+    event = QWheelEvent(at, QPointF(vp.mapToGlobal(at.toPoint())), QPoint(0, 0),
+                        QPoint(0, 120 * notches), Qt.MouseButton.NoButton,
+                        Qt.KeyboardModifier.NoModifier, Qt.ScrollPhase.NoScrollPhase, False)
+    QApplication.sendEvent(vp, event)
+
+
+def _newest_on_screen(view) -> bool:
+    rect = view.row_rect(len(view.rows) - 1)
+    return view.viewport().rect().contains(rect.topLeft()) and \
+        rect.bottom() <= view.viewport().rect().bottom()
+
+
+def test_a_fresh_pane_has_its_scroll_bar_and_end_brings_back_the_newest_line(pane, qtbot):
+    view = pane.view
+    assert view.verticalScrollBar().isVisible()  # before any line, not only once it overflows
+    feed = Feed()
+    for vx in range(300):
+        feed.rx(uplink(vx=vx))
+    pane.pull(feed.session)
+    assert _newest_on_screen(view)
+    _wheel(view, 5)
+    feed.rx(uplink(vx=1000))
+    pane.pull(feed.session)
+    assert not _newest_on_screen(view)
+    qtbot.keyClick(view, Qt.Key.Key_End)
+    assert _newest_on_screen(view) and view.rows[-1].entry.data == uplink(vx=1000)
+    feed.rx(uplink(vx=1001) + uplink(vx=1002))
+    pane.pull(feed.session)
+    assert _newest_on_screen(view) and view.rows[-1].entry.data == uplink(vx=1002)
+    assert pane.follow_check.isChecked()
+
+
+def test_scrolling_up_unticks_follow_and_counts_the_lines_that_came_since(pane, qtbot):
+    view = pane.view
+    feed = Feed()
+    feed.rx(uplink() * 200)
+    pane.pull(feed.session)
+    assert pane.follow_check.isChecked() and not view.jump_button.isVisible()
+    _wheel(view, 3)
+    assert not pane.follow_check.isChecked()  # not "Follow" ticked on a view that stays put
+    for i in range(7):
+        feed.rx(uplink(vx=i))
+        pane.pull(feed.session)
+    assert view.jump_button.isVisible() and "7 new line" in view.jump_button.text()
+    assert not _newest_on_screen(view)
+    qtbot.mouseClick(view.jump_button, Qt.MouseButton.LeftButton)
+    assert pane.follow_check.isChecked() and _newest_on_screen(view)
+    assert not view.jump_button.isVisible()
+    # Ticking Follow again, and Resume, bring the newest line back too.
+    _wheel(view, 3)
+    feed.rx(uplink(vx=50))
+    pane.pull(feed.session)
+    assert not _newest_on_screen(view)
+    pane.follow_check.click()
+    assert pane.follow_check.isChecked() and _newest_on_screen(view)
+    _wheel(view, 3)
+    pane.pause_button.click()
+    feed.rx(uplink(vx=51))
+    pane.pull(feed.session)
+    pane.pause_button.click()
+    pane.pull(feed.session)
+    assert _newest_on_screen(view) and view.rows[-1].entry.data == uplink(vx=51)
+    # Scrolling back down to the bottom follows again.
+    _wheel(view, 3)
+    assert not pane.follow_check.isChecked()
+    _wheel(view, -10)
+    assert pane.follow_check.isChecked()
+    feed.rx(uplink(vx=52))
+    pane.pull(feed.session)
+    assert _newest_on_screen(view)
+
+
+def _summary_end_x(pane, row: int) -> float:
+    """Where the row's last character ends, in viewport coordinates."""
+    view, d = pane.view, pane.delegate
+    text = row_text(view.rows[row], d.show_time, d.summary_groups)
+    return view.row_rect(row).x() + 4 + d.cw * len(text)
+
+
+@pytest.mark.parametrize("imu", [False, True])
+def test_scrolling_sideways_reaches_the_battery_and_the_imu(qtbot, tmp_path, imu):
+    from PySide6.QtCore import QSettings
+    settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
+    pane = ReceivePane(settings=settings)
+    pane.resize(900, 400)
+    qtbot.addWidget(pane)
+    pane.show()
+    assert pane.time_check.isChecked()
+    if imu:
+        pane.field_actions["imu"].trigger()  # the Fields menu
+    feed = Feed()
+    feed.rx(MANUAL_UPLINK * 3)
+    pane.pull(feed.session)
+    text = row_text(pane.view.rows[0], True, pane.delegate.summary_groups)
+    assert text.endswith("battery 23.431 V")
+    assert ("az 9.8995 m/s²" in text and "gz 0.0080 rad/s" in text) == imu
+    bar = pane.view.horizontalScrollBar()
+    assert _summary_end_x(pane, 0) > pane.view.viewport().width()  # it does need scrolling
+    bar.setValue(bar.maximum())
+    end = _summary_end_x(pane, 0)
+    assert end <= pane.view.viewport().width()
+    # and it is painted there: ink in the last characters ("23.431 V")
+    image = pane.view.viewport().grab().toImage()
+    rect = pane.view.row_rect(0)
+    ink = _ink(image, QRect(int(end - 8 * pane.delegate.cw), max(0, rect.y()),
+                            int(8 * pane.delegate.cw), rect.height()))
+    assert len(ink) > 10
+    # the choice is kept for the next start
+    again = ReceivePane(settings=settings)
+    qtbot.addWidget(again)
+    assert again.field_actions["imu"].isChecked() == imu
+    assert again.delegate.summary_groups == pane.delegate.summary_groups
+
+
+def test_the_decoded_table_says_which_frame_it_shows_and_when_it_is_not_live(pane, qtbot):
+    from assistant.link.core import LinkState
+    t = pane.table
+
+    def value(label: str) -> str:
+        return next(t.item(r, 3).text() for r in range(t.rowCount())
+                    if t.item(r, 0).text() == label)
+
+    feed = Feed()
+    pane.set_link_state(LinkState.OPEN, feed.session.log.link_seq)
+    feed.rx(uplink(vx=100) + uplink(vx=200))
+    pane.pull(feed.session)
+    caption = pane.table_caption.text()
+    assert caption.startswith("Newest frame, live") and "RX byte 24" in caption
+    assert value("X velocity") == "0.200 m/s"  # the newest, without selecting anything
+    pane.view.set_current(0)  # a selected line: its own time and offset
+    assert value("X velocity") == "0.100 m/s"
+    assert pane.table_caption.text().startswith("Selected line") and "RX byte 0" in \
+        pane.table_caption.text()
+    pane.live_button.click()
+    assert value("X velocity") == "0.200 m/s" and "live" in pane.table_caption.text()
+
+    pane.set_link_state(LinkState.CLOSED)  # the port closes: the frame is kept, and marked
+    assert "port is closed" in pane.table_caption.text()
+    assert "live" not in pane.table_caption.text()
+    assert value("X velocity") == "0.200 m/s"
+    feed.session.new_link(115200)  # another port opens: nothing of the old one passes as live
+    pane.set_link_state(LinkState.OPEN, feed.session.log.link_seq)
+    assert t.rowCount() == 0 and "waiting" in pane.table_caption.text()
+    pane.view.set_current(0)
+    assert "earlier connection" in pane.table_caption.text()
+    pane.live_button.click()
+    feed.rx(uplink(vx=300))
+    pane.pull(feed.session)
+    assert value("X velocity") == "0.300 m/s" and "live" in pane.table_caption.text()
+
+
+def test_the_decoded_table_and_its_caption_follow_the_language(pane, qtbot):
+    import re
+
+    from PySide6.QtCore import QCoreApplication
+
+    from assistant.link.core import LinkState
+    from assistant.translation import Translations
+    translations = Translations(QCoreApplication.instance())
+    feed = Feed()
+    pane.set_link_state(LinkState.OPEN, feed.session.log.link_seq)
+    feed.rx(MANUAL_UPLINK)
+    pane.pull(feed.session)  # live: nothing selected
+    try:
+        translations.install("zh")
+        pane.set_language("zh")
+        qtbot.waitUntil(lambda: pane.table.horizontalHeaderItem(0).text() != "Field")
+        assert re.search(r"[\u4e00-\u9fff]", pane.table_caption.text())
+        labels = [pane.table.item(r, 0).text() for r in range(pane.table.rowCount())]
+        assert "电池电压" in labels and "battery" not in labels
+        assert re.search(r"[\u4e00-\u9fff]", pane.table.horizontalHeaderItem(0).text())
+        pane.set_link_state(LinkState.CLOSED)
+        assert re.search(r"[\u4e00-\u9fff]", pane.table_caption.text())
+        assert not re.search(r"[A-Za-z]{3,}", pane.table_caption.text())
+    finally:
+        translations.install("en")
+        pane.set_language("en")
+    qtbot.waitUntil(lambda: "closed" in pane.table_caption.text())
+
+
+def test_copied_lines_decode_to_the_same_frames(pane, qtbot):
+    import io
+    import json
+
+    from PySide6.QtGui import QGuiApplication
+
+    from assistant.cli import main
+    feed = Feed()
+    frames = [uplink(vx=v, vz=-v, battery_mv=23000 + v) for v in range(5)]
+    feed.rx(frames[0] + b"boot ok\r\n" + frames[1] + uplink(vx=9, bcc_delta=1) + frames[2])
+    feed.items(Sent(time.time(), 0.0, command(vx=100), "command"), Gap(1.0, 3.5, 0))
+    feed.rx(frames[3] + frames[4])
+    pane.field_actions["imu"].trigger()
+    pane.pull(feed.session)
+    pane.view.select_all()
+    pane.copy_selection()
+    text = QGuiApplication.clipboard().text()
+    assert "TX 7B" in text and "link lost" in text and ":" in text.split()[0]
+
+    def decode(*args, text=text):
+        out = io.StringIO()
+        assert main(["decode", "--json", *args], out=out, stdin=io.StringIO(text)) == 0
+        return [json.loads(line) for line in out.getvalue().splitlines()]
+
+    events = decode()
+    received = b"".join(r.entry.data for r in pane.view.rows if r.entry.kind != SENT)
+    assert events == decode(text=received.hex())  # every event and its offset, the summary
+    got = [e for e in events if e["kind"] == "uplink"]
+    assert [(e["vx"], e["vz"], e["battery"]) for e in got] == \
+        [(v / 1000, -v / 1000, (23000 + v) / 1000) for v in range(5)]
+    assert [e["kind"] for e in events].count("bad_checksum") == 1
+    commands = [e for e in decode("--commands") if e["kind"] == "command"]
+    assert [c["vx"] for c in commands] == [0.1]

@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from .codec import battery_percent, bcc, raw_values
-from .fields import Field, FrameSpec, Text
+from .fields import SUMMARY_GROUPS, Field, FrameSpec, Text
 from .hextext import format_hex
 from .parser import BadChecksum, Event, Frame, Stray
 
@@ -85,33 +86,54 @@ def read_fields(spec: FrameSpec, data: bytes, lang: str = "en") -> list[FieldRea
     return out
 
 
-# Groups left out of a line's summary: six values too many to read in a line (the decoded
-# table has them).
-SUMMARY_SKIPS = ("accel", "gyro")
+# The field groups a line's summary shows unless the user chose otherwise: everything but
+# the six IMU values, too many to read in a line (the decoded table has them).
+DEFAULT_SUMMARY: frozenset[str] = frozenset(
+    g for s in SUMMARY_GROUPS if s.default for g in s.groups)
 
 
-def line_summary(spec: FrameSpec, data: bytes) -> str:
-    """The few values worth reading on a frame's line, as ``name value unit``: every value field
-    but the accelerations and angular rates.  '' when ``data`` is not one whole frame."""
+def summary_groups(keys: Iterable[str]) -> frozenset[str]:
+    """The field groups of the chosen ``SUMMARY_GROUPS`` keys (unknown keys are ignored)."""
+    chosen = set(keys)
+    return frozenset(g for s in SUMMARY_GROUPS if s.key in chosen for g in s.groups)
+
+
+def line_summary(spec: FrameSpec, data: bytes, groups: frozenset[str] = DEFAULT_SUMMARY) -> str:
+    """The values worth reading on a frame's line, as ``name value unit``: the value fields
+    whose group is in ``groups``.  '' when ``data`` is not one whole frame."""
     if len(data) != spec.length:
         return ""
-    template, picks, spec_ = _summary_plan(spec)
+    template, picks, spec_ = _summary_plan(spec, groups)
     raws = spec.wire_struct.unpack(data)
     # One unpack and one format call: the hex pane writes a summary for every line it paints.
     return template.format(*[raws[i] if d is None else raws[i] / d for i, d in picks])
 
 
-_PLANS: dict[int, tuple[str, list[tuple[int, float | None]], FrameSpec]] = {}
+def summary_width(spec: FrameSpec, groups: frozenset[str] = DEFAULT_SUMMARY) -> int:
+    """The most characters ``line_summary`` can return for a frame of this type."""
+    template, picks, _ = _summary_plan(spec, groups)
+    widest = []
+    for i, d in picks:  # each value at whichever end of its range prints longer
+        f = spec.fields[i]
+        shape = "d" if d is None else f".{decimals(f)}f"
+        widest.append(max((v if d is None else v / d for v in f.raw_range),
+                          key=lambda v: len(format(v, shape))))
+    return len(template.format(*widest))
 
 
-def _summary_plan(spec: FrameSpec) -> tuple[str, list[tuple[int, float | None]], FrameSpec]:
+_PLANS: dict[tuple[int, frozenset[str]], tuple[str, list[tuple[int, float | None]], FrameSpec]] = {}
+
+
+def _summary_plan(spec: FrameSpec, groups: frozenset[str]
+                  ) -> tuple[str, list[tuple[int, float | None]], FrameSpec]:
     """The summary as one format template and, per placeholder, (field index, divisor or
-    None): what ``format_si`` would print for each field, compiled once per frame type."""
-    plan = _PLANS.get(id(spec))
+    None): what ``format_si`` would print for each field, compiled once per frame type and
+    choice of groups."""
+    plan = _PLANS.get((id(spec), groups))
     if plan is None or plan[2] is not spec:
         parts, picks = [], []
         for i, f in enumerate(spec.fields):
-            if not f.is_value or f.group in SUMMARY_SKIPS:
+            if not f.is_value or f.group not in groups:
                 continue
             unit = f.unit.replace("{", "{{").replace("}", "}}")
             if f.scaled:
@@ -120,7 +142,7 @@ def _summary_plan(spec: FrameSpec) -> tuple[str, list[tuple[int, float | None]],
             else:
                 parts.append(f"{f.name} {{{len(picks)}:d}}")
                 picks.append((i, None))
-        plan = _PLANS[id(spec)] = ("  ".join(parts), picks, spec)
+        plan = _PLANS[(id(spec), groups)] = ("  ".join(parts), picks, spec)
     return plan
 
 

@@ -403,6 +403,29 @@ COMMAND = FrameSpec(
     ),
 )
 
+@dataclass(frozen=True)
+class SummaryGroup:
+    """Fields a user shows or hides together in a log line's summary: the field ``group``s
+    it covers, and whether the compact default shows it."""
+
+    key: str  # saved in the settings
+    label: Text
+    groups: tuple[str, ...]
+    default: bool = True
+
+
+# Every value field's group is in exactly one of these (a test checks it).
+SUMMARY_GROUPS: tuple[SummaryGroup, ...] = (
+    SummaryGroup("velocity", Text("velocity (vx, vy, vz)", "速度（vx、vy、vz）"), ("velocity",)),
+    SummaryGroup("imu", Text("IMU (accel, gyro)", "IMU（加速度、角速度）"), ("accel", "gyro"),
+                 default=False),
+    SummaryGroup("battery", Text("battery", "电池电压"), ("battery",)),
+    SummaryGroup("flag", Text("flags and modes", "标志与模式"), ("flag",)),
+    SummaryGroup("other", Text("charging current, distances", "充电电流、超声波距离"),
+                 ("current", "distance")),
+)
+
+
 # What the chassis sends, and what the host sends.  Headers are distinct within each set,
 # which the parser relies on (no two frame types can start at the same byte).
 UPLINK_SPECS: tuple[FrameSpec, ...] = (UPLINK, RECHARGE, ULTRASONIC)

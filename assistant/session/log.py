@@ -73,6 +73,7 @@ class TrafficLog:
         self._line_rate = baud / BITS_PER_BYTE
         self._arrival = ArrivalRate()
         self._last_mono = -math.inf
+        self.link_seq = self._next_seq  # the first entry of this link (views mark older ones)
 
     def __len__(self) -> int:
         return len(self._entries)

@@ -14,13 +14,15 @@ from dataclasses import dataclass
 from PySide6.QtCore import QEvent, QPoint, QPointF, QRect, Qt, Signal
 from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QKeySequence, QPainter, QPixmap,
                            QTextCharFormat, QTextLayout)
-from PySide6.QtWidgets import QAbstractScrollArea, QToolTip, QWidget
+from PySide6.QtWidgets import QAbstractScrollArea, QToolButton, QToolTip, QWidget
 
-from ..protocol.annotate import clock_text, line_summary, printable
+from ..protocol.annotate import (DEFAULT_SUMMARY, clock_text, line_summary, printable,
+                                  summary_width)
 from ..protocol.fields import FrameSpec
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry
 from . import palette
 from .boundary import qt_override, report_failure
+from .retranslating import Retranslating
 
 VIEW_ROWS = 5_000  # the view's scrollback (capture to a file for long sessions)
 STRAY_ROW_BYTES = 32  # long stray runs wrap, xxd-like
@@ -60,25 +62,26 @@ def _field_at(spec: FrameSpec, index: int):
     return None
 
 
-def _summary(entry: LogEntry) -> str:
-    """The few values worth reading without selecting the line."""
-    return "" if entry.spec is None else line_summary(entry.spec, entry.data)
+def _summary(entry: LogEntry, groups: frozenset[str] = DEFAULT_SUMMARY) -> str:
+    """The values worth reading without selecting the line: those of the chosen groups."""
+    return "" if entry.spec is None else line_summary(entry.spec, entry.data, groups)
 
 
-def row_text(row: Row, with_time: bool = True) -> str:
-    """The line as plain text (copy, accessibility)."""
+def row_text(row: Row, with_time: bool = True, groups: frozenset[str] = DEFAULT_SUMMARY) -> str:
+    """The line as plain text (copy, accessibility).  ``decode`` reads such lines back: the
+    byte pairs after the tag, up to the two spaces before the reading."""
     e = row.entry
     stamp = clock_text(e.t) + " " if with_time else ""
     hexes = " ".join(f"{b:02X}" for b in row.data)
     if e.kind == FRAME:
-        return f"{stamp}RX {hexes}  {_summary(e)}".rstrip()
+        return f"{stamp}RX {hexes}  {_summary(e, groups)}".rstrip()
     if e.kind == BAD:
         return (f"{stamp}RX {hexes}  ✗ BCC 0x{e.actual:02X}, expected 0x{e.expected:02X}"
                 if e.actual >= 0 else f"{stamp}RX {hexes}  ✗ bad frame")
     if e.kind == STRAY:
         return f"{stamp}?? {hexes}  |{printable(row.data)}|"
     if e.kind == SENT:
-        return f"{stamp}TX {hexes}  {_summary(e)}".rstrip()
+        return f"{stamp}TX {hexes}  {_summary(e, groups)}".rstrip()
     return f"{stamp}-- link lost for {e.note} s --"
 
 
@@ -108,6 +111,7 @@ class RowPainter:
         self.metrics = QFontMetricsF(font)
         self.cw = self.metrics.horizontalAdvance("0")
         self.show_time = True
+        self.summary_groups = DEFAULT_SUMMARY  # what a line's reading shows
         self.lang = "en"
         self.tr_bad = "✗ BCC 0x{actual:02X}, expected 0x{expected:02X}"
         self.tr_gap = "link lost for {seconds} s"
@@ -118,14 +122,32 @@ class RowPainter:
         self._glyph_dpr = 1.0
         self._frame_columns: dict[str, tuple] = {}  # frame type -> _columns()
         self._pens = _ColourPens()
+        self._widths: dict[tuple, int] = {}  # see width()
+        self.row_width = self.width_of_chars(150)  # the widest row so far: the view keeps it
 
     @property
     def row_height(self) -> int:
         return int(self.metrics.height()) + 2
 
-    @property
-    def row_width(self) -> int:
-        return int(self.cw * 150)
+    def width_of_chars(self, n: int) -> int:
+        return int(4 + self.cw * n) + 8
+
+    def width(self, row: Row) -> int:
+        """How wide the row can paint, in pixels (an upper bound for a frame, whose reading
+        is as wide as its widest values), so that scrolling sideways reaches its end.  Rows
+        that would paint as wide share a key: a dictionary look-up per row."""
+        e = row.entry
+        key = (e.kind, e.spec and e.spec.name, row.hi - row.lo, len(e.note))
+        w = self._widths.get(key)
+        if w is None:
+            if e.spec is not None and e.kind in (FRAME, SENT) and len(e.data) == e.spec.length:
+                w = self.width_of_chars((13 if self.show_time else 0) + 3 + 3 * len(e.data) + 1
+                                        + summary_width(e.spec, self.summary_groups))
+            else:  # rare lines, maybe in Chinese: measured
+                w = int(4 + self.metrics.horizontalAdvance(
+                    "".join(t for t, _ in self.runs(row)))) + 8
+            self._widths[key] = w
+        return w
 
     def hex_x(self) -> float:
         """Where the first hex digit starts, from the row's left edge."""
@@ -164,7 +186,7 @@ class RowPainter:
                 out.append((" " + (self.tr_bad.format(actual=e.actual, expected=e.expected)
                                    if e.actual >= 0 else "✗"), palette.BAD))
             else:
-                out.append((" " + _summary(e), palette.DEFAULT))
+                out.append((" " + _summary(e, self.summary_groups), palette.DEFAULT))
         else:
             colour = palette.SENT if e.kind == SENT else palette.STRAY
             pad = 3 * max(0, STRAY_ROW_BYTES - len(data)) if e.kind == STRAY else 1
@@ -175,7 +197,8 @@ class RowPainter:
     def _layout(self, row: Row) -> QTextLayout:
         """A laid-out line, cached: a row scrolls through many refreshes before it leaves the
         view, and laying it out once is what keeps a refresh cheap."""
-        key = (row.entry.seq, row.lo, self.show_time, self.lang, self.tr_bad)
+        key = (row.entry.seq, row.lo, self.show_time, self.lang, self.tr_bad,
+               self.summary_groups)
         layout = self._cache.get(key)
         if layout is not None:
             self._cache.move_to_end(key)
@@ -251,7 +274,7 @@ class RowPainter:
             draw(left + dx, top, glyph if glyph is not None else self._glyph(colour, b))
         painter.setPen(self._pens[palette.DEFAULT])
         summary_x = rect.x() + self.hex_x() + self.cw * (3 * len(data) + 1)
-        painter.drawText(QPointF(summary_x, base), _summary(e))
+        painter.drawText(QPointF(summary_x, base), _summary(e, self.summary_groups))
 
     def _columns(self, spec: FrameSpec) -> tuple[list[int], list[str], list[dict[int, QPixmap]]]:
         """Per byte of a frame: its x offset from the first hex digit (whole pixels, so the
@@ -284,6 +307,7 @@ class RowPainter:
 
     def invalidate(self) -> None:
         self._cache.clear()
+        self._widths.clear()
 
 
 _BACKGROUND = {SENT: QColor("#eef4fc"), BAD: QColor("#fdecec"), GAP: QColor("#fdecec")}
@@ -291,11 +315,17 @@ _BACKGROUND = {SENT: QColor("#eef4fc"), BAD: QColor("#fdecec"), GAP: QColor("#fd
 
 
 
-class HexLogView(QAbstractScrollArea):
+class HexLogView(Retranslating, QAbstractScrollArea):
     """Capped rows, painted by a RowPainter; rows are selected by click, Shift/Ctrl-click,
-    the arrow keys and Ctrl+A.  ``current_changed(row)`` says which row has the cursor."""
+    the arrow keys and Ctrl+A.  ``current_changed(row)`` says which row has the cursor.
+
+    Following: while ``following``, the newest row is on screen.  Scrolling away from the
+    bottom (wheel, scroll bar, keys) stops following and ``follow_changed(False)`` says so; a
+    button over the rows counts the lines that came since and jumps back, as do End and
+    scrolling back to the bottom."""
     current_changed = Signal(int)
     copy_requested = Signal()
+    follow_changed = Signal(bool)
 
     def __init__(self, font: QFont, capacity: int = VIEW_ROWS, parent: QWidget | None = None):
         super().__init__(parent)
@@ -306,17 +336,90 @@ class HexLogView(QAbstractScrollArea):
         self._anchor: int | None = None
         self._selected: set[tuple[int, int]] = set()  # (seq, lo): survives rows dropping out
         self.hover_text = lambda pos: ""  # the pane supplies the words
+        self.following = True
+        self._left_by_scrolling = False  # (then reaching the bottom again follows again)
+        self._unseen = 0  # rows appended since following stopped
+        self._moving = 0  # > 0 while the view itself moves the scroll bar
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        # Always there: a scroll bar that comes and goes moves the rows sideways, and a user
+        # looking for it on a fresh start did not find it.
+        self.setVerticalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOn)
         self.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAsNeeded)
         self.viewport().setAutoFillBackground(True)
         self.viewport().setMouseTracking(True)
         self.verticalScrollBar().setSingleStep(1)
+        self.verticalScrollBar().valueChanged.connect(self._on_scrolled)
         self.horizontalScrollBar().setSingleStep(int(self.painter.cw * 4))
+        # Over the rows, not in the viewport (whose pixels scroll): shown while not following.
+        self.jump_button = QToolButton(self, objectName="jumpToNewestButton")
+        self.jump_button.setCursor(Qt.CursorShape.PointingHandCursor)
+        self.jump_button.setStyleSheet(
+            "QToolButton { background: #1565c0; color: white; border: none; "
+            "border-radius: 11px; padding: 3px 12px; font-weight: bold; }"
+            "QToolButton:hover { background: #0d47a1; }")
+        self.jump_button.clicked.connect(self.jump_to_newest)
+        self.jump_button.hide()
         self._update_scrollbars()
+        self.retranslate()
+
+    def retranslate(self) -> None:
+        self.jump_button.setToolTip(self.tr("Show the newest line and follow again (End)"))
+        self._show_jump_button()
+
+    # -- following -------------------------------------------------------------------------
+
+    def set_following(self, on: bool) -> None:
+        """Follow the newest line (and show it now), or stay where the view is."""
+        changed = on != self.following
+        self.following = on
+        self._left_by_scrolling = False
+        if on:
+            self._unseen = 0
+            self.scroll_to_bottom()
+        self._show_jump_button()
+        if changed:
+            self.follow_changed.emit(on)
+
+    def jump_to_newest(self) -> None:
+        self.set_following(True)
+
+    @property
+    def unseen(self) -> int:
+        """Lines that came since following stopped."""
+        return self._unseen
+
+    def _on_scrolled(self, value: int) -> None:
+        if self._moving:
+            return
+        at_bottom = value >= self.verticalScrollBar().maximum()
+        if self.following and not at_bottom:
+            self.following, self._left_by_scrolling, self._unseen = False, True, 0
+            self._show_jump_button()
+            self.follow_changed.emit(False)
+        elif not self.following and at_bottom and self._left_by_scrolling:
+            self.set_following(True)
+
+    def _show_jump_button(self) -> None:
+        b = self.jump_button
+        if self.following:
+            b.hide()
+            return
+        text = (self.tr("↓ %n new line(s)", "", self._unseen) if self._unseen
+                else self.tr("↓ Newest line"))
+        if b.text() != text:
+            b.setText(text)
+            b.adjustSize()
+        self._place_jump_button()
+        b.show()
+        b.raise_()
+
+    def _place_jump_button(self) -> None:
+        b, area = self.jump_button, self.viewport().geometry()
+        b.move(area.right() - b.width() - 16, area.bottom() - b.height() - 10)
 
     # -- rows ------------------------------------------------------------------------------
 
-    def append(self, entries: list[LogEntry], follow: bool) -> None:
+    def append(self, entries: list[LogEntry]) -> None:
         rows = []
         for e in entries:
             if e.kind == STRAY and len(e.data) > STRAY_ROW_BYTES:
@@ -328,7 +431,10 @@ class HexLogView(QAbstractScrollArea):
             return
         bar = self.verticalScrollBar()
         top = bar.value()
-        at_bottom = top >= bar.maximum()
+        width = self.painter.width
+        widest = max(map(width, rows))
+        if widest > self.painter.row_width:
+            self.painter.row_width = widest  # (the scroll bars are set below)
         self.rows.extend(rows)
         dropped = max(0, len(self.rows) - self.capacity)
         if dropped:
@@ -337,7 +443,7 @@ class HexLogView(QAbstractScrollArea):
                 value = getattr(self, name)
                 if value is not None:
                     setattr(self, name, value - dropped if value >= dropped else None)
-        if follow and at_bottom:
+        if self.following:
             bar.blockSignals(True)  # the pixels are moved below, once
             self._update_scrollbars()
             bar.setValue(bar.maximum())
@@ -360,17 +466,26 @@ class HexLogView(QAbstractScrollArea):
             bar.blockSignals(False)
             if dropped or len(self.rows) - len(rows) < top + self._visible_rows():
                 self.viewport().update()
+            self._unseen += len(rows)
+            self._show_jump_button()
 
     def clear(self) -> None:
         self.rows.clear()
         self._current = self._anchor = None
         self._selected.clear()
+        self.painter.row_width = self.painter.width_of_chars(150)
         self._update_scrollbars()
+        self.set_following(True)
         self.viewport().update()
 
     def invalidate(self) -> None:
-        """Forget cached layouts (language or timestamp display changed) and repaint."""
+        """Forget cached layouts (language, timestamps or the reading's fields changed), measure
+        the rows again and repaint."""
         self.painter.invalidate()
+        width = self.painter.width
+        self.painter.row_width = max([self.painter.width_of_chars(150)]
+                                     + [width(r) for r in self.rows])
+        self._update_scrollbars()
         self.viewport().update()
 
     # -- geometry --------------------------------------------------------------------------
@@ -381,19 +496,24 @@ class HexLogView(QAbstractScrollArea):
     def _update_scrollbars(self) -> None:
         v = self.verticalScrollBar()
         page = self._visible_rows()
-        v.setRange(0, max(0, len(self.rows) - page))
-        v.setPageStep(page)
-        h = self.horizontalScrollBar()
-        h.setRange(0, max(0, self.painter.row_width - self.viewport().width()))
-        h.setPageStep(self.viewport().width())
+        self._moving += 1  # a new range is not the user scrolling
+        try:
+            v.setRange(0, max(0, len(self.rows) - page))
+            v.setPageStep(page)
+            h = self.horizontalScrollBar()
+            h.setRange(0, max(0, self.painter.row_width - self.viewport().width()))
+            h.setPageStep(self.viewport().width())
+            if self.following:
+                v.setValue(v.maximum())
+        finally:
+            self._moving -= 1
 
     @qt_override()
     def resizeEvent(self, event) -> None:
-        at_bottom = self.verticalScrollBar().value() >= self.verticalScrollBar().maximum()
         super().resizeEvent(event)
-        self._update_scrollbars()
-        if at_bottom:
-            self.verticalScrollBar().setValue(self.verticalScrollBar().maximum())
+        self._update_scrollbars()  # (following: the newest row stays on screen)
+        if self.jump_button.isVisible():
+            self._place_jump_button()
 
     @qt_override(lambda self, dx, dy: self.viewport().update())
     def scrollContentsBy(self, dx: int, dy: int) -> None:
@@ -420,7 +540,11 @@ class HexLogView(QAbstractScrollArea):
 
     def scroll_to_bottom(self) -> None:
         bar = self.verticalScrollBar()
-        bar.setValue(bar.maximum())
+        self._moving += 1
+        try:
+            bar.setValue(bar.maximum())
+        finally:
+            self._moving -= 1
 
     # -- painting --------------------------------------------------------------------------
 
@@ -512,6 +636,12 @@ class HexLogView(QAbstractScrollArea):
             return
         if event.matches(QKeySequence.StandardKey.Copy):
             self.copy_requested.emit()
+            return
+        if event.key() == Qt.Key.Key_End:
+            self.jump_to_newest()
+            return
+        if event.key() == Qt.Key.Key_Home:
+            self.verticalScrollBar().setValue(0)  # (which stops following)
             return
         step = {Qt.Key.Key_Up: -1, Qt.Key.Key_Down: 1,
                 Qt.Key.Key_PageUp: -self._visible_rows(),

@@ -75,7 +75,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.watcher = watcher if watcher is not None else PortWatcher(self)
 
         self.port_bar = PortBar(self.watcher, self)
-        self.receive_pane = ReceivePane(self)
+        self.receive_pane = ReceivePane(self, settings=self.settings)
         # What every pane sends, and what Stop ends (the send pane's and the drive panel's).
         self.outgoing = Outgoing()
         self.send_pane = SendPane(self.settings, self, outgoing=self.outgoing)
@@ -241,6 +241,7 @@ class MainWindow(Retranslating, QMainWindow):
     @Slot(object)
     def _on_link_status(self, status: LinkStatus) -> None:
         self.port_bar.show_status(status)
+        self.receive_pane.set_link_state(status.state, self.session.log.link_seq)
         self.send_pane.set_link_open(status.state == LinkState.OPEN)
         if status.state == LinkState.OPEN:
             self.settings.setValue("port/lastUrl", status.url)

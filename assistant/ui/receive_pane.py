@@ -1,7 +1,8 @@
 """The receive pane: the hex log (frames with every field in its colour, bad frames with the
 expected and the actual BCC, stray bytes readable as text, sent frames marked), hover naming
-a byte's field, the decoded table of the selected line, pause, clear, copy and a plain-text
-mode for devices that are not chassis.
+a byte's field, the decoded table (the newest frame live, or the selected line), pause,
+clear, copy, the fields a line's reading shows, and a plain-text mode for devices that are
+not chassis.
 
 The window calls ``pull(session)`` on its tick; the pane never reads per frame.
 """
@@ -9,32 +10,49 @@ from __future__ import annotations
 
 import codecs
 
-from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QColor, QFontDatabase, QGuiApplication
+from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QColor, QFontDatabase, QGuiApplication
 from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QHBoxLayout,
-                               QHeaderView, QLabel, QPlainTextEdit, QSplitter, QStackedWidget,
-                               QTableWidget, QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
+                               QHeaderView, QLabel, QMenu, QPlainTextEdit, QSplitter,
+                               QStackedWidget, QTableWidget, QTableWidgetItem, QToolButton,
+                               QVBoxLayout, QWidget)
 
-from ..protocol.annotate import format_si, printable, read_fields
-from ..session import BAD, GAP, SENT, STRAY, LogEntry, Session
+from ..link.core import LinkState
+from ..protocol.annotate import clock_text, format_si, printable, read_fields, summary_groups
+from ..protocol.fields import SUMMARY_GROUPS
+from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry, Session
 from . import palette
 from .hex_log import VIEW_ROWS, HexLogView, Row, _field_at, row_text
 from .retranslating import Retranslating
 
 TEXT_BLOCKS = 5_000  # plain-text mode scrollback
+LIVE_TABLE_MS = 250  # the decoded table's live refresh: a few times a second is readable
+SUMMARY_KEY = "receive/summaryFields"  # QSettings: the SUMMARY_GROUPS keys a line shows
 
 
 class ReceivePane(Retranslating, QWidget):
     """The receive side of the window."""
     entry_selected = Signal(object)  # LogEntry
 
-    def __init__(self, parent: QWidget | None = None) -> None:
+    def __init__(self, parent: QWidget | None = None, *,
+                 settings: QSettings | None = None) -> None:
         super().__init__(parent)
         self.lang = "en"
+        self.settings = settings
         self._seq = 0  # the next session log entry this pane has not shown
         self._paused = False
         self._dropped_while_paused = 0
         self._decoder = None
+        # The decoded table: the newest frame ("live") or the selected line ("selected"),
+        # and what is known of the link the shown entry came from.
+        self._table_mode = "live"
+        self._table_entry: LogEntry | None = None  # what the table shows
+        self._newest_frame: LogEntry | None = None
+        self._link_seq = 0  # the first log entry of the current link
+        self._link_state: LinkState | None = None
+        self._live_timer = QTimer(self, singleShot=True, interval=LIVE_TABLE_MS)
+        self._live_timer.timeout.connect(self._refresh_live)
+        self._live_due = False
         font = QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont)
         self.font_ = font
 
@@ -44,6 +62,17 @@ class ReceivePane(Retranslating, QWidget):
         self.time_check = QCheckBox(objectName="timestampCheck", checked=True)
         self.follow_check = QCheckBox(objectName="followCheck", checked=True)
         self.mode_combo = QComboBox(objectName="displayModeCombo")
+        self.fields_button = QToolButton(objectName="summaryFieldsButton")
+        self.fields_button.setPopupMode(QToolButton.ToolButtonPopupMode.InstantPopup)
+        self.fields_menu = QMenu(self.fields_button)
+        self.fields_button.setMenu(self.fields_menu)
+        self.field_actions: dict[str, QAction] = {}
+        chosen = self._saved_summary_keys()
+        for group in SUMMARY_GROUPS:
+            action = QAction(self, checkable=True, checked=group.key in chosen)
+            action.toggled.connect(self._on_summary_fields)
+            self.fields_menu.addAction(action)
+            self.field_actions[group.key] = action
         self.paused_label = QLabel(objectName="pausedLabel")
         self.paused_label.setStyleSheet("color: #b35900;")
 
@@ -52,7 +81,9 @@ class ReceivePane(Retranslating, QWidget):
         self.view.hover_text = self.hover_text
         self.view.current_changed.connect(self._on_current)
         self.view.copy_requested.connect(self.copy_selection)
+        self.view.follow_changed.connect(self._on_view_follow)
         self.delegate = self.view.painter  # the row painter: metrics, hex columns
+        self.delegate.summary_groups = summary_groups(chosen)
 
         self.text_view = QPlainTextEdit(objectName="textView", readOnly=True)
         self.text_view.setMaximumBlockCount(TEXT_BLOCKS)
@@ -66,15 +97,28 @@ class ReceivePane(Retranslating, QWidget):
         self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
         self.table.horizontalHeader().setSectionResizeMode(4, QHeaderView.ResizeMode.Stretch)
         self.table.setWordWrap(False)
+        self._table_spec = None  # the frame type whose rows the table holds (set in place)
+        self.table_caption = QLabel(objectName="decodedCaption")
+        self.live_button = QToolButton(objectName="decodedLiveButton")
+        self.live_button.clicked.connect(self.show_live)
+        table_box = QWidget()
+        table_layout = QVBoxLayout(table_box)
+        table_layout.setContentsMargins(0, 2, 0, 0)
+        table_layout.setSpacing(2)
+        caption_bar = QHBoxLayout()
+        caption_bar.addWidget(self.table_caption, 1)
+        caption_bar.addWidget(self.live_button)
+        table_layout.addLayout(caption_bar)
+        table_layout.addWidget(self.table, 1)
 
         bar = QHBoxLayout()
         for w in (self.pause_button, self.clear_button, self.copy_button, self.time_check,
-                  self.follow_check, self.mode_combo):
+                  self.follow_check, self.fields_button, self.mode_combo):
             bar.addWidget(w)
         bar.addWidget(self.paused_label, 1)
         self.splitter = QSplitter(Qt.Orientation.Vertical, objectName="receiveSplitter")
         self.splitter.addWidget(self.stack)
-        self.splitter.addWidget(self.table)
+        self.splitter.addWidget(table_box)
         self.splitter.setStretchFactor(0, 3)
         self.splitter.setStretchFactor(1, 2)
         layout = QVBoxLayout(self)
@@ -86,6 +130,7 @@ class ReceivePane(Retranslating, QWidget):
         self.clear_button.clicked.connect(self.clear)
         self.copy_button.clicked.connect(self.copy_selection)
         self.time_check.toggled.connect(self._on_time_toggled)
+        self.follow_check.toggled.connect(self.view.set_following)
         self.mode_combo.currentIndexChanged.connect(self._on_mode)
         self.retranslate()
 
@@ -100,7 +145,15 @@ class ReceivePane(Retranslating, QWidget):
         self.copy_button.setToolTip(self.tr("Copy the selected lines as text (Ctrl+C)"))
         self.time_check.setText(self.tr("Timestamps"))
         self.follow_check.setText(self.tr("Follow"))
-        self.follow_check.setToolTip(self.tr("Keep the newest line in view"))
+        self.follow_check.setToolTip(self.tr("Keep the newest line in view; scrolling up stops "
+                                             "following, End or the ↓ button takes it back"))
+        self.fields_button.setText(self.tr("Fields"))
+        self.fields_button.setToolTip(self.tr("Which values a frame's line shows after its "
+                                              "bytes (the decoded table has them all)"))
+        for group in SUMMARY_GROUPS:
+            self.field_actions[group.key].setText(group.label.get(self.lang))
+        self.live_button.setText(self.tr("Show the newest"))
+        self.live_button.setToolTip(self.tr("Show the newest frame here again, live"))
         current = max(0, self.mode_combo.currentIndex())
         self.mode_combo.blockSignals(True)
         self.mode_combo.clear()
@@ -114,15 +167,16 @@ class ReceivePane(Retranslating, QWidget):
         self.table.setHorizontalHeaderLabels([self.tr("Field"), self.tr("Bytes"), self.tr("Raw"),
                                               self.tr("Value"), self.tr("Meaning")])
         self._update_paused_label(0)
+        self._show_table(self._table_entry, force=True)
         self.view.invalidate()
 
     def set_language(self, lang: str) -> None:
         """Field labels and explanations come from the field tables in this language."""
         self.lang = lang
         self.delegate.lang = lang
-        current = self.view.current()
-        if current is not None:
-            self._on_current(current)
+        for group in SUMMARY_GROUPS:
+            self.field_actions[group.key].setText(group.label.get(lang))
+        self._show_table(self._table_entry, force=True)
         self.view.invalidate()
 
     # -- feeding ---------------------------------------------------------------------------
@@ -130,6 +184,8 @@ class ReceivePane(Retranslating, QWidget):
     def pull(self, session: Session) -> int:
         """Show what the session logged since the last pull (nothing while paused)."""
         log = session.log
+        if log.link_seq != self._link_seq:
+            self._new_link(log.link_seq)
         if self._paused:
             self._update_paused_label(log.next_seq - self._seq)
             return 0
@@ -140,10 +196,16 @@ class ReceivePane(Retranslating, QWidget):
         if not entries:
             return 0
         if self.mode_combo.currentData() == "frames":
-            self.view.append(entries, follow=self.follow_check.isChecked())
+            self.view.append(entries)
         else:
             self._append_text(entries)
-            self.view.append(entries, follow=False)  # kept for switching back
+            self.view.append(entries)  # kept for switching back
+        for e in reversed(entries):  # the newest frame, for the live table
+            if e.kind == FRAME:
+                self._newest_frame = e
+                if self._table_mode == "live":
+                    self._schedule_live()
+                break
         return len(entries)
 
     def _append_text(self, entries: list[LogEntry]) -> None:
@@ -175,6 +237,44 @@ class ReceivePane(Retranslating, QWidget):
         self.pause_button.setText(self.tr("Resume") if paused else self.tr("Pause"))
         if not paused:
             self._update_paused_label(0)
+            self.view.set_following(True)  # resuming is going live again
+
+    def _on_view_follow(self, on: bool) -> None:
+        """The view stopped following (scrolled up) or took it back: the box says so."""
+        if self.follow_check.isChecked() != on:
+            self.follow_check.blockSignals(True)
+            self.follow_check.setChecked(on)
+            self.follow_check.blockSignals(False)
+
+    # -- the fields a line shows -----------------------------------------------------------
+
+    def _saved_summary_keys(self) -> set[str]:
+        default = {g.key for g in SUMMARY_GROUPS if g.default}
+        if self.settings is None:
+            return default
+        saved = self.settings.value(SUMMARY_KEY)
+        if not isinstance(saved, str):
+            return default
+        return {k for k in saved.split(",") if k}
+
+    def summary_keys(self) -> list[str]:
+        """The SUMMARY_GROUPS keys a line's reading shows now, in the tables' order."""
+        return [g.key for g in SUMMARY_GROUPS if self.field_actions[g.key].isChecked()]
+
+    def set_summary_keys(self, keys) -> None:
+        keys = set(keys)
+        for key, action in self.field_actions.items():
+            action.setChecked(key in keys)
+
+    def _on_summary_fields(self, _on: bool = False) -> None:
+        keys = self.summary_keys()
+        groups = summary_groups(keys)
+        if groups == self.delegate.summary_groups:
+            return
+        self.delegate.summary_groups = groups
+        if self.settings is not None:
+            self.settings.setValue(SUMMARY_KEY, ",".join(keys))
+        self.view.invalidate()
 
     @property
     def paused(self) -> bool:
@@ -183,14 +283,17 @@ class ReceivePane(Retranslating, QWidget):
     def clear(self) -> None:
         self.view.clear()
         self.text_view.clear()
-        self.table.setRowCount(0)
         self._dropped_while_paused = 0
+        self._newest_frame = None
+        self._table_mode = "live"
+        self._show_table(None)
 
     def copy_selection(self) -> None:
         rows = self.view.selected_rows()
         if not rows and self.view.current() is not None:
             rows = [self.view.rows[self.view.current()]]
-        text = "\n".join(row_text(r, self.delegate.show_time) for r in rows)
+        text = "\n".join(row_text(r, self.delegate.show_time, self.delegate.summary_groups)
+                         for r in rows)
         if text:
             QGuiApplication.clipboard().setText(text + "\n")
 
@@ -249,41 +352,153 @@ class ReceivePane(Retranslating, QWidget):
 
     def _on_current(self, i: int) -> None:
         row: Row = self.view.rows[i]
-        self.show_entry(row.entry)
+        self._table_mode = "selected"
+        self._show_table(row.entry)
         self.entry_selected.emit(row.entry)
 
+    # -- the decoded table -----------------------------------------------------------------
+
+    def show_live(self) -> None:
+        """The table shows the newest frame again, as it comes."""
+        self._table_mode = "live"
+        self._show_table(self._newest_frame if self._newest_from_this_link() else None)
+
+    def set_link_state(self, state: LinkState, link_seq: int | None = None) -> None:
+        """What the port is doing (and, from the session's log, where its link began): the
+        table says when what it shows is not live."""
+        self._link_state = state
+        if link_seq is not None and link_seq != self._link_seq:
+            self._new_link(link_seq)
+        self._show_caption()
+
+    def _new_link(self, link_seq: int) -> None:
+        """A port was opened: the live table waits for its first frame; a selected line from
+        before says it is from an earlier connection; the view follows the new traffic."""
+        self._link_seq = link_seq
+        if self._table_mode == "live":
+            self._live_timer.stop()
+            self._show_table(None)
+        else:
+            self._show_caption()
+        self.view.set_following(True)
+
+    def _newest_from_this_link(self) -> bool:
+        e = self._newest_frame
+        return e is not None and e.seq >= self._link_seq
+
+    def _schedule_live(self) -> None:
+        """A throttle (leading edge): the first new frame shows at once, then at most one
+        refresh per LIVE_TABLE_MS however fast frames come."""
+        if self._live_timer.isActive():
+            self._live_due = True
+            return
+        self._show_table(self._newest_frame)
+        self._live_due = False
+        self._live_timer.start()
+
+    def _refresh_live(self) -> None:
+        if self._live_due and self._table_mode == "live":
+            self._live_due = False
+            self._show_table(self._newest_frame)
+            self._live_timer.start()
+
     def show_entry(self, e: LogEntry) -> None:
-        """Fill the decoded table: field, bytes, raw, SI value with unit, meaning."""
+        """Fill the decoded table with one line: field, bytes, raw, SI value, meaning."""
+        self._table_mode = "selected"
+        self._show_table(e)
+
+    def _show_table(self, e: LogEntry | None, force: bool = False) -> None:
+        self._table_entry = e
+        self._show_caption()
         table = self.table
-        table.setRowCount(0)
+        if e is None:
+            table.setRowCount(0)
+            self._table_spec = None
+            return
         if e.spec is None or len(e.data) != e.spec.length:
             label = {STRAY: self.tr("stray bytes"), SENT: self.tr("sent bytes"),
                      GAP: self.tr("gap"), BAD: self.tr("bad frame")}.get(e.kind, "")
-            self._table_row([label, f"{len(e.data)}", "", "", printable(e.data)], None)
+            table.setRowCount(0)
+            self._table_spec = None
+            self._set_row(0, [label, f"{len(e.data)}", "", "", printable(e.data)], None)
             return
-        for r in read_fields(e.spec, e.data, self.lang):
+        # Frame after frame of one type: the same rows with new texts (no items made, no
+        # columns measured again) — the live table refreshes a few times a second.
+        same = self._table_spec is e.spec and table.rowCount() == len(e.spec.fields)
+        if not same:
+            table.setRowCount(0)
+        for n, r in enumerate(read_fields(e.spec, e.data, self.lang)):
             f = r.field
             value = format_si(f, r.value) if f.scaled else (f"0x{r.raw:02X}" if not f.is_value
                                                             else str(r.raw))
             raw = f"{r.raw} {f.raw_unit}".strip()
             meaning = f.explain.get(self.lang) + (f" — {r.note}" if r.note else "")
-            self._table_row([f.label.get(self.lang), f"{r.span_text}: {r.data.hex(' ').upper()}",
-                             raw, value, meaning], palette.field_color(f),
-                            bad=r.note.startswith("✗"))
-        table.resizeColumnsToContents()
-        table.horizontalHeader().setSectionResizeMode(4, QHeaderView.ResizeMode.Stretch)
+            self._set_row(n, [f.label.get(self.lang), f"{r.span_text}: {r.data.hex(' ').upper()}",
+                              raw, value, meaning], palette.field_color(f),
+                          bad=r.note.startswith("✗"))
+        if not same or force:
+            self._table_spec = e.spec
+            table.resizeColumnsToContents()
+            table.horizontalHeader().setSectionResizeMode(4, QHeaderView.ResizeMode.Stretch)
 
-    def _table_row(self, cells: list[str], colour: QColor | None, bad: bool = False) -> None:
-        n = self.table.rowCount()
-        self.table.insertRow(n)
+    def _show_caption(self) -> None:
+        """Say which line the table shows, from when and where, and whether it is live."""
+        e, live = self._table_entry, self._table_mode == "live"
+        self.live_button.setVisible(not live)
+        if e is None:
+            self.table_caption.setText(self.tr("Newest frame, live: waiting for a frame")
+                                       if live else "")
+            self.table_caption.setStyleSheet("")
+            return
+        where = (self.tr("{time}, TX byte {offset}") if e.kind == SENT
+                 else self.tr("{time}, RX byte {offset}")).format(time=clock_text(e.t),
+                                                                   offset=e.offset)
+        stale = ""
+        if e.seq < self._link_seq:
+            stale = self.tr("from an earlier connection")
+        elif self._link_state == LinkState.CLOSED:
+            stale = self.tr("the port is closed")
+        elif self._link_state in (LinkState.LOST, LinkState.RECONNECTING):
+            stale = self.tr("the link is lost")
+        if not live:
+            text = self.tr("Selected line: {where}").format(where=where)
+        elif stale:
+            text = self.tr("Last frame: {where}").format(where=where)
+        else:
+            text = self.tr("Newest frame, live: {where}").format(where=where)
+        if stale:
+            text = f"{text} — {stale}"
+        self.table_caption.setText(text)
+        self.table_caption.setToolTip(text)
+        self.table_caption.setStyleSheet("color: #b35900;" if stale else "")
+
+    def _set_row(self, n: int, cells: list[str], colour: QColor | None,
+                 bad: bool = False) -> None:
+        """Row ``n`` of the table holds ``cells``: made when new, else only the texts that
+        changed are set (the Meaning column, cut to its width, also as the tool tip)."""
+        table = self.table
+        if n >= table.rowCount():
+            table.insertRow(n)
         for col, text in enumerate(cells):
-            item = QTableWidgetItem(text)
-            item.setToolTip(text)
-            if colour is not None and col == 0:
-                item.setForeground(colour)
-            if bad:
-                item.setForeground(QColor(palette.BAD))
-            self.table.setItem(n, col, item)
+            item = table.item(n, col)
+            if item is None:
+                item = QTableWidgetItem(text)
+                item.setToolTip(text)
+                if bad:
+                    item.setForeground(QColor(palette.BAD))
+                elif colour is not None and col == 0:
+                    item.setForeground(colour)
+                item.setData(Qt.ItemDataRole.UserRole, bad)
+                table.setItem(n, col, item)
+                continue
+            if item.text() != text:
+                item.setText(text)
+                item.setToolTip(text)
+            if item.data(Qt.ItemDataRole.UserRole) != bad:  # a checksum turned bad or good
+                item.setData(Qt.ItemDataRole.UserRole, bad)
+                item.setForeground(QColor(palette.BAD) if bad else
+                                   colour if colour is not None and col == 0 else
+                                   table.palette().text().color())
 
 
 __all__ = ["ReceivePane", "Row", "row_text"]
