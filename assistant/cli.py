@@ -243,6 +243,9 @@ def _looks_like_hex_text(head: bytes) -> bool:
 
 
 def cmd_decode(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    from .capture.cli import decode_capture, is_capture_file
+    if not args.hex and is_capture_file(args.file):  # a capture: read by read, with times
+        return decode_capture(args, out)
     parser = StreamParser(DOWNLINK_SPECS if args.commands else UPLINK_SPECS)
     head = b""
 
@@ -258,6 +261,9 @@ def cmd_decode(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     for chunk in _read_sources(args, stdin):
         if not head:
             head = chunk[:4096]
+            if args.file == "-" and head.startswith(b'{"format": "wheeltec-capture"'):
+                raise UsageError("standard input holds a capture (.wtcap); give its path: "
+                                 "decode --file PATH")
         emit(parser.feed(chunk))
     emit(parser.flush())
     summary = parser.summary()
@@ -420,9 +426,12 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     if args.duration is not None and args.duration <= 0:
         raise UsageError("--duration must be positive")
     install_exit_guards()
+    from .capture.cli import finish_recording, start_recording
     reporter = _Reporter(out, args.json, args.lang)
+    replay = args.port.lower().startswith("replay://")  # a capture takes no stop frame
     link = Link(_line_settings(args), reporter, reconnect=not args.no_reconnect,
-                zero_on_close=not args.no_stop_frame)
+                zero_on_close=not (args.no_stop_frame or replay))
+    recorder = start_recording(args.record, link)
     terminated = None
     try:
         status = link.run(args.duration)
@@ -431,6 +440,8 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         status = link.status  # the loop sent zero and closed the port on its way out
     except Terminated as e:  # SIGTERM, SIGHUP, SIGQUIT: the same, and the summary still
         status, terminated = link.status, e.signum
+    finally:
+        record_failed = finish_recording(recorder)  # said when it happened
     if status.failure:
         return EXIT_LINK
     summary = link.parser.summary()
@@ -445,7 +456,7 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     if terminated is not None:
         return 128 + terminated
     lost = status.state == LinkState.CLOSED and status.reason.startswith("the port went away")
-    return EXIT_LINK if lost else 0
+    return EXIT_LINK if lost else EXIT_USAGE if record_failed else 0
 
 
 class _SendReporter(_Reporter):
@@ -519,6 +530,8 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     link = Link(_line_settings(args), reporter, reconnect=args.reconnect_for > 0,
                 command_rate=args.rate, preamble=args.preamble)
     reporter.link = link
+    from .capture.cli import finish_recording, start_recording
+    recorder = start_recording(args.record, link)
     try:
         frame = link.set_command(args.vx, args.vy, args.vz)
     except (ValueError, ProtocolError) as e:
@@ -543,6 +556,9 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         return e.code
     finally:
         reporter.cancel()
+        finish_recording(recorder)  # a failed recording was said when it happened
+    if recorder is not None and recorder.error:
+        return EXIT_USAGE
     if status.failure:
         return EXIT_LINK
     if reporter.lost_after is not None:
@@ -680,6 +696,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="end when the port goes away instead of waiting for it to come back")
     m.add_argument("--no-stop-frame", action="store_true",
                    help="do not send the stop frame on close (for devices that are not a chassis)")
+    from .capture.cli import add_export_parser, add_record_option
+    add_record_option(m)
     m.set_defaults(run=cmd_monitor)
 
     s = sub.add_parser(
@@ -702,6 +720,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "seconds and send zero there (default 10; 0 = do not wait)")
     s.add_argument("--preamble", action="store_true",
                    help="9 zero bytes before every frame: re-aligns a receiver that is out of phase")
+    add_record_option(s)
     s.set_defaults(run=cmd_send)
 
     pt = sub.add_parser("ports", help="list serial ports, likely chassis first",
@@ -727,6 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .sim.cli import add_parser as add_sim_parser
     add_sim_parser(sub, _ArgParser)
+    add_export_parser(sub, _ArgParser)  # the capture's export
     return p
 
 

@@ -260,6 +260,10 @@ class Link:
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
         self.frames_sent = 0
+        # A capture tap (assistant.capture: Recorder, BlackBox, Tee), set from any thread; it
+        # is called in this thread with each read, write, state and modem-line change.
+        self.recorder = None
+        self._refused: bytes | None = None  # the last write a read-only port refused
 
     # -- any thread ------------------------------------------------------------------------
 
@@ -270,6 +274,11 @@ class Link:
     @property
     def running(self) -> bool:
         return self._running
+
+    @property
+    def identity(self) -> UsbIdentity | None:
+        """The USB adapter the link has open, when it has one (a capture's header says it)."""
+        return self._identity
 
     @property
     def command(self) -> Command:
@@ -360,6 +369,8 @@ class Link:
                 try:
                     self._serve_once(deadline)
                 except (serial.SerialException, OSError) as e:
+                    if getattr(e, "end_of_stream", False):
+                        break  # a replayed capture played to its end: close as if asked to
                     self._lost(e)
             return self._status
         finally:
@@ -370,6 +381,7 @@ class Link:
 
     def _set_status(self, state: LinkState, reason: str = "", failure: str = "") -> None:
         self._status = LinkStatus(state, self.settings.url, self._device, reason, failure)
+        self._tap("status", self._status)
         self.listener.on_status(self._status)
 
     def _open_first(self) -> bool:
@@ -451,18 +463,38 @@ class Link:
         return min(self.poll_interval, max(POLL_S, READ_TARGET_BYTES / rate))
 
     def _ingest(self, data: bytes) -> None:
-        mono = time.monotonic()
+        mono, now = time.monotonic(), time.time()  # both when the bytes were read
         self._last_byte = mono
-        offset = self.parser.offset
-        batch = self.parser.feed(data)
-        self._holding = self.parser.holding
-        self.listener.on_traffic(Received(time.time(), mono, offset, data, batch))
+        self._tap("rx", mono, data)
+        for piece, t, stamp in self._stamps(data, mono):
+            offset = self.parser.offset
+            batch = self.parser.feed(piece)
+            self._holding = self.parser.holding
+            self.listener.on_traffic(Received(now if t is None else t, stamp, offset, piece,
+                                              batch))
 
     def _emit_batch(self, batch: ParseBatch, data: bytes) -> None:
         self._holding = False
         if batch:
-            self.listener.on_traffic(Received(time.time(), time.monotonic(),
+            _, t, mono = self._stamps(b"", time.monotonic())[0]
+            self.listener.on_traffic(Received(time.time() if t is None else t, mono,
                                               self.parser.offset, data, batch))
+
+    def _stamps(self, data: bytes, mono: float) -> Sequence[tuple[bytes, float | None, float]]:
+        """The reads behind ``data`` and their times (None: the wall clock now).  A replayed
+        capture (a port with ``recorded_reads``) gives back the reads it recorded, each with
+        its recorded time, so a replay shows what was seen live, when it was seen."""
+        recorded = getattr(self._port, "recorded_reads", None)
+        return recorded(data) if recorded is not None else ((data, None, mono),)
+
+    def _tap(self, what: str, *args) -> None:
+        """Hand a read, a write or a change to the capture tap; it never stops the link."""
+        tap = self.recorder
+        if tap is not None:
+            try:
+                getattr(tap, what)(self, *args)
+            except Exception:  # noqa: BLE001 - a recording must never cost the link
+                pass
 
     def _streaming(self) -> bool:
         return not self._command.is_zero or self._zeros_left > 0 or self._command_changed
@@ -482,6 +514,7 @@ class Link:
                 continue
             else:
                 note = set_modem_line(port, kind, bool(payload))
+                self._tap("modem", kind, bool(payload))
                 self.listener.on_notice(note or (
                     Message("link", QT_TRANSLATE_NOOP("link", "{line} on"), line=kind.upper())
                     if payload else
@@ -510,13 +543,26 @@ class Link:
     def _write_command(self, port: serial.SerialBase, command: Command) -> None:
         frame = command.frame()
         wire = PREAMBLE + frame if self.preamble else frame
-        self._write(port, wire, "zero" if command.is_zero else "command")
-        self.last_command_frame = frame
-        self.frames_sent += 1
+        if self._write(port, wire, "zero" if command.is_zero else "command"):
+            self.last_command_frame = frame
+            self.frames_sent += 1
 
-    def _write(self, port: serial.SerialBase, data: bytes, kind: str) -> None:
-        port.write(data)
-        self.listener.on_traffic(Sent(time.time(), time.monotonic(), data, kind))
+    def _write(self, port: serial.SerialBase, data: bytes, kind: str) -> bool:
+        try:
+            port.write(data)
+        except serial.SerialException as e:
+            if not getattr(e, "refused", False):
+                raise
+            # A port that takes no bytes (a replayed capture): said, never silently dropped;
+            # a command stream is said once per command, not at every tick.
+            if kind == "raw" or data != self._refused:
+                self.listener.on_notice(str(e))
+            self._refused = data
+            return False
+        mono = time.monotonic()
+        self._tap("tx", mono, data)
+        self.listener.on_traffic(Sent(time.time(), mono, data, kind))
+        return True
 
     def _lost(self, error: BaseException) -> None:
         t_lost = time.time()

@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 
 import serial
 
-from .. import sim  # registers the sim:// URL scheme with pyserial
+from .. import capture, sim  # register the replay:// and sim:// URL schemes with pyserial
 from ..messages import QT_TRANSLATE_NOOP, Message
 from .exclusive import BUSY_ERRNOS, ClaimedSerial, holders_of
 from .urls import url_problem
@@ -27,7 +27,7 @@ FLOW_CONTROLS = ("none", "rtscts", "xonxoff")
 # command of the stream is never late by more than this.
 READ_TIMEOUT_S = 0.05  # until the link switches the port to polling
 
-assert sim  # imported for its side effect
+assert sim and capture  # imported for their side effect
 
 
 @dataclass(frozen=True)

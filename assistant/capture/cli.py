@@ -1,0 +1,140 @@
+"""The command line's side of captures: ``export``, ``--record FILE`` for monitor, send and
+sim, and ``decode --file CAPTURE``.  Errors are ValueError with one plain line (the main
+command line prints it and exits with status 2); it does not import the main command line at
+import time (that would be a cycle)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Callable, TextIO
+
+from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, StreamParser
+from .export import FORMATS, export
+from .format import EVENT, Capture, CaptureError, sniff
+from .recorder import Recorder
+
+PROG = "wheeltec-assistant"
+
+
+class CaptureInputError(ValueError):
+    """A capture the command line cannot use; ``str()`` is the one line it prints."""
+
+
+def add_record_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--record", metavar="FILE",
+                        help="also record the session to FILE (a .wtcap capture: every read and "
+                             "write with its time; replay it with replay://FILE, export it with "
+                             f"{PROG} export)")
+
+
+def add_export_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "export", help="export a capture to CSV, MCAP or pcap",
+        description="Export a capture (.wtcap, from --record or the window) for other tools: "
+                    "csv = one file per frame type that occurs (PREFIX.uplink.csv, "
+                    ".recharge.csv, .ultrasonic.csv, .command.csv), a row per frame, units in "
+                    "the column names (pandas, PlotJuggler); mcap = JSON channels /wheeltec/* "
+                    "and /serial/raw (Foxglove, PlotJuggler; needs the mcap package); pcap = "
+                    "one packet per read, link type 250 (Wireshark shows RTAC Serial TX/RX).")
+    if parser_class is not None and not isinstance(p, parser_class):
+        raise TypeError(f"subparsers make {type(p).__name__}, not {parser_class.__name__}")
+    p.add_argument("capture", metavar="CAPTURE")
+    p.add_argument("--to", choices=FORMATS, required=True, help="the format to write")
+    p.add_argument("-o", "--output", metavar="OUT",
+                   help="the file to write (csv: a prefix or a folder); default: beside the "
+                        "capture, with the format's suffix")
+    p.set_defaults(run=run_export)
+    return p
+
+
+def run_export(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
+    try:
+        result = export(args.capture, args.to, args.output)
+    except CaptureError as e:
+        raise CaptureInputError(str(e)) from None
+    for path in result.paths:
+        out.write(f"wrote {path}\n")
+    what = ", ".join(f"{n} {name}" for name, n in result.frames.items()) or "no frames"
+    out.write(f"{result.reads} reads; {what}\n")
+    if result.truncated:
+        out.flush()
+        raise CaptureInputError(f"{result.truncated} (exported)")
+    return 0
+
+
+def start_recording(path: str | None, link, report: Callable[[str], None] | None = None
+                    ) -> Recorder | None:
+    """A Recorder on ``link`` for ``--record``; CaptureInputError when the file cannot be made.
+    A write that fails later (a full disk) is said once through ``report``; the link runs on."""
+    if path is None:
+        return None
+    if path == "":
+        raise CaptureInputError("--record needs a file name")
+    say = report or (lambda text: print(f"{PROG}: error: {text}", file=sys.stderr))
+    try:
+        return Recorder(path, link=link, on_error=say)
+    except CaptureError as e:
+        raise CaptureInputError(str(e)) from None
+
+
+def finish_recording(recorder: Recorder | None) -> str | None:
+    """Close it; the error text when recording failed (already said), else None."""
+    if recorder is None:
+        return None
+    recorder.close()
+    return recorder.error
+
+
+def is_capture_file(path: str | None) -> bool:
+    """True for a regular file that starts like a capture (a FIFO or a device is never
+    opened here: decode's own checks refuse or read those)."""
+    import os
+    import stat
+    if not path or path == "-":
+        return False
+    try:
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            return False
+    except (OSError, ValueError):
+        return False
+    return sniff(path)
+
+
+def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
+    """``decode --file CAPTURE``: the reads fed one by one as the link fed them, each event
+    with the time of its read (``--json``: the objects ``monitor --json`` printed live)."""
+    from ..cli import event_json
+    from ..protocol.annotate import clock_text, render_event, render_summary
+    from .export import decoded_reads
+    try:
+        cap = Capture(args.file)
+    except CaptureError as e:
+        raise CaptureInputError(str(e)) from None
+    parser = StreamParser(DOWNLINK_SPECS if args.commands else UPLINK_SPECS)
+    with cap:
+        try:
+            for rec, t, batch in decoded_reads(cap, parser, commands=args.commands):
+                if batch is None:
+                    if rec.kind == EVENT and rec.event.get("event") == "reconnected":
+                        gap = float(rec.event.get("gap_s", 0.0))
+                        _emit(out, args, {"kind": "gap", "t": round(t, 6),
+                                          "offset": parser.offset, "duration": round(gap, 3)},
+                              f"--- gap of {gap:.2f} s: the link was lost ---")
+                    continue
+                for event in batch.events():
+                    _emit(out, args, dict(event_json(event), t=round(t, 6)),
+                          f"{clock_text(t)} {render_event(event, args.lang, explain=not args.brief)}"
+                          + ("" if args.brief else "\n"))
+        except CaptureError as e:
+            raise CaptureInputError(str(e)) from None
+        summary = parser.summary()
+        out.write((json.dumps(summary) if args.json else render_summary(summary, args.lang)) + "\n")
+        if cap.truncated:
+            out.flush()
+            raise CaptureInputError(f"{cap.truncation} (decoded)")
+    return 0
+
+
+def _emit(out: TextIO, args: argparse.Namespace, obj: dict, text: str) -> None:
+    out.write((json.dumps(obj) if args.json else text) + "\n")

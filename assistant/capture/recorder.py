@@ -1,0 +1,404 @@
+"""Recording from a link: ``Recorder`` writes a capture file, ``BlackBox`` keeps the last
+minutes in memory and saves them as one, ``Tee`` lets a link feed both.
+
+Each is a *capture tap*: a link with ``link.recorder = tap`` calls, in its own thread,
+
+    tap.rx(link, mono_s, data)      the bytes of one read, with the link's monotonic stamp
+    tap.tx(link, mono_s, data)      the bytes of one write
+    tap.status(link, LinkStatus)    open, lost, reconnected, closed
+    tap.modem(link, "dtr"|"rts", on)
+
+A tap never raises into the link and never blocks it for longer than one write to the OS.
+``marker(text)`` may be called from any thread (the window's GUI thread).
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+import zlib
+from collections import deque
+from dataclasses import dataclass
+from typing import Callable
+
+from .format import (EVENT, RECORD, RX, TX, CaptureError, CaptureWriter, encode_record,
+                     event_payload, make_header)
+
+BLACK_BOX_SECONDS = 600.0
+BLACK_BOX_BYTES = 16 << 20  # bound on what it holds (compressed chunks + the open one)
+_CHUNK_BYTES = 64 << 10
+_CHUNK_SECONDS = 10.0
+
+
+def _ns(mono_s: float) -> int:
+    return round(mono_s * 1e9)
+
+
+def link_header(link, *, notes: str = "", model: str | None = None, source: str = "link",
+                wall_time: float | None = None, mono_ns: int | None = None) -> dict:
+    """A capture header describing ``link`` (a ``assistant.link.Link``) as it is now."""
+    s = link.settings
+    identity = getattr(link, "identity", None)
+    usb = None
+    if identity is not None:
+        usb = {"vid": f"{identity.vid:04x}", "pid": f"{identity.pid:04x}",
+               "serial_number": identity.serial_number, "location": identity.location}
+    status = getattr(link, "status", None)
+    return make_header(
+        port=s.url, device=(status.device if status is not None and status.device else s.url),
+        usb=usb, line={"baud": s.baud, "data_bits": s.data_bits, "parity": s.parity,
+                       "stop_bits": s.stop_bits, "flow": s.flow},
+        dtr=s.dtr, rts=s.rts, model=model if model is not None else model_of(s.url),
+        notes=notes, source=source, wall_time=wall_time, mono_ns=mono_ns)
+
+
+def model_of(url: str) -> str | None:
+    """The chassis model when the URL says it (a simulated chassis); else unknown (None):
+    a real chassis never reports its model (protocol.md)."""
+    if url.lower().startswith("sim://"):
+        try:
+            from ..sim.url import parse_sim_url
+            return f"sim {parse_sim_url(url).model}"
+        except Exception:  # noqa: BLE001 - the header is a courtesy
+            return None
+    return None
+
+
+class _StatusEvents:
+    """Turns link states into capture events: open, lost, reconnected, close."""
+
+    def __init__(self) -> None:
+        self._lost_at: int | None = None
+        self._opened = False
+
+    def event(self, link, status, mono_ns: int) -> bytes | None:
+        state = getattr(status.state, "value", str(status.state))
+        reason = str(status.reason)
+        if state == "open":
+            if self._lost_at is not None:
+                gap = (mono_ns - self._lost_at) / 1e9
+                self._lost_at = None
+                return event_payload("reconnected", device=status.device, gap_s=round(gap, 6))
+            self._opened = True
+            s = link.settings
+            return event_payload("open", url=status.url, device=status.device,
+                                 settings=reason, baud=s.baud, dtr=s.dtr, rts=s.rts)
+        if state == "lost":
+            self._lost_at = mono_ns
+            return event_payload("lost", reason=reason)
+        if state == "closed":
+            if status.failure:
+                return event_payload("open_failed", reason=reason, failure=status.failure)
+            return event_payload("close", reason=reason)
+        return None
+
+
+class Recorder:
+    """Records a link into a capture file.
+
+    The file is created at once (so a folder without write permission is refused here, with
+    a CaptureError); the header is written when the link first reports (its USB identity is
+    known by then).  ``error`` is set (and ``on_error(text)`` called once, from the link's
+    thread) when a write fails; the link runs on and what was written stays readable.
+    """
+
+    def __init__(self, path: str | os.PathLike, *, notes: str = "", model: str | None = None,
+                 on_error: Callable[[str], None] | None = None, link=None) -> None:
+        self.path = os.fspath(path)
+        self.notes = notes
+        self.model = model
+        self._writer = CaptureWriter(self.path, on_error=on_error)
+        self._events = _StatusEvents()
+        self._lock = threading.Lock()
+        self._link = None
+        self.started_mono: float | None = None
+        self.rx_bytes = 0
+        self.tx_bytes = 0
+        if link is not None:
+            self.attach(link)
+
+    # -- for the window and the command line (any thread) ------------------------------------
+
+    def attach(self, link) -> "Recorder":
+        """Start recording ``link`` (sets ``link.recorder``; running or not)."""
+        self._link = link
+        link.recorder = self
+        return self
+
+    @property
+    def error(self) -> str | None:
+        return self._writer.error
+
+    @property
+    def bytes_written(self) -> int:
+        return self._writer.bytes_written
+
+    @property
+    def elapsed_s(self) -> float:
+        return 0.0 if self.started_mono is None else time.monotonic() - self.started_mono
+
+    @property
+    def closed(self) -> bool:
+        return self._writer.closed
+
+    def marker(self, text: str = "") -> bool:
+        """A user's marker (a note at this moment); False when nothing could be written."""
+        return self._event(time.monotonic_ns(), event_payload("marker", text=str(text)))
+
+    def close(self) -> None:
+        """Stop recording (detaches from the link).  A file that never got its header (the
+        port never opened) is removed: it holds nothing."""
+        link = self._link
+        if link is not None and getattr(link, "recorder", None) is self:
+            link.recorder = None
+        with self._lock:
+            started = self._writer.started
+            self._writer.close()
+        if not started:
+            try:
+                os.remove(self.path)
+            except OSError:
+                pass
+
+    def __enter__(self) -> "Recorder":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- the tap (the link's thread) ----------------------------------------------------------
+
+    def rx(self, link, mono_s: float, data: bytes) -> None:
+        if self._begin(link) and self._writer.write_raw(encode_record(RX, _ns(mono_s), data)):
+            self.rx_bytes += len(data)
+
+    def tx(self, link, mono_s: float, data: bytes) -> None:
+        if self._begin(link) and self._writer.write_raw(encode_record(TX, _ns(mono_s), data)):
+            self.tx_bytes += len(data)
+
+    def status(self, link, status) -> None:
+        mono_ns = time.monotonic_ns()
+        payload = self._events.event(link, status, mono_ns)
+        if payload is None:
+            return
+        if not self._writer.started and getattr(status.state, "value", "") != "open":
+            return  # a port that never opened leaves no capture behind
+        if self._begin(link):
+            self._writer.write_raw(encode_record(EVENT, mono_ns, payload))
+
+    def modem(self, link, line: str, on: bool) -> None:
+        if self._begin(link):
+            self._event(time.monotonic_ns(), event_payload("modem", line=line, on=bool(on)))
+
+    def _event(self, mono_ns: int, payload: bytes) -> bool:
+        if not self._writer.started and not self._begin(self._link):
+            return False
+        return self._writer.write_raw(encode_record(EVENT, mono_ns, payload))
+
+    def _begin(self, link) -> bool:
+        """The header, the first time anything arrives; False when nothing can be written."""
+        writer = self._writer
+        if writer.started:
+            return writer.error is None
+        if link is None:
+            return False
+        with self._lock:
+            if writer.started or writer.closed:
+                return writer.started and writer.error is None
+            try:
+                header = link_header(link, notes=self.notes, model=self.model)
+            except Exception as e:  # noqa: BLE001 - never into the link
+                header = make_header(port=str(getattr(link.settings, "url", "")),
+                                     notes=self.notes, extra={"header_error": str(e)})
+            self.started_mono = time.monotonic()
+            if not writer.start(header):
+                return False
+            state = getattr(getattr(link, "status", None), "state", None)
+            if getattr(state, "value", None) == "open":  # joined a link that was already open
+                writer.write_raw(encode_record(EVENT, time.monotonic_ns(), event_payload(
+                    "recording", state="open", device=link.status.device)))
+        return writer.error is None
+
+
+@dataclass
+class _Chunk:
+    first_ns: int
+    last_ns: int
+    size: int  # bytes of encoded records it holds
+    data: bytes | bytearray  # compressed once closed
+    closed: bool = False
+
+
+class BlackBox:
+    """The last ``seconds`` of a link's traffic (and at most ``max_bytes`` of memory), kept
+    as encoded capture records in zlib-compressed chunks; ``save(path)`` writes them out as
+    a capture.  A tap: attach it with ``link.recorder = box`` (or inside a ``Tee``)."""
+
+    def __init__(self, seconds: float = BLACK_BOX_SECONDS, max_bytes: int = BLACK_BOX_BYTES) -> None:
+        if not seconds > 0 or max_bytes < _CHUNK_BYTES:
+            raise ValueError("a black box needs a positive time span and at least 64 KiB")
+        self.seconds = float(seconds)
+        self.max_bytes = int(max_bytes)
+        self._chunks: deque[_Chunk] = deque()
+        self._held = 0  # bytes held in memory (compressed closed chunks + the open one)
+        self._lock = threading.Lock()
+        self._events = _StatusEvents()
+        self._link = None
+        self._header: dict | None = None  # the link as it was when last opened
+
+    # -- the tap ---------------------------------------------------------------------------
+
+    def rx(self, link, mono_s: float, data: bytes) -> None:
+        self._link = link
+        self._append(RX, _ns(mono_s), data)
+
+    def tx(self, link, mono_s: float, data: bytes) -> None:
+        self._link = link
+        self._append(TX, _ns(mono_s), data)
+
+    def status(self, link, status) -> None:
+        self._link = link
+        mono_ns = time.monotonic_ns()
+        payload = self._events.event(link, status, mono_ns)
+        if payload is not None:
+            self._append(EVENT, mono_ns, payload)
+
+    def modem(self, link, line: str, on: bool) -> None:
+        self._append(EVENT, time.monotonic_ns(), event_payload("modem", line=line, on=bool(on)))
+
+    def marker(self, text: str = "") -> None:
+        self._append(EVENT, time.monotonic_ns(), event_payload("marker", text=str(text)))
+
+    # -- for the window ----------------------------------------------------------------------
+
+    @property
+    def memory_bytes(self) -> int:
+        return self._held
+
+    @property
+    def span_s(self) -> float:
+        """How many seconds of traffic it holds now."""
+        with self._lock:
+            if not self._chunks:
+                return 0.0
+            return (self._chunks[-1].last_ns - self._chunks[0].first_ns) / 1e9
+
+    def clear(self) -> None:
+        with self._lock:
+            self._chunks.clear()
+            self._held = 0
+
+    def save(self, path: str | os.PathLike, *, notes: str = "") -> int:
+        """Write what it holds (the last ``seconds``) as a capture; returns the number of
+        records written.  Raises CaptureError (one plain line) when the file cannot be
+        written; the box keeps its contents either way."""
+        now_ns = time.monotonic_ns()
+        cutoff = now_ns - int(self.seconds * 1e9)
+        with self._lock:
+            chunks = [(c.data if not c.closed else zlib.decompress(c.data)) for c in self._chunks
+                      if c.last_ns >= cutoff]
+            chunks = [bytes(c) for c in chunks]
+        link = self._link
+        if link is not None:
+            header = link_header(link, notes=notes, source="black box",
+                                 wall_time=time.time(), mono_ns=now_ns)
+        else:
+            header = make_header(notes=notes, source="black box", mono_ns=now_ns)
+        header["black_box_seconds"] = self.seconds
+        writer = CaptureWriter(path, header)
+        count = 0
+        try:
+            for data in chunks:
+                kept, n = _records_since(data, cutoff)
+                if kept and not writer.write_raw(kept):
+                    break
+                count += n
+        finally:
+            writer.close()
+        if writer.error:
+            raise CaptureError(writer.error)
+        return count
+
+    # -- inside ----------------------------------------------------------------------------
+
+    def _append(self, kind: int, mono_ns: int, data: bytes) -> None:
+        try:
+            record = encode_record(kind, mono_ns, data)
+            with self._lock:
+                chunk = self._chunks[-1] if self._chunks else None
+                if chunk is None or chunk.closed:
+                    chunk = _Chunk(mono_ns, mono_ns, 0, bytearray())
+                    self._chunks.append(chunk)
+                chunk.data += record
+                chunk.size += len(record)
+                chunk.last_ns = mono_ns
+                self._held += len(record)
+                if chunk.size >= _CHUNK_BYTES or mono_ns - chunk.first_ns > _CHUNK_SECONDS * 1e9:
+                    packed = zlib.compress(bytes(chunk.data), 1)
+                    self._held += len(packed) - chunk.size
+                    chunk.data, chunk.closed = packed, True
+                self._trim(mono_ns)
+        except Exception:  # noqa: BLE001 - a black box must never stop the link
+            pass
+
+    def _trim(self, now_ns: int) -> None:
+        cutoff = now_ns - int(self.seconds * 1e9)
+        while len(self._chunks) > 1 and (self._chunks[0].last_ns < cutoff
+                                         or self._held > self.max_bytes):
+            old = self._chunks.popleft()
+            self._held -= len(old.data)
+
+
+def _records_since(data: bytes, cutoff_ns: int) -> tuple[bytes, int]:
+    """The encoded records of ``data`` from the first one at or after ``cutoff_ns``."""
+    pos, n, start, count = 0, len(data), None, 0
+    size = RECORD.size
+    while pos + size <= n:
+        _, mono, length = RECORD.unpack_from(data, pos)
+        if start is None and mono >= cutoff_ns:
+            start = pos
+        if start is not None:
+            count += 1
+        pos += size + length
+    return (data[start:pos] if start is not None else b""), count
+
+
+class Tee:
+    """Several taps on one link (the black box always, a recording now and then).  Taps are
+    added and removed from any thread."""
+
+    def __init__(self, *taps) -> None:
+        self._taps = tuple(taps)
+        self._lock = threading.Lock()
+
+    @property
+    def taps(self) -> tuple:
+        return self._taps
+
+    def add(self, tap) -> None:
+        with self._lock:
+            if tap not in self._taps:
+                self._taps = self._taps + (tap,)
+
+    def remove(self, tap) -> None:
+        with self._lock:
+            self._taps = tuple(t for t in self._taps if t is not tap)
+
+    def _each(self, name: str, *args) -> None:
+        for tap in self._taps:
+            try:
+                getattr(tap, name)(*args)
+            except Exception:  # noqa: BLE001 - one tap's slip must not cost the others
+                pass
+
+    def rx(self, link, mono_s: float, data: bytes) -> None:
+        self._each("rx", link, mono_s, data)
+
+    def tx(self, link, mono_s: float, data: bytes) -> None:
+        self._each("tx", link, mono_s, data)
+
+    def status(self, link, status) -> None:
+        self._each("status", link, status)
+
+    def modem(self, link, line: str, on: bool) -> None:
+        self._each("modem", link, line, on)

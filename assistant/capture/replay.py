@@ -1,0 +1,450 @@
+"""Playing a capture back: a ``Player`` delivers the RX bytes of a capture at their recorded
+pace (or as fast as they are read), with the transport controls a window needs.
+
+The ``replay://`` port (``protocol_replay.py``) reads from a player, so a replay goes through
+the link, the parser and every view exactly as live traffic does.  Each read the port returns
+is split back into the reads that were recorded, each stamped with its recorded time, so the
+events a replay produces are the ones seen live, at the times they were seen.
+"""
+from __future__ import annotations
+
+import bisect
+import itertools
+import math
+import os
+import threading
+import time
+import urllib.parse
+import weakref
+from collections import deque
+from dataclasses import dataclass
+from typing import Iterator
+
+import serial
+
+from .format import EVENT, RX, Capture, CaptureError, Record
+
+# How many bytes of due records a read or in_waiting looks at, at most (speed 0 makes the
+# whole file due at once; a read stays a sensible size).
+MAX_READ = 1 << 16
+_players: "weakref.WeakValueDictionary[int, Player]" = weakref.WeakValueDictionary()
+_ids = itertools.count(1)
+
+
+class ReplayError(CaptureError, serial.SerialException):
+    """A replay that cannot be opened or a URL it cannot honour.  A SerialException (what
+    ``serial_for_url`` callers catch) and a CaptureError; ``str()`` is one plain line."""
+
+    url_problem = True  # the link says this message as it is (link/urls.py)
+
+
+class ReplayWriteRefused(serial.SerialException):
+    """Bytes were written to a replayed capture: it is a recording, nothing receives them."""
+
+    refused = True  # the link reports it and carries on (it is not a lost port)
+
+
+class ReplayEnded(serial.SerialException):
+    """The capture has been played to its end."""
+
+    end_of_stream = True  # the link closes normally instead of reconnecting
+
+
+@dataclass(frozen=True)
+class Marker:
+    t_s: float  # seconds from the capture's start
+    text: str
+
+
+@dataclass(frozen=True)
+class GapSpan:
+    lost_s: float
+    back_s: float | None  # None: the link never came back in this capture
+    reason: str
+
+    @property
+    def duration_s(self) -> float | None:
+        return None if self.back_s is None else self.back_s - self.lost_s
+
+
+class Player:
+    """One capture being played.  Every method is safe from any thread; the port reads from
+    one thread.  Times are seconds from the capture's start (the header's clock pair).
+
+    ``speed`` 0 = as fast as read; ``loop`` starts again at the end (the recorded clock goes
+    on, so plots do not jump back); ``hold_at_end`` pauses at the end instead of ending the
+    port (the window wants to seek back; ``monitor`` wants it to end).
+    """
+
+    def __init__(self, path: str | os.PathLike, *, speed: float = 1.0, loop: bool = False,
+                 start_s: float = 0.0, hold_at_end: bool = False) -> None:
+        _check_speed(speed)
+        self.path = os.fspath(path)
+        self._scan = Capture(self.path)  # raises CaptureError in one line
+        self.header = self._scan.header
+        self._mono0 = self._scan.mono0
+        self._wall0 = self._scan.wall0
+        self._chunk_pos: list[int] = []  # file offset of each chunk's first record
+        self._chunk_mono: list[int] = []  # and its time
+        self.events: list[tuple[float, dict]] = []
+        self.markers: list[Marker] = []
+        self.gaps: list[GapSpan] = []
+        self.rx_records = 0
+        self.rx_bytes = 0
+        first = last = None
+        lost: tuple[float, str] | None = None
+        try:
+            for index in self._scan.chunks():
+                self._chunk_pos.append(index.base)
+                self._chunk_mono.append(int(index.mono_ns[0]))
+                if first is None:
+                    first = int(index.mono_ns[0])
+                last = int(index.mono_ns[-1])
+                rx = index.kinds == RX
+                self.rx_records += int(rx.sum())
+                self.rx_bytes += int(index.lengths[rx].sum())
+                for i in (index.kinds == EVENT).nonzero()[0].tolist():
+                    s = int(index.starts[i])
+                    rec_t = (int(index.mono_ns[i]) - self._mono0) / 1e9
+                    ev = Record(EVENT, 0, index.data[s:s + int(index.lengths[i])]).event
+                    self.events.append((rec_t, ev))
+                    name = ev.get("event")
+                    if name == "marker":
+                        self.markers.append(Marker(rec_t, str(ev.get("text", ""))))
+                    elif name == "lost":
+                        lost = (rec_t, str(ev.get("reason", "")))
+                    elif name == "reconnected" and lost is not None:
+                        self.gaps.append(GapSpan(lost[0], rec_t, lost[1]))
+                        lost = None
+        finally:
+            self.truncated, self.truncation = self._scan.truncated, self._scan.truncation
+        if lost is not None:
+            self.gaps.append(GapSpan(lost[0], None, lost[1]))
+        self._first_ns = self._mono0 if first is None else min(first, self._mono0)
+        self._last_ns = self._mono0 if last is None else last
+        self.duration_s = max(0.0, (self._last_ns - self._mono0) / 1e9)
+
+        self._cond = threading.Condition()
+        self._speed = float(speed)
+        self.loop = bool(loop)
+        self.hold_at_end = bool(hold_at_end)
+        self._paused = False
+        self.generation = 0  # +1 at every seek: the stream jumped (views may start afresh)
+        self._loop_ns = 0  # added to recorded times after each loop
+        self._ahead: deque[list] = deque()  # [mono_ns (looped), bytes] of RX records to come
+        self._records: Iterator | None = None
+        self._exhausted = False
+        self._delivered_ns = self._mono0  # recorded time of the last byte delivered
+        self._segments: list[tuple[int, int]] = []  # (bytes, mono_ns) of the last read
+        self._origin_real = time.monotonic()
+        self._origin_ns = self._mono0
+        self.id = next(_ids)
+        _players[self.id] = self
+        self._seek_locked(start_s)
+
+    # -- the transport (any thread) ------------------------------------------------------------
+
+    def url(self) -> str:
+        """The ``replay://`` URL that opens a port reading from this player."""
+        return f"replay://{urllib.parse.quote(self.path)}?player={self.id}"
+
+    @property
+    def speed(self) -> float:
+        return self._speed
+
+    def set_speed(self, speed: float) -> None:
+        _check_speed(speed)
+        with self._cond:
+            self._anchor()
+            self._speed = float(speed)
+            self._cond.notify_all()
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    def pause(self) -> None:
+        with self._cond:
+            self._anchor()
+            self._paused = True
+
+    def play(self) -> None:
+        with self._cond:
+            self._anchor()
+            if self.finished:  # play after the end starts again, as players do
+                self._seek_locked(0.0)
+            self._paused = False
+            self._cond.notify_all()
+
+    def seek(self, t_s: float) -> None:
+        """Go to ``t_s`` seconds from the start; the next bytes delivered are the first
+        recorded at or after it."""
+        with self._cond:
+            self._seek_locked(t_s)
+            self._cond.notify_all()
+
+    @property
+    def position_s(self) -> float:
+        """Where the replay is, in recorded seconds from the start."""
+        with self._cond:
+            if self._speed == 0 or self._paused or self.finished:
+                at = self._delivered_ns if not self._paused else self._origin_ns
+            else:
+                at = self._rec_now()
+            return min(self.duration_s, max(0.0, (at - self._loop_ns - self._mono0) / 1e9))
+
+    @property
+    def finished(self) -> bool:
+        """Every RX byte has been delivered and the capture does not loop."""
+        return self._exhausted and not self._ahead
+
+    def wall_time(self, t_s: float) -> float:
+        return self._wall0 + t_s
+
+    # -- the port's side (one reading thread) -------------------------------------------------
+
+    def due(self) -> int:
+        """How many bytes are due now (at most MAX_READ)."""
+        with self._cond:
+            return self._due_bytes(self._rec_now(), MAX_READ)
+
+    def read(self, size: int, timeout: float | None, cancelled=lambda: False) -> bytes:
+        """Up to ``size`` due bytes, waiting up to ``timeout`` (None: for ever) for the first
+        ones.  Raises ReplayEnded once everything was delivered (unless held at the end)."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        with self._cond:
+            self._segments = []
+            while True:
+                out = self._take(size)
+                if out:
+                    return out
+                if self.finished:
+                    if not self.hold_at_end:
+                        raise ReplayEnded("the capture has been played to its end")
+                    if not self._paused:
+                        self._anchor()
+                        self._paused = True
+                if timeout == 0 or cancelled():
+                    return b""
+                wait = self._wait_for_next()
+                if deadline is not None:
+                    wait = min(wait, deadline - time.monotonic())
+                    if wait <= 0:
+                        return b""
+                self._cond.wait(wait)
+
+    def stamps(self, data: bytes) -> list[tuple[bytes, float, float]]:
+        """``data`` (what the last read returned) cut back into the recorded reads, each with
+        its recorded wall-clock and monotonic time; for b"" the recorded time now."""
+        with self._cond:
+            segments = self._segments if data else []
+            if not data or sum(n for n, _ in segments) != len(data):
+                now = self._rec_now()  # a flush when the line went quiet: the time now
+                at = self._delivered_ns if math.isinf(now) else max(int(now), self._delivered_ns)
+                return [(data, self._wall(at), at / 1e9)]
+            out, pos = [], 0
+            for n, mono_ns in segments:
+                out.append((data[pos:pos + n], self._wall(mono_ns), mono_ns / 1e9))
+                pos += n
+            return out
+
+    def wake(self) -> None:
+        with self._cond:
+            self._cond.notify_all()
+
+    def close(self) -> None:
+        with self._cond:
+            self._records = None
+            self._cond.notify_all()
+        self._scan.close()
+
+    # -- inside (the condition held) -------------------------------------------------------
+
+    def _wall(self, mono_ns: int) -> float:
+        return self._wall0 + (mono_ns - self._mono0) / 1e9
+
+    def _rec_now(self) -> float:
+        if self._paused:
+            return self._origin_ns
+        if self._speed == 0:
+            return math.inf
+        return self._origin_ns + (time.monotonic() - self._origin_real) * 1e9 * self._speed
+
+    def _anchor(self) -> None:
+        now = self._rec_now()
+        if math.isinf(now):
+            now = self._delivered_ns
+        self._origin_ns = now
+        self._origin_real = time.monotonic()
+
+    def _seek_locked(self, t_s: float) -> None:
+        if not math.isfinite(t_s):
+            raise ValueError(f"cannot seek to {t_s}")
+        t_s = min(max(0.0, float(t_s)), self.duration_s)
+        target = self._mono0 + round(t_s * 1e9)
+        i = max(0, bisect.bisect_right(self._chunk_mono, target) - 1)
+        self._records = self._iterate(self._chunk_pos[i] if self._chunk_pos else None, target)
+        self._ahead.clear()
+        self._exhausted = not self._chunk_pos
+        self._loop_ns = 0
+        self._delivered_ns = target
+        self._origin_ns = target
+        self._origin_real = time.monotonic()
+        self.generation += 1
+
+    def _iterate(self, pos: int | None, skip_before: int) -> Iterator[tuple[int, bytes]]:
+        if pos is None:
+            return
+        reader = Capture(self.path)
+        try:
+            for index in reader.chunks(pos):
+                data = index.data
+                rx = (index.kinds == RX) & (index.mono_ns >= skip_before)
+                for i in rx.nonzero()[0].tolist():
+                    s = int(index.starts[i])
+                    yield int(index.mono_ns[i]), data[s:s + int(index.lengths[i])]
+        finally:
+            reader.close()
+
+    def _fill(self, budget: int) -> None:
+        """Records ahead until ``budget`` bytes are buffered or the capture ends."""
+        held = sum(len(r[1]) for r in self._ahead)
+        while held < budget and not self._exhausted:
+            rec = next(self._records, None) if self._records is not None else None
+            if rec is None:
+                if self.loop and self.rx_records:
+                    self._loop_ns += self._last_ns - self._first_ns + 1
+                    self._records = self._iterate(self._chunk_pos[0], self._first_ns)
+                    continue
+                self._exhausted = True
+                break
+            self._ahead.append([rec[0] + self._loop_ns, rec[1]])
+            held += len(rec[1])
+
+    def _due_bytes(self, now: float, budget: int) -> int:
+        self._fill(budget)
+        total = 0
+        for mono, data in self._ahead:
+            if mono > now or total >= budget:
+                break
+            total += len(data)
+        return min(total, budget)
+
+    def _take(self, size: int) -> bytes:
+        now = self._rec_now()
+        self._fill(min(size, MAX_READ))
+        out = bytearray()
+        while self._ahead and len(out) < size:
+            head = self._ahead[0]
+            if head[0] > now:
+                break
+            room = size - len(out)
+            data = head[1]
+            if len(data) <= room:
+                self._ahead.popleft()
+                piece = data
+            else:  # a read smaller than the recorded one: the rest stays, same stamp
+                piece, head[1] = data[:room], data[room:]
+            out += piece
+            self._segments.append((len(piece), head[0]))
+            self._delivered_ns = head[0]
+            if not self._ahead:
+                self._fill(1)
+        return bytes(out)
+
+    def _wait_for_next(self) -> float:
+        if self._paused or not self._ahead:
+            return 0.1
+        ahead = self._ahead[0][0] - self._rec_now()
+        return max(0.0, min(0.1, ahead / 1e9 / self._speed))
+
+
+def player_by_id(ident: int) -> Player | None:
+    return _players.get(ident)
+
+
+def _check_speed(speed: float) -> None:
+    if not (isinstance(speed, (int, float)) and math.isfinite(speed) and 0 <= speed <= 1000):
+        raise ValueError(f"a replay speed is 0 (as fast as read) or up to 1000, got {speed!r}")
+
+
+# -- the URL ----------------------------------------------------------------------------------
+
+SCHEME = "replay"
+PARAMETERS = ("speed", "loop", "start", "player", "hold")
+
+
+@dataclass(frozen=True)
+class ReplayUrl:
+    path: str
+    speed: float = 1.0
+    loop: bool = False
+    start: float = 0.0
+    player: int | None = None
+    hold: bool = False
+
+
+def parse_replay_url(url: str) -> ReplayUrl:
+    """``replay://PATH?speed=1.0&loop=0&start=SECONDS``; raises ReplayError."""
+    try:
+        parts = urllib.parse.urlsplit(url)
+    except ValueError as e:
+        raise ReplayError(f"replay:// takes a file path, got {url!r} ({e})") from None
+    if parts.scheme.lower() != SCHEME:
+        raise ReplayError(f"expected a replay:// URL, got {url!r}")
+    path = urllib.parse.unquote(parts.netloc + parts.path)
+    if not path:
+        raise ReplayError("replay:// needs the path of a capture: replay:///path/to/file.wtcap")
+    values: dict = {"path": path}
+    try:
+        pairs = urllib.parse.parse_qsl(parts.query, keep_blank_values=True, strict_parsing=True)
+    except ValueError:
+        raise ReplayError(f"replay:// parameters must be name=value pairs joined by '&', got "
+                          f"{parts.query!r}") from None
+    for name, text in pairs:
+        key = name.lower()
+        if key not in PARAMETERS:
+            raise ReplayError(f"replay:// has no parameter {name!r}; parameters: speed, loop, start")
+        if key in values:
+            raise ReplayError(f"replay:// parameter {key} is given twice")
+        if key in ("loop", "hold"):
+            if text.lower() not in ("0", "1", "true", "false", "yes", "no", "on", "off"):
+                raise ReplayError(f"replay:// parameter {key} must be 0 or 1, got {text!r}")
+            values[key] = text.lower() in ("1", "true", "yes", "on")
+        elif key == "player":
+            try:
+                values[key] = int(text)
+            except ValueError:
+                raise ReplayError(f"replay:// parameter player must be a number, got {text!r}") from None
+        else:
+            try:
+                value = float(text)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value) or value < 0 or (key == "speed" and value > 1000):
+                limit = " (0 = as fast as read, at most 1000)" if key == "speed" else ""
+                raise ReplayError(f"replay:// parameter {key} must be a number from 0{limit}, "
+                                  f"got {text!r}")
+            values[key] = value
+    return ReplayUrl(**values)
+
+
+def open_player(url: str) -> Player:
+    """The player a ``replay://`` URL names: the window's own (``player=ID``), else a new one."""
+    spec = parse_replay_url(url)
+    if spec.player is not None:
+        player = player_by_id(spec.player)
+        if player is None:
+            raise ReplayError(f"replay:// player {spec.player} is not open any more")
+        return player
+    try:
+        return Player(spec.path, speed=spec.speed, loop=spec.loop, start_s=spec.start,
+                      hold_at_end=spec.hold)
+    except ReplayError:
+        raise
+    except CaptureError as e:
+        raise ReplayError(f"cannot replay: {e}") from None
+
+
+__all__ = ["GapSpan", "Marker", "Player", "ReplayEnded", "ReplayError", "ReplayUrl",
+           "ReplayWriteRefused", "open_player", "parse_replay_url"]
