@@ -321,6 +321,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>上一帧</translation>
     </message>
     <message>
+        <source>Frames counted over the last second. The clock is the pace the chassis keeps: a straight line fitted to the arrival times of the recent frames, so a late or early read does not move it (20.00 Hz is the firmware&apos;s 50 ms timer).</source>
+        <translation>最近一秒内收到的帧数。时钟是底盘自身保持的帧率：对最近各帧的到达时间拟合一条直线得出，读取早一点或晚一点都不会改变它（20.00 Hz 即固件的 50 ms 定时器）。</translation>
+    </message>
+    <message>
         <source>How far frame arrivals stray from a steady clock fitted to them, measured on this computer: a frame waits in the serial buffer until it is read, so the read interval limits the resolution.</source>
         <translation>各帧到达时刻偏离拟合出的稳定时钟的程度，在本机上测量：帧在串口缓冲区中要等到被读取，因此读取间隔限制了测量分辨率。</translation>
     </message>

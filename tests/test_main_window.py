@@ -184,3 +184,25 @@ def test_a_flood_from_a_pty_is_counted_whole_with_a_bounded_backlog(qtbot, windo
     writer.join()
     assert window.session.stats.frames == frames and window.session.stats.bad_checksum == 0
     assert most[0] <= 16 + 1  # the link waited for the window instead of piling up
+
+
+def test_a_closed_port_shows_no_stale_rate_and_no_warning_age(qtbot, window, peer, monkeypatch):
+    import dataclasses
+    open_on(qtbot, window, peer.path)
+    peer.write(MANUAL_UPLINK * 3)
+    qtbot.waitUntil(lambda: len(rows(window, FRAME)) == 3, timeout=5000)
+    stats = window.session.stats
+    real = stats.snapshot
+    # as if the chassis had kept 20 Hz and its last frame came 5 s ago
+    monkeypatch.setattr(stats, "snapshot", lambda: dataclasses.replace(
+        real(), frames_per_s=20.0, fitted_rate_hz=20.0, last_frame_age_s=5.0))
+    quality, status = window.link_quality.values, window._status_labels
+    window.update_status()
+    assert "20.00 Hz" in quality["rate"].text() and "clock" in quality["rate"].toolTip()
+    assert "b35900" in quality["age"].styleSheet() and "b35900" in status["age"].styleSheet()
+    window.close_port()
+    qtbot.waitUntil(lambda: window.controller.status.state == LinkState.CLOSED, timeout=5000)
+    window.update_status()
+    assert quality["rate"].text() == "–" and "20" not in status["rate"].text()
+    assert "5.0 s" in quality["age"].text()  # still said, as a fact, not as a warning
+    assert quality["age"].styleSheet() == "" and status["age"].styleSheet() == ""

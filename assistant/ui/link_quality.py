@@ -36,6 +36,10 @@ class LinkQuality(Retranslating, QGroupBox):
                  "gaps": self.tr("Gaps"), "age": self.tr("Last frame")}
         for k, w in words.items():
             self._names[k].setText(w)
+        self.values["rate"].setToolTip(self.tr(
+            "Frames counted over the last second. The clock is the pace the chassis keeps: a "
+            "straight line fitted to the arrival times of the recent frames, so a late or early "
+            "read does not move it (20.00 Hz is the firmware's 50 ms timer)."))
         self.values["jitter"].setToolTip(self.tr(
             "How far frame arrivals stray from a steady clock fitted to them, measured on this "
             "computer: a frame waits in the serial buffer until it is read, so the read "
@@ -48,7 +52,9 @@ class LinkQuality(Retranslating, QGroupBox):
         if label.styleSheet() != style:
             label.setStyleSheet(style)
 
-    def show_stats(self, s: StatsSnapshot | None) -> None:
+    def show_stats(self, s: StatsSnapshot | None, live: bool = True) -> None:
+        """``live``: the port is open.  A closed or lost port has no rate, and the age of
+        its last frame is no warning."""
         if s is None:
             for k in self.values:
                 self._put(k, "–")
@@ -56,8 +62,8 @@ class LinkQuality(Retranslating, QGroupBox):
         rate = f"{s.frames_per_s:.0f}"
         if s.fitted_rate_hz is not None:
             rate += self.tr(" (clock %1 Hz)").replace("%1", f"{s.fitted_rate_hz:.2f}")
-        self._put("rate", rate)
-        self._put("jitter", "–" if s.jitter_ms is None else f"{s.jitter_ms:.1f} ms")
+        self._put("rate", rate if live else "–")
+        self._put("jitter", "–" if s.jitter_ms is None or not live else f"{s.jitter_ms:.1f} ms")
         self._put("bad", str(s.bad_checksum), BAD if s.bad_checksum else "")
         self._put("stray", self.tr("%1 B").replace("%1", str(s.stray_bytes)),
                   WARN if s.stray_bytes else "")
@@ -66,4 +72,4 @@ class LinkQuality(Retranslating, QGroupBox):
             self._put("age", self.tr("none yet"))
         else:
             self._put("age", self.tr("%1 s ago").replace("%1", f"{s.last_frame_age_s:.1f}"),
-                      WARN if s.last_frame_age_s > 1.0 else "")
+                      WARN if live and s.last_frame_age_s > 1.0 else "")

@@ -343,8 +343,12 @@ class MainWindow(Retranslating, QMainWindow):
         s = self.session.stats.snapshot()
         self.drive_panel.set_flag_stop(self.session.flag_stop)
         put = self._set_status_text
-        put("rate", self.tr("%1 frames/s").replace("%1", f"{s.frames_per_s:.0f}"))
-        put("bytes", self.tr("%1 B/s").replace("%1", f"{s.bytes_per_s:.0f}"))
+        # A closed or lost port has no rate, and the age of its last frame is no warning.
+        status = self.controller.status
+        live = status is not None and status.state == LinkState.OPEN
+        put("rate", self.tr("%1 frames/s").replace("%1", f"{s.frames_per_s:.0f}"
+                                                    if live else "–"))
+        put("bytes", self.tr("%1 B/s").replace("%1", f"{s.bytes_per_s:.0f}" if live else "–"))
         put("bad", self.tr("bad BCC: %1").replace("%1", str(s.bad_checksum)),
             "color: #c62828;" if s.bad_checksum else "")
         put("stray", self.tr("stray: %1 B").replace("%1", str(s.stray_bytes)))
@@ -352,11 +356,11 @@ class MainWindow(Retranslating, QMainWindow):
             age = self.tr("no frame yet")
         else:
             age = self.tr("last frame %1 s ago").replace("%1", f"{s.last_frame_age_s:.1f}")
-        stale = s.last_frame_age_s is not None and s.last_frame_age_s > 1.0
+        stale = live and s.last_frame_age_s is not None and s.last_frame_age_s > 1.0
         put("age", age, "color: #b35900;" if stale else "")
         put("sent", self.tr("sent: %1").replace("%1", str(s.writes)))
         if self.link_quality.isVisible():
-            self.link_quality.show_stats(s)
+            self.link_quality.show_stats(s, live)
 
     # -- the pages built when first shown -------------------------------------------------
 
