@@ -678,4 +678,8 @@ def export(path: str, to: str, out: str | None = None) -> ExportResult:
     if to not in EXPORTERS:
         raise CaptureError(f"cannot export to {to!r}: the formats are {', '.join(FORMATS)}")
     with Capture(path) as cap:
-        return EXPORTERS[to](cap, out)
+        try:
+            return EXPORTERS[to](cap, out)
+        except OSError as e:  # closing a file on a full disk, say
+            where = e.filename or out or "the export"
+            raise CaptureError(f"cannot write '{where}': {e.strerror or e}") from None

@@ -183,7 +183,7 @@ class Recorder:
             return
         if not self._writer.started and getattr(status.state, "value", "") != "open":
             return  # a port that never opened leaves no capture behind
-        if self._begin(link):
+        if self._begin(link, joined=False):
             self._writer.write_raw(encode_record(EVENT, mono_ns, payload))
 
     def modem(self, link, line: str, on: bool) -> None:
@@ -195,7 +195,7 @@ class Recorder:
             return False
         return self._writer.write_raw(encode_record(EVENT, mono_ns, payload))
 
-    def _begin(self, link) -> bool:
+    def _begin(self, link, joined: bool = True) -> bool:
         """The header, the first time anything arrives; False when nothing can be written."""
         writer = self._writer
         if writer.started:
@@ -214,7 +214,7 @@ class Recorder:
             if not writer.start(header):
                 return False
             state = getattr(getattr(link, "status", None), "state", None)
-            if getattr(state, "value", None) == "open":  # joined a link that was already open
+            if joined and getattr(state, "value", None) == "open":  # a link already open
                 writer.write_raw(encode_record(EVENT, time.monotonic_ns(), event_payload(
                     "recording", state="open", device=link.status.device)))
         return writer.error is None

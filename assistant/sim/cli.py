@@ -70,6 +70,9 @@ def add_parser(subparsers: argparse._SubParsersAction,
                    help="with --pty: also make PATH a symlink to the pty (removed on exit)")
     p.add_argument("--host", default="127.0.0.1",
                    help="with --tcp: the address to listen on (default 127.0.0.1)")
+    p.add_argument("--record", metavar="FILE",
+                   help="record the traffic to FILE (a .wtcap capture, as the host sees it: "
+                        "what the chassis sent is RX, what it was sent is TX)")
     p.set_defaults(run=run_sim)
     return p
 
@@ -132,18 +135,69 @@ def run_sim(args: argparse.Namespace, out: TextIO, stdin: TextIO | None = None, 
         raise ValueError("--pty needs a POSIX system (Linux, macOS); on Windows use --tcp PORT "
                          "and open socket://127.0.0.1:PORT")
     stop = stop if stop is not None else threading.Event()
+    recording = _SimRecording(getattr(args, "record", None), config)
 
     def announce(where: str) -> None:
+        recording.opened(where)
         print(where, file=out, flush=True)
         print(f"simulated chassis {format_sim_url(config)} on {where}; Ctrl+C stops",
               file=sys.stderr, flush=True)
 
-    with _stop_on_termination(stop):
-        if args.pty:
-            serve_pty(config, link=args.link, on_ready=announce, stop=stop)
-        else:
-            serve_tcp(config, args.tcp, host=args.host, on_ready=announce, stop=stop)
-    return 0
+    try:
+        with _stop_on_termination(stop):
+            if args.pty:
+                serve_pty(config, link=args.link, on_ready=announce, stop=stop,
+                          tap=recording.tap)
+            else:
+                serve_tcp(config, args.tcp, host=args.host, on_ready=announce, stop=stop,
+                          tap=recording.tap)
+    finally:
+        recording.close()
+    return 0 if recording.error is None else 2
+
+
+class _SimRecording:
+    """``sim --record FILE``: the served traffic in a capture, RX being what the chassis sent
+    (what a host reads) and TX what it received.  A write that fails is said once on stderr;
+    the chassis keeps serving."""
+
+    def __init__(self, path: str | None, config: SimConfig) -> None:
+        self.writer = None
+        self.error: str | None = None
+        self.tap = None
+        self._config = config
+        if path is None:
+            return
+        from ..capture import CaptureError, CaptureWriter  # only when recording
+        try:
+            self.writer = CaptureWriter(path, on_error=self._failed)
+        except CaptureError as e:
+            raise ValueError(str(e)) from None
+        self.tap = self._tap
+
+    def _failed(self, text: str) -> None:
+        self.error = text
+        print(f"wheeltec-assistant: error: {text}", file=sys.stderr, flush=True)
+
+    def opened(self, where: str) -> None:
+        if self.writer is None:
+            return
+        import time
+        from ..capture import make_header
+        self.writer.start(make_header(port=where, model=f"sim {self._config.model}",
+                                      source="sim", notes=f"served by {format_sim_url(self._config)}"))
+        self.writer.event(time.monotonic_ns(), "open", url=where)
+
+    def _tap(self, direction: str, data: bytes) -> None:
+        import time
+        from ..capture import RX, TX
+        self.writer.write(RX if direction == "rx" else TX, time.monotonic_ns(), data)
+
+    def close(self) -> None:
+        if self.writer is not None:
+            import time
+            self.writer.event(time.monotonic_ns(), "close", reason="the simulator stopped")
+            self.writer.close()
 
 
 @contextmanager

@@ -23,6 +23,7 @@ BACKLOG_BYTES = 4096
 READ_CHUNK = 4096
 
 OnReady = Callable[[str], None]
+Tap = Callable[[str, bytes], None]
 
 
 class ServeError(ValueError):
@@ -38,6 +39,9 @@ class _Powered:
         self._power_on = time.monotonic()
         self.pending = bytearray()
         self.overrun_bytes = 0
+        # tap("rx", bytes) for what the chassis sent, tap("tx", bytes) for what it was sent,
+        # as the host sees them (sim --record); called in the server's thread.
+        self.tap: Tap | None = None
 
     def now(self) -> float:
         return time.monotonic() - self._power_on
@@ -57,7 +61,7 @@ class _Powered:
 # -- pty --------------------------------------------------------------------------------------
 
 def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | None = None,
-              stop: threading.Event | None = None) -> None:
+              stop: threading.Event | None = None, tap: Tap | None = None) -> None:
     """Serve the chassis on a new pseudo-terminal; ``on_ready(slave_path)`` is called once it
     can be opened (and ``link``, if given, is a symlink to it).
 
@@ -79,6 +83,7 @@ def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | No
             _make_link(path, link)
             linked = True
         powered = _Powered(config)
+        powered.tap = tap
         if on_ready is not None:
             on_ready(path)
         _pump_pty(powered, master, slave, stop)
@@ -110,6 +115,8 @@ def _pump_pty(powered: _Powered, master: int, slave: int, stop: threading.Event)
                 data = b""
             if data:
                 powered.chassis.receive(data)
+                if powered.tap is not None:
+                    powered.tap("tx", data)
         if powered.pending:
             try:
                 sent = os.write(master, powered.pending)
@@ -118,6 +125,8 @@ def _pump_pty(powered: _Powered, master: int, slave: int, stop: threading.Event)
                 # read, so that it sees fresh frames when it reads (or reopens) again.
                 termios.tcflush(slave, termios.TCIFLUSH)
                 sent = 0
+            if sent and powered.tap is not None:
+                powered.tap("rx", bytes(powered.pending[:sent]))
             del powered.pending[:sent]
 
 
@@ -145,7 +154,8 @@ def _remove_link(path: str, link: str) -> None:
 # -- TCP --------------------------------------------------------------------------------------
 
 def serve_tcp(config: SimConfig, port: int, host: str = "127.0.0.1",
-              on_ready: OnReady | None = None, stop: threading.Event | None = None) -> None:
+              on_ready: OnReady | None = None, stop: threading.Event | None = None,
+              tap: Tap | None = None) -> None:
     """Serve the chassis on a TCP port; ``on_ready(url)`` gets the pyserial URL to open,
     ``socket://HOST:PORT`` (port 0 picks a free port).
 
@@ -181,6 +191,7 @@ def serve_tcp(config: SimConfig, port: int, host: str = "127.0.0.1",
                 conn.setblocking(False)
                 conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
                 client, powered = conn, _Powered(config)
+                powered.tap = tap
     except KeyboardInterrupt:
         pass
     finally:
@@ -219,6 +230,8 @@ def _pump_tcp(powered: _Powered, client: socket.socket, readable: bool) -> bool:
             return False
         if data:
             powered.chassis.receive(data)
+            if powered.tap is not None:
+                powered.tap("tx", data)
     if powered.pending:
         try:
             sent = client.send(powered.pending)
@@ -226,6 +239,8 @@ def _pump_tcp(powered: _Powered, client: socket.socket, readable: bool) -> bool:
             sent = 0  # the bounded buffer drops the oldest bytes if this goes on
         except OSError:
             return False
+        if sent and powered.tap is not None:
+            powered.tap("rx", bytes(powered.pending[:sent]))
         del powered.pending[:sent]
     return True
 
