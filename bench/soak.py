@@ -19,10 +19,15 @@ runs the same cycle:
 so the plots are shown half the time, at both rates.  At the end of each minute (the same
 point of the cycle, just before the reconnect) it prints a JSON line: RSS and anonymous RSS
 in KiB, open file descriptors, threads, objects the garbage collector tracks, frames decoded
-in the minute, reconnects so far, and the worst lateness of a 10 ms GUI-thread timer.  The
+in the minute, reconnects so far, and the worst lateness of a 10 ms GUI-thread timer with how
+the GUI thread spent it (on a CPU, waiting for one, blocked: a shared machine starves it).  The
 last line is the summary: the growth of each from the end of the warm-up (5 minutes, or a
-quarter of a short run) to the end, the slope of RSS after the warm-up (a least-squares fit,
-KiB per hour) and whether the targets hold (RSS growth < 1 MB, fds and threads flat).
+quarter of a short run) to the end; for RSS also the least-squares line through the samples
+after the warm-up (its slope per hour and its rise over the span: one sample swings by a MB or
+two with what the allocator has just returned to the system, so the target is judged on the
+rise) and the growth between the medians of the first and the last fifth; whether the targets
+hold (RSS rise < 1 MB, fds and threads flat); and the worst stall with and without the time
+the GUI thread waited for a CPU.
 """
 from __future__ import annotations
 
@@ -40,11 +45,11 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-CYCLE_S = 60.0
+CYCLE_S = 60.0  # one cycle a minute (--cycle-seconds shortens it, to hunt a leak faster)
 LINE_RATE = 480.0
 CHASSIS_RATE = 20.0
-PLOTS_FROM_S, PLOTS_TO_S = 15.0, 45.0
-SLOW_FROM_S = 30.0
+PLOTS_FROM, PLOTS_TO = 0.25, 0.75  # of the cycle
+SLOW_FROM = 0.5
 RSS_TARGET_KIB = 1000  # 1 MB
 BURST_S = 0.005  # the feeder writes a burst every 5 ms at 480 frames/s
 
@@ -185,6 +190,13 @@ def main() -> int:
     ap.add_argument("--trace", action="store_true",
                     help="time every event and garbage collection on the GUI thread and add "
                          "what filled the minute's worst stall to its line (costs some CPU)")
+    ap.add_argument("--cycle-seconds", type=float, default=CYCLE_S,
+                    help="the length of one cycle, and of a 'minute' in the output (default 60; "
+                         "shorter packs more reconnects and tab switches into a run)")
+    ap.add_argument("--tracemalloc", type=int, default=0, metavar="N",
+                    help="trace Python allocations (numpy's included) from the end of the warm-up "
+                         "and print the N places whose memory grew most from a minute later to "
+                         "the end, and the object types whose count grew most")
     ap.add_argument("--feeder", nargs=2, metavar=("LINK_PATH", "STREAM"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.feeder:
@@ -199,7 +211,7 @@ def main() -> int:
     from assistant.app import settle_memory
     from assistant.link import LineSettings, LinkState
     from assistant.ui.main_window import MainWindow
-    from gui_ingest import chassis_stream
+    from gui_ingest import StallTracer, chassis_stream
 
     tmp = tempfile.mkdtemp(prefix="soak_")
     stream_path = os.path.join(tmp, "stream.bin")
@@ -217,7 +229,6 @@ def main() -> int:
 
     tracer = None
     if args.trace:
-        from gui_ingest import StallTracer
         tracer = StallTracer()
 
         class TracingApplication(QApplication):
@@ -246,9 +257,9 @@ def main() -> int:
     # The worst lateness of a 10 ms timer on the GUI thread, per minute.
     clock = QElapsedTimer()
     clock.start()
-    sched = tracer.sched if tracer is not None else (lambda: None)
+    sched = StallTracer.sched  # one small read per tick: how the worst stall was spent
     ping = {"last": 0, "worst": 0.0, "last_pc": time.perf_counter(), "span": (0.0, 0.0),
-            "sched": sched(), "worst_sched": (None, None)}
+            "sched": sched(), "worst_sched": (None, None), "worst_own": 0.0}
 
     def on_ping() -> None:
         now = clock.elapsed()
@@ -257,6 +268,9 @@ def main() -> int:
         if late > ping["worst"]:
             ping["worst"], ping["span"] = late, (ping["last_pc"], pc)
             ping["worst_sched"] = (ping["sched"], at)
+        # the lateness less the time the thread was runnable but not given a CPU
+        own = late - 1000 * max(0.0, at[1] - ping["sched"][1])
+        ping["worst_own"] = max(ping["worst_own"], own)
         ping["last"], ping["last_pc"], ping["sched"] = now, pc, at
 
     ping_timer = QTimer(interval=10)
@@ -265,13 +279,24 @@ def main() -> int:
     ping_timer.start()
 
     warmup = warmup_minutes(args.minutes)
+    cycle_s = args.cycle_seconds
+    if args.tracemalloc:
+        import tracemalloc
+    snapshot = {}
+
+    def type_counts() -> dict[str, int]:
+        counts: dict[str, int] = {}
+        for o in gc.get_objects():
+            name = type(o).__qualname__
+            counts[name] = counts.get(name, 0) + 1
+        return counts
     samples: list[dict] = []
     state = {"minute": 0, "frames": 0}
     start = time.monotonic()
     start_pc = time.perf_counter()  # the tracer's clock
 
     def at(seconds: float, action) -> None:
-        QTimer.singleShot(max(0, round((start + state["minute"] * CYCLE_S + seconds
+        QTimer.singleShot(max(0, round((start + state["minute"] * cycle_s + seconds
                                         - time.monotonic()) * 1000)), action)
 
     def sample() -> None:
@@ -283,16 +308,22 @@ def main() -> int:
                "py_threads": threading.active_count(), "gc_objects": len(gc.get_objects()),
                "frames": frames - state["frames"], "log_lines": window.session.log.next_seq,
                "opens": opens[0], "max_stall_ms": round(max(0.0, ping["worst"]), 1),
+               "max_stall_own_ms": round(max(0.0, ping["worst_own"]), 1),
                "link": window.controller.status.state.value
-               if window.controller.status else None}
+               if window.controller.status else None,
+               "stall_gui_thread": StallTracer.where(ping["span"][1] - ping["span"][0],
+                                                     *ping["worst_sched"])}
         if tracer is not None:
-            at_s = ping["span"][1] - start_pc - state["minute"] * CYCLE_S
-            row["worst_stall"] = {"at_s": round(at_s, 2), "during": tracer.explain(*ping["span"]),
-                                  "gui_thread": tracer.where(ping["span"][1] - ping["span"][0],
-                                                             *ping["worst_sched"])}
+            at_s = ping["span"][1] - start_pc - state["minute"] * cycle_s
+            row["worst_stall"] = {"at_s": round(at_s, 2), "during": tracer.explain(*ping["span"])}
             tracer.forget_before(time.perf_counter())
         state["frames"] = frames
-        ping["worst"] = 0.0
+        ping["worst"] = ping["worst_own"] = 0.0
+        if args.tracemalloc and minute == warmup:
+            tracemalloc.start(8)
+        if args.tracemalloc and minute == warmup + 1:
+            snapshot["warm"] = tracemalloc.take_snapshot()
+            snapshot["warm_types"] = type_counts()
         samples.append(row)
         print(json.dumps(row), flush=True)
         state["minute"] = minute
@@ -305,14 +336,17 @@ def main() -> int:
         if reconnect:
             tell("reconnect")
         tell(f"rate {LINE_RATE:g}")
-        at(PLOTS_FROM_S, lambda: window.tabs.setCurrentWidget(window.plots))
-        at(SLOW_FROM_S, lambda: tell(f"rate {CHASSIS_RATE:g}"))
-        at(PLOTS_TO_S, lambda: window.tabs.setCurrentWidget(window.splitter))
-        at(CYCLE_S, sample)
+        at(PLOTS_FROM * cycle_s, lambda: window.tabs.setCurrentWidget(window.plots))
+        at(SLOW_FROM * cycle_s, lambda: tell(f"rate {CHASSIS_RATE:g}"))
+        at(PLOTS_TO * cycle_s, lambda: window.tabs.setCurrentWidget(window.splitter))
+        at(cycle_s, sample)
 
     cycle(reconnect=False)
     app.exec()
     ping_timer.stop()
+    if args.tracemalloc and "warm" in snapshot:
+        snapshot["end"] = tracemalloc.take_snapshot()
+        snapshot["end_types"] = type_counts()
 
     tell("quit")
     fed = json.loads(feeder.stdout.readline())
@@ -325,6 +359,13 @@ def main() -> int:
     growth = {k: last[k] - base[k] for k in ("rss_kib", "rss_anon_kib", "fds", "threads",
                                              "gc_objects")}
     slope = slope_per_hour([(s["minute"], s["rss_kib"]) for s in after])
+    # One sample swings by a MB or two with what the allocator has just handed back to the
+    # system; the fitted line's rise over the span after the warm-up is the trend.
+    rise = None if slope is None else slope * (last["minute"] - base["minute"]) / 60
+    k = max(1, len(after) // 5)
+    median = (lambda xs: sorted(xs)[len(xs) // 2])
+    median_growth = (median([s["rss_kib"] for s in after[-k:]])
+                     - median([s["rss_kib"] for s in after[:k]]))
     summary = {
         "summary": True,
         "minutes": args.minutes,
@@ -337,6 +378,8 @@ def main() -> int:
         "rss_range_after_warmup_kib": max(s["rss_kib"] for s in after)
         - min(s["rss_kib"] for s in after),
         "rss_slope_kib_per_h": None if slope is None else round(slope, 1),
+        "rss_fitted_rise_kib": None if rise is None else round(rise),
+        f"rss_growth_median_of_{k}_kib": median_growth,
         "fds_after_warmup": sorted({s["fds"] for s in after}),
         "threads_after_warmup": sorted({s["threads"] for s in after}),
         "reconnects": opens[0] - 1,
@@ -344,10 +387,22 @@ def main() -> int:
         "feeder": fed,
         "max_stall_ms": max(s["max_stall_ms"] for s in samples),
         "max_stall_ms_after_warmup": max(s["max_stall_ms"] for s in after),
-        "rss_ok": growth["rss_kib"] < RSS_TARGET_KIB,
+        "max_stall_own_ms": max(s["max_stall_own_ms"] for s in samples),
+        "rss_ok": (rise if rise is not None else growth["rss_kib"]) < RSS_TARGET_KIB,
         "fds_flat": len({s["fds"] for s in after}) == 1,
         "threads_flat": len({s["threads"] for s in after}) == 1,
     }
+    if args.tracemalloc and "warm" in snapshot:
+        stats = snapshot["end"].compare_to(snapshot["warm"], "traceback")
+        summary["tracemalloc_growth"] = [
+            {"kib": round(st.size_diff / 1024, 1), "blocks": st.count_diff,
+             "where": [f"{fr.filename.rsplit('/', 2)[-1]}:{fr.lineno}"
+                       for fr in st.traceback[-4:]]}
+            for st in stats[:args.tracemalloc]]
+        before, after = snapshot["warm_types"], snapshot["end_types"]
+        grew = sorted(((after.get(k, 0) - before.get(k, 0), k) for k in set(before) | set(after)),
+                      reverse=True)
+        summary["type_growth"] = {k: n for n, k in grew[:args.tracemalloc] if n > 0}
     print(json.dumps(summary), flush=True)
     return 0
 

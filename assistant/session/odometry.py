@@ -51,8 +51,10 @@ class Odometry:
         self.path_step = path_step
         self.path_turn = path_turn
         self.clock = FrameClock(baud)
-        self._px = np.zeros(path_capacity)
-        self._py = np.zeros(path_capacity)
+        # np.full writes every page now (np.zeros' pages become resident only as the path
+        # reaches them, ~19 minutes of driving at 480 frames/s): the size is reached at once.
+        self._px = np.full(path_capacity, 0.0)
+        self._py = np.full(path_capacity, 0.0)
         self.version = 0
         self.reset()
 
