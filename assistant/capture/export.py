@@ -399,16 +399,17 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
             hdr["incl"] = hdr["orig"] = lens + 12
             hdr["event"] = event_type[sel]
             hdr["lines"] = line_bits[sel]
+            # header, payload, header, payload...: slices of two buffers joined once (a
+            # per-byte numpy gather was three times slower)
             size = _PACKET.itemsize
-            pos = np.arange(n, dtype=np.int64) * size + np.concatenate(([0], np.cumsum(lens)[:-1]))
-            buf = np.empty(n * size + int(lens.sum()), dtype=np.uint8)
-            buf[(pos[:, None] + np.arange(size)).ravel()] = hdr.view(np.uint8)
-            total = int(lens.sum())
-            if total:
-                src = np.frombuffer(index.data, dtype=np.uint8)
-                within = np.arange(total) - np.repeat(np.concatenate(([0], np.cumsum(lens)[:-1])), lens)
-                buf[np.repeat(pos + size, lens) + within] = src[np.repeat(index.starts[sel], lens) + within]
-            _write(f, buf.tobytes(), path)
+            heads = hdr.tobytes()
+            data = memoryview(index.data)
+            parts = []
+            add = parts.append
+            for i, s, ln in zip(range(0, n * size, size), index.starts[sel].tolist(), lens.tolist()):
+                add(heads[i:i + size])
+                add(data[s:s + ln])
+            _write(f, b"".join(parts), path)
             result.reads += int(((kinds == RX) | (kinds == TX)).sum())
             result.messages += n
     result.truncated = cap.truncation
