@@ -888,8 +888,8 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>最后一帧：{where}</translation>
     </message>
     <message>
-        <source>Newest frame, live: {where}</source>
-        <translation>最新帧（实时）：{where}</translation>
+        <source>Newest frame, live</source>
+        <translation>最新帧（实时）</translation>
     </message>
 </context>
 <context>

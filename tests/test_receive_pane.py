@@ -412,8 +412,8 @@ def test_the_decoded_table_says_which_frame_it_shows_and_when_it_is_not_live(pan
     pane.set_link_state(LinkState.OPEN, feed.session.log.link_seq)
     feed.rx(uplink(vx=100) + uplink(vx=200))
     pane.pull(feed.session)
-    caption = pane.table_caption.text()
-    assert caption.startswith("Newest frame, live") and "RX byte 24" in caption
+    assert pane.table_caption.text() == "Newest frame, live"
+    assert "RX byte 24" in pane.table_caption.toolTip()  # its time and place
     assert value("X velocity") == "0.200 m/s"  # the newest, without selecting anything
     pane.view.set_current(0)  # a selected line: its own time and offset
     assert value("X velocity") == "0.100 m/s"

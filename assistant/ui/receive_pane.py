@@ -448,6 +448,7 @@ class ReceivePane(Retranslating, QWidget):
         if e is None:
             self.table_caption.setText(self.tr("Newest frame, live: waiting for a frame")
                                        if live else "")
+            self.table_caption.setToolTip("")
             self.table_caption.setStyleSheet("")
             return
         where = (self.tr("{time}, TX byte {offset}") if e.kind == SENT
@@ -460,17 +461,23 @@ class ReceivePane(Retranslating, QWidget):
             stale = self.tr("the port is closed")
         elif self._link_state in (LinkState.LOST, LinkState.RECONNECTING):
             stale = self.tr("the link is lost")
+        tip = ""
         if not live:
             text = self.tr("Selected line: {where}").format(where=where)
         elif stale:
             text = self.tr("Last frame: {where}").format(where=where)
         else:
-            text = self.tr("Newest frame, live: {where}").format(where=where)
+            # The same words frame after frame, the time and place in the tool tip: a label
+            # with a new text lays the window out again, which at a few refreshes a second
+            # cost more than the rest of the pane.
+            text = self.tr("Newest frame, live")
+            tip = where
         if stale:
             text = f"{text} — {stale}"
-        self.table_caption.setText(text)
-        self.table_caption.setToolTip(text)
-        self.table_caption.setStyleSheet("color: #b35900;" if stale else "")
+        if self.table_caption.text() != text:
+            self.table_caption.setText(text)
+            self.table_caption.setStyleSheet("color: #b35900;" if stale else "")
+        self.table_caption.setToolTip(tip or text)
 
     def _set_row(self, n: int, cells: list[str], colour: QColor | None,
                  bad: bool = False) -> None:
