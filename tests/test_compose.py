@@ -179,3 +179,11 @@ def test_an_entry_survives_its_plain_string_form():
 def test_a_mangled_entry_is_refused(bad):
     with pytest.raises(ValueError):
         SendEntry.from_strings(bad)
+
+
+def test_the_chinese_meaning_of_a_frame_is_all_chinese():
+    # "mode 0 (速度控制)" was the send pane's preview in Chinese: English names, Chinese values
+    text = compose_frame(MANUAL_BODY).describe("zh")
+    assert text == "X 轴速度 0.100 m/s，Y 轴速度 0.000 m/s，Z 轴速度 0.000 rad/s，模式 0（速度控制），标志 0"
+    words = text.replace("rad/s", "").replace("m/s", "")
+    assert not any(w in words for w in ("vx", "vy", "vz", "mode", "flag", "("))

@@ -479,3 +479,45 @@ def test_a_key_held_under_x11_auto_repeat_sends_no_zero_until_its_real_release(
     qtbot.waitUntil(lambda: "zero" in handed, timeout=1000)
     assert panel.velocity.is_zero and not panel.held_keys
     settles_at_zero(opened)
+
+
+def test_the_stop_button_stays_put_whatever_the_ackermann_preview_says(qtbot, window, opened):
+    panel = window.panel
+    window.resize(360, 700)  # a narrow dock: the warnings wrap to several lines
+
+    def stop_top() -> int:
+        QApplication.processEvents()  # the layout settles
+        return panel.stop_button.mapTo(window, panel.stop_button.rect().topLeft()).y()
+
+    on_diff = stop_top()
+    panel.model_combo.setCurrentIndex(panel.model_combo.findData("akm"))
+    panel.hold_check.setChecked(False)
+    panel.axes["X"].spin.setValue(0.3)
+    tops = {"diff": on_diff, "akm straight": stop_top()}
+    panel.axes["Z"].spin.setValue(1.0)
+    assert panel.model.preview().clamped
+    tops["clamped"] = stop_top()
+    panel.axes["X"].spin.setValue(0.0)
+    assert panel.model.preview().pure_rotation
+    tops["pure rotation"] = stop_top()
+    assert len(set(tops.values())) == 1, tops
+    panel.stop()
+    settles_at_zero(opened)
+
+
+def test_unarmed_sliders_look_disabled(qtbot, window, opened):
+    from PySide6.QtGui import QColor
+
+    def contrast(widget) -> float:
+        QApplication.processEvents()
+        image = widget.grab().toImage()
+        values = [QColor(image.pixel(x, y)).lightnessF()
+                  for x in range(0, image.width(), 2) for y in range(image.height())]
+        return max(values) - min(values)
+
+    slider = window.panel.axes["X"].slider
+    armed = contrast(slider)
+    window.panel.arm_check.click()  # disarm
+    assert not slider.isEnabled()
+    assert contrast(slider) < 0.6 * armed  # faded, not the live handle on a grey groove
+    assert not window.panel.axes["X"].label.isEnabled()

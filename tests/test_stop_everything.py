@@ -109,8 +109,14 @@ def assert_everything_stopped(window) -> None:
 
 
 def test_the_drive_panel_says_what_the_send_pane_is_sending(qtbot, window, peer):
+    from PySide6.QtWidgets import QApplication
     wire = open_port(qtbot, window, peer)
+    QApplication.processEvents()
+    dock, stop = window.drive_dock.width(), window.drive_panel.stop_button.geometry()
     start_repeat(qtbot, window, wire)
+    QApplication.processEvents()
+    # the long state line wraps in its own room: the dock and STOP stay where they were
+    assert (window.drive_dock.width(), window.drive_panel.stop_button.geometry()) == (dock, stop)
     state = window.drive_panel.frame_state.text()
     assert state == "sending 7B 00 00 00 64 00 00 00 00 1F 7D every 100 ms from the send pane"
     window.send_pane.repeat_check.click()
@@ -225,7 +231,7 @@ def test_stop_cancels_a_file_being_sent_and_zero_is_last(qtbot, window, peer, tm
     after = settled_at_zero(qtbot, wire, 0)
     assert set(after[:after.index(STOP_COMMAND)]) == {0x55}
     assert len(after) < 100_000  # it really stopped
-    assert pane.status.text().startswith("Stopped by STOP.")
+    assert pane.status.text().startswith("Stopped: STOP, Space or Esc.")
     assert_everything_stopped(window)
 
 

@@ -202,16 +202,21 @@ def compose_text(text: str, ending: LineEnding = LineEnding.NONE,
 
 
 def describe_command(values: Mapping[str, int | float], lang: str = "en") -> str:
-    """'vx 0.100 m/s, vy 0.000 m/s, vz 0.000 rad/s, mode 0 (velocity control), flag 0'."""
+    """'vx 0.100 m/s, vy 0.000 m/s, vz 0.000 rad/s, mode 0 (velocity control), flag 0'; in
+    Chinese wholly Chinese, with the field table's labels: 'X 轴速度 0.100 m/s，…，模式 0（速度控制），
+    标志 0'."""
+    zh = lang.lower().startswith("zh")
     # velocities first: they are what a person checks; mode and flag follow
     fields = sorted(COMMAND.exported_fields, key=lambda f: f.group != "velocity")
     parts = []
     for f in fields:
         value = values[f.name]
-        text = f"{f.name} {format_si(f, value)}"
+        text = f"{f.label.get(lang) if zh else f.name} {format_si(f, value)}"
         meaning = "" if f.scaled else f.meaning(int(value), lang)
-        parts.append(f"{text} ({meaning})" if meaning else text)
-    return ", ".join(parts)
+        if meaning:
+            text += f"（{meaning}）" if zh else f" ({meaning})"
+        parts.append(text)
+    return ("，" if zh else ", ").join(parts)
 
 
 def byte_columns(text: str) -> list[int]:

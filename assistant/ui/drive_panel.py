@@ -34,7 +34,7 @@ import math
 from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, QTimer, Signal, Slot
 from PySide6.QtGui import QColor, QFontDatabase, QKeyEvent, QKeySequence, QPalette, QShortcut
 from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QComboBox,
-                               QDoubleSpinBox, QGridLayout, QGroupBox, QHBoxLayout,
+                               QDoubleSpinBox, QGraphicsOpacityEffect, QGridLayout, QGroupBox, QHBoxLayout,
                                QLabel, QLineEdit, QPlainTextEdit, QPushButton, QSizePolicy,
                                QSlider, QSpinBox, QTextEdit, QVBoxLayout, QWidget)
 
@@ -65,10 +65,12 @@ MIN_COMMAND_RATE, MAX_COMMAND_RATE = 1, 100  # Hz
 # The Ackermann preview's room, in lines, kept whether or not it says anything: a warning
 # appearing must not move the STOP button (nor anything else) under the person's pointer.
 ACKERMANN_LINES = 5
+STATE_LINES = 3  # the state line's room: two senders at once, wrapped in a narrow dock
 
 # Sliders are integers: thousandths, i.e. mm/s and mrad/s, the wire's own resolution.
 _SCALE = 1000
 _WARN = "#b35900"
+UNARMED_OPACITY = 0.35  # of a slider that does not drive
 _SHOWN_BYTES = 11  # of a payload another pane repeats: a whole command frame
 
 _DRIVE_KEYS: dict[int, DriveKey] = {
@@ -104,6 +106,17 @@ class _Axis:
         # A typed "0.25" must not send 0, 0.2 and 0.25 on the way: only Enter or leaving it.
         self.spin.setKeyboardTracking(False)
         self.spin.setMinimumWidth(92)
+        # Fusion draws a disabled slider's handle as a live one: unarmed, the whole row is
+        # faded so that it reads as "this does nothing now" from across the bench.
+        self._fade = QGraphicsOpacityEffect(self.slider, opacity=UNARMED_OPACITY)
+        self.slider.setGraphicsEffect(self._fade)
+
+    def set_live(self, live: bool) -> None:
+        """Live: the slider and box drive.  Not: the row is disabled and looks it."""
+        self.slider.setEnabled(live)
+        self.spin.setEnabled(live)
+        self.label.setEnabled(live)
+        self._fade.setEnabled(not live)
 
     def set_limit(self, limit: float) -> None:
         with QSignalBlocker(self.slider), QSignalBlocker(self.spin):
@@ -257,6 +270,13 @@ class DrivePanel(Retranslating, QWidget):
         self.frame_label.setFont(fixed)
         self.frame_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.frame_state = QLabel(objectName="frameState")
+        # What goes out can be long ("sending 7B … every 100 ms from the send pane"): it wraps
+        # in a room of its own and never widens the dock, so nothing jumps when it changes.
+        self.frame_state.setWordWrap(True)
+        self.frame_state.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+        self.frame_state.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
+        self.frame_state.setFixedHeight(
+            self.frame_state.fontMetrics().lineSpacing() * STATE_LINES + 2)
         self.hint_label = QLabel(objectName="hintLabel")
         self.hint_label.setWordWrap(True)
         self.hint_label.setTextFormat(Qt.TextFormat.RichText)
@@ -271,7 +291,6 @@ class DrivePanel(Retranslating, QWidget):
         frame = QHBoxLayout()
         frame.addWidget(self.frame_label)
         frame.addStretch(1)
-        frame.addWidget(self.frame_state)
         outer = QVBoxLayout(self)
         outer.setContentsMargins(6, 6, 6, 6)
         outer.setSpacing(6)
@@ -282,6 +301,7 @@ class DrivePanel(Retranslating, QWidget):
         outer.addWidget(self.limits_box)
         outer.addWidget(self.stop_button)
         outer.addLayout(frame)
+        outer.addWidget(self.frame_state)
         outer.addWidget(self.ackermann_label)
         outer.addWidget(self.hint_label)
         outer.addStretch(1)
@@ -757,13 +777,10 @@ class DrivePanel(Retranslating, QWidget):
         armed, hold = self.armed, self.hold_to_drive
         self.arm_check.setEnabled(self._link_open)
         for axis in self.axes.values():
-            live = armed and (axis.name != "Y" or self.model.lateral)
-            axis.slider.setEnabled(live)
-            axis.spin.setEnabled(live)
+            axis.set_live(armed and (axis.name != "Y" or self.model.lateral))
             axis.spin.setReadOnly(hold)
             axis.spin.setButtonSymbols(QAbstractSpinBox.ButtonSymbols.NoButtons if hold
                                        else QAbstractSpinBox.ButtonSymbols.UpDownArrows)
-            axis.label.setEnabled(axis.name != "Y" or self.model.lateral)
         self._show_velocity()
 
     def _show_velocity(self) -> None:

@@ -619,7 +619,7 @@ class SendPane(Retranslating, QWidget):
     def _on_stop(self, cause: StopCause) -> None:
         """Outgoing.stop: the repeat, the file and a paced entry end here and now, before the
         window puts zero on the wire."""
-        reason = {StopCause.STOP: self.tr("Stopped by STOP."),
+        reason = {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),
                   StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
                   StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
                   StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
