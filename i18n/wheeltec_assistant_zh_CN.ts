@@ -94,6 +94,26 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>按键速度：</translation>
     </message>
     <message>
+        <source>Commands at:</source>
+        <translation>指令频率：</translation>
+    </message>
+    <message>
+        <source> Hz</source>
+        <translation> Hz</translation>
+    </message>
+    <message>
+        <source>How often the link re-sends the drive command while it is not zero (the command line&apos;s send --rate). Most firmware has no watchdog; 20 Hz is the vendor&apos;s ROS driver&apos;s pace.</source>
+        <translation>速度指令非零时，链路重发它的频率（即命令行的 send --rate）。多数固件没有看门狗；20 Hz 与厂家 ROS 驱动的节奏相同。</translation>
+    </message>
+    <message>
+        <source>9 zero bytes before each frame</source>
+        <translation>每帧前加 9 个 00 字节</translation>
+    </message>
+    <message>
+        <source>Sends nine 00 bytes before every drive and stop frame (send --preamble): a chassis that began listening mid-frame can lock onto a 7B inside a frame and stay out of step; nine bytes that are not 7B always put it back in step.</source>
+        <translation>在每个速度帧和停止帧前发送 9 个 00 字节（即 send --preamble）：底盘若从帧中间开始接收，可能把帧内的 7B 当作帧头并一直错位；连续 9 个非 7B 字节总能让它重新对齐。</translation>
+    </message>
+    <message>
         <source> m/s</source>
         <translation> m/s</translation>
     </message>
@@ -134,6 +154,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>未打开串口：不发送任何数据</translation>
     </message>
     <message>
+        <source>the chassis keeps the last frame the send pane sent: {values}. STOP sends zero</source>
+        <translation>底盘仍在执行发送区发出的最后一帧：{values}。按“停止”发送零速</translation>
+    </message>
+    <message>
         <source>stopped</source>
         <translation>已停止</translation>
     </message>
@@ -144,6 +168,18 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>The exact 11-byte command frame (BCC and tail included) the link is sending</source>
         <translation>当前正在发送的完整 11 字节控制帧（含 BCC 和帧尾）</translation>
+    </message>
+    <message>
+        <source>sending {bytes} every {ms:g} ms from the send pane</source>
+        <translation>发送区正在每 {ms:g} ms 发送 {bytes}</translation>
+    </message>
+    <message>
+        <source>sending the file {name} from the send pane: {percent:.0f} %</source>
+        <translation>发送区正在发送文件 {name}：{percent:.0f} %</translation>
+    </message>
+    <message>
+        <source>sending {bytes} from the send pane, byte by byte</source>
+        <translation>发送区正在逐字节发送 {bytes}</translation>
     </message>
     <message>
         <source>Front wheels straight</source>
@@ -955,12 +991,64 @@ Text: characters with a line ending.</source>
         <translation>快捷发送</translation>
     </message>
     <message>
+        <source>Delay between bytes:</source>
+        <translation>字节间隔：</translation>
+    </message>
+    <message>
+        <source>none</source>
+        <translation>无</translation>
+    </message>
+    <message>
+        <source>Wait this long between bytes (as CuteCom&apos;s char delay), for a receiver that cannot take bytes back to back. 0: the bytes go out together.</source>
+        <translation>每两个字节之间等待这么久（同 CuteCom 的字符延时），用于无法连续接收字节的设备。0：字节连续发出。</translation>
+    </message>
+    <message>
+        <source>Send file…</source>
+        <translation>发送文件…</translation>
+    </message>
+    <message>
+        <source>Send a file&apos;s bytes exactly as they are, in chunks paced to the line; STOP, Space or Esc ends it</source>
+        <translation>按原样发送文件的字节，按串口速率分块发送；“停止”、空格或 Esc 可中止</translation>
+    </message>
+    <message>
+        <source>Cancel</source>
+        <translation>取消</translation>
+    </message>
+    <message>
+        <source>Cancelled.</source>
+        <translation>已取消。</translation>
+    </message>
+    <message>
+        <source>Stopped: the link closed.</source>
+        <translation>已停止：链路已关闭。</translation>
+    </message>
+    <message>
         <source>Repeat stopped: the link closed.</source>
         <translation>定时发送已停止：连接已关闭。</translation>
     </message>
     <message>
         <source>Sent {bytes}.</source>
         <translation>已发送 {bytes}。</translation>
+    </message>
+    <message>
+        <source>Something is still being sent: cancel it first.</source>
+        <translation>仍有数据正在发送：请先取消。</translation>
+    </message>
+    <message>
+        <source>{name} is {size} MB: files up to {limit} MB can be sent.</source>
+        <translation>{name} 大小为 {size} MB：只能发送不超过 {limit} MB 的文件。</translation>
+    </message>
+    <message>
+        <source>Cannot read {name}: {reason}</source>
+        <translation>无法读取 {name}：{reason}</translation>
+    </message>
+    <message>
+        <source>{name} is empty: nothing was sent.</source>
+        <translation>{name} 是空文件：未发送任何数据。</translation>
+    </message>
+    <message>
+        <source>Repeat stopped: a file is being sent.</source>
+        <translation>循环发送已停止：正在发送文件。</translation>
     </message>
     <message>
         <source>Stop</source>
@@ -1023,8 +1111,36 @@ Text: characters with a line ending.</source>
         <translation>{encoding} 编码的文本</translation>
     </message>
     <message>
+        <source>Stopped: STOP, Space or Esc.</source>
+        <translation>已停止：停止按钮、空格或 Esc。</translation>
+    </message>
+    <message>
         <source>Open a port first: nothing was sent.</source>
         <translation>请先打开串口：未发送任何数据。</translation>
+    </message>
+    <message>
+        <source>Sent the file {name}: {bytes}.</source>
+        <translation>已发送文件 {name}：{bytes}。</translation>
+    </message>
+    <message>
+        <source>{sent} of {total} sent.</source>
+        <translation>已发送 {sent}，共 {total}。</translation>
+    </message>
+    <message>
+        <source>Stopped by the space key.</source>
+        <translation>已被空格键中止。</translation>
+    </message>
+    <message>
+        <source>Stopped: the port closed.</source>
+        <translation>已停止：串口已关闭。</translation>
+    </message>
+    <message>
+        <source>Stopped: the window closed.</source>
+        <translation>已停止：窗口已关闭。</translation>
+    </message>
+    <message>
+        <source>Send a file</source>
+        <translation>发送文件</translation>
     </message>
     <message>
         <source>Repeat stopped.</source>
