@@ -779,13 +779,19 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
     except (UsageError, ValueError) as e:
         # ValueError: the option checks of sub-commands that cannot import this module's
         # UsageError (the simulator's), always one line of plain words.
-        print(f"{PROG}: error: {e}", file=sys.stderr)
+        print(f"{PROG}: error: {_printable(str(e))}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:
         _silence_stdout()  # the reader went away (| head): not an error of ours
         return 0
     except KeyboardInterrupt:
         return 130
+
+
+def _printable(text: str) -> str:
+    """``text`` with control characters spelled out (a typed value may hold a CR or an
+    escape sequence, which would garble the terminal or split the one-line message)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _silence_stdout() -> None:

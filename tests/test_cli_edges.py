@@ -372,3 +372,26 @@ def test_monitor_of_a_bad_sim_url_is_one_line(capsys):
     assert main(["monitor", "sim://nope"], out=io.StringIO()) == 1
     line = one_error_line(capsys.readouterr().err)
     assert "has no model 'nope'" in line and "line settings" not in line
+
+
+@pytest.mark.parametrize("argv", [["encode", "--flag", "\r"], ["encode", "--vx", "1\n2"],
+                                  ["decode", "7B\x1b[2J"]])
+def test_a_control_character_in_a_bad_value_is_spelled_out_in_the_one_line(argv, capsys):
+    """Found by tests/test_fuzz.py: a CR in a value split the message (and would have sent
+    the cursor home on a terminal); an escape sequence would have cleared the screen."""
+    assert main(argv, out=io.StringIO()) == 2
+    line = one_error_line(capsys.readouterr().err)
+    assert "\r" not in line and "\x1b" not in line
+    assert "\\r" in line or "\\n" in line or "U+001B" in line
+
+
+def test_decode_files_without_the_posix_only_names(tmp_path, monkeypatch, capsys):
+    """Windows has no O_NONBLOCK (nor FIFOs): a capture and a directory are still told apart."""
+    monkeypatch.delattr(os, "O_NONBLOCK", raising=False)
+    capture = tmp_path / "capture.bin"
+    capture.write_bytes(MANUAL_UPLINK * 2)
+    out = io.StringIO()
+    assert main(["decode", "--brief", "--file", str(capture)], out=out) == 0
+    assert "uplink 2" in out.getvalue()
+    assert main(["decode", "--file", str(tmp_path)], out=io.StringIO()) == 2
+    assert "is a directory" in one_error_line(capsys.readouterr().err)

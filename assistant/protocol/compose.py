@@ -16,6 +16,7 @@ from .annotate import format_si
 from .codec import bcc, decode
 from .fields import COMMAND
 from .hextext import HexError, parse_hex
+from .hextext import _pane_bytes as pane_bytes  # what parse_hex reads of pane lines
 
 # The same separators parse_hex splits on, so byte columns found here match its reading.
 _SEPARATORS = re.compile(r"[\s,]+")
@@ -220,7 +221,9 @@ def describe_command(values: Mapping[str, int | float], lang: str = "en") -> str
 
 
 def byte_columns(text: str) -> list[int]:
-    """The 1-based column of the first digit of each byte in hex text that parse_hex accepts."""
+    """The 1-based column of the first digit of each byte in hex text that parse_hex accepts
+    (of a line copied from the traffic pane, only its byte pairs count, as there)."""
+    text = pane_bytes(text, None)
     columns = []
     pos = 0
     for match in _SEPARATORS.finditer(text + " "):

@@ -204,6 +204,8 @@ def _listen(host: str, port: int) -> socket.socket:
     """A socket listening on ``host`` (a name, an IPv4 or an IPv6 address; "" for every IPv4
     interface) in the address family the host has, or ServeError saying why not."""
     where = f"[{host}]:{port}" if ":" in host else f"{host}:{port}"
+    if not host.isprintable():  # a NUL or a newline in it: shown as typed, in one line
+        where = f"{host!r}:{port}"
     try:
         family, _, _, _, address = socket.getaddrinfo(
             host or None, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
