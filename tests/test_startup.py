@@ -115,3 +115,12 @@ def test_the_window_reports_its_first_frame_on_screen_when_asked(tmp_path):
     assert result.returncode == 0, result.stderr
     name, t = probe.read_text().split()
     assert name == "first_frame" and float(t) > 0
+
+
+def test_a_tab_built_later_is_put_out_of_the_collectors_sight_like_the_rest(window):
+    import gc
+    before = gc.get_freeze_count()
+    window.tabs.setCurrentIndex(PLOTS_TAB)
+    # the panel and what pyqtgraph made for it are frozen, as settle_memory froze the window
+    assert gc.get_freeze_count() > before
+    gc.unfreeze()  # the rest of the test session collects as before

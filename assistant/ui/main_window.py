@@ -6,6 +6,7 @@ here reads per frame, and nothing here touches pyserial.
 """
 from __future__ import annotations
 
+import gc
 import time
 from collections import deque
 
@@ -395,6 +396,10 @@ class MainWindow(Retranslating, QMainWindow):
         finally:
             self.tabs.blockSignals(blocked)
         placeholder.deleteLater()
+        # As settle_memory did for the rest of the window: what the page and pyqtgraph made is
+        # put out of the collector's sight, so a full collection does not scan it every time.
+        gc.collect()
+        gc.freeze()
         return page
 
     @Slot(int)
