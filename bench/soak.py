@@ -22,12 +22,12 @@ in KiB, open file descriptors, threads, objects the garbage collector tracks, fr
 in the minute, reconnects so far, and the worst lateness of a 10 ms GUI-thread timer with how
 the GUI thread spent it (on a CPU, waiting for one, blocked: a shared machine starves it).  The
 last line is the summary: the growth of each from the end of the warm-up (5 minutes, or a
-quarter of a short run) to the end; for RSS also the least-squares line through the samples
-after the warm-up (its slope per hour and its rise over the span: one sample swings by a MB or
-two with what the allocator has just returned to the system, so the target is judged on the
-rise) and the growth between the medians of the first and the last fifth; whether the targets
-hold (RSS rise < 1 MB, fds and threads flat); and the worst stall with and without the time
-the GUI thread waited for a CPU.
+quarter of a short run) to the end; for RSS also the growth between the medians of the first
+and the last fifth of the samples after the warm-up, and the least-squares line through them
+(its slope per hour and its rise over the span).  One sample swings by 2-4 MB with what the
+allocator holds at that moment (the samples fall into two levels about 2 MB apart), so the
+target is judged on the medians; then whether the targets hold (RSS growth < 1 MB, fds and
+threads flat), and the worst stall with and without the time the GUI thread waited for a CPU.
 """
 from __future__ import annotations
 
@@ -359,8 +359,8 @@ def main() -> int:
     growth = {k: last[k] - base[k] for k in ("rss_kib", "rss_anon_kib", "fds", "threads",
                                              "gc_objects")}
     slope = slope_per_hour([(s["minute"], s["rss_kib"]) for s in after])
-    # One sample swings by a MB or two with what the allocator has just handed back to the
-    # system; the fitted line's rise over the span after the warm-up is the trend.
+    # One sample swings by 2-4 MB with what the allocator holds at that moment: the growth is
+    # judged between the medians of the first and the last fifth after the warm-up.
     rise = None if slope is None else slope * (last["minute"] - base["minute"]) / 60
     k = max(1, len(after) // 5)
     median = (lambda xs: sorted(xs)[len(xs) // 2])
@@ -388,7 +388,7 @@ def main() -> int:
         "max_stall_ms": max(s["max_stall_ms"] for s in samples),
         "max_stall_ms_after_warmup": max(s["max_stall_ms"] for s in after),
         "max_stall_own_ms": max(s["max_stall_own_ms"] for s in samples),
-        "rss_ok": (rise if rise is not None else growth["rss_kib"]) < RSS_TARGET_KIB,
+        "rss_ok": median_growth < RSS_TARGET_KIB,
         "fds_flat": len({s["fds"] for s in after}) == 1,
         "threads_flat": len({s["threads"] for s in after}) == 1,
     }
