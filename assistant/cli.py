@@ -89,6 +89,13 @@ class _ArgParser(argparse.ArgumentParser):
 
 # -- decode ------------------------------------------------------------------------------------
 
+def _event_end(event: Event) -> int:
+    """The stream offset just past an event's last byte."""
+    if isinstance(event, Stray):
+        return event.offset + event.length
+    return event.offset + len(event.data)
+
+
 def event_json(event: Event) -> dict:
     """The JSON object of one event, as ``decode --json`` and ``monitor --json`` print it."""
     if isinstance(event, Frame):
@@ -341,7 +348,9 @@ class _Reporter:
     on stdout.  Runs in the main thread (the link's loop runs there)."""
 
     def __init__(self, out: TextIO, as_json: bool, lang: str = "en", show: bool = True) -> None:
+        from .link.core import ArrivalTimes
         self.out, self.as_json, self.lang, self.show = out, as_json, lang, show
+        self._arrivals = ArrivalTimes()
         self.first_t: float | None = None  # monotonic time of the first read with frames
         self.first_n = 0  # the frames it brought
         self.last_t: float | None = None
@@ -388,10 +397,12 @@ class _Reporter:
             self.last_t = item.mono
         if not self.show:
             return
-        clock = clock_text(item.t)
+        # each event at the time its last byte arrived (the link stamps every read)
         for event in item.batch.events():
-            self._emit(dict(event_json(event), t=round(item.t, 6)),
-                       f"{clock} {render_event(event, self.lang, explain=False)}")
+            t = self._arrivals.wall(_event_end(event), item)
+            self._emit(dict(event_json(event), t=round(t, 6)),
+                       f"{clock_text(t)} {render_event(event, self.lang, explain=False)}")
+        self._arrivals.add(item)
 
     def _emit(self, obj: dict, text: str) -> None:
         self.out.write((json.dumps(obj) if self.as_json else text) + "\n")

@@ -77,12 +77,17 @@ def test_at_speed_one_the_same_events_come_with_the_same_times_and_never_early(s
     path, live, _ = session
     got: list[tuple[float, dict]] = []
 
+    from assistant.cli import _event_end, event_json
+    from assistant.link.core import ArrivalTimes
+    arrivals = ArrivalTimes()
+
     class Listener(LinkListener):
         def on_traffic(self, item):
-            if isinstance(item, Received):
-                from assistant.cli import event_json
+            if isinstance(item, Received):  # as monitor stamps them: when the bytes came
                 for e in item.batch.events():
-                    got.append((time.monotonic(), dict(event_json(e), t=round(item.t, 6))))
+                    t = arrivals.wall(_event_end(e), item)
+                    got.append((time.monotonic(), dict(event_json(e), t=round(t, 6))))
+                arrivals.add(item)
 
     code, out, _ = run_cli("monitor", f"replay://{path}?speed=0", "--json")
     fast = jsonl(out)[:-1]

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
@@ -156,19 +155,25 @@ def test_a_new_link_sets_the_baud_everywhere_frame_times_are_put_back():
     assert session.odometry.clock.byte_rate == 960.0
 
 
-def test_log_lines_are_stamped_at_the_pace_the_line_keeps_not_all_at_the_read_time():
+def test_each_line_is_stamped_when_its_last_byte_arrived_never_at_an_invented_pace():
     log = TrafficLog()
     p = StreamParser()
-    for i in range(5):  # 100 frames/s read every 0.3 s: 30 lines a read
-        log.ingest([received(p, uplink(vx=i) * 30, t=1000.0 + 0.3 * i, mono=10.0 + 0.3 * i)])
-    t = np.array([e.t for e in log.entries_since(0)])
-    assert np.allclose(np.diff(t[:30]), 240 / 115200)  # nothing known yet but the line rate
-    assert np.allclose(np.diff(t[60:]), 0.01, rtol=0.05)  # then the pace of the reads
-    assert t[29] == 1000.0 and t[-1] == pytest.approx(1001.2) and np.all(np.diff(t) >= 0)
-    log.new_link(9600)  # another port: its pace is not known, its line is slower
-    log.ingest([received(p, uplink() * 2, t=2000.0, mono=20.0)])
-    a, b = log.entries_since(150)
-    assert b.t - a.t == pytest.approx(240 / 9600)
+    frames = [uplink(vx=i) for i in range(4)]
+    # One hand-over of three reads (as the link gathers them between two parses): two frames
+    # at 10.00, one at 10.01 and the first half of the fourth at 10.02; its end comes later.
+    data = frames[0] + frames[1] + frames[2] + frames[3][:12]
+    log.ingest([Received(1000.02, 10.02, 0, data, p.feed(data),
+                         ((48, 10.00), (72, 10.01), (84, 10.02)))])
+    rest = frames[3][12:] + b"boot"
+    log.ingest([Received(1000.05, 10.05, 84, rest, p.feed(rest))])
+    log.ingest([Received(1000.40, 10.40, 100, b"", p.flush())])  # the line went quiet
+    t = [(e.kind, round(e.t, 3)) for e in log.entries_since(0)]
+    assert t == [(FRAME, 1000.0), (FRAME, 1000.0), (FRAME, 1000.01), (FRAME, 1000.05),
+                 (STRAY, 1000.05)]  # the stray "boot" came at 10.05, decided at 10.40
+    # a read of thirty frames at once: all thirty when that read happened, none spread
+    block = uplink() * 30
+    log.ingest([received(p, block, t=2000.0, mono=20.0)])
+    assert {e.t for e in log.entries_since(5)} == {2000.0}
 
 
 def test_the_rate_holds_steady_when_reads_come_0_3_s_apart():
@@ -194,4 +199,4 @@ def test_a_wall_clock_set_back_does_not_freeze_the_stamps():
     log.ingest([received(p, uplink() * 2, t=5000.0, mono=10.0)])
     log.ingest([received(p, uplink() * 2, t=1000.0, mono=10.1)])  # NTP set the clock back
     t = [e.t for e in log.entries_since(0)]
-    assert t[1] == 5000.0 and t[3] == 1000.0 and t[2] < t[3]
+    assert t[1] == 5000.0 and t[2] == t[3] == 1000.0

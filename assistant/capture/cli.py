@@ -104,9 +104,11 @@ def is_capture_file(path: str | None) -> bool:
 def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
     """``decode --file CAPTURE``: the reads fed one by one as the link fed them, each event
     with the time of its read (``--json``: the objects ``monitor --json`` printed live)."""
-    from ..cli import event_json
+    from ..cli import _event_end, event_json
+    from ..link.core import ArrivalTimes, Received
     from ..protocol.annotate import clock_text, render_event, render_summary
     from .export import decoded_reads
+    arrivals = ArrivalTimes()
     try:
         cap = Capture(args.file)
     except CaptureError as e:
@@ -122,10 +124,14 @@ def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
                                           "offset": parser.offset, "duration": round(gap, 3)},
                               f"--- gap of {gap:.2f} s: the link was lost ---")
                     continue
+                # each event at the time of the read its last byte came in, as monitor does
+                item = Received(t, t, parser.offset - len(rec.data), rec.data, batch)
                 for event in batch.events():
-                    _emit(out, args, dict(event_json(event), t=round(t, 6)),
-                          f"{clock_text(t)} {render_event(event, args.lang, explain=not args.brief)}"
+                    te = arrivals.wall(_event_end(event), item)
+                    _emit(out, args, dict(event_json(event), t=round(te, 6)),
+                          f"{clock_text(te)} {render_event(event, args.lang, explain=not args.brief)}"
                           + ("" if args.brief else "\n"))
+                arrivals.add(item)
         except CaptureError as e:
             raise CaptureInputError(str(e)) from None
         summary = parser.summary()

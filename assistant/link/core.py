@@ -11,10 +11,12 @@ from __future__ import annotations
 import math
 import os
 import queue
+import select
 import sys
 import threading
 import time
 import weakref
+from collections import deque
 from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Callable, Sequence
@@ -68,6 +70,13 @@ BUSY_HOLD_S = 0.5
 # became the latency and the jitter of the commands (7-30 ms with the caller busy).  While a
 # link runs, the interval is at most this; it costs a switch only when a thread is waiting.
 SWITCH_INTERVAL_S = 0.0005
+# Where the port can wake the loop the moment bytes arrive (a POSIX device, the simulator),
+# every read is stamped when it happens and the reads gather until the poll interval is up
+# (or a write, a burst) before they are parsed and handed over: a line's time is when its
+# bytes reached the host, within a few ms, while the parse still runs a few times a second.
+# A line that delivers faster than this apart is read at most this often: the stamps stay
+# within it, and the wake-ups stay few at the line rate.
+COALESCE_S = 0.004
 
 
 class ArrivalRate:
@@ -120,6 +129,49 @@ class Received:
     offset: int  # stream offset of data[0]
     data: bytes
     batch: ParseBatch
+    # When the bytes reached the host, read by read: (stream offset just past a read's last
+    # byte, monotonic time of that read), ascending.  Empty: all of ``data`` at ``mono``.
+    arrivals: tuple[tuple[int, float], ...] = ()
+
+    def arrival_stamps(self) -> tuple[tuple[int, float], ...]:
+        return self.arrivals or ((self.offset + len(self.data), self.mono),)
+
+
+class ArrivalTimes:
+    """When a stream's bytes reached the host: the time of the read that brought the byte
+    just before a given offset, from the reads' stamps (``Received.arrival_stamps``).  Keeps
+    the last reads too, for events the parser decides only later (a frame's start, an open
+    stray run).  One thread."""
+
+    def __init__(self, keep: int = 64) -> None:
+        self._recent: deque[tuple[int, float]] = deque(maxlen=keep)
+
+    def reset(self) -> None:
+        self._recent.clear()
+
+    def add(self, item: "Received") -> None:
+        """Remember a read's stamps (call after looking up its own events)."""
+        self._recent.extend(item.arrival_stamps())
+
+    def mono(self, end: int, item: "Received") -> float:
+        """The monotonic time the byte at ``end - 1`` arrived; ``item`` is the read being
+        looked at, its stamps first, then the reads before it."""
+        stamps = item.arrival_stamps()
+        if end > item.offset:
+            for read_end, mono in stamps:  # few: the reads of one hand-over
+                if read_end >= end:
+                    return mono
+            return item.mono
+        found = item.mono
+        for read_end, mono in reversed(self._recent):
+            if read_end < end:
+                break
+            found = mono
+        return found
+
+    def wall(self, end: int, item: "Received") -> float:
+        """The same on the wall clock, from the read's own pair of clocks."""
+        return item.t + (self.mono(end, item) - item.mono)
 
 
 @dataclass(frozen=True)
@@ -264,6 +316,15 @@ class Link:
         # is called in this thread with each read, write, state and modem-line change.
         self.recorder = None
         self._refused: bytes | None = None  # the last write a read-only port refused
+        # Prompt reading (see COALESCE_S): how the open port is waited on, the reads not yet
+        # handed over, and the pipe another thread writes to to end a select().
+        self._wait_mode = "poll"
+        self._pending: list[tuple[bytes, float]] = []
+        self._pending_bytes = 0
+        self._pending_since = 0.0
+        self._last_read = -math.inf
+        self._wake_pipe: tuple[int, int] | None = None
+        self._pipe_lock = threading.Lock()
 
     # -- any thread ------------------------------------------------------------------------
 
@@ -343,6 +404,24 @@ class Link:
 
     def _wake(self) -> None:
         self._wakeup.set()
+        mode = self._wait_mode
+        if mode == "select":
+            # Never blocking: whoever holds the lock is writing a wake already or closing.
+            if self._pipe_lock.acquire(blocking=False):
+                try:
+                    if self._wake_pipe is not None:
+                        os.write(self._wake_pipe[1], b"\0")
+                except OSError:  # full: a wake is pending anyway
+                    pass
+                finally:
+                    self._pipe_lock.release()
+        elif mode == "read":
+            port = self._port
+            if port is not None:
+                try:
+                    port.cancel_read()
+                except Exception:  # noqa: BLE001 - a port that is going away
+                    pass
 
     # -- the link's thread -----------------------------------------------------------------
 
@@ -378,6 +457,13 @@ class Link:
             self._shutdown()
             self._running = False
             _switch_interval.release()
+            with self._pipe_lock:  # no wake may write into an fd number reused after this
+                pipe, self._wake_pipe = self._wake_pipe, None
+                for fd in pipe or ():
+                    try:
+                        os.close(fd)
+                    except OSError:
+                        pass
 
     def _set_status(self, state: LinkState, reason: str = "", failure: str = "") -> None:
         self._status = LinkStatus(state, self.settings.url, self._device, reason, failure)
@@ -388,6 +474,7 @@ class Link:
         self._set_status(LinkState.OPENING)
         try:
             self._port = open_port(self.settings)
+            self._port_opened(self._port)
         except PortOpenError as e:
             self._set_status(LinkState.CLOSED, e.message, e.reason)
             return False
@@ -405,6 +492,35 @@ class Link:
         except Exception:  # the listing is a nicety; the path still works
             self._identity = None
 
+    def _choose_wait(self, port: serial.SerialBase) -> str:
+        """How this port is waited on: "select" (a POSIX file descriptor, with a pipe that
+        ends the wait), "read" (a port whose read blocks and cancel_read() ends, as the
+        simulator's), or "poll" (read at the poll interval: sockets, loop://, a replayed
+        capture, Windows)."""
+        if getattr(port, "prompt_read", False):
+            return "read"
+        if os.name != "posix" or not isinstance(port, serial.Serial):
+            return "poll"
+        try:
+            port.fileno()
+        except Exception:  # noqa: BLE001 - not a file descriptor after all
+            return "poll"
+        if self._wake_pipe is None:
+            try:
+                r, w = os.pipe()
+                os.set_blocking(r, False)
+                os.set_blocking(w, False)
+            except OSError:
+                return "poll"
+            self._wake_pipe = (r, w)
+        return "select"
+
+    def _port_opened(self, port: serial.SerialBase) -> None:
+        self._pending.clear()
+        self._pending_bytes = 0
+        self._last_read = -math.inf
+        self._wait_mode = self._choose_wait(port)
+
     def _serve_once(self, deadline: float | None) -> None:
         """One turn of the loop: queued writes, a non-blocking read, then a wait.
 
@@ -415,6 +531,9 @@ class Link:
         read back to back; a write, a command or a close ends the wait at once.
         """
         port = self._port
+        if self._wait_mode != "poll":
+            self._serve_prompt(port, deadline)
+            return
         self._wakeup.clear()
         self._do_writes(port)
         if port.timeout != 0:
@@ -451,6 +570,106 @@ class Link:
             wait = min(wait, deadline - now)
         if wait > 0:
             self._wakeup.wait(wait)
+
+    def _serve_prompt(self, port: serial.SerialBase, deadline: float | None) -> None:
+        """One turn of the loop on a port that can wake it: queued writes, what has arrived
+        (stamped now), the hand-over when its time has come, then a wait that the next byte
+        ends."""
+        self._wakeup.clear()
+        self._do_writes(port)
+        if port.timeout != 0:
+            port.timeout = 0
+        saturated = getattr(self.listener, "saturated", None)
+        if saturated is not None and saturated():
+            self._wakeup.wait(SATURATED_WAIT_S)  # the taker is behind: see _serve_once
+            return
+        data = port.read(max(port.in_waiting, 1))
+        now = time.monotonic()
+        previous = self._last_read
+        if data:
+            self._last_read = now
+            self._keep_read(data, now)
+            if self._pending_bytes >= BURST_BYTES:
+                self._busy_until = now + BUSY_HOLD_S
+                self._hand_over()
+                return  # more is waiting: read again at once
+        if self._pending:
+            due = self._pending_since + self._poll_wait()
+            if now >= due:
+                self._hand_over()
+                wait = POLL_S
+            else:
+                wait = due - now
+        elif self._holding and now - self._last_byte > IDLE_FLUSH_S:
+            self._emit_batch(self.parser.flush(), b"")
+            wait = POLL_S
+        elif self._holding:
+            wait = self._last_byte + IDLE_FLUSH_S - now + 0.001
+        else:
+            wait = POLL_S
+        if self._streaming():
+            wait = min(wait, self._next_command - time.monotonic())
+        if deadline is not None:
+            wait = min(wait, deadline - now)
+        if wait <= 0:
+            return
+        if data and now - previous < COALESCE_S:
+            # A busy line: rest, so that what comes in the next few ms is one read.
+            self._wakeup.wait(min(wait, COALESCE_S))
+            return
+        self._wait_for_bytes(port, wait)
+
+    def _wait_for_bytes(self, port: serial.SerialBase, timeout: float) -> None:
+        """Until a byte arrives, another thread wakes the loop, or ``timeout`` passes."""
+        if self._wait_mode == "select":
+            r, w = self._wake_pipe
+            ready, _, _ = select.select([port.fileno(), r], [], [], timeout)
+            if r in ready:
+                try:
+                    os.read(r, 512)
+                except OSError:
+                    pass
+            return
+        # "read": the port's own blocking read; the byte it returns is a read of its own
+        port.timeout = timeout
+        try:
+            first = port.read(1)
+        finally:
+            port.timeout = 0
+        if first:
+            now = time.monotonic()
+            self._last_read = now
+            self._keep_read(first, now)
+
+    def _keep_read(self, data: bytes, mono: float) -> None:
+        """A read, stamped, waiting for the next hand-over."""
+        self._last_byte = mono
+        self._tap("rx", mono, data)
+        if not self._pending:
+            self._pending_since = mono
+        self._pending.append((data, mono))
+        self._pending_bytes += len(data)
+
+    def _hand_over(self) -> None:
+        """Parse the reads gathered since the last hand-over, as one, and report them with
+        the time of each."""
+        pending = self._pending
+        if not pending:
+            return
+        self._arrival.update(pending[-1][1], self._pending_bytes)  # the pace, hand-over to hand-over
+        self._pending = []
+        self._pending_bytes = 0
+        offset = self.parser.offset
+        data = pending[0][0] if len(pending) == 1 else b"".join(d for d, _ in pending)
+        arrivals, end = [], offset
+        for piece, mono in pending:
+            end += len(piece)
+            arrivals.append((end, mono))
+        last = arrivals[-1][1]
+        wall = time.time() - (time.monotonic() - last)
+        batch = self.parser.feed(data)
+        self._holding = self.parser.holding
+        self.listener.on_traffic(Received(wall, last, offset, data, batch, tuple(arrivals)))
 
     def _poll_wait(self) -> float:
         """The asked interval; beyond POLL_S only while the line is slow enough for it (a
@@ -548,6 +767,8 @@ class Link:
             self.frames_sent += 1
 
     def _write(self, port: serial.SerialBase, data: bytes, kind: str) -> bool:
+        if self._pending:
+            self._hand_over()  # what arrived before this write is shown before it
         try:
             port.write(data)
         except serial.SerialException as e:
@@ -566,6 +787,7 @@ class Link:
 
     def _lost(self, error: BaseException) -> None:
         t_lost = time.time()
+        self._hand_over()
         self._drop_port()
         with self._lock:
             # The robot must not pick up where it left off when the cable comes back.
@@ -603,6 +825,7 @@ class Link:
             self._wait_for_change(watched, RECONNECT_INTERVAL_S)
             return True
         self._port = port
+        self._port_opened(port)
         self._device = device
         self._silent_node = None
         t_back = time.time()
@@ -700,6 +923,7 @@ class Link:
         return url if os.path.exists(url) else None
 
     def _drop_port(self) -> None:
+        self._wait_mode = "poll"  # nothing to wake in a port that is going
         port, self._port = self._port, None
         if port is not None:
             try:
@@ -708,6 +932,7 @@ class Link:
                 pass
 
     def _shutdown(self) -> None:
+        self._hand_over()
         if self._holding:
             # The bytes the parser still holds (an open stray run, a frame's start) are shown
             # and counted before the link reports itself closed.

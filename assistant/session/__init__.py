@@ -128,5 +128,5 @@ class Session:
             self._odometry.ingest(items)
 
 
-__all__ = ["BAD", "FRAME", "GAP", "NewestFrame", "PENDING_LIMIT", "SENT", "STRAY", "LinkStats", "LogEntry", "Odometry",
-           "Session", "StatsSnapshot", "Telemetry", "TrafficLog"]
+__all__ = ["BAD", "FRAME", "GAP", "NewestFrame", "PENDING_LIMIT", "SENT", "STRAY", "LinkStats",
+           "LogEntry", "Odometry", "Session", "StatsSnapshot", "Telemetry", "TrafficLog"]

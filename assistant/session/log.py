@@ -12,11 +12,11 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from ..link.core import ArrivalRate, Gap, Received, Sent, Traffic
+from ..link.core import ArrivalTimes, Gap, Received, Sent, Traffic
 from ..protocol import COMMAND, ProtocolError, check_frame
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import BadChecksum, ParseBatch
-from .telemetry import BITS_PER_BYTE, DEFAULT_BAUD
+from .telemetry import DEFAULT_BAUD
 
 DEFAULT_CAPACITY = 5_000  # 4 min at 20 Hz, 10 s at the 480 frames/s line rate
 
@@ -27,8 +27,8 @@ FRAME, BAD, STRAY, SENT, GAP = "frame", "bad", "stray", "sent", "gap"
 class LogEntry:
     seq: int  # 0, 1, 2 ... over the whole session
     kind: str  # FRAME, BAD, STRAY, SENT or GAP
-    # Host wall-clock time: of the write; of a read's line, when its last byte is thought to
-    # have arrived (the read's time, less the bytes after it at the pace the line keeps).
+    # Host wall-clock time: of the write; of a read's line, when its last byte reached the
+    # host (the time of the read that brought it: measured, never spread at a pace).
     t: float
     offset: int  # received: stream offset of data[0]; sent: bytes sent before it
     data: bytes
@@ -67,12 +67,13 @@ class TrafficLog:
         self.new_link(DEFAULT_BAUD)
 
     def new_link(self, baud: int) -> None:
-        """A port is being opened at ``baud``: what is known of the old line's pace goes."""
+        """A port is being opened at ``baud``: what is known of the old stream's reads goes."""
         if not baud > 0:
             raise ValueError(f"the baud rate must be positive, got {baud!r}")
-        self._line_rate = baud / BITS_PER_BYTE
-        self._arrival = ArrivalRate()
         self._last_mono = -math.inf
+        # A line the parser decides only later (a frame's start, an open stray run) is
+        # stamped with the read its last byte came in.
+        self._arrivals = ArrivalTimes()
         self.link_seq = self._next_seq  # the first entry of this link (views mark older ones)
 
     def __len__(self) -> int:
@@ -121,36 +122,29 @@ class TrafficLog:
                 skip -= size
                 self._next_seq += size
                 if pieces is not None:
-                    self._arrival.update(item.mono, len(item.data))  # the pace goes on
+                    self._arrivals.add(item)
                 elif isinstance(item, Sent):
                     self._bytes_sent += len(item.data)
                 continue
             if pieces is not None:
                 self._next_seq += skip
-                end = item.offset + len(item.data)
-                per_byte = self._seconds_per_byte(item)
                 # Never before the line above; kept in monotonic time, so that a wall clock
                 # set back does not freeze the stamps until it has caught up.
-                last = self._last_mono - item.mono
+                last = self._last_mono
                 for kind, offset, data, spec, expected in pieces.last(size - skip):
-                    back = max(last, -max(0, end - offset - len(data)) * per_byte)
-                    self._entries.append(LogEntry(self._next_seq, kind, item.t + back, offset,
+                    mono = max(last, self._arrivals.mono(offset + len(data), item))
+                    self._entries.append(LogEntry(self._next_seq, kind,
+                                                  item.t + (mono - item.mono), offset,
                                                   data, spec, expected))
                     self._next_seq += 1
-                    last = back
-                self._last_mono = item.mono + last
+                    last = mono
+                self._last_mono = last
+                self._arrivals.add(item)
             else:
                 self._entries.append(self._entry(item))
                 self._next_seq += 1
             skip = 0
         return self._next_seq - first
-
-    def _seconds_per_byte(self, item: Received) -> float:
-        """How far apart in time a read's bytes are put: at the pace the line has been
-        delivering (a read gathers up to 0.3 s of a stream that is not full), never closer
-        than the line rate allows, and at the line rate when the pace is not known."""
-        rate = self._arrival.update(item.mono, len(item.data))
-        return 1.0 / (min(rate, self._line_rate) if rate > 0 else self._line_rate)
 
     def _entry(self, item: Sent | Gap) -> LogEntry:
         if isinstance(item, Sent):

@@ -30,11 +30,16 @@ class Serial(SerialBase):
     ``overrun_bytes`` how many uplink bytes were dropped because nobody read them in time.
     """
 
+    # A read with a timeout blocks until the next frame is due and cancel_read() ends it: the
+    # link waits in it and stamps each frame when it is sent (see link.core.COALESCE_S).
+    prompt_read = True
+
     def __init__(self, *args, **kwargs) -> None:
         self._lock = threading.Condition()
         self._backlog = bytearray()
         self._cancel_pending = False
         self._power_on = 0.0
+        self._timescale = 1.0
         self.chassis: Chassis | None = None
         self.config: SimConfig | None = None
         self.overrun_bytes = 0
