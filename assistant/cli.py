@@ -757,6 +757,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .sim.cli import add_parser as add_sim_parser
     add_sim_parser(sub, _ArgParser)
+    from .verify.cli import add_parser as add_verify_parser  # post-flash checks (issue 14)
+    add_verify_parser(sub, _ArgParser)
     add_export_parser(sub, _ArgParser)  # the capture's export
     return p
 

@@ -7,12 +7,13 @@ bytes.  The serial URL handler and the pty/TCP servers put a real clock in front
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 
 from ..protocol.codec import encode
 from ..protocol.fields import ACCEL_LSB_PER_MS2, GYRO_LSB_PER_RADS, RECHARGE, UPLINK
-from .config import SimConfig
+from .config import SimConfig, imu_axis_map
 from .kinematics import (GEOMETRIES, VELOCITY_LIMIT, BodyVelocity, ackermann_yaw_rate, forward,
                          inverse, steering_angle)
 from .receiver import FirmwareReceiver
@@ -65,6 +66,16 @@ def _clamp(value: float, limit: float) -> float:
     return max(-limit, min(limit, value))
 
 
+def _side_wheels(model: str, side: str) -> frozenset[int]:
+    """The wheel indices of one side (A, B left and C, D right on four wheels; A left and B
+    right on two; omni's B left and C right)."""
+    if not side:
+        return frozenset()
+    sides = {"diff": ((0,), (1,)), "akm": ((0,), (1,)), "mec": ((0, 1), (2, 3)),
+             "4wd": ((0, 1), (2, 3)), "omni": ((1,), (2,))}[model]
+    return frozenset(sides[0] if side == "left" else sides[1])
+
+
 def _i16(raw: float) -> int:
     """A raw sensor reading as the int16 register holds it: rounded and saturated."""
     return max(-0x8000, min(0x7FFF, round(raw)))
@@ -84,7 +95,15 @@ class Chassis:
 
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config if config is not None else SimConfig()
-        self.geometry = GEOMETRIES[self.config.model]
+        # What the firmware computes with, and the real chassis (they differ by model_scale).
+        self._body = GEOMETRIES[self.config.model]
+        k = self.config.model_scale
+        self.geometry = self._body if k == 1.0 else dataclasses.replace(
+            self._body, wheel_spacing=self._body.wheel_spacing * k,
+            axle_spacing=self._body.axle_spacing * k, half_spacings=self._body.half_spacings * k,
+            omni_radius=self._body.omni_radius * k)
+        self._imu_map = imu_axis_map(self.config.imu_axes)
+        self._reversed = _side_wheels(self.config.model, self.config.reversed)
         self.receiver = FirmwareReceiver()
         # Separate streams so that switching faults on does not change the sensor noise.
         self._sensor_rng = random.Random(f"{self.config.seed}:sensors")
@@ -137,8 +156,14 @@ class Chassis:
 
     @property
     def flag_stop(self) -> int:
-        """The C50X rule: 1 when the battery is below 20 V or the e-stop is pressed."""
-        return int(self._estop or self.low_battery)
+        """The C50X rule: 1 during the boot gate, when the battery is below 20 V or the e-stop
+        is pressed (a failed self-test leaves it at 0)."""
+        return int(self._estop or self.low_battery or self.booting)
+
+    @property
+    def booting(self) -> bool:
+        """True during the boot gate, before the self-test drive."""
+        return 0 < self.config.boot and self.time < self.config.boot
 
     @property
     def battery_volts(self) -> float:
@@ -227,7 +252,7 @@ class Chassis:
     def _control_tick(self) -> None:
         dt = CONTROL_PERIOD
         goal = self._drive_goal()
-        if self.flag_stop:
+        if self.flag_stop or self.config.selftest_failed:
             self.setpoint = _STOPPED  # motors disabled: the smoothing restarts from zero
         else:
             vy_goal = goal.vy if self.geometry.holonomic else 0.0
@@ -242,14 +267,16 @@ class Chassis:
                                  ackermann_yaw_rate(self.geometry, drive.vx, self.steering_angle))
 
         follow = dt / WHEEL_LAG_S
-        self._wheels = tuple(w + (s - w) * follow
-                             for w, s in zip(self._wheels, inverse(self.geometry, drive)))
+        wanted = inverse(self.geometry, drive)
+        if self._reversed:  # that side's motors are wired backwards; their encoders see it
+            wanted = tuple(-s if i in self._reversed else s for i, s in enumerate(wanted))
+        self._wheels = tuple(w + (s - w) * follow for w, s in zip(self._wheels, wanted))
         rng = self._sensor_rng
         self.wheel_speeds = tuple(w * (1.0 + rng.gauss(0.0, ENCODER_NOISE)) if w else 0.0
                                   for w in self._wheels)
         self.velocity = forward(self.geometry, self.wheel_speeds)
 
-        before, now = self._motion, forward(self.geometry, self._wheels)
+        before, now = self._motion, forward(self._body, self._wheels)
         self._motion = now
         # Body-frame acceleration: the change of velocity plus the centripetal terms.
         self._accel = ((now.vx - before.vx) / dt - now.vy * now.vz,
@@ -266,19 +293,27 @@ class Chassis:
 
     def _uplink(self) -> bytes:
         rng = self._sensor_rng
-        ax, ay = self._accel
-        accel = (ax * ACCEL_LSB_PER_MS2, ay * ACCEL_LSB_PER_MS2, GRAVITY_RAW)
+        # What the body feels (nothing on a stand), through the chip's axis remap; the boot
+        # calibration leaves gravity on reported +Z whatever the remap (protocol.md).
+        ax, ay = (0.0, 0.0) if self.config.stand else self._accel
+        wz = 0.0 if self.config.stand else self._motion.vz
+        felt_accel = (ax * ACCEL_LSB_PER_MS2, ay * ACCEL_LSB_PER_MS2, 0.0)
+        felt_gyro = (0.0, 0.0, wz * GYRO_LSB_PER_RADS)
+        accel = [sign * felt_accel[axis] for axis, sign in self._imu_map]
+        accel[2] += GRAVITY_RAW
         accel_raw = [_i16(a + b + rng.gauss(0.0, ACCEL_NOISE_RAW))
                      for a, b in zip(accel, self._accel_bias)]
-        gyro = (0.0, 0.0, self._motion.vz * GYRO_LSB_PER_RADS)
+        gyro = [sign * felt_gyro[axis] for axis, sign in self._imu_map]
+        gyro[2] += self.config.gyro_bias * GYRO_LSB_PER_RADS
         gyro_raw = [_i16(g + b + rng.gauss(0.0, GYRO_NOISE_RAW))
                     for g, b in zip(gyro, self._gyro_bias)]
         flag_stop = self.flag_stop
         if flag_stop:
             gyro_raw[2] = 0  # the firmware blanks the yaw rate while stopped
         v = self.velocity
+        vz = -v.vz if self.config.reverse_z else v.vz  # a sign bug in the uplink's encoding
         values = {
-            "flag_stop": flag_stop, "vx": v.vx, "vy": v.vy, "vz": v.vz,
+            "flag_stop": flag_stop, "vx": v.vx, "vy": v.vy, "vz": vz,
             **{name: raw / ACCEL_LSB_PER_MS2 for name, raw in zip(("ax", "ay", "az"), accel_raw)},
             **{name: raw / GYRO_LSB_PER_RADS for name, raw in zip(("gx", "gy", "gz"), gyro_raw)},
             "battery": max(0.0, self.battery_volts + rng.gauss(0.0, BATTERY_NOISE_V)),

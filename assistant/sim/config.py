@@ -26,6 +26,19 @@ class SimConfig:
     before the target is zeroed, 0 = latch for ever (what most firmware does); ``bad_bcc`` and
     ``noise`` are per-frame probabilities of a corrupted BCC and of a burst of random bytes;
     ``recharge`` adds the 8-byte auto-recharge frame after every status frame.
+
+    The faults a bad flash or a wrong setting produce (README, "Simulated faults"), each
+    tripping its own check of ``verify``: ``reversed`` = "left"/"right", that side's motors
+    turn backwards (their encoders see it); ``reverse_z``, the uplink's Z velocity has the wrong
+    sign; ``model_scale``, the firmware's geometry (wheel spacing, half spacings, omni radius)
+    is this many times the real chassis's, as when the wrong car type is selected: command and
+    feedback scale alike, only the gyro sees the body turn faster or slower; ``imu_axes``, the
+    chip's remap ("xyz" = right; each reported axis names the body axis it reads, a '-'
+    inverts it: "yxz" swaps X and Y, "xy-z" inverts Z); ``gyro_bias`` rad/s on gyro Z left
+    after the boot calibration; ``selftest_failed``, the boot self-test disabled the motors
+    while flag_stop stays 0.  ``stand``: the wheels are off the ground, so the IMU feels no
+    body motion.  ``timescale``: the chassis's clock runs this many times faster than real
+    time (tests; ``verify`` scales its own clock to match for a sim:// URL).
     """
 
     model: str = "diff"
@@ -37,6 +50,14 @@ class SimConfig:
     noise: float = 0.0
     seed: int = 1
     recharge: bool = False
+    reversed: str = ""
+    reverse_z: bool = False
+    model_scale: float = 1.0
+    imu_axes: str = "xyz"
+    gyro_bias: float = 0.0
+    selftest_failed: bool = False
+    stand: bool = False
+    timescale: float = 1.0
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -50,8 +71,42 @@ class SimConfig:
         _check("noise", self.noise, 0.0, 1.0, "")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise SimConfigError("seed", f"seed must be a whole number, got {self.seed!r}")
-        if not isinstance(self.recharge, bool):
-            raise SimConfigError("recharge", f"recharge must be true or false, got {self.recharge!r}")
+        for name in BOOL_SETTINGS:
+            if not isinstance(getattr(self, name), bool):
+                raise SimConfigError(name, f"{name} must be true or false, "
+                                           f"got {getattr(self, name)!r}")
+        if self.reversed not in SIDES:
+            raise SimConfigError("reversed", f"reversed must be left or right, got {self.reversed!r}")
+        _check("model_scale", self.model_scale, 0.5, 2.0, "")
+        _check("gyro_bias", self.gyro_bias, -1.0, 1.0, "rad/s")
+        _check("timescale", self.timescale, 0.1, 100.0, "")
+        imu_axis_map(self.imu_axes)  # raises for a spec that is no remap
+
+
+# The settings that are true or false, and the sides a reversed wheel pair can be on.
+BOOL_SETTINGS: tuple[str, ...] = ("recharge", "reverse_z", "selftest_failed", "stand")
+STR_SETTINGS: tuple[str, ...] = ("reversed", "imu_axes")
+SIDES: tuple[str, ...] = ("", "left", "right")
+
+
+def imu_axis_map(spec: str) -> tuple[tuple[int, float], ...]:
+    """``imu_axes`` as (body axis index, sign) for each reported axis X, Y, Z; SimConfigError
+    for anything but the three letters x, y, z once each, each optionally after a '-'."""
+    out: list[tuple[int, float]] = []
+    sign = 1.0
+    for c in spec.lower() if isinstance(spec, str) else "?":
+        if c == "-" and sign > 0:
+            sign = -1.0
+        elif c in "xyz":
+            out.append(("xyz".index(c), sign))
+            sign = 1.0
+        else:
+            out = []
+            break
+    if len(out) != 3 or sign < 0 or len({axis for axis, _ in out}) != 3:
+        raise SimConfigError("imu_axes", f"imu_axes must name x, y and z once each, a '-' "
+                                         f"before an inverted one (e.g. yxz, xy-z), got {spec!r}")
+    return tuple(out)
 
 
 SETTINGS: tuple[str, ...] = tuple(f.name for f in fields(SimConfig))
@@ -65,6 +120,8 @@ def _check(name: str, value: object, lo: float, hi: float, unit: str, low_open: 
             span = f"above {lo:g} and at most {hi:g} {unit}"
         elif unit:
             span = f"between {lo:g} and {hi:g} {unit}"
+        elif not (lo == 0.0 and hi == 1.0):
+            span = f"between {lo:g} and {hi:g}"
         else:  # a probability
             span = f"a probability between {lo:g} and {hi:g}"
         raise SimConfigError(name, f"{name} must be {span}, got {value:g}")

@@ -56,6 +56,7 @@ class Serial(SerialBase):
         self._reconfigure_port()
         with self._lock:
             self.chassis = Chassis(self.config)
+            self._timescale = self.config.timescale  # chassis seconds per real second
             self._power_on = time.monotonic()
             self._backlog.clear()
             self._cancel_pending = False
@@ -88,7 +89,8 @@ class Serial(SerialBase):
     # -- the simulation clock -------------------------------------------------------------------
 
     def _now(self) -> float:
-        return time.monotonic() - self._power_on
+        """Chassis seconds since power-on (``timescale`` of them per real second)."""
+        return (time.monotonic() - self._power_on) * self._timescale
 
     def _catch_up(self) -> None:
         """Advance the chassis to now and buffer what it sent (call with the lock held)."""
@@ -117,7 +119,7 @@ class Serial(SerialBase):
             if not self.is_open:
                 raise PortNotOpenError()
             timeout = self._timeout
-            deadline = None if timeout is None else self._now() + timeout
+            deadline = None if timeout is None else self._now() + timeout * self._timescale
             out = bytearray()
             while self.is_open:
                 self._catch_up()
@@ -134,7 +136,7 @@ class Serial(SerialBase):
                     if self._now() >= deadline:
                         break
                     wake = min(wake, deadline)
-                self._lock.wait(max(0.0, wake - self._now()))
+                self._lock.wait(max(0.0, (wake - self._now()) / self._timescale))
             # Like pyserial's POSIX port, a cancel stays pending until a read consumes it.
             self._cancel_pending = False
             return bytes(out)

@@ -36,6 +36,7 @@ class _Powered:
 
     def __init__(self, config: SimConfig) -> None:
         self.chassis = Chassis(config)
+        self._timescale = config.timescale  # chassis seconds per real second
         self._power_on = time.monotonic()
         self.pending = bytearray()
         self.overrun_bytes = 0
@@ -44,7 +45,7 @@ class _Powered:
         self.tap: Tap | None = None
 
     def now(self) -> float:
-        return time.monotonic() - self._power_on
+        return (time.monotonic() - self._power_on) * self._timescale
 
     def catch_up(self) -> None:
         self.pending += self.chassis.advance_to(max(self.chassis.time, self.now()))
@@ -55,7 +56,7 @@ class _Powered:
 
     def wait_time(self) -> float:
         """How long to sleep before the next frame is due (capped so ``stop`` is seen)."""
-        return max(0.0, min(STOP_POLL, self.chassis.next_frame_time - self.now()))
+        return max(0.0, min(STOP_POLL, (self.chassis.next_frame_time - self.now()) / self._timescale))
 
 
 # -- pty --------------------------------------------------------------------------------------

@@ -7,7 +7,7 @@ from dataclasses import fields
 
 import serial
 
-from .config import MODELS, SimConfig, SimConfigError
+from .config import BOOL_SETTINGS, MODELS, STR_SETTINGS, SimConfig, SimConfigError
 
 SCHEME = "sim"
 PARAMETERS: tuple[str, ...] = tuple(f.name for f in fields(SimConfig) if f.name != "model")
@@ -20,8 +20,10 @@ class SimUrlError(SimConfigError, serial.SerialException):
 
 
 def parse_sim_url(url: str) -> SimConfig:
-    """``sim://MODEL?rate=HZ&battery=V&boot=S&watchdog=S&bad_bcc=P&noise=P&seed=N&recharge=0|1``;
-    every part optional, the model defaults to ``diff``."""
+    """``sim://MODEL?rate=HZ&battery=V&boot=S&watchdog=S&bad_bcc=P&noise=P&seed=N&recharge=0|1``
+    and the faults (``reversed=left|right&reverse_z=1&model_scale=K&imu_axes=yxz&gyro_bias=R&
+    selftest_failed=1&stand=1&timescale=K``, SimConfig says what each does); every part
+    optional, the model defaults to ``diff``."""
     try:
         parts = urllib.parse.urlsplit(url)
     except ValueError as e:  # "Invalid IPv6 URL": a '[' in the model's place
@@ -55,12 +57,14 @@ def parse_sim_url(url: str) -> SimConfig:
 
 
 def _parse_value(key: str, text: str) -> object:
-    if key == "recharge":
+    if key in BOOL_SETTINGS:
         if text.lower() in _TRUE:
             return True
         if text.lower() in _FALSE:
             return False
-        raise SimUrlError(key, f"sim:// parameter recharge must be 0 or 1, got {text!r}")
+        raise SimUrlError(key, f"sim:// parameter {key} must be 0 or 1, got {text!r}")
+    if key in STR_SETTINGS:
+        return text.lower()
     if key == "seed":
         try:
             return int(text)
@@ -83,6 +87,7 @@ def format_sim_url(config: SimConfig) -> str:
     for key in PARAMETERS:
         value = getattr(config, key)
         if value != getattr(default, key):
-            text = str(int(value)) if isinstance(value, bool) else f"{value!r}"
+            text = (str(int(value)) if isinstance(value, bool) else value
+                    if isinstance(value, str) else f"{value!r}")
             query.append(f"{key}={text}")
     return f"{SCHEME}://{config.model}" + (f"?{'&'.join(query)}" if query else "")

@@ -1,0 +1,336 @@
+"""``wheeltec-assistant verify PORT --setup bench|stand|floor``: the post-flash checks from the
+command line, with the report in JSON, HTML and JUnit XML.
+
+Exit status: 0 every check passed (warnings allowed), 1 a check failed, 2 bad input, 3 the
+port could not be opened or went away (130 after Ctrl-C).  Zero is sent on every way out.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import sys
+import threading
+import time
+from typing import TextIO
+
+from ..protocol.fields import Text
+
+PROG = "wheeltec-assistant"
+EXIT_FAILED, EXIT_USAGE, EXIT_PORT, EXIT_INTERRUPTED = 1, 2, 3, 130
+OPEN_WAIT_S = 15.0
+MAX_COMMAND_RATE_HZ = 200.0
+PROMPTS = {
+    "stand": Text("stand: are the wheels off the ground (the chassis on a stand)? It will drive "
+                  "each axis at 0.1 m/s / 0.5 rad/s. [y/N] ",
+                  "stand：车轮是否已架空（底盘放在支架上）？将以 0.1 m/s / 0.5 rad/s 逐轴驱动。[y/N] "),
+    "floor": Text("floor: is the chassis on the floor with about 1 m clear all around? It will "
+                  "drive each axis at 0.1 m/s / 0.5 rad/s. [y/N] ",
+                  "floor：底盘是否在地面上且四周约 1 m 无障碍？将以 0.1 m/s / 0.5 rad/s 逐轴驱动。[y/N] "),
+}
+VERDICT_WORDS = {"en": {"pass": "pass", "warn": "warn", "fail": "FAIL", "n/a": "n/a", "info": "info"},
+                 "zh": {"pass": "通过", "warn": "警告", "fail": "不通过", "n/a": "不适用", "info": "信息"}}
+
+
+class VerifyUsageError(ValueError):
+    """Bad input: one line, exit status 2 (the main command line prints it)."""
+
+
+def add_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:
+    from .runner import MODELS
+    p = subparsers.add_parser(
+        "verify", help="check a chassis after flashing and write a report",
+        description="Run the post-flash checks that apply to the setup (bench: no motion; "
+                    "stand: wheels off the ground, step responses per axis; floor: on the "
+                    "ground, gyro against the reported yaw) and print one line per check, then "
+                    "the verdict.  Motion needs --yes or a confirmation at the prompt.  Exit "
+                    "status 0 all pass (warnings allowed), 1 a check failed, 2 bad input, 3 the "
+                    "port could not be opened or went away.  Zero is sent on every way out.")
+    p.add_argument("port", metavar="PORT", help="a device path, COM port or URL (sim://diff)")
+    p.add_argument("--setup", choices=("bench", "stand", "floor"), required=True,
+                   help="bench: no motion; stand: wheels off the ground; floor: room to move")
+    p.add_argument("--model", choices=MODELS,
+                   help="the car model (its axes); default: a sim:// URL's model, else "
+                        "unknown (vx and vz only)")
+    p.add_argument("--firmware", metavar="FILE", help="the flashed file: its name and SHA-256 "
+                                                      "go into the report")
+    p.add_argument("--operator", metavar="NAME", default="", help="who ran the check")
+    p.add_argument("--notes", metavar="TEXT", default="", help="free text for the report")
+    p.add_argument("--json", metavar="F", help="write the JSON report (the source of truth)")
+    p.add_argument("--html", metavar="F", help="write the report as one self-contained HTML file")
+    p.add_argument("--junit", metavar="F", help="write JUnit XML (n/a checks are <skipped>)")
+    p.add_argument("--capture", metavar="F", help="write the raw capture of the run (.wtcap)")
+    p.add_argument("--yes", action="store_true",
+                   help="motion is safe (wheels off the ground / floor clear): do not ask")
+    p.add_argument("--boot", action="store_true",
+                   help="I am switching it on now: watch the boot gate and the self-test")
+    p.add_argument("--baud", type=int, default=115200, help="baud rate (default 115200)")
+    p.add_argument("--lang", choices=("en", "zh"), default="en",
+                   help="language of the check lines and the HTML report (default en)")
+    p.set_defaults(run=cmd_verify)
+    return p
+
+
+def _firmware(path: str | None) -> dict | None:
+    if path is None:
+        return None
+    if not path or not os.path.isfile(path):
+        raise VerifyUsageError(f"--firmware {path!r} is not a file")
+    digest = hashlib.sha256()
+    size = 0
+    try:
+        with open(path, "rb") as f:
+            while chunk := f.read(1 << 20):
+                digest.update(chunk)
+                size += len(chunk)
+    except OSError as e:
+        raise VerifyUsageError(f"--firmware {path}: {e.strerror}") from None
+    return {"name": os.path.basename(path), "sha256": digest.hexdigest(), "bytes": size}
+
+
+def _check_output(path: str | None, option: str) -> None:
+    if path is None:
+        return
+    folder = os.path.dirname(os.path.abspath(path)) if path else ""
+    if not path or not os.path.isdir(folder):
+        raise VerifyUsageError(f"{option} {path!r}: no folder {folder!r} to write it in")
+    if os.path.isdir(path):
+        raise VerifyUsageError(f"{option} {path!r} is a folder")
+
+
+def _model_and_scale(args: argparse.Namespace) -> tuple[str, str, float]:
+    """(model, where it came from, the chassis's clock scale)."""
+    scale = 1.0
+    url_model = None
+    if args.port.lower().startswith("sim://"):
+        from ..sim.url import parse_sim_url
+        config = parse_sim_url(args.port)  # a SimUrlError is a ValueError: exit 2
+        url_model, scale = config.model, config.timescale
+    if args.model:
+        return args.model, "--model", scale
+    if url_model:
+        return url_model, "url", scale
+    return "unknown", "unknown", scale
+
+
+class _Progress:
+    """Check lines on stdout, waits as a bar on stderr (a terminal) or one line (otherwise)."""
+
+    def __init__(self, out: TextIO, lang: str) -> None:
+        self.out, self.lang = out, lang
+        self.tty = sys.stderr.isatty()
+        self._bar_open = False
+
+    def __call__(self, event) -> None:
+        from .runner import CheckDone, Waiting
+        if isinstance(event, Waiting):
+            self._wait(event)
+        elif isinstance(event, CheckDone):
+            self._clear()
+            r = event.result
+            value = "–" if r.value is None else (f"{r.value:g} {r.unit}".strip()
+                                                 if isinstance(r.value, (int, float)) else str(r.value))
+            word = VERDICT_WORDS[self.lang][r.verdict]
+            again = " (over the whole run)" if event.revised else ""
+            self.out.write(f"{word:>5}  {r.id:<19} {value:<14} {r.why.get(self.lang)}{again}\n")
+            self.out.flush()
+
+    def _wait(self, event) -> None:
+        what = event.what.get(self.lang)
+        if not self.tty:
+            if event.done_s == 0 and not event.finished:
+                print(f"{PROG}: {what} (up to {event.total_s:.0f} s)", file=sys.stderr)
+            return
+        if event.finished:
+            self._clear()
+            return
+        width = 24
+        filled = int(width * min(1.0, event.done_s / event.total_s)) if event.total_s else width
+        sys.stderr.write(f"\r  [{'#' * filled}{'.' * (width - filled)}] {what} "
+                         f"{event.done_s:4.1f}/{event.total_s:.0f} s\033[K")
+        sys.stderr.flush()
+        self._bar_open = True
+
+    def _clear(self) -> None:
+        if self._bar_open:
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()
+            self._bar_open = False
+
+
+class _Operator:
+    """The prompts of the optional checks, on the terminal."""
+
+    def __init__(self, lang: str) -> None:
+        self.lang = lang
+
+    def confirm(self, text: Text) -> bool:
+        return _ask(text.get(self.lang) + " [y/N] ").strip().lower() in ("y", "yes", "是")
+
+    def ask_number(self, text: Text) -> float | None:
+        answer = _ask(text.get(self.lang) + " ").strip()
+        try:
+            return float(answer) if answer else None
+        except ValueError:
+            return None
+
+
+def _ask(prompt: str) -> str:
+    sys.stderr.write(prompt)
+    sys.stderr.flush()
+    line = sys.stdin.readline()
+    return line if line else ""
+
+
+def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    from .. import __version__
+    from ..capture.cli import finish_recording, start_recording
+    from ..link import LineSettings, Link, LinkListener, LinkState, install_exit_guards
+    from .evidence import Evidence
+    from .report import build_report, to_html, to_junit
+    from .runner import Plan, Runner, overall
+
+    firmware = _firmware(args.firmware)
+    for path, option in ((args.json, "--json"), (args.html, "--html"), (args.junit, "--junit"),
+                         (args.capture, "--capture")):
+        _check_output(path, option)
+    model, model_source, scale = _model_and_scale(args)
+    try:
+        settings = LineSettings(args.port, baud=args.baud)
+    except ValueError as e:
+        raise VerifyUsageError(str(e)) from None
+    remarks = []
+    if model == "unknown":
+        remarks.append("The model is unknown (no --model): motion checks vx and vz only; give "
+                       "--model for mecanum/omni (vy) and Ackermann (a turn with vx).")
+    if scale != 1.0:
+        remarks.append(f"Simulated chassis at {scale:g}× real time; every time in this report is "
+                       "the chassis's.")
+
+    interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
+    confirmed_by = ""
+    if args.setup in ("stand", "floor"):
+        if args.yes:
+            confirmed_by = "--yes"
+        elif interactive:
+            answer = _ask(PROMPTS[args.setup].get(args.lang)).strip().lower()
+            confirmed_by = "prompt" if answer in ("y", "yes", "是") else ""
+            if not confirmed_by:
+                print(f"{PROG}: not confirmed: motion checks are n/a", file=sys.stderr)
+        else:
+            print(f"{PROG}: no --yes and no terminal to ask: motion checks are n/a",
+                  file=sys.stderr)
+    plan = Plan(args.setup, model, motion=bool(confirmed_by), boot=args.boot)
+
+    install_exit_guards()
+    evidence = Evidence(scale)
+    runner_box: list = [None]
+    lost = threading.Event()
+    opened = threading.Event()
+    statuses: list = []
+
+    class Listener(LinkListener):
+        def on_status(self, status) -> None:
+            statuses.append(status)
+            if status.state == LinkState.OPEN:
+                opened.set()
+            elif status.state == LinkState.LOST or (status.state == LinkState.CLOSED
+                                                    and opened.is_set() and not closing.is_set()):
+                lost.set()
+                if runner_box[0] is not None:
+                    runner_box[0].abort(f"the port went away ({status.reason})")
+            elif status.state == LinkState.CLOSED and status.failure:
+                opened.set()  # wakes the wait below: it failed
+
+        def on_traffic(self, item) -> None:
+            evidence.add(item)
+
+        def on_notice(self, text: str) -> None:
+            print(f"{PROG}: {text}", file=sys.stderr)
+
+    closing = threading.Event()
+    link = Link(settings, Listener(), reconnect=False,
+                command_rate=min(MAX_COMMAND_RATE_HZ, 20.0 * scale))
+    link.set_poll_interval(0.002)  # frames timed to a few ms: the rise times are 50-300 ms
+    try:
+        recorder = start_recording(args.capture, link)
+    except ValueError as e:
+        raise VerifyUsageError(str(e)) from None
+    thread = threading.Thread(target=link.run, name="verify link", daemon=True)
+    started, t0 = time.time(), time.monotonic()
+    runner = None
+    interrupted = False
+    try:
+        thread.start()
+        opened.wait(OPEN_WAIT_S)
+        status = link.status
+        if status.state != LinkState.OPEN:
+            reason = status.reason or "it did not open"
+            print(f"{PROG}: error: cannot open {args.port}: {reason}", file=sys.stderr)
+            return EXIT_PORT
+        print(f"{PROG}: verifying {args.port} ({args.setup}, model {model}"
+              f"{'' if model_source != 'unknown' else ': unknown'})", file=sys.stderr)
+        if args.boot:
+            print(f"{PROG}: switch the chassis on now", file=sys.stderr)
+        runner = Runner(link, evidence, plan, on_event=_Progress(out, args.lang),
+                        operator=_Operator(args.lang) if interactive else None)
+        runner_box[0] = runner
+        if lost.is_set():
+            runner.abort("the port went away")
+        try:
+            results = runner.run()
+        except KeyboardInterrupt:  # a second Ctrl-C while the results were judged
+            interrupted = True
+            raise
+        interrupted = runner.interrupted
+    finally:
+        closing.set()
+        if runner is None or interrupted:
+            link.stop_motion(resend=True)
+        link.close()  # its way out sends zero once more
+        thread.join(5.0)
+        finish_recording(recorder)
+    duration = time.monotonic() - t0
+    identity = link.identity
+    usb = ({"vid": f"{identity.vid:04x}", "pid": f"{identity.pid:04x}",
+            "serial_number": identity.serial_number, "location": identity.location}
+           if identity else None)
+    parity = {"none": "N", "even": "E", "odd": "O", "mark": "M", "space": "S"}.get(
+        settings.parity, "?")
+    report = build_report(
+        runner.checks, results, runner.measured, plan,
+        port={"url": args.port, "device": (statuses[-1].device if statuses else "") or args.port,
+              "usb": usb},
+        line={"baud": settings.baud, "framing": f"{settings.data_bits}{parity}{settings.stop_bits:g}",
+              "flow": settings.flow, "dtr": settings.dtr, "rts": settings.rts},
+        model_source=model_source, firmware=firmware, operator=args.operator, notes=args.notes,
+        remarks=remarks, motion_confirmed_by=confirmed_by, started=started, duration_s=duration,
+        tool_version=__version__, capture=args.capture, aborted=runner.abort_reason if runner.aborted else "",
+        time_scale=scale)
+    _write(args.json, json.dumps(report, ensure_ascii=False, indent=1) + "\n")
+    _write(args.html, to_html(report, args.lang))
+    _write(args.junit, to_junit(report))
+    verdict = overall(results)
+    s = report["summary"]
+    out.write(f"{'PASS' if verdict == 'pass' else 'FAIL'}: {s['pass']} pass, {s['warn']} warn, "
+              f"{s['fail']} fail, {s['n/a']} n/a, {s['info']} info in {duration:.1f} s\n")
+    out.flush()
+    if interrupted:
+        print(f"{PROG}: interrupted; zero was sent", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if lost.is_set() or runner.lost:
+        print(f"{PROG}: error: the port went away during the run; zero was sent to it while it "
+              f"was there", file=sys.stderr)
+        return EXIT_PORT
+    return EXIT_FAILED if verdict == "fail" else 0
+
+
+def _write(path: str | None, text: str) -> None:
+    if path is None:
+        return
+    try:
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+    except OSError as e:
+        raise VerifyUsageError(f"cannot write {path}: {e.strerror}") from None

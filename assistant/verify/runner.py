@@ -1,0 +1,458 @@
+"""The scripted verification run: rest, boot gate, step responses, watchdog, with the checks
+judged as each phase ends.  One thread runs ``Runner.run()`` (the command line's main thread,
+or a worker of the window); ``abort()`` may be called from any other; the run always ends by
+sending zero (``stop_motion(resend=True)``), whatever ends it.
+
+The runner does not own the link: it drives a ``Commander`` (a ``Link`` is one) and reads the
+``Evidence`` that whoever drains the link feeds.  Waits are in chassis seconds (the evidence's
+clock), so a faster-than-real-time simulator is waited for at its own pace.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Protocol, Sequence
+
+from ..protocol import encode_command
+from ..protocol.fields import Text
+from .checks import (MOTION_SETUPS, PASS, SETUPS, Check, Measured, Result, Step, T,
+                     catalogue)
+from .evidence import Evidence
+
+MODELS: tuple[str, ...] = ("diff", "akm", "mec", "omni", "4wd")
+LINEAR = 0.1  # m/s: the small speeds verify.md asks for
+ANGULAR = 0.5  # rad/s
+# Ackermann turns by steering: a yaw rate every wheelbase (0.32-0.59 m) reaches without the
+# 30° lock or the larger boards' minimum radius (1.4 m) at 0.1 m/s.
+AKM_TURN = 0.07
+
+
+def axes_for(model: str) -> list[tuple[str, tuple[float, float, float], tuple[float, float, float]]]:
+    """The steps a model gets: (axis measured, + command, − command), each (vx, vy, vz)."""
+    vx = ("vx", (LINEAR, 0.0, 0.0), (-LINEAR, 0.0, 0.0))
+    vy = ("vy", (0.0, LINEAR, 0.0), (0.0, -LINEAR, 0.0))
+    vz = ("vz", (0.0, 0.0, ANGULAR), (0.0, 0.0, -ANGULAR))
+    if model == "akm":  # vx, then vx with a turn (a pure rotation does nothing on Ackermann)
+        return [vx, ("vz", (LINEAR, 0.0, AKM_TURN), (LINEAR, 0.0, -AKM_TURN))]
+    if model in ("mec", "omni"):
+        return [vx, vy, vz]
+    return [vx, vz]  # diff, 4wd, and an unknown model
+
+
+class Commander(Protocol):
+    """What the runner drives; ``assistant.link.Link`` is one (any thread may call these)."""
+
+    def set_command(self, vx: float = 0.0, vy: float = 0.0, vz: float = 0.0) -> bytes: ...
+
+    def stop_motion(self, resend: bool = False) -> None: ...
+
+    def send(self, data: bytes) -> None: ...
+
+
+class Operator(Protocol):
+    """The person at the chassis, for the optional checks (imu.tilt, floor.distance).  Called
+    in the runner's thread and may block it until answered."""
+
+    def confirm(self, text: Text) -> bool: ...
+
+    def ask_number(self, text: Text) -> float | None: ...
+
+
+# -- what a run reports as it goes (in the runner's thread) ---------------------------------------
+
+@dataclass(frozen=True)
+class CheckStarted:
+    id: str
+    title: Text
+
+
+@dataclass(frozen=True)
+class CheckDone:
+    result: Result
+    revised: bool = False  # judged again over the whole run (the link checks)
+
+
+@dataclass(frozen=True)
+class Waiting:
+    """A wait the operator sees: ``what`` for ``done_s`` of at most ``total_s`` chassis seconds."""
+    what: Text
+    done_s: float
+    total_s: float
+    finished: bool = False
+
+
+@dataclass(frozen=True)
+class Driving:
+    axis: str
+    command: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Finished:
+    results: tuple[Result, ...]
+    aborted: str = ""
+
+
+Event = CheckStarted | CheckDone | Waiting | Driving | Finished
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What to run: the setup, the model (its axes), whether motion is confirmed, whether the
+    boot gate is watched, and the timings (chassis seconds) and limit overrides."""
+
+    setup: str
+    model: str = "unknown"
+    motion: bool = False  # the operator confirmed (wheels off the ground / floor clear)
+    boot: bool = False  # "I am switching it on now"
+    limits: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    rest_s: float = 2.5
+    hold_s: float = 1.5
+    settle_s: float = 0.8
+    first_frame_s: float = 3.0
+    flag_wait_s: float = 15.0
+    boot_wait_s: float = 20.0
+    selftest_watch_s: float = 2.6
+    still_wait_s: float = 4.0
+    quiet_s: float = 2.0  # no frame for this long: the uplink is gone
+
+    def __post_init__(self) -> None:
+        if self.setup not in SETUPS:
+            raise ValueError(f"no setup {self.setup!r}; setups: {', '.join(SETUPS)}")
+        if self.model not in MODELS + ("unknown",):
+            raise ValueError(f"no model {self.model!r}; models: {', '.join(MODELS)}")
+
+    def steps(self):
+        return axes_for(self.model) if self.setup in MOTION_SETUPS else []
+
+    def checks(self) -> list[Check]:
+        axes = tuple(dict.fromkeys(a for a, _, _ in axes_for(self.model)))
+        out = []
+        for check in catalogue(axes):
+            if not check.applies_to(self.setup):
+                continue
+            limits = self.limits.get(check.id)
+            out.append(check.with_limits(**limits) if limits else check)
+        return out
+
+
+class Aborted(Exception):
+    pass
+
+
+class Runner:
+    """One verification run.  ``run()`` in one thread; ``abort(reason)`` from any.
+
+    ``on_event(event)`` is called in the runner's thread for every CheckStarted, CheckDone,
+    Waiting (about 4 times a second during a wait longer than 1 s), Driving and, last,
+    Finished; a window hands them to its GUI thread.
+    """
+
+    def __init__(self, commander: Commander, evidence: Evidence, plan: Plan, *,
+                 on_event: Callable[[Event], None] | None = None,
+                 operator: Operator | None = None,
+                 clock: Callable[[], float] = time.monotonic,
+                 poll_s: float = 0.01) -> None:
+        self.commander, self.evidence, self.plan = commander, evidence, plan
+        self.on_event = on_event or (lambda event: None)
+        self.operator = operator
+        self._clock = clock
+        self._poll_s = poll_s
+        self._abort = threading.Event()
+        self.abort_reason = ""
+        self.lost = False  # the uplink went quiet during the run
+        self.interrupted = False  # ended by Ctrl-C
+        self.checks = plan.checks()
+        self.measured = Measured(evidence, plan.setup, interactive=operator is not None)
+        self.results: dict[str, Result] = {}
+
+    # -- any thread ----------------------------------------------------------------------------
+
+    def abort(self, reason: str = "stopped") -> None:
+        """End the run at the next look (within ~10 ms); it sends zero on its way out."""
+        if not self._abort.is_set():
+            self.abort_reason = reason
+            self._abort.set()
+
+    @property
+    def aborted(self) -> bool:
+        return self._abort.is_set()
+
+    # -- the runner's thread -------------------------------------------------------------------
+
+    def now(self) -> float:
+        return self.evidence.now(self._clock())
+
+    def run(self) -> list[Result]:
+        m = self.measured
+        try:
+            try:
+                self._run()
+            except KeyboardInterrupt:  # Ctrl-C in the thread that runs it (the command line)
+                self.interrupted = True
+                self.abort("interrupted (Ctrl-C)")
+            except Aborted:
+                pass
+            if self.aborted:
+                m.aborted = self.abort_reason
+                if m.motion in ("done", "running"):
+                    m.motion = "aborted"
+        finally:
+            self.commander.stop_motion(resend=True)  # zero, on every way out
+        if m.motion == "running":
+            m.motion = "aborted"
+        return self._finish()
+
+    def _finish(self) -> list[Result]:
+        final = []
+        for check in self.checks:
+            before = self.results.get(check.id)
+            if before is None or check.id.startswith("link."):
+                result = check.evaluate(self.measured)
+                if before is None:
+                    self._started(check)
+                if before is None or before.verdict != result.verdict:
+                    self.on_event(CheckDone(result, revised=before is not None))
+                self.results[check.id] = result
+            final.append(self.results[check.id])
+        self.on_event(Finished(tuple(final), self.abort_reason if self.aborted else ""))
+        return final
+
+    def _check(self, check_id: str) -> Check | None:
+        return next((c for c in self.checks if c.id == check_id), None)
+
+    def _started(self, check: Check) -> None:
+        self.on_event(CheckStarted(check.id, check.title))
+
+    def _judge(self, *ids: str) -> None:
+        """Judge these checks now (those of the plan not judged yet) and report them."""
+        for check_id in ids:
+            check = self._check(check_id)
+            if check is not None and check_id not in self.results:
+                self._started(check)
+                result = check.evaluate(self.measured)
+                self.results[check_id] = result
+                self.on_event(CheckDone(result))
+
+    def _run(self) -> None:
+        plan, m, ev = self.plan, self.measured, self.evidence
+        if not self._wait_until(lambda: ev.frames >= 2, plan.first_frame_s,
+                                T("waiting for the first status frames", "等待首批状态帧"),
+                                need_frames=False):
+            m.motion = "no frames"
+            return  # the link checks fail and say why; everything else is n/a
+        if plan.boot:
+            self._watch_boot()
+        self._judge("boot.gate")
+        t0 = self.now()
+        self._wait(plan.rest_s, T("at rest: link, battery, IMU", "静止：链路、电池、IMU"))
+        m.rest = (t0, self.now())
+        self._judge("link.rate", "link.bcc", "link.stray", "battery", "imu.gravity", "imu.gyro_bias")
+        self._tilt()
+        self._judge("imu.tilt")
+        if plan.setup not in MOTION_SETUPS:
+            return
+        if not plan.motion:
+            m.motion = "not confirmed"
+            return
+        self._motion()
+
+    # -- phases --------------------------------------------------------------------------------
+
+    def _watch_boot(self) -> None:
+        plan, ev = self.plan, self.evidence
+        t_on = ev.first_frame_t
+        seen_set = [False]
+
+        def gate_over() -> bool:
+            newest = ev.newest()
+            if newest["flag_stop"]:
+                seen_set[0] = True
+            return seen_set[0] and not newest["flag_stop"]
+        boot = {"t_on": t_on, "gate_end": None, "selftest_peak": 0.0}
+        self.measured.boot = boot
+        if not self._wait_until(gate_over, plan.boot_wait_s,
+                                T("boot gate: flag_stop set, commands ignored",
+                                  "启动门限：flag_stop 置位，忽略指令")):
+            if not seen_set[0]:
+                boot["gate_end"] = t_on  # it was 0 from the first frame: not a power-on
+            return
+        gate = self.evidence.window(t_on)
+        cleared = gate.t[gate["flag_stop"] == 0]
+        boot["gate_end"] = float(cleared[cleared > t_on][0]) if (cleared > t_on).any() else self.now()
+        self._wait(plan.selftest_watch_s, T("self-test drive", "自检行驶"))
+        w = self.evidence.window(boot["gate_end"])
+        boot["selftest_peak"] = float(w["vx"].max()) if len(w) else 0.0
+        self._wait_still()
+
+    def _tilt(self) -> None:
+        op = self.operator
+        if op is None or self._check("imu.tilt") is None:
+            return
+        if not op.confirm(T("imu.tilt (optional): lift the chassis's nose by about 20° and hold it "
+                            "still, then confirm (or decline to skip).",
+                            "imu.tilt（可选）：将车头抬起约 20° 并保持不动，然后确认（或拒绝以跳过）。")):
+            return
+        self._wait(0.5, T("tilted: settling", "倾斜：稳定中"))
+        t0 = self.now()
+        self._wait(1.0, T("tilted: measuring", "倾斜：测量中"))
+        self.measured.tilt = {"t0": t0, "t1": self.now()}
+        op.confirm(T("Put it back level and keep it still.", "请放平并保持静止。"))
+
+    def _wait_still(self) -> None:
+        """Until the chassis has reported no motion for 0.5 s (a self-test drive ends)."""
+        ev = self.evidence
+        quiet = 0.5
+
+        def still() -> bool:
+            t = self.now()
+            w = ev.window(t - quiet)
+            return len(w) > 0 and w.t[-1] - ev.window(t - 5 * quiet).t[0] >= quiet \
+                and float(w.speed().max()) < 0.01
+        self._wait_until(still, self.plan.still_wait_s, T("waiting for it to stand still", "等待底盘静止"))
+
+    def _motion(self) -> None:
+        plan, m, ev = self.plan, self.measured, self.evidence
+        self.commander.stop_motion(resend=True)
+        if ev.newest()["flag_stop"]:
+            t0 = self.now()
+            cleared = self._wait_until(lambda: not ev.newest()["flag_stop"], plan.flag_wait_s,
+                                       T("flag_stop is set: waiting for it to clear (boot gate, "
+                                         "e-stop, battery)", "flag_stop 置位：等待清除（启动门限、急停、电池）"))
+            if not cleared:
+                m.motion, m.flag_wait_s = "flag_stop", self.now() - t0
+                self._judge("motion.selftest")
+                return
+            self._wait_still()  # the self-test drive that follows the gate
+        m.motion = "running"
+        selftest = self._check("motion.selftest")
+        answer_s = selftest.limits["answer_s"] if selftest else 2.0
+        moving = selftest.limits["moving"] if selftest else 0.02
+        for i, (axis, plus, minus) in enumerate(plan.steps()):
+            step = Step(axis, plus, minus, t_plus=self.now())
+            self._drive(axis, plus)
+            step.t_plus = self.now()
+            if i == 0:
+                def answered() -> bool:
+                    w = ev.window(step.t_plus)
+                    return len(w) > 0 and float(w.speed().max()) > moving
+                if not self._wait_until(answered, answer_s,
+                                        T("first command: does it move?", "第一条指令：是否运动？")):
+                    self.commander.stop_motion(resend=True)
+                    m.motion = "no answer"
+                    self._judge("motion.selftest")
+                    return
+                w = ev.window(step.t_plus)
+                m.answer_s = float(w.t[w.speed() > moving][0] - step.t_plus)
+                m.motion = "done"
+                self._judge("motion.selftest")
+            self._wait_to(step.t_plus + plan.hold_s, T("{a} step +", "{a} 阶跃 +", a=axis))
+            self._drive(axis, minus)
+            step.t_minus = self.now()
+            self._wait(plan.hold_s, T("{a} step −", "{a} 阶跃 −", a=axis))
+            self.commander.stop_motion()
+            step.t_zero = self.now()
+            self.on_event(Driving(axis, (0.0, 0.0, 0.0)))
+            self._wait(plan.settle_s, T("{a}: stopping", "{a}：停止中", a=axis))
+            step.t_end = self.now()
+            m.steps.append(step)
+            self._judge(f"motion.{axis}.sign", f"motion.{axis}.gain", f"motion.{axis}.rise")
+        self._judge("motion.stop")
+        if self._check("watchdog") is not None:
+            self._watchdog()
+        self._judge("stand.no_yaw", "floor.yaw_vs_gyro")
+        self._distance()
+        self._judge("floor.distance")
+
+    def _drive(self, axis: str, command: tuple[float, float, float]) -> None:
+        self._raise_if_aborted()
+        self.commander.set_command(*command)
+        self.on_event(Driving(axis, command))
+
+    def _watchdog(self) -> None:
+        check = self._check("watchdog")
+        self._wait(0.3, T("watchdog: zero stream ends", "看门狗：零速流结束"))
+        t_sent = self.now()
+        self._raise_if_aborted()
+        # One command and then silence, no zero: does the firmware stop by itself?
+        self.commander.send(encode_command(LINEAR, 0.0, 0.0))
+        self.on_event(Driving("vx", (LINEAR, 0.0, 0.0)))
+        try:
+            self._wait(check.limits["window_s"] + 0.5,
+                       T("watchdog: one command, then silence", "看门狗：一条指令后静默"))
+        finally:
+            self.commander.stop_motion(resend=True)
+            self.on_event(Driving("vx", (0.0, 0.0, 0.0)))
+        self.measured.watchdog = {"t_sent": t_sent, "t_end": self.now()}
+        self._judge("watchdog")
+        self._wait_still()
+
+    def _distance(self) -> None:
+        check, op = self._check("floor.distance"), self.operator
+        if check is None or op is None:
+            return
+        speed, seconds = check.limits["speed"], check.limits["seconds"]
+        if not op.confirm(T("floor.distance (optional): it will drive {d:.2f} m straight ahead. "
+                            "Mark the start, keep the way clear, and confirm (or decline to skip).",
+                            "floor.distance（可选）：底盘将直行 {d:.2f} m。请标记起点并保持前方畅通，然后确认（或拒绝以跳过）。",
+                            d=speed * seconds)):
+            return
+        t0 = self.now()
+        self._drive("vx", (speed, 0.0, 0.0))
+        self._wait(seconds, T("driving straight for the distance", "直线行驶测距"))
+        self.commander.stop_motion()
+        self._wait(self.plan.settle_s, T("stopping", "停止中"))
+        t1 = self.now()
+        measured = op.ask_number(T("The distance it drove, in metres (empty to skip):",
+                                   "行驶距离（米，留空跳过）："))
+        if measured is not None and measured > 0:
+            self.measured.distance = {"t0": t0, "t1": t1, "measured_m": float(measured)}
+
+    # -- waiting -------------------------------------------------------------------------------
+
+    def _raise_if_aborted(self) -> None:
+        if self._abort.is_set():
+            raise Aborted(self.abort_reason)
+
+    def _wait(self, seconds: float, what: Text) -> None:
+        self._wait_to(self.now() + seconds, what)
+
+    def _wait_to(self, t_end: float, what: Text) -> None:
+        self._wait_until(lambda: False, t_end - self.now(), what)
+
+    def _wait_until(self, done: Callable[[], bool], seconds: float, what: Text,
+                    need_frames: bool = True) -> bool:
+        """Until ``done()`` or ``seconds`` of chassis time; False on the timeout.  Raises
+        Aborted on abort() and when the uplink has been quiet for ``plan.quiet_s``."""
+        start = self.now()
+        end = start + seconds
+        shown = seconds > 1.0
+        next_show = -math.inf
+        try:
+            while True:
+                self._raise_if_aborted()
+                now = self.now()
+                if need_frames:
+                    last = self.evidence.last_frame_t
+                    if last is not None and now - last > self.plan.quiet_s:
+                        self.lost = True
+                        self.abort(f"no status frame for {now - last:.1f} s: the link went away")
+                        self._raise_if_aborted()
+                if done():
+                    return True
+                if now >= end:
+                    return False
+                if shown and time.monotonic() >= next_show:
+                    self.on_event(Waiting(what, now - start, seconds))
+                    next_show = time.monotonic() + 0.25
+                time.sleep(min(self._poll_s, max(0.0, (end - now) / self.evidence.scale)))
+        finally:
+            if shown:
+                self.on_event(Waiting(what, min(self.now(), end) - start, seconds, finished=True))
+
+
+def overall(results: Sequence[Result]) -> str:
+    """The run's verdict: fail if any check failed, else pass (warnings allowed)."""
+    return "fail" if any(r.verdict == "fail" for r in results) else PASS
