@@ -39,6 +39,8 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 FEEDER = r"""
 import os, sys, time
 fd, rate, seconds, path = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
+stamps_path = sys.argv[5]
+stamps = []  # (wall-clock time just after a write, frames written so far): the feeder's clock
 data = open(path, 'rb').read()
 n_frames, sent, pos = len(data) // 24, 0, 0
 start = time.monotonic()
@@ -52,14 +54,38 @@ if rate > 0:
                              for i in range(due))
             os.write(fd, chunk)
             pos, sent = pos + due, sent + due
+            stamps.append((time.time(), sent))
         time.sleep(tick)
 else:
     block = data[:24 * 2048]
     while time.monotonic() < end:
         os.write(fd, block)  # blocks while the pty is full: the reader sets the pace
         sent += 2048
+with open(stamps_path, 'w') as f:
+    f.write(repr(stamps))
 print(sent, flush=True)
 """
+
+
+def stamp_errors(lines: list[tuple[int, float]], stamps: list[tuple[float, int]],
+                 offset0: int) -> dict | None:
+    """How far each pane line's time is from the moment the feeder wrote its frame (its own
+    clock, just after the write): median, p99 and worst, in ms."""
+    import bisect
+    if not lines or not stamps:
+        return None
+    counts = [n for _, n in stamps]
+    errors = []
+    for offset, t in lines:
+        k = (offset - offset0) // 24  # frames only: the k-th frame the feeder wrote
+        i = bisect.bisect_right(counts, k)
+        if 0 <= k and i < len(stamps):
+            errors.append(abs(t - stamps[i][0]) * 1000)
+    if not errors:
+        return None
+    errors.sort()
+    return {"lines": len(errors), "median": round(errors[len(errors) // 2], 2),
+            "p99": round(errors[int(0.99 * (len(errors) - 1))], 2), "max": round(errors[-1], 2)}
 
 
 def chassis_stream(n: int) -> bytes:
@@ -305,8 +331,23 @@ def main() -> int:
         rss0, cpu0, t0 = rss_kib(), cpu_s(), time.monotonic()
         t0_pc = time.perf_counter()
         threads0 = thread_cpu_s()
+        stamps_path = os.path.join(tmp, f"stamps-{name}.txt")
+        # the pane's lines of this phase, read off the log as the window goes (the log keeps
+        # the last 5000: read it twice a second)
+        seen_lines: list[tuple[int, float]] = []
+        seq = [window.session.log.next_seq]
+
+        def collect() -> None:
+            entries = window.session.log.entries_since(seq[0])
+            if entries:
+                seq[0] = entries[-1].seq + 1
+                seen_lines.extend((e.offset, e.t) for e in entries if e.kind == "frame")
+
+        collector = QTimer(interval=500)
+        collector.timeout.connect(collect)
+        collector.start()
         feeder = subprocess.Popen([sys.executable, "-c", FEEDER, str(master), str(rate),
-                                   str(seconds), stream_path], pass_fds=[master],
+                                   str(seconds), stream_path, stamps_path], pass_fds=[master],
                                   stdout=subprocess.PIPE, text=True)
         stall = run_for(seconds)
         # let the window drain what is still in flight (the flood leaves a full pty behind)
@@ -324,6 +365,13 @@ def main() -> int:
                    for k, v in thread_cpu_s().items()}
         feeder.wait()
         frames = window.session.stats.frames - frames0
+        collector.stop()
+        collect()
+        errors = None
+        if rate > 0:
+            import ast
+            with open(stamps_path) as f:
+                errors = stamp_errors(seen_lines, ast.literal_eval(f.read()), bytes0)
         results[name] = {
             "rate_asked": rate or "max",
             "seconds": round(wall, 2),
@@ -338,6 +386,8 @@ def main() -> int:
             "rss_end_kib": rss_kib(),
             "rss_growth_kib": rss_kib() - rss0,
             "max_stall_ms": round(stall, 1),
+            # a pane line's time against the feeder's own clock at the write (target 10 ms)
+            "line_time_error_ms": errors,
         }
         if tracer is not None:
             results[name]["worst_stall"] = {

@@ -77,6 +77,7 @@ SWITCH_INTERVAL_S = 0.0005
 # A line that delivers faster than this apart is read at most this often: the stamps stay
 # within it, and the wake-ups stay few at the line rate.
 COALESCE_S = 0.004
+READ_CHUNK = 65536
 
 
 class ArrivalRate:
@@ -323,6 +324,7 @@ class Link:
         self._pending_bytes = 0
         self._pending_since = 0.0
         self._last_read = -math.inf
+        self._rest_until = 0.0
         self._wake_pipe: tuple[int, int] | None = None
         self._pipe_lock = threading.Lock()
 
@@ -501,10 +503,8 @@ class Link:
             return "read"
         if os.name != "posix" or not isinstance(port, serial.Serial):
             return "poll"
-        try:
-            port.fileno()
-        except Exception:  # noqa: BLE001 - not a file descriptor after all
-            return "poll"
+        if not isinstance(getattr(port, "fd", None), int):
+            return "poll"  # not a file descriptor after all
         if self._wake_pipe is None:
             try:
                 r, w = os.pipe()
@@ -519,6 +519,7 @@ class Link:
         self._pending.clear()
         self._pending_bytes = 0
         self._last_read = -math.inf
+        self._rest_until = 0.0
         self._wait_mode = self._choose_wait(port)
 
     def _serve_once(self, deadline: float | None) -> None:
@@ -572,28 +573,22 @@ class Link:
             self._wakeup.wait(wait)
 
     def _serve_prompt(self, port: serial.SerialBase, deadline: float | None) -> None:
-        """One turn of the loop on a port that can wake it: queued writes, what has arrived
-        (stamped now), the hand-over when its time has come, then a wait that the next byte
-        ends."""
+        """One turn of the loop on a port that can wake it: queued writes, the hand-over when
+        its time has come, then a wait that the next byte ends (and that byte's read, stamped
+        as it happens).  Each turn is a few system calls: at 100 frames/s it runs once a
+        frame."""
         self._wakeup.clear()
         self._do_writes(port)
-        if port.timeout != 0:
-            port.timeout = 0
         saturated = getattr(self.listener, "saturated", None)
         if saturated is not None and saturated():
             self._wakeup.wait(SATURATED_WAIT_S)  # the taker is behind: see _serve_once
             return
-        data = port.read(max(port.in_waiting, 1))
         now = time.monotonic()
-        previous = self._last_read
-        if data:
-            self._last_read = now
-            self._keep_read(data, now)
+        if self._pending:
             if self._pending_bytes >= BURST_BYTES:
                 self._busy_until = now + BUSY_HOLD_S
-                self._hand_over()
-                return  # more is waiting: read again at once
-        if self._pending:
+                self._hand_over()  # a burst: hand it over and read on at once
+                return
             due = self._pending_since + self._poll_wait()
             if now >= due:
                 self._hand_over()
@@ -613,33 +608,75 @@ class Link:
             wait = min(wait, deadline - now)
         if wait <= 0:
             return
-        if data and now - previous < COALESCE_S:
+        if now < self._rest_until:
             # A busy line: rest, so that what comes in the next few ms is one read.
-            self._wakeup.wait(min(wait, COALESCE_S))
+            self._wakeup.wait(min(wait, self._rest_until - now))
             return
-        self._wait_for_bytes(port, wait)
+        self._read_when_ready(port, wait)
 
-    def _wait_for_bytes(self, port: serial.SerialBase, timeout: float) -> None:
-        """Until a byte arrives, another thread wakes the loop, or ``timeout`` passes."""
-        if self._wait_mode == "select":
-            r, w = self._wake_pipe
-            ready, _, _ = select.select([port.fileno(), r], [], [], timeout)
+    def _read_when_ready(self, port: serial.SerialBase, timeout: float) -> None:
+        """Until ``timeout`` passes or another thread wakes the loop: read what arrives, each
+        read stamped as it happens.  The select loop stays here between reads (a few system
+        calls a frame, nothing else: on these machines a thread that slept runs every line
+        of Python slowly), and returns early for a burst the hand-over must take."""
+        if self._wait_mode != "select":
+            self._read_blocking(port, timeout)
+            return
+        fd, r = port.fd, self._wake_pipe[0]
+        both, wake_only = [fd, r], [r]
+        monotonic, sel, read = time.monotonic, select.select, os.read
+        end = monotonic() + timeout
+        left = timeout
+        while left > 0:
+            ready = sel(both, (), (), left)[0]
             if r in ready:
                 try:
-                    os.read(r, 512)
+                    read(r, 512)
                 except OSError:
                     pass
-            return
-        # "read": the port's own blocking read; the byte it returns is a read of its own
+                return  # a write, a command, a close: the loop's turn
+            if not ready:
+                return  # the time is up
+            try:
+                data = read(fd, READ_CHUNK)  # non-blocking: pyserial opens the port so
+            except BlockingIOError:
+                data = None
+            now = monotonic()
+            if data:
+                gap = now - self._last_read
+                self._last_read = now
+                self._keep_read(data, now)
+                if self._pending_bytes >= BURST_BYTES:
+                    return
+                if gap < COALESCE_S:
+                    # A busy line: rest (a command still wakes it), so that what comes in
+                    # the next few ms is one read.
+                    if sel(wake_only, (), (), max(0.0, min(COALESCE_S, end - now)))[0]:
+                        continue  # the pipe is read at the top, and the loop returns
+            elif data is not None:
+                # what pyserial says of a pulled adapter or a hung-up pty
+                raise serial.SerialException("device reports readiness to read but returned "
+                                             "no data (device disconnected or multiple access "
+                                             "on port?)")
+            left = end - monotonic()
+
+    def _read_blocking(self, port: serial.SerialBase, timeout: float) -> None:
+        """The "read" mode: the port's own blocking read, then whatever else is there."""
         port.timeout = timeout
         try:
-            first = port.read(1)
+            data = port.read(1)
         finally:
             port.timeout = 0
-        if first:
-            now = time.monotonic()
-            self._last_read = now
-            self._keep_read(first, now)
+        if not data:
+            return
+        more = port.in_waiting
+        if more:
+            data += port.read(more)
+        now = time.monotonic()
+        if now - self._last_read < COALESCE_S:
+            self._rest_until = now + COALESCE_S
+        self._last_read = now
+        self._keep_read(data, now)
 
     def _keep_read(self, data: bytes, mono: float) -> None:
         """A read, stamped, waiting for the next hand-over."""
