@@ -346,3 +346,11 @@ def test_a_pane_line_in_the_send_box_is_marked_at_its_bytes_not_its_clock():
         compose(SendEntry(SendMode.FRAME, line))
     assert caught.value.column == line.index("7C") + 1
     assert byte_columns(line) == [line.index("7C") + 1 + 3 * i for i in range(11)]
+
+
+@pytest.mark.parametrize("value", ["1.797693134862316e+305", "-1e306", "1e308"])
+def test_a_velocity_too_big_for_the_wire_is_refused_not_overflowed(value, capsys):
+    """Found by FUZZ_RANDOM: a finite value times the field's scale became infinite, and
+    rounding it raised OverflowError out of encode."""
+    code, out, err = run_cli(["encode", f"--vx={value}"])
+    assert code == 2 and "outside the int16 range" in err and "Traceback" not in err

@@ -34,7 +34,9 @@ def to_raw(f: Field, value: float | int) -> int:
         raise ProtocolError(f"{f.name}: {value!r} is not a number") from None
     if not math.isfinite(x):
         raise ProtocolError(f"{f.name}: {value!r} is not a finite number")
-    raw = round_half_away(x * f.divisor) if f.scaled else round_half_away(x)
+    wire = x * f.divisor if f.scaled else x
+    # a finite value can scale past float (1e306 m/s): infinite, and outside every range
+    raw = round_half_away(wire) if math.isfinite(wire) else wire
     if not f.scaled and raw != x:
         raise ProtocolError(f"{f.name}: {value!r} must be a whole number")
     lo, hi = f.raw_range
