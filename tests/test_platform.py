@@ -320,16 +320,21 @@ def test_the_chinese_readme_has_the_same_commands_and_links_back():
 # -- POSIX-only names stay where they are used ----------------------------------------------------
 
 def test_the_link_imports_and_explains_a_held_port_without_the_posix_only_modules():
-    """On Windows there is no fcntl, termios, tty or os.openpty: the link, its port locking and
-    the words for a busy port must not need them to import or to explain a refusal."""
+    """On Windows there is no fcntl, termios, tty, os.openpty, SIGHUP or SIGQUIT: the link, its
+    port locking, its exit guards and the words for a busy port must not need them to import or
+    to explain a refusal."""
     code = textwrap.dedent("""
         import errno, os, sys
         import serial  # pyserial's own POSIX back end may have them; ours must not
         for name in ("fcntl", "termios", "tty", "pty"):
             sys.modules[name] = None  # importing it now raises ImportError
         del os.openpty
+        import signal
+        for name in ("SIGHUP", "SIGQUIT"):  # the exit guards' (link/safety.py)
+            delattr(signal, name)
         import assistant.link
-        from assistant.link import core, exclusive, line
+        from assistant.link import core, exclusive, line, safety
+        assert safety.TERMINATION_SIGNALS == (signal.SIGTERM,)
         from assistant.link.line import describe_open_error
         os.name = "nt"
         assert exclusive.holders_of("COM3") == []
