@@ -424,7 +424,7 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <name>MainWindow</name>
     <message>
         <source>WHEELTEC Serial Assistant</source>
-        <translation>WHEELTEC 串口助手</translation>
+        <translation>WHEELTEC 底盘调试助手</translation>
     </message>
     <message>
         <source>Traffic</source>
@@ -472,7 +472,7 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
     <message>
         <source>&lt;b&gt;WHEELTEC Serial Assistant&lt;/b&gt; {version}&lt;br&gt;Decodes, drives and plots WHEELTEC robot chassis over their serial port.</source>
-        <translation>&lt;b&gt;WHEELTEC 串口助手&lt;/b&gt; {version}&lt;br&gt;通过串口解析、控制 WHEELTEC 机器人底盘，并绘制其数据波形。</translation>
+        <translation>&lt;b&gt;WHEELTEC 底盘调试助手&lt;/b&gt; {version}&lt;br&gt;通过串口解析、控制 WHEELTEC 机器人底盘，并绘制其数据波形。</translation>
     </message>
     <message>
         <source>%1 frames/s</source>

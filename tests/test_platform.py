@@ -107,7 +107,7 @@ def test_the_desktop_entry_parses_with_the_keys_a_menu_needs():
     entry = _desktop(resources.desktop_entry())
     assert entry["Type"] == "Application"
     assert entry["Name"] == "WHEELTEC Serial Assistant"
-    assert entry["Name[zh_CN]"] == "WHEELTEC 串口助手"
+    assert entry["Name[zh_CN]"] == "WHEELTEC 底盘调试助手"
     assert entry["Comment"] and entry["Comment[zh_CN]"] and entry["Comment"] != entry["Comment[zh_CN]"]
     assert entry["Exec"] == "wheeltec-assistant"
     assert entry["Icon"] == resources.ICON_NAME == "wheeltec-assistant"

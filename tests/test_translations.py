@@ -93,7 +93,7 @@ print(QCoreApplication.translate("MainWindow", "WHEELTEC Serial Assistant"))
                          timeout=120, cwd=tmp_path,
                          env=dict(os.environ, PYTHONPATH="", QT_QPA_PLATFORM="offscreen"))
     assert run.returncode == 0, run.stderr
-    assert run.stdout.strip() == "WHEELTEC 串口助手"
+    assert run.stdout.strip() == "WHEELTEC 底盘调试助手"
 
 
 # -- the live window ---------------------------------------------------------------------------
@@ -172,7 +172,7 @@ def test_switching_to_chinese_live_leaves_no_english_and_back(window, qtbot):
     window.receive_pane.view.set_current(0)  # the decoded table shows the manual's frame
     window.set_language("zh")
     qtbot.wait(10)  # LanguageChange is posted
-    assert window.windowTitle() == "WHEELTEC 串口助手"
+    assert window.windowTitle() == "WHEELTEC 底盘调试助手"
     leftovers = {(type(w).__name__, w.objectName(), text) for w, text in _texts(window)
                  if _english_words(text)}
     assert not leftovers, sorted(leftovers)
