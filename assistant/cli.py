@@ -459,11 +459,16 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     rate = reporter.rate_hz()
     summary["rate_hz"] = round(rate, 3) if rate is not None else None
     summary["gaps"] = len(reporter.gaps)
-    out.write((json.dumps(summary) if args.json else
-               render_summary(summary, args.lang)
-               + (f"; {rate:.2f} frames/s" if rate is not None else "")
-               + (f"; {len(reporter.gaps)} gap(s)" if reporter.gaps else "")) + "\n")
-    out.flush()
+    try:
+        out.write((json.dumps(summary) if args.json else
+                   render_summary(summary, args.lang)
+                   + (f"; {rate:.2f} frames/s" if rate is not None else "")
+                   + (f"; {len(reporter.gaps)} gap(s)" if reporter.gaps else "")) + "\n")
+        out.flush()
+    except OutputError:
+        if terminated is None:
+            raise
+        _silence_stdout()  # the terminal that closed (SIGHUP) was stdout: nothing to tell
     if terminated is not None:
         return 128 + terminated
     lost = status.state == LinkState.CLOSED and status.reason.startswith("the port went away")

@@ -5,6 +5,7 @@ The last frame on the wire is the stop frame, and it is there within a few milli
 from __future__ import annotations
 
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -309,3 +310,58 @@ def test_the_exit_guards_install_without_the_posix_signals_and_use_the_windows_c
                             timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "installed"
+
+
+@posix_only
+@pytest.mark.parametrize("program", ["send", "monitor"])
+def test_closing_the_terminal_it_runs_in_stops_the_robot(peer, tmp_path, program):
+    # The real thing, not a kill: the program's standard streams and controlling terminal are
+    # a pty of their own; closing its master is the terminal window closing (the kernel sends
+    # SIGHUP, and every write to the terminal fails from then on).
+    import fcntl
+    import termios
+    terminal, tty_slave = os.openpty()
+
+    def in_the_terminal():
+        _default_dispositions()
+        os.setsid()
+        fcntl.ioctl(0, termios.TIOCSCTTY, 0)
+
+    argv = (["send", peer.path, "--vx", "0.2", "--duration", "60"] if program == "send"
+            else ["monitor", peer.path])
+    env = dict(os.environ, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path))
+    proc = subprocess.Popen([sys.executable, "-m", "assistant", *argv], stdin=tty_slave,
+                            stdout=tty_slave, stderr=tty_slave, env=env,
+                            preexec_fn=in_the_terminal)
+    os.close(tty_slave)
+    stop = threading.Event()
+    feeder = threading.Thread(target=_feed_uplink, args=(peer, stop), daemon=True)
+    try:
+        if program == "send":
+            peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=20)
+        else:
+            feeder.start()
+            text, end = b"", time.monotonic() + 20
+            while b"uplink" not in text:  # it prints frames: it is reading
+                assert time.monotonic() < end, text
+                if select.select([terminal], [], [], 0.1)[0]:
+                    text += os.read(terminal, 4096)
+        before = len(peer.received)
+        t0 = time.monotonic()
+        os.close(terminal)
+        terminal = None
+        peer.read_until(lambda b: STOP_COMMAND in b, timeout=5)
+        latency = time.monotonic() - t0
+        assert proc.wait(timeout=10) == 128 + signal.SIGHUP
+    finally:
+        stop.set()
+        if feeder.is_alive():
+            feeder.join()
+        if terminal is not None:
+            os.close(terminal)
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    peer.read_for(0.1)
+    assert STOP_COMMAND in peer.received[before:] and peer.received.endswith(STOP_COMMAND)
+    assert latency < ZERO_WITHIN_S, f"zero {latency * 1000:.0f} ms after the terminal closed"
