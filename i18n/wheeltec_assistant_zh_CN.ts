@@ -214,6 +214,14 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>底盘报告 flag_stop = {value}：固件已锁住电机，无论发送什么指令都不会运动。C50X 控制板上的原因：电池电压低于 20 V、电机使能（急停）开关关闭，或上电自检失败；S 系列控制板遇到驱动故障时也会停止。</translation>
     </message>
     <message>
+        <source>The chassis reports a sideways speed (vy = {value:.2f} m/s), which a {model} chassis cannot have: it is probably a mecanum or omni chassis. Pick its model above.</source>
+        <translation>底盘上报了横向速度（vy = {value:.2f} m/s），而 {model} 底盘不可能有横向速度：它很可能是麦轮或全向轮底盘。请在上方选择正确的底盘类型。</translation>
+    </message>
+    <message>
+        <source>The chassis turns on the spot (vz = {value:.2f} rad/s with no forward speed), which an Ackermann chassis cannot: pick its model above.</source>
+        <translation>底盘在原地转动（vz = {value:.2f} rad/s，前进速度为零），阿克曼底盘做不到这一点：请在上方选择正确的底盘类型。</translation>
+    </message>
+    <message>
         <source>After power-on the chassis ignores commands for about 12 s and then drives itself forward briefly as a self-test. If it was just switched on, wait.</source>
         <translation>底盘上电后约 12 s 内会忽略指令，随后自行短暂前进一下作为自检。如果刚刚上电，请稍候。</translation>
     </message>

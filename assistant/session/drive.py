@@ -288,3 +288,58 @@ class DriveModel:
 __all__ = ["AckermannPreview", "AckermannWarning", "CHASSIS_MODELS", "DEFAULT_CHASSIS",
            "DEFAULT_MAX_ANGULAR", "DEFAULT_MAX_LINEAR", "DriveKey", "DriveLimits", "DriveModel",
            "HeldKeys", "MIN_LIMIT", "RELEASE_DEBOUNCE_S", "STOPPED", "Velocity", "ackermann_preview"]
+
+
+# -- the model the port says, and what the chassis shows ------------------------------------------
+
+def model_from_url(url: str) -> str | None:
+    """The chassis model a port names (``sim://mec?rate=50`` → ``"mec"``), None when it names
+    none (a device, a socket, a capture)."""
+    scheme, sep, rest = url.partition("://")
+    if not sep or scheme.lower() != "sim":
+        return None
+    name = rest.split("?", 1)[0].strip("/").lower() or "diff"  # sim:// alone is the diff
+    return name if name in CHASSIS_MODELS else None
+
+
+class Mismatch(Enum):
+    SIDEWAYS = "sideways"  # vy on a model that has no Y
+    SPINS = "spins"  # a turn on the spot on an Ackermann chassis
+
+
+class ModelCheck:
+    """Whether what the chassis reports fits the selected model, from the status frames as
+    they come (the readout's values): sideways speed on a model without Y, or a turn on the
+    spot on an Ackermann chassis.  One frame proves nothing (noise, a push by hand); this many
+    in a row do."""
+
+    FRAMES = 5
+    SIDEWAYS_M_S = 0.03
+    SPIN_RAD_S = 0.1
+    STILL_M_S = 0.01
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self._seen: Mismatch | None = None
+        self._count = 0
+        self.mismatch: Mismatch | None = None
+
+    def update(self, model: str, vx: float, vy: float, vz: float) -> Mismatch | None:
+        """One new status frame's velocities; the mismatch shown (None: none)."""
+        now: Mismatch | None = None
+        if model in ("diff", "akm", "4wd") and abs(vy) > self.SIDEWAYS_M_S:
+            now = Mismatch.SIDEWAYS
+        elif model == "akm" and abs(vx) < self.STILL_M_S and abs(vz) > self.SPIN_RAD_S:
+            now = Mismatch.SPINS
+        if now is None:
+            self._seen, self._count = None, 0
+            self.mismatch = None
+        elif now is self._seen:
+            self._count += 1
+            if self._count >= self.FRAMES:
+                self.mismatch = now
+        else:
+            self._seen, self._count = now, 1
+        return self.mismatch

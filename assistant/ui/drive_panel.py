@@ -45,7 +45,7 @@ from ..protocol.compose import describe_command
 from ..protocol.hextext import format_hex
 from ..session.drive import (CHASSIS_MODELS, DEFAULT_CHASSIS, DEFAULT_MAX_ANGULAR,
                              DEFAULT_MAX_LINEAR, MIN_LIMIT, AckermannPreview, DriveKey,
-                             DriveLimits, DriveModel, HeldKeys, Velocity)
+                             DriveLimits, DriveModel, HeldKeys, Mismatch, Velocity)
 from ..session.outgoing import Activity, Outgoing, Source, StopCause
 from ..sim.kinematics import VELOCITY_LIMIT
 from ..translation import system_language
@@ -165,6 +165,8 @@ class DrivePanel(Retranslating, QWidget):
         self._flag_stop: int | None = None
         self._hint_shown = 0.0
         self._flag_was_set = False
+        self._user_chassis: str | None = None  # the person's own pick while a port names one
+        self._mismatch: tuple[Mismatch, float] | None = None
         self._filtering = False
         self._shortcuts: list[QShortcut] = []
         self._build(key_speed)
@@ -482,6 +484,36 @@ class DrivePanel(Retranslating, QWidget):
         self._zero(force_wire=outcome.send_zero)
         self.arm_check.setChecked(False)
 
+    def set_port_model(self, model: str | None) -> None:
+        """The model the open port names (a ``sim://`` URL) is taken; a port that names none
+        gives the person's own pick back."""
+        current = self.model.chassis
+        if model is not None:
+            if self._user_chassis is None:
+                self._user_chassis = current
+            target = model
+        else:
+            target = self._user_chassis if self._user_chassis is not None else current
+            self._user_chassis = None
+        self._mismatch = None
+        if target != current:
+            self.model_combo.blockSignals(True)  # not the person's pick: not saved as one
+            self.model_combo.setCurrentIndex(CHASSIS_MODELS.index(target))
+            self.model_combo.blockSignals(False)
+            self.model.set_chassis(target)
+            self._send()
+            self._update_enabled()
+            self._refresh()
+        self._show_hint()
+
+    def show_model_mismatch(self, mismatch: Mismatch | None, value: float = 0.0) -> None:
+        """What the chassis reports does not fit the selected model (see ModelCheck)."""
+        shown = None if mismatch is None else (mismatch, round(value, 2))
+        if shown == self._mismatch:
+            return
+        self._mismatch = shown
+        self._show_hint()
+
     @Slot()
     def port_opened(self) -> None:
         """The port has just opened (or come back): remind the person of the boot gate."""
@@ -540,6 +572,10 @@ class DrivePanel(Retranslating, QWidget):
         self._drive(self._with_axis(axis.name, value))
 
     def _on_model_picked(self) -> None:
+        self._user_chassis = None  # picked by the person: theirs, whatever the port says
+        if self._mismatch is not None:
+            self._mismatch = None
+            self._show_hint()
         self.model.set_chassis(self.model_combo.currentData())
         self._save_settings()
         self._send()
@@ -859,6 +895,20 @@ class DrivePanel(Retranslating, QWidget):
                 "will not move whatever is sent. On C50X boards: the battery is below 20 V, the "
                 "enable (e-stop) switch is off, or the power-on self-check failed; S-series "
                 "boards also stop on a drive fault.").format(value=self._flag_stop) + "</span>"
+        elif self._mismatch is not None:
+            kind, value = self._mismatch
+            name = self.model_combo.currentText()
+            if kind is Mismatch.SIDEWAYS:
+                text = self.tr(
+                    "The chassis reports a sideways speed (vy = {value:.2f} m/s), which a {model} "
+                    "chassis cannot have: it is probably a mecanum or omni chassis. Pick its "
+                    "model above.").format(value=value, model=name)
+            else:
+                text = self.tr(
+                    "The chassis turns on the spot (vz = {value:.2f} rad/s with no forward "
+                    "speed), which an Ackermann chassis cannot: pick its model above."
+                ).format(value=value)
+            text = f"<span style='color:{_WARN}'>" + text + "</span>"
         else:
             text = self.tr(
                 "After power-on the chassis ignores commands for about 12 s and then drives "

@@ -21,7 +21,10 @@ from ..link.hotplug import PortWatcher
 from ..link.worker import LinkController
 from ..messages import as_text
 from ..translation import Translations
+from ..protocol.codec import decode
+from ..protocol.fields import UPLINK
 from ..session import Session
+from ..session.drive import Mismatch, ModelCheck, model_from_url
 from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .drive_panel import DrivePanel
@@ -137,6 +140,8 @@ class MainWindow(Retranslating, QMainWindow):
         self._pull_cost = 0.0  # how long the pane's last pull took
         self._last_drain = 0.0
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
+        self._model_check = ModelCheck()
+        self._model_checked = None
         self._status_timer = QTimer(self, interval=STATUS_MS)
         self._status_timer.timeout.connect(self.update_status)
         self._status_timer.start()
@@ -246,6 +251,9 @@ class MainWindow(Retranslating, QMainWindow):
         self.send_pane.set_link_open(status.state == LinkState.OPEN)
         if status.state == LinkState.OPEN:
             self.settings.setValue("port/lastUrl", status.url)
+            # a port that names its model (sim://mec) sets the drive panel's
+            self.drive_panel.set_port_model(model_from_url(status.url))
+            self._model_check.reset()
 
     @Slot(str)
     def _on_notice(self, text: str) -> None:
@@ -333,6 +341,19 @@ class MainWindow(Retranslating, QMainWindow):
         span = now - marks[0][0]
         return (marks[-1][1] - marks[0][1]) / span if span >= 0.2 else 0.0
 
+    def _check_model(self) -> None:
+        """Does what the chassis reports fit the drive panel's model?  Each new status frame
+        once (the status tick), so a moment's noise is not a verdict."""
+        newest = self.session.newest()
+        if newest is None or newest is self._model_checked:
+            return
+        self._model_checked = newest
+        v = decode(UPLINK, newest.data, validate=False)
+        mismatch = self._model_check.update(self.drive_panel.model.chassis, v["vx"], v["vy"],
+                                            v["vz"])
+        value = v["vy"] if mismatch is Mismatch.SIDEWAYS else v["vz"]
+        self.drive_panel.show_model_mismatch(mismatch, value)
+
     def _set_status_text(self, key: str, text: str, style: str = "") -> None:
         label = self._status_labels[key]
         if label.text() != text:  # a changed text re-lays the status bar out
@@ -343,6 +364,7 @@ class MainWindow(Retranslating, QMainWindow):
     def update_status(self) -> None:
         s = self.session.stats.snapshot()
         self.drive_panel.set_flag_stop(self.session.flag_stop)
+        self._check_model()
         put = self._set_status_text
         # A closed or lost port has no rate, and the age of its last frame is no warning.
         status = self.controller.status
