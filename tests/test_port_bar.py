@@ -168,7 +168,7 @@ def test_a_custom_baud_rate_is_used_and_an_invalid_one_disables_open(qtbot, rig)
     assert settings.baud == 250000
     bar.show_status(LinkStatus(LinkState.CLOSED, settings.url, reason="closed"))
 
-    for bad in ("fast", "0", "-9600", "1152OO", ""):
+    for bad in ("fast", "0", "-9600", "1152OO", "", "9600²", "١١٥٢٠٠"):  # not ASCII digits
         bar.baud_combo.setEditText(bad)
         assert not bar.open_button.isEnabled(), bad
         assert "background" in bar.baud_combo.lineEdit().styleSheet(), bad  # shown in red

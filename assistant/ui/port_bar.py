@@ -360,7 +360,8 @@ class PortBar(Retranslating, QWidget):
     def baud(self) -> int | None:
         """The baud rate typed or picked, or None when it is not a positive whole number."""
         text = self.baud_combo.currentText().strip()
-        if not text.isdigit():  # isdigit: no sign, no decimal point, no spaces
+        # ASCII digits only: str.isdigit() also takes "²" or "٣", which int() refuses or reads
+        if not text or not text.isascii() or not text.isdigit():
             return None
         value = int(text)
         return value if value > 0 else None
