@@ -326,17 +326,95 @@ def test_a_watchdog_zeroes_the_target_when_commands_stop():
     assert c.target.vx == 0 and frames[-1]["vx"] == 0
 
 
-def test_only_mode_0_drives_other_modes_are_recorded():
-    c = Chassis(SimConfig(recharge=True))
-    c.receive(command(vx=500, mode=1))
-    data = c.advance_to(1.0)
-    events = reference_scan(data)
-    names = [e[1] for e in events]
-    assert names == ["uplink", "recharge"] * 20
-    assert c.commands_accepted == 1 and c.last_mode == 1 and c.target.vx == 0
-    assert all(f["vx"] == 0 for f in uplinks(data))
-    # the recharge frame says the chassis is in recharge mode (byte 5), not charging
-    assert all(e[3][5] == 1 and e[3][4] == 0 for e in events if e[1] == "recharge")
+def recharge_frames(data: bytes) -> list[tuple[int, int, int, int]]:
+    """(current mA, IR receivers, charging, recharge mode) of every 0x7C frame (protocol.md)."""
+    return [struct.unpack(">hBBB", e[3][1:6]) for e in reference_scan(data)
+            if e[0] == "frame" and e[1] == "recharge"]
+
+
+def test_mode_1_turns_recharge_on_and_its_speeds_drive_until_the_dock_is_seen():
+    c = Chassis(SimConfig(recharge=True, dock=3.0))
+    data = c.advance_to(0.5)  # a chassis with a charger board sends 0x7C after each 0x7B
+    assert [e[1] for e in reference_scan(data)] == ["uplink", "recharge"] * 10
+    assert recharge_frames(data)[-1] == (0, 0, 0, 0)
+    frames = run(c, 2.5, command(vx=300, mode=1))
+    assert c.recharge_on and c.nav_walk
+    assert abs(frames[-1]["vx"] - 300) <= 5  # the host's speed drives (it did not, before)
+    assert recharge_frames(c.advance_to(2.6))[-1][3] == 1  # byte 5 confirms it
+    # Within the IR's reach the recharge logic takes the wheel: the docking speed, whatever
+    # the host asked for, and on the contacts it stops and charges.
+    c.advance_to(9.0)
+    assert not c.nav_walk and c.ir_receivers > 0
+    assert c.velocity.vx < 0.2
+    c.advance_to(30.0)
+    assert c.charging and abs(c.velocity.vx) < 0.01
+    current, ir, charging, mode = recharge_frames(c.advance_to(30.1))[-1]
+    assert current == 1800 and ir == 4 and charging == 1 and mode == 1
+
+
+def test_mode_2_turns_recharge_on_ignores_the_speeds_and_docks_once_the_ir_is_seen():
+    c = Chassis(SimConfig(recharge=True, dock=1.0))
+    frames = run(c, 2.0, command(vx=300, mode=2))
+    assert c.recharge_on and not c.nav_walk and all(f["vx"] == 0 for f in frames)
+    # Driven into the IR's reach in mode 0 (which ends recharge), then mode 2 again: it docks.
+    run(c, 3.6, command(vx=300))
+    assert not c.recharge_on and c.ir_receivers > 0
+    run(c, 3.7, command(mode=2))
+    c.advance_to(10.0)
+    assert c.recharge_on and c.charging
+
+
+def test_modes_3_and_4_leave_recharge_as_it_is_and_only_mode_0_turns_it_off():
+    c = Chassis(SimConfig(recharge=True, s_series=True))
+    run(c, 0.2, command(mode=1))
+    assert c.recharge_on
+    run(c, 0.4, command(vx=-200, vy=10, vz=300, mode=3))  # docking speeds: no motion
+    assert c.recharge_on and c.docking_speed.vx == -0.2 and c.docking_speed.vz == 0.3
+    assert c.target.vx == 0
+    run(c, 0.6, command(vx=0x1234, vy=0x5600, mode=4, flag=1))  # lights: R, G, B = 12 34 56
+    assert c.recharge_on and c.rgb == (0x12, 0x34, 0x56)
+    run(c, 0.8, command(mode=4, flag=0))
+    assert c.rgb is None  # back to the firmware's lighting
+    run(c, 1.0, command(mode=0x0F, flag=0xF0))
+    assert c.buzzer and c.recharge_on and c.status()["buzzer"]
+    run(c, 1.2, command(mode=0x0F, flag=0xF0))
+    assert not c.buzzer
+    frames = run(c, 2.0, command(vx=200))
+    assert not c.recharge_on and recharge_frames(c.advance_to(2.1))[-1][3] == 0
+    assert abs(frames[-1]["vx"] - 200) <= 5
+
+
+def test_without_a_charger_board_recharge_is_dropped_and_no_0x7c_frame_comes():
+    c = Chassis(SimConfig())
+    data = c.advance_to(0.1)
+    c.receive(command(vx=300, mode=1))
+    assert c.recharge_on  # taken, for a moment
+    data += c.advance_to(2.0)
+    assert not c.recharge_on
+    assert [e[1] for e in reference_scan(data)] == ["uplink"] * 40
+
+
+def test_a_charger_that_goes_quiet_drops_recharge_a_second_later():
+    c = Chassis(SimConfig(recharge=True, charger_quiet=2.0))
+    run(c, 0.5, command(mode=2))
+    assert recharge_frames(c.advance_to(2.9))[-1][3] == 1  # quiet for less than a second
+    assert recharge_frames(c.advance_to(3.2))[-1][3] == 0  # dropped by the chassis
+    assert not c.recharge_on and not c.charger_answering
+    c.receive(command(mode=2))  # asking again does not hold: the board is still silent
+    assert recharge_frames(c.advance_to(3.4))[-1][3] == 0
+
+
+def test_the_s_series_sends_ultrasonic_frames_and_its_watchdog_yields_to_the_flag():
+    c = Chassis(SimConfig(s_series=True))
+    data = c.advance_to(0.1)
+    assert [e[1] for e in reference_scan(data)] == ["uplink", "ultrasonic"] * 2
+    run(c, 0.2, command(vx=200))
+    assert c.advance_to(1.0) and c.target.vx == 0.2
+    c.advance_to(1.3)
+    assert c.target.vx == 0  # 1 s without a command: the S-series' watchdog stopped it
+    run(c, 1.4, command(vx=200, flag=1))
+    c.advance_to(5.0)
+    assert c.target.vx == 0.2  # a non-zero flag byte turned the watchdog off
 
 
 # -- faults -----------------------------------------------------------------------------------

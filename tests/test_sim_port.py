@@ -39,6 +39,8 @@ def test_every_parameter_of_the_url_reaches_the_config():
     assert config == SimConfig(model="omni", rate=50, battery=12.5, boot=10, watchdog=1.5,
                                bad_bcc=0.01, noise=0.02, seed=9, recharge=True)
     assert parse_sim_url("sim://") == SimConfig()
+    assert parse_sim_url("sim://diff?recharge=1&dock=2.5&charger_quiet=30&s_series=1") == \
+        SimConfig(recharge=True, dock=2.5, charger_quiet=30, s_series=True)
     assert parse_sim_url("sim://4wd").model == "4wd"
     assert parse_sim_url(format_sim_url(config)) == config
 

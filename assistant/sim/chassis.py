@@ -12,7 +12,7 @@ import math
 import random
 
 from ..protocol.codec import encode
-from ..protocol.fields import ACCEL_LSB_PER_MS2, GYRO_LSB_PER_RADS, RECHARGE, UPLINK
+from ..protocol.fields import ACCEL_LSB_PER_MS2, GYRO_LSB_PER_RADS, RECHARGE, ULTRASONIC, UPLINK
 from .config import SimConfig, imu_axis_map
 from .kinematics import (GEOMETRIES, VELOCITY_LIMIT, BodyVelocity, ackermann_yaw_rate, forward,
                          inverse, steering_angle)
@@ -48,6 +48,23 @@ CURRENT_PER_SPEED = 1.5  # A per m/s of mean wheel speed
 CURRENT_PER_ACCEL = 3.0  # A per m/s² of body acceleration
 VOLTS_PER_AMP_SECOND = 5.2 / (5.0 * 3600)  # a 5 Ah 6S pack spans 25.2 -> 20.0 V
 BATTERY_NOISE_V = 0.004
+
+# Auto-recharge (C50C/C50X usartx.c receive handler and the recharge logic; protocol.md).  The
+# firmware drops recharge mode when the charger board has been silent this long.
+CHARGER_SILENCE_S = 1.0
+# The dock's IR reaches this far; at DOCK_IR_NEAR all four receivers see it, before that two.
+DOCK_IR_RANGE = 0.6  # m
+DOCK_IR_NEAR = 0.2  # m
+DOCK_CONTACT = 0.03  # m: the contacts touch, the battery charges
+CHARGE_CURRENT = 1.8  # A into the pack while on the dock
+FULL_VOLTS = 25.2
+# The docking speeds (mode 3 sets them) before a host sets any.  The firmware steers onto the
+# dock from its IR receivers; the simulated dock lies straight ahead and is driven onto at
+# |X| of these.
+DEFAULT_DOCK_SPEED = BodyVelocity(0.15, 0.0, 0.0)
+S_SERIES_WATCHDOG_S = 1.0  # the S-series' command watchdog, on unless a frame's flag turns it off
+ULTRASONIC_CLEAR_MM = 5100  # what an S-series sensor reports with nothing in range
+BUZZER_TOGGLE = 0xF0  # byte 2 of a mode-0x0F frame
 
 # A noise burst before a frame is this many random bytes.
 NOISE_BURST_BYTES = (3, 40)
@@ -90,7 +107,11 @@ class Chassis:
     Ackermann); ``flag_stop``; ``estop`` (settable); ``battery_volts``; ``last_mode``;
     ``commands_accepted``/``commands_ignored``; the receiver's ``frames_dropped`` and
     ``receiver_in_window``; and the fault counters ``frames_sent``, ``corrupted_frames``,
-    ``noise_bursts``, ``noise_bytes``.
+    ``noise_bursts``, ``noise_bytes``.  Auto-recharge: ``recharge_on`` (0x7C byte 5),
+    ``nav_walk`` (mode 1: the host's speeds drive), ``docking_speed`` (mode 3),
+    ``ir_receivers``, ``charging``, ``position`` (x, y, yaw from power-on), ``dock_distance``;
+    S-series: ``rgb`` (None = the firmware's own lighting) and ``buzzer``; ``status()`` has
+    them all.
     """
 
     def __init__(self, config: SimConfig | None = None) -> None:
@@ -128,6 +149,18 @@ class Chassis:
 
         self.last_mode = 0
         self.last_flag = 0
+        self.recharge_on = False
+        self.nav_walk = False
+        self._up_move = _STOPPED  # the host's speeds of the last mode-1/2 frame
+        self.docking_speed = DEFAULT_DOCK_SPEED
+        self.ir_receivers = 0
+        self.charging = False
+        self.position = (0.0, 0.0, 0.0)  # x, y (m) and yaw (rad) from where it powered on
+        self.rgb: tuple[int, int, int] | None = None
+        self.buzzer = False
+        # The board was last heard at power-on (never, without one: recharge mode is dropped
+        # at the first control tick after it is turned on).
+        self._charger_heard = 0.0 if self.config.recharge else -math.inf
         self.last_command_time: float | None = None
         self.commands_accepted = 0
         self.commands_ignored = 0  # valid frames that arrived during the boot gate
@@ -206,12 +239,33 @@ class Chassis:
             self.commands_accepted += 1
             self.last_command_time = self.time
             self.last_mode, self.last_flag = frame[1], frame[2]
-            if self.last_mode != 0:
-                continue  # recharge, docking speeds, lights: recorded, but they do not drive
-            vx, vy, vz = (int.from_bytes(frame[i:i + 2], "big", signed=True) / 1000.0
-                          for i in (3, 5, 7))
-            self.target = BodyVelocity(_clamp(vx, VELOCITY_LIMIT), _clamp(vy, VELOCITY_LIMIT),
-                                       _clamp(vz, VELOCITY_LIMIT))
+            self._command(frame)
+
+    def _command(self, frame: bytes) -> None:
+        """The firmware's receive handler, by mode.  Only mode 0 turns recharge off; modes 3
+        and 4 leave it as it is."""
+        mode = frame[1]
+        vx, vy, vz = (int.from_bytes(frame[i:i + 2], "big", signed=True) / 1000.0
+                      for i in (3, 5, 7))
+        speeds = BodyVelocity(_clamp(vx, VELOCITY_LIMIT), _clamp(vy, VELOCITY_LIMIT),
+                              _clamp(vz, VELOCITY_LIMIT))
+        if mode == 0:
+            self.recharge_on = False
+            self.nav_walk = False
+            self.target = speeds
+        elif mode in (1, 2):
+            self.recharge_on = True
+            # Mode 1 hands the host's speeds the wheel until the dock's IR is seen (the
+            # C50X's Ackermann build reads the two modes the other way round: not simulated).
+            if mode == 1 and self.ir_receivers == 0:
+                self.nav_walk = True
+            self._up_move = speeds
+        elif mode == 3:
+            self.docking_speed = speeds
+        elif self.config.s_series and mode == 4:
+            self.rgb = (frame[3], frame[4], frame[5]) if frame[2] == 1 else None
+        elif self.config.s_series and mode == 0x0F and frame[2] == BUZZER_TOGGLE:
+            self.buzzer = not self.buzzer
 
     def advance_to(self, t: float) -> bytes:
         """Simulate up to ``t`` seconds after power-on; the uplink bytes that became due, frame
@@ -244,10 +298,72 @@ class Chassis:
         if self.self_testing:
             return BodyVelocity(SELF_TEST_SPEED)
         watchdog = self.config.watchdog
+        if self.config.s_series:
+            # On by default on the S-series; a non-zero flag byte turns it off.
+            watchdog = 0.0 if self.last_flag else (watchdog or S_SERIES_WATCHDOG_S)
         if (watchdog > 0 and self.last_command_time is not None
                 and self.time - self.last_command_time >= watchdog):
             self.target = _STOPPED
+            self._up_move = _STOPPED
+        if self.recharge_on:
+            return self._recharge_goal()
         return self.target
+
+    # -- auto-recharge -------------------------------------------------------------------------
+
+    @property
+    def charger_answering(self) -> bool:
+        """The charger board is fitted and still talks to the main board."""
+        quiet = self.config.charger_quiet
+        return self.config.recharge and not (quiet > 0 and self.time >= quiet)
+
+    @property
+    def dock_distance(self) -> float | None:
+        """Metres from the robot to the dock's contacts; None without a dock."""
+        if self.config.dock <= 0:
+            return None
+        x, y, _ = self.position
+        return math.hypot(self.config.dock - x, y)
+
+    def _recharge_goal(self) -> BodyVelocity:
+        """What the recharge logic drives: the host's speeds while mode 1 walks to the dock,
+        the docking speed once the IR is seen, nothing on the dock or before the IR (mode 2)."""
+        if self.ir_receivers and self.nav_walk:
+            self.nav_walk = False  # the dock is in sight: the recharge logic takes over
+        if self.nav_walk:
+            return self._up_move
+        if self.ir_receivers and not self.charging:
+            return BodyVelocity(abs(self.docking_speed.vx))
+        return _STOPPED
+
+    def _update_charger(self) -> None:
+        """The charger board's view: the IR receivers, the contacts; and the firmware's rule
+        that recharge mode ends once the board has been silent for CHARGER_SILENCE_S."""
+        distance = self.dock_distance
+        if not self.config.recharge or distance is None:
+            self.ir_receivers, self.charging = 0, False
+        else:
+            self.ir_receivers = (4 if distance <= DOCK_IR_NEAR else 2
+                                 if distance <= DOCK_IR_RANGE else 0)
+            self.charging = distance <= DOCK_CONTACT
+        if self.charger_answering:
+            self._charger_heard = self.time
+        elif self.recharge_on and self.time - self._charger_heard > CHARGER_SILENCE_S:
+            self.recharge_on = False
+            self.nav_walk = False
+
+    def status(self) -> dict[str, object]:
+        """What the simulated chassis is doing, for a person or a test."""
+        return {
+            "time": self.time, "target": self.target, "velocity": self.velocity,
+            "flag_stop": self.flag_stop, "battery": self.battery_volts,
+            "last_mode": self.last_mode, "last_flag": self.last_flag,
+            "recharge_on": self.recharge_on, "nav_walk": self.nav_walk,
+            "docking_speed": self.docking_speed, "ir_receivers": self.ir_receivers,
+            "charging": self.charging, "charger_answering": self.charger_answering,
+            "position": self.position, "dock_distance": self.dock_distance,
+            "rgb": self.rgb, "buzzer": self.buzzer,
+        }
 
     def _control_tick(self) -> None:
         dt = CONTROL_PERIOD
@@ -278,6 +394,11 @@ class Chassis:
 
         before, now = self._motion, forward(self._body, self._wheels)
         self._motion = now
+        x, y, yaw = self.position
+        self.position = (x + (now.vx * math.cos(yaw) - now.vy * math.sin(yaw)) * dt,
+                         y + (now.vx * math.sin(yaw) + now.vy * math.cos(yaw)) * dt,
+                         yaw + now.vz * dt)
+        self._update_charger()
         # Body-frame acceleration: the change of velocity plus the centripetal terms.
         self._accel = ((now.vx - before.vx) / dt - now.vy * now.vz,
                        (now.vy - before.vy) / dt + now.vx * now.vz)
@@ -286,6 +407,9 @@ class Chassis:
         self._current = (IDLE_CURRENT + CURRENT_PER_SPEED * mean_speed
                          + CURRENT_PER_ACCEL * math.hypot(*self._accel))
         self._resting_volts -= self._current * dt * VOLTS_PER_AMP_SECOND
+        if self.charging and self._resting_volts < FULL_VOLTS:
+            self._resting_volts = min(FULL_VOLTS, self._resting_volts
+                                      + CHARGE_CURRENT * dt * VOLTS_PER_AMP_SECOND)
         if self.battery_volts < LOW_BATTERY_VOLTS:
             self.low_battery = True
 
@@ -321,9 +445,14 @@ class Chassis:
         out = self._with_faults(encode(UPLINK, values))
         if self.config.recharge:
             out += self._with_faults(encode(RECHARGE, {
-                "charge_current": 0.0, "ir_receivers": 0, "charging": 0,
-                "recharge_mode": int(self.last_mode in (1, 2)),
+                "charge_current": CHARGE_CURRENT if self.charging else 0.0,
+                "ir_receivers": self.ir_receivers, "charging": int(self.charging),
+                "recharge_mode": int(self.recharge_on),
             }))
+        if self.config.s_series:
+            out += self._with_faults(encode(ULTRASONIC, {
+                **{f"distance{i}": ULTRASONIC_CLEAR_MM / 1000 for i in range(1, 7)},
+                "faults": 0}))
         return out
 
     def _with_faults(self, frame: bytes) -> bytes:

@@ -39,6 +39,15 @@ class SimConfig:
     while flag_stop stays 0.  ``stand``: the wheels are off the ground, so the IMU feels no
     body motion.  ``timescale``: the chassis's clock runs this many times faster than real
     time (tests; ``verify`` scales its own clock to match for a sim:// URL).
+
+    Auto-recharge (protocol.md, "The mode byte in detail"): ``recharge`` fits the charger board
+    (the 0x7C frames, and the firmware keeps recharge mode on only while the board answers);
+    ``dock`` puts the charging dock this many metres straight ahead of where the robot powers
+    on (0 = no dock in reach), its IR seen within DOCK_IR_RANGE of it; ``charger_quiet``: the
+    charger board stops answering this many seconds after power-on (0 = never), and the
+    firmware drops recharge mode a second later.  ``s_series``: an S-series chassis (the 0xFA
+    ultrasonic frames, the RGB lights of mode 4, the buzzer of mode 0x0F, a 1 s command
+    watchdog unless a frame's flag byte turns it off).
     """
 
     model: str = "diff"
@@ -58,6 +67,9 @@ class SimConfig:
     selftest_failed: bool = False
     stand: bool = False
     timescale: float = 1.0
+    dock: float = 0.0
+    charger_quiet: float = 0.0
+    s_series: bool = False
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -80,11 +92,14 @@ class SimConfig:
         _check("model_scale", self.model_scale, 0.5, 2.0, "")
         _check("gyro_bias", self.gyro_bias, -1.0, 1.0, "rad/s")
         _check("timescale", self.timescale, 0.1, 100.0, "")
+        _check("dock", self.dock, 0.0, 100.0, "m")
+        _check("charger_quiet", self.charger_quiet, 0.0, 3600.0, "s")
         imu_axis_map(self.imu_axes)  # raises for a spec that is no remap
 
 
 # The settings that are true or false, and the sides a reversed wheel pair can be on.
-BOOL_SETTINGS: tuple[str, ...] = ("recharge", "reverse_z", "selftest_failed", "stand")
+BOOL_SETTINGS: tuple[str, ...] = ("recharge", "reverse_z", "selftest_failed", "stand",
+                                   "s_series")
 STR_SETTINGS: tuple[str, ...] = ("reversed", "imu_axes")
 SIDES: tuple[str, ...] = ("", "left", "right")
 

@@ -22,7 +22,8 @@ class SimUrlError(SimConfigError, serial.SerialException):
 def parse_sim_url(url: str) -> SimConfig:
     """``sim://MODEL?rate=HZ&battery=V&boot=S&watchdog=S&bad_bcc=P&noise=P&seed=N&recharge=0|1``
     and the faults (``reversed=left|right&reverse_z=1&model_scale=K&imu_axes=yxz&gyro_bias=R&
-    selftest_failed=1&stand=1&timescale=K``, SimConfig says what each does); every part
+    selftest_failed=1&stand=1&timescale=K``), the charger and the dock (``recharge=1&dock=M&
+    charger_quiet=S``) and ``s_series=1``, SimConfig says what each does; every part
     optional, the model defaults to ``diff``."""
     try:
         parts = urllib.parse.urlsplit(url)
