@@ -206,3 +206,29 @@ def test_a_closed_port_shows_no_stale_rate_and_no_warning_age(qtbot, window, pee
     assert quality["rate"].text() == "–" and "20" not in status["rate"].text()
     assert "5.0 s" in quality["age"].text()  # still said, as a fact, not as a warning
     assert quality["age"].styleSheet() == "" and status["age"].styleSheet() == ""
+
+
+def test_a_lost_port_and_its_reconnect_do_not_move_the_tabs_or_cut_the_state(qtbot, window):
+    from assistant.link import LinkStatus
+    from assistant.messages import Message
+    bar = window.port_bar
+    window.resize(1100, 700)
+    qtbot.wait(50)
+    top = window.tabs.mapTo(window, window.tabs.rect().topLeft()).y()
+    bar.show_status(LinkStatus(LinkState.OPEN, "/dev/ttyUSB0", reason="115200 8N1"))
+    bar.show_status(LinkStatus(LinkState.LOST, "/dev/ttyUSB0", reason=(
+        "the port went away (device reports readiness to read but returned no data (device "
+        "disconnected or multiple access on port?))")))
+    bar.show_status(LinkStatus(LinkState.RECONNECTING, "/dev/ttyUSB0",
+                               reason="waiting for the same device to come back"))
+    qtbot.wait(50)
+    assert bar.problem_label.isVisible()
+    assert window.tabs.mapTo(window, window.tabs.rect().topLeft()).y() == top
+    back = Message("link", "reconnected after {seconds:.1f} s", seconds=12.3)
+    bar.show_status(LinkStatus(LinkState.OPEN, "/dev/ttyUSB0", reason=back))
+    qtbot.wait(50)
+    assert bar.problem_label.isHidden()
+    assert window.tabs.mapTo(window, window.tabs.rect().topLeft()).y() == top
+    label = bar.state_label
+    assert label.text() == "Open — reconnected after 12.3 s"
+    assert label.fontMetrics().horizontalAdvance(label.text()) <= label.contentsRect().width()

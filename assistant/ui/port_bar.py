@@ -287,6 +287,12 @@ class PortBar(Retranslating, QWidget):
         self.problem_label.setWordWrap(True)
         self.problem_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.problem_label.setStyleSheet(_PROBLEM_STYLE)
+        # Its two lines are kept while it is hidden, so a reason appearing or going (a lost
+        # cable, a reconnect) does not move the tabs and the panes below it.
+        policy = self.problem_label.sizePolicy()
+        policy.setRetainSizeWhenHidden(True)
+        self.problem_label.setSizePolicy(policy)
+        self.problem_label.setFixedHeight(2 * self.problem_label.fontMetrics().lineSpacing() + 2)
         self.problem_label.hide()
 
         row = QHBoxLayout()
@@ -467,9 +473,12 @@ class PortBar(Retranslating, QWidget):
         # The state must never be elided away: room for the longest word, and for the line
         # settings an open port shows.
         metrics = self.fontMetrics()
+        back = QCoreApplication.translate("link", "reconnected after {seconds:.1f} s").format(
+            seconds=88.8)  # what an open port says after a replug ("Open — reconnecte…" was cut)
         self.state_label.setMinimumWidth(8 + max(
             metrics.horizontalAdvance(self.tr("Reconnecting…")),
-            metrics.horizontalAdvance(self.tr("Open", "link state") + " — 921600 8N1")))
+            metrics.horizontalAdvance(self.tr("Open", "link state") + " — 921600 8N1"),
+            metrics.horizontalAdvance(self.tr("Open", "link state") + " — " + back)))
         self._rebuild_port_list()
         self._show_baud_validity()
         self._update_settings_tooltip()
@@ -767,6 +776,7 @@ class PortBar(Retranslating, QWidget):
         text = self._settings_problem or self._baud_problem or self._link_problem \
             or self._scan_problem
         self.problem_label.setText(text)
+        self.problem_label.setToolTip(text)  # the whole of it, when two lines cut it short
         self.problem_label.setVisible(bool(text))
 
 
