@@ -549,7 +549,9 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .capture.cli import finish_recording, start_recording
     recorder = start_recording(args.record, link)
     try:
-        frame = link.set_command(args.vx, args.vy, args.vz)
+        # In recharge mode (1, 2) every frame of the stream, its zeros too, keeps the mode;
+        # the link's last frame, as it closes, is the plain mode-0 zero: stop, and end docking.
+        frame = link.set_command(args.vx, args.vy, args.vz, args.mode, args.flag)
     except (ValueError, ProtocolError) as e:
         raise UsageError(str(e)) from None
     # said once the port is open: a port that cannot be opened was never sent anything
@@ -726,6 +728,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--vy", type=_finite_float, default=0.0, help="left, m/s (mecanum/omni)")
     s.add_argument("--vz", type=_finite_float, default=0.0,
                    help="yaw rate, rad/s (+ = counter-clockwise)")
+    s.add_argument("--mode", type=_byte, default=0,
+                   help="mode byte of every streamed frame (0 = velocity control; 1, 2 = "
+                        "auto-recharge, kept by the zero frames too); the last frame is always "
+                        "mode 0 zero, which also ends recharge")
+    s.add_argument("--flag", type=_byte, default=0, help="flag byte (S-series: watchdog off)")
     s.add_argument("--duration", type=_finite_float, default=1.0, metavar="S",
                    help="seconds to drive (default 1)")
     s.add_argument("--rate", type=_finite_float, default=20.0, metavar="HZ",

@@ -118,6 +118,27 @@ def test_send_streams_for_the_duration_then_stops(peer):
 
 
 @posix_only
+def test_send_in_recharge_mode_keeps_the_mode_and_ends_with_a_mode_0_zero(peer):
+    out = io.StringIO()
+    assert main(["send", peer.path, "--vx", "0.1", "--mode", "1", "--duration", "0.5"],
+                out=out) == 0
+    wire = peer.read_for(0.2)
+    n = wire.count(command(vx=100, mode=1))
+    assert n >= 5 and wire == command(vx=100, mode=1) * n + STOP_COMMAND
+    assert "last: 7B 00 00 00 00 00 00 00 00 7B 7D" in out.getvalue()
+
+
+@posix_only
+def test_send_of_a_zero_in_recharge_mode_turns_it_on_then_the_last_frame_turns_it_off(peer):
+    # Zero frames keep the mode: before, a mode-1 zero went out as three plain (mode-0) zeros,
+    # which cancel recharge instead of starting it.
+    assert main(["send", peer.path, "--mode", "2", "--flag", "1", "--duration", "0.3"],
+                out=io.StringIO()) == 0
+    wire = peer.read_for(0.2)
+    assert wire == command(mode=2, flag=1) * 3 + STOP_COMMAND
+
+
+@posix_only
 def test_send_with_the_preamble(peer):
     assert main(["send", peer.path, "--vz", "0.5", "--duration", "0.2", "--preamble"],
                 out=io.StringIO()) == 0

@@ -75,6 +75,29 @@ def test_a_command_is_streamed_at_the_rate_and_zero_ends_it(peer):
         assert peer.read_for(0.3) == b""
 
 
+def test_in_recharge_mode_every_streamed_frame_keeps_the_mode_and_a_stop_is_mode_0(peer):
+    rec = Recorder()
+    link = Link(LineSettings(peer.path), rec, command_rate=50)
+    with LinkRunner(link):
+        rec.wait_state(LinkState.OPEN)
+        link.set_command(vx=0.1, mode=1)
+        peer.read_until(lambda b: b.count(command(vx=100, mode=1)) >= 3)
+        link.stop_motion()  # the deadman's zero: no motion, recharge stays on
+        zeros = peer.read_until(lambda b: b.count(command(mode=1)) >= 3)
+        assert command(mode=0) not in zeros
+        link.set_command(vz=0.2, mode=1)
+        link.set_command(mode=1)  # a zero velocity set directly: its zeros keep the mode too
+        peer.read_until(lambda b: b.count(command(mode=1)) >= 3)
+        assert peer.read_for(0.15) == b""  # the zeros end: nothing streams at rest
+        link.stop_motion(resend=True, mode=0)  # Stop: zero, and docking ends
+        stop = peer.read_until(lambda b: b.count(STOP_COMMAND) >= 3)
+        assert stop == STOP_COMMAND * 3
+    wire = bytes(peer.received)
+    frames = [wire[i:i + 11] for i in range(0, len(wire), 11)]
+    assert all(f[1] == 1 for f in frames[:frames.index(STOP_COMMAND)])
+    assert wire.endswith(STOP_COMMAND)  # and the close's own zero is plain too
+
+
 def test_zero_is_the_last_frame_on_the_wire_after_close(peer):
     rec = Recorder()
     link = Link(LineSettings(peer.path), rec)

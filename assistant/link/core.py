@@ -225,10 +225,15 @@ class Command:
 
     @property
     def is_zero(self) -> bool:
+        """No motion asked for (whatever the mode: a zero in recharge mode keeps it on)."""
         return self.vx == 0 and self.vy == 0 and self.vz == 0
 
     def frame(self) -> bytes:
         return encode_command(self.vx, self.vy, self.vz, self.mode, self.flag)
+
+    def stopped(self) -> "Command":
+        """This command's zero: no motion, the same mode and flag byte."""
+        return Command(mode=self.mode, flag=self.flag)
 
 
 ZERO = Command()
@@ -350,8 +355,10 @@ class Link:
     def set_command(self, vx: float = 0.0, vy: float = 0.0, vz: float = 0.0,
                     mode: int = 0, flag: int = 0) -> bytes:
         """Stream this velocity at the command rate until another one is set; zero stops the
-        stream after a few zero frames.  Returns the frame (so a view can show it); raises
-        ProtocolError or ValueError for a value no chassis could take."""
+        stream after a few zero frames.  ``mode`` and ``flag`` are bytes 1 and 2 of every frame
+        of the stream, its zero frames included: a zero in recharge mode (1, 2) keeps recharge
+        on, where a plain zero (mode 0) would cancel it.  Returns the frame (so a view can show
+        it); raises ProtocolError or ValueError for a value no chassis could take."""
         for name, v in (("vx", vx), ("vy", vy), ("vz", vz)):
             if abs(v) > MAX_COMMAND:
                 raise ValueError(f"{name} = {v} is beyond the firmware's clamp of {MAX_COMMAND}")
@@ -364,15 +371,21 @@ class Link:
         self._wake()
         return frame
 
-    def stop_motion(self, resend: bool = False) -> None:
+    def stop_motion(self, resend: bool = False, mode: int | None = None,
+                    flag: int | None = None) -> None:
         """Zero velocity, now.  ``resend``: the zero frames go out even when the command is
-        zero already (a Stop: the firmware keeps a velocity another sender gave it)."""
-        if not resend:
-            self.set_command()
-            return
+        zero already (a Stop: the firmware keeps a velocity another sender gave it).
+        ``mode``/``flag``: of the zero frames; None keeps the stream's (a deadman's zero while
+        recharge is on must not cancel it).  A Stop passes mode 0, which also ends docking;
+        closing the port always ends with a plain mode-0 zero."""
         with self._lock:
-            self._command = ZERO
-            self._command_changed = True
+            current = self._command
+            zero = Command(mode=current.mode if mode is None else mode,
+                           flag=current.flag if flag is None else flag)
+            if resend or zero != current:
+                zero.frame()  # a mode or flag byte out of range raises here, before the stream
+                self._command = zero
+                self._command_changed = True
         self._wake()
 
     def set_poll_interval(self, seconds: float) -> None:
@@ -790,7 +803,7 @@ class Link:
             self._write_command(port, command)
         elif self._zeros_left > 0:
             self._zeros_left -= 1
-            self._write_command(port, ZERO)
+            self._write_command(port, command.stopped())  # in the stream's mode
         else:
             return
         # Keep to the rate's grid, but never try to catch up on ticks missed while blocked.

@@ -166,14 +166,17 @@ class LinkController(QObject):
         if self.link is not None and self.active:
             self.link.send(data)
 
-    def set_command(self, vx: float = 0.0, vy: float = 0.0, vz: float = 0.0) -> bytes | None:
+    def set_command(self, vx: float = 0.0, vy: float = 0.0, vz: float = 0.0,
+                    mode: int = 0, flag: int = 0) -> bytes | None:
         if self.link is not None and self.active:
-            return self.link.set_command(vx, vy, vz)
+            return self.link.set_command(vx, vy, vz, mode, flag)
         return None
 
-    def stop_motion(self, resend: bool = False) -> None:
+    def stop_motion(self, resend: bool = False, mode: int | None = None,
+                    flag: int | None = None) -> None:
+        """See Link.stop_motion: ``mode`` None keeps the stream's mode (recharge stays on)."""
         if self.link is not None and self.active:
-            self.link.stop_motion(resend)
+            self.link.stop_motion(resend, mode, flag)
 
     def set_stream_options(self, command_rate: float, preamble: bool) -> None:
         """The command stream's rate (Hz) and the nine-zero preamble, for the open link (from
