@@ -178,8 +178,15 @@ def _rate(check: Check, m: Measured) -> Result:
             "Only {n} status frames arrived: the uplink is not streaming (wrong port, baud rate "
             "or a board that does not run).", "只收到 {n} 个状态帧：上行未在发送（端口、波特率不对，或主板未运行）。",
             n=len(w)))
-    # frames vs time, a straight line: its slope is the period the chassis keeps
-    slope = float(np.polyfit(np.arange(len(w)), w.t, 1)[0])
+    # The period the chassis keeps: the slope of a line through (frame number, time), a frame
+    # lost to a bad BCC still numbered (a gap of k median periods counts k), frames that a late
+    # read brought together numbered one after the other (their times are noise in the fit).
+    gaps = np.diff(w.t)
+    typical = float(np.median(gaps))
+    steps = np.where(gaps > 1.5 * typical, np.rint(gaps / typical), 1.0) if typical > 0 \
+        else np.ones_like(gaps)
+    number = np.concatenate(([0.0], np.cumsum(steps)))
+    slope = float(np.polyfit(number, w.t, 1)[0])
     rate = 1.0 / slope if slope > 0 else math.inf
     nearest = min(FIRMWARE_RATES_HZ, key=lambda r: abs(rate - r) / r)
     off = (rate - nearest) / nearest
@@ -601,7 +608,7 @@ def _distance(check: Check, m: Measured) -> Result:
                           "run (non-interactive, or skipped).", "可选：需操作员测量地面行驶距离；本次未做（非交互或已跳过）。"))
     d = m.distance
     w = m.evidence.window(d["t0"], d["t1"])
-    reported = float(np.trapz(w["vx"], w.t)) if len(w) > 1 else 0.0
+    reported = float(np.trapezoid(w["vx"], w.t)) if len(w) > 1 else 0.0
     measured = float(d["measured_m"])
     off = reported / measured - 1.0 if measured > 0 else math.inf
     tol = check.limits["tolerance"]

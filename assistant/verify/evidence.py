@@ -55,7 +55,9 @@ class Evidence:
         self._joined: tuple[np.ndarray, np.ndarray] | None = None
         self.frames = 0
         self.bad_checksum = 0
-        self.stray_bytes = 0  # after the first good frame (a boot banner before it is normal)
+        # after the first good frame (a boot banner before it is normal), less the bytes of
+        # bad-BCC candidates
+        self.stray_bytes = 0
         self.stray_before = 0
         self.bytes = 0
         self.gaps = 0
@@ -103,11 +105,16 @@ class Evidence:
                 self.last_frame_t = float(t[-1])
             self._arrivals.add(item)
             self.bad_checksum += len(batch.bad)
+            # The bytes of a bad-BCC candidate are stray to the parser; they are link.bcc's
+            # to count, so link.stray counts only the bytes that look like no frame at all.
+            first = self._first_offset
+            covered = sum(b.spec.length for b in batch.bad if first is not None and b.offset > first)
             for stray in batch.stray:
-                if self._first_offset is not None and stray.offset > self._first_offset:
+                if first is not None and stray.offset > first:
                     self.stray_bytes += stray.length
                 else:
                     self.stray_before += stray.length
+            self.stray_bytes = max(0, self.stray_bytes - covered)
             self._lock.notify_all()
 
     # -- reading -------------------------------------------------------------------------------
