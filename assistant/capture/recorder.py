@@ -169,11 +169,15 @@ class Recorder:
     # -- the tap (the link's thread) ----------------------------------------------------------
 
     def rx(self, link, mono_s: float, data: bytes) -> None:
-        if self._begin(link) and self._writer.write_raw(encode_record(RX, _ns(mono_s), data)):
+        mono_ns = _ns(mono_s)
+        if self._begin(link, first_ns=mono_ns) and \
+                self._writer.write_raw(encode_record(RX, mono_ns, data)):
             self.rx_bytes += len(data)
 
     def tx(self, link, mono_s: float, data: bytes) -> None:
-        if self._begin(link) and self._writer.write_raw(encode_record(TX, _ns(mono_s), data)):
+        mono_ns = _ns(mono_s)
+        if self._begin(link, first_ns=mono_ns) and \
+                self._writer.write_raw(encode_record(TX, mono_ns, data)):
             self.tx_bytes += len(data)
 
     def status(self, link, status) -> None:
@@ -195,8 +199,12 @@ class Recorder:
             return False
         return self._writer.write_raw(encode_record(EVENT, mono_ns, payload))
 
-    def _begin(self, link, joined: bool = True) -> bool:
-        """The header, the first time anything arrives; False when nothing can be written."""
+    def _begin(self, link, joined: bool = True, first_ns: int | None = None) -> bool:
+        """The header, the first time anything arrives; False when nothing can be written.
+        ``first_ns``: the time of the record it is written for.  A read is stamped before the
+        link hands it over, so the header's clock pair starts at that stamp when it is the
+        earlier: a replay from the start (and an export's t_rel_s) includes the first read of
+        a recording that joined an open link."""
         writer = self._writer
         if writer.started:
             return writer.error is None
@@ -205,11 +213,17 @@ class Recorder:
         with self._lock:
             if writer.started or writer.closed:
                 return writer.started and writer.error is None
+            now_ns = time.monotonic_ns()
+            mono_ns = now_ns if first_ns is None else min(now_ns, first_ns)
             try:
-                header = link_header(link, notes=self.notes, model=self.model)
+                header = link_header(link, notes=self.notes, model=self.model,
+                                     wall_time=time.time() - (now_ns - mono_ns) / 1e9,
+                                     mono_ns=mono_ns)
             except Exception as e:  # noqa: BLE001 - never into the link
                 header = make_header(port=str(getattr(link.settings, "url", "")),
-                                     notes=self.notes, extra={"header_error": str(e)})
+                                     notes=self.notes, extra={"header_error": str(e)},
+                                     wall_time=time.time() - (now_ns - mono_ns) / 1e9,
+                                     mono_ns=mono_ns)
             self.started_mono = time.monotonic()
             if not writer.start(header):
                 return False

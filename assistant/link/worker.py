@@ -103,6 +103,9 @@ class LinkController(QObject):
         self._poll_interval: float = POLL_S
         self._command_rate: float = DEFAULT_COMMAND_RATE_HZ  # stream options (window settings)
         self._preamble = False
+        # A capture tap (assistant.capture: a Tee of the black box and a recording) given to
+        # every link this opens, before its thread starts, so its first state is recorded too.
+        self.recorder = None
 
     # -- state -----------------------------------------------------------------------------
 
@@ -129,6 +132,7 @@ class LinkController(QObject):
         link_options.setdefault("preamble", self._preamble)
         link = Link(settings, **link_options)
         link.set_poll_interval(self._poll_interval)
+        link.recorder = self.recorder
         worker = LinkWorker(link)
         inbox = _Inbox(worker)
         link.listener = inbox

@@ -12,8 +12,8 @@ from collections import deque
 
 from PySide6.QtCore import QByteArray, QCoreApplication, QSettings, Qt, QTimer, Slot
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
-from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QSplitter,
-                               QTabWidget, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QDockWidget, QHBoxLayout, QLabel, QMainWindow, QMessageBox,
+                               QSplitter, QTabWidget, QVBoxLayout, QWidget)
 
 from .. import __version__
 from ..link import LineSettings, LinkState, LinkStatus
@@ -27,6 +27,7 @@ from ..session import Session
 from ..session.drive import Mismatch, ModelCheck, model_from_url
 from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
+from .capture_controls import CaptureControls
 from .drive_panel import DrivePanel
 from .link_quality import LinkQuality
 from .port_bar import PortBar
@@ -99,7 +100,14 @@ class MainWindow(Retranslating, QMainWindow):
         central = QWidget(self)
         layout = QVBoxLayout(central)
         layout.setContentsMargins(6, 6, 6, 6)
-        layout.addWidget(self.port_bar)
+        # Record, Marker and the replay's transport (assistant.capture is imported later)
+        self.capture = CaptureControls(self)
+        top = QHBoxLayout()
+        top.setContentsMargins(0, 0, 0, 0)
+        top.addWidget(self.port_bar, 1)
+        top.addWidget(self.capture.record_bar, 0, Qt.AlignmentFlag.AlignTop)
+        layout.addLayout(top)
+        layout.addWidget(self.capture.transport_bar)
         layout.addWidget(self.tabs, 1)
         self.setCentralWidget(central)
 
@@ -169,6 +177,7 @@ class MainWindow(Retranslating, QMainWindow):
 
     def _build_menus(self) -> None:
         self.file_menu = self.menuBar().addMenu("")
+        self.capture.add_to_menu(self.file_menu)
         self.quit_action = QAction(self, shortcut=QKeySequence.StandardKey.Quit)
         self.quit_action.triggered.connect(self.close)
         self.file_menu.addAction(self.quit_action)
@@ -200,6 +209,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.help_menu.setTitle(self.tr("&Help"))
         self.about_action.setText(self.tr("&About"))
         self.receive_pane.retranslate()
+        self.capture.retranslate()
         if hasattr(self, "_status_timer"):
             self.update_status()
 
@@ -229,6 +239,7 @@ class MainWindow(Retranslating, QMainWindow):
 
     @Slot(object, bool)
     def open_port(self, settings: LineSettings, reconnect: bool = True) -> None:
+        self.capture.before_open(settings)  # the black box (and a waiting recording) listen
         self.drain()  # what the previous link said stays in the log, before the new one
         self.session.new_link(settings.baud)
         self.send_pane.set_baud(settings.baud)
@@ -240,6 +251,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.drive_panel.stop_everything(StopCause.PORT_CLOSED)
         self.controller.close()
         self.drain()
+        self.capture.port_closed()  # a recording of it is complete; a replay is over
         status = self.controller.status
         if status is not None and status.state != LinkState.CLOSED:
             self._on_link_status(LinkStatus(LinkState.CLOSED, status.url, status.device, ""))
@@ -477,6 +489,7 @@ class MainWindow(Retranslating, QMainWindow):
             self.drive_panel.stop_everything(StopCause.WINDOW_CLOSED)  # nothing sends after zero
         finally:
             self.controller.close()
+        self.capture.shutdown()  # the recording's file closed, an export finished
         if self._owns_watcher:
             self.watcher.stop()
         self.port_bar.shutdown()

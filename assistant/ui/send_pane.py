@@ -294,6 +294,11 @@ class SendPane(Retranslating, QWidget):
             self._say("")
         self._update_controls()
 
+    def show_refused(self, text: str) -> None:
+        """What the port refused to take (a replayed capture takes no bytes): said in red on
+        the status line, so nothing typed is dropped without a word."""
+        self._say(text, bad=True)
+
     def set_language(self, lang: str) -> None:
         """'en' or 'zh': the language of the decoded meaning, which comes from the field table."""
         self._lang = lang
