@@ -143,7 +143,7 @@ def test_auto_repeat_is_ignored_so_a_held_key_is_sent_once_to_the_link(qtbot, wi
         for kind in (QEvent.Type.KeyRelease, QEvent.Type.KeyPress):
             QApplication.sendEvent(window, QKeyEvent(kind, Qt.Key.Key_W,
                                                      Qt.KeyboardModifier.NoModifier, "w", True))
-    assert calls == [(0.3, 0.0, 0.0)]
+    assert calls == [(0.3, 0.0, 0.0, 0, 0)]  # in the stream's mode and flag (0, 0)
     assert window.panel.velocity.vx == 0.3
     opened.read_for(0.2)
     assert opened.received.endswith(FORWARD)

@@ -8,6 +8,11 @@ it sends it, and registers how to end it.  ``stop()`` ends every one of them (th
 timers stop before the window queues the zero frame, so zero is last on the wire), and the
 drive panel's state line reads ``activities()`` to say what really goes out, whichever pane
 sends it.  The panes keep the timers; this module keeps the rules.
+
+It also holds the stream's mode: bytes 1 and 2 (mode, flag) that every streamed command frame
+carries, its zero and deadman frames included.  While auto-recharge is on (mode 1 or 2) a
+plain mode-0 frame would cancel it, so the drive panel streams in this mode; a stop that puts
+a zero on the wire (or closes the port) turns the mode back to 0, since that zero ends docking.
 """
 from __future__ import annotations
 
@@ -67,6 +72,7 @@ class StopCause(Enum):
 class StopOutcome:
     ended: tuple[Activity, ...]  # what was going out when the stop came
     send_zero: bool  # whether the stopper must put a zero frame on the wire itself
+    ended_mode: int = 0  # the recharge mode (1, 2) the stop's mode-0 zero cancels; 0: none
 
 
 def zero_needed(cause: StopCause, ended: tuple[Activity, ...]) -> bool:
@@ -94,6 +100,8 @@ class Outgoing:
         self._stoppers: list[Callable[[StopCause], None]] = []
         self._listeners: list[Callable[[tuple[Activity, ...]], None]] = []
         self._latched: tuple[Source, dict] | None = None
+        self._mode, self._flag = 0, 0
+        self._mode_listeners: list[Callable[[int, int], None]] = []
 
     # -- what goes out ---------------------------------------------------------------------
 
@@ -124,8 +132,10 @@ class Outgoing:
         """Raw bytes a pane has handed to the link: the last valid command frame in them is
         what the firmware keeps (most firmware has no watchdog)."""
         values = last_command(data)
-        if values is None:
-            return
+        if values is None or values["mode"] not in (0, 1, 2):
+            return  # docking speeds, lights, the buzzer: the firmware keeps its velocity
+        if values["mode"] == 0 and self._mode in (1, 2):
+            self.set_stream_mode(0)  # a plain frame from the hex box has ended recharge
         moving = any(values[k] != 0 for k in ("vx", "vy", "vz"))
         latched = (source, values) if moving else None
         if latched != self._latched:
@@ -143,6 +153,28 @@ class Outgoing:
         followed by a zero, or None."""
         return self._latched
 
+    # -- the stream's mode ------------------------------------------------------------------
+
+    @property
+    def stream_mode(self) -> tuple[int, int]:
+        """(mode, flag): bytes 1 and 2 of every streamed command frame."""
+        return self._mode, self._flag
+
+    def set_stream_mode(self, mode: int, flag: int | None = None) -> None:
+        """Stream in ``mode`` (0, or 1/2 for auto-recharge) from now on; ``flag`` None keeps
+        the flag byte.  Listeners hear (mode, flag) when either changes."""
+        flag = self._flag if flag is None else flag
+        for name, v in (("mode", mode), ("flag", flag)):
+            if not (isinstance(v, int) and 0 <= v <= 0xFF):
+                raise ValueError(f"the {name} byte must lie in 0..255, got {v!r}")
+        if (mode, flag) != (self._mode, self._flag):
+            self._mode, self._flag = mode, flag
+            for listener in list(self._mode_listeners):
+                listener(mode, flag)
+
+    def subscribe_mode(self, listener: Callable[[int, int], None]) -> None:
+        self._mode_listeners.append(listener)
+
     # -- stopping --------------------------------------------------------------------------
 
     def add_stopper(self, stopper: Callable[[StopCause], None]) -> None:
@@ -158,9 +190,15 @@ class Outgoing:
         if self._activities:  # a pane that kept sending must not be reported as stopped
             self._activities.clear()
             self._changed()
-        if cause is not StopCause.TYPED_SPACE or ended:
+        zero_goes_out = cause is not StopCause.TYPED_SPACE or bool(ended)
+        if zero_goes_out:
             self.note_zero()
-        return StopOutcome(ended, zero_needed(cause, ended))
+        # The zero that follows is mode 0 (the link's close sends one too; a lost port's
+        # return does): it ends docking, so the stream is in mode 0 from now on.
+        ended_mode = self._mode if zero_goes_out and self._mode in (1, 2) else 0
+        if zero_goes_out:
+            self.set_stream_mode(0)
+        return StopOutcome(ended, zero_needed(cause, ended), ended_mode)
 
     # -- listeners -------------------------------------------------------------------------
 

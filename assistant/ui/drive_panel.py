@@ -173,6 +173,8 @@ class DrivePanel(Retranslating, QWidget):
         self._apply_stream_options()
         self.retranslate()
         self.outgoing.subscribe(self._on_outgoing)
+        self._stopping = False
+        self.outgoing.subscribe_mode(self._on_stream_mode)
         controller.status_changed.connect(self._on_link_status)
         self._on_link_status(controller.status)
         self._refresh()
@@ -480,7 +482,11 @@ class DrivePanel(Retranslating, QWidget):
     def stop_everything(self, cause: StopCause) -> None:
         """End what every pane sends (see ``Outgoing.stop``), then zero the panel's command;
         zero is put on the wire when the cause calls for it."""
-        outcome = self.outgoing.stop(cause)
+        self._stopping = True  # the stop turns the stream's mode to 0; its zero follows
+        try:
+            outcome = self.outgoing.stop(cause)
+        finally:
+            self._stopping = False
         self._zero(force_wire=outcome.send_zero)
         self.arm_check.setChecked(False)
 
@@ -770,9 +776,11 @@ class DrivePanel(Retranslating, QWidget):
         self._send(force_wire=force_wire)
 
     def _send(self, force_wire: bool = False) -> None:
-        """Hand the model's velocity to the link if it changed (the link re-sends it)."""
+        """Hand the model's velocity to the link if it changed (the link re-sends it), in the
+        stream's mode: while auto-recharge is on its zeros keep the mode too."""
         v = self.model.velocity
-        frame = encode_command(v.vx, v.vy, v.vz)
+        mode, flag = self.outgoing.stream_mode
+        frame = encode_command(v.vx, v.vy, v.vz, mode, flag)
         changed = frame != self._last_frame
         if changed:
             link = self.controller.link
@@ -780,13 +788,14 @@ class DrivePanel(Retranslating, QWidget):
             if v.is_zero:
                 # The link would send nothing for a zero it already holds, yet the firmware
                 # may be latched on a frame the hex box sent: a Stop resends the zeros.
-                self.controller.stop_motion(resend=force_wire and link_was_zero)
+                self.controller.stop_motion(resend=force_wire and link_was_zero, mode=mode,
+                                            flag=flag)
             else:
-                self.controller.set_command(v.vx, v.vy, v.vz)
+                self.controller.set_command(v.vx, v.vy, v.vz, mode, flag)
             self._last_frame = frame if self._link_open else None
             self.command_changed.emit(v)
         elif force_wire:
-            self.controller.stop_motion(resend=True)
+            self.controller.stop_motion(resend=True, mode=mode, flag=flag)
         if v.is_zero and (changed or force_wire) and self._link_open:
             self.outgoing.note_zero()
         self._send_drive_activity()
@@ -798,8 +807,14 @@ class DrivePanel(Retranslating, QWidget):
         if v.is_zero or not self._link_open:
             self.outgoing.end(Source.DRIVE)
         else:
-            self.outgoing.show(Activity(Source.DRIVE, encode_command(v.vx, v.vy, v.vz),
-                                        1.0 / self.command_rate.value()))
+            self.outgoing.show(Activity(Source.DRIVE, encode_command(
+                v.vx, v.vy, v.vz, *self.outgoing.stream_mode), 1.0 / self.command_rate.value()))
+
+    def _on_stream_mode(self, mode: int, flag: int) -> None:
+        """Auto-recharge was turned on or off (or the flag byte changed): the stream goes on
+        in the new mode at once, a zero in it when nothing drives.  A stop sends its own zero."""
+        if not self._stopping:
+            self._send()
 
     def _on_outgoing(self, activities) -> None:
         # A pane began or stopped sending: a space typed in a text box must stop it too.
@@ -826,7 +841,7 @@ class DrivePanel(Retranslating, QWidget):
 
     def _refresh(self) -> None:
         v = self.model.velocity
-        frame = encode_command(v.vx, v.vy, v.vz)
+        frame = encode_command(v.vx, v.vy, v.vz, *self.outgoing.stream_mode)
         self.frame_label.setText(format_hex(frame))
         if not self._link_open:
             state, colour = self.tr("no port open: nothing is sent"), self._muted
