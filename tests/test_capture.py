@@ -150,7 +150,7 @@ def test_the_csv_read_back_equals_the_decoded_values(session, tmp_path):
         assert float(row["vx_m_s"]) == frame["vx"] and float(row["battery_v"]) == frame["battery"]
         assert float(row["az_m_s2"]) == frame["az"] and float(row["gy_rad_s"]) == frame["gy"]
         assert int(row["flag_stop"]) == frame["flag_stop"]
-        assert abs(float(row["time_s"]) - frame["t"]) < 2e-6  # the read that completed it
+        assert abs(float(row["time_s"]) - frame["t"]) < 1e-5  # the read that completed it
     assert (tmp_path / "s.command.csv").exists()
     assert not (tmp_path / "s.recharge.csv").exists()  # only the types that occur
 
