@@ -61,7 +61,7 @@ LIVE_TICK_MS = 50
 # about the same whatever its size.
 FAST_LINES_PER_S = 50
 FAST_PANE_TICKS = 3
-PLOTS_TAB, PATH_TAB = 1, 2  # the tabs after Traffic, built when first shown
+PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
 STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
 
 
@@ -97,6 +97,8 @@ class MainWindow(Retranslating, QMainWindow):
         self.tabs.addTab(self.splitter, "")
         self.tabs.addTab(QWidget(objectName="plotsPlaceholder"), "")
         self.tabs.addTab(QWidget(objectName="pathPlaceholder"), "")
+        self._modes_panel = None  # auto-recharge, docking, lights: see modes_panel
+        self.tabs.addTab(QWidget(objectName="modesPlaceholder"), "")
         central = QWidget(self)
         layout = QVBoxLayout(central)
         layout.setContentsMargins(6, 6, 6, 6)
@@ -201,6 +203,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.tabs.setTabText(0, self.tr("Traffic"))
         self.tabs.setTabText(1, self.tr("Plots"))
         self.tabs.setTabText(2, self.tr("Path"))
+        self.tabs.setTabText(MODES_TAB, self.tr("Modes"))
         self.drive_dock.setWindowTitle(self.tr("Drive"))
         self.file_menu.setTitle(self.tr("&File"))
         self.quit_action.setText(self.tr("&Quit"))
@@ -225,6 +228,8 @@ class MainWindow(Retranslating, QMainWindow):
         if self._plots is not None:  # one built later takes the language then
             self._plots.set_language(lang)
         self.readout.set_language(lang)
+        if self._modes_panel is not None:
+            self._modes_panel.set_language(lang)
         action = self.language_actions.get(lang)
         if action is not None:
             action.setChecked(True)
@@ -417,6 +422,16 @@ class MainWindow(Retranslating, QMainWindow):
                                                  OdometryView(self.session.odometry, self))
         return self._odometry_view
 
+    @property
+    def modes_panel(self):
+        """The Modes tab (auto-recharge, docking speeds, S-series lights); built on first use."""
+        if self._modes_panel is None:
+            from .modes_panel import ModesPanel
+            self._modes_panel = self._put_page(MODES_TAB, ModesPanel(
+                self.session, self.controller, self.outgoing, self.settings, self,
+                lang=self.lang))
+        return self._modes_panel
+
     def _put_page(self, index: int, page: QWidget) -> QWidget:
         """Put a built page where its placeholder was, with its tab's text; the current tab
         stays what it was, and nobody hears of the swap."""
@@ -443,7 +458,9 @@ class MainWindow(Retranslating, QMainWindow):
             self.plots  # noqa: B018 (built on first sight)
         elif index == PATH_TAB:
             self.odometry_view  # noqa: B018
-        live = self.tabs.widget(index) is not self.splitter
+        elif index == MODES_TAB:
+            self.modes_panel  # noqa: B018
+        live = index in (PLOTS_TAB, PATH_TAB)
         self._tick_ms = LIVE_TICK_MS if live else TICK_MS
         self.controller.set_poll_interval((LIVE_TICK_MS if live else TICK_MS) / 1000)
 
