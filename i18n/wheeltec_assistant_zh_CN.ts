@@ -447,6 +447,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>轨迹</translation>
     </message>
     <message>
+        <source>Modes</source>
+        <translation>模式</translation>
+    </message>
+    <message>
         <source>Drive</source>
         <translation>遥控</translation>
     </message>
@@ -509,6 +513,157 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>sent: %1</source>
         <translation>已发送：%1</translation>
+    </message>
+</context>
+<context>
+    <name>ModesPanel</name>
+    <message>
+        <source>Auto-recharge</source>
+        <translation>自动回充</translation>
+    </message>
+    <message>
+        <source>Off (mode 0)</source>
+        <translation>关闭（模式 0）</translation>
+    </message>
+    <message>
+        <source>Mode 1</source>
+        <translation>模式 1</translation>
+    </message>
+    <message>
+        <source>Mode 2</source>
+        <translation>模式 2</translation>
+    </message>
+    <message>
+        <source>Plain velocity frames: the chassis drives what it is sent, and leaves recharge mode.</source>
+        <translation>普通速度帧：底盘按收到的速度行驶，并退出回充模式。</translation>
+    </message>
+    <message>
+        <source>The drive panel&apos;s speeds still drive until the dock&apos;s infrared is seen; then the chassis docks by itself.</source>
+        <translation>在看到充电桩的红外信号之前，驾驶面板的速度仍然有效；之后底盘自行对接。</translation>
+    </message>
+    <message>
+        <source>The speeds sent are ignored: the chassis waits, and docks once it sees the dock&apos;s infrared.</source>
+        <translation>发送的速度被忽略：底盘原地等待，看到充电桩的红外信号后自行对接。</translation>
+    </message>
+    <message>
+        <source>While it is on, every frame the window streams keeps the mode, zeros included. Stop also cancels docking: STOP, Space, Esc, closing the port or the window send a plain mode-0 zero, which stops motion and ends recharge.</source>
+        <translation>开启期间，窗口连续发送的每一帧（包括零速帧）都保持该模式。停止也会取消对接：STOP、空格、Esc、关闭串口或窗口都会发送普通的模式 0 零速帧，既停止运动，也结束回充。</translation>
+    </message>
+    <message>
+        <source>Charger (the newest 0x7C frame)</source>
+        <translation>充电装置（最新的 0x7C 帧）</translation>
+    </message>
+    <message>
+        <source>Docking speeds (mode 3)</source>
+        <translation>对接速度（模式 3）</translation>
+    </message>
+    <message>
+        <source>The speeds the chassis docks at once it sees the dock. Setting them moves nothing and leaves recharge as it is.</source>
+        <translation>底盘看到充电桩后对接时使用的速度。设置它们不会使底盘移动，也不改变回充状态。</translation>
+    </message>
+    <message>
+        <source>Send</source>
+        <translation>发送</translation>
+    </message>
+    <message>
+        <source>This chassis is an S-series (lights, buzzer, watchdog); shown by itself when 0xFA frames come</source>
+        <translation>此底盘为 S 系列（灯光、蜂鸣器、看门狗）；收到 0xFA 帧时会自动显示</translation>
+    </message>
+    <message>
+        <source>S-series</source>
+        <translation>S 系列</translation>
+    </message>
+    <message>
+        <source>Lights colour...</source>
+        <translation>灯光颜色…</translation>
+    </message>
+    <message>
+        <source>Back to default</source>
+        <translation>恢复默认</translation>
+    </message>
+    <message>
+        <source>Toggle buzzer</source>
+        <translation>切换蜂鸣器</translation>
+    </message>
+    <message>
+        <source>Mode 0x0F, byte 2 = 0xF0: a debug feature of the firmware. Each press toggles it.</source>
+        <translation>模式 0x0F，第 2 字节 = 0xF0：固件的调试功能。每按一次切换一次。</translation>
+    </message>
+    <message>
+        <source>Watchdog off (flag byte 2 = 1 in every frame)</source>
+        <translation>关闭看门狗（每帧的标志字节 2 = 1）</translation>
+    </message>
+    <message>
+        <source>The S-series stops by itself when no command came for 1 s. A non-zero flag byte turns that watchdog off: the robot then keeps the last command for ever, and only the window&apos;s own zeros stop it.</source>
+        <translation>S 系列在 1 秒内没有收到指令时会自行停止。非零的标志字节会关闭该看门狗：机器人将一直执行最后一条指令，只有本窗口发送的零速帧才能让它停下。</translation>
+    </message>
+    <message>
+        <source>Lights colour</source>
+        <translation>灯光颜色</translation>
+    </message>
+    <message>
+        <source>Sent: %1</source>
+        <translation>已发送：%1</translation>
+    </message>
+    <message>
+        <source>Off</source>
+        <translation>关闭</translation>
+    </message>
+    <message>
+        <source>Mode %1 requested, not confirmed yet (waiting for byte 5 of a 0x7C frame)</source>
+        <translation>已请求模式 %1，尚未确认（等待 0x7C 帧的第 5 字节）</translation>
+    </message>
+    <message>
+        <source>On, mode %1: confirmed by the chassis (0x7C byte 5 = 1)</source>
+        <translation>已开启，模式 %1：底盘已确认（0x7C 第 5 字节 = 1）</translation>
+    </message>
+    <message>
+        <source>Mode %1 dropped by the chassis: %2</source>
+        <translation>模式 %1 被底盘取消：%2</translation>
+    </message>
+    <message>
+        <source>Turned off; the chassis has not confirmed it yet</source>
+        <translation>已关闭；底盘尚未确认</translation>
+    </message>
+    <message>
+        <source>On: the chassis says so (0x7C byte 5 = 1), though this window did not ask</source>
+        <translation>已开启：底盘如此报告（0x7C 第 5 字节 = 1），但并非本窗口请求</translation>
+    </message>
+    <message>
+        <source>no 0x7C frames: no charger board</source>
+        <translation>没有 0x7C 帧：未安装充电板</translation>
+    </message>
+    <message>
+        <source>0x7C byte 5 stayed 0, the chassis did not take it</source>
+        <translation>0x7C 第 5 字节一直为 0，底盘没有接受</translation>
+    </message>
+    <message>
+        <source>it turned recharge off by itself (the charger quiet for over 1 s?)</source>
+        <translation>底盘自行关闭了回充（充电板静默超过 1 秒？）</translation>
+    </message>
+    <message>
+        <source>its 0x7C frames stopped coming</source>
+        <translation>它的 0x7C 帧不再到来</translation>
+    </message>
+    <message>
+        <source>State: %1</source>
+        <translation>状态：%1</translation>
+    </message>
+    <message>
+        <source>yes</source>
+        <translation>是</translation>
+    </message>
+    <message>
+        <source>no</source>
+        <translation>否</translation>
+    </message>
+    <message>
+        <source>on</source>
+        <translation>开启</translation>
+    </message>
+    <message>
+        <source>off</source>
+        <translation>关闭</translation>
     </message>
 </context>
 <context>
