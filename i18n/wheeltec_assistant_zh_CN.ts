@@ -2,6 +2,193 @@
 <!DOCTYPE TS>
 <TS version="2.1" language="zh_CN">
 <context>
+    <name>CaptureControls</name>
+    <message>
+        <source>&amp;Record</source>
+        <translation>录制(&amp;R)</translation>
+    </message>
+    <message>
+        <source>&amp;Marker</source>
+        <translation>标记(&amp;M)</translation>
+    </message>
+    <message>
+        <source>Recording &amp;folder…</source>
+        <translation>录制文件夹(&amp;F)…</translation>
+    </message>
+    <message>
+        <source>Save the last 10 minutes…</source>
+        <translation>保存最近 10 分钟…</translation>
+    </message>
+    <message>
+        <source>The window always keeps the last 10 minutes of traffic in memory; save them as a capture</source>
+        <translation>窗口始终在内存中保留最近 10 分钟的通信；把它们保存为一个捕获文件</translation>
+    </message>
+    <message>
+        <source>&amp;Open capture…</source>
+        <translation>打开捕获文件(&amp;O)…</translation>
+    </message>
+    <message>
+        <source>&amp;Close capture</source>
+        <translation>关闭捕获文件(&amp;C)</translation>
+    </message>
+    <message>
+        <source>&amp;Export…</source>
+        <translation>导出(&amp;E)…</translation>
+    </message>
+    <message>
+        <source>Not sent: this port is a replayed capture, it takes no commands. Close the capture to talk to a chassis.</source>
+        <translation>未发送：此端口是回放的捕获文件，不接受任何命令。关闭捕获文件后才能与底盘通信。</translation>
+    </message>
+    <message>
+        <source>Recording folder</source>
+        <translation>录制文件夹</translation>
+    </message>
+    <message>
+        <source>Recordings go to %1</source>
+        <translation>录制文件保存到 %1</translation>
+    </message>
+    <message>
+        <source>A replay is not recorded again: close the capture first.</source>
+        <translation>回放不会再次录制：请先关闭捕获文件。</translation>
+    </message>
+    <message>
+        <source>Cannot record into %1: %2. Choose another folder in File → Recording folder…</source>
+        <translation>无法录制到 %1：%2。请在“文件 → 录制文件夹…”中选择其他文件夹</translation>
+    </message>
+    <message>
+        <source>Record</source>
+        <translation>录制</translation>
+    </message>
+    <message>
+        <source>Recording to %1</source>
+        <translation>正在录制到 %1</translation>
+    </message>
+    <message>
+        <source>Recording saved: %1 (%2)</source>
+        <translation>录制已保存：%1（%2）</translation>
+    </message>
+    <message>
+        <source>Recording stopped: nothing was recorded (no port was open).</source>
+        <translation>录制已停止：没有录到任何内容（没有打开的端口）。</translation>
+    </message>
+    <message>
+        <source>Recording stopped: %1. What was recorded until then is kept in %2; the port stays open.</source>
+        <translation>录制已停止：%1。此前录制的内容保留在 %2 中；端口保持打开。</translation>
+    </message>
+    <message>
+        <source>marker %1</source>
+        <translation>标记 %1</translation>
+    </message>
+    <message>
+        <source>Marker “%1” at %2 in the recording</source>
+        <translation>标记“%1”位于录制的 %2 处</translation>
+    </message>
+    <message>
+        <source>Marker “%1” kept in the black box</source>
+        <translation>标记“%1”已记入黑匣子</translation>
+    </message>
+    <message>
+        <source>No marker: nothing is being recorded yet.</source>
+        <translation>未加标记：目前还没有录制任何内容。</translation>
+    </message>
+    <message>
+        <source>Record the traffic into a new file in %1 (Ctrl+R)</source>
+        <translation>把通信录制到 %1 中的新文件（Ctrl+R）</translation>
+    </message>
+    <message>
+        <source>Recording to %1. Click to stop.</source>
+        <translation>正在录制到 %1。点击停止。</translation>
+    </message>
+    <message>
+        <source>The black box is empty: nothing has been received yet.</source>
+        <translation>黑匣子是空的：还没有收到任何数据。</translation>
+    </message>
+    <message>
+        <source>Save the last 10 minutes</source>
+        <translation>保存最近 10 分钟</translation>
+    </message>
+    <message>
+        <source>Captures (*.wtcap)</source>
+        <translation>捕获文件 (*.wtcap)</translation>
+    </message>
+    <message>
+        <source>The black box could not be saved: %1</source>
+        <translation>黑匣子无法保存：%1</translation>
+    </message>
+    <message>
+        <source>Saved the last %1 (%2 records) to %3</source>
+        <translation>已把最近 %1（%2 条记录）保存到 %3</translation>
+    </message>
+    <message>
+        <source>Open capture</source>
+        <translation>打开捕获文件</translation>
+    </message>
+    <message>
+        <source>Captures (*.wtcap);;All files (*)</source>
+        <translation>捕获文件 (*.wtcap);;所有文件 (*)</translation>
+    </message>
+    <message>
+        <source>Cannot open the capture: %1</source>
+        <translation>无法打开捕获文件：%1</translation>
+    </message>
+    <message>
+        <source>Replaying %1: %2 long, %3 markers</source>
+        <translation>正在回放 %1：时长 %2，%3 个标记</translation>
+    </message>
+    <message>
+        <source>the file ends early: %1</source>
+        <translation>文件提前结束：%1</translation>
+    </message>
+    <message>
+        <source>Replay: %1</source>
+        <translation>回放：%1</translation>
+    </message>
+    <message>
+        <source>The replay has ended.</source>
+        <translation>回放已结束。</translation>
+    </message>
+    <message>
+        <source>The open capture: %1</source>
+        <translation>打开的捕获文件：%1</translation>
+    </message>
+    <message>
+        <source>The last recording: %1</source>
+        <translation>最近一次录制：%1</translation>
+    </message>
+    <message>
+        <source>The black box (the last 10 minutes)</source>
+        <translation>黑匣子（最近 10 分钟）</translation>
+    </message>
+    <message>
+        <source>Nothing exported: choose a capture and where to save it.</source>
+        <translation>未导出：请选择捕获文件和保存位置。</translation>
+    </message>
+    <message>
+        <source>Not exported: %1</source>
+        <translation>未导出：%1</translation>
+    </message>
+    <message>
+        <source>Export failed: %1</source>
+        <translation>导出失败：%1</translation>
+    </message>
+    <message>
+        <source>Exported %1 frames to %2</source>
+        <translation>已导出 %1 帧到 %2</translation>
+    </message>
+    <message>
+        <source>the capture ends early: %1</source>
+        <translation>捕获文件提前结束：%1</translation>
+    </message>
+    <message>
+        <source>Export</source>
+        <translation>导出</translation>
+    </message>
+    <message>
+        <source>Working on the capture…</source>
+        <translation>正在处理捕获文件…</translation>
+    </message>
+</context>
+<context>
     <name>DrivePanel</name>
     <message>
         <source>Differential (diff)</source>
@@ -228,6 +415,85 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>flag_stop is 0 again: the motors are enabled.</source>
         <translation>flag_stop 已恢复为 0：电机已使能。</translation>
+    </message>
+</context>
+<context>
+    <name>ExportDialog</name>
+    <message>
+        <source>Export a capture</source>
+        <translation>导出捕获文件</translation>
+    </message>
+    <message>
+        <source>Another capture file…</source>
+        <translation>其他捕获文件…</translation>
+    </message>
+    <message>
+        <source>CSV (pandas, PlotJuggler, spreadsheets)</source>
+        <translation>CSV（pandas、PlotJuggler、电子表格）</translation>
+    </message>
+    <message>
+        <source>MCAP (Foxglove, PlotJuggler)</source>
+        <translation>MCAP（用于 Foxglove、PlotJuggler）</translation>
+    </message>
+    <message>
+        <source>pcap (Wireshark)</source>
+        <translation>pcap（用于 Wireshark）</translation>
+    </message>
+    <message>
+        <source>Browse…</source>
+        <translation>浏览…</translation>
+    </message>
+    <message>
+        <source>Capture:</source>
+        <translation>捕获文件：</translation>
+    </message>
+    <message>
+        <source>Format:</source>
+        <translation>格式：</translation>
+    </message>
+    <message>
+        <source>Save as:</source>
+        <translation>保存为：</translation>
+    </message>
+    <message>
+        <source>Export</source>
+        <translation>导出</translation>
+    </message>
+    <message>
+        <source>Export which capture?</source>
+        <translation>导出哪个捕获文件？</translation>
+    </message>
+    <message>
+        <source>Captures (*.wtcap);;All files (*)</source>
+        <translation>捕获文件 (*.wtcap);;所有文件 (*)</translation>
+    </message>
+    <message>
+        <source>CSV: one file per frame type that occurs, NAME.uplink.csv, NAME.command.csv …, one row per frame, the units in the column names.</source>
+        <translation>CSV：出现的每种帧类型各一个文件（NAME.uplink.csv、NAME.command.csv 等），每帧一行，单位写在列名中。</translation>
+    </message>
+    <message>
+        <source>MCAP needs the mcap package (the mcap extra).</source>
+        <translation>MCAP 需要 mcap 软件包（mcap 附加依赖）。</translation>
+    </message>
+    <message>
+        <source>pcap: one packet per read and write, serial link type 250 (Wireshark decodes it as serial TX/RX).</source>
+        <translation>pcap：每次读取和写入各一个数据包，串口链路类型 250（Wireshark 将其解析为串口收发）。</translation>
+    </message>
+    <message>
+        <source>CSV (*.csv)</source>
+        <translation>CSV 文件 (*.csv)</translation>
+    </message>
+    <message>
+        <source>MCAP (*.mcap)</source>
+        <translation>MCAP 文件 (*.mcap)</translation>
+    </message>
+    <message>
+        <source>pcap (*.pcap)</source>
+        <translation>pcap 文件 (*.pcap)</translation>
+    </message>
+    <message>
+        <source>Export to</source>
+        <translation>导出到</translation>
     </message>
 </context>
 <context>
@@ -1092,6 +1358,29 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
 </context>
 <context>
+    <name>RecordBar</name>
+    <message>
+        <source>marker note</source>
+        <translation>标记备注</translation>
+    </message>
+    <message>
+        <source>The note the next marker carries (Enter or Ctrl+M writes it); left empty, the marker is numbered</source>
+        <translation>下一个标记附带的备注（按 Enter 或 Ctrl+M 写入）；留空则按序号命名</translation>
+    </message>
+    <message>
+        <source>Marker</source>
+        <translation>标记</translation>
+    </message>
+    <message>
+        <source>Write a marker at this moment into the recording and the black box (Ctrl+M)</source>
+        <translation>在此刻向录制文件和黑匣子写入一个标记（Ctrl+M）</translation>
+    </message>
+    <message>
+        <source>● Record</source>
+        <translation>● 录制</translation>
+    </message>
+</context>
+<context>
     <name>SendPane</name>
     <message>
         <source>Open a port first.</source>
@@ -1328,6 +1617,41 @@ Text: characters with a line ending.</source>
     <message>
         <source>Name of the button:</source>
         <translation>按钮名称：</translation>
+    </message>
+</context>
+<context>
+    <name>TransportBar</name>
+    <message>
+        <source>max</source>
+        <translation>最快</translation>
+    </message>
+    <message>
+        <source>Replay speed: the recorded pace times this; max: as fast as it can be read</source>
+        <translation>回放速度：录制时的节奏乘以此倍数；最快：能读多快就多快</translation>
+    </message>
+    <message>
+        <source>Where the replay is; drag or click to seek. Orange ticks: markers; red: the port was lost</source>
+        <translation>回放的位置；拖动或点击以跳转。橙色刻度：标记；红色：端口断开</translation>
+    </message>
+    <message>
+        <source>Markers</source>
+        <translation>标记</translation>
+    </message>
+    <message>
+        <source>Go to a marker</source>
+        <translation>跳到某个标记</translation>
+    </message>
+    <message>
+        <source>Close capture</source>
+        <translation>关闭捕获文件</translation>
+    </message>
+    <message>
+        <source>▶ Play</source>
+        <translation>▶ 播放</translation>
+    </message>
+    <message>
+        <source>⏸ Pause</source>
+        <translation>⏸ 暂停</translation>
     </message>
 </context>
 <context>
