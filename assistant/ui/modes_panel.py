@@ -23,7 +23,7 @@ TICK_MS = 250  # 0x7C frames come at 20 Hz; four looks a second are plenty to re
 OK = "color: #2e7d32; font-weight: bold;"
 WARN = "color: #b35900; font-weight: bold;"
 BAD = "color: #c62828; font-weight: bold;"
-MUTED = "color: palette(mid);"
+MUTED = "color: #5f6368;"  # readable grey: palette(mid) was too faint to read under Fusion
 S_SERIES_KEY = "modes/sSeries"
 
 
