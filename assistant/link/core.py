@@ -982,11 +982,16 @@ class Link:
                 pass
 
     def _shutdown(self) -> None:
-        self._hand_over()
-        if self._holding:
-            # The bytes the parser still holds (an open stray run, a frame's start) are shown
-            # and counted before the link reports itself closed.
-            self._emit_batch(self.parser.flush(), b"")
+        try:
+            self._hand_over()
+            if self._holding:
+                # The bytes the parser still holds (an open stray run, a frame's start) are
+                # shown and counted before the link reports itself closed.
+                self._emit_batch(self.parser.flush(), b"")
+        except Exception:
+            # A listener that fails now must not keep the zero off the wire: monitor's stdout
+            # is the terminal whose closing (SIGHUP) is why the loop is ending.
+            pass
         port = self._port
         if port is not None:
             try:
