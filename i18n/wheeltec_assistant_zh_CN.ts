@@ -64,8 +64,8 @@
         <translation>正在录制到 %1</translation>
     </message>
     <message>
-        <source>Recording saved: %1 (%2)</source>
-        <translation>录制已保存：%1（%2）</translation>
+        <source>Recording saved (%1): %2</source>
+        <translation>录制已保存（%1）：%2</translation>
     </message>
     <message>
         <source>Recording stopped: nothing was recorded (no port was open).</source>
@@ -1646,12 +1646,12 @@ Text: characters with a line ending.</source>
         <translation>关闭捕获文件</translation>
     </message>
     <message>
-        <source>▶ Play</source>
-        <translation>▶ 播放</translation>
+        <source>Play</source>
+        <translation>播放</translation>
     </message>
     <message>
-        <source>⏸ Pause</source>
-        <translation>⏸ 暂停</translation>
+        <source>Pause</source>
+        <translation>暂停</translation>
     </message>
 </context>
 <context>

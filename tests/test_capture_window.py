@@ -244,6 +244,9 @@ def test_opening_a_capture_replays_it_with_the_transport(qtbot, window):
     # what came after the seek is what was recorded after the marker
     first = window.session.log.entries_since(0)[0]
     assert first.t >= player.wall_time(marker_t) - 0.06
+    # the last frame's age is told by the replay's clock: fresh, not seconds old
+    age = window.session.stats.snapshot().last_frame_age_s
+    assert age is not None and age < 0.5
 
     window.tabs.setCurrentIndex(0)
     c.close_capture()
@@ -251,7 +254,21 @@ def test_opening_a_capture_replays_it_with_the_transport(qtbot, window):
     assert not window.controller.active
     assert c.record_action.isEnabled()
     assert window.controller.recorder is not None  # the black box listens again
+    assert window.session.clock is None  # ages by the host's clock again
     assert not str(window.settings.value("port/lastUrl", "")).startswith("replay:")
+
+
+def test_a_seek_after_the_end_plays_on_from_there(qtbot, window):
+    path = record_with_marker(qtbot, window)
+    c = window.capture
+    c.set_speed(0.0)  # max
+    assert c.open_capture(path)
+    qtbot.waitUntil(lambda: c.player.finished, timeout=5000)
+    c._transport_tick()
+    assert "Play" in c.transport_bar.play_button.text()  # held at the end
+    c.seek_marker(0)
+    assert not c.player.paused
+    c.close_capture()
 
 
 def test_a_command_typed_during_a_replay_is_refused_where_it_was_typed(qtbot, window):
@@ -394,3 +411,11 @@ def test_the_seek_slider_draws_its_markers_and_gaps(qtbot):
     gx = round(slider.x_of(2.5))
     red = image.pixelColor(gx, slider.height() - 3)
     assert red.red() > 150 and red.green() < 120  # the gap's span
+
+
+def test_the_record_controls_sit_beside_the_tabs_without_widening_the_window(qtbot, window):
+    bar = window.capture.record_bar
+    assert window.tabs.cornerWidget() is bar and bar.isVisible()
+    with_bar = window.minimumSizeHint().width()
+    bar.hide()
+    assert window.minimumSizeHint().width() == with_bar

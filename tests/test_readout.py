@@ -2,6 +2,8 @@
 languages, greyed when it is old."""
 from __future__ import annotations
 
+import time
+
 import pytest
 from wire import MANUAL_UPLINK, uplink
 
@@ -53,7 +55,7 @@ def test_the_readout_shows_the_manual_frames_values(panel, monkeypatch):
     session, widget = panel
     widget.refresh()
     assert widget.values["vx"].text() == "–"
-    monkeypatch.setattr(module.time, "monotonic", lambda: 10.2)
+    monkeypatch.setattr(time, "monotonic", lambda: 10.2)
     feed(session, MANUAL_UPLINK, mono=10.0)
     widget.refresh()
     shown = {k: label.text() for k, label in widget.values.items()}
@@ -64,7 +66,7 @@ def test_the_readout_shows_the_manual_frames_values(panel, monkeypatch):
     assert shown["battery"] == "23.43 V · 66 % (6S)"
     assert widget.values["vx"].styleSheet() == ""
     # a second later nothing new came: the values are greyed and say how old they are
-    monkeypatch.setattr(module.time, "monotonic", lambda: 13.5)
+    monkeypatch.setattr(time, "monotonic", lambda: 13.5)
     widget.refresh()
     assert widget.values["vx"].styleSheet() == module.STALE
     assert "3.5" in widget._age.text()
@@ -76,7 +78,7 @@ def test_the_readout_shows_the_manual_frames_values(panel, monkeypatch):
 def test_a_stopped_chassis_shows_flag_stop_in_red(panel, monkeypatch):
     import assistant.ui.readout as module
     session, widget = panel
-    monkeypatch.setattr(module.time, "monotonic", lambda: 10.1)
+    monkeypatch.setattr(time, "monotonic", lambda: 10.1)
     feed(session, uplink(flag_stop=1), mono=10.0)
     widget.refresh()
     assert widget.values["flag_stop"].text().startswith("1 (stopped")

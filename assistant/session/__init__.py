@@ -3,7 +3,8 @@ telemetry behind the plots and the odometry; views sample it on their own tick. 
 feeds it what the link worker reported."""
 from __future__ import annotations
 
-from collections.abc import Iterable
+import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from ..link.core import Received, Traffic
@@ -32,7 +33,10 @@ class NewestFrame:
 class Session:
     def __init__(self, capacity: int = DEFAULT_CAPACITY) -> None:
         self.log = TrafficLog(capacity)
-        self._stats = LinkStats()
+        # What "now" is for the age of the last frame and the rates: None for the host's
+        # monotonic clock, or a replay's recorded clock (its reads carry recorded times).
+        self.clock: Callable[[], float] | None = None
+        self._stats = LinkStats(clock=self.now)
         self._telemetry = Telemetry()
         self._odometry = Odometry()
         self._stats_pending: list[Traffic] = []
@@ -40,6 +44,10 @@ class Session:
         self._flag_stop: int | None = None
         self._newest: dict[str, NewestFrame] = {}
         self._newest_specs = tuple(s.name for s in UPLINK_SPECS)
+
+    def now(self) -> float:
+        """The monotonic time the last frame's age is measured against (see ``clock``)."""
+        return time.monotonic() if self.clock is None else self.clock()
 
     # Reading any of the three through the session first gives it what is pending, so what
     # is read is never behind the log.  (A view holding one directly is fed by the window's

@@ -194,6 +194,7 @@ class TransportBar(Retranslating, QWidget):
         row.setContentsMargins(0, 2, 0, 2)
         self.title = QLabel(self, objectName="replayTitle")
         self.play_button = QToolButton(self, objectName="playButton")
+        self.play_button.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextBesideIcon)
         self.speed_combo = QComboBox(self, objectName="speedCombo")
         for speed in SPEEDS:
             self.speed_combo.addItem("", speed)
@@ -230,9 +231,12 @@ class TransportBar(Retranslating, QWidget):
 
     def show_paused(self, paused: bool) -> None:
         self._paused = paused
-        text = self.tr("▶ Play") if paused else self.tr("⏸ Pause")
+        text = self.tr("Play") if paused else self.tr("Pause")
         if self.play_button.text() != text:
             self.play_button.setText(text)
+            self.play_button.setIcon(self.style().standardIcon(
+                QStyle.StandardPixmap.SP_MediaPlay if paused
+                else QStyle.StandardPixmap.SP_MediaPause))
 
 
 class CaptureJob(QThread):
@@ -618,8 +622,8 @@ class CaptureControls(QObject):
         if kept:
             self.last_recording = recorder.path
             if recorder.error is None:
-                self._say(self.tr("Recording saved: %1 (%2)").replace("%1", recorder.path)
-                          .replace("%2", format_size(recorder.bytes_written)))
+                self._say(self.tr("Recording saved (%1): %2").replace(
+                    "%1", format_size(recorder.bytes_written)).replace("%2", recorder.path))
         else:
             self._say(self.tr("Recording stopped: nothing was recorded (no port was open)."))
         self._show_recording()
@@ -772,6 +776,10 @@ class CaptureControls(QObject):
         w.session.log.clear()
         w.receive_pane.clear()
         w.send_pane.set_baud(self._replay_baud)
+        mono0 = float(self._player.header.get("mono_ns", 0)) / 1e9
+        player = self._player
+        # the age of the last frame and the rates by the replay's clock, not the host's
+        w.session.clock = lambda: mono0 + player.position_s
         self.controller.recorder = None  # a replay is neither recorded nor in the black box
         self.controller.open(LineSettings(self._player.url(), baud=self._replay_baud),
                              reconnect=False, zero_on_close=False)
@@ -792,6 +800,7 @@ class CaptureControls(QObject):
         if player is not None:
             player.close()
         self.settings.setValue("port/lastUrl", self._saved_last_url or "")
+        self.window.session.clock = None  # the host's clock again
         self.transport_bar.hide()
         self.controller.recorder = self._tee
         self._update_actions()
@@ -802,7 +811,10 @@ class CaptureControls(QObject):
         if player is None:
             return
         self.controller.close()  # the read in flight goes with the old link
+        ended = player.finished  # held at its end: a seek plays on from there
         player.seek(t_s)
+        if ended:
+            player.play()
         self._start_replay_link()
         self._show_position()
 

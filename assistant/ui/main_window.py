@@ -12,8 +12,8 @@ from collections import deque
 
 from PySide6.QtCore import QByteArray, QCoreApplication, QSettings, Qt, QTimer, Slot
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
-from PySide6.QtWidgets import (QDockWidget, QHBoxLayout, QLabel, QMainWindow, QMessageBox,
-                               QSplitter, QTabWidget, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QSplitter,
+                               QTabWidget, QVBoxLayout, QWidget)
 
 from .. import __version__
 from ..link import LineSettings, LinkState, LinkStatus
@@ -102,13 +102,11 @@ class MainWindow(Retranslating, QMainWindow):
         central = QWidget(self)
         layout = QVBoxLayout(central)
         layout.setContentsMargins(6, 6, 6, 6)
-        # Record, Marker and the replay's transport (assistant.capture is imported later)
+        layout.addWidget(self.port_bar)
+        # Record and Marker beside the tabs (in sight on every tab, in room the row has
+        # spare), the replay's transport under the port (assistant.capture is imported later)
         self.capture = CaptureControls(self)
-        top = QHBoxLayout()
-        top.setContentsMargins(0, 0, 0, 0)
-        top.addWidget(self.port_bar, 1)
-        top.addWidget(self.capture.record_bar, 0, Qt.AlignmentFlag.AlignTop)
-        layout.addLayout(top)
+        self.tabs.setCornerWidget(self.capture.record_bar, Qt.Corner.TopRightCorner)
         layout.addWidget(self.capture.transport_bar)
         layout.addWidget(self.tabs, 1)
         self.setCentralWidget(central)

@@ -4,7 +4,6 @@ second while shown.  Labels and explanations come from the field table, in the w
 language; values older than a second are greyed and say how old they are."""
 from __future__ import annotations
 
-import time
 
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import QGridLayout, QGroupBox, QLabel, QWidget
@@ -120,7 +119,7 @@ class LiveReadout(Retranslating, QGroupBox):
                 else:
                     text = values[name].text
                 label.setText(_no_negative_zero(text))
-        age = time.monotonic() - newest.mono
+        age = self.session.now() - newest.mono  # a replay's clock while replaying
         stale = age > STALE_S
         for name, label in self.values.items():
             style = STALE if stale else ""
