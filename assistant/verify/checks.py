@@ -178,15 +178,10 @@ def _rate(check: Check, m: Measured) -> Result:
             "Only {n} status frames arrived: the uplink is not streaming (wrong port, baud rate "
             "or a board that does not run).", "只收到 {n} 个状态帧：上行未在发送（端口、波特率不对，或主板未运行）。",
             n=len(w)))
-    # The period the chassis keeps: the slope of a line through (frame number, time), a frame
-    # lost to a bad BCC still numbered (a gap of k median periods counts k), frames that a late
-    # read brought together numbered one after the other (their times are noise in the fit).
-    gaps = np.diff(w.t)
-    typical = float(np.median(gaps))
-    steps = np.where(gaps > 1.5 * typical, np.rint(gaps / typical), 1.0) if typical > 0 \
-        else np.ones_like(gaps)
-    number = np.concatenate(([0.0], np.cumsum(steps)))
-    slope = float(np.polyfit(number, w.t, 1)[0])
+    # The period the chassis keeps: the slope of a line through (frame number, time).  A late
+    # read's frames are noise to the fit, not a change of rate; a frame lost to a bad BCC
+    # (link.bcc's to judge) shifts the numbers by one, ~1 % at a 1 % loss.
+    slope = float(np.polyfit(np.arange(len(w), dtype=float), w.t, 1)[0])
     rate = 1.0 / slope if slope > 0 else math.inf
     nearest = min(FIRMWARE_RATES_HZ, key=lambda r: abs(rate - r) / r)
     off = (rate - nearest) / nearest
