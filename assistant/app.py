@@ -42,6 +42,23 @@ def end_with_the_session(app, window) -> None:
     QTimer.singleShot(0, app.quit)
 
 
+PREWARM_MS = 1500
+
+
+def prewarm_plots() -> None:
+    """Import pyqtgraph in the background (see run_window); a failure here is only a slower
+    first Plots tab, and the import is tried again, with its error, when the tab is built."""
+    import threading
+
+    def load() -> None:
+        try:
+            import pyqtgraph  # noqa: F401
+        except Exception:  # noqa: BLE001 - shown when the tab imports it for real
+            pass
+
+    threading.Thread(target=load, name="prewarm plots", daemon=True).start()
+
+
 def run_window(port: str | None = None, lang: str | None = None,
                argv: list[str] | None = None) -> int:
     from .logfile import start_window_log
@@ -91,6 +108,10 @@ def run_window(port: str | None = None, lang: str | None = None,
             window.open_port(window.port_bar.line_settings(), window.port_bar.reconnect_enabled())
         except ValueError as e:
             window.statusBar().showMessage(str(e), 10000)
+    # pyqtgraph is left out of the start; imported on a helper thread once the window is up,
+    # the first look at the Plots or Path tab no longer waits ~0.15 s for it (the GUI thread
+    # answers meanwhile: an import gives up the interpreter between modules).
+    QTimer.singleShot(PREWARM_MS, prewarm_plots)
     code = app.exec()
     window.save_settings()
     window.shutdown()

@@ -124,3 +124,21 @@ def test_a_tab_built_later_is_put_out_of_the_collectors_sight_like_the_rest(wind
     # the panel and what pyqtgraph made for it are frozen, as settle_memory froze the window
     assert gc.get_freeze_count() > before
     gc.unfreeze()  # the rest of the test session collects as before
+
+
+def test_pyqtgraph_is_imported_in_the_background_once_the_window_is_up(tmp_path):
+    # run_window starts it PREWARM_MS after the window shows: the first look at the Plots tab
+    # then builds the panel without waiting for the import
+    result = run_python("""
+        import sys, threading
+        from assistant import app
+        assert "pyqtgraph" not in sys.modules
+        app.prewarm_plots()
+        for t in threading.enumerate():
+            if t.name == "prewarm plots":
+                t.join(30)
+        print("imported", "pyqtgraph" in sys.modules)
+    """, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "imported True" in result.stdout
+    assert "pyqtgraph" not in result.stderr  # no warning from the import off the GUI thread

@@ -445,7 +445,8 @@ class MainWindow(Retranslating, QMainWindow):
         placeholder.deleteLater()
         # As settle_memory did for the rest of the window: what the page and pyqtgraph made is
         # put out of the collector's sight, so a full collection does not scan it every time.
-        gc.collect()
+        # (Without a collection first: one over pyqtgraph's new objects would be most of the
+        # stall of the tab's first look; building a page makes little garbage.)
         gc.freeze()
         return page
 

@@ -47,7 +47,7 @@ class OdometryView(Retranslating, QWidget):
         self.redraws = 0
         self._drawn: int | None = None
 
-        self.graphics = pg.PlotWidget(background="w")
+        self.graphics = pg.PlotWidget(background="w", enableMenu=False)  # no menu: see plots
         self.plot = self.graphics.getPlotItem()
         self.plot.setAspectLocked(True, ratio=1.0)
         self.plot.showGrid(x=True, y=True, alpha=0.3)

@@ -156,7 +156,9 @@ class PlotsPanel(Retranslating, QWidget):
                 by_group[f.group].append(f)
         first: pg.PlotItem | None = None
         for row, group in enumerate(self.groups):
-            plot = self.graphics.addPlot(row=row, col=0)
+            # no context menus: they are never shown, and building four was a fifth of the
+            # panel's first build (the first look at the tab must not stall the window)
+            plot = self.graphics.addPlot(row=row, col=0, enableMenu=False)
             plot.setClipToView(True)
             plot.setDownsampling(auto=True, mode="peak")
             plot.showGrid(x=True, y=True, alpha=0.25)
