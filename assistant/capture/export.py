@@ -19,7 +19,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, FrameBlock, ParseBatch, StreamParser
-from ..protocol.fields import Field, FrameSpec
+from ..protocol.fields import COMMAND, COMMAND_VARIANTS, Field, FrameSpec, command_mode_spec
 from .format import EVENT, RX, TX, Capture, CaptureError, Record, RecordIndex
 
 FORMATS = ("csv", "mcap", "pcap")
@@ -160,6 +160,44 @@ def _join(cells: Sequence[tuple[np.ndarray, np.ndarray]], literals: Sequence[byt
     return buf[mask].tobytes(), row_len
 
 
+# -- command frames by mode ----------------------------------------------------------------------
+# A command's bytes 2-8 mean what its mode's table says (fields.command_spec).  An export writes
+# each layout of columns to a table of its own (a CSV file, an MCAP channel): modes 0-2 share
+# COMMAND's columns and so its table, which keeps the commanded velocities one series however
+# the stream switched between plain and auto-recharge frames; docking speeds, lights, buzzer and
+# unknown modes each get theirs, never a column another mode leaves empty.
+
+def _columns_key(spec: FrameSpec) -> tuple:
+    return tuple((f.name, f.kind, f.divisor, f.unit) for f in spec.exported_fields)
+
+
+# the first table of each layout, in COMMAND_VARIANTS order (COMMAND first)
+COMMAND_LAYOUTS: tuple[FrameSpec, ...] = tuple(
+    v for i, v in enumerate(COMMAND_VARIANTS)
+    if all(_columns_key(u) != _columns_key(v) for u in COMMAND_VARIANTS[:i]))
+# byte 1 (the mode) -> index into COMMAND_LAYOUTS
+_MODE_LAYOUT = np.array([next(i for i, lay in enumerate(COMMAND_LAYOUTS)
+                              if _columns_key(lay) == _columns_key(command_mode_spec(m)))
+                         for m in range(256)], dtype=np.int64)
+
+
+def split_commands(block: FrameBlock) -> list[FrameBlock]:
+    """A block of command frames as one block per layout of its frames' modes (each in stream
+    order, its rows read through that layout's table); any other block as it is."""
+    if block.spec is not COMMAND or not len(block):
+        return [block]
+    which = _MODE_LAYOUT[block.raw["mode"]]
+    if not which.any():  # modes 0-2 only: COMMAND's table, the block as the parser made it
+        return [block]
+    out = []
+    for k in np.unique(which).tolist():
+        sel = which == k
+        lay = COMMAND_LAYOUTS[k]
+        raw = np.ascontiguousarray(block.raw[sel]).view(lay.dtype)
+        out.append(FrameBlock(lay, block.offsets[sel], raw))
+    return out
+
+
 # -- the decoded stream of a capture -------------------------------------------------------------
 
 @dataclass
@@ -210,10 +248,10 @@ class _Decoder:
                 return read_monos[np.maximum(i, 0)] if read_monos.size else \
                     np.zeros(offsets.size, np.int64)
 
-            for name, block in batch.blocks.items():
-                if len(block):
-                    blocks[name] = block
-                    times[name] = when(block.offsets + block.spec.length - 1)
+            for name, whole in batch.blocks.items():
+                for block in split_commands(whole) if len(whole) else ():
+                    blocks[block.spec.name] = block
+                    times[block.spec.name] = when(block.offsets + block.spec.length - 1)
             for ev in batch.bad + batch.stray:
                 end = ev.offset + len(ev.data) - 1
                 others.append((int(when(np.array([end]))[0]), ev))
@@ -298,7 +336,10 @@ def _csv_prefix(capture_path: str, out: str | None) -> str:
 
 def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
     """One CSV per frame type that occurs: ``PREFIX.uplink.csv``, ``.recharge.csv``,
-    ``.ultrasonic.csv``, ``.command.csv`` (TX).  ``out``: a prefix, or a folder."""
+    ``.ultrasonic.csv``, ``.command.csv`` (TX, modes 0-2), and for command frames of other
+    modes one per layout that occurs: ``.command_docking.csv``, ``.command_lights.csv``,
+    ``.command_buzzer.csv``, ``.command_raw.csv`` (unknown modes; see COMMAND_LAYOUTS).
+    ``out``: a prefix, or a folder."""
     prefix = _csv_prefix(cap.path, out)
     files: dict[str, object] = {}
     result = ExportResult([])
@@ -423,11 +464,16 @@ MCAP_FRAME_CHANNELS: dict[str, tuple[str, tuple[str, ...] | None]] = {
     "/wheeltec/status": ("uplink", ("flag_stop", "battery")),
     "/wheeltec/imu": ("uplink", ("ax", "ay", "az", "gx", "gy", "gz")),
     "/wheeltec/odom": ("uplink", ("vx", "vy", "vz")),
-    "/wheeltec/cmd": ("command", None),  # None: every exported field
+    "/wheeltec/cmd": ("command", None),  # None: every exported field; modes 0-2
     "/wheeltec/charge": ("recharge", None),
     "/wheeltec/ultrasonic": ("ultrasonic", None),
+    # the command frames of the other modes, a channel per layout (see COMMAND_LAYOUTS)
+    **{f"/wheeltec/cmd/{lay.name.removeprefix('command_')}": (lay.name, None)
+       for lay in COMMAND_LAYOUTS[1:]},
 }
-MCAP_CHANNELS = tuple(MCAP_FRAME_CHANNELS) + ("/serial/raw", "/events")
+# Registered in every file; the other modes' channels only in a file that has such frames.
+MCAP_CHANNELS = tuple(t for t in MCAP_FRAME_CHANNELS if not t.startswith("/wheeltec/cmd/")) \
+    + ("/serial/raw", "/events")
 
 
 def _spec(name: str) -> FrameSpec:
@@ -459,7 +505,8 @@ def _schema(topic: str) -> dict:
     for f in fields:
         props[f.name] = {"type": "number" if f.scaled else "integer",
                          "description": f.label.en + (f" ({f.unit})" if f.unit else "")}
-    return {"title": f"wheeltec.{topic.rsplit('/', 1)[-1]}", "type": "object",
+    title = topic.removeprefix("/wheeltec/").replace("/", ".")  # cmd, cmd.lights, imu, ...
+    return {"title": f"wheeltec.{title}", "type": "object",
             "properties": props}
 
 
@@ -574,10 +621,14 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
         writer = _mcap_writer(f)
         writer.start(profile="", library=f"wheeltec-assistant {__version__}")
         ids: dict[str, int] = {}
-        for topic in MCAP_CHANNELS:
+
+        def register(topic: str) -> None:
             schema = writer.register_schema(_schema(topic)["title"], "jsonschema",
                                             json.dumps(_schema(topic)).encode())
             ids[topic] = writer.register_channel(topic, "json", schema)
+
+        for topic in MCAP_CHANNELS:
+            register(topic)
         bulk = _BulkMessages(writer)
         wall0_us = round(cap.wall0 * 1e6)
         to_ns = cap.wall0 * 1e9 - cap.mono0  # wall ns = mono ns + this (as float, then int)
@@ -591,6 +642,8 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
                     if block is None:
                         continue
                     _, fields = _channel_fields(topic)
+                    if topic not in ids:  # the first frame of a mode the file had none of
+                        register(topic)
                     mono = st.times[frame]
                     cells = [_fixed_cells(wall0_us + (mono - cap.mono0) // 1000),
                              _int_cells(block.offsets)]

@@ -175,7 +175,7 @@ def hexdump(data: bytes, offset: int = 0, width: int = 16) -> list[str]:
 def render_event(event: Event, lang: str = "en", explain: bool = True) -> str:
     """A readable block of text for one event."""
     if isinstance(event, Frame):
-        return render_frame(event.spec, event.data, event.offset, lang, explain)
+        return render_frame(event.table, event.data, event.offset, lang, explain)
     if isinstance(event, BadChecksum):
         return (f"@{event.offset} {word('bad', lang)}: {event.spec.label.get(lang)}, "
                 f"BCC 0x{event.actual:02X}, {word('expected', lang)} 0x{event.expected:02X}"
@@ -194,7 +194,7 @@ def render_frame(spec: FrameSpec, data: bytes, offset: int, lang: str = "en",
     head = f"@{offset} {spec.label.get(lang)} ({spec.length} {word('bytes', lang)}): {format_hex(data)}"
     if not explain:
         values = ", ".join(f"{r.field.name}={format_si(r.field, r.value)}"
-                           for r in readings if r.field.is_value)
+                           for r in readings if r.field.is_value and r.field.exported)
         return f"@{offset} {spec.name} {values}"
     label_w = max(_width(r.field.label.get(lang)) for r in readings) + 2
     lines = [head]

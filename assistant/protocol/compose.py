@@ -14,7 +14,7 @@ from typing import Mapping
 from ..messages import QT_TRANSLATE_NOOP, Message
 from .annotate import format_si
 from .codec import bcc, decode
-from .fields import COMMAND
+from .fields import COMMAND, command_mode_spec, command_spec
 from .hextext import HexError, parse_hex
 from .hextext import _pane_bytes as pane_bytes  # what parse_hex reads of pane lines
 
@@ -142,7 +142,7 @@ def compose_frame(text: str) -> Composition:
         frame = data + bytes([check, _TAIL])
         return Composition(frame, _say(QT_TRANSLATE_NOOP(
             "compose", "BCC 0x{bcc:02X} and tail {tail:02X} appended"), bcc=check, tail=_TAIL),
-                           range(_BODY, COMMAND.length), decode(COMMAND, frame))
+                           range(_BODY, COMMAND.length), decode(command_spec(frame), frame))
     if len(data) == COMMAND.length:
         if data[-1] != _TAIL:
             raise ComposeError(_say(QT_TRANSLATE_NOOP(
@@ -157,7 +157,7 @@ def compose_frame(text: str) -> Composition:
                 typed=data[_BODY], column=col, bcc=check), col, 2)
         return Composition(data, _say(QT_TRANSLATE_NOOP(
             "compose", "BCC 0x{bcc:02X} and tail {tail:02X} checked"), bcc=check, tail=_TAIL),
-                           range(0), decode(COMMAND, data))
+                           range(0), decode(command_spec(data), data))
     raise ComposeError(_say(QT_TRANSLATE_NOOP(
         "compose", "a command frame is {body} bytes before its BCC (or {whole} with BCC and "
                    "tail); you typed {count}"),
@@ -175,7 +175,7 @@ def compose_hex(text: str) -> Composition:
     if len(data) == COMMAND.length and data[0] == COMMAND.header and data[-1] == _TAIL:
         check = bcc(data[:_BODY])
         if data[_BODY] == check:
-            values = decode(COMMAND, data)
+            values = decode(command_spec(data), data)
         else:
             note = _say(QT_TRANSLATE_NOOP(
                 "compose", "sent exactly as typed; as a command frame its BCC should be "
@@ -205,10 +205,12 @@ def compose_text(text: str, ending: LineEnding = LineEnding.NONE,
 def describe_command(values: Mapping[str, int | float], lang: str = "en") -> str:
     """'vx 0.100 m/s, vy 0.000 m/s, vz 0.000 rad/s, mode 0 (velocity control), flag 0'; in
     Chinese wholly Chinese, with the field table's labels: 'X 轴速度 0.100 m/s，…，模式 0（速度控制），
-    标志 0'."""
+    标志 0'.  The fields are those of the values' mode (``command_spec``): a mode-4 frame reads
+    'mode 4 (RGB light: …), flag 1 (set colour), r 255, g 0, b 0'."""
     zh = lang.lower().startswith("zh")
+    spec = command_mode_spec(values["mode"])
     # velocities first: they are what a person checks; mode and flag follow
-    fields = sorted(COMMAND.exported_fields, key=lambda f: f.group != "velocity")
+    fields = sorted(spec.exported_fields, key=lambda f: f.group != "velocity")
     parts = []
     for f in fields:
         value = values[f.name]

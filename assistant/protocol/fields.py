@@ -355,6 +355,17 @@ ULTRASONIC = FrameSpec(
     ),
 )
 
+# What byte 1 of a command frame selects (protocol.md, "The mode byte in detail").
+_MODE_MEANINGS: Mapping[int, Text] = {
+    0: Text("velocity control", "速度控制"),
+    1: Text("auto-recharge", "自动回充"),
+    2: Text("auto-recharge", "自动回充"),
+    3: Text("set IR-docking speeds", "设置红外对接速度"),
+    4: Text("RGB light: bytes 3–5 are R, G, B", "RGB 灯：第 3–5 字节为 R、G、B"),
+    0x0F: Text("buzzer, a debug feature", "蜂鸣器，调试功能"),
+    -1: Text("unknown mode", "未知模式"),
+}
+
 COMMAND = FrameSpec(
     "command", "down", 11,
     Text("velocity command frame", "速度控制帧"),
@@ -368,15 +379,7 @@ COMMAND = FrameSpec(
                  "3 = IR-docking speeds; 4 = RGB light (bytes 3–5 are R, G, B).",
                  "手册称“预留位”。0 = 速度控制；1/2 = 自动回充；3 = 设置红外对接速度；"
                  "4 = RGB 灯（第 3–5 字节为 R、G、B）。"),
-            group="flag",
-            meanings={
-                0: Text("velocity control", "速度控制"),
-                1: Text("auto-recharge", "自动回充"),
-                2: Text("auto-recharge", "自动回充"),
-                3: Text("set IR-docking speeds", "设置红外对接速度"),
-                4: Text("RGB light: bytes 3–5 are R, G, B", "RGB 灯：第 3–5 字节为 R、G、B"),
-                -1: Text("unknown mode", "未知模式"),
-            },
+            group="flag", meanings=_MODE_MEANINGS,
         ),
         Field(
             "flag", 2, "u8", Text("flag", "标志"),
@@ -403,6 +406,234 @@ COMMAND = FrameSpec(
     ),
 )
 
+
+# -- the command frame by mode -----------------------------------------------------------------
+# One frame type on the wire (COMMAND frames it: one spec per header byte), whose bytes 2-8 mean
+# something else in each mode.  Each mode's meaning is a table of its own below, with COMMAND's
+# header, length, BCC and tail; ``command_spec`` picks the one a frame's byte 1 selects, and
+# everything that decodes a command asks it.  Modes 0-2 share COMMAND's columns, so a capture's
+# commanded velocities stay one series whichever of them the stream was in.
+
+def _command_mode(en: str, zh: str) -> Field:
+    return Field("mode", 1, "u8", Text("mode", "模式"), Text(en, zh), group="flag",
+                 meanings=_MODE_MEANINGS)
+
+
+def _command_byte(name: str, offset: int, label: Text, en: str, zh: str,
+                  exported: bool = True) -> Field:
+    """A byte that carries nothing in its mode, or whose meaning is not known: shown raw."""
+    return Field(name, offset, "u8", label, Text(en, zh), group="raw", exported=exported)
+
+
+def _unused(offset: int, mode_en: str, mode_zh: str) -> Field:
+    return _command_byte(
+        f"byte{offset}", offset, Text(f"byte {offset} (unused)", f"第 {offset} 字节（未用）"),
+        f"Not read by the firmware in {mode_en}; normally 0.",
+        f"{mode_zh}下固件不读取此字节，通常为 0。", exported=False)
+
+
+_COMMAND_FLAG = COMMAND.field("flag")
+_COMMAND_BCC = COMMAND.field("bcc")
+_COMMAND_TAIL = COMMAND.field("tail")
+
+COMMAND_RECHARGE = FrameSpec(
+    "command_recharge", "down", 11,
+    Text("auto-recharge command frame", "自动回充控制帧"),
+    Text("Mode 1 or 2 turns auto-recharge on and carries velocities like mode 0. Every frame "
+         "streamed while docking must keep the mode: a mode-0 frame turns recharge off. Only "
+         "byte 5 of the 0x7C frame confirms it.",
+         "模式 1 或 2 开启自动回充，并像模式 0 一样携带速度。回充期间持续发送的每一帧都须保持该模式："
+         "模式 0 的帧会关闭回充。只有 0x7C 帧第 5 字节才能确认回充已开启。"),
+    (
+        _header(0x7B),
+        _command_mode("1 = auto-recharge on, the velocities drive until the dock's IR is seen; "
+                      "2 = auto-recharge on, the velocities are ignored and the robot docks once "
+                      "it sees the IR.",
+                      "1 = 开启自动回充，看到充电桩红外信号前按所给速度行驶；2 = 开启自动回充，忽略所给速度，"
+                      "看到红外信号后自行对接。"),
+        _COMMAND_FLAG,
+        _velocity("vx", 3, "x", "Target forward speed; + = forward. Drives in mode 1 until the "
+                  "dock's IR is seen; ignored in mode 2.",
+                  "目标前进速度；正为向前。模式 1 下在看到红外信号前生效；模式 2 下被忽略。"),
+        _velocity("vy", 5, "y", "Target sideways speed; + = left (mecanum and omni only). As vx: "
+                  "mode 1 only, until the IR is seen.",
+                  "目标横向速度；正为向左（仅麦轮、全向轮）。与 vx 相同：仅模式 1、看到红外信号前生效。"),
+        _velocity("vz", 7, "z", "Target yaw rate; + = counter-clockwise seen from above "
+                  "(REP-103). As vx: mode 1 only, until the IR is seen.",
+                  "目标偏航角速度；俯视逆时针为正（REP-103）。与 vx 相同：仅模式 1、看到红外信号前生效。"),
+        _COMMAND_BCC,
+        _COMMAND_TAIL,
+    ),
+)
+
+
+def _docking(name: str, offset: int, axis: str, en: str, zh: str) -> Field:
+    unit, raw_unit = ("rad/s", "mrad/s") if axis == "z" else ("m/s", "mm/s")
+    return Field(
+        name, offset, "i16",
+        Text(f"docking {axis.upper()} speed", f"对接 {axis.upper()} 轴速度"), Text(en, zh),
+        divisor=1000, unit=unit, raw_unit=raw_unit, group="velocity",
+    )
+
+
+COMMAND_DOCKING = FrameSpec(
+    "command_docking", "down", 11,
+    Text("docking-speed frame", "对接速度设置帧"),
+    Text("Mode 3 sets the speeds the auto-recharge logic docks at (bytes 3–8 as X, Y, Z). "
+         "Nothing moves, and auto-recharge stays as it is.",
+         "模式 3 设置自动回充逻辑对接时使用的速度（第 3–8 字节为 X、Y、Z）。不会运动，"
+         "自动回充状态保持不变。"),
+    (
+        _header(0x7B),
+        _command_mode("3 = set the IR-docking speeds; no motion.",
+                      "3 = 设置红外对接速度；不运动。"),
+        _COMMAND_FLAG,
+        _docking("dock_vx", 3, "x", "Forward speed the robot docks at; + = forward.",
+                 "对接时的前进速度；正为向前。"),
+        _docking("dock_vy", 5, "y", "Sideways speed the robot docks at; + = left (mecanum and "
+                 "omni only).", "对接时的横向速度；正为向左（仅麦轮、全向轮）。"),
+        _docking("dock_vz", 7, "z", "Yaw rate the robot docks at; + = counter-clockwise seen "
+                 "from above (REP-103).", "对接时的偏航角速度；俯视逆时针为正（REP-103）。"),
+        _COMMAND_BCC,
+        _COMMAND_TAIL,
+    ),
+)
+
+
+def _colour(name: str, offset: int, en: str, zh: str) -> Field:
+    return Field(
+        name, offset, "u8", Text(en, zh),
+        Text(f"{en.capitalize()} brightness, 0–255; used when byte 2 is 1.",
+             f"{zh}色亮度，0–255；第 2 字节为 1 时生效。"),
+        group="colour",
+    )
+
+
+COMMAND_LIGHTS = FrameSpec(
+    "command_lights", "down", 11,
+    Text("S-series lights frame", "S 系列灯光帧"),
+    Text("Mode 4 (S-series): byte 2 = 1 sets the RGB lights to R, G, B (bytes 3–5); byte 2 = 0 "
+         "returns them to the firmware's own lighting. Motion is not changed.",
+         "模式 4（S 系列）：第 2 字节为 1 时把 RGB 灯设为 R、G、B（第 3–5 字节）；为 0 时恢复固件"
+         "自带的灯光。不改变运动。"),
+    (
+        _header(0x7B),
+        _command_mode("4 = the S-series RGB lights.", "4 = S 系列 RGB 灯。"),
+        Field(
+            "flag", 2, "u8", Text("flag: set colour", "标志：设置颜色"),
+            Text("1 = set the colour R, G, B; 0 = back to the firmware's default lighting.",
+                 "1 = 设置颜色 R、G、B；0 = 恢复固件默认灯光。"),
+            group="flag",
+            meanings={0: Text("back to default", "恢复默认"), 1: Text("set colour", "设置颜色"),
+                      -1: Text("neither 1 (set) nor 0 (default)",
+                               "既非 1（设置）也非 0（默认）")},
+        ),
+        _colour("r", 3, "red", "红"),
+        _colour("g", 4, "green", "绿"),
+        _colour("b", 5, "blue", "蓝"),
+        *(_unused(i, "mode 4", "模式 4 ") for i in (6, 7, 8)),
+        _COMMAND_BCC,
+        _COMMAND_TAIL,
+    ),
+)
+
+BUZZER_TOGGLE = 0xF0  # byte 2 of a mode-0x0F frame that toggles the buzzer
+
+COMMAND_BUZZER = FrameSpec(
+    "command_buzzer", "down", 11,
+    Text("S-series buzzer frame", "S 系列蜂鸣器帧"),
+    Text("Mode 0x0F with byte 2 = 0xF0 toggles the buzzer (S-series; the firmware's source "
+         "marks it a debug feature). Motion is not changed.",
+         "模式 0x0F 且第 2 字节为 0xF0 时切换蜂鸣器（S 系列；固件源码标注为调试功能）。不改变运动。"),
+    (
+        _header(0x7B),
+        _command_mode("0x0F = the S-series buzzer (a debug feature of the firmware).",
+                      "0x0F = S 系列蜂鸣器（固件的调试功能）。"),
+        Field(
+            "buzzer", 2, "u8", Text("buzzer", "蜂鸣器"),
+            Text("0xF0 toggles the buzzer: on if it was off, off if it was on.",
+                 "0xF0 切换蜂鸣器：关则开，开则关。"),
+            group="flag",
+            meanings={BUZZER_TOGGLE: Text("toggle the buzzer", "切换蜂鸣器"),
+                      -1: Text("not 0xF0: the buzzer is not toggled",
+                               "不是 0xF0：蜂鸣器不切换")},
+        ),
+        *(_unused(i, "mode 0x0F", "模式 0x0F ") for i in range(3, 9)),
+        _COMMAND_BCC,
+        _COMMAND_TAIL,
+    ),
+)
+
+COMMAND_RAW = FrameSpec(
+    "command_raw", "down", 11,
+    Text("command frame of an unknown mode", "未知模式的控制帧"),
+    Text("Byte 1 is none of the modes the firmware is known to read (0–4, 0x0F), so bytes 2–8 "
+         "are shown as they are, not as velocities.",
+         "第 1 字节不是已知的固件模式（0–4、0x0F），因此第 2–8 字节按原样显示，不当作速度。"),
+    (
+        _header(0x7B),
+        _command_mode("Not a mode the firmware is known to read (0 = velocity control, 1/2 = "
+                      "auto-recharge, 3 = docking speeds, 4 = RGB lights, 0x0F = buzzer).",
+                      "不是已知的固件模式（0 = 速度控制，1/2 = 自动回充，3 = 对接速度，4 = RGB 灯，"
+                      "0x0F = 蜂鸣器）。"),
+        *(_command_byte(f"byte{i}", i, Text(f"byte {i}", f"第 {i} 字节"),
+                        "What this byte means in this mode is not known; shown raw.",
+                        "此模式下该字节含义未知，按原始值显示。") for i in range(2, 9)),
+        _COMMAND_BCC,
+        _COMMAND_TAIL,
+    ),
+)
+
+# Every table a command frame may be decoded with, COMMAND (mode 0) first.
+COMMAND_VARIANTS: tuple[FrameSpec, ...] = (
+    COMMAND, COMMAND_RECHARGE, COMMAND_DOCKING, COMMAND_LIGHTS, COMMAND_BUZZER, COMMAND_RAW)
+_COMMAND_BY_MODE: dict[int, FrameSpec] = {
+    0: COMMAND, 1: COMMAND_RECHARGE, 2: COMMAND_RECHARGE, 3: COMMAND_DOCKING,
+    4: COMMAND_LIGHTS, 0x0F: COMMAND_BUZZER}
+
+
+def _check_command_variants() -> None:
+    # The tables are data; a variant that frames differently from COMMAND would decode bytes
+    # the parser never framed that way.
+    names = [v.name for v in COMMAND_VARIANTS]
+    if len(set(names)) != len(names):
+        raise ValueError("command variants need distinct names")
+    for v in COMMAND_VARIANTS:
+        if (v.direction, v.length, v.header, v.tail, v.bcc_index) != (
+                COMMAND.direction, COMMAND.length, COMMAND.header, COMMAND.tail,
+                COMMAND.bcc_index):
+            raise ValueError(f"{v.name}: not framed like {COMMAND.name}")
+        mode = v.fields[1]
+        if (mode.name, mode.offset, mode.kind) != ("mode", 1, "u8"):
+            raise ValueError(f"{v.name}: byte 1 must be the mode")
+        if v.field("bcc").exported:
+            raise ValueError(f"{v.name}: the BCC is derived, not exported")
+    for mode, v in _COMMAND_BY_MODE.items():
+        if v.fields[1].meaning(mode) == _MODE_MEANINGS[-1].en:
+            raise ValueError(f"mode {mode} has a table but no name")
+
+
+_check_command_variants()
+
+
+def command_mode_spec(mode: int) -> FrameSpec:
+    """The table of a command frame whose byte 1 is ``mode``; COMMAND_RAW for unknown ones."""
+    return _COMMAND_BY_MODE.get(int(mode), COMMAND_RAW)
+
+
+def command_spec(data: bytes | bytearray | memoryview) -> FrameSpec:
+    """The table that says what a command frame's bytes 2-8 mean: the one of its mode (byte 1).
+    Unknown modes (and data too short to hold a mode) get COMMAND_RAW: raw bytes, never
+    velocities."""
+    return command_mode_spec(data[1]) if len(data) > 1 else COMMAND_RAW
+
+
+def decoding_spec(spec: FrameSpec, data: bytes | bytearray | memoryview) -> FrameSpec:
+    """The table to decode a frame the parser framed as ``spec`` with: for a command, the one
+    of its mode; every other frame type has one table."""
+    return command_spec(data) if spec is COMMAND else spec
+
+
 @dataclass(frozen=True)
 class SummaryGroup:
     """Fields a user shows or hides together in a log line's summary: the field ``group``s
@@ -423,6 +654,9 @@ SUMMARY_GROUPS: tuple[SummaryGroup, ...] = (
     SummaryGroup("flag", Text("flags and modes", "标志与模式"), ("flag",)),
     SummaryGroup("other", Text("charging current, distances", "充电电流、超声波距离"),
                  ("current", "distance")),
+    SummaryGroup("colour", Text("colour (R, G, B)", "颜色（R、G、B）"), ("colour",)),
+    SummaryGroup("raw", Text("unused and unknown bytes", "未用及未知字节"), ("raw",),
+                 default=False),
 )
 
 
@@ -434,7 +668,8 @@ ALL_SPECS: tuple[FrameSpec, ...] = UPLINK_SPECS + DOWNLINK_SPECS
 
 
 def spec_by_name(name: str) -> FrameSpec:
-    for spec in ALL_SPECS:
+    """A frame type, or one of the command frame's tables by mode (``command_lights``)."""
+    for spec in ALL_SPECS + COMMAND_VARIANTS:
         if spec.name == name:
             return spec
     raise KeyError(f"no frame type {name!r}")

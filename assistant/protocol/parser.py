@@ -22,7 +22,7 @@ from typing import Iterator, Sequence, Union
 import numpy as np
 
 from .codec import decode, raw_values
-from .fields import UPLINK_SPECS, FrameSpec
+from .fields import UPLINK_SPECS, FrameSpec, decoding_spec
 
 BytesLike = Union[bytes, bytearray, memoryview, np.ndarray]
 
@@ -45,12 +45,18 @@ class Frame:
     def name(self) -> str:
         return self.spec.name
 
+    @property
+    def table(self) -> FrameSpec:
+        """The field table its bytes are read with: ``spec``, or for a command the one of its
+        mode (``spec`` stays the type it was framed as)."""
+        return decoding_spec(self.spec, self.data)
+
     def values(self) -> dict[str, int | float]:
         """SI values of the exported fields."""
-        return decode(self.spec, self.data, validate=False)
+        return decode(self.table, self.data, validate=False)
 
     def raw(self) -> dict[str, int]:
-        return raw_values(self.spec, self.data)
+        return raw_values(self.table, self.data)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from ..link.core import ArrivalTimes, Gap, Received, Sent, Traffic
-from ..protocol import COMMAND, ProtocolError, check_frame
+from ..protocol import COMMAND, ProtocolError, check_frame, command_spec
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import BadChecksum, ParseBatch
 from .telemetry import DEFAULT_BAUD
@@ -45,12 +45,13 @@ class LogEntry:
 
 
 def _sent_spec(data: bytes) -> FrameSpec | None:
+    """The table a sent write is shown with: a valid command frame's, that of its mode."""
     if len(data) == COMMAND.length:
         try:
             check_frame(COMMAND, data)
         except ProtocolError:
             return None
-        return COMMAND
+        return command_spec(data)
     return None
 
 

@@ -22,7 +22,7 @@ from enum import Enum
 from typing import Callable
 
 from ..protocol.codec import bcc, decode
-from ..protocol.fields import COMMAND
+from ..protocol.fields import COMMAND, command_spec
 
 # A file goes out in pieces this far apart, each as big as the line carries in that time, so
 # the link's write queue never holds more than a piece or two: what Stop cancels is really
@@ -217,7 +217,8 @@ def last_command(data: bytes) -> dict | None:
     for i in range(len(data) - size, -1, -1):
         if data[i] == 0x7B and data[i + size - 1] == 0x7D and \
                 bcc(data[i:i + size - 2]) == data[i + size - 2]:
-            return decode(COMMAND, bytes(data[i:i + size]))
+            frame = bytes(data[i:i + size])
+            return decode(command_spec(frame), frame)  # the fields of its mode
     return None
 
 

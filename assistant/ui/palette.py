@@ -22,6 +22,8 @@ _BY_KEY = {
     "current": "#b8860b",
     "distance": "#1f5fbf",
     "mode": "#b35900",
+    "colour": "#c2185b",
+    "raw": "#6b6b6b",
 }
 DEFAULT = "#202020"
 STRAY = "#6b6b6b"
@@ -33,9 +35,10 @@ GAP = "#c62828"
 
 
 def field_key(f: Field) -> str:
-    """Velocities each get their own colour; other fields share their group's."""
+    """Velocities each get their axis's colour (vx and dock_vx alike); other fields share
+    their group's."""
     if f.group == "velocity":
-        return f.name
+        return f"v{f.name[-1]}" if f.name[-1] in "xyz" else f.name
     if f.kind == "const":
         return "header" if f.offset == 0 else "tail"
     return f.group or f.name
