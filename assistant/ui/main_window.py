@@ -29,6 +29,7 @@ from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .capture_controls import CaptureControls
 from .drive_panel import DrivePanel
+from .health_badges import HealthBadges
 from .link_quality import LinkQuality
 from .port_bar import PortBar
 from .readout import LiveReadout
@@ -117,11 +118,14 @@ class MainWindow(Retranslating, QMainWindow):
                                       outgoing=self.outgoing)
         self.link_quality = LinkQuality(self)
         self.readout = LiveReadout(self.session, self, lang=self.lang)
+        self.health = HealthBadges(self.session, self, lang=self.lang)  # health badges
+        self.health.turned_red.connect(lambda why: self.statusBar().showMessage(why, 15000))
         side = QWidget(self)
         side_layout = QVBoxLayout(side)
         side_layout.setContentsMargins(4, 4, 4, 4)
         side_layout.addWidget(self.drive_panel)
         side_layout.addWidget(self.readout)
+        side_layout.addWidget(self.health)  # health badges: the verify checks on live telemetry
         side_layout.addWidget(self.link_quality)
         side_layout.addStretch(1)
         self.drive_dock = QDockWidget(self, objectName="driveDock")
@@ -226,6 +230,7 @@ class MainWindow(Retranslating, QMainWindow):
         if self._plots is not None:  # one built later takes the language then
             self._plots.set_language(lang)
         self.readout.set_language(lang)
+        self.health.set_language(lang)  # health badges
         if self._modes_panel is not None:
             self._modes_panel.set_language(lang)
         action = self.language_actions.get(lang)
@@ -305,6 +310,7 @@ class MainWindow(Retranslating, QMainWindow):
             taken += len(items)
             if items:
                 self.session.ingest(items)
+                self.health.add(items)  # health badges: queued while shown, judged at 4 Hz
             more = self.controller.backlog > 0
             if more:
                 # A flood: each step brings the series its own share, not the 32 reads'

@@ -409,6 +409,23 @@ def _sign(check: Check, m: Measured) -> Result:
     unit = AXIS_UNITS[axis]
     args = dict(a=axis, p=plus, n=minus, c=abs(cmd), u=unit)
     detail = {"plus": round(plus, 4), "minus": round(minus, 4), "command": cmd}
+    if math.isnan(minus) and not math.isnan(plus):
+        # A step one way only (the live health checks: a command the operator held)
+        detail.pop("minus")
+        if abs(plus) < floor:
+            return check.result(FAIL, round(plus, 4), T(
+                "{a} reported {p:+.3f} {u} for {c:+g}: no response on this axis (a wheel pair "
+                "turning against the other, or the axis not driven).",
+                "指令 {c:+g} 时 {a} 反馈 {p:+.3f} {u}：该轴无响应（一侧车轮反转，或该轴未被驱动）。",
+                **{**args, "c": cmd}), **detail)
+        if plus * cmd > 0:
+            return check.result(PASS, round(plus, 4), T(
+                "{a} followed {c:+g} with {p:+.3f} {u}.", "{a} 对 {c:+g} 反馈 {p:+.3f} {u}。",
+                **{**args, "c": cmd}), **detail)
+        return check.result(FAIL, round(plus, 4), T(
+            "{a} reported {p:+.3f} for {c:+g} {u}: the sign is reversed (wheel wiring, or the "
+            "uplink's sign of {a}).", "指令 {c:+g} {u} 时 {a} 反馈 {p:+.3f}：符号相反（车轮接线，或上行 {a} 的符号）。",
+            **{**args, "c": cmd}), **detail)
     if not (abs(plus) >= floor and abs(minus) >= floor):
         return check.result(FAIL, round(plus, 4), T(
             "{a} reported {p:+.3f} / {n:+.3f} {u} for ±{c:g}: no response on this axis (a wheel "
