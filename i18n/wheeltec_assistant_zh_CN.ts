@@ -497,6 +497,45 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
 </context>
 <context>
+    <name>HealthBadges</name>
+    <message>
+        <source>Health</source>
+        <translation>健康状态</translation>
+    </message>
+    <message>
+        <source>The verify checks that need no motion script, on the last %1 s of telemetry; hover a badge for its value and why.</source>
+        <translation>verify 中无需运动脚本的检查项，基于最近 %1 秒的遥测数据；悬停徽标可查看数值和原因。</translation>
+    </message>
+    <message>
+        <source>%1: %2</source>
+        <translation>%1：%2</translation>
+    </message>
+    <message>
+        <source>pass</source>
+        <translation>通过</translation>
+    </message>
+    <message>
+        <source>warning</source>
+        <translation>警告</translation>
+    </message>
+    <message>
+        <source>fail</source>
+        <translation>失败</translation>
+    </message>
+    <message>
+        <source>not judged</source>
+        <translation>未判断</translation>
+    </message>
+    <message>
+        <source>information</source>
+        <translation>信息</translation>
+    </message>
+    <message>
+        <source>%1 — value %2, limit %3</source>
+        <translation>%1 — 数值 %2，限值 %3</translation>
+    </message>
+</context>
+<context>
     <name>HexLogView</name>
     <message>
         <source>Show the newest line and follow again (End)</source>

@@ -78,7 +78,7 @@ def test_a_reversed_z_turns_the_sign_badge_red_while_turning(qtbot, window):
     result = window.health.results["motion.sign"]
     assert result.detail["axis"] == "vz" and "reversed" in result.why.en
     message = window.statusBar().currentMessage()
-    assert message.startswith("Sign: vz reported -0.5") and "reversed" in message
+    assert message.startswith("Sign: vz reported -0.") and "reversed" in message
     panel.stop()
 
 

@@ -17,7 +17,9 @@ from .retranslating import Retranslating
 REFRESH_MS = 250  # ≤ 4 Hz
 FIRST_MS = 300  # assistant.verify is imported this long after the first show, not at start-up
 COLUMNS = 3
-STYLE = "border-radius: 3px; padding: 1px 5px; color: {fg}; background: {bg};"
+TIP_WIDTH = 420  # px: a tooltip of two sentences, not a narrow column
+# (by the badge's name: a bare style would colour its tooltip too)
+STYLE = "QLabel#{name} {{ border-radius: 3px; padding: 1px 5px; color: {fg}; background: {bg}; }}"
 COLOURS = {"pass": ("#ffffff", "#2e7d32"), "warn": ("#1a1a1a", "#f9a825"),
            "fail": ("#ffffff", "#c62828"), "n/a": ("#404040", "#d0d0d0"),
            "info": ("#404040", "#d0d0d0")}
@@ -80,7 +82,7 @@ class HealthBadges(Retranslating, QGroupBox):
             from ..verify.live import BADGES, LiveHealth
             self.health = LiveHealth(self.window_s)
             for i, bid in enumerate(BADGES):
-                label = QLabel(objectName=f"health_{bid}", alignment=Qt.AlignmentFlag.AlignCenter)
+                label = QLabel(objectName=f"health_{bid}".replace(".", "_"), alignment=Qt.AlignmentFlag.AlignCenter)
                 self._grid.addWidget(label, i // COLUMNS, i % COLUMNS)
                 self.badges[bid] = label
         else:
@@ -119,7 +121,7 @@ class HealthBadges(Retranslating, QGroupBox):
             text = title.get(self.lang)
             if label.text() != text:
                 label.setText(text)
-            style = STYLE.format(fg=fg, bg=bg)
+            style = STYLE.format(name=label.objectName().replace(".", "_"), fg=fg, bg=bg)
             if label.styleSheet() != style:
                 label.setStyleSheet(style)
             label.setToolTip(self._tip(bid, result, title.get(self.lang), explain.get(self.lang)))
@@ -135,7 +137,7 @@ class HealthBadges(Retranslating, QGroupBox):
             lines.append(self.tr("%1 — value %2, limit %3").replace("%1", words[result.verdict])
                          .replace("%2", value + unit).replace("%3", _html(result.limit)))
             lines.append(_html(result.why.get(self.lang)))
-        return "<br>".join(lines)
+        return f"<table width='{TIP_WIDTH}'><tr><td>{'<br>'.join(lines)}</td></tr></table>"
 
 
 def _html(text: str) -> str:
