@@ -36,6 +36,7 @@ DEFAULT_BAUD = 115200
 class Source(Enum):
     """Who is sending, in the order the drive panel names them."""
 
+    VERIFY = "verify"  # the guided check (Tools → Verify chassis…): ``name`` says what it does
     DRIVE = "drive"  # the drive panel's velocity, streamed by the link at its command rate
     REPEAT = "repeat"  # the send pane's "Send every N ms"
     FILE = "file"  # a file from the send pane, in chunks
@@ -44,7 +45,8 @@ class Source(Enum):
 
 @dataclass(frozen=True)
 class Activity:
-    """One thing going out now.  ``data``: the payload (REPEAT, PACED) or the frame (DRIVE);
+    """One thing going out now.  ``data``: the payload (REPEAT, PACED) or the frame (DRIVE,
+    VERIFY);
     ``period_s``: how often it is sent again (REPEAT, DRIVE); ``done``/``total``: bytes of a
     FILE or PACED send; ``name``: the file's name."""
 

@@ -168,6 +168,7 @@ class DrivePanel(Retranslating, QWidget):
         self._user_chassis: str | None = None  # the person's own pick while a port names one
         self._mismatch: tuple[Mismatch, float] | None = None
         self._filtering = False
+        self._locked = False  # a guided check drives: see set_locked
         self._shortcuts: list[QShortcut] = []
         self._build(key_speed)
         self._apply_stream_options()
@@ -489,6 +490,15 @@ class DrivePanel(Retranslating, QWidget):
             self._stopping = False
         self._zero(force_wire=outcome.send_zero)
         self.arm_check.setChecked(False)
+
+    def set_locked(self, locked: bool) -> None:
+        """A guided check drives the chassis (ui/verify_dialog.py): the panel disarms and
+        cannot be armed until it ends, so its stream never fights the check's.  STOP, Space
+        and Esc stay live: they end the check (it registers with Outgoing) and send zero."""
+        self._locked = locked
+        if locked:
+            self.arm_check.setChecked(False)
+        self._update_enabled()
 
     def set_port_model(self, model: str | None) -> None:
         """The model the open port names (a ``sim://`` URL) is taken; a port that names none
@@ -826,7 +836,7 @@ class DrivePanel(Retranslating, QWidget):
 
     def _update_enabled(self) -> None:
         armed, hold = self.armed, self.hold_to_drive
-        self.arm_check.setEnabled(self._link_open)
+        self.arm_check.setEnabled(self._link_open and not self._locked)
         for axis in self.axes.values():
             axis.set_live(armed and (axis.name != "Y" or self.model.lateral))
             axis.spin.setReadOnly(hold)
@@ -863,6 +873,8 @@ class DrivePanel(Retranslating, QWidget):
 
     def _activity_text(self, a: Activity) -> str:
         """What one pane puts on the wire, for the state line."""
+        if a.source is Source.VERIFY:
+            return self.tr("verifying: {what}").format(what=a.name)
         if a.source is Source.DRIVE:
             link = self.controller.link
             rate = link.command_rate if link is not None else self.command_rate.value()

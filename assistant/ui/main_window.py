@@ -64,6 +64,9 @@ FAST_LINES_PER_S = 50
 FAST_PANE_TICKS = 3
 PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
 STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
+# While a guided check runs the link reads every few ms, so each frame is timed to a few ms
+# (the rise times it judges are 50-300 ms), and the drain feeds its evidence at 20 Hz.
+VERIFY_POLL_S = 0.002
 
 
 class MainWindow(Retranslating, QMainWindow):
@@ -154,6 +157,10 @@ class MainWindow(Retranslating, QMainWindow):
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
         self._model_check = ModelCheck()
         self._model_checked = None
+        # Tools → Verify chassis…: the dialog (and assistant.verify) made when first asked for;
+        # while it runs, its Evidence is fed every traffic item the drain takes.
+        self._verify_dialog = None
+        self.verify_evidence = None
         self._status_timer = QTimer(self, interval=STATUS_MS)
         self._status_timer.timeout.connect(self.update_status)
         self._status_timer.start()
@@ -195,6 +202,10 @@ class MainWindow(Retranslating, QMainWindow):
             group.addAction(action)
             self.language_menu.addAction(action)
             self.language_actions[code] = action
+        self.tools_menu = self.menuBar().addMenu("")
+        self.verify_action = QAction(self, objectName="verifyAction")
+        self.verify_action.triggered.connect(self.open_verify)
+        self.tools_menu.addAction(self.verify_action)
         self.help_menu = self.menuBar().addMenu("")
         self.about_action = QAction(self)
         self.about_action.triggered.connect(self._about)
@@ -211,6 +222,8 @@ class MainWindow(Retranslating, QMainWindow):
         self.quit_action.setText(self.tr("&Quit"))
         self.view_menu.setTitle(self.tr("&View"))
         self.language_menu.setTitle(self.tr("&Language"))
+        self.tools_menu.setTitle(self.tr("&Tools"))
+        self.verify_action.setText(self.tr("&Verify chassis…"))
         self.help_menu.setTitle(self.tr("&Help"))
         self.about_action.setText(self.tr("&About"))
         self.receive_pane.retranslate()
@@ -311,6 +324,8 @@ class MainWindow(Retranslating, QMainWindow):
             if items:
                 self.session.ingest(items)
                 self.health.add(items)  # health badges: queued while shown, judged at 4 Hz
+                if self.verify_evidence is not None:  # a guided check is running
+                    self.verify_evidence.feed(items)
             more = self.controller.backlog > 0
             if more:
                 # A flood: each step brings the series its own share, not the 32 reads'
@@ -341,6 +356,8 @@ class MainWindow(Retranslating, QMainWindow):
         # Lines too fast to read: the link may gather them for a whole refresh (as long as
         # the line is slow enough for that), one read and one parse per refresh.
         poll = (FAST_PANE_TICKS if fast else 1) * TICK_MS / 1000
+        if self.verify_evidence is not None:
+            poll = VERIFY_POLL_S
         if poll != self.controller.poll_interval:
             self.controller.set_poll_interval(poll)
         # (the reads come about that far apart, a little less now and then: hence the slack)
@@ -466,8 +483,27 @@ class MainWindow(Retranslating, QMainWindow):
         elif index == MODES_TAB:
             self.modes_panel  # noqa: B018
         live = index in (PLOTS_TAB, PATH_TAB)
-        self._tick_ms = LIVE_TICK_MS if live else TICK_MS
-        self.controller.set_poll_interval((LIVE_TICK_MS if live else TICK_MS) / 1000)
+        self._tick_ms = LIVE_TICK_MS if live or self.verify_evidence is not None else TICK_MS
+        self.controller.set_poll_interval(VERIFY_POLL_S if self.verify_evidence is not None
+                                          else (LIVE_TICK_MS if live else TICK_MS) / 1000)
+
+    # -- the guided check (Tools → Verify chassis…) ---------------------------------------
+
+    @Slot()
+    def open_verify(self) -> None:
+        """Show the guided check; it (and assistant.verify) is built the first time."""
+        if self._verify_dialog is None:
+            from .verify_dialog import VerifyDialog
+            self._verify_dialog = VerifyDialog(self)
+        self._verify_dialog.show()
+        self._verify_dialog.raise_()
+        self._verify_dialog.activateWindow()
+
+    def set_verifying(self, evidence) -> None:
+        """A guided check starts (its Evidence, fed from the drain) or ends (None): the link
+        reads at VERIFY_POLL_S meanwhile, the drain runs at the live tick."""
+        self.verify_evidence = evidence
+        self._on_tab(self.tabs.currentIndex())
 
     # -- settings and closing --------------------------------------------------------------
 
@@ -508,7 +544,10 @@ class MainWindow(Retranslating, QMainWindow):
     def shutdown(self) -> None:
         """Zero on the wire, threads joined, settings saved.  Safe to call twice."""
         try:
+            # (a guided check is ended by it too, and its thread joined before the port closes)
             self.drive_panel.stop_everything(StopCause.WINDOW_CLOSED)  # nothing sends after zero
+            if self._verify_dialog is not None:
+                self._verify_dialog.shutdown()
         finally:
             self.controller.close()
         self.capture.shutdown()  # the recording's file closed, an export finished

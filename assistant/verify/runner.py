@@ -226,8 +226,22 @@ class Runner:
     def _started(self, check: Check) -> None:
         self.on_event(CheckStarted(check.id, check.title))
 
+    def _catch_up(self) -> None:
+        """Until the evidence holds a frame from now on: whoever feeds it may hand the frames
+        over late (the window drains its link at 10-20 Hz), and a check judged before they are
+        in would miss the end of its window (a stop read as "never came below 0.01")."""
+        t = self.now()
+        deadline = time.monotonic() + self.plan.quiet_s / self.evidence.scale
+        while not self._abort.is_set() and time.monotonic() < deadline:
+            last = self.evidence.last_frame_t
+            if last is not None and last >= t:
+                return
+            time.sleep(self._poll_s)
+
     def _judge(self, *ids: str) -> None:
         """Judge these checks now (those of the plan not judged yet) and report them."""
+        if any(self._check(i) is not None and i not in self.results for i in ids):
+            self._catch_up()
         for check_id in ids:
             check = self._check(check_id)
             if check is not None and check_id not in self.results:
