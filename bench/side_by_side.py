@@ -480,6 +480,7 @@ def main() -> int:
     def on_signal(signum, frame):
         raise KeyboardInterrupt(signum)
 
+    signal.signal(signal.SIGINT, on_signal)  # also when started in the background (ignored)
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGHUP, on_signal)
     result: dict = {"seconds_per_window": args.seconds, "repeats": args.repeats,
