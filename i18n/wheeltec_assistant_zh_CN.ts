@@ -349,6 +349,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>已停止</translation>
     </message>
     <message>
+        <source>verifying: {what}</source>
+        <translation>正在校验：{what}</translation>
+    </message>
+    <message>
         <source>streaming at {rate:g} Hz</source>
         <translation>正在以 {rate:g} Hz 持续发送</translation>
     </message>
@@ -774,6 +778,14 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>&amp;Language</source>
         <translation>语言(&amp;L)</translation>
+    </message>
+    <message>
+        <source>&amp;Tools</source>
+        <translation>工具(&amp;T)</translation>
+    </message>
+    <message>
+        <source>&amp;Verify chassis…</source>
+        <translation>校验底盘(&amp;V)…</translation>
     </message>
     <message>
         <source>&amp;Help</source>
@@ -1691,6 +1703,237 @@ Text: characters with a line ending.</source>
     <message>
         <source>Pause</source>
         <translation>暂停</translation>
+    </message>
+</context>
+<context>
+    <name>VerifyDialog</name>
+    <message>
+        <source>Verify chassis</source>
+        <translation>校验底盘</translation>
+    </message>
+    <message>
+        <source>Setup</source>
+        <translation>场景</translation>
+    </message>
+    <message>
+        <source>Bench: no motion</source>
+        <translation>台架：不运动</translation>
+    </message>
+    <message>
+        <source>Stand: wheels off the ground</source>
+        <translation>支架：车轮架空</translation>
+    </message>
+    <message>
+        <source>Floor: room to move</source>
+        <translation>地面：有活动空间</translation>
+    </message>
+    <message>
+        <source>I am switching it on now: watch the boot gate and the self-test as checks</source>
+        <translation>我现在开机：把启动门限和自检作为检查项观察</translation>
+    </message>
+    <message>
+        <source>Ask me for the optional checks (tilt it by 20°, the distance it drove on the floor)</source>
+        <translation>询问我可选检查（倾斜 20°、地面行驶距离）</translation>
+    </message>
+    <message>
+        <source>Model</source>
+        <translation>车型</translation>
+    </message>
+    <message>
+        <source>Firmware file</source>
+        <translation>固件文件</translation>
+    </message>
+    <message>
+        <source>SHA-256</source>
+        <translation>SHA-256 校验值</translation>
+    </message>
+    <message>
+        <source>Operator</source>
+        <translation>操作员</translation>
+    </message>
+    <message>
+        <source>Notes</source>
+        <translation>备注</translation>
+    </message>
+    <message>
+        <source>Reports folder</source>
+        <translation>报告文件夹</translation>
+    </message>
+    <message>
+        <source>Choose…</source>
+        <translation>选择…</translation>
+    </message>
+    <message>
+        <source>Change…</source>
+        <translation>更改…</translation>
+    </message>
+    <message>
+        <source>optional: the flashed .hex or .bin</source>
+        <translation>可选：刷写的 .hex 或 .bin</translation>
+    </message>
+    <message>
+        <source>who runs the check</source>
+        <translation>执行检查的人</translation>
+    </message>
+    <message>
+        <source>free text for the report</source>
+        <translation>写入报告的自由文本</translation>
+    </message>
+    <message>
+        <source>Check</source>
+        <translation>检查项</translation>
+    </message>
+    <message>
+        <source>Verdict</source>
+        <translation>结论</translation>
+    </message>
+    <message>
+        <source>Value</source>
+        <translation>数值</translation>
+    </message>
+    <message>
+        <source>Limit</source>
+        <translation>限值</translation>
+    </message>
+    <message>
+        <source>Why</source>
+        <translation>原因</translation>
+    </message>
+    <message>
+        <source>Start</source>
+        <translation>开始</translation>
+    </message>
+    <message>
+        <source>STOP (Space)</source>
+        <translation>停止（空格）</translation>
+    </message>
+    <message>
+        <source>Save report</source>
+        <translation>保存报告</translation>
+    </message>
+    <message>
+        <source>Close</source>
+        <translation>关闭</translation>
+    </message>
+    <message>
+        <source>After power-on the firmware ignores every command for about 12 s (flag_stop is set: the boot gate) and then drives itself forward briefly as a self-test. If you switch it on now, tick the box below; otherwise the check waits while flag_stop is set, and a chassis that answers no command is reported as the self-test / enable switch case.</source>
+        <translation>上电后固件约 12 秒内忽略所有指令（flag_stop 置位：启动门限），随后自行短暂前进作为自检。若您现在开机，请勾选下面的选项；否则检查会在 flag_stop 置位期间等待，对指令毫无响应的底盘将报告为自检 / 使能开关问题。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Bench.&lt;/b&gt; Nothing is driven. Switch the chassis on (or leave it on), keep it still and level: the link, the battery and the IMU are checked at rest.</source>
+        <translation>&lt;b&gt;台架。&lt;/b&gt;不驱动任何轴。打开底盘电源（或保持开机），使其静止并放平：在静止状态下检查链路、电池和 IMU。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Stand.&lt;/b&gt; Put the chassis on a stand with &lt;b&gt;every wheel off the ground&lt;/b&gt;, then switch it on. Each axis it has is driven at 0.1 m/s or 0.5 rad/s, forward and back, for a few seconds; then zero.</source>
+        <translation>&lt;b&gt;支架。&lt;/b&gt;将底盘放在支架上，&lt;b&gt;所有车轮离地&lt;/b&gt;，然后开机。每个轴以 0.1 m/s 或 0.5 rad/s 正反向各驱动几秒，然后发送零速。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Floor.&lt;/b&gt; Put the chassis on the floor with &lt;b&gt;about 1 m clear all around&lt;/b&gt;, then switch it on. It drives each axis at 0.1 m/s or 0.5 rad/s, forward and back, and turns on the spot; then zero.</source>
+        <translation>&lt;b&gt;地面。&lt;/b&gt;将底盘放在地面上，&lt;b&gt;四周约 1 m 无障碍&lt;/b&gt;，然后开机。每个轴以 0.1 m/s 或 0.5 rad/s 正反向驱动，并原地转动，然后发送零速。</translation>
+    </message>
+    <message>
+        <source>STOP, Space or Esc ends the check at once and sends zero.</source>
+        <translation>停止按钮、空格或 Esc 立即结束检查并发送零速。</translation>
+    </message>
+    <message>
+        <source>The wheels are off the ground: it may drive</source>
+        <translation>车轮已离地：允许驱动</translation>
+    </message>
+    <message>
+        <source>The floor is clear around it: it may drive</source>
+        <translation>四周地面无障碍：允许驱动</translation>
+    </message>
+    <message>
+        <source>The flashed firmware file</source>
+        <translation>刷写的固件文件</translation>
+    </message>
+    <message>
+        <source>Firmware (*.hex *.bin *.elf *.axf);;All files (*)</source>
+        <translation>固件 (*.hex *.bin *.elf *.axf);;所有文件 (*)</translation>
+    </message>
+    <message>
+        <source>cannot read it: {error}</source>
+        <translation>无法读取：{error}</translation>
+    </message>
+    <message>
+        <source>Where the reports go</source>
+        <translation>报告保存位置</translation>
+    </message>
+    <message>
+        <source>Open a port first.</source>
+        <translation>请先打开串口。</translation>
+    </message>
+    <message>
+        <source>running…</source>
+        <translation>进行中…</translation>
+    </message>
+    <message>
+        <source>pass</source>
+        <translation>通过</translation>
+    </message>
+    <message>
+        <source>warn</source>
+        <translation>警告</translation>
+    </message>
+    <message>
+        <source>FAIL</source>
+        <translation>不通过</translation>
+    </message>
+    <message>
+        <source>n/a</source>
+        <translation>不适用</translation>
+    </message>
+    <message>
+        <source>info</source>
+        <translation>信息</translation>
+    </message>
+    <message>
+        <source>starting</source>
+        <translation>启动中</translation>
+    </message>
+    <message>
+        <source>Now: {what}</source>
+        <translation>当前：{what}</translation>
+    </message>
+    <message>
+        <source>{what} ({done:.1f} of {total:.1f} s)</source>
+        <translation>{what}（{done:.1f} / {total:.1f} 秒）</translation>
+    </message>
+    <message>
+        <source>driving {axis} {value:g} {unit}</source>
+        <translation>驱动 {axis} {value:g} {unit}</translation>
+    </message>
+    <message>
+        <source>zero sent</source>
+        <translation>已发送零速</translation>
+    </message>
+    <message>
+        <source>The check ended: {reason}</source>
+        <translation>检查已结束：{reason}</translation>
+    </message>
+    <message>
+        <source>{p} pass, {w} warn, {f} fail, {n} n/a, {i} info</source>
+        <translation>{p} 项通过，{w} 项警告，{f} 项不通过，{n} 项不适用，{i} 项信息</translation>
+    </message>
+    <message>
+        <source>Stopped: {reason}. Zero was sent.</source>
+        <translation>已停止：{reason}。已发送零速。</translation>
+    </message>
+    <message>
+        <source>PASS</source>
+        <translation>通过</translation>
+    </message>
+    <message>
+        <source>Done. Save the report to keep it.</source>
+        <translation>完成。请保存报告以留存。</translation>
+    </message>
+    <message>
+        <source>The report was not saved: {error}</source>
+        <translation>报告未保存：{error}</translation>
+    </message>
+    <message>
+        <source>Saved:</source>
+        <translation>已保存：</translation>
     </message>
 </context>
 <context>

@@ -216,6 +216,8 @@ class VerifyDialog(Retranslating, QDialog):
         self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
         self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
         self.table.verticalHeader().setVisible(False)
+        # one line a row: the whole stand check (18 rows) in sight without scrolling
+        self.table.verticalHeader().setDefaultSectionSize(self.fontMetrics().height() + 8)
         self.table.setWordWrap(False)
         header = self.table.horizontalHeader()
         for col in (COL_CHECK, COL_VERDICT, COL_VALUE, COL_LIMIT):
@@ -750,6 +752,7 @@ class VerifyDialog(Retranslating, QDialog):
             modes.setEnabled(True)
         w.outgoing.end(Source.VERIFY)
         self.progress.setValue(0)
+        self.confirm_check.setChecked(False)  # the next run is confirmed anew
         self._update_buttons()
 
     # -- the operator's questions (GUI thread; the runner's thread waits) -------------------
