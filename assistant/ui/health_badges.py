@@ -1,5 +1,5 @@
 """The live health badges beside the readout: the verify checks that need no motion script
-(assistant.verify.live) judged on the last seconds of telemetry four times a second while
+(assistant.verify.live) judged on the last seconds of telemetry twice a second while
 shown, each a small coloured badge — green pass, amber warn, red fail, grey not judged — with
 its value, the check's explanation and why on hover, in the window's language.  A badge that
 turns red says why in the status bar, once (``turned_red``)."""
@@ -14,7 +14,9 @@ from ..session import Session
 from .boundary import qt_override
 from .retranslating import Retranslating
 
-REFRESH_MS = 250  # ≤ 4 Hz
+# Twice a second, as the status bar: at 4 Hz the judging cost 0.45 % of a core at 100 frames/s
+# (the window's whole budget is 4 %); a badge that tells of the last 8 s needs no more.
+REFRESH_MS = 500
 FIRST_MS = 300  # assistant.verify is imported this long after the first show, not at start-up
 COLUMNS = 3
 TIP_WIDTH = 420  # px: a tooltip of two sentences, not a narrow column
@@ -37,6 +39,7 @@ class HealthBadges(Retranslating, QGroupBox):
         self.window_s = window_s
         self.health = None  # assistant.verify.live.LiveHealth, made at the first refresh
         self.results: dict = {}
+        self._tipped: dict = {}  # the result each badge's tooltip tells of
         self.badges: dict[str, QLabel] = {}
         self._grid = QGridLayout(self)
         self._grid.setContentsMargins(8, 4, 8, 4)
@@ -108,13 +111,21 @@ class HealthBadges(Retranslating, QGroupBox):
         self.results = results
         if said:
             self.turned_red.emit("  ·  ".join(said))
-        self._show(results)
+        self._show(results, everything=False)
 
-    def _show(self, results: dict) -> None:
+    def _show(self, results: dict, everything: bool = True) -> None:
+        """Colours and texts; the tooltips of the badge under the mouse and of those whose
+        verdict changed (or all of them, ``everything``): building eight rich-text tooltips at
+        every refresh was most of the badges' cost."""
         if self.health is None:
             return
         for bid, label in self.badges.items():
             result = results.get(bid)
+            old = self._tipped.get(bid)
+            if not (everything or label.underMouse() or old is None or result is None
+                    or old.verdict != result.verdict):
+                continue
+            self._tipped[bid] = result
             title, explain = self.health.title(bid)
             verdict = result.verdict if result is not None else "n/a"
             fg, bg = COLOURS[verdict]

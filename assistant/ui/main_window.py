@@ -323,7 +323,7 @@ class MainWindow(Retranslating, QMainWindow):
             taken += len(items)
             if items:
                 self.session.ingest(items)
-                self.health.add(items)  # health badges: queued while shown, judged at 4 Hz
+                self.health.add(items)  # health badges: queued while shown, judged at 2 Hz
                 if self.verify_evidence is not None:  # a guided check is running
                     self.verify_evidence.feed(items)
             more = self.controller.backlog > 0
