@@ -7,6 +7,7 @@ from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QWidget
 
 from ..session import StatsSnapshot
 from .retranslating import Retranslating
+from .steady import make_steady, set_steady_text
 
 WARN = "color: #b35900;"
 BAD = "color: #c62828;"
@@ -24,7 +25,7 @@ class LinkQuality(Retranslating, QGroupBox):
         for k, label in self.values.items():
             # A fixed width: a text that changes four times a second must not make the whole
             # dock (drive panel included) lay itself out and repaint each time.
-            label.setMinimumWidth(label.fontMetrics().horizontalAdvance("0" * 24))
+            make_steady(label, "0" * 24)
             self._form.addRow(self._names[k], label)
         self.retranslate()
         self.show_stats(None)
@@ -47,8 +48,7 @@ class LinkQuality(Retranslating, QGroupBox):
 
     def _put(self, key: str, text: str, style: str = "") -> None:
         label = self.values[key]
-        if label.text() != text:
-            label.setText(text)
+        set_steady_text(label, text)
         if label.styleSheet() != style:
             label.setStyleSheet(style)
 

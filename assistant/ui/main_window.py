@@ -35,6 +35,7 @@ from .port_bar import PortBar
 from .readout import LiveReadout
 from .receive_pane import ReceivePane
 from .retranslating import Retranslating
+from .steady import make_steady, set_steady_text
 from .send_pane import SendPane
 
 # The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
@@ -140,8 +141,9 @@ class MainWindow(Retranslating, QMainWindow):
         self._status_labels = {k: QLabel(objectName=f"status_{k}") for k in
                                ("rate", "bytes", "bad", "stray", "age", "sent")}
         for label in self._status_labels.values():
-            # Room for the longest text up front, so the bar is not laid out at every tick.
-            label.setMinimumWidth(label.fontMetrics().horizontalAdvance("0" * 14))
+            # Room for the longest text up front, and a fixed size, so the bar is not laid
+            # out at every tick (see ui/steady.py).
+            make_steady(label, "0" * 14)
             self.statusBar().addPermanentWidget(label)
         self._build_menus()
 
@@ -394,8 +396,7 @@ class MainWindow(Retranslating, QMainWindow):
 
     def _set_status_text(self, key: str, text: str, style: str = "") -> None:
         label = self._status_labels[key]
-        if label.text() != text:  # a changed text re-lays the status bar out
-            label.setText(text)
+        set_steady_text(label, text)
         if label.styleSheet() != style:
             label.setStyleSheet(style)
 

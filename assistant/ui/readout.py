@@ -50,18 +50,16 @@ class LiveReadout(Retranslating, QGroupBox):
             self._names[key] = QLabel()
             grid.addWidget(self._names[key], row, 0)
             if len(names) == 1:
-                label = QLabel(objectName=f"readout_{names[0]}")
-                label.setMinimumWidth(digits * 2)  # fixed room: no relayout at every refresh
+                label = _fixed(QLabel(objectName=f"readout_{names[0]}"), digits * 3)
                 grid.addWidget(label, row, 1, 1, 3)
                 self.values[names[0]] = label
             else:
                 for col, name in enumerate(names, start=1):
-                    label = QLabel(objectName=f"readout_{name}",
-                                   alignment=Qt.AlignmentFlag.AlignRight)
-                    label.setMinimumWidth(digits)
+                    label = _fixed(QLabel(objectName=f"readout_{name}",
+                                          alignment=Qt.AlignmentFlag.AlignRight), digits)
                     grid.addWidget(label, row, col)
                     self.values[name] = label
-        self._age = QLabel(objectName="readout_age")
+        self._age = _fixed(QLabel(objectName="readout_age"), digits * 4)
         grid.addWidget(self._age, len(ROWS) + 1, 0, 1, 4)
         self._shown: NewestFrame | None = None
         self._timer = QTimer(self, interval=REFRESH_MS)
@@ -132,6 +130,13 @@ class LiveReadout(Retranslating, QGroupBox):
         else:
             _put(self._age, self.tr("live: the newest status frame is %1 s old")
                  .replace("%1", f"{age:.1f}"), "")
+
+
+def _fixed(label: QLabel, width: int) -> QLabel:
+    """A label of fixed size: a new text then repaints it alone.  A label that may change
+    size makes every setText lay the whole dock out again (~0.3 % of a core at 4 Hz here)."""
+    label.setFixedSize(width, label.sizeHint().height())
+    return label
 
 
 def _put(label: QLabel, text: str, style: str) -> None:
