@@ -1928,6 +1928,30 @@ Text: characters with a line ending.</source>
         <translation>完成。请保存报告以留存。</translation>
     </message>
     <message>
+        <source>STOP</source>
+        <translation>停止</translation>
+    </message>
+    <message>
+        <source>STOP (a space typed)</source>
+        <translation>停止（输入了空格）</translation>
+    </message>
+    <message>
+        <source>the port was closed</source>
+        <translation>串口已关闭</translation>
+    </message>
+    <message>
+        <source>the port went away</source>
+        <translation>串口已断开</translation>
+    </message>
+    <message>
+        <source>the window was closed</source>
+        <translation>主窗口已关闭</translation>
+    </message>
+    <message>
+        <source>the dialog was closed</source>
+        <translation>对话框已关闭</translation>
+    </message>
+    <message>
         <source>The report was not saved: {error}</source>
         <translation>报告未保存：{error}</translation>
     </message>

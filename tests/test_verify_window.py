@@ -218,3 +218,28 @@ def test_the_window_starts_without_the_checks_and_imports_them_for_the_dialog(tm
              "WHEELTEC_ASSISTANT_LOG_DIR": str(tmp_path / "logs")})
     assert result.returncode == 0, result.stderr
     assert "shown False" in result.stdout and "dialog True True" in result.stdout
+
+
+def test_the_dialog_follows_the_window_into_chinese_and_back(qtbot, tmp_path):
+    from PySide6.QtCore import QCoreApplication
+    from assistant.translation import Translations
+    translations = Translations(QCoreApplication.instance())
+    settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
+    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: []), translations=translations)
+    qtbot.addWidget(w)
+    w.show()
+    try:
+        w.verify_action.trigger()
+        dialog = w._verify_dialog
+        row = dialog.row_of("motion.vz.sign")
+        w.set_language("zh")
+        qtbot.waitUntil(lambda: "方向" in dialog.table.item(row, 0).text(), timeout=2000)
+        assert dialog.start_button.text() == "开始" and dialog.windowTitle() == "校验底盘"
+        assert dialog.table.horizontalHeaderItem(1).text() == "结论"
+        assert "支架" in dialog.instruction.text()
+        w.set_language("en")
+        qtbot.waitUntil(lambda: "vz sign" in dialog.table.item(row, 0).text(), timeout=2000)
+        assert dialog.start_button.text() == "Start"
+    finally:
+        w.close()
+        translations.install("en")

@@ -321,7 +321,8 @@ class VerifyDialog(Retranslating, QDialog):
         self.close_button.setText(self.tr("Close"))
         self._setup_texts()
         # The window switches its language after Qt's catalogs: the check texts follow then.
-        QTimer.singleShot(0, self._refresh_texts)
+        # (with the dialog as the context: a dialog deleted meanwhile is not called)
+        QTimer.singleShot(0, self, self._refresh_texts)
 
     @property
     def lang(self) -> str:
@@ -696,7 +697,8 @@ class VerifyDialog(Retranslating, QDialog):
         self._end_run()
         if runner is None or not results:
             self.verdict_label.setText(f"<b style='color:{COLOURS['fail']}'>" + html.escape(
-                self.tr("The check ended: {reason}").format(reason=event.aborted)) + "</b>")
+                self.tr("The check ended: {reason}").format(
+                    reason=self._reason_text(event.aborted))) + "</b>")
             self.finished_run.emit("fail", event.aborted)
             return
         c = self._context
@@ -722,7 +724,8 @@ class VerifyDialog(Retranslating, QDialog):
         counts = self.tr("{p} pass, {w} warn, {f} fail, {n} n/a, {i} info").format(
             p=s["pass"], w=s["warn"], f=s["fail"], n=s["n/a"], i=s["info"])
         if event.aborted:
-            head = self.tr("Stopped: {reason}. Zero was sent.").format(reason=event.aborted)
+            head = self.tr("Stopped: {reason}. Zero was sent.").format(
+                reason=self._reason_text(event.aborted))
             colour = COLOURS["warn"]
         elif verdict == "pass":
             head, colour = self.tr("PASS"), COLOURS["pass"]
@@ -733,6 +736,14 @@ class VerifyDialog(Retranslating, QDialog):
         self.now_label.setText(self.tr("Done. Save the report to keep it."))
         self._update_buttons()
         self.finished_run.emit(verdict, event.aborted)
+
+    def _reason_text(self, reason: str) -> str:
+        """Why a run ended, in the window's language (the report keeps the English)."""
+        return {"Stop": self.tr("STOP"), "Stop (Space)": self.tr("STOP (a space typed)"),
+                "the port was closed": self.tr("the port was closed"),
+                "the port went away": self.tr("the port went away"),
+                "the window was closed": self.tr("the window was closed"),
+                "the dialog was closed": self.tr("the dialog was closed")}.get(reason, reason)
 
     def _end_run(self) -> None:
         """Everything the run changed in the window goes back (GUI thread)."""
