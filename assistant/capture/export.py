@@ -9,10 +9,11 @@ numpy from per-field tables of each raw value's decimal text (``repr`` of the sa
 """
 from __future__ import annotations
 
-import base64
+import binascii
 import json
 import os
 import struct
+import threading
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Sequence
 
@@ -63,70 +64,116 @@ def csv_columns(spec: FrameSpec) -> list[str]:
 
 
 _TABLE_KINDS = {"u8": (0, 256), "i16": (-32768, 65536), "u16": (0, 65536)}
+_CELL = 24  # the longest repr of a float64 ("-2.2250738585072014e-308")
 
 
-_TABLES: dict[int, tuple[Field, tuple[np.ndarray, np.ndarray, int]]] = {}
+class _Texts:
+    """The decoded text of the raw values of one field, each the ``repr`` of ``f.si(raw)``
+    (what ``decode --json`` prints), NUL-padded to _CELL bytes; filled in as values occur
+    (a capture holds few of a field's 65 536 values: making them all cost ~1 s a run)."""
+
+    __slots__ = ("f", "lo", "table", "lengths", "filled", "width")
+
+    def __init__(self, f: Field) -> None:
+        self.f = f
+        self.lo, count = _TABLE_KINDS.get(f.kind, (0, 256))
+        self.table = np.zeros((count, _CELL), dtype=np.uint8)
+        self.lengths = np.zeros(count, dtype=np.int64)
+        self.filled = np.zeros(count, dtype=bool)
+        self.width = 1
+
+    def cells(self, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        idx = raw.astype(np.intp) - self.lo
+        missing = idx[~self.filled[idx]]
+        if missing.size:
+            with _TABLES_LOCK:  # exports in two threads share the tables
+                new = np.unique(missing)
+                texts = [repr(self.f.si(r)).encode("ascii") for r in (new + self.lo).tolist()]
+                arr = np.array(texts, dtype=f"S{_CELL}")
+                self.table[new] = arr.view(np.uint8).reshape(new.size, _CELL)
+                lens = np.char.str_len(arr).astype(np.int64)
+                self.lengths[new] = lens
+                self.width = max(self.width, int(lens.max()))
+                self.filled[new] = True  # last: a value marked filled is complete
+        return self.table[:, :self.width][idx], self.lengths[idx]
 
 
-def _value_table(f: Field) -> tuple[np.ndarray, np.ndarray, int]:
-    """The decoded text of every raw value a field can hold: (bytes matrix, lengths, base),
-    each the ``repr`` of ``f.si(raw)``, what ``decode --json`` prints."""
+_TABLES: dict[int, tuple[Field, _Texts]] = {}
+_TABLES_LOCK = threading.Lock()
+
+
+def _texts(f: Field) -> _Texts:
     hit = _TABLES.get(id(f))
     if hit is not None and hit[0] is f:
         return hit[1]
-    lo, count = _TABLE_KINDS[f.kind] if f.kind in _TABLE_KINDS else (0, 256)
-    texts = [repr(f.si(raw)).encode("ascii") for raw in range(lo, lo + count)]
-    arr = np.array(texts)
-    width = arr.dtype.itemsize
-    table = (arr.view(np.uint8).reshape(count, width), np.char.str_len(arr).astype(np.int64), lo)
-    _TABLES[id(f)] = (f, table)
-    return table
+    t = _Texts(f)
+    _TABLES[id(f)] = (f, t)
+    return t
 
 
 _POW10 = 10 ** np.arange(19, dtype=np.int64)
 
 
+_QUADS = np.array([list(b"%04d" % i) for i in range(10000)], dtype=np.uint8)  # "0000".."9999"
+
+
+def _digits(a: np.ndarray, ndig: np.ndarray, width: int) -> np.ndarray:
+    """The last ``width`` decimal digits of non-negative ``a``, right-aligned, as ASCII, with
+    NUL where a number has fewer than ``ndig`` digits (the row join drops NUL bytes).  Four
+    digits at a time from a table: a quarter of the divisions."""
+    groups = -(-width // 4)
+    quads = a[:, None] // _POW10[4 * np.arange(groups - 1, -1, -1)][None, :] % 10000
+    out = _QUADS[quads].reshape(a.size, 4 * groups)[:, 4 * groups - width:]
+    short = (ndig < width).nonzero()[0]  # often none: the times all have as many digits
+    if short.size:
+        out[short] *= np.arange(width)[None, :] >= (width - ndig[short])[:, None]
+    return out
+
+
+def _ndig(a: np.ndarray) -> np.ndarray:
+    return np.maximum(1, np.searchsorted(_POW10, a, side="right"))
+
+
 def _int_cells(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Decimal text of integers, left-aligned: (uint8 matrix, lengths)."""
+    """Decimal text of integers, NUL-padded on the left: (uint8 matrix, lengths)."""
     v = np.asarray(values, dtype=np.int64)
+    if not v.size:
+        return np.zeros((0, 1), np.uint8), np.zeros(0, np.int64)
     neg = v < 0
     a = np.abs(v)
-    ndig = np.maximum(1, np.searchsorted(_POW10, a, side="right"))
-    lengths = ndig + neg
-    width = int(lengths.max()) if v.size else 1
-    out = np.zeros((v.size, width), dtype=np.uint8)
-    col = neg.astype(np.int64)  # where the first digit goes
-    out[neg, 0] = ord("-")
-    rows = np.arange(v.size)
-    for j in range(int(ndig.max()) if v.size else 0):
-        p = ndig - 1 - j
-        ok = p >= 0
-        digit = (a[ok] // _POW10[p[ok]]) % 10
-        out[rows[ok], col[ok] + j] = digit + ord("0")
-    return out, lengths
+    ndig = _ndig(a)
+    width = int(ndig.max())
+    digits = _digits(a, ndig, width)
+    if not neg.any():
+        return digits, ndig
+    out = np.zeros((v.size, width + 1), dtype=np.uint8)
+    out[:, 1:] = digits
+    rows = neg.nonzero()[0]
+    out[rows, width - ndig[rows]] = ord("-")
+    return out, ndig + neg
 
 
 def _fixed_cells(micro: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Non-negative microsecond counts as seconds with six decimals."""
     micro = np.maximum(np.asarray(micro, dtype=np.int64), 0)
-    whole, wl = _int_cells(micro // 1_000_000)
-    frac = micro % 1_000_000
     n = micro.size
-    out = np.zeros((n, whole.shape[1] + 7), dtype=np.uint8)
-    out[:, :whole.shape[1]] = whole
-    rows = np.arange(n)
-    out[rows, wl] = ord(".")
-    for j in range(6):
-        out[rows, wl + 1 + j] = (frac // 10 ** (5 - j)) % 10 + ord("0")
-    return out, wl + 7
+    if not n:
+        return np.zeros((0, 8), np.uint8), np.zeros(0, np.int64)
+    ndig = np.maximum(7, _ndig(micro))  # at least "0" before the point
+    width = int(ndig.max())
+    digits = _digits(micro, ndig, width)
+    out = np.empty((n, width + 1), dtype=np.uint8)
+    out[:, :width - 6] = digits[:, :width - 6]
+    out[:, width - 6] = ord(".")
+    out[:, width - 5:] = digits[:, width - 6:]
+    return out, ndig + 1
 
 
 def _field_cells(block: FrameBlock, f: Field) -> tuple[np.ndarray, np.ndarray]:
-    raw = block.raw[f.name].astype(np.int64)
+    raw = block.raw[f.name]
     if f.kind in _TABLE_KINDS or f.kind in ("bcc", "const"):
-        table, lengths, lo = _value_table(f)
-        idx = raw - lo
-        return table[idx], lengths[idx]
+        return _texts(f).cells(raw)
+    raw = raw.astype(np.int64)
     if f.scaled:  # a u32 with a unit: not in any table today
         texts = np.array([repr(f.si(int(r))).encode() for r in raw.tolist()])
         return texts.view(np.uint8).reshape(raw.size, texts.dtype.itemsize), \
@@ -136,28 +183,26 @@ def _field_cells(block: FrameBlock, f: Field) -> tuple[np.ndarray, np.ndarray]:
 
 def _join(cells: Sequence[tuple[np.ndarray, np.ndarray]], literals: Sequence[bytes]) -> tuple[bytes, np.ndarray]:
     """Rows of text: literals[0] cell0 literals[1] cell1 ... literals[-1]; returns the bytes
-    and each row's length.  ``len(literals) == len(cells) + 1``."""
+    and each row's length.  ``len(literals) == len(cells) + 1``.  The cells are laid side by
+    side at their widest in one matrix, NUL-padded; ``bytes.translate`` then drops the NULs
+    in one pass (text holds none), which is what a per-cell mask used to do at 4x the cost."""
     n = cells[0][0].shape[0] if cells else 0
     widths = [m.shape[1] for m, _ in cells]
     total = sum(widths) + sum(len(x) for x in literals)
     buf = np.zeros((n, total), dtype=np.uint8)
-    mask = np.zeros((n, total), dtype=bool)
     pos = 0
-    row_len = np.zeros(n, dtype=np.int64)
+    row_len = np.full(n, sum(len(x) for x in literals), dtype=np.int64)
     for i, lit in enumerate(literals):
         if lit:
             buf[:, pos:pos + len(lit)] = np.frombuffer(lit, dtype=np.uint8)
-            mask[:, pos:pos + len(lit)] = True
             pos += len(lit)
-            row_len += len(lit)
         if i < len(cells):
             m, lengths = cells[i]
             w = m.shape[1]
             buf[:, pos:pos + w] = m
-            mask[:, pos:pos + w] = np.arange(w) < lengths[:, None]
             pos += w
             row_len += lengths
-    return buf[mask].tobytes(), row_len
+    return buf.tobytes().translate(None, b"\0"), row_len
 
 
 # -- command frames by mode ----------------------------------------------------------------------
@@ -272,17 +317,17 @@ def _merge(a: ParseBatch, b: ParseBatch, specs) -> ParseBatch:
 
 
 def _gather(data: bytes, starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """The bytes of several records of one buffer, back to back."""
-    src = np.frombuffer(data, dtype=np.uint8)
+    """The bytes of several records of one buffer, back to back (slices joined: a per-byte
+    numpy gather cost ~5x more)."""
     total = int(lengths.sum())
     if total == 0:
         return np.empty(0, np.uint8)
     if starts.size == 1:
         s = int(starts[0])
-        return src[s:s + total]
-    run_start = np.concatenate(([0], np.cumsum(lengths)[:-1]))
-    idx = np.repeat(starts - run_start, lengths) + np.arange(total)
-    return src[idx]
+        return np.frombuffer(data, dtype=np.uint8)[s:s + total]
+    view = memoryview(data)
+    pieces = [view[s:e] for s, e in zip(starts.tolist(), (starts + lengths).tolist())]
+    return np.frombuffer(b"".join(pieces), dtype=np.uint8)
 
 
 def stretches(cap: Capture) -> Iterator[Stretch]:
@@ -440,21 +485,36 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
             hdr["incl"] = hdr["orig"] = lens + 12
             hdr["event"] = event_type[sel]
             hdr["lines"] = line_bits[sel]
-            # header, payload, header, payload...: slices of two buffers joined once (a
-            # per-byte numpy gather was three times slower)
-            size = _PACKET.itemsize
-            heads = hdr.tobytes()
-            data = memoryview(index.data)
-            parts = []
-            add = parts.append
-            for i, s, ln in zip(range(0, n * size, size), index.starts[sel].tolist(), lens.tolist()):
-                add(heads[i:i + size])
-                add(data[s:s + ln])
-            _write(f, b"".join(parts), path)
+            _write(f, _interleave(hdr, np.frombuffer(index.data, dtype=np.uint8),
+                                  index.starts[sel], lens), path)
             result.reads += int(((kinds == RX) | (kinds == TX)).sum())
             result.messages += n
     result.truncated = cap.truncation
     return result
+
+
+def _interleave(heads: np.ndarray, src: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> bytes:
+    """head 0, src[starts[0]:+lengths[0]], head 1, ...: the bytes are moved by numpy in a
+    few passes through masks built with ``np.repeat`` from runs (no Python step per packet,
+    no per-byte index: both cost more than the copy)."""
+    n, size = heads.size, heads.dtype.itemsize
+    total = int(lengths.sum())
+    out = np.empty(n * size + total, dtype=np.uint8)
+    runs = np.empty(2 * n, dtype=np.int64)  # head, payload, head, payload ...
+    runs[0::2] = size
+    runs[1::2] = lengths
+    is_head = np.repeat(np.tile(np.array([True, False]), n), runs)
+    out[is_head] = heads.view(np.uint8).reshape(-1)
+    if total:
+        # the source as runs too: skipped up to each payload, then the payload
+        ends = starts + lengths
+        gaps = np.empty(n, dtype=np.int64)
+        gaps[0] = starts[0]
+        gaps[1:] = starts[1:] - ends[:-1]
+        runs[0::2] = gaps
+        keep = np.repeat(np.tile(np.array([False, True]), n), runs)
+        out[~is_head] = src[:int(ends[-1])][keep]
+    return out.tobytes()
 
 
 # -- MCAP ----------------------------------------------------------------------------------------
@@ -525,13 +585,63 @@ def _mcap_writer(f):
     return Writer(f, compression=compression)
 
 
+_LITERALS: dict[str, list[bytes]] = {}
+
+
+def _json_literals(topic: str, fields: Sequence[Field]) -> list[bytes]:
+    """The text between the cells of a channel's JSON message, made once per channel."""
+    lits = _LITERALS.get(topic)
+    if lits is None:
+        lits = _LITERALS[topic] = [b'{"t":', b',"offset":'] + \
+            [f',"{fl.name}":'.encode() for fl in fields] + [b"}"]
+    return lits
+
+
+_MESSAGE_HEAD = np.dtype([("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"),
+                          ("log", "<u8"), ("pub", "<u8")])  # an MCAP message record's head
+
+
+def _message_index_class():
+    """A MessageIndex whose entries are kept as arrays and written in one piece (mcap's own
+    writes each entry with two struct packs: 2.3 M calls an hour of capture)."""
+    from mcap.records import MessageIndex
+
+    class _ArrayMessageIndex(MessageIndex):
+        def __init__(self, channel_id: int) -> None:
+            super().__init__(channel_id=channel_id, records=[])
+            self.arrays: list[np.ndarray] = []
+
+        def add(self, times: np.ndarray, offsets: np.ndarray) -> None:
+            pairs = np.empty((times.size, 2), dtype="<u8")
+            pairs[:, 0] = times
+            pairs[:, 1] = offsets
+            self.arrays.append(pairs)
+
+        def write(self, stream) -> None:
+            from mcap.opcode import Opcode
+            if self.records:  # entries add_message put here (none in an export)
+                self.add(np.array([t for t, _ in self.records], np.int64),
+                         np.array([o for _, o in self.records], np.int64))
+                self.records = []
+            data = b"".join(a.tobytes() for a in self.arrays)
+            stream.start_record(Opcode.MESSAGE_INDEX)
+            stream.write2(self.channel_id)
+            stream.write4(len(data))
+            stream.write(data)
+            stream.finish_record()
+
+    return _ArrayMessageIndex
+
+
 class _BulkMessages:
     """Adds many messages to an mcap Writer.  The writer's ``add_message`` costs a few µs a
     message (a dataclass, struct packs, a seek per record); three channels per uplink frame
-    made it the whole export.  Here the message records of a batch are laid out with numpy and
-    handed to the writer's chunk builder in one piece, with the index entries and statistics
-    ``add_message`` would have made; where the installed mcap is not shaped as expected, it
-    falls back to ``add_message``."""
+    made it the whole export.  Here the bodies of a batch are put in time order with one
+    slice per run of messages already adjacent, the record heads are a numpy structured
+    array, heads and bodies are interleaved by numpy (``_interleave``), and the records go to
+    the writer's chunk builder in one piece, with the index entries (kept as arrays) and
+    statistics ``add_message`` would have made; where the installed mcap is not shaped as
+    expected, it falls back to ``add_message``."""
 
     def __init__(self, writer) -> None:
         self.writer = writer
@@ -540,73 +650,84 @@ class _BulkMessages:
         self._finalize = getattr(writer, "_Writer__maybe_finalize_chunk", None)
         self.fast = all(x is not None for x in (self._builder, self._stats, self._finalize)) \
             and hasattr(self._builder, "record_writer") and hasattr(self._builder, "message_indices")
+        if self.fast:
+            try:
+                self._index_class = _message_index_class()
+                import mcap.opcode  # noqa: F401
+            except (ImportError, TypeError):
+                self.fast = False
         self.count = 0
 
-    def add(self, channels: np.ndarray, times: np.ndarray, body: bytes, lengths: np.ndarray,
-            sequences: np.ndarray) -> None:
-        """Messages in time order: channel id, log time (= publish time), and their data
-        back to back in ``body`` with ``lengths``."""
+    def add(self, channels: np.ndarray, times: np.ndarray, body: bytes, starts: np.ndarray,
+            lengths: np.ndarray, sequences: np.ndarray) -> None:
+        """Messages in time order: channel id, log time (= publish time), and their data,
+        ``body[starts[i]:starts[i] + lengths[i]]``."""
         n = int(channels.size)
         if n == 0:
             return
         self.count += n
-        starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
         if not self.fast:
             for ch, t, s, ln, seq in zip(channels.tolist(), times.tolist(), starts.tolist(),
                                          lengths.tolist(), sequences.tolist()):
                 self.writer.add_message(ch, t, body[s:s + ln], t, seq)
             return
-        from mcap.records import MessageIndex
+        # the bodies in time order: one slice per run of messages already back to back in
+        # ``body`` (the frames of a read on one channel), not one per message
+        ends = starts + lengths
+        cut = np.flatnonzero(starts[1:] != ends[:-1]) + 1
+        first = np.concatenate(([0], cut))
+        last = np.concatenate((cut, [n])) - 1
+        view = memoryview(body)
+        body = np.frombuffer(b"".join([view[s:e] for s, e in zip(starts[first].tolist(),
+                                                                 ends[last].tolist())]), np.uint8)
+        starts = np.zeros(n, dtype=np.int64)
+        np.cumsum(lengths[:-1], out=starts[1:])
         # split so a chunk is finalised about as often as add_message would
         step = max(1, n // max(1, int(lengths.sum() + 31 * n) // (1 << 20) + 1))
         for lo in range(0, n, step):
             hi = min(n, lo + step)
-            self._add_slice(channels[lo:hi], times[lo:hi], body, starts[lo:hi], lengths[lo:hi],
-                            sequences[lo:hi], MessageIndex)
+            s0, s1 = int(starts[lo]), int(starts[hi - 1] + lengths[hi - 1])
+            self._add_slice(channels[lo:hi], times[lo:hi], body[s0:s1], starts[lo:hi] - s0,
+                            lengths[lo:hi], sequences[lo:hi])
 
-    def _add_slice(self, channels, times, body, starts, lengths, sequences, MessageIndex) -> None:
+    def _add_slice(self, channels, times, body, starts, lengths, sequences) -> None:
         n = channels.size
-        rec = np.dtype([("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"),
-                        ("log", "<u8"), ("pub", "<u8")])  # an MCAP message record's head
-        head = np.zeros(n, dtype=rec)
+        head = np.empty(n, dtype=_MESSAGE_HEAD)
         head["op"] = 0x05
         head["len"] = lengths + 22
         head["ch"] = channels
         head["seq"] = sequences
         head["log"] = head["pub"] = times
-        size = rec.itemsize  # 31
-        out_pos = np.arange(n, dtype=np.int64) * size + np.concatenate(([0], np.cumsum(lengths)[:-1]))
-        buf = np.empty(n * size + int(lengths.sum()), dtype=np.uint8)
-        buf[(out_pos[:, None] + np.arange(size)).ravel()] = head.view(np.uint8)
-        total = int(lengths.sum())
-        if total:
-            within = np.arange(total) - np.repeat(np.concatenate(([0], np.cumsum(lengths)[:-1])), lengths)
-            src = np.frombuffer(body, dtype=np.uint8)
-            buf[np.repeat(out_pos + size, lengths) + within] = src[np.repeat(starts, lengths) + within]
+        size = _MESSAGE_HEAD.itemsize  # 31
+        records = _interleave(head, body, starts, lengths)
+        out_pos = np.arange(n, dtype=np.int64) * size
+        out_pos[1:] += np.cumsum(lengths[:-1])
         builder = self._builder
-        base = builder.record_writer.count
-        record_offsets = base + out_pos
-        tl = times.tolist()
+        record_offsets = builder.record_writer.count + out_pos
+        t_lo, t_hi = int(times.min()), int(times.max())
         if builder.num_messages == 0:
-            builder.message_start_time = min(tl)
+            builder.message_start_time = t_lo
         else:
-            builder.message_start_time = min(builder.message_start_time, min(tl))
-        builder.message_end_time = max(builder.message_end_time, max(tl))
+            builder.message_start_time = min(builder.message_start_time, t_lo)
+        builder.message_end_time = max(builder.message_end_time, t_hi)
         for ch in np.unique(channels).tolist():
             sel = channels == ch
             index = builder.message_indices.get(ch)
-            if index is None:
-                index = builder.message_indices[ch] = MessageIndex(channel_id=ch, records=[])
-            index.records.extend(zip(times[sel].tolist(), record_offsets[sel].tolist()))
+            if not isinstance(index, self._index_class):
+                old = index
+                index = builder.message_indices[ch] = self._index_class(ch)
+                if old is not None:
+                    index.records = list(old.records)
+            index.add(times[sel], record_offsets[sel])
             self._stats.channel_message_counts[ch] += int(sel.sum())
         builder.num_messages += n
-        builder.record_writer.write(buf.tobytes())
+        builder.record_writer.write(records)
         st = self._stats
         if st.message_count == 0:
-            st.message_start_time = min(tl)
+            st.message_start_time = t_lo
         else:
-            st.message_start_time = min(st.message_start_time, min(tl))
-        st.message_end_time = max(st.message_end_time, max(tl))
+            st.message_start_time = min(st.message_start_time, t_lo)
+        st.message_end_time = max(st.message_end_time, t_hi)
         st.message_count += n
         self._finalize()
 
@@ -636,6 +757,7 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
         try:
             for st in stretches(cap):
                 parts = []  # (channel ids, log times, body, lengths)
+                shared: dict[str, tuple] = {}  # frame type -> its "t" and "offset" cells, times
                 for topic in MCAP_FRAME_CHANNELS:
                     frame = MCAP_FRAME_CHANNELS[topic][0]
                     block = st.blocks.get(frame)
@@ -644,14 +766,14 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
                     _, fields = _channel_fields(topic)
                     if topic not in ids:  # the first frame of a mode the file had none of
                         register(topic)
-                    mono = st.times[frame]
-                    cells = [_fixed_cells(wall0_us + (mono - cap.mono0) // 1000),
-                             _int_cells(block.offsets)]
-                    cells += [_field_cells(block, fl) for fl in fields]
-                    lits = [b'{"t":', b',"offset":'] + [f',"{fl.name}":'.encode() for fl in fields] + [b"}"]
-                    body, lens = _join(cells, lits)
-                    parts.append((np.full(len(block), ids[topic], np.int64),
-                                  _wall_ns(mono, to_ns), body, lens))
+                    if frame not in shared:
+                        mono = st.times[frame]
+                        shared[frame] = (_fixed_cells(wall0_us + (mono - cap.mono0) // 1000),
+                                         _int_cells(block.offsets), _wall_ns(mono, to_ns))
+                    t_cells, offset_cells, wall_ns = shared[frame]
+                    cells = [t_cells, offset_cells] + [_field_cells(block, fl) for fl in fields]
+                    body, lens = _join(cells, _json_literals(topic, fields))
+                    parts.append((np.full(len(block), ids[topic], np.int64), wall_ns, body, lens))
                     result.frames[topic] = result.frames.get(topic, 0) + len(block)
                 parts.append(_raw_messages(st.index, cap, ids["/serial/raw"], to_ns, st))
                 parts.append(_event_messages(st, cap, ids["/events"], to_ns))
@@ -664,10 +786,11 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
                 body = b"".join(p[2] for p in parts)
                 order = np.argsort(times, kind="stable")
                 starts = np.concatenate(([0], np.cumsum(lens)[:-1]))
-                body = _gather(body, starts[order], lens[order]).tobytes()
                 sequences = np.arange(seq, seq + order.size, dtype=np.int64) & 0xFFFFFFFF
                 seq += order.size
-                bulk.add(channels[order], times[order], body, lens[order], sequences)
+                # the body stays in channel order: the records are laid out in time order
+                # from its slices
+                bulk.add(channels[order], times[order], body, starts[order], lens[order], sequences)
                 result.reads += int((st.index.kinds != EVENT).sum())
             writer.add_metadata("capture", {k: (v if isinstance(v, str) else json.dumps(v))
                                             for k, v in cap.header.items()})
@@ -683,20 +806,23 @@ def _wall_ns(mono_ns: np.ndarray, to_ns: float) -> np.ndarray:
     return (mono_ns.astype(np.float64) + to_ns).astype(np.int64)
 
 
+_RAW_JSON = {RX: b'{"t":%.6f,"dir":"rx","data":"%s"}', TX: b'{"t":%.6f,"dir":"tx","data":"%s"}'}
+
+
 def _raw_messages(index: RecordIndex, cap: Capture, channel: int, to_ns: float, st: Stretch):
     sel = (index.kinds != EVENT).nonzero()[0]
     if sel.size == 0:
         return np.empty(0, np.int64), np.empty(0, np.int64), b"", np.empty(0, np.int64)
-    pieces = []
-    data = index.data
-    for i in sel.tolist():
-        s, n = int(index.starts[i]), int(index.lengths[i])
-        d = "rx" if index.kinds[i] == RX else "tx"
-        pieces.append(b'{"t":%.6f,"dir":"%s","data":"%s"}' % (
-            cap.wall(int(index.mono_ns[i])), d.encode(), base64.b64encode(data[s:s + n])))
-    lens = np.array([len(p) for p in pieces], dtype=np.int64)
-    return (np.full(sel.size, channel, np.int64), _wall_ns(index.mono_ns[sel], to_ns),
-            b"".join(pieces), lens)
+    monos = index.mono_ns[sel]
+    walls = (cap.wall0 + (monos - cap.mono0) / 1e9).tolist()  # cap.wall(), the same floats
+    starts = index.starts[sel]
+    view = memoryview(index.data)
+    b64 = binascii.b2a_base64
+    fmt = [_RAW_JSON[k] for k in index.kinds[sel].tolist()]
+    pieces = [f % (w, b64(view[s:e], newline=False)) for f, w, s, e in
+              zip(fmt, walls, starts.tolist(), (starts + index.lengths[sel]).tolist())]
+    lens = np.fromiter(map(len, pieces), dtype=np.int64, count=len(pieces))
+    return (np.full(sel.size, channel, np.int64), _wall_ns(monos, to_ns), b"".join(pieces), lens)
 
 
 def _event_messages(st: Stretch, cap: Capture, channel: int, to_ns: float):

@@ -375,34 +375,45 @@ def _parse_header(head: bytes, name: str) -> dict:
     return header
 
 
+_LENGTH = struct.Struct("<I")  # a record's length, at byte 9 of its head
+_MONO = np.arange(1, 9)  # a record's monotonic time, bytes 1-8 of its head
+
+
 def _scan(buf: bytes, path: str, base: int) -> tuple[RecordIndex | None, int]:
-    """The whole records at the start of ``buf``, and how many bytes they take."""
-    kinds = array("B")
-    monos = array("q")
+    """The whole records at the start of ``buf``, and how many bytes they take.  The loop
+    only hops from length to length (the one thing that must be sequential); kinds and
+    times are read with numpy afterwards, and a damaged record is reported at the first
+    place the record-by-record check would have stopped."""
     starts = array("q")
-    lengths = array("q")
-    unpack = RECORD.unpack_from
+    add = starts.append
+    unpack = _LENGTH.unpack_from
     n = len(buf)
+    last = n - RECORD_SIZE
     pos = 0
-    ka, ma, sa, la = kinds.append, monos.append, starts.append, lengths.append
-    while pos + RECORD_SIZE <= n:
-        kind, mono, length = unpack(buf, pos)
-        if kind not in KIND_NAMES or length > MAX_RECORD:
-            raise CaptureError(f"'{path}' is damaged at byte {base + pos}: no record starts "
-                               f"there (kind {kind}, length {length})")
+    while pos <= last:
+        (length,) = unpack(buf, pos + 9)
         end = pos + RECORD_SIZE + length
-        if end > n:
+        if end > n or length > MAX_RECORD:
             break
-        ka(kind)
-        ma(mono)
-        sa(pos + RECORD_SIZE)
-        la(length)
+        add(pos)
         pos = end
-    if not kinds:
+    heads = np.frombuffer(starts, dtype=np.int64)
+    u8 = np.frombuffer(buf, dtype=np.uint8)
+    kinds = u8[heads]
+    bad = ((kinds < RX) | (kinds > EVENT)).nonzero()[0]
+    if bad.size or pos <= last:
+        at = int(heads[bad[0]]) if bad.size else pos
+        kind, _, length = RECORD.unpack_from(buf, at)
+        if kind not in KIND_NAMES or length > MAX_RECORD:
+            raise CaptureError(f"'{path}' is damaged at byte {base + at}: no record starts "
+                               f"there (kind {kind}, length {length})")
+    if not heads.size:
         return None, pos
-    return RecordIndex(np.frombuffer(kinds, dtype=np.uint8), np.frombuffer(monos, dtype=np.int64),
-                       np.frombuffer(starts, dtype=np.int64),
-                       np.frombuffer(lengths, dtype=np.int64), buf), pos
+    monos = np.ascontiguousarray(u8[heads[:, None] + _MONO]).view("<i8").ravel()
+    lengths = np.empty(heads.size, dtype=np.int64)
+    lengths[:-1] = np.diff(heads) - RECORD_SIZE
+    lengths[-1] = pos - heads[-1] - RECORD_SIZE
+    return RecordIndex(kinds, monos.astype(np.int64), heads + RECORD_SIZE, lengths, buf), pos
 
 
 def open_capture(path: str | os.PathLike) -> Capture:
