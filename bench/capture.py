@@ -50,6 +50,11 @@ class TimedRecorder(Recorder):
         super().rx(link, mono_s, data)
         self.spent += time.perf_counter() - t
 
+    def rx_reads(self, link, reads):
+        t = time.perf_counter()
+        super().rx_reads(link, reads)
+        self.spent += time.perf_counter() - t
+
     def tx(self, link, mono_s, data):
         t = time.perf_counter()
         super().tx(link, mono_s, data)

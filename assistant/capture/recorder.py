@@ -174,6 +174,16 @@ class Recorder:
                 self._writer.write_raw(encode_record(RX, mono_ns, data)):
             self.rx_bytes += len(data)
 
+    def rx_reads(self, link, reads: list[tuple[bytes, float]]) -> None:
+        """The reads of one hand-over, each its own record with its own time, in one write
+        (the link stamps reads as they arrive and hands them over a few times a second)."""
+        if not reads:
+            return
+        first_ns = _ns(reads[0][1])
+        if self._begin(link, first_ns=first_ns) and self._writer.write_raw(
+                b"".join(encode_record(RX, _ns(mono), data) for data, mono in reads)):
+            self.rx_bytes += sum(len(data) for data, _ in reads)
+
     def tx(self, link, mono_s: float, data: bytes) -> None:
         mono_ns = _ns(mono_s)
         if self._begin(link, first_ns=mono_ns) and \
@@ -265,6 +275,11 @@ class BlackBox:
     def rx(self, link, mono_s: float, data: bytes) -> None:
         self._link = link
         self._append(RX, _ns(mono_s), data)
+
+    def rx_reads(self, link, reads: list[tuple[bytes, float]]) -> None:
+        self._link = link
+        for data, mono in reads:
+            self._append(RX, _ns(mono), data)
 
     def tx(self, link, mono_s: float, data: bytes) -> None:
         self._link = link
@@ -408,6 +423,13 @@ class Tee:
     def rx(self, link, mono_s: float, data: bytes) -> None:
         self._each("rx", link, mono_s, data)
 
+    def rx_reads(self, link, reads: list[tuple[bytes, float]]) -> None:
+        for tap in self._taps:
+            try:
+                tap_reads(tap, link, reads)
+            except Exception:  # noqa: BLE001 - one tap's slip must not cost the others
+                pass
+
     def tx(self, link, mono_s: float, data: bytes) -> None:
         self._each("tx", link, mono_s, data)
 
@@ -416,3 +438,14 @@ class Tee:
 
     def modem(self, link, line: str, on: bool) -> None:
         self._each("modem", link, line, on)
+
+
+def tap_reads(tap, link, reads: list[tuple[bytes, float]]) -> None:
+    """Hand a tap the reads of one hand-over: in one call where it takes them so, else read by
+    read."""
+    many = getattr(tap, "rx_reads", None)
+    if many is not None:
+        many(link, reads)
+    else:
+        for data, mono in reads:
+            tap.rx(link, mono, data)

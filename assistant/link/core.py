@@ -692,9 +692,9 @@ class Link:
         self._keep_read(data, now)
 
     def _keep_read(self, data: bytes, mono: float) -> None:
-        """A read, stamped, waiting for the next hand-over."""
+        """A read, stamped, waiting for the next hand-over (the capture tap gets it then, with
+        its own time: one call and one write a hand-over instead of one a read)."""
         self._last_byte = mono
-        self._tap("rx", mono, data)
         if not self._pending:
             self._pending_since = mono
         self._pending.append((data, mono))
@@ -707,6 +707,17 @@ class Link:
         if not pending:
             return
         self._arrival.update(pending[-1][1], self._pending_bytes)  # the pace, hand-over to hand-over
+        tap = self.recorder
+        if tap is not None:
+            try:
+                many = getattr(tap, "rx_reads", None)  # one call a hand-over where it can
+                if many is not None:
+                    many(self, pending)
+                else:
+                    for piece, mono in pending:
+                        tap.rx(self, mono, piece)
+            except Exception:  # noqa: BLE001 - a recording must never cost the link
+                pass
         self._pending = []
         self._pending_bytes = 0
         offset = self.parser.offset
