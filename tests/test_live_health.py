@@ -93,3 +93,21 @@ def test_no_traffic_is_grey_not_red():
     c = Chassis(health)
     c.run(2.0)
     assert {r.verdict for r in health.evaluate(c.mono + 20.0).values()} == {NA}
+
+
+def test_a_flood_is_judged_on_its_newest_reads_with_bounded_memory():
+    # a pty flood (100 k frames/s) once made the window hold seconds of it (+178 MB) and stall
+    # while judging them
+    from assistant.verify import live
+    health = LiveHealth()
+    parser = StreamParser()
+    block = uplink(vx=0) * 1000
+    t = 100.0
+    for _ in range(4 * live.MAX_PENDING):
+        health.add([Received(t, t, parser.offset, block, parser.feed(block))])
+        t += 0.001
+    assert len(health._pending) == live.MAX_PENDING  # only the newest are kept to judge
+    health.evaluate(t)
+    frames, _ = health.evidence._all()
+    assert frames.size <= live.MAX_FRAMES
+    assert not health._pending

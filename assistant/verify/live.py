@@ -60,6 +60,13 @@ FLAG_STOP = Check("flag_stop", ALL, T("flag_stop", "flag_stop"),
                   {}, _flag_stop, lambda _L: "0", "")
 
 
+# 8 s at 4800 frames/s, a 921600-baud line's most, with room to spare.
+MAX_FRAMES = 40_000
+# Reads queued between two judgements; in a flood only the newest are judged (the badges
+# say what the chassis does now, and the GUI thread must not take seconds of reads at once).
+MAX_PENDING = 256
+
+
 class RecentEvidence(Evidence):
     """Evidence that forgets: ``trim(t0)`` drops the frames before t0, and the counts (frames,
     bad BCC, stray bytes) are those of the reads since then.  The command in force at t0 is
@@ -81,6 +88,9 @@ class RecentEvidence(Evidence):
         with self._lock:
             t, v = self._all()
             lo = int(np.searchsorted(t, t0, "left"))
+            # and never more than MAX_FRAMES: a flood on a pty (100 k frames/s) must not make
+            # the window hold seconds of it (it held 90 MB and stalled while judging them)
+            lo = max(lo, t.size - MAX_FRAMES)
             if lo:
                 self._t, self._v, self._joined = [t[lo:]], [v[lo:]], None
                 self.first_frame_t = float(t[lo]) if lo < t.size else None
@@ -117,7 +127,7 @@ class LiveHealth:
 
     def __init__(self, window_s: float = 8.0, *, scale: float = 1.0, setup: str = "floor",
                  min_hold_s: float = 1.0, settle_s: float = 1.0, min_rest_s: float = 1.0,
-                 checks: Mapping[str, Check] | None = None, pending: int = 4096) -> None:
+                 checks: Mapping[str, Check] | None = None, pending: int = MAX_PENDING) -> None:
         self.window_s, self.scale, self.setup = window_s, scale, setup
         self.min_hold_s, self.settle_s, self.min_rest_s = min_hold_s, settle_s, min_rest_s
         self.checks = dict(checks) if checks is not None else {
