@@ -383,6 +383,19 @@ def _step_of(m: Measured, axis: str) -> Step | None:
     return next((s for s in m.steps if s.axis == axis), None)
 
 
+def _axis_step(check: Check, m: Measured) -> tuple[str, Step | None, Result | None]:
+    """A motion.<axis>.* check's axis and step, or the verdict that ends it before it judges
+    anything (no motion run, no step of that axis on this model, the motors cut)."""
+    axis = check.id.split(".")[1]
+    if (na := _verdict_of_motion(check, m)) is not None:
+        return axis, None, na
+    step = _step_of(m, axis)
+    if step is None:
+        return axis, None, check.na(T("This model has no {a} step.", "该车型没有 {a} 阶跃。",
+                                      a=axis))
+    return axis, step, _cut(check, m, step)
+
+
 def _cut(check: Check, m: Measured, step: Step) -> Result | None:
     """n/a when flag_stop rose during the step: the motors were cut, nothing to judge."""
     w = m.evidence.window(step.t_plus, step.t_zero)
@@ -395,14 +408,9 @@ def _cut(check: Check, m: Measured, step: Step) -> Result | None:
 
 
 def _sign(check: Check, m: Measured) -> Result:
-    axis = check.id.split(".")[1]
-    if (na := _verdict_of_motion(check, m)) is not None:
-        return na
-    step = _step_of(m, axis)
-    if step is None:
-        return check.na(T("This model has no {a} step.", "该车型没有 {a} 阶跃。", a=axis))
-    if (cut := _cut(check, m, step)) is not None:
-        return cut
+    axis, step, early = _axis_step(check, m)
+    if early is not None:
+        return early
     plus, minus = _halves(m, step, axis)
     cmd = step.target
     floor = check.limits["min_response"] * abs(cmd)
@@ -447,14 +455,9 @@ def _sign(check: Check, m: Measured) -> Result:
 
 
 def _gain(check: Check, m: Measured) -> Result:
-    axis = check.id.split(".")[1]
-    if (na := _verdict_of_motion(check, m)) is not None:
-        return na
-    step = _step_of(m, axis)
-    if step is None:
-        return check.na(T("This model has no {a} step.", "该车型没有 {a} 阶跃。", a=axis))
-    if (cut := _cut(check, m, step)) is not None:
-        return cut
+    axis, step, early = _axis_step(check, m)
+    if early is not None:
+        return early
     plus, minus = _halves(m, step, axis)
     gain = (abs(plus) + abs(minus)) / (2 * abs(step.target))
     lo, hi = check.limits["min"], check.limits["max"]
@@ -469,14 +472,9 @@ def _gain(check: Check, m: Measured) -> Result:
 
 
 def _rise(check: Check, m: Measured) -> Result:
-    axis = check.id.split(".")[1]
-    if (na := _verdict_of_motion(check, m)) is not None:
-        return na
-    step = _step_of(m, axis)
-    if step is None:
-        return check.na(T("This model has no {a} step.", "该车型没有 {a} 阶跃。", a=axis))
-    if (cut := _cut(check, m, step)) is not None:
-        return cut
+    axis, step, early = _axis_step(check, m)
+    if early is not None:
+        return early
     plus, _ = _halves(m, step, axis)
     if not abs(plus) >= 0.3 * abs(step.target):
         return check.na(T("No steady response on {a} to time (see motion.{a}.sign).",
