@@ -656,9 +656,7 @@ class Link:
                 data = None
             now = monotonic()
             if data:
-                gap = now - self._last_read
-                self._last_read = now
-                self._keep_read(data, now)
+                gap = self._keep_read(data, now)
                 if self._pending_bytes >= BURST_BYTES:
                     return
                 if gap < COALESCE_S:
@@ -686,19 +684,20 @@ class Link:
         if more:
             data += port.read(more)
         now = time.monotonic()
-        if now - self._last_read < COALESCE_S:
+        if self._keep_read(data, now) < COALESCE_S:
             self._rest_until = now + COALESCE_S
-        self._last_read = now
-        self._keep_read(data, now)
 
-    def _keep_read(self, data: bytes, mono: float) -> None:
+    def _keep_read(self, data: bytes, mono: float) -> float:
         """A read, stamped, waiting for the next hand-over (the capture tap gets it then, with
-        its own time: one call and one write a hand-over instead of one a read)."""
-        self._last_byte = mono
+        its own time: one call and one write a hand-over instead of one a read).  Returns the
+        time since the read before it (a busy line is coalesced)."""
+        gap = mono - self._last_read
+        self._last_read = self._last_byte = mono
         if not self._pending:
             self._pending_since = mono
         self._pending.append((data, mono))
         self._pending_bytes += len(data)
+        return gap
 
     def _hand_over(self) -> None:
         """Parse the reads gathered since the last hand-over, as one, and report them with
