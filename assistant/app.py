@@ -46,17 +46,43 @@ PREWARM_MS = 1500
 
 
 def prewarm_plots() -> None:
-    """Import pyqtgraph in the background (see run_window); a failure here is only a slower
-    first Plots tab, and the import is tried again, with its error, when the tab is built."""
-    import threading
+    """Import pyqtgraph once the window is up (see run_window), so the first look at the
+    Plots or Path tab does not wait for it; a failure here is only a slower first Plots tab,
+    and the import is tried again, with its error, when the tab is built.
 
-    def load() -> None:
+    On the GUI thread, never on a helper: importing it creates shiboken types (pyqtgraph
+    copies every QtGui/QtCore name, subclasses Qt classes), and shiboken keeps its per-type
+    data in one unlocked map (PepType_SOTP, PySide 6.12, abi3 wheels) that the GUI thread
+    reads without the GIL whenever Qt asks a Python-made object for its metaObject().  Done
+    on a helper, it segfaulted the window about 1 run in 20: in a timer event
+    (MetaObjectBuilder::update) while the helper was in PepType_SOTP, or at exit while the
+    interpreter finalized around it.  The import is one stall of the GUI thread (~0.15 s on
+    a quiet machine), 1.5 s after the window shows, instead of one at the first Plots tab."""
+    try:
+        import pyqtgraph  # noqa: F401
+    except Exception:  # noqa: BLE001 - shown when the tab imports it for real
+        pass
+
+
+def close_down(app, window, timers, on_commit) -> None:
+    """After the event loop has ended and the window has shut down (zero on the wire, link
+    and watcher threads joined): take the rest apart in order, while Qt and the interpreter
+    are both whole, rather than whenever the collector and PySide's exit hook get to it."""
+    from PySide6.QtCore import QCoreApplication, QEvent
+
+    for timer in timers:  # nothing new starts (the prewarm's import, a tick of the idle timer)
+        timer.stop()
+    # A Ctrl-C from now on ends the interpreter as usual, not through a finished window.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    for sig, slot in ((app.aboutToQuit, window.shutdown), (app.commitDataRequest, on_commit)):
         try:
-            import pyqtgraph  # noqa: F401
-        except Exception:  # noqa: BLE001 - shown when the tab imports it for real
+            sig.disconnect(slot)
+        except (RuntimeError, TypeError):  # never connected (a window that failed to start)
             pass
-
-    threading.Thread(target=load, name="prewarm plots", daemon=True).start()
+    window.hide()
+    window.deleteLater()
+    # Deferred deletes run outside an event loop only when asked for by name.
+    QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
 
 
 def run_window(port: str | None = None, lang: str | None = None,
@@ -98,7 +124,11 @@ def run_window(port: str | None = None, lang: str | None = None,
     translations.install(lang)
     window = MainWindow(settings, lang=lang, translations=translations)
     app.aboutToQuit.connect(window.shutdown)
-    app.commitDataRequest.connect(lambda manager: end_with_the_session(app, window))
+
+    def on_commit(manager) -> None:
+        end_with_the_session(app, window)
+
+    app.commitDataRequest.connect(on_commit)
     settle_memory()
     startup_probe.install(window)  # bench/startup.py's, only when asked for
     window.show()
@@ -108,12 +138,14 @@ def run_window(port: str | None = None, lang: str | None = None,
             window.open_port(window.port_bar.line_settings(), window.port_bar.reconnect_enabled())
         except ValueError as e:
             window.statusBar().showMessage(str(e), 10000)
-    # pyqtgraph is left out of the start; imported on a helper thread once the window is up,
-    # the first look at the Plots or Path tab no longer waits ~0.15 s for it (the GUI thread
-    # answers meanwhile: an import gives up the interpreter between modules).
-    QTimer.singleShot(PREWARM_MS, prewarm_plots)
+    # pyqtgraph is left out of the start and imported once the window is up (prewarm_plots).
+    prewarm = QTimer(singleShot=True, interval=PREWARM_MS)
+    prewarm.timeout.connect(prewarm_plots)
+    prewarm.start()
     code = app.exec()
-    window.save_settings()
-    window.shutdown()
+    try:
+        window.save_settings()
+    finally:
+        window.shutdown()
+        close_down(app, window, (idle, prewarm), on_commit)
     return code
-

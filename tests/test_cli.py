@@ -174,18 +174,23 @@ def test_no_subcommand_opens_the_window_on_the_port_given(monkeypatch):
 
 def test_the_window_opens_on_the_simulator_and_shows_frames(tmp_path):
     script = """
-import os, sys
+import os, sys, time
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication
 app = QApplication([])
 found = {}
+deadline = time.monotonic() + 30  # a loaded machine builds the window slowly: poll, not wait
 def check():
-    w = next(w for w in app.topLevelWidgets() if w.objectName() == "mainWindow")
+    w = next((w for w in app.topLevelWidgets() if w.objectName() == "mainWindow"), None)
+    if w is None or w.session.stats.frames < 20 and time.monotonic() < deadline:
+        return
     found["title"] = w.windowTitle()
     found["frames"] = w.session.stats.frames
     w.close()
     app.quit()
-QTimer.singleShot(2500, check)
+poll = QTimer(interval=50)
+poll.timeout.connect(check)
+poll.start()
 from assistant.app import run_window
 code = run_window("sim://diff")
 print(found["title"], found["frames"], code)

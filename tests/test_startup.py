@@ -126,19 +126,40 @@ def test_a_tab_built_later_is_put_out_of_the_collectors_sight_like_the_rest(wind
     gc.unfreeze()  # the rest of the test session collects as before
 
 
-def test_pyqtgraph_is_imported_in_the_background_once_the_window_is_up(tmp_path):
-    # run_window starts it PREWARM_MS after the window shows: the first look at the Plots tab
-    # then builds the panel without waiting for the import
+def test_pyqtgraph_is_imported_once_the_window_is_up_and_only_on_the_gui_thread(tmp_path):
+    # run_window imports it PREWARM_MS after the window shows, so the first look at the Plots
+    # tab builds the panel without waiting for the import; on the GUI thread, since making
+    # shiboken types on another thread while the GUI thread runs crashed the window (app.py)
     result = run_python("""
         import sys, threading
-        from assistant import app
-        assert "pyqtgraph" not in sys.modules
-        app.prewarm_plots()
-        for t in threading.enumerate():
-            if t.name == "prewarm plots":
-                t.join(30)
-        print("imported", "pyqtgraph" in sys.modules)
-    """, tmp_path)
+        from PySide6.QtCore import QTimer
+        from PySide6.QtWidgets import QApplication
+        off_gui = set()
+
+        def audit(event, args):
+            if event == "import" and args[0].startswith("pyqtgraph") \\
+                    and threading.current_thread() is not threading.main_thread():
+                off_gui.add(threading.current_thread().name)
+
+        sys.addaudithook(audit)
+        app = QApplication([])
+        shown = {}
+
+        def look():
+            shown.setdefault("without", "pyqtgraph" not in sys.modules)
+            if "pyqtgraph" in sys.modules:
+                app.quit()
+
+        timer = QTimer(interval=20)
+        timer.timeout.connect(look)
+        timer.start()
+        QTimer.singleShot(30000, app.quit)
+        from assistant.app import run_window
+        code = run_window("sim://diff")
+        print("shown without it", shown["without"], "imported", "pyqtgraph" in sys.modules,
+              "off the GUI thread", sorted(off_gui), "exit", code)
+    """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
     assert result.returncode == 0, result.stderr
-    assert "imported True" in result.stdout
-    assert "pyqtgraph" not in result.stderr  # no warning from the import off the GUI thread
+    assert "shown without it True imported True off the GUI thread [] exit 0" in result.stdout, \
+        result.stdout
+    assert "pyqtgraph" not in result.stderr  # no warning from the import
