@@ -463,10 +463,16 @@ def test_a_looping_replay_keeps_its_clock_going_forward(tmp_path):
 
 # -- the black box -------------------------------------------------------------------------------
 
+def _clock_at(seconds: float):
+    """A monotonic clock standing at ``seconds`` (the box's "now"): stamps built back from the
+    real clock went negative on a machine up for less than their span."""
+    return lambda: round(seconds * 1e9)
+
+
 def test_the_black_box_keeps_the_last_ten_minutes_within_its_bytes(tmp_path):
-    box = BlackBox(max_bytes=1 << 20)
+    now = 1200.5  # a machine up for 20 minutes
+    box = BlackBox(max_bytes=1 << 20, clock_ns=_clock_at(now))
     link = Link(LineSettings("sim://diff"))
-    now = time.monotonic()
     frame = bytes(range(24))
     for i in range(1200 * 20):  # 20 minutes at 20 reads/s
         box.rx(link, now - 1200 + i / 20, frame)
@@ -484,10 +490,21 @@ def test_the_black_box_keeps_the_last_ten_minutes_within_its_bytes(tmp_path):
     assert all(r.data == frame for r in records if r.kind == RX)
 
 
-def test_a_black_box_bounded_in_bytes_drops_the_oldest(tmp_path):
-    box = BlackBox(max_bytes=256 << 10)
+def test_a_black_box_on_a_machine_booted_seconds_ago_keeps_all_it_heard(tmp_path):
+    # its ten minutes reach back before the boot: nothing is cut, a stamp of 0 included
+    box = BlackBox(clock_ns=_clock_at(3.0))
     link = Link(LineSettings("sim://diff"))
-    now = time.monotonic()
+    for i in range(60):
+        box.rx(link, i / 20, bytes([i]))
+    assert box.save(tmp_path / "boot.wtcap") == 60
+    with Capture(tmp_path / "boot.wtcap") as cap:
+        assert [r.data for r in cap.records()] == [bytes([i]) for i in range(60)]
+
+
+def test_a_black_box_bounded_in_bytes_drops_the_oldest(tmp_path):
+    now = 100.5
+    box = BlackBox(max_bytes=256 << 10, clock_ns=_clock_at(now))
+    link = Link(LineSettings("sim://diff"))
     for i in range(2000):
         box.rx(link, now - 100 + i * 0.05, os.urandom(1024))  # incompressible
     assert box.memory_bytes <= 256 << 10

@@ -256,13 +256,17 @@ class _Chunk:
 class BlackBox:
     """The last ``seconds`` of a link's traffic (and at most ``max_bytes`` of memory), kept
     as encoded capture records in zlib-compressed chunks; ``save(path)`` writes them out as
-    a capture.  A tap: attach it with ``link.recorder = box`` (or inside a ``Tee``)."""
+    a capture.  A tap: attach it with ``link.recorder = box`` (or inside a ``Tee``).
+    ``clock_ns`` is the monotonic clock the link stamps its reads on (its events and the
+    save's "now" are read from it)."""
 
-    def __init__(self, seconds: float = BLACK_BOX_SECONDS, max_bytes: int = BLACK_BOX_BYTES) -> None:
+    def __init__(self, seconds: float = BLACK_BOX_SECONDS, max_bytes: int = BLACK_BOX_BYTES,
+                 clock_ns: Callable[[], int] = time.monotonic_ns) -> None:
         if not seconds > 0 or max_bytes < _CHUNK_BYTES:
             raise ValueError("a black box needs a positive time span and at least 64 KiB")
         self.seconds = float(seconds)
         self.max_bytes = int(max_bytes)
+        self._clock_ns = clock_ns
         self._chunks: deque[_Chunk] = deque()
         self._held = 0  # bytes held in memory (compressed closed chunks + the open one)
         self._lock = threading.Lock()
@@ -287,16 +291,16 @@ class BlackBox:
 
     def status(self, link, status) -> None:
         self._link = link
-        mono_ns = time.monotonic_ns()
+        mono_ns = self._clock_ns()
         payload = self._events.event(link, status, mono_ns)
         if payload is not None:
             self._append(EVENT, mono_ns, payload)
 
     def modem(self, link, line: str, on: bool) -> None:
-        self._append(EVENT, time.monotonic_ns(), event_payload("modem", line=line, on=bool(on)))
+        self._append(EVENT, self._clock_ns(), event_payload("modem", line=line, on=bool(on)))
 
     def marker(self, text: str = "") -> None:
-        self._append(EVENT, time.monotonic_ns(), event_payload("marker", text=str(text)))
+        self._append(EVENT, self._clock_ns(), event_payload("marker", text=str(text)))
 
     # -- for the window ----------------------------------------------------------------------
 
@@ -321,7 +325,7 @@ class BlackBox:
         """Write what it holds (the last ``seconds``) as a capture; returns the number of
         records written.  Raises CaptureError (one plain line) when the file cannot be
         written; the box keeps its contents either way."""
-        now_ns = time.monotonic_ns()
+        now_ns = self._clock_ns()
         cutoff = now_ns - int(self.seconds * 1e9)
         with self._lock:
             chunks = [(c.data if not c.closed else zlib.decompress(c.data)) for c in self._chunks
