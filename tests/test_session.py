@@ -200,3 +200,25 @@ def test_a_wall_clock_set_back_does_not_freeze_the_stamps():
     log.ingest([received(p, uplink() * 2, t=1000.0, mono=10.1)])  # NTP set the clock back
     t = [e.t for e in log.entries_since(0)]
     assert t[1] == 5000.0 and t[2] == t[3] == 1000.0
+
+
+def test_a_write_between_two_reads_sits_between_them_in_time_whatever_came_between_two_clocks():
+    # Each read and write reads the monotonic clock, then the wall clock: the GIL (5 ms
+    # switch interval) or the scheduler may come between the two, so one item's wall time can
+    # run a few ms ahead of the next one's while the monotonic times are in order.  The log
+    # shows them in the order they happened, times never going back (under load at 100
+    # frames/s the hex pane had a TX line after the frame read 0.3 ms after it).
+    log = TrafficLog()
+    p = StreamParser()
+    log.ingest([received(p, uplink(vx=1), t=1000.000, mono=10.000)])
+    log.ingest([Sent(1000.0060, 10.0010, command(vx=100), "command")])  # wall read 5 ms late
+    log.ingest([received(p, uplink(vx=2), t=1000.0013, mono=10.0013)])
+    log.ingest([Gap(1000.0020, 1000.0040, p.offset)])  # a gap's wall times, clock read promptly
+    log.ingest([received(p, uplink(vx=3), t=1000.0100, mono=10.0100)])
+    t = [e.t for e in log.entries_since(0)]
+    assert [e.kind for e in log.entries_since(0)] == [FRAME, SENT, FRAME, GAP, FRAME]
+    assert all(b >= a for a, b in zip(t, t[1:])), t
+    assert t[0] == 1000.0 and t[-1] == 1000.01  # nothing moved that was in order
+    # a wall clock set back by more than a moment's jitter still shows (see above)
+    log.ingest([received(p, uplink(), t=990.0, mono=10.02)])
+    assert log.entries_since(0)[-1].t == 990.0

@@ -19,6 +19,11 @@ from ..protocol.parser import BadChecksum, ParseBatch
 from .telemetry import DEFAULT_BAUD
 
 DEFAULT_CAPACITY = 5_000  # 4 min at 20 Hz, 10 s at the 480 frames/s line rate
+# A read or a write reads the monotonic clock, then the wall clock, and the GIL (its 5 ms
+# switch interval) or the scheduler may come between the two: an item's wall time may run a
+# few ms ahead of the next one's.  A line that would go back by less than this is shown at the
+# time of the line above; more is the wall clock set back, and shows.
+WALL_JITTER_S = 1.0
 
 FRAME, BAD, STRAY, SENT, GAP = "frame", "bad", "stray", "sent", "gap"
 
@@ -65,6 +70,7 @@ class TrafficLog:
         self._entries: deque[LogEntry] = deque(maxlen=capacity)
         self._next_seq = 0
         self._bytes_sent = 0
+        self._last_t = -math.inf  # the wall time of the newest entry
         self.new_link(DEFAULT_BAUD)
 
     def new_link(self, baud: int) -> None:
@@ -135,8 +141,8 @@ class TrafficLog:
                 for kind, offset, data, spec, expected in pieces.last(size - skip):
                     mono = max(last, self._arrivals.mono(offset + len(data), item))
                     self._entries.append(LogEntry(self._next_seq, kind,
-                                                  item.t + (mono - item.mono), offset,
-                                                  data, spec, expected))
+                                                  self._in_order(item.t + (mono - item.mono)),
+                                                  offset, data, spec, expected))
                     self._next_seq += 1
                     last = mono
                 self._last_mono = last
@@ -149,12 +155,20 @@ class TrafficLog:
 
     def _entry(self, item: Sent | Gap) -> LogEntry:
         if isinstance(item, Sent):
-            entry = LogEntry(self._next_seq, SENT, item.t, self._bytes_sent, item.data,
-                             _sent_spec(item.data), note=item.kind)
+            entry = LogEntry(self._next_seq, SENT, self._in_order(item.t), self._bytes_sent,
+                             item.data, _sent_spec(item.data), note=item.kind)
             self._bytes_sent += len(item.data)
             return entry
-        return LogEntry(self._next_seq, GAP, item.t_back, item.offset, b"",
+        return LogEntry(self._next_seq, GAP, self._in_order(item.t_back), item.offset, b"",
                         note=f"{item.duration:.1f}")
+
+    def _in_order(self, t: float) -> float:
+        """``t``, or the time of the line above when it is behind that by a clock read's
+        jitter (see WALL_JITTER_S)."""
+        if self._last_t - WALL_JITTER_S < t < self._last_t:
+            t = self._last_t
+        self._last_t = t
+        return t
 
 
 class _Pieces:
