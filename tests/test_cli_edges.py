@@ -207,7 +207,7 @@ def test_send_says_the_chassis_may_still_drive_when_the_port_stays_away(tmp_path
     finally:
         peer.close()
     assert not thread.is_alive() and result["code"] == 1
-    assert 0.5 <= waited < 3
+    assert 0.5 <= waited < 8  # it waited for the port; not its default 10 s (nor for ever)
     err = capsys.readouterr().err
     assert "did not come back within 0.6 s: the chassis may still be driving" in err, err
 

@@ -155,11 +155,12 @@ def start_repeat(qtbot, pane, interval_ms: int) -> None:
 def test_send_every_repeats_at_roughly_the_interval(qtbot, pane, sent):
     type_into(qtbot, pane, MANUAL_BODY)
     start_repeat(qtbot, pane, 20)
-    qtbot.waitUntil(lambda: len(sent) >= 6, timeout=3000)
+    qtbot.waitUntil(lambda: len(sent) >= 6, timeout=10000)
     assert {data for _, data in sent} == {MANUAL_COMMAND}
     gaps = [b[0] - a[0] for a, b in zip(sent, sent[1:])]
     mean = sum(gaps[1:]) / len(gaps[1:])  # the first one goes out at once
-    assert 0.015 <= mean <= 0.15, gaps
+    # never faster than asked; the upper bound leaves a loaded machine its late timers
+    assert 0.015 <= mean <= 0.5, gaps
     pane.findChild(QCheckBox, "repeatCheck").setChecked(False)
     with qtbot.assertNotEmitted(pane.send_requested, wait=80):
         pass

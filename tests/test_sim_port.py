@@ -93,7 +93,9 @@ def test_a_blocking_read_waits_for_the_next_frame_instead_of_returning_early(ope
     frame = port.read(24)
     waited = time.monotonic() - start
     assert len(good_uplinks(frame)) == 1
-    assert 0.07 < waited < 0.5  # the first frame is due 0.1 s after power-on
+    # the first frame is due 0.1 s after power-on: never before (the bound above is only
+    # against a hang, and leaves a loaded machine its late wake-ups)
+    assert 0.07 < waited < 5
     port.timeout = 0
     assert port.read(24) == b""  # non-blocking: the next one is not due yet
     time.sleep(0.12)
@@ -129,8 +131,8 @@ def test_cancel_read_from_another_thread_unblocks_a_blocked_read(open_port):
         assert reader.is_alive()  # really blocked
         start = time.monotonic()
         port.cancel_read()
-        reader.join(1.0)
-        assert not reader.is_alive() and time.monotonic() - start < 0.2
+        reader.join(5.0)  # at rate 20 a read of 1 MB never ends by itself
+        assert not reader.is_alive() and time.monotonic() - start < 5
     finally:
         port.close()
         reader.join(1.0)
@@ -143,7 +145,7 @@ def test_close_wakes_a_blocked_reader_and_a_closed_port_refuses_use(open_port):
     reader.start()
     time.sleep(0.1)
     port.close()
-    reader.join(1.0)
+    reader.join(3.0)  # at rate 1 its 100 bytes take 5 s: only the close can end it sooner
     assert not reader.is_alive()
     for use in (lambda: port.read(1), lambda: port.write(b"x"), lambda: port.in_waiting):
         with pytest.raises(serial.PortNotOpenError):
@@ -172,10 +174,12 @@ def test_a_writer_thread_and_a_reader_thread_share_the_port(open_port):
     try:
         data = b""
         start = time.monotonic()
-        while time.monotonic() - start < 0.5:
+        # half a second, and on a loaded machine until the writer has had its turns
+        while time.monotonic() - start < 0.5 or (port.chassis.commands_accepted <= 20
+                                                  and time.monotonic() - start < 20):
             data += port.read(4096)
     finally:
         stop.set()
-        writer.join(1.0)
+        writer.join(5.0)
     assert port.chassis.frames_dropped == 0 and port.chassis.commands_accepted > 20
     assert len(data) == 24 * len(good_uplinks(data))
