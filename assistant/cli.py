@@ -2,7 +2,8 @@
 
 Messages are in English; the field annotations of ``decode`` can be printed in Chinese with
 ``--lang zh`` because the field tables carry both languages.  Bad input of any kind prints
-one line on stderr naming the problem and exits with status 2, never a traceback.
+one line on stderr naming the problem and exits with status 2, never a traceback; every exit
+status is one of ``exit_status``'s (the README's table).
 """
 from __future__ import annotations
 
@@ -19,13 +20,15 @@ import time
 from typing import Iterator, NoReturn, Sequence, TextIO
 
 from . import __version__
+from .exit_status import (BAD_INPUT, INTERRUPTED, OUTPUT_FAILED, PORT, SIGNALLED, OutputFailed,
+                          open_failed)
 from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, Frame, HexError, ParseBatch,
                        ProtocolError, StreamParser, encode_command, format_hex, parse_hex)
 from .protocol.annotate import clock_text, render_event, render_summary
 from .protocol.parser import BadChecksum, Event, Stray
 
 PROG = "wheeltec-assistant"
-EXIT_USAGE = 2
+EXIT_USAGE = BAD_INPUT
 FILE_CHUNK = 1 << 20
 MAX_HEX_TEXT = 64 << 20  # characters of hex text read from standard input (a capture is binary)
 FIFO_WAIT_S = 3.0  # how long decode --file waits for a FIFO's writer to start
@@ -43,7 +46,7 @@ class UsageError(Exception):
     """Bad input from the user: one line on stderr, exit status 2."""
 
 
-EXIT_OUTPUT = 1  # standard output failed (a full disk); a closed pipe (| head) ends quietly
+EXIT_OUTPUT = OUTPUT_FAILED  # standard output failed (a full disk); a closed pipe (| head) ends quietly
 
 
 class OutputError(Exception):
@@ -332,7 +335,7 @@ def _byte(text: str) -> int:
 
 # -- the live link: monitor, send, ports ---------------------------------------------------------
 
-EXIT_LINK = 1  # the port could not be opened or went away
+EXIT_LINK = PORT  # the port could not be opened or went away
 
 
 def _line_settings(args: argparse.Namespace):
@@ -454,7 +457,7 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     finally:
         record_failed = finish_recording(recorder)  # said when it happened
     if status.failure:
-        return EXIT_LINK
+        return open_failed(status.failure)
     summary = link.parser.summary()
     rate = reporter.rate_hz()
     summary["rate_hz"] = round(rate, 3) if rate is not None else None
@@ -470,9 +473,17 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
             raise
         _silence_stdout()  # the terminal that closed (SIGHUP) was stdout: nothing to tell
     if terminated is not None:
-        return 128 + terminated
+        return SIGNALLED + terminated
     lost = status.state == LinkState.CLOSED and status.reason.startswith("the port went away")
-    return EXIT_LINK if lost else EXIT_USAGE if record_failed else 0
+    if lost:
+        return EXIT_LINK
+    if record_failed:  # a full disk: said when it happened; not bad input
+        return OUTPUT_FAILED
+    cut = getattr(link.end_of_stream, "truncation", "")
+    if cut:  # a replayed capture played up to where it was cut off: as decode says it
+        print(f"{PROG}: error: {cut} (replayed)", file=sys.stderr)
+        return EXIT_USAGE
+    return 0
 
 
 class _SendReporter(_Reporter):
@@ -564,7 +575,7 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         # The loop sent zero and closed the port on its way out.
         print(f"{PROG}: interrupted; sent {link.frames_sent} frames, the last one zero",
               file=sys.stderr)
-        return 130
+        return INTERRUPTED
     except Terminated as e:  # SIGTERM, SIGHUP (the terminal closed), SIGQUIT: the same
         try:
             print(f"{PROG}: {signal_name(e.signum)}; sent {link.frames_sent} frames, the last "
@@ -575,10 +586,8 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     finally:
         reporter.cancel()
         finish_recording(recorder)  # a failed recording was said when it happened
-    if recorder is not None and recorder.error:
-        return EXIT_USAGE
     if status.failure:
-        return EXIT_LINK
+        return open_failed(status.failure)
     if reporter.lost_after is not None:
         if reporter.zero_after_return:
             print(f"{PROG}: the port went away after {reporter.lost_after:.1f} s of driving and "
@@ -592,6 +601,8 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
                   f"hand", file=sys.stderr)
         return EXIT_LINK
     out.write(f"sent {link.frames_sent} frames; last: {format_hex(link.last_command_frame)}\n")
+    if recorder is not None and recorder.error:
+        return OUTPUT_FAILED  # a full disk, said when it happened
     return 0
 
 
@@ -630,8 +641,8 @@ def cmd_install_desktop(args: argparse.Namespace, out: TextIO, stdin: TextIO) ->
         raise UsageError("install-desktop is for Linux desktops; see the README for Windows")
     try:
         done = remove_desktop() if args.remove else install_desktop()
-    except OSError as e:
-        raise UsageError(f"cannot write '{e.filename}': {e.strerror or e}") from None
+    except OSError as e:  # a full disk or a folder it may not write: an output that failed
+        raise OutputFailed(f"cannot write '{e.filename}': {e.strerror or e}") from None
     for path in done.files:
         out.write(f"{'removed' if args.remove else 'wrote'} {path}\n")
     if done.exec_command:
@@ -801,6 +812,9 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
             return 0  # the reader went away (| head): not an error of ours
         print(f"{PROG}: error: cannot write to standard output: {e}", file=sys.stderr)
         return EXIT_OUTPUT
+    except OutputFailed as e:  # a file that failed part-way (a full disk): not bad input
+        print(f"{PROG}: error: {_printable(str(e))}", file=sys.stderr)
+        return OUTPUT_FAILED
     except (UsageError, ValueError) as e:
         # ValueError: the option checks of sub-commands that cannot import this module's
         # UsageError (the simulator's), always one line of plain words.
@@ -810,7 +824,7 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         _silence_stdout()  # the reader went away (| head): not an error of ours
         return 0
     except KeyboardInterrupt:
-        return 130
+        return INTERRUPTED
 
 
 def _printable(text: str) -> str:

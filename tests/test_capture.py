@@ -268,7 +268,7 @@ def test_a_full_disk_stops_the_recording_not_the_link(tmp_path):
     assert link.parser.frames["uplink"] > 10  # the link went on reading
     code, out, err = run_cli("monitor", "sim://diff?rate=100", "--duration", "0.3", "--json",
                              "--record", "/dev/full")
-    assert code == 2
+    assert code == 4  # an output failed part-way: not bad input (issue 18, point 10)
     assert err.count("\n") <= 3 and "cannot write '/dev/full'" in err and "Traceback" not in err
     assert sum(o["kind"] == "uplink" for o in jsonl(out)) > 5
 
@@ -332,7 +332,7 @@ def test_what_is_not_a_readable_capture_is_refused_in_one_line(tmp_path, content
     assert words in str(e.value) and "\n" not in str(e.value)
     for argv in (("export", str(p), "--to", "csv"), ("monitor", f"replay://{p}")):
         code, _, err = run_cli(*argv)
-        assert code in (1, 2, 3) and err.count("\n") == 1 and words in err, (argv, err)
+        assert code == 2 and err.count("\n") == 1 and words in err, (argv, err)
 
 
 def test_export_refuses_missing_files_directories_and_unwritable_output(tmp_path):
@@ -344,7 +344,7 @@ def test_export_refuses_missing_files_directories_and_unwritable_output(tmp_path
     p.write_bytes(_capture_bytes())
     if os.path.exists("/dev/full"):
         code, _, err = run_cli("export", str(p), "--to", "pcap", "-o", "/dev/full")
-        assert code == 2 and "cannot write '/dev/full'" in err and err.count("\n") == 1
+        assert code == 4 and "cannot write '/dev/full'" in err and err.count("\n") == 1
     code, _, err = run_cli("export", str(p), "--to", "mcap", "-o", str(tmp_path / "no" / "x.mcap"))
     assert code == 2 and "cannot write" in err and err.count("\n") == 1
     code, _, err = run_cli("monitor", "sim://diff", "--duration", "0.1",
@@ -439,7 +439,7 @@ def test_a_replay_takes_no_writes_and_says_so(tmp_path):
 
 def test_replay_url_errors_are_plain(tmp_path):
     code, _, err = run_cli("monitor", f"replay://{tmp_path}/missing.wtcap", "--duration", "0.2")
-    assert code in (1, 3) and "cannot replay" in err and "No such file" in err
+    assert code == 2 and "cannot replay" in err and "No such file" in err
     assert err.count("\n") == 1
     code, _, err = run_cli("monitor", "replay://x.wtcap?loop=maybe", "--duration", "0.2")
     assert "loop must be 0 or 1" in err

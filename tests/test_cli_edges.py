@@ -93,21 +93,21 @@ needs_dev_full = pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no 
                                   ["decode", "7B"], ["udev-rule"],
                                   ["monitor", "sim://diff", "--duration", "0.5"],
                                   ["send", "sim://diff", "--duration", "0.2"]])
-def test_a_full_disk_on_stdout_is_one_line_and_exit_1(args):
+def test_a_full_disk_on_stdout_is_one_line_and_exit_4(args):
     with open("/dev/full", "w") as full:
         proc = subprocess.run([*ASSISTANT, *args], stdout=full, stderr=subprocess.PIPE,
                               text=True, timeout=20)
     assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
-    assert proc.returncode == 1, proc.stderr
+    assert proc.returncode == 4, proc.stderr  # an output failed: not bad input, not the port
     assert "cannot write to standard output: No space left on device" in proc.stderr
 
 
 @posix_only
 @pytest.mark.parametrize("args", [["encode", "--vx", "0.1"], ["decode", "7B"], ["udev-rule"]])
-def test_a_closed_stdout_is_one_line_and_exit_1(args):
+def test_a_closed_stdout_is_one_line_and_exit_4(args):
     proc = subprocess.run([*ASSISTANT, *args], stderr=subprocess.PIPE, text=True, timeout=20,
                           preexec_fn=lambda: os.close(1))
-    assert proc.returncode == 1, proc.stderr
+    assert proc.returncode == 4, proc.stderr
     assert "standard output: it is closed" in one_error_line(proc.stderr)
 
 
@@ -146,14 +146,14 @@ class FailingOutput(io.StringIO):
 
 @posix_only
 @pytest.mark.parametrize("error, code", [(BrokenPipeError(32, "Broken pipe"), 0),
-                                         (OSError(28, "No space left on device"), 1)])
+                                         (OSError(28, "No space left on device"), 4)])
 def test_monitor_ends_on_a_failing_stdout_and_sends_zero(peer, capsys, error, code):
     out = FailingOutput(error, after=2)
     with Chassis(peer):
         assert main(["monitor", peer.path, "--duration", "10"], out=out) == code
     err = capsys.readouterr().err
     assert "went away" not in err
-    assert ("No space left" in err) == (code == 1)
+    assert ("No space left" in err) == (code == 4)
     assert peer.read_for(0.2).endswith(STOP_COMMAND)
 
 
@@ -186,7 +186,7 @@ def test_send_waits_for_the_port_to_come_back_and_sends_zero_to_it(tmp_path, cap
         first.close()
         if second is not None:
             second.close()
-    assert not thread.is_alive() and result["code"] == 1
+    assert not thread.is_alive() and result["code"] == 3
     assert command(vx=200) not in wire  # the robot does not pick up where it left off
     err = capsys.readouterr().err
     assert "came back" in err and "zero was sent" in err, err
@@ -206,7 +206,7 @@ def test_send_says_the_chassis_may_still_drive_when_the_port_stays_away(tmp_path
         waited = time.monotonic() - lost
     finally:
         peer.close()
-    assert not thread.is_alive() and result["code"] == 1
+    assert not thread.is_alive() and result["code"] == 3
     assert 0.5 <= waited < 3
     err = capsys.readouterr().err
     assert "did not come back within 0.6 s: the chassis may still be driving" in err, err
@@ -214,7 +214,7 @@ def test_send_says_the_chassis_may_still_drive_when_the_port_stays_away(tmp_path
 
 @posix_only
 def test_send_to_a_port_that_cannot_be_opened_does_not_say_sending(tmp_path, capsys):
-    assert main(["send", str(tmp_path / "nothing"), "--vx", "0.1"], out=io.StringIO()) == 1
+    assert main(["send", str(tmp_path / "nothing"), "--vx", "0.1"], out=io.StringIO()) == 3
     err = capsys.readouterr().err
     assert "sending" not in err and "does not exist" in one_error_line(err)
 
@@ -369,7 +369,7 @@ def test_a_real_line_settings_error_still_says_so():
 
 
 def test_monitor_of_a_bad_sim_url_is_one_line(capsys):
-    assert main(["monitor", "sim://nope"], out=io.StringIO()) == 1
+    assert main(["monitor", "sim://nope"], out=io.StringIO()) == 2  # the URL itself: bad input
     line = one_error_line(capsys.readouterr().err)
     assert "has no model 'nope'" in line and "line settings" not in line
 

@@ -89,7 +89,7 @@ def test_monitor_text_is_one_line_per_frame_with_the_clock(peer):
 
 
 def test_monitor_on_a_missing_port_says_so_and_fails(tmp_path, capsys):
-    assert main(["monitor", str(tmp_path / "ttyUSB5"), "--duration", "1"], out=io.StringIO()) == 1
+    assert main(["monitor", str(tmp_path / "ttyUSB5"), "--duration", "1"], out=io.StringIO()) == 3
     err = capsys.readouterr().err
     assert "does not exist" in err and "Traceback" not in err
 

@@ -175,7 +175,7 @@ def test_urls_are_not_locked_and_open_twice():
 
 @linux_only
 def test_two_copies_of_the_assistant_do_not_share_a_port(peer, tmp_path, private_lock_dir):
-    """The real command line, twice: the second `monitor` exits 1 and names the first."""
+    """The real command line, twice: the second `monitor` exits 3 and names the first."""
     exe = shutil.which("wheeltec-assistant", path=os.path.dirname(sys.executable))
     argv = [exe] if exe else [sys.executable, "-m", "assistant"]
     env = dict(os.environ)
@@ -185,7 +185,7 @@ def test_two_copies_of_the_assistant_do_not_share_a_port(peer, tmp_path, private
         assert "open:" in first.stderr.readline()
         second = subprocess.run(argv + ["monitor", peer.path, "--duration", "2"],
                                 capture_output=True, text=True, timeout=30, env=env)
-        assert second.returncode == 1
+        assert second.returncode == 3
         err = second.stderr
         assert "Traceback" not in err
         name = "wheeltec-assistant" if exe else "python"
@@ -202,7 +202,7 @@ def test_two_copies_of_the_assistant_do_not_share_a_port(peer, tmp_path, private
 def test_monitor_on_a_held_port_says_who_holds_it_and_fails(peer, tmp_path, private_lock_dir,
                                                             capsys):
     with assistant_holding(tmp_path, peer.path, private_lock_dir) as holder:
-        assert main(["monitor", peer.path, "--duration", "1"], out=io.StringIO()) == 1
+        assert main(["monitor", peer.path, "--duration", "1"], out=io.StringIO()) == 3
     err = capsys.readouterr().err
     assert f"is in use by chassis_tool.py (PID {holder.pid})" in err
     assert "Traceback" not in err

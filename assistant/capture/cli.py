@@ -1,7 +1,8 @@
 """The command line's side of captures: ``export``, ``--record FILE`` for monitor, send and
 sim, and ``decode --file CAPTURE``.  Errors are ValueError with one plain line (the main
-command line prints it and exits with status 2); it does not import the main command line at
-import time (that would be a cycle)."""
+command line prints it and exits with status 2), or OutputFailed for an export that failed
+part-way (status 4); it does not import the main command line at import time (that would be
+a cycle)."""
 from __future__ import annotations
 
 import argparse
@@ -9,8 +10,9 @@ import json
 import sys
 from typing import Callable, TextIO
 
+from ..exit_status import OutputFailed
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, StreamParser
-from .export import FORMATS, export
+from .export import FORMATS, ExportWriteFailed, export
 from .format import EVENT, Capture, CaptureError, sniff
 from .recorder import Recorder
 
@@ -51,6 +53,8 @@ def add_export_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:
 def run_export(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
     try:
         result = export(args.capture, args.to, args.output)
+    except ExportWriteFailed as e:  # a full disk part-way: what was written is no use either
+        raise OutputFailed(str(e)) from None
     except CaptureError as e:
         raise CaptureInputError(str(e)) from None
     for path in result.paths:

@@ -46,6 +46,10 @@ class MissingDependency(CaptureError):
     pass
 
 
+class ExportWriteFailed(CaptureError):
+    """The output was opened but writing it failed part-way (a full disk): not bad input."""
+
+
 # -- column names and text tables ---------------------------------------------------------------
 
 _UNIT_SUFFIX = {"m/s": "m_s", "rad/s": "rad_s", "m/s²": "m_s2", "V": "v", "A": "a", "m": "m"}
@@ -427,7 +431,7 @@ def _write(f, data: bytes, path: str) -> None:
     try:
         f.write(data)
     except OSError as e:
-        raise CaptureError(f"cannot write '{path}': {e.strerror or e}") from None
+        raise ExportWriteFailed(f"cannot write '{path}': {e.strerror or e}") from None
 
 
 # -- pcap ----------------------------------------------------------------------------------------
@@ -796,7 +800,7 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
                                             for k, v in cap.header.items()})
             writer.finish()
         except OSError as e:
-            raise CaptureError(f"cannot write '{path}': {e.strerror or e}") from None
+            raise ExportWriteFailed(f"cannot write '{path}': {e.strerror or e}") from None
     result.messages = bulk.count
     result.truncated = cap.truncation
     return result
@@ -862,4 +866,4 @@ def export(path: str, to: str, out: str | None = None) -> ExportResult:
             return EXPORTERS[to](cap, out)
         except OSError as e:  # closing a file on a full disk, say
             where = e.filename or out or "the export"
-            raise CaptureError(f"cannot write '{where}': {e.strerror or e}") from None
+            raise ExportWriteFailed(f"cannot write '{where}': {e.strerror or e}") from None

@@ -45,9 +45,14 @@ class ReplayWriteRefused(serial.SerialException):
 
 
 class ReplayEnded(serial.SerialException):
-    """The capture has been played to its end."""
+    """The capture has been played to its end; ``truncation`` (the reader's words, else "")
+    when that end is where the file was cut off inside a record."""
 
     end_of_stream = True  # the link closes normally instead of reconnecting
+
+    def __init__(self, message: str, truncation: str = "") -> None:
+        super().__init__(message)
+        self.truncation = truncation
 
 
 @dataclass(frozen=True)
@@ -220,7 +225,8 @@ class Player:
                     return out
                 if self.finished:
                     if not self.hold_at_end:
-                        raise ReplayEnded("the capture has been played to its end")
+                        raise ReplayEnded("the capture has been played to its end",
+                                          self.truncation if self.truncated else "")
                     if not self._paused:
                         self._anchor()
                         self._paused = True

@@ -318,6 +318,9 @@ class Link:
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
         self.frames_sent = 0
+        # What ended the stream, when the port itself did (a replay's ReplayEnded: its
+        # ``truncation`` says whether the capture was cut off there).
+        self.end_of_stream: BaseException | None = None
         # A capture tap (assistant.capture: Recorder, BlackBox, Tee), set from any thread; it
         # is called in this thread with each read, write, state and modem-line change.
         self.recorder = None
@@ -464,6 +467,7 @@ class Link:
                     self._serve_once(deadline)
                 except (serial.SerialException, OSError) as e:
                     if getattr(e, "end_of_stream", False):
+                        self.end_of_stream = e
                         break  # a replayed capture played to its end: close as if asked to
                     self._lost(e)
             return self._status

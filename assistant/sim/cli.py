@@ -127,7 +127,8 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
 def run_sim(args: argparse.Namespace, out: TextIO, stdin: TextIO | None = None, *,
             stop: threading.Event | None = None) -> int:
     """Serve until Ctrl+C, SIGTERM or ``stop``; the first line on ``out`` is where to connect.
-    Returns 0 after cleaning up (the --link symlink is removed)."""
+    Returns 0 after cleaning up (the --link symlink is removed), OUTPUT_FAILED when the
+    --record capture could not be written to the end."""
     config = config_from_args(args)
     if args.link and not args.pty:
         raise ValueError("--link goes with --pty (a TCP server has no device path)")
@@ -153,7 +154,8 @@ def run_sim(args: argparse.Namespace, out: TextIO, stdin: TextIO | None = None, 
                           tap=recording.tap)
     finally:
         recording.close()
-    return 0 if recording.error is None else 2
+    from ..exit_status import OUTPUT_FAILED
+    return 0 if recording.error is None else OUTPUT_FAILED  # a full disk, said when it happened
 
 
 class _SimRecording:
