@@ -1912,6 +1912,10 @@ Text: characters with a line ending.</source>
         <translation>检查已结束：{reason}</translation>
     </message>
     <message>
+        <source>INCOMPLETE</source>
+        <translation>未完成</translation>
+    </message>
+    <message>
         <source>{p} pass, {w} warn, {f} fail, {n} n/a, {i} info</source>
         <translation>{p} 项通过，{w} 项警告，{f} 项不通过，{n} 项不适用，{i} 项信息</translation>
     </message>

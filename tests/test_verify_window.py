@@ -243,3 +243,22 @@ def test_the_dialog_follows_the_window_into_chinese_and_back(qtbot, tmp_path):
     finally:
         w.close()
         translations.install("en")
+
+
+@pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
+def test_a_run_whose_port_is_lost_shows_incomplete_not_pass(qtbot, window, tmp_path):
+    """Issue 18, point 2: the port lost at rest ended the run with "Stopped" in amber but the
+    verdict the dialog gave (and the report kept) was "pass"."""
+    from assistant.verify import validate
+    from pty_chassis import Chassis
+    with Chassis() as chassis:
+        dialog = open_dialog(qtbot, window, chassis.path, tmp_path)
+        start_stand(qtbot, dialog)
+        qtbot.waitUntil(lambda: dialog.verdict_of("boot.gate") is not None, timeout=10000)
+        with qtbot.waitSignal(dialog.finished_run, timeout=15000) as done:
+            chassis.unplug()  # at rest: the link checks are still to be judged
+    verdict, reason = done.args
+    assert verdict == "incomplete" and reason.startswith("the port went away")
+    assert reason.count("the port went away") == 1, reason
+    assert "INCOMPLETE" in dialog.verdict_label.text() and "PASS" not in dialog.verdict_label.text()
+    assert dialog.report["verdict"] == "incomplete" and validate(dialog.report) == []

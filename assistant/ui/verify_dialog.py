@@ -36,8 +36,8 @@ from ..protocol.fields import Text
 from ..session.drive import model_from_url
 from ..session.outgoing import Activity, Source, StopCause
 from ..verify import (CheckDone, CheckStarted, Driving, Evidence, Finished, Plan, Runner, Waiting,
-                      build_report, overall, to_html, validate)
-from ..verify.runner import MODELS
+                      build_report, to_html, validate)
+from ..verify.runner import INCOMPLETE, MODELS, port_lost
 from .boundary import qt_override
 from .retranslating import Retranslating
 
@@ -611,7 +611,7 @@ class VerifyDialog(Retranslating, QDialog):
     def _on_link_status(self, status) -> None:
         if self.runner is not None and self._thread is not None and status is not None \
                 and status.state != LinkState.OPEN and not self.runner.aborted:
-            self.runner.abort(f"the port went away ({status.reason or status.state.value})")
+            self.runner.abort(port_lost(status.reason or status.state.value))
         self._update_buttons()
         if self._thread is None and status is not None and status.state == LinkState.OPEN:
             self._follow_port_model()
@@ -697,9 +697,9 @@ class VerifyDialog(Retranslating, QDialog):
         self._end_run()
         if runner is None or not results:
             self.verdict_label.setText(f"<b style='color:{COLOURS['fail']}'>" + html.escape(
-                self.tr("The check ended: {reason}").format(
+                self.tr("INCOMPLETE") + "  " + self.tr("The check ended: {reason}").format(
                     reason=self._reason_text(event.aborted))) + "</b>")
-            self.finished_run.emit("fail", event.aborted)
+            self.finished_run.emit(INCOMPLETE, event.aborted)
             return
         c = self._context
         settings = c["settings"]
@@ -719,13 +719,13 @@ class VerifyDialog(Retranslating, QDialog):
             notes=c["notes"], remarks=c["remarks"], motion_confirmed_by=c["confirmed_by"],
             started=self._started_at, duration_s=time.monotonic() - self._t0,
             tool_version=__version__, aborted=event.aborted, time_scale=c["scale"])
-        verdict = overall(results)
+        verdict = self.report["verdict"]  # incomplete when it was cut short: never a pass
         s = self.report["summary"]
         counts = self.tr("{p} pass, {w} warn, {f} fail, {n} n/a, {i} info").format(
             p=s["pass"], w=s["warn"], f=s["fail"], n=s["n/a"], i=s["info"])
-        if event.aborted:
-            head = self.tr("Stopped: {reason}. Zero was sent.").format(
-                reason=self._reason_text(event.aborted))
+        if verdict == INCOMPLETE:
+            head = self.tr("INCOMPLETE") + "  " + self.tr(
+                "Stopped: {reason}. Zero was sent.").format(reason=self._reason_text(event.aborted))
             colour = COLOURS["warn"]
         elif verdict == "pass":
             head, colour = self.tr("PASS"), COLOURS["pass"]
@@ -743,7 +743,15 @@ class VerifyDialog(Retranslating, QDialog):
                 "the port was closed": self.tr("the port was closed"),
                 "the port went away": self.tr("the port went away"),
                 "the window was closed": self.tr("the window was closed"),
-                "the dialog was closed": self.tr("the dialog was closed")}.get(reason, reason)
+                "the dialog was closed": self.tr("the dialog was closed")}.get(
+            reason, self._port_lost_text(reason))
+
+    def _port_lost_text(self, reason: str) -> str:
+        """"the port went away (the link's words)": the words stay, the sentence is translated."""
+        lead = "the port went away ("
+        if reason.startswith(lead) and reason.endswith(")"):
+            return self.tr("the port went away") + " (" + reason[len(lead):]
+        return reason
 
     def _end_run(self) -> None:
         """Everything the run changed in the window goes back (GUI thread)."""

@@ -11,6 +11,7 @@ What the window's guided check (and any other caller) uses::
     report = build_report(runner.checks, results, runner.measured, plan, port=..., line=...,
                           model_source="--model")
     to_html(report, "zh"), to_junit(report), validate(report) -> [] when it fits the schema
+    report["verdict"]          # pass, fail, or incomplete: the run was cut short (never a pass)
 
 ``callback(event)`` runs in the runner's thread (hand it to the GUI thread): CheckStarted(id,
 title), CheckDone(result, revised), Waiting(what, done_s, total_s, finished), Driving(axis,

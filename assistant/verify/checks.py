@@ -150,6 +150,16 @@ NO_FRAMES = T("Not measured: no status frame arrived (see link.rate).",
               "未测量：没有收到状态帧（见 link.rate）。")
 
 
+def _aborted(m: Measured) -> Text:
+    return T("Not measured: the run was aborted ({why}).", "未测量：检查被中止（{why}）。",
+             why=m.aborted or "stop")
+
+
+def _no_rest(m: Measured) -> Text:
+    """Why a rest check has no rest window: the run was cut short first, or no frames."""
+    return _aborted(m) if m.aborted else NO_FRAMES
+
+
 def _verdict_of_motion(check: Check, m: Measured) -> Result | None:
     """n/a for a motion check when motion did not happen, with the reason."""
     reasons = {
@@ -161,8 +171,7 @@ def _verdict_of_motion(check: Check, m: Measured) -> Result | None:
         "no answer": T("Not measured: the chassis answered no command (see motion.selftest).",
                        "未测量：底盘对指令无任何响应（见 motion.selftest）。"),
         "no frames": NO_FRAMES,
-        "aborted": T("Not measured: the run was aborted ({why}).", "未测量：检查被中止（{why}）。",
-                     why=m.aborted or "stop"),
+        "aborted": _aborted(m),
     }
     if m.motion != "done":
         return check.na(reasons.get(m.motion, reasons["aborted"]))
@@ -270,7 +279,7 @@ def _boot(check: Check, m: Measured) -> Result:
 def _battery(check: Check, m: Measured) -> Result:
     w = m.rest_window()
     if w is None:
-        return check.na(NO_FRAMES)
+        return check.na(_no_rest(m))
     if not len(w):
         return check.result(FAIL, None, T("No status frame to read the battery from.", "没有可读取电池电压的状态帧。"))
     volts = float(np.median(w["battery"]))
@@ -299,7 +308,7 @@ def _battery(check: Check, m: Measured) -> Result:
 def _gravity(check: Check, m: Measured) -> Result:
     w = m.rest_window()
     if w is None:
-        return check.na(NO_FRAMES)
+        return check.na(_no_rest(m))
     if not len(w):
         return check.result(FAIL, None, T("No status frame at rest.", "静止时没有状态帧。"))
     a = np.array([np.mean(w[c]) for c in ("ax", "ay", "az")])
@@ -325,7 +334,7 @@ def _gravity(check: Check, m: Measured) -> Result:
 def _gyro_bias(check: Check, m: Measured) -> Result:
     w = m.rest_window()
     if w is None:
-        return check.na(NO_FRAMES)
+        return check.na(_no_rest(m))
     if not len(w):
         return check.result(FAIL, None, T("No status frame at rest.", "静止时没有状态帧。"))
     bias = {c: float(np.mean(w[c])) for c in ("gx", "gy", "gz")}

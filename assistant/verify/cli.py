@@ -1,8 +1,11 @@
 """``wheeltec-assistant verify PORT --setup bench|stand|floor``: the post-flash checks from the
 command line, with the report in JSON, HTML and JUnit XML.
 
-Exit status: 0 every check passed (warnings allowed), 1 a check failed, 2 bad input, 3 the
-port could not be opened or went away (130 after Ctrl-C).  Zero is sent on every way out.
+Exit status (``assistant.exit_status``): 0 every check passed (warnings allowed), 1 a check
+failed, 2 bad input (an output path that cannot be written is said before the port is
+opened), 3 the port could not be opened or went away, 4 a report or the capture could not be
+written to the end, 130 after Ctrl-C.  A run cut short is "incomplete", never a pass.  Zero is
+sent on every way out.
 """
 from __future__ import annotations
 
@@ -15,10 +18,13 @@ import threading
 import time
 from typing import TextIO
 
+from ..exit_status import (BAD_INPUT, CHECK_FAILED, INTERRUPTED, OUTPUT_FAILED, PORT,
+                           open_failed)
 from ..protocol.fields import Text
+from .outputs import check_outputs
 
 PROG = "wheeltec-assistant"
-EXIT_FAILED, EXIT_USAGE, EXIT_PORT, EXIT_INTERRUPTED = 1, 2, 3, 130
+EXIT_FAILED, EXIT_USAGE, EXIT_PORT, EXIT_INTERRUPTED = CHECK_FAILED, BAD_INPUT, PORT, INTERRUPTED
 OPEN_WAIT_S = 15.0
 MAX_COMMAND_RATE_HZ = 200.0
 PROMPTS = {
@@ -46,7 +52,8 @@ def add_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:
                     "ground, gyro against the reported yaw) and print one line per check, then "
                     "the verdict.  Motion needs --yes or a confirmation at the prompt.  Exit "
                     "status 0 all pass (warnings allowed), 1 a check failed, 2 bad input, 3 the "
-                    "port could not be opened or went away.  Zero is sent on every way out.")
+                    "port could not be opened or went away (the run is incomplete), 4 a report "
+                    "could not be written.  Zero is sent on every way out.")
     p.add_argument("port", metavar="PORT", help="a device path, COM port or URL (sim://diff)")
     p.add_argument("--setup", choices=("bench", "stand", "floor"), required=True,
                    help="bench: no motion; stand: wheels off the ground; floor: room to move")
@@ -87,16 +94,6 @@ def _firmware(path: str | None) -> dict | None:
     except OSError as e:
         raise VerifyUsageError(f"--firmware {path}: {e.strerror}") from None
     return {"name": os.path.basename(path), "sha256": digest.hexdigest(), "bytes": size}
-
-
-def _check_output(path: str | None, option: str) -> None:
-    if path is None:
-        return
-    folder = os.path.dirname(os.path.abspath(path)) if path else ""
-    if not path or not os.path.isdir(folder):
-        raise VerifyUsageError(f"{option} {path!r}: no folder {folder!r} to write it in")
-    if os.path.isdir(path):
-        raise VerifyUsageError(f"{option} {path!r} is a folder")
 
 
 def _model_and_scale(args: argparse.Namespace) -> tuple[str, str, float]:
@@ -189,12 +186,12 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from ..link import LineSettings, Link, LinkListener, LinkState, install_exit_guards
     from .evidence import Evidence
     from .report import build_report, to_html, to_junit
-    from .runner import Plan, Runner, overall
+    from .runner import Plan, Runner, overall, port_lost
 
     firmware = _firmware(args.firmware)
-    for path, option in ((args.json, "--json"), (args.html, "--html"), (args.junit, "--junit"),
-                         (args.capture, "--capture")):
-        _check_output(path, option)
+    # Before the port is opened: a report that cannot be written is said now, not after a run.
+    check_outputs((("--json", args.json), ("--html", args.html), ("--junit", args.junit),
+                   ("--capture", args.capture)), inputs=(("--firmware", args.firmware),))
     model, model_source, scale = _model_and_scale(args)
     try:
         settings = LineSettings(args.port, baud=args.baud)
@@ -239,7 +236,7 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
                                                     and opened.is_set() and not closing.is_set()):
                 lost.set()
                 if runner_box[0] is not None:
-                    runner_box[0].abort(f"the port went away ({status.reason})")
+                    runner_box[0].abort(port_lost(status.reason))
             elif status.state == LinkState.CLOSED and status.failure:
                 opened.set()  # wakes the wait below: it failed
 
@@ -268,7 +265,7 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         if status.state != LinkState.OPEN:
             reason = status.reason or "it did not open"
             print(f"{PROG}: error: cannot open {args.port}: {reason}", file=sys.stderr)
-            return EXIT_PORT
+            return open_failed(status.failure)
         print(f"{PROG}: verifying {args.port} ({args.setup}, model {model}"
               f"{'' if model_source != 'unknown' else ': unknown'})", file=sys.stderr)
         if args.boot:
@@ -290,7 +287,7 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
             link.stop_motion(resend=True)
         link.close()  # its way out sends zero once more
         thread.join(5.0)
-        finish_recording(recorder)
+        record_failed = finish_recording(recorder)  # said when it happened
     duration = time.monotonic() - t0
     identity = link.identity
     usb = ({"vid": f"{identity.vid:04x}", "pid": f"{identity.pid:04x}",
@@ -308,14 +305,16 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         remarks=remarks, motion_confirmed_by=confirmed_by, started=started, duration_s=duration,
         tool_version=__version__, capture=args.capture, aborted=runner.abort_reason if runner.aborted else "",
         time_scale=scale)
-    _write(args.json, json.dumps(report, ensure_ascii=False, indent=1) + "\n")
-    _write(args.html, to_html(report, args.lang))
-    _write(args.junit, to_junit(report))
-    verdict = overall(results)
+    written = [_write(args.json, json.dumps(report, ensure_ascii=False, indent=1) + "\n"),
+               _write(args.html, to_html(report, args.lang)), _write(args.junit, to_junit(report))]
+    verdict = report["verdict"]
     s = report["summary"]
-    out.write(f"{'PASS' if verdict == 'pass' else 'FAIL'}: {s['pass']} pass, {s['warn']} warn, "
-              f"{s['fail']} fail, {s['n/a']} n/a, {s['info']} info in {duration:.1f} s\n")
+    out.write(f"{VERDICT_HEADS[verdict]}: {s['pass']} pass, {s['warn']} warn, {s['fail']} fail, "
+              f"{s['n/a']} n/a, {s['info']} info in {duration:.1f} s"
+              + (f"; the run did not finish: {report['aborted']}" if report["aborted"] else "")
+              + "\n")
     out.flush()
+    # One status, the first that applies (the README's table, in this order).
     if interrupted:
         print(f"{PROG}: interrupted; zero was sent", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -323,14 +322,25 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         print(f"{PROG}: error: the port went away during the run; zero was sent to it while it "
               f"was there", file=sys.stderr)
         return EXIT_PORT
+    if record_failed or not all(written):
+        return OUTPUT_FAILED
+    if verdict == "incomplete":  # every other way a command-line run is cut short is the link's
+        return EXIT_PORT
     return EXIT_FAILED if verdict == "fail" else 0
 
 
-def _write(path: str | None, text: str) -> None:
+VERDICT_HEADS = {"pass": "PASS", "fail": "FAIL", "incomplete": "INCOMPLETE"}
+
+
+def _write(path: str | None, text: str) -> bool:
+    """Write a report; False (said on stderr) when the disk failed it part-way, the path
+    having been checked before the run."""
     if path is None:
-        return
+        return True
     try:
         with open(path, "w", encoding="utf-8") as f:
             f.write(text)
     except OSError as e:
-        raise VerifyUsageError(f"cannot write {path}: {e.strerror}") from None
+        print(f"{PROG}: error: cannot write {path}: {e.strerror or e}", file=sys.stderr)
+        return False
+    return True

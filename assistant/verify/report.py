@@ -4,7 +4,7 @@ prints on A4, English or Chinese) and JUnit XML for a production line's CI.
 
 ``report.schema.json`` beside this module describes the JSON; ``validate`` checks a report
 against it (the subset of JSON Schema the file uses: type, enum, const, required, properties,
-additionalProperties, items, minimum, pattern).
+additionalProperties, items, minimum, pattern, if/then/else).
 """
 from __future__ import annotations
 
@@ -115,7 +115,7 @@ def build_report(checks: Sequence[Check], results: Sequence[Result], measured: M
         "checks": [result_json(by_id[r.id], r) for r in results],
         "steps": step_charts(measured),
         "summary": counts,
-        "verdict": overall(results),
+        "verdict": overall(results, aborted),
     }
 
 
@@ -164,6 +164,10 @@ def validate(doc: object, schema: Mapping | None = None, path: str = "$") -> lis
     if isinstance(doc, list) and "items" in schema:
         for i, item in enumerate(doc):
             errors += validate(item, schema["items"], f"{path}[{i}]")
+    if "if" in schema:  # e.g. an aborted run's verdict is "incomplete", and only then
+        branch = "then" if not validate(doc, schema["if"], path) else "else"
+        if branch in schema:
+            errors += validate(doc, schema[branch], path)
     return errors
 
 
@@ -185,7 +189,8 @@ _WORDS = {
            "tool": "Tool", "host": "Host", "line": "Line", "steps": "Step responses",
            "reported": "reported", "commanded": "commanded", "details": "About the checks",
            "none": "none given", "remarks": "Remarks", "duration": "Duration",
-           "aborted": "Aborted", "capture": "Capture", "summary": "Summary"},
+           "aborted": "Aborted", "capture": "Capture", "summary": "Summary",
+           "incomplete": "INCOMPLETE", "unfinished": "The run did not finish"},
     "zh": {"title": "底盘验证报告", "pass": "通过", "fail": "不通过", "warn": "警告",
            "n/a": "不适用", "info": "信息", "check": "检查项", "verdict": "结论", "value": "测量值",
            "limit": "限值", "why": "原因", "setup": "设置", "model": "车型", "port": "端口",
@@ -193,10 +198,11 @@ _WORDS = {
            "tool": "工具", "host": "主机", "line": "串口参数", "steps": "阶跃响应",
            "reported": "反馈", "commanded": "指令", "details": "检查项说明",
            "none": "未提供", "remarks": "说明", "duration": "用时",
-           "aborted": "已中止", "capture": "原始记录", "summary": "汇总"},
+           "aborted": "已中止", "capture": "原始记录", "summary": "汇总",
+           "incomplete": "未完成", "unfinished": "检查未完成"},
 }
 _COLOURS = {"pass": "#1a7f37", "fail": "#cf222e", "warn": "#9a6700", "n/a": "#6e7781",
-            "info": "#0969da"}
+            "info": "#0969da", "incomplete": "#9a6700"}
 
 _CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI","Noto Sans CJK SC","Microsoft YaHei",sans-serif;
@@ -298,7 +304,8 @@ def to_html(report: Mapping, lang: str = "en") -> str:
         f'<!DOCTYPE html><html lang="{"zh-CN" if lang == "zh" else "en"}"><head><meta charset="utf-8">'
         f'<title>{e(w["title"])} — {e(w[verdict])}</title><style>{_CSS}</style></head><body>'
         f'<h1>{e(w["title"])}</h1><div class="verdict" style="background:{colour}">{e(w[verdict])}</div>'
-        f'<p>{e(w["summary"])}: {e(summary)}</p><dl>{dl}</dl>'
+        + (f'<p><b>{e(w["unfinished"])}: {e(report["aborted"])}</b></p>' if report.get("aborted") else "")
+        + f'<p>{e(w["summary"])}: {e(summary)}</p><dl>{dl}</dl>'
         f'<h2>{e(w["check"])}</h2><table><thead><tr><th>{e(w["check"])}</th><th>{e(w["verdict"])}</th>'
         f'<th>{e(w["value"])}</th><th>{e(w["limit"])}</th><th>{e(w["why"])}</th></tr></thead>'
         f'<tbody>{"".join(rows)}</tbody></table>'
@@ -310,14 +317,17 @@ def to_html(report: Mapping, lang: str = "en") -> str:
 
 def to_junit(report: Mapping) -> str:
     """One testsuite, one testcase per check; n/a is <skipped>, fail is <failure>, warn and info
-    pass with the reason in <system-out>."""
+    pass with the reason in <system-out>.  A run cut short adds a testcase "run" with an
+    <error> saying why, so a CI never reads an incomplete run as a pass."""
     checks = report["checks"]
+    aborted = report.get("aborted") or ""
     suite = ET.Element("testsuite", {
         "name": f"wheeltec-verify.{report['setup']}",
-        "tests": str(len(checks)),
+        "tests": str(len(checks) + bool(aborted)),
         "failures": str(sum(c["verdict"] == "fail" for c in checks)),
         "skipped": str(sum(c["verdict"] == "n/a" for c in checks)),
-        "errors": "0", "time": f"{report['duration_s']:g}", "timestamp": report["date"],
+        "errors": str(int(bool(aborted))), "time": f"{report['duration_s']:g}",
+        "timestamp": report["date"],
     })
     props = ET.SubElement(suite, "properties")
     fw = report.get("firmware") or {}
@@ -335,5 +345,12 @@ def to_junit(report: Mapping) -> str:
             ET.SubElement(case, "skipped", {"message": c["why"]["en"]})
         else:
             ET.SubElement(case, "system-out").text = f"{c['verdict']}: {text}"
+    if aborted:
+        case = ET.SubElement(suite, "testcase", {"classname": f"verify.{report['setup']}",
+                                                 "name": "run"})
+        ET.SubElement(case, "error", {"message": f"the run did not finish: {aborted}",
+                                      "type": "incomplete"}).text = (
+            f"The run was cut short ({aborted}); the checks it did not reach are n/a. "
+            f"Verdict: incomplete.")
     ET.indent(suite)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(suite, encoding="unicode") + "\n"

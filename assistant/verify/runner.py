@@ -197,7 +197,10 @@ class Runner:
                 pass
             if self.aborted:
                 m.aborted = self.abort_reason
-                if m.motion in ("done", "running"):
+                # cut short before its motion ended, or before it began: the motion checks say
+                # the run was aborted, not "no motion in this setup"
+                if m.motion in ("done", "running") or (
+                        m.motion == "not planned" and self.plan.setup in MOTION_SETUPS):
                     m.motion = "aborted"
         finally:
             self.commander.stop_motion(resend=True)  # zero, on every way out
@@ -467,6 +470,22 @@ class Runner:
                 self.on_event(Waiting(what, min(self.now(), end) - start, seconds, finished=True))
 
 
-def overall(results: Sequence[Result]) -> str:
-    """The run's verdict: fail if any check failed, else pass (warnings allowed)."""
+INCOMPLETE = "incomplete"
+
+
+def overall(results: Sequence[Result], aborted: str = "") -> str:
+    """The run's verdict: incomplete if it was cut short (``aborted``, its reason: never a
+    pass, whatever it judged before), else fail if any check failed, else pass (warnings
+    allowed)."""
+    if aborted:
+        return INCOMPLETE
     return "fail" if any(r.verdict == "fail" for r in results) else PASS
+
+
+def port_lost(reason: str | None) -> str:
+    """Why a run was aborted when its port went away: the link's own words, which already
+    say so ("the port went away (EIO)"), and never that twice."""
+    reason = (reason or "").strip()
+    if not reason:
+        return "the port went away"
+    return reason if reason.startswith("the port went away") else f"the port went away ({reason})"
