@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import errno
 import io
+import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import textwrap
@@ -22,6 +24,7 @@ from assistant.link import exclusive
 from assistant.link.line import open_port
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs and flock are POSIX")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc is Linux's")
 
 
@@ -42,8 +45,11 @@ class Holder:
         script = tmp_path / name
         script.write_text(textwrap.dedent(body) + "\nprint('held', flush=True)\n"
                           "import sys; sys.stdin.read()\n", encoding="utf-8")
+        # The script imports this worktree's assistant even where it is not installed.
+        path = os.pathsep.join(filter(None, [ROOT, os.environ.get("PYTHONPATH")]))
         self.proc = subprocess.Popen([sys.executable, str(script)], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, text=True)
+                                     stdout=subprocess.PIPE, text=True,
+                                     env=dict(os.environ, PYTHONPATH=path))
         assert self.proc.stdout.readline().strip() == "held"
         self.pid = self.proc.pid
 
@@ -129,16 +135,145 @@ def test_a_port_cutecom_holds_is_refused_even_as_root_and_named(peer, tmp_path, 
     open_port(LineSettings(peer.path)).close()
 
 
-def test_the_port_is_claimed_in_a_lock_file_while_open_and_the_file_goes_with_it(
+def lock_name(path: str) -> str:
+    return "LCK.." + os.path.realpath(path)[5:].replace("/", "_")
+
+
+# Qt's own judgement of a lock file, in a process of its own as CuteCom's QSerialPort makes it:
+# QLockFile(path).tryLock(0) (QSerialPort::open does exactly this), optionally after making
+# the file older than Qt's 30 s staleLockTime (past it Qt takes any lock for stale, and only
+# the owner's flock keeps it from deleting the file).
+QT_VIEW = """
+import json, os, sys, time
+from PySide6.QtCore import QLockFile
+path, age = sys.argv[1], float(sys.argv[2])
+if age and os.path.exists(path):
+    os.utime(path, (time.time() - age, time.time() - age))
+info = QLockFile(path).getLockInfo()
+lock = QLockFile(path)
+took = lock.tryLock(0)
+print(json.dumps({"took": took, "error": lock.error().name,
+                  "info": list(info) if isinstance(info, tuple) else None}))
+lock.unlock()
+"""
+
+
+def qt_view(path, age: float = 0.0) -> dict:
+    pytest.importorskip("PySide6.QtCore")
+    out = subprocess.run([sys.executable, "-c", QT_VIEW, str(path), str(age)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def qt_holding(tmp_path, path: str, lock_dir) -> Holder:
+    """What CuteCom does on Open, through Qt itself: QSerialPort's QLockFile on LCK..<name>
+    (held, flocked, Qt's own format), then the tty opened O_NOCTTY with TIOCEXCL."""
+    lock = os.path.join(str(lock_dir), lock_name(path))
+    return Holder(tmp_path, f"""
+        import fcntl, os, termios
+        from PySide6.QtCore import QLockFile
+        lock = QLockFile({lock!r})
+        assert lock.tryLock(0), lock.error()
+        fd = os.open({path!r}, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        fcntl.ioctl(fd, termios.TIOCEXCL)
+    """, name="cutecom")
+
+
+@linux_only
+def test_our_lock_file_is_what_qt_writes_and_qt_takes_it_for_held_while_the_port_is_open(
         peer, private_lock_dir):
+    """Ours first, CuteCom second: QSerialPort's QLockFile must find our lock held, fresh and
+    when older than its 30 s staleLockTime, and get the port once we close it."""
     port = open_port(LineSettings(peer.path))
-    name = "LCK.." + os.path.realpath(peer.path)[5:].replace("/", "_")
+    lock = private_lock_dir / lock_name(peer.path)
     try:
-        lock = private_lock_dir / name
-        assert lock.read_text().splitlines()[:2] == [str(os.getpid()), "wheeltec-assistant"]
+        lines = lock.read_text(encoding="utf-8").splitlines()
+        exe = os.path.basename(os.readlink("/proc/self/exe"))
+        assert lines[:3] == [str(os.getpid()), exe, socket.gethostname()]  # as QLockFile
+        fresh = qt_view(lock)
+        assert not fresh["took"] and fresh["error"] == "LockFailedError"
+        assert fresh["info"] == [os.getpid(), socket.gethostname(), exe]
+        aged = qt_view(lock, age=3600)  # Qt calls it stale now; our flock keeps it
+        assert not aged["took"] and lock.exists()
+        assert lock.read_text(encoding="utf-8").splitlines()[0] == str(os.getpid())
+        with pytest.raises(PortOpenError):  # a second open here leaves the first's lock be
+            open_port(LineSettings(peer.path))
+        assert not qt_view(lock)["took"]
     finally:
         port.close()
     assert not lock.exists()
+    assert qt_view(lock)["took"]
+
+
+@linux_only
+def test_a_port_qt_holds_is_refused_naming_the_holder_and_its_lock_file(
+        peer, tmp_path, private_lock_dir):
+    """CuteCom first, ours second: a real QLockFile (as QSerialPort keeps it) refuses us, by
+    name, with the lock file's path; once it is released the port is ours."""
+    pytest.importorskip("PySide6.QtCore")
+    lock = private_lock_dir / lock_name(peer.path)
+    with qt_holding(tmp_path, peer.path, private_lock_dir) as holder:
+        os.utime(lock, (time.time() - 3600,) * 2)  # age does not make a held lock stale
+        with pytest.raises(PortOpenError) as refused:
+            open_port(LineSettings(peer.path))
+        err = str(refused.value)
+        assert refused.value.reason == "busy"
+        assert f"cutecom (PID {holder.pid})" in err and str(lock) in err
+        assert "or pick another port" in err
+        assert lock.read_text().splitlines()[0] == str(holder.pid)  # theirs, untouched
+    open_port(LineSettings(peer.path)).close()
+
+
+@pytest.mark.parametrize("pid", ["99999999999999999999", "0", "-7", "12ab", "", "\x00\x01",
+                                 "pid_max+1"])
+def test_a_lock_file_with_an_impossible_pid_is_stale_and_the_port_opens(
+        peer, private_lock_dir, pid):
+    if pid == "pid_max+1":
+        with open("/proc/sys/kernel/pid_max") if os.path.exists("/proc/sys/kernel/pid_max") \
+                else io.StringIO(str(2 ** 31 - 1)) as f:
+            pid = str(int(f.read()) + 1)
+    lock = private_lock_dir / lock_name(peer.path)
+    lock.write_bytes(f"{pid}\nminicom\nvm\n".encode())
+    port = open_port(LineSettings(peer.path))
+    try:
+        assert lock.read_text().splitlines()[0] == str(os.getpid())  # replaced by ours
+    finally:
+        port.close()
+
+
+@linux_only
+def test_a_lock_whose_pid_now_runs_another_program_is_stale_as_qt_judges_it(
+        peer, tmp_path, private_lock_dir):
+    """A stale CuteCom lock whose PID now belongs to an unrelated live program: Qt takes the
+    port (the name is not the process's executable), and so do we."""
+    lock = private_lock_dir / lock_name(peer.path)
+    with Holder(tmp_path, "pass", name="process_api.py") as unrelated:
+        stale = f"{unrelated.pid}\ncutecom\n{socket.gethostname()}\n"
+        lock.write_text(stale, encoding="utf-8")
+        assert qt_view(lock)["took"]  # Qt's verdict: stale (it removed the file and locked)
+        lock.write_text(stale, encoding="utf-8")
+        port = open_port(LineSettings(peer.path))
+        try:
+            assert lock.read_text().splitlines()[0] == str(os.getpid())
+        finally:
+            port.close()
+
+
+@linux_only
+def test_a_live_pid_in_a_lock_naming_no_program_refuses_and_names_the_lock_file(
+        peer, tmp_path, private_lock_dir):
+    """A UUCP lock ("%10d\\n", no program named) of a live process claims the port; the
+    message says which file, so a person can delete it when that process is not the holder."""
+    lock = private_lock_dir / lock_name(peer.path)
+    with Holder(tmp_path, "pass", name="process_api.py") as unrelated:
+        lock.write_text(f"{unrelated.pid:>10}\n", encoding="ascii")
+        with pytest.raises(PortOpenError) as refused:
+            open_port(LineSettings(peer.path))
+        err = str(refused.value)
+        assert f"process_api.py (PID {unrelated.pid})" in err
+        assert f"in the lock file {lock}" in err and f"delete {lock}" in err
+    open_port(LineSettings(peer.path)).close()  # its process gone: stale
 
 
 def test_a_stale_lock_file_of_ours_or_of_a_dead_program_does_not_block(peer, private_lock_dir):

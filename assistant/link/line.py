@@ -161,6 +161,20 @@ def _held_by(url: str) -> PortOpenError | None:
     others = [h for h in holders if not h.is_self]
     if others:
         names = ", ".join(str(h) for h in others[:3])
+        locked = next((h for h in others if h.lock_file), None)
+        if locked is not None and not locked.certain:
+            # Only the PID in a lock file says so, and such a file can outlive its program
+            # (its PID taken by another): say which file, and when to delete it.
+            return PortOpenError(_say(QT_TRANSLATE_NOOP(
+                "link", "{url} is claimed by {holders} in the lock file {lock}: close {holders} "
+                        "or pick another port; if {holders} is not using the port, delete "
+                        "{lock}"), url=url, holders=names, lock=locked.lock_file),
+                reason="busy")
+        if locked is not None:
+            return PortOpenError(_say(QT_TRANSLATE_NOOP(
+                "link", "{url} is in use by {holders} (lock file {lock}): close {holders} or "
+                        "pick another port"), url=url, holders=names, lock=locked.lock_file),
+                reason="busy")
         return PortOpenError(_say(QT_TRANSLATE_NOOP(
             "link", "{url} is in use by {holders}: close {holders} or pick another port"),
             url=url, holders=names), reason="busy")
