@@ -2085,6 +2085,14 @@ Text: characters with a line ending.</source>
         <translation>无法打开 {url}：{error}</translation>
     </message>
     <message>
+        <source>{url} is claimed by {holders} in the lock file {lock}: close {holders} or pick another port; if {holders} is not using the port, delete {lock}</source>
+        <translation>{url} 已被 {holders} 在锁文件 {lock} 中占用：请关闭 {holders}，或选择其他串口；如果 {holders} 并未使用该串口，请删除 {lock}</translation>
+    </message>
+    <message>
+        <source>{url} is in use by {holders} (lock file {lock}): close {holders} or pick another port</source>
+        <translation>{url} 正被 {holders} 占用（锁文件 {lock}）：请关闭 {holders}，或选择其他串口</translation>
+    </message>
+    <message>
         <source>{url} is in use by {holders}: close {holders} or pick another port</source>
         <translation>{url} 正被 {holders} 占用：请关闭 {holders}，或选择其他串口</translation>
     </message>
