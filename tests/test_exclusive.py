@@ -20,7 +20,7 @@ from wire import MANUAL_UPLINK
 import assistant.link
 from assistant.cli import main
 from assistant.link import LineSettings, Link, LinkState, PortOpenError
-from assistant.link import exclusive
+from assistant.link import exclusive, lockfile
 from assistant.link.line import open_port
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs and flock are POSIX")
@@ -33,7 +33,7 @@ def private_lock_dir(tmp_path, monkeypatch):
     """Lock files go to a directory of the test's own, never the machine's /run/lock."""
     locks = tmp_path / "lock"
     locks.mkdir()
-    monkeypatch.setattr(exclusive, "LOCK_DIRS", (str(locks),))
+    monkeypatch.setattr(lockfile, "LOCK_DIRS", (str(locks),))
     monkeypatch.setattr(assistant.link, "install_exit_guards", lambda *a, **k: None)
     return locks
 
@@ -67,8 +67,8 @@ class Holder:
 
 def assistant_holding(tmp_path, path: str, lock_dir) -> Holder:
     return Holder(tmp_path, f"""
-        from assistant.link import exclusive
-        exclusive.LOCK_DIRS = ({str(lock_dir)!r},)
+        from assistant.link import lockfile
+        lockfile.LOCK_DIRS = ({str(lock_dir)!r},)
         from assistant.link.line import LineSettings, open_port
         port = open_port(LineSettings({path!r}))
     """)
