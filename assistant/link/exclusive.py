@@ -5,138 +5,57 @@ On POSIX a tty path is opened with an flock (pyserial's ``exclusive``; two copie
 assistant refuse each other), the UUCP lock file ``LCK..<name>`` that CuteCom, minicom and
 QSerialPort keep is honoured and kept for them in turn, and a real serial device gets
 TIOCEXCL (what CuteCom sets), so a later open by a tool that takes no lock fails with EBUSY.
+Root passes TIOCEXCL, so against CuteCom run as root the lock file is all there is: it is
+written and judged as Qt does (``lockfile``), and taken before the device is opened.
 Windows opens COM ports exclusively already.  The holder is found in ``/proc/locks``, the lock
 file and ``/proc/*/fd`` (Linux); where none of them says, the message stays generic.
 Qt-free; every POSIX-only name is imported where it is used.
 """
 from __future__ import annotations
 
+import dataclasses
 import errno
 import os
-import socket
 import struct
 import sys
-from dataclasses import dataclass
 
 import serial
 
-# Where the lock files live (QSerialPort and lockdev look in these, in this order); the first
-# writable one gets ours.
-LOCK_DIRS = ("/run/lock", "/var/lock", "/var/lock/lockdev", "/var/spool/locks",
-             "/var/spool/uucp")
+from . import lockfile
+from .lockfile import BUSY_ERRNOS, LockFile
+
 PROC = "/proc"
 TIOCGEXCL = 0x80045440  # Linux, _IOR('T', 0x40, int): is TIOCEXCL set on this tty?
 PTY_SLAVE_MAJORS = range(136, 144)  # Unix98 pty slaves (Linux)
-BUSY_ERRNOS = {errno.EBUSY, errno.EAGAIN, errno.EWOULDBLOCK}
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class Holder:
-    """A process that has the port: its PID and the name a person knows it by."""
+    """A process that has the port: its PID, the name a person knows it by and, when a lock
+    file is how it was found, that file; ``certain`` when more than the PID written in it says
+    so (the file or the device is flocked by it), else the file may be a stale one to delete."""
     pid: int
     name: str
+    lock_file: str | None = None
+    certain: bool = False
 
     @property
     def is_self(self) -> bool:
         return self.pid == os.getpid()
 
     def __str__(self) -> str:
-        return f"{self.name} (PID {self.pid})"
-
-
-def _lock_names(device: str) -> list[str]:
-    """``LCK..`` names a tool may have used for ``device``: QSerialPort and lockdev use the
-    path without /dev/, slashes as underscores (``LCK..ttyUSB0``, ``LCK..pts_3``); the name
-    as given and the device a symlink points to can differ."""
-    names = []
-    for path in (device, os.path.realpath(device)):
-        name = path[5:] if path.startswith("/dev/") else os.path.basename(path)
-        name = "LCK.." + name.replace("/", "_")
-        if name not in names:
-            names.append(name)
-    return names
-
-
-def _read_lock_pid(path: str) -> int | None:
-    try:
-        with open(path, "rb") as f:
-            data = f.read(128)
-    except OSError:
-        return None
-    if len(data) == 4 and not data.strip().isdigit():  # the old binary UUCP form
-        return struct.unpack("=i", data)[0]
-    words = data.split()
-    try:
-        return int(words[0]) if words else None
-    except ValueError:
-        return None
-
-
-def pid_alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True  # someone else's, and alive
-    except OSError:
-        return False
-    return True
+        return f"{self.name} (PID {self.pid})" if self.pid > 0 else self.name
 
 
 def lock_file_holder(device: str, lock_dirs: tuple[str, ...] | None = None) -> Holder | None:
-    """The live process (not this one) whose UUCP lock file claims ``device``, if any; a lock
-    file whose process is gone is stale and claims nothing."""
-    for directory in LOCK_DIRS if lock_dirs is None else lock_dirs:
-        for name in _lock_names(device):
-            pid = _read_lock_pid(os.path.join(directory, name))
-            if pid is not None and pid != os.getpid() and pid_alive(pid):
-                return Holder(pid, program_name(pid))
-    return None
-
-
-class LockFile:
-    """Our own ``LCK..<name>`` while the port is open (QLockFile's format, which UUCP tools read
-    too: PID, program, host), so CuteCom is told the port is taken even when it runs as root,
-    where TIOCEXCL does not stop it.  Best effort: no writable lock directory, no lock file."""
-
-    def __init__(self, path: str) -> None:
-        self.path = path
-
-    @classmethod
-    def take(cls, device: str, lock_dirs: tuple[str, ...] | None = None) -> "LockFile | None":
-        name = _lock_names(device)[-1]  # the real device's name, as CuteCom would pick it
-        for directory in LOCK_DIRS if lock_dirs is None else lock_dirs:
-            if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
-                continue
-            path = os.path.join(directory, name)
-            for _ in range(2):
-                try:
-                    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-                except FileExistsError:
-                    pid = _read_lock_pid(path)
-                    if pid is not None and pid != os.getpid() and pid_alive(pid):
-                        return None  # lock_file_holder was asked first; a race: leave it
-                    try:
-                        os.unlink(path)  # stale (its process is gone), or ours from before
-                    except OSError:
-                        return None
-                    continue
-                except OSError:
-                    break
-                with os.fdopen(fd, "w") as f:
-                    f.write(f"{os.getpid()}\nwheeltec-assistant\n{socket.gethostname()}\n")
-                return cls(path)
+    """The live process (not this one) whose lock file claims ``device``, if any; a lock
+    file whose process is gone, whose PID cannot be, or whose PID now runs another program
+    is stale and claims nothing (``lockfile``)."""
+    claim = lockfile.claim_of(device, lock_dirs)
+    if claim is None:
         return None
-
-    def release(self) -> None:
-        if _read_lock_pid(self.path) == os.getpid():
-            try:
-                os.unlink(self.path)
-            except OSError:
-                pass
+    name = program_name(claim.pid) if claim.pid > 0 else "a program"
+    return Holder(claim.pid, name, claim.path, claim.certain)
 
 
 def program_name(pid: int, proc: str = PROC) -> str:
@@ -236,7 +155,10 @@ def holders_of(device: str, *, proc: str = PROC,
         if pid not in seen:
             seen.append(pid)
     seen.sort(key=lambda pid: pid == os.getpid())  # stable: others first, in the order found
-    return [Holder(pid, program_name(pid, proc)) for pid in seen]
+    if locked is not None and locked.pid in pids[:-1]:  # it flocks the device too
+        locked = dataclasses.replace(locked, certain=True)
+    return [locked if locked is not None and pid == locked.pid  # it knows its lock file
+            else Holder(pid, program_name(pid, proc)) for pid in seen]
 
 
 def _is_pty(fd: int, path: str) -> bool:
@@ -284,18 +206,22 @@ class ClaimedSerial(serial.Serial):
 
     def open(self) -> None:
         device = self.portstr
-        holder = lock_file_holder(device)
-        if holder is not None:
-            raise serial.SerialException(
-                errno.EBUSY, f"could not open port {device}: locked by {holder} (a lock file)")
-        self._exclusive = True
+        # The lock file first, as QSerialPort takes it: PortLocked names who has the port.
+        lock = LockFile.take(device)
         try:
-            super().open()
-        except serial.SerialException as e:
-            if e.errno in BUSY_ERRNOS or "exclusively lock" not in str(e):
-                raise
-            self._exclusive = None  # this device cannot be flocked: open it as it is
-            super().open()
+            self._exclusive = True
+            try:
+                super().open()
+            except serial.SerialException as e:
+                if e.errno in BUSY_ERRNOS or "exclusively lock" not in str(e):
+                    raise
+                self._exclusive = None  # this device cannot be flocked: open it as it is
+                super().open()
+        except BaseException:
+            if lock is not None:
+                lock.release()
+            raise
+        self._lock_file = lock
         try:
             if os.isatty(self.fd) and not _is_pty(self.fd, device):
                 # Root opens a tty another program made exclusive: find that out and back off.
@@ -304,7 +230,6 @@ class ClaimedSerial(serial.Serial):
                         errno.EBUSY, f"could not open port {device}: another program holds it "
                                      "exclusively (TIOCEXCL)")
                 self._tty_excl = _set_tty_exclusive(self.fd, True)
-            self._lock_file = LockFile.take(device)
         except BaseException:
             self.close()
             raise
