@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from assistant.protocol import StreamParser
-from assistant.sim import Chassis, FirmwareReceiver, SimConfig, SimConfigError
+from assistant.sim import BodyVelocity, Chassis, FirmwareReceiver, SimConfig, SimConfigError
 from wire import STOP_COMMAND, command, reference_scan, xor_all
 
 ACCEL_LSB = 1672  # per m/s², protocol.md
@@ -86,7 +86,9 @@ def test_at_rest_gravity_is_on_z_and_nothing_moves():
 # -- motion ---------------------------------------------------------------------------------
 
 def test_a_command_changes_vx_through_the_ramp_not_at_once():
-    c = Chassis(SimConfig())
+    # The ramp and the wheels' 30 ms lag alone (motor=ideal): the firmware's speed loop, which
+    # adds its own settling, has its tests below.
+    c = Chassis(SimConfig(motor="ideal"))
     frames = run(c, 1.0, command(vx=500))
     by_time = {round((i + 1) * 0.05, 2): f for i, f in enumerate(frames)}
     assert by_time[0.05]["vx"] < 150  # 2 m/s² gives 0.1 m/s after 50 ms
@@ -166,7 +168,9 @@ def test_ackermann_pure_rotation_does_nothing():
 
 
 def test_ackermann_turns_the_yaw_rate_into_a_steering_angle_clamped_at_30_degrees():
-    c = Chassis(SimConfig(model="akm"))
+    # The steering geometry to the mrad/s (motor=ideal: the firmware loop's integer dead band
+    # would add up to 15 mrad/s on this wheelbase; see the speed-loop tests).
+    c = Chassis(SimConfig(model="akm", motor="ideal"))
     length = c.geometry.axle_spacing
     frames = run(c, 2.0, command(vx=500, vz=500))
     # R = vx / vz = 1 m; angle = atan(L / R)
@@ -179,6 +183,61 @@ def test_ackermann_turns_the_yaw_rate_into_a_steering_angle_clamped_at_30_degree
     c.receive(command(vx=-500, vz=-3000))  # reversing: the same clamp, on the other side
     run(c, 6.0)
     assert c.steering_angle == pytest.approx(math.radians(30))
+
+
+# -- the firmware's integer speed loop (motor=firmware, the default) ---------------------------
+
+def vz_after_a_turn(config: SimConfig, until: float) -> list[dict[str, int]]:
+    """A 0.5 rad/s turn for 1.5 s, then zero: the frames from the zero command to ``until``."""
+    c = Chassis(config)
+    run(c, 1.5, command(vz=500))
+    return run(c, until, STOP_COMMAND)
+
+
+def test_after_a_zero_command_the_integer_loop_leaves_a_residue_the_parking_check_clears():
+    frames = vz_after_a_turn(SimConfig(), 9.0)  # zero sent at 1.5 s
+    by_time = {round(1.5 + (i + 1) * 0.05, 2): f for i, f in enumerate(frames)}
+    assert abs(by_time[2.0]["vz"]) <= 20  # within 0.5 s it is down to 0.02 rad/s...
+    # ...but not to 0: a speed error the PI's int truncation cannot see (|300 e| < 1 per
+    # wheel: 2/(300 W) = 0.016 rad/s at most on this wheelbase) keeps it turning
+    residue = [by_time[t]["vz"] for t in by_time if 2.5 <= t <= 6.5]
+    assert all(5 <= abs(v) <= 17 for v in residue) and len(set(residue)) <= 3
+    # the parking check: 5 s after the targets reached 0 (1.75 s) it walks the PWM to 0
+    assert all(f["vz"] == 0 for t, f in by_time.items() if t >= 7.2)
+    assert any(f["vz"] != 0 for t, f in by_time.items() if t >= 6.7)
+
+
+def test_the_ideal_motor_stops_dead_and_the_ackermann_build_resets_its_pi():
+    frames = vz_after_a_turn(SimConfig(motor="ideal"), 3.0)
+    assert all(f["vz"] == 0 and f["vx"] == 0 for f in frames[-10:])
+    c = Chassis(SimConfig(model="akm"))
+    run(c, 1.5, command(vx=300, vz=200))
+    frames = run(c, 3.0, STOP_COMMAND)
+    # under a 0.01 m/s wheel target the Ackermann build zeroes the PI: no residue
+    assert all(f["vz"] == 0 and f["vx"] == 0 for f in frames[-10:])
+
+
+def test_a_slower_motor_closes_the_same_loop_slower_to_the_same_speed():
+    def vx(config: SimConfig) -> dict[float, int]:
+        frames = run(Chassis(config), 4.0, command(vx=100))
+        return {round((i + 1) * 0.05, 2): f["vx"] for i, f in enumerate(frames)}
+    stock, weak = vx(SimConfig()), vx(SimConfig(motor_speed=1.0))
+    assert stock[0.5] >= 95 and weak[0.5] < 70  # the weak motor lags far behind
+    assert abs(stock[4.0] - 100) <= 4 and abs(weak[4.0] - 100) <= 4  # both get there
+
+
+@pytest.mark.parametrize("model, wheel", [("diff", "A"), ("mec", "C"), ("omni", "B")])
+def test_a_wheel_reversed_with_its_encoder_reports_right_but_the_body_turns(model, wheel):
+    good = run(Chassis(SimConfig(model=model)), 2.0, command(vx=100))[-1]
+    bad_chassis = Chassis(SimConfig(model=model, reverse_wheel_encoder=wheel))
+    bad = run(bad_chassis, 2.0, command(vx=100))[-1]
+    # the speed loop closes around the reversed pair: the reported speeds are a good one's
+    for axis in ("vx", "vy", "vz"):
+        assert abs(bad[axis] - good[axis]) <= 6, axis
+    assert abs(good["gz"]) < 60 and abs(bad["gz"]) > 0.15 * GYRO_LSB  # the gyro feels the turn
+    on_stand = run(Chassis(SimConfig(model=model, reverse_wheel_encoder=wheel, stand=True)),
+                   2.0, command(vx=100))[-1]
+    assert abs(on_stand["gz"]) < 60 and abs(on_stand["vx"] - 100) <= 6  # nothing on a stand
 
 
 # -- flag_stop, e-stop and the battery ----------------------------------------------------
@@ -298,15 +357,58 @@ def test_the_boot_gate_ignores_commands_then_self_tests_at_0_2_then_obeys():
     frames = run(c, 0.9, command(vx=500))  # the uplink streams from power-on
     assert len(frames) == 18 and all(f["vx"] == 0 for f in frames)
     assert c.commands_ignored == 1 and c.commands_accepted == 0 and c.target.vx == 0
+    assert all(f["flag_stop"] == 0 for f in frames)  # C50X: Turn_Off() is 0 through the gate
     frames = run(c, 2.5)
     assert c.self_testing
     assert all(abs(f["vx"] - 200) <= 3 for f in frames[-10:])
-    run(c, 2.6, command(vx=500))  # still the self-test: ignored
-    assert c.commands_ignored == 2 and c.target.vx == 0
+    # During the self-test a command is taken but does not drive until 0.3 s after it
+    run(c, 2.6, command(vx=-300))
+    assert c.commands_ignored == 1 and c.commands_accepted == 1 and c.target.vx == -0.3
+    frames = run(c, 3.25)
+    assert not c.self_testing and abs(frames[-1]["vx"]) <= 10  # the self-test drive's end
+    frames = run(c, 4.5)
+    assert abs(frames[-1]["vx"] + 300) <= 5
+
+
+@pytest.mark.parametrize("firmware, flag_in_gate, speed", [("c50x", 0, 200), ("c50c", 1, 100)])
+def test_the_flag_through_the_boot_gate_and_the_self_test_speed_follow_the_firmware(
+        firmware, flag_in_gate, speed):
+    c = Chassis(SimConfig(boot=1.0, firmware=firmware))
+    gate = run(c, 0.95)
+    assert all(f["flag_stop"] == flag_in_gate for f in gate)
+    drive = run(c, 2.9)
+    assert all(f["flag_stop"] == 0 for f in drive)
+    assert max(f["vx"] for f in drive) == pytest.approx(speed, abs=4)
+
+
+def test_c50x_a_failed_self_test_sets_flag_stop_for_good_and_nothing_moves():
+    c = Chassis(SimConfig(boot=1.0, selftest_failed=True))
+    assert all(f["flag_stop"] == 0 for f in run(c, 0.95))  # a good gate: 0
+    frames = run(c, 3.0)
+    assert all(f["flag_stop"] == 1 and f["vx"] == 0 and f["gz"] == 0 for f in frames)
+    frames = run(c, 6.0, command(vx=300))
+    assert c.selftest_error and all(f["flag_stop"] == 1 and f["vx"] == 0 for f in frames)
+    # without a boot gate the failed self-test is there from power-on
+    assert run(Chassis(SimConfig(selftest_failed=True)), 0.1)[0]["flag_stop"] == 1
+
+
+def test_c50c_a_failed_self_test_leaves_flag_stop_0_with_the_motors_off():
+    c = Chassis(SimConfig(boot=1.0, selftest_failed=True, firmware="c50c"))
+    assert all(f["flag_stop"] == 1 for f in run(c, 0.95))  # the software flag's boot gate
+    run(c, 3.5)
+    frames = run(c, 6.0, command(vx=300))
+    assert all(f["flag_stop"] == 0 and f["vx"] == 0 for f in frames)
+    assert c.target.vx == 0.3 and not c.motors_enabled
+
+
+def test_the_self_test_fails_a_wheel_that_turns_backwards_but_not_one_reversed_with_its_encoder():
+    c = Chassis(SimConfig(boot=1.0, reversed="left"))
+    run(c, 3.5)
+    assert c.selftest_error and run(c, 4.0)[-1]["flag_stop"] == 1
+    c = Chassis(SimConfig(boot=1.0, reverse_wheel_encoder="A"))
     frames = run(c, 3.5)
-    assert not c.self_testing and frames[-1]["vx"] == 0
-    frames = run(c, 4.5, command(vx=500))
-    assert c.commands_accepted == 1 and abs(frames[-1]["vx"] - 500) <= 5
+    assert not c.selftest_error and all(f["flag_stop"] == 0 for f in frames)
+    assert max(f["vx"] for f in frames) == pytest.approx(200, abs=4)
 
 
 def test_without_a_watchdog_the_last_command_is_kept_for_ever():
@@ -323,7 +425,9 @@ def test_a_watchdog_zeroes_the_target_when_commands_stop():
     frames = run(c, 2.2)
     assert c.target.vx == 0.3 and abs(frames[-1]["vx"] - 300) <= 5
     frames = run(c, 3.5)
-    assert c.target.vx == 0 and frames[-1]["vx"] == 0
+    # zeroed; the firmware's integer speed loop may leave a wheel turning at up to 1/300 m/s
+    # until its parking check (below)
+    assert c.target.vx == 0 and abs(frames[-1]["vx"]) <= 3
 
 
 def recharge_frames(data: bytes) -> list[tuple[int, int, int, int]]:
@@ -333,35 +437,71 @@ def recharge_frames(data: bytes) -> list[tuple[int, int, int, int]]:
 
 
 def test_mode_1_turns_recharge_on_and_its_speeds_drive_until_the_dock_is_seen():
-    c = Chassis(SimConfig(recharge=True, dock=3.0))
-    data = c.advance_to(0.5)  # a chassis with a charger board sends 0x7C after each 0x7B
-    assert [e[1] for e in reference_scan(data)] == ["uplink", "recharge"] * 10
+    c = Chassis(SimConfig(recharge=True, dock=-2.0))  # 2 m behind: it docks reversing
+    data = c.advance_to(0.5)
     assert recharge_frames(data)[-1] == (0, 0, 0, 0)
-    frames = run(c, 2.5, command(vx=300, mode=1))
+    frames = run(c, 2.5, command(vx=-300, mode=1))
     assert c.recharge_on and c.nav_walk
-    assert abs(frames[-1]["vx"] - 300) <= 5  # the host's speed drives (it did not, before)
+    assert abs(frames[-1]["vx"] + 300) <= 5  # the host's speed drives (it did not, before)
     assert recharge_frames(c.advance_to(2.6))[-1][3] == 1  # byte 5 confirms it
     # Within the IR's reach the recharge logic takes the wheel: the docking speed, whatever
     # the host asked for, and on the contacts it stops and charges.
     c.advance_to(9.0)
     assert not c.nav_walk and c.ir_receivers > 0
-    assert c.velocity.vx < 0.2
+    assert c.velocity.vx == pytest.approx(-0.1, abs=0.005)
     c.advance_to(30.0)
     assert c.charging and abs(c.velocity.vx) < 0.01
     current, ir, charging, mode = recharge_frames(c.advance_to(30.1))[-1]
     assert current == 1800 and ir == 4 and charging == 1 and mode == 1
 
 
+def test_mode_1_at_0_1_with_the_ir_seen_reverses_onto_the_dock_at_the_docking_speed():
+    c = Chassis(SimConfig(recharge=True, dock=-0.5))  # behind it, in the IR's reach
+    frames = run(c, 0.5, command(vx=100, mode=1))
+    assert c.ir_receivers and not c.nav_walk  # the IR is seen: the host's +0.1 is not used
+    assert frames[-1]["vx"] == pytest.approx(-100, abs=5)
+    c.advance_to(8.0)
+    assert c.charging and abs(c.velocity.vx) < 0.01
+
+
+def test_mode_1_drives_the_frames_speeds_unramped_until_the_ir_is_seen():
+    c = Chassis(SimConfig(recharge=True, dock=-1.0))
+    c.receive(command(vx=-150, mode=1))
+    ramped = Chassis(SimConfig(recharge=True, dock=-1.0))
+    ramped.receive(command(vx=-150))
+    c.advance_to(0.05)
+    ramped.advance_to(0.05)
+    # no 2 m/s² ramp while recharging: the whole speed at once, where mode 0 has 0.1 m/s
+    assert c.setpoint.vx == -0.15 and ramped.setpoint.vx == pytest.approx(-0.1)
+    assert c.velocity.vx < ramped.velocity.vx - 0.02
+    c.advance_to(2.5)
+    assert c.nav_walk and c.velocity.vx == pytest.approx(-0.15, abs=0.005)
+    c.advance_to(3.5)  # 0.6 m from the dock: its IR is seen, the docking speed takes over
+    assert c.ir_receivers and not c.nav_walk
+    assert c.velocity.vx == pytest.approx(-0.1, abs=0.005)
+
+
 def test_mode_2_turns_recharge_on_ignores_the_speeds_and_docks_once_the_ir_is_seen():
-    c = Chassis(SimConfig(recharge=True, dock=1.0))
-    frames = run(c, 2.0, command(vx=300, mode=2))
+    c = Chassis(SimConfig(recharge=True, dock=-1.0))
+    frames = run(c, 2.0, command(vx=-300, mode=2))
     assert c.recharge_on and not c.nav_walk and all(f["vx"] == 0 for f in frames)
     # Driven into the IR's reach in mode 0 (which ends recharge), then mode 2 again: it docks.
-    run(c, 3.6, command(vx=300))
+    run(c, 3.6, command(vx=-300))
     assert not c.recharge_on and c.ir_receivers > 0
     run(c, 3.7, command(mode=2))
     c.advance_to(10.0)
     assert c.recharge_on and c.charging
+
+
+def test_a_low_battery_does_not_stop_the_motors_while_recharging():
+    c = Chassis(SimConfig(battery=19.5, recharge=True))
+    frames = run(c, 1.0, command(vx=200))
+    assert all(f["flag_stop"] == 1 and f["vx"] == 0 for f in frames)
+    frames = run(c, 3.0, command(vx=200, mode=1))
+    assert c.recharge_on and frames[-1]["flag_stop"] == 0
+    assert frames[-1]["vx"] == pytest.approx(200, abs=5)
+    frames = run(c, 4.0, command(vx=200))  # mode 0 ends recharge: the cut-off is back
+    assert frames[-1]["flag_stop"] == 1 and frames[-1]["vx"] == 0
 
 
 def test_modes_3_and_4_leave_recharge_as_it_is_and_only_mode_0_turns_it_off():
@@ -397,11 +537,25 @@ def test_without_a_charger_board_recharge_is_dropped_and_no_0x7c_frame_comes():
 def test_a_charger_that_goes_quiet_drops_recharge_a_second_later():
     c = Chassis(SimConfig(recharge=True, charger_quiet=2.0))
     run(c, 0.5, command(mode=2))
+    run(c, 0.6, command(vx=-200, vz=300, mode=3))
+    assert c.docking_speed.vx == -0.2
     assert recharge_frames(c.advance_to(2.9))[-1][3] == 1  # quiet for less than a second
     assert recharge_frames(c.advance_to(3.2))[-1][3] == 0  # dropped by the chassis
     assert not c.recharge_on and not c.charger_answering
-    c.receive(command(mode=2))  # asking again does not hold: the board is still silent
+    assert c.docking_speed == BodyVelocity(-0.1, 0.0, 0.2)  # reset to the firmware's default
+    c.receive(command(mode=2))  # asking again holds for one tick: the reset runs every tick
+    assert c.recharge_on
+    c.advance_to(c.time + 0.01)
+    assert not c.recharge_on
     assert recharge_frames(c.advance_to(3.4))[-1][3] == 0
+
+
+@pytest.mark.parametrize("firmware, per_status", [("c50x", ["recharge", "uplink", "recharge"]),
+                                                   ("c50c", ["uplink", "recharge"])])
+def test_the_charger_boards_frame_comes_twice_per_status_frame_on_c50x(firmware, per_status):
+    c = Chassis(SimConfig(recharge=True, firmware=firmware))
+    # C50X data_task.c: the USART1 task's copy of the 0x7C frame goes out on USART3 as well
+    assert [e[1] for e in reference_scan(c.advance_to(0.5))] == per_status * 10
 
 
 def test_the_s_series_sends_ultrasonic_frames_and_its_watchdog_yields_to_the_flag():
@@ -444,7 +598,7 @@ def test_without_faults_the_stream_is_clean():
     c = Chassis(SimConfig(rate=100, recharge=True))
     parser = StreamParser()
     parser.parse(c.advance_to(5.0))
-    assert parser.frames["uplink"] == parser.frames["recharge"] == 500
+    assert parser.frames["uplink"] == parser.frames["recharge"] / 2 == 500
     assert parser.stray_bytes == 0 and sum(parser.bad_checksum.values()) == 0
 
 

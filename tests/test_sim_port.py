@@ -43,6 +43,13 @@ def test_every_parameter_of_the_url_reaches_the_config():
         SimConfig(recharge=True, dock=2.5, charger_quiet=30, s_series=True)
     assert parse_sim_url("sim://4wd").model == "4wd"
     assert parse_sim_url(format_sim_url(config)) == config
+    firmware = parse_sim_url("sim://mec?firmware=c50c&motor=ideal&motor_speed=2.5"
+                             "&reverse_wheel_encoder=c")
+    assert firmware == SimConfig(model="mec", firmware="c50c", motor="ideal", motor_speed=2.5,
+                                 reverse_wheel_encoder="C")
+    assert parse_sim_url(format_sim_url(firmware)) == firmware
+    assert (SimConfig().firmware, SimConfig().motor) == ("c50x", "firmware")
+    assert parse_sim_url("sim://diff?dock=-1.5").dock == -1.5  # behind it
 
 
 @pytest.mark.parametrize("url, message", [
@@ -57,6 +64,11 @@ def test_every_parameter_of_the_url_reaches_the_config():
     ("sim://diff?recharge=maybe", "recharge must be 0 or 1, got 'maybe'"),
     ("sim://diff?rate=5&rate=6", "rate is given twice"),
     ("sim://diff?rate", "name=value pairs"),
+    ("sim://diff?firmware=c30d", "firmware must be c50x or c50c, got 'c30d'"),
+    ("sim://diff?motor=stepper", "motor must be firmware or ideal, got 'stepper'"),
+    ("sim://diff?reverse_wheel_encoder=c", "reverse_wheel_encoder must be A, B on diff, got 'c'"),
+    ("sim://omni?reverse_wheel_encoder=d", "reverse_wheel_encoder must be A, B, C on omni"),
+    ("sim://diff?motor_speed=0", "motor_speed must be between 0.5 and 20 m/s, got 0"),
 ])
 def test_a_bad_url_is_refused_with_a_message_naming_the_problem(url, message, open_port):
     with pytest.raises(serial.SerialException) as e:

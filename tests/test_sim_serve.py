@@ -179,12 +179,14 @@ def sim_parser() -> argparse.ArgumentParser:
 def test_the_options_reach_the_config():
     args = sim_parser().parse_args(
         "sim --model akm --rate 50 --battery 12 --boot 10 --watchdog 1 --bad-bcc 0.1 "
-        "--noise 0.2 --seed 5 --recharge --tcp 0".split())
+        "--noise 0.2 --seed 5 --recharge --firmware c50c --motor ideal --tcp 0".split())
     assert args.run is run_sim and args.tcp == 0 and not args.pty
     from assistant.sim.cli import config_from_args
     assert config_from_args(args) == SimConfig(model="akm", rate=50, battery=12, boot=10,
                                                watchdog=1, bad_bcc=0.1, noise=0.2, seed=5,
-                                               recharge=True)
+                                               recharge=True, firmware="c50c", motor="ideal")
+    defaults = config_from_args(sim_parser().parse_args(["sim", "--tcp", "0"]))
+    assert (defaults.firmware, defaults.motor) == ("c50x", "firmware")
 
 
 @pytest.mark.parametrize("argv, message", [

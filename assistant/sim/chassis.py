@@ -13,9 +13,10 @@ import random
 
 from ..protocol.codec import encode
 from ..protocol.fields import ACCEL_LSB_PER_MS2, GYRO_LSB_PER_RADS, RECHARGE, ULTRASONIC, UPLINK
-from .config import SimConfig, imu_axis_map
+from .config import WHEEL_LETTERS, SimConfig, imu_axis_map
 from .kinematics import (GEOMETRIES, VELOCITY_LIMIT, BodyVelocity, ackermann_yaw_rate, forward,
                          inverse, steering_angle)
+from .motor import AKM_RESET_BELOW, SpeedLoop, motor_step
 from .receiver import FirmwareReceiver
 
 CONTROL_HZ = 100
@@ -25,11 +26,18 @@ CONTROL_PERIOD = 1.0 / CONTROL_HZ
 LINEAR_RAMP = 2.0  # m/s²
 ANGULAR_RAMP = 2.0  # rad/s²
 SELF_TEST_SECONDS = 2.0
-SELF_TEST_SPEED = 0.2  # m/s, C50X (C50C: 0.1)
+SELF_TEST_SPEED = {"c50x": 0.2, "c50c": 0.1}  # m/s
+# After the self-test drive the firmware waits 0.3 s more (CONTROL_DELAY + 230 ticks) before
+# host commands drive; commands that arrive from the end of the boot gate on are kept.
+SELF_TEST_PAUSE = 0.3
+# robot_mode_check: a wheel whose encoder counts a quarter turn backwards during the self-test
+# drive (wiring, direction, a wrong model) fails it; a quarter turn of a 0.125 m wheel.
+SELF_TEST_BACKWARDS_M = 0.1
 LOW_BATTERY_VOLTS = 20.0
 
-# Each wheel's speed loop follows its setpoint with this time constant; encoders read with a
-# small relative error (zero at standstill, as a real encoder reads no counts).
+# motor=ideal: each wheel follows its setpoint with this time constant; motor=firmware: each
+# motor follows its PWM with it (motor.py).  Encoders read with a small relative error (zero at
+# standstill, as a real encoder reads no counts).
 WHEEL_LAG_S = 0.03
 ENCODER_NOISE = 0.004
 
@@ -58,10 +66,11 @@ DOCK_IR_NEAR = 0.2  # m
 DOCK_CONTACT = 0.03  # m: the contacts touch, the battery charges
 CHARGE_CURRENT = 1.8  # A into the pack while on the dock
 FULL_VOLTS = 25.2
-# The docking speeds (mode 3 sets them) before a host sets any.  The firmware steers onto the
-# dock from its IR receivers; the simulated dock lies straight ahead and is driven onto at
-# |X| of these.
-DEFAULT_DOCK_SPEED = BodyVelocity(0.15, 0.0, 0.0)
+# The docking speeds (mode 3 sets them) before a host sets any, and again whenever the
+# charger board has been silent for CHARGER_SILENCE_S (C50X auto_recharge_reset: Dock_MoveX
+# -0.1, Dock_MoveZ 0.2).  The charger board hands them back as its IR steering; the simulated
+# dock lies on the robot's straight line, so it reverses onto it at X, without turning.
+DEFAULT_DOCK_SPEED = BodyVelocity(-0.1, 0.0, 0.2)
 S_SERIES_WATCHDOG_S = 1.0  # the S-series' command watchdog, on unless a frame's flag turns it off
 ULTRASONIC_CLEAR_MM = 5100  # what an S-series sensor reports with nothing in range
 BUZZER_TOGGLE = 0xF0  # byte 2 of a mode-0x0F frame
@@ -91,6 +100,16 @@ def _side_wheels(model: str, side: str) -> frozenset[int]:
     sides = {"diff": ((0,), (1,)), "akm": ((0,), (1,)), "mec": ((0, 1), (2, 3)),
              "4wd": ((0, 1), (2, 3)), "omni": ((1,), (2,))}[model]
     return frozenset(sides[0] if side == "left" else sides[1])
+
+
+def _wheel_signs(config: SimConfig, wheels: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Per wheel: the sign of its motor's drive and of its encoder (−1 = wired backwards)."""
+    reversed_side = _side_wheels(config.model, config.reversed)
+    letter = config.reverse_wheel_encoder
+    both = WHEEL_LETTERS.index(letter) if letter else -1
+    drive = tuple(-1.0 if i in reversed_side or i == both else 1.0 for i in range(wheels))
+    encoder = tuple(-1.0 if i == both else 1.0 for i in range(wheels))
+    return drive, encoder
 
 
 def _i16(raw: float) -> int:
@@ -124,7 +143,10 @@ class Chassis:
             axle_spacing=self._body.axle_spacing * k, half_spacings=self._body.half_spacings * k,
             omni_radius=self._body.omni_radius * k)
         self._imu_map = imu_axis_map(self.config.imu_axes)
-        self._reversed = _side_wheels(self.config.model, self.config.reversed)
+        self._drive_sign, self._encoder_sign = _wheel_signs(self.config, self.geometry.wheels)
+        self._firmware_motor = self.config.motor == "firmware"
+        self.speed_loop = SpeedLoop(self.geometry.wheels, reset_below=(
+            AKM_RESET_BELOW if self.config.model == "akm" else 0.0))
         self.receiver = FirmwareReceiver()
         # Separate streams so that switching faults on does not change the sensor noise.
         self._sensor_rng = random.Random(f"{self.config.seed}:sensors")
@@ -142,7 +164,7 @@ class Chassis:
         self.setpoint = _STOPPED
         self.steering_angle = 0.0
         self._wheels = (0.0,) * self.geometry.wheels  # true wheel speeds
-        self.wheel_speeds = self._wheels  # as the encoders read them
+        self.wheel_speeds = self._wheels  # as the encoders read them (what the PI sees)
         self.velocity = _STOPPED  # reported: forward kinematics of the encoder readings
         self._motion = _STOPPED  # true body velocity, what the IMU feels
         self._accel = (0.0, 0.0)  # true body acceleration x, y (m/s²)
@@ -166,6 +188,10 @@ class Chassis:
         self.commands_ignored = 0  # valid frames that arrived during the boot gate
 
         self._estop = False
+        # robot_check.errorflag: the boot self-test failed; the motors stay off until power-off.
+        # Without a boot gate there is no self-test to watch: a failed one is there from the start.
+        self.selftest_error = self.config.selftest_failed and self.config.boot == 0
+        self._selftest_travel = [0.0] * self.geometry.wheels
         self._resting_volts = self.config.battery
         # The low-voltage cut-off latches until power-off: a pack that sagged below 20 V once
         # would otherwise recover at rest and restart the motors, over and over.
@@ -189,9 +215,20 @@ class Chassis:
 
     @property
     def flag_stop(self) -> int:
-        """The C50X rule: 1 during the boot gate, when the battery is below 20 V or the e-stop
-        is pressed (a failed self-test leaves it at 0)."""
+        """Byte 1 of the status frame.  C50X (Turn_Off): 1 when the e-stop is pressed, the
+        self-test failed, or the battery is below 20 V and auto-recharge is off; 0 through the
+        boot gate.  C50C-style (the software flag): 1 during the boot gate, below 20 V or on the
+        e-stop; a failed self-test leaves it 0."""
+        if self.config.firmware == "c50x":
+            return int(self._estop or self.selftest_error
+                       or (self.low_battery and not self.recharge_on))
         return int(self._estop or self.low_battery or self.booting)
+
+    @property
+    def motors_enabled(self) -> bool:
+        """The firmware drives the wheels: flag_stop 0 and, on older firmware, no failed
+        self-test (it disables the motors without a flag)."""
+        return not self.flag_stop and not self.selftest_error
 
     @property
     def booting(self) -> bool:
@@ -214,9 +251,16 @@ class Chassis:
 
     @property
     def accepting_commands(self) -> bool:
-        """False during the boot gate and its self-test."""
+        """False during the boot gate (the receive interrupt drops everything before it ends);
+        a command taken during the self-test drive is kept and drives once it is over."""
         boot = self.config.boot
-        return boot == 0 or self.time >= boot + SELF_TEST_SECONDS
+        return boot == 0 or self.time >= boot
+
+    @property
+    def obeying(self) -> bool:
+        """Host commands drive: after the boot gate, the self-test and its pause."""
+        boot = self.config.boot
+        return boot == 0 or self.time >= boot + SELF_TEST_SECONDS + SELF_TEST_PAUSE
 
     @property
     def self_testing(self) -> bool:
@@ -292,11 +336,10 @@ class Chassis:
         self.time = max(self.time, t)
 
     def _drive_goal(self) -> BodyVelocity:
-        boot = self.config.boot
-        if boot > 0 and self.time < boot:
-            return _STOPPED
         if self.self_testing:
-            return BodyVelocity(SELF_TEST_SPEED)
+            return BodyVelocity(SELF_TEST_SPEED[self.config.firmware])
+        if not self.obeying:
+            return _STOPPED
         watchdog = self.config.watchdog
         if self.config.s_series:
             # On by default on the S-series; a non-zero flag byte turns it off.
@@ -320,43 +363,53 @@ class Chassis:
     @property
     def dock_distance(self) -> float | None:
         """Metres from the robot to the dock's contacts; None without a dock."""
-        if self.config.dock <= 0:
+        if self.config.dock == 0:
             return None
         x, y, _ = self.position
         return math.hypot(self.config.dock - x, y)
 
     def _recharge_goal(self) -> BodyVelocity:
         """What the recharge logic drives: the host's speeds while mode 1 walks to the dock,
-        the docking speed once the IR is seen, nothing on the dock or before the IR (mode 2)."""
+        the charger board's docking speed once the IR is seen (X of the docking speeds:
+        backwards by default, the contacts being at the robot's back), nothing on the dock or
+        without the IR (mode 2, or a dock the robot has backed out of reach of)."""
         if self.ir_receivers and self.nav_walk:
             self.nav_walk = False  # the dock is in sight: the recharge logic takes over
         if self.nav_walk:
             return self._up_move
         if self.ir_receivers and not self.charging:
-            return BodyVelocity(abs(self.docking_speed.vx))
+            return BodyVelocity(self.docking_speed.vx)
         return _STOPPED
 
     def _update_charger(self) -> None:
         """The charger board's view: the IR receivers, the contacts; and the firmware's rule
-        that recharge mode ends once the board has been silent for CHARGER_SILENCE_S."""
-        distance = self.dock_distance
-        if not self.config.recharge or distance is None:
-            self.ir_receivers, self.charging = 0, False
-        else:
-            self.ir_receivers = (4 if distance <= DOCK_IR_NEAR else 2
-                                 if distance <= DOCK_IR_RANGE else 0)
-            self.charging = distance <= DOCK_CONTACT
+        that once the board has been silent for CHARGER_SILENCE_S the recharge state is reset,
+        every tick (a mode 1 or 2 frame then holds for one tick at most)."""
         if self.charger_answering:
             self._charger_heard = self.time
-        elif self.recharge_on and self.time - self._charger_heard > CHARGER_SILENCE_S:
-            self.recharge_on = False
-            self.nav_walk = False
+            distance = self.dock_distance
+            if distance is None:
+                self.ir_receivers, self.charging = 0, False
+            else:
+                self.ir_receivers = (4 if distance <= DOCK_IR_NEAR else 2
+                                     if distance <= DOCK_IR_RANGE else 0)
+                self.charging = distance <= DOCK_CONTACT
+        elif not self.config.recharge:  # no board: recharge mode is simply refused
+            self.recharge_on = self.nav_walk = False
+        elif self.time - self._charger_heard > CHARGER_SILENCE_S:
+            # auto_recharge_reset (C50X; C50C clears all but the docking speeds)
+            self.recharge_on = self.nav_walk = self.charging = False
+            self.ir_receivers = 0
+            self._up_move = _STOPPED
+            if self.config.firmware == "c50x":
+                self.docking_speed = DEFAULT_DOCK_SPEED
 
     def status(self) -> dict[str, object]:
         """What the simulated chassis is doing, for a person or a test."""
         return {
             "time": self.time, "target": self.target, "velocity": self.velocity,
             "flag_stop": self.flag_stop, "battery": self.battery_volts,
+            "firmware": self.config.firmware, "selftest_error": self.selftest_error,
             "last_mode": self.last_mode, "last_flag": self.last_flag,
             "recharge_on": self.recharge_on, "nav_walk": self.nav_walk,
             "docking_speed": self.docking_speed, "ir_receivers": self.ir_receivers,
@@ -367,30 +420,47 @@ class Chassis:
 
     def _control_tick(self) -> None:
         dt = CONTROL_PERIOD
+        if self.self_testing and self.config.selftest_failed:
+            self.selftest_error = True  # the fault: it fails as soon as it starts
         goal = self._drive_goal()
-        if self.flag_stop or self.config.selftest_failed:
+        enabled = self.motors_enabled
+        if not enabled:
             self.setpoint = _STOPPED  # motors disabled: the smoothing restarts from zero
         else:
             vy_goal = goal.vy if self.geometry.holonomic else 0.0
-            sp = self.setpoint
-            self.setpoint = BodyVelocity(_approach(sp.vx, goal.vx, LINEAR_RAMP * dt),
-                                         _approach(sp.vy, vy_goal, LINEAR_RAMP * dt),
-                                         _approach(sp.vz, goal.vz, ANGULAR_RAMP * dt))
+            if self.recharge_on:  # Drive_Motor does not smooth while auto-recharge is on
+                self.setpoint = BodyVelocity(goal.vx, vy_goal, goal.vz)
+            else:
+                sp = self.setpoint
+                self.setpoint = BodyVelocity(_approach(sp.vx, goal.vx, LINEAR_RAMP * dt),
+                                             _approach(sp.vy, vy_goal, LINEAR_RAMP * dt),
+                                             _approach(sp.vz, goal.vz, ANGULAR_RAMP * dt))
         drive = self.setpoint
         if self.geometry.model == "akm":
             self.steering_angle = steering_angle(self.geometry, drive.vx, drive.vz)
             drive = BodyVelocity(drive.vx, 0.0,
                                  ackermann_yaw_rate(self.geometry, drive.vx, self.steering_angle))
 
-        follow = dt / WHEEL_LAG_S
         wanted = inverse(self.geometry, drive)
-        if self._reversed:  # that side's motors are wired backwards; their encoders see it
-            wanted = tuple(-s if i in self._reversed else s for i, s in enumerate(wanted))
-        self._wheels = tuple(w + (s - w) * follow for w, s in zip(self._wheels, wanted))
+        if self._firmware_motor:
+            if enabled:
+                pwm = self.speed_loop.tick(wanted, self.wheel_speeds)
+            else:
+                self.speed_loop.reset()
+                pwm = self.speed_loop.output
+            self._wheels = motor_step(self._wheels, pwm, self._drive_sign,
+                                      self.config.motor_speed, WHEEL_LAG_S, dt)
+        else:
+            # Each wheel follows its setpoint; a motor wired backwards turns it the other way.
+            follow = dt / WHEEL_LAG_S
+            self._wheels = tuple(w + (sign * s - w) * follow
+                                 for w, s, sign in zip(self._wheels, wanted, self._drive_sign))
         rng = self._sensor_rng
-        self.wheel_speeds = tuple(w * (1.0 + rng.gauss(0.0, ENCODER_NOISE)) if w else 0.0
-                                  for w in self._wheels)
+        self.wheel_speeds = tuple(sign * w * (1.0 + rng.gauss(0.0, ENCODER_NOISE)) if w else 0.0
+                                  for w, sign in zip(self._wheels, self._encoder_sign))
         self.velocity = forward(self.geometry, self.wheel_speeds)
+        if self.self_testing:
+            self._watch_selftest(dt)
 
         before, now = self._motion, forward(self._body, self._wheels)
         self._motion = now
@@ -412,6 +482,21 @@ class Chassis:
                                       + CHARGE_CURRENT * dt * VOLTS_PER_AMP_SECOND)
         if self.battery_volts < LOW_BATTERY_VOLTS:
             self.low_battery = True
+
+    def _watch_selftest(self, dt: float) -> None:
+        """robot_mode_check, its direction rule: a wheel whose encoder counts more than a
+        quarter turn against the way the self-test drive turns it (a motor or encoder wired
+        backwards, a wrong model) fails the self-test.  A wheel reversed together with its
+        encoder counts the right way: the self-test cannot see it."""
+        forward_way = inverse(self.geometry, BodyVelocity(SELF_TEST_SPEED[self.config.firmware]))
+        for i, (speed, way) in enumerate(zip(self.wheel_speeds, forward_way)):
+            self._selftest_travel[i] += speed * dt * (1.0 if way >= 0 else -1.0)
+            if abs(way) < 1e-9:  # omni's A: it must not turn at all
+                failed = abs(self._selftest_travel[i]) > SELF_TEST_BACKWARDS_M
+            else:
+                failed = self._selftest_travel[i] < -SELF_TEST_BACKWARDS_M
+            if failed:
+                self.selftest_error = True
 
     # -- the uplink ----------------------------------------------------------------------------
 
@@ -444,11 +529,15 @@ class Chassis:
         }
         out = self._with_faults(encode(UPLINK, values))
         if self.config.recharge:
-            out += self._with_faults(encode(RECHARGE, {
-                "charge_current": CHARGE_CURRENT if self.charging else 0.0,
-                "ir_receivers": self.ir_receivers, "charging": int(self.charging),
-                "recharge_mode": int(self.recharge_on),
-            }))
+            recharge = {"charge_current": CHARGE_CURRENT if self.charging else 0.0,
+                        "ir_receivers": self.ir_receivers, "charging": int(self.charging),
+                        "recharge_mode": int(self.recharge_on)}
+            out += self._with_faults(encode(RECHARGE, recharge))
+            if self.config.firmware == "c50x":
+                # data_task.c: the USART1 send task writes its copy of the 0x7C frame to USART3
+                # too, just before USART3's own status frame: on the ROS port each 0x7B frame
+                # has a 0x7C before it and one after.
+                out = self._with_faults(encode(RECHARGE, recharge)) + out
         if self.config.s_series:
             out += self._with_faults(encode(ULTRASONIC, {
                 **{f"distance{i}": ULTRASONIC_CLEAR_MM / 1000 for i in range(1, 7)},

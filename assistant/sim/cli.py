@@ -15,7 +15,7 @@ import threading
 from contextlib import contextmanager
 from typing import Callable, Iterator, TextIO
 
-from .config import MODELS, SimConfig, SimConfigError
+from .config import FIRMWARES, MODELS, MOTORS, SimConfig, SimConfigError
 from .serve import serve_pty, serve_tcp
 from .url import format_sim_url
 
@@ -32,7 +32,8 @@ def add_parser(subparsers: argparse._SubParsersAction,
     p = subparsers.add_parser(
         "sim", help="serve a simulated chassis on a pty or a TCP port",
         description="Run a simulated WHEELTEC chassis that behaves like the firmware (its "
-                    "receiver, ramp, clamp, boot gate, IMU, battery and flag_stop) and serve it "
+                    "receiver, ramp, clamp, integer speed loop, boot gate and self-test, IMU, "
+                    "battery, flag_stop and auto-recharge) and serve it "
                     "on a pseudo-terminal (POSIX) or a TCP port.  The first line printed is the "
                     "device path or socket:// URL to open; Ctrl+C stops.  Inside the assistant "
                     "the same chassis is the URL sim://MODEL?rate=...")
@@ -59,7 +60,17 @@ def add_parser(subparsers: argparse._SubParsersAction,
     p.add_argument("--seed", type=_setting("seed", int), default=default.seed, metavar="N",
                    help=f"random seed for sensor noise and faults (default {default.seed})")
     p.add_argument("--recharge", action="store_true",
-                   help="send the 8-byte auto-recharge frame after each status frame")
+                   help="fit the charger board: its 8-byte auto-recharge frames join the status "
+                        "frames (two per status frame on C50X, one on C50C)")
+    p.add_argument("--firmware", choices=FIRMWARES, default=default.firmware,
+                   help="c50x: flag_stop is Turn_Off() (0 through the boot gate, 1 after a "
+                        "failed self-test); c50c: the older software flag (1 through the boot "
+                        "gate; a failed self-test leaves it 0 with the motors off) "
+                        f"(default {default.firmware})")
+    p.add_argument("--motor", choices=MOTORS, default=default.motor,
+                   help="firmware: the firmware's integer speed PI drives each motor (a small "
+                        "residue after a zero command until its parking check clears it); "
+                        f"ideal: the wheels follow their setpoint (default {default.motor})")
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument("--pty", action="store_true",
                        help="serve on a new pseudo-terminal (Linux, macOS)")
@@ -119,7 +130,8 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
     try:
         return SimConfig(model=args.model, rate=args.rate, battery=args.battery, boot=args.boot,
                          watchdog=args.watchdog, bad_bcc=args.bad_bcc, noise=args.noise,
-                         seed=args.seed, recharge=bool(args.recharge))
+                         seed=args.seed, recharge=bool(args.recharge),
+                         firmware=args.firmware, motor=args.motor)
     except SimConfigError as e:
         raise ValueError(_option_message(e)) from None
 

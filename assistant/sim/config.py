@@ -4,7 +4,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from .kinematics import GEOMETRIES
+
 MODELS: tuple[str, ...] = ("diff", "akm", "mec", "omni", "4wd")
+# The firmware the board runs (protocol.md, "flag_stop"): C50X (2025) reports Turn_Off() in
+# byte 1; older C50C-style firmware its software Flag_Stop.
+FIRMWARES: tuple[str, ...] = ("c50x", "c50c")
+# What turns the wheels: the firmware's integer speed PI and a motor behind it, or wheels that
+# follow their setpoint with a short lag (the simulator's first model, kept for tests).
+MOTORS: tuple[str, ...] = ("firmware", "ideal")
+# The wheels by the firmware's letters: A, B left and C, D right on four wheels, A left and B
+# right on two, A, B, C on omni.
+WHEEL_LETTERS: tuple[str, ...] = ("A", "B", "C", "D")
 # The firmware's compile-time rates run from RATE_1_HZ to RATE_1000_HZ.
 MAX_RATE_HZ = 1000.0
 
@@ -39,11 +50,27 @@ class SimConfig:
     while flag_stop stays 0.  ``stand``: the wheels are off the ground, so the IMU feels no
     body motion.  ``timescale``: the chassis's clock runs this many times faster than real
     time (tests; ``verify`` scales its own clock to match for a sim:// URL).
+    ``reverse_wheel_encoder``: that wheel's motor and its encoder are both wired backwards (a
+    mirrored harness): the speed loop closes around it, so the reported speeds are right and
+    the self-test passes, but on the floor the body turns while it is told to go straight (only
+    the gyro shows it; nothing on a stand).
+
+    ``firmware`` = "c50x": flag_stop is the C50X's Turn_Off(): 0 through the boot gate, 1 for
+    good after a failed self-test, 1 below 20 V except while auto-recharge is on, 1 on the
+    e-stop; the charger board's 0x7C frame comes twice per status frame.  "c50c": the older
+    software flag: 1 through the boot gate, below 20 V and on the e-stop, while a failed
+    self-test leaves it 0 with the motors off; one 0x7C per status frame.  ``motor`` =
+    "firmware": each wheel is driven by the firmware's incremental PI on integers through a
+    motor with a first-order lag, so a zero command can leave a small residue until the
+    parking check clears it 5 s later (motor.py); "ideal": the wheels follow their setpoint
+    with a 30 ms lag.  ``motor_speed``: the wheel speed (m/s) a motor reaches at full PWM under
+    motor=firmware: a weaker motor or a heavier gearbox is lower, and the loop closes slower.
 
     Auto-recharge (protocol.md, "The mode byte in detail"): ``recharge`` fits the charger board
     (the 0x7C frames, and the firmware keeps recharge mode on only while the board answers);
     ``dock`` puts the charging dock this many metres straight ahead of where the robot powers
-    on (0 = no dock in reach), its IR seen within DOCK_IR_RANGE of it; ``charger_quiet``: the
+    on (negative: behind it; 0 = no dock in reach), its IR seen within DOCK_IR_RANGE of it; the
+    robot docks reversing (its contacts are at its back), at the docking speed; ``charger_quiet``: the
     charger board stops answering this many seconds after power-on (0 = never), and the
     firmware drops recharge mode a second later.  ``s_series``: an S-series chassis (the 0xFA
     ultrasonic frames, the RGB lights of mode 4, the buzzer of mode 0x0F, a 1 s command
@@ -70,6 +97,10 @@ class SimConfig:
     dock: float = 0.0
     charger_quiet: float = 0.0
     s_series: bool = False
+    firmware: str = "c50x"
+    motor: str = "firmware"
+    reverse_wheel_encoder: str = ""
+    motor_speed: float = 8.0
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -92,15 +123,34 @@ class SimConfig:
         _check("model_scale", self.model_scale, 0.5, 2.0, "")
         _check("gyro_bias", self.gyro_bias, -1.0, 1.0, "rad/s")
         _check("timescale", self.timescale, 0.1, 100.0, "")
-        _check("dock", self.dock, 0.0, 100.0, "m")
+        _check("dock", self.dock, -100.0, 100.0, "m")
         _check("charger_quiet", self.charger_quiet, 0.0, 3600.0, "s")
         imu_axis_map(self.imu_axes)  # raises for a spec that is no remap
+        if self.firmware not in FIRMWARES:
+            raise SimConfigError("firmware", f"firmware must be {' or '.join(FIRMWARES)}, "
+                                             f"got {self.firmware!r}")
+        if self.motor not in MOTORS:
+            raise SimConfigError("motor", f"motor must be {' or '.join(MOTORS)}, "
+                                          f"got {self.motor!r}")
+        _check("motor_speed", self.motor_speed, 0.5, 20.0, "m/s")
+        wheel = self.reverse_wheel_encoder
+        if not isinstance(wheel, str):
+            raise SimConfigError("reverse_wheel_encoder", f"reverse_wheel_encoder must be a "
+                                                          f"wheel letter, got {wheel!r}")
+        # A letter in either case; kept upper case, as the firmware names them.
+        object.__setattr__(self, "reverse_wheel_encoder", wheel.upper())
+        letters = WHEEL_LETTERS[:GEOMETRIES[self.model].wheels]
+        if wheel and wheel.upper() not in letters:
+            raise SimConfigError("reverse_wheel_encoder", f"reverse_wheel_encoder must be "
+                                                          f"{', '.join(letters)} on {self.model}, "
+                                                          f"got {wheel!r}")
 
 
 # The settings that are true or false, and the sides a reversed wheel pair can be on.
 BOOL_SETTINGS: tuple[str, ...] = ("recharge", "reverse_z", "selftest_failed", "stand",
                                    "s_series")
-STR_SETTINGS: tuple[str, ...] = ("reversed", "imu_axes")
+STR_SETTINGS: tuple[str, ...] = ("reversed", "imu_axes", "firmware", "motor",
+                                  "reverse_wheel_encoder")
 SIDES: tuple[str, ...] = ("", "left", "right")
 
 

@@ -20,11 +20,12 @@ class SimUrlError(SimConfigError, serial.SerialException):
 
 
 def parse_sim_url(url: str) -> SimConfig:
-    """``sim://MODEL?rate=HZ&battery=V&boot=S&watchdog=S&bad_bcc=P&noise=P&seed=N&recharge=0|1``
-    and the faults (``reversed=left|right&reverse_z=1&model_scale=K&imu_axes=yxz&gyro_bias=R&
-    selftest_failed=1&stand=1&timescale=K``), the charger and the dock (``recharge=1&dock=M&
-    charger_quiet=S``) and ``s_series=1``, SimConfig says what each does; every part
-    optional, the model defaults to ``diff``."""
+    """``sim://MODEL?rate=HZ&battery=V&boot=S&watchdog=S&bad_bcc=P&noise=P&seed=N&recharge=0|1``,
+    the firmware and the motors (``firmware=c50x|c50c&motor=firmware|ideal&motor_speed=M``),
+    the faults (``reversed=left|right&reverse_wheel_encoder=A|B|C|D&reverse_z=1&
+    model_scale=K&imu_axes=yxz&gyro_bias=R&selftest_failed=1&stand=1&timescale=K``), the
+    charger and the dock (``recharge=1&dock=M&charger_quiet=S``) and ``s_series=1``,
+    SimConfig says what each does; every part optional, the model defaults to ``diff``."""
     try:
         parts = urllib.parse.urlsplit(url)
     except ValueError as e:  # "Invalid IPv6 URL": a '[' in the model's place
