@@ -5,7 +5,9 @@ references nothing outside itself, the JUnit XML has one testcase per check), an
 motion step leaves zero last on the wire.
 
 The full runs use the simulator's ``timescale=4`` (its clock and verify's run 4 times real
-time) and run three at a time in threads, once per module: ~45 s for ~30 runs.
+time) and run three at a time in threads, once per module: ~80 s for ~40 runs.  The simulator
+runs its defaults, the C50X firmware's rules (``firmware=c50x``) and its integer speed loop
+(``motor=firmware``), unless a scenario says otherwise.
 """
 from __future__ import annotations
 
@@ -27,15 +29,24 @@ from assistant.cli import main
 from assistant.sim import SimConfig
 from assistant.sim.serve import serve_pty
 from assistant.verify import Evidence, Plan, Runner, load_schema, validate
+from assistant.verify.checks import Step
 from assistant.verify.report import to_html, to_junit
 
 SCALE = 4
 MODELS = ("diff", "akm", "mec", "omni", "4wd")
 # Each fault, the setup that shows it, and the verdicts it changes from the good run's.
 FAULTS = {
+    # the speed loop drives a motor wired backwards (its encoder seeing it) to full speed
     "reversed=left": ("stand", {"motion.vx.sign": "fail", "motion.vx.gain": "fail",
                                 "motion.vz.sign": "fail", "motion.vz.gain": "fail",
-                                "motion.vx.rise": "n/a", "motion.vz.rise": "n/a"}),
+                                "motion.stop": "fail"}),
+    # a wheel reversed together with its encoder: only the gyro on the floor sees it
+    "reverse_wheel_encoder=A": ("floor", {"motion.straight_yaw": "fail",
+                                          "floor.yaw_vs_gyro": "fail"}),
+    "reverse_wheel_encoder=A&on_stand": ("stand", {}),
+    # a slower motor under the firmware's loop: a slow rise and stop, not a wrong gain
+    "motor_speed=1": ("stand", {"motion.vx.rise": "fail", "motion.vz.rise": "fail",
+                                "motion.stop": "fail"}),
     "reverse_z=1": ("stand", {"motion.vz.sign": "fail"}),
     "model_scale=1.3": ("floor", {"floor.yaw_vs_gyro": "fail"}),
     "model_scale=1.3&on_stand": ("stand", {}),  # command and feedback scale alike: unseen here
@@ -46,6 +57,12 @@ FAULTS = {
     "selftest_failed=1": ("stand", {"motion.selftest": "fail", **{
         f"motion.{a}.{k}": "n/a" for a in ("vx", "vz") for k in ("sign", "gain", "rise")},
         "motion.stop": "n/a", "stand.no_yaw": "n/a", "watchdog": "n/a"}),
+    # older firmware: the same verdicts, from flag_stop 0 and no motion
+    "selftest_failed=1&firmware=c50c": ("stand", {"motion.selftest": "fail", **{
+        f"motion.{a}.{k}": "n/a" for a in ("vx", "vz") for k in ("sign", "gain", "rise")},
+        "motion.stop": "n/a", "stand.no_yaw": "n/a", "watchdog": "n/a"}),
+    "firmware=c50c": ("stand", {}),
+    "motor=ideal": ("stand", {}),
     "rate=30": ("stand", {"link.rate": "fail"}),
     "watchdog=1": ("stand", {}),  # info either way; its value changes (below)
     "gyro_bias=0.05": ("stand", {"imu.gyro_bias": "fail"}),
@@ -63,8 +80,7 @@ def no_process_wide_guards(monkeypatch):
 def sim_url(model: str, setup: str, fault: str = "") -> str:
     params = [f"timescale={SCALE}"]
     on_stand = setup == "stand" and fault != "wheels_down"
-    if fault.endswith("&on_stand"):
-        fault = fault.split("&")[0]
+    fault = fault.removesuffix("&on_stand")
     if on_stand:
         params.append("stand=1")
     if fault and fault != "wheels_down":
@@ -155,7 +171,19 @@ def test_the_faults_are_measured_with_the_values_that_name_them(runs):
     assert value("battery=20.9", "battery") == pytest.approx(20.9, abs=0.05)
     assert value("battery=19.5", "battery") < 20.0
     assert value("reverse_z=1", "motion.vz.sign") == pytest.approx(-0.5, abs=0.03)
-    assert value("reversed=left", "motion.vx.gain") < 0.1
+    assert value("reversed=left", "motion.vx.gain") > 5  # run away to full speed
+    assert "ran away" in _check(runs[("diff", "stand", "reversed=left")][1],
+                                "motion.vx.sign")["why"]["en"]
+    # a wheel reversed with its encoder: the body turns at ~2 v / W while vz reads 0
+    straight = _check(runs[("diff", "floor", "reverse_wheel_encoder=A")][1], "motion.straight_yaw")
+    assert abs(straight["value"]) == pytest.approx(0.49, abs=0.05)
+    assert abs(straight["detail"]["reported_vz"]) < 0.01
+    assert "motor and its encoder are both reversed" in straight["why"]["en"]
+    assert "see motion.straight_yaw" in _check(runs[("diff", "floor", "reverse_wheel_encoder=A")][1],
+                                               "floor.yaw_vs_gyro")["why"]["en"]
+    # the slow motor is measured once it settles: the firmware loop's own steady value
+    for axis in ("vx", "vz"):
+        assert value("motor_speed=1", f"motion.{axis}.gain") == pytest.approx(1.0, abs=0.06)
     assert abs(value("wheels_down", "stand.no_yaw")) == pytest.approx(0.5, abs=0.05)
     assert value("bad_bcc=0.01", "link.bcc") < 99.9
     assert value("noise=0.05", "link.stray") > 0
@@ -163,7 +191,23 @@ def test_the_faults_are_measured_with_the_values_that_name_them(runs):
     assert _check(runs[("diff", "stand", "")][1], "watchdog")["value"] == "none"
     assert value("watchdog=1", "watchdog") == pytest.approx(1.05, abs=0.2)
     st = _check(runs[("diff", "stand", "selftest_failed=1")][1], "motion.selftest")
-    assert "self-test" in st["why"]["en"] and "enable" in st["why"]["en"]
+    assert "flag_stop is 1 from the start of motion" in st["why"]["en"]
+    assert "self-test failed" in st["why"]["en"] and "not the 20 V cut-off" in st["why"]["en"]
+    assert st["detail"]["battery_v"] == pytest.approx(24.0, abs=0.1)
+    old = _check(runs[("diff", "stand", "selftest_failed=1&firmware=c50c")][1], "motion.selftest")
+    assert "flag_stop is 0 but nothing moved" in old["why"]["en"] and "enable" in old["why"]["en"]
+    # the good firmware chassis: the integer loop's residue is a stop, and said
+    stop = _check(runs[("diff", "stand", "")][1], "motion.stop")
+    assert 0.005 < stop["detail"]["residue"]["vz"] <= 0.02 and stop["verdict"] == "pass"
+
+
+def test_a_stand_report_says_what_a_stand_cannot_see(runs):
+    _, report, _ = runs[("diff", "stand", "reverse_wheel_encoder=A&on_stand")]
+    assert report["verdict"] == "pass"
+    assert any("motion.straight_yaw on the floor" in r and "motor and encoder are both reversed"
+               in r for r in report["remarks"])
+    _, floor, _ = runs[("diff", "floor", "")]
+    assert not any("straight_yaw" in r for r in floor["remarks"])
 
 
 def test_every_report_fits_the_schema_kept_in_the_repo(runs):
@@ -303,19 +347,155 @@ def test_floor_distance_compares_the_encoders_with_the_operators_tape():
     assert r.verdict == "fail" and r.value == pytest.approx(0.5, abs=0.03)
 
 
-def test_boot_watches_the_gate_and_the_self_test_drive(tmp_path):
-    code, report, out = run_verify(f"sim://diff?timescale={SCALE}&stand=1&boot=10", "stand",
-                                   tmp_path, "boot", "--boot")
+# Watched from power-on (--boot): (model, setup, URL parameters) -> (exit, report, out).
+BOOTS = [("diff", "stand", "boot=10"), ("mec", "floor", "boot=10"),
+         ("diff", "bench", "boot=10"), ("diff", "stand", "boot=10&selftest_failed=1"),
+         ("diff", "stand", "boot=10&firmware=c50c"),
+         ("diff", "stand", "boot=10&firmware=c50c&selftest_failed=1"),
+         ("diff", "stand", "")]  # no boot gate: it was on already
+
+
+@pytest.fixture(scope="module")
+def boots(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("boot")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(assistant.link, "install_exit_guards", lambda *a, **k: None)
+        with ThreadPoolExecutor(max_workers=3) as pool:
+            futures = {key: pool.submit(run_verify, sim_url(key[0], key[1], key[2]), key[1],
+                                        folder, f"boot-{i}", "--boot")
+                       for i, key in enumerate(BOOTS)}
+            return {key: f.result() for key, f in futures.items()}
+
+
+@pytest.mark.parametrize("key", BOOTS[:3])
+def test_a_good_c50x_watched_from_power_on_passes(boots, key):
+    code, report, out = boots[key]
     gate = _check(report, "boot.gate")
     assert gate["verdict"] == "pass" and gate["value"] == pytest.approx(10, abs=0.3), out
     assert gate["detail"]["selftest_peak"] == pytest.approx(0.2, abs=0.02)
-    assert code == 0
-    code, report, out = run_verify(
-        f"sim://diff?timescale={SCALE}&stand=1&boot=10&selftest_failed=1", "stand", tmp_path,
-        "boot-failed", "--boot")
-    v = verdicts(report)
-    assert v["boot.gate"] == "fail" and v["motion.selftest"] == "fail" and code == 1
-    assert v["motion.vx.sign"] == "n/a"
+    # flag_stop is 0 through a C50X's gate, and that is what a good one does
+    assert "flag_stop 0 throughout" in gate["why"]["en"]
+    assert gate["detail"]["probe"] == (key[1] != "bench")  # no probe command without motion
+    assert code == 0 and report["verdict"] == "pass", out
+
+
+def test_a_c50x_whose_self_test_failed_fails_the_gate_and_the_motors_at_once(boots):
+    code, report, out = boots[("diff", "stand", "boot=10&selftest_failed=1")]
+    gate, st = _check(report, "boot.gate"), _check(report, "motion.selftest")
+    assert gate["verdict"] == "fail" and "flag_stop rose to 1" in gate["why"]["en"], out
+    assert gate["value"] == pytest.approx(10, abs=0.3)
+    assert st["verdict"] == "fail" and "flag_stop is 1 from the start" in st["why"]["en"]
+    assert verdicts(report)["motion.vx.sign"] == "n/a" and code == 1
+
+
+def test_older_firmware_keeps_its_own_gate_and_its_silent_self_test_failure(boots):
+    code, report, out = boots[("diff", "stand", "boot=10&firmware=c50c")]
+    gate = _check(report, "boot.gate")
+    assert gate["verdict"] == "pass" and "flag_stop 1 through the gate" in gate["why"]["en"], out
+    assert gate["detail"]["selftest_peak"] == pytest.approx(0.1, abs=0.02) and code == 0
+    code, report, out = boots[("diff", "stand", "boot=10&firmware=c50c&selftest_failed=1")]
+    gate, st = _check(report, "boot.gate"), _check(report, "motion.selftest")
+    assert gate["verdict"] == "fail" and "No self-test drive" in gate["why"]["en"], out
+    assert st["verdict"] == "fail" and "flag_stop is 0 but nothing moved" in st["why"]["en"]
+
+
+def test_a_chassis_that_was_on_already_obeys_the_probe_and_fails_the_gate(boots):
+    code, report, out = boots[("diff", "stand", "")]
+    gate = _check(report, "boot.gate")
+    assert gate["verdict"] == "fail" and "not being ignored" in gate["why"]["en"], out
+    assert gate["value"] < 1.0 and code == 1
+
+
+def _runner_on(url: str, plan: Plan) -> tuple[Runner, list[tuple[object, float]]]:
+    """A Runner against a simulated chassis in this process; the events with their time."""
+    from assistant.link import Link, LineSettings, LinkListener
+    ev = Evidence(SCALE)
+
+    class Feed(LinkListener):
+        def on_traffic(self, item):
+            ev.add(item)
+    link = Link(LineSettings(url), Feed(), reconnect=False, command_rate=100)
+    link.set_poll_interval(0.002)
+    thread = threading.Thread(target=link.run, daemon=True)
+    thread.start()
+    events: list[tuple[object, float]] = []
+    runner = Runner(link, ev, plan, on_event=lambda e: events.append((e, runner.now())))
+    try:
+        runner.run()
+    finally:
+        link.close()
+        thread.join(5)
+    return runner, events
+
+
+def test_a_failed_self_test_fails_motion_selftest_within_3_s_of_motion_starting():
+    runner, events = _runner_on(f"sim://diff?timescale={SCALE}&stand=1&selftest_failed=1",
+                                Plan("stand", "diff", motion=True))
+    from assistant.verify import CheckDone
+    done = [(e.result, t) for e, t in events
+            if isinstance(e, CheckDone) and e.result.id == "motion.selftest"]
+    (result, t), = done
+    assert result.verdict == "fail" and runner.measured.motion == "flag_stop"
+    assert t - runner.measured.rest[1] <= 3.0  # motion starts when the rest phase ends
+
+
+# -- the checks on synthetic evidence: the stop's residue and the settled gain -------------------
+
+def _evidence(*runs: tuple[float, dict]) -> Evidence:
+    """20 frames a second from t = 0: each run is (seconds, uplink fields in wire units)."""
+    from wire import uplink
+    from assistant.link.core import Received
+    from assistant.protocol import StreamParser
+    ev, parser, t = Evidence(), StreamParser(), 0.0
+    for seconds, fields in runs:
+        for _ in range(round(seconds / 0.05)):
+            t += 0.05
+            data = uplink(**fields)
+            ev.add(Received(0.0, t, parser.offset, data, parser.feed(data)))
+    return ev
+
+
+def _judge(check_id: str, ev: Evidence, step: Step):
+    from assistant.verify.checks import Measured, catalogue
+    check = next(c for c in catalogue(("vx", "vz")) if c.id == check_id)
+    return check.evaluate(Measured(ev, "stand", motion="done", steps=[step]))
+
+
+@pytest.mark.parametrize("residue_mrad, clears_after_s, verdict", [
+    (0, 0.0, "pass"), (15, 9.0, "pass"),  # the firmware loop's residue: a stop
+    (25, 4.5, "warn"),  # over 0.02, under 0.03, gone by 6 s: the parking check clears it
+    (25, 9.0, "fail"),  # never cleared
+    (45, 4.5, "fail"),  # too much to be the integer loop's
+])
+def test_motion_stop_takes_the_integer_loops_residue_and_its_parking_clear(
+        residue_mrad, clears_after_s, verdict):
+    # a vz step: +0.5 for 1.5 s, −0.5 for 1.5 s, zero at 3.0 s, a 0.25 s ramp down
+    ev = _evidence((1.5, {"vz": 500}), (1.5, {"vz": -500}), (0.25, {"vz": -250}),
+                   (clears_after_s, {"vz": -residue_mrad}), (8.0 - clears_after_s, {}))
+    step = Step("vz", (0, 0, 0.5), (0, 0, -0.5), t_plus=0.0, t_minus=1.5, t_zero=3.0,
+                t_end=9.0)
+    result = _judge("motion.stop", ev, step)
+    assert result.verdict == verdict, result.why.en
+    if verdict == "warn":
+        assert "parking check" in result.why.en and result.value == pytest.approx(4.75, abs=0.06)
+
+
+def test_the_gain_is_the_settled_value_not_the_value_at_a_fixed_time():
+    # A slow first-order rise (0.6 s) held 4 s a half: at 0.75-1.5 s it is still ~0.86
+    import math
+    def rise(sign, seconds):
+        return [(0.05, {"vx": round(sign * 100 * (1 - math.exp(-(i + 1) * 0.05 / 0.6)))})
+                for i in range(round(seconds / 0.05))]
+    ev = _evidence(*rise(1, 4.0), *rise(-1, 4.0), (1.0, {}))
+    step = Step("vx", (0.1, 0, 0), (-0.1, 0, 0), t_plus=0.0, t_minus=4.0, t_zero=8.0, t_end=9.0)
+    result = _judge("motion.vx.gain", ev, step)
+    assert result.verdict == "pass" and result.value == pytest.approx(1.0, abs=0.03)
+    assert all(1.5 < s < 4.0 for s in result.detail["settled_s"])
+    # never flat: an oscillation of ±5 % is not settled, whatever its mean
+    wobble = [(0.05, {"vx": 100 + (5 if i % 10 < 5 else -5)}) for i in range(80)]
+    ev = _evidence(*wobble, *[(0.05, {"vx": -f["vx"]}) for _, f in wobble], (1.0, {}))
+    result = _judge("motion.vx.gain", ev, step)
+    assert result.verdict == "warn" and "never held" in result.why.en
 
 
 # -- Ctrl-C in a real process, against a simulated chassis on a pty --------------------------------

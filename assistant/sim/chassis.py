@@ -474,8 +474,10 @@ class Chassis:
                        (now.vy - before.vy) / dt + now.vx * now.vz)
 
         mean_speed = sum(abs(w) for w in self._wheels) / len(self._wheels)
-        self._current = (IDLE_CURRENT + CURRENT_PER_SPEED * mean_speed
-                         + CURRENT_PER_ACCEL * math.hypot(*self._accel))
+        # Accelerating the robot's mass costs current; on a stand the wheels spin free and
+        # only their speed does.
+        accel = 0.0 if self.config.stand else math.hypot(*self._accel)
+        self._current = IDLE_CURRENT + CURRENT_PER_SPEED * mean_speed + CURRENT_PER_ACCEL * accel
         self._resting_volts -= self._current * dt * VOLTS_PER_AMP_SECOND
         if self.charging and self._resting_volts < FULL_VOLTS:
             self._resting_volts = min(FULL_VOLTS, self._resting_volts

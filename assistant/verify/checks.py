@@ -79,10 +79,13 @@ class Measured:
     setup: str
     interactive: bool = False
     rest: tuple[float, float] | None = None
-    boot: dict | None = None  # {"t_on", "gate_end", "selftest_peak", "selftest_s"} when watched
+    # when watched from power-on: {"t_on", "probe", "obeyed", "selftest_start", "selftest_peak",
+    # "flag_rise"} (times in chassis seconds; see _boot)
+    boot: dict | None = None
     motion: str = "not planned"
     answer_s: float | None = None  # how long the first motion command took to show
     flag_wait_s: float | None = None
+    flag_seen: tuple[float, float] | None = None  # flag_stop read 1 from the start of motion
     steps: list[Step] = field(default_factory=list)
     watchdog: dict | None = None  # {"t_sent", "t_end"}
     tilt: dict | None = None  # {"t0", "t1"} of the tilted hold
@@ -146,6 +149,15 @@ class Check:
         return self.rule(self, m)
 
 
+# What a stand run cannot see, said in its report: the body cannot turn on a stand.
+STAND_REMARK = T(
+    "On a stand the body cannot turn: a wheel whose motor and encoder are both reversed (a "
+    "mirrored harness) passes every stand check, since the speed loop closes around it and "
+    "the reported speeds are right (the boot self-test cannot see it either); only "
+    "motion.straight_yaw on the floor shows it.",
+    "架空时车身无法转动：电机和编码器同时接反（线束镜像）的车轮能通过所有架空检查，因为速度环围绕它闭环、"
+    "反馈速度正常（上电自检也发现不了）；只有地面上的 motion.straight_yaw 能发现。")
+
 NO_FRAMES = T("Not measured: no status frame arrived (see link.rate).",
               "未测量：没有收到状态帧（见 link.rate）。")
 
@@ -156,8 +168,9 @@ def _verdict_of_motion(check: Check, m: Measured) -> Result | None:
         "not planned": T("No motion in this setup.", "此设置不做运动检查。"),
         "not confirmed": T("Motion was not confirmed (no --yes and no answer to the prompt), "
                            "so nothing was driven.", "未确认运动（没有 --yes，提示也未确认），未驱动底盘。"),
-        "flag_stop": T("flag_stop stayed set, so the motors were disabled and nothing was driven.",
-                       "flag_stop 一直置位，电机失能，未驱动底盘。"),
+        "flag_stop": T("flag_stop was 1 from the start of motion: the motors were disabled and "
+                       "nothing was driven (see motion.selftest).",
+                       "运动开始时 flag_stop 即为 1：电机失能，未驱动底盘（见 motion.selftest）。"),
         "no answer": T("Not measured: the chassis answered no command (see motion.selftest).",
                        "未测量：底盘对指令无任何响应（见 motion.selftest）。"),
         "no frames": NO_FRAMES,
@@ -235,34 +248,82 @@ def _stray(check: Check, m: Measured) -> Result:
 # -- boot -----------------------------------------------------------------------------------------
 
 def _boot(check: Check, m: Measured) -> Result:
+    """The boot gate from power-on: commands ignored (a small backwards probe, when motion is
+    allowed, must not move it), then the self-test drive forwards at 8-12 s.  flag_stop is not
+    required to be anything: C50X keeps it 0 through a good gate (Turn_Off()), older firmware
+    1; a C50X whose self-test fails raises it to 1 for good instead of driving."""
     b = m.boot
     if b is None:
         return check.na(T("Not watched from power-on (run with --boot and switch the chassis on "
                           "when told).", "未从上电开始观察（使用 --boot，并在提示时给底盘上电）。"))
-    lo, hi = check.limits["gate_min_s"], check.limits["gate_max_s"]
-    gate = b.get("gate_end")
-    if gate is None:
+    L = check.limits
+    lo, hi, t_on = L["gate_min_s"], L["gate_max_s"], b["t_on"]
+    w = m.evidence.window(t_on)
+    flags = w["flag_stop"] if len(w) else np.zeros(0)
+    if b.get("obeyed") is not None:
+        g = b["obeyed"] - t_on
+        return check.result(FAIL, round(g, 2), T(
+            "It moved backwards for the probe command {g:.1f} s after the first frame, before any "
+            "self-test drive: commands were not being ignored, so it was already on (not a "
+            "power-on) or its firmware has no boot gate.",
+            "首帧后 {g:.1f} 秒、自检行驶之前，底盘按探测指令后退：指令未被忽略，说明底盘早已上电（并非刚上电），"
+            "或其固件没有启动门限。", g=g))
+    start = b.get("selftest_start")
+    if start is None:
+        wait = b.get("watched_s", 0.0)
+        if b.get("flag_rise") is not None:
+            g = b["flag_rise"] - t_on
+            return check.result(FAIL, round(g, 2), T(
+                "flag_stop rose to 1 {g:.1f} s after the first frame and no self-test drive "
+                "followed: the C50X's boot self-test failed (wiring order, direction, a wrong "
+                "model, an encoder or overload) and keeps the motors off until power-off, or the "
+                "e-stop was pressed.",
+                "首帧后 {g:.1f} 秒 flag_stop 变为 1，且没有自检行驶：C50X 启动自检失败（接线顺序、方向、车型错误、"
+                "编码器或过载），电机在断电前一直关闭；或按下了急停。", g=g))
+        if flags.size and flags.all():
+            return check.result(FAIL, None, T(
+                "flag_stop stayed 1 from the first frame and nothing drove within {w:g} s: the "
+                "battery is below 20 V, the e-stop or enable switch is off, or a self-test failed "
+                "(C50X keeps it 1 after one).",
+                "flag_stop 从首帧起一直为 1，{w:g} 秒内没有任何行驶：电池低于 20 V、急停或使能开关关闭，"
+                "或自检已失败（C50X 失败后保持为 1）。", w=wait))
         return check.result(FAIL, None, T(
-            "flag_stop never cleared after power-on: the boot gate did not end (battery, e-stop "
-            "or a failed boot check).", "上电后 flag_stop 一直未清除：启动门限未结束（电池、急停或启动自检失败）。"))
-    gate_s = gate - b["t_on"]
+            "No self-test drive within {w:g} s of the first frame and flag_stop 0: older "
+            "firmware's boot self-test failed (it leaves flag_stop 0 with the motors off), the "
+            "e-stop skipped it, or the chassis was already on.",
+            "首帧后 {w:g} 秒内没有自检行驶且 flag_stop 为 0：旧版固件启动自检失败（flag_stop 保持 0，电机关闭），"
+            "急停跳过了自检，或底盘早已上电。", w=wait))
+    gate_s = start - t_on
     peak = b.get("selftest_peak", 0.0)
-    speeds = (check.limits["selftest_speed"], check.limits["selftest_speed_c50c"])
-    seen = any(abs(peak - s) <= check.limits["selftest_tolerance"] * s for s in speeds)
+    speeds = (L["selftest_speed"], L["selftest_speed_c50c"])
+    seen = any(abs(peak - s) <= L["selftest_tolerance"] * s for s in speeds)
+    before = flags[w.t < start] if flags.size else flags
+    flag_note = (T("flag_stop 0 throughout (C50X)", "flag_stop 始终为 0（C50X）")
+                 if not before.any() else
+                 T("flag_stop 1 through the gate (older firmware)", "启动门限内 flag_stop 为 1（旧版固件）"))
+    probe = (T("a −0.1 m/s probe command was ignored", "−0.1 m/s 的探测指令被忽略")
+             if b.get("probe") else T("no probe command: no motion allowed",
+                                      "未发送探测指令：不允许运动"))
+    args = dict(g=gate_s, lo=lo, hi=hi, p=peak, f=flag_note.en, fz=flag_note.zh, pr=probe.en,
+                pz=probe.zh)
+    detail = {"selftest_peak": round(peak, 4), "probe": bool(b.get("probe"))}
     if not lo <= gate_s <= hi:
         return check.result(FAIL, round(gate_s, 2), T(
-            "flag_stop cleared {g:.1f} s after the first frame, outside {lo:g}–{hi:g} s.",
-            "flag_stop 在首帧后 {g:.1f} 秒清除，不在 {lo:g}–{hi:g} 秒内。", g=gate_s, lo=lo, hi=hi),
-            selftest_peak=peak)
+            "The self-test drive began {g:.1f} s after the first frame, outside {lo:g}–{hi:g} s: "
+            "not the firmware's boot gate (was it switched on when told?).",
+            "自检行驶在首帧后 {g:.1f} 秒开始，不在 {lo:g}–{hi:g} 秒内：不是固件的启动门限（是否按提示上电？）。",
+            **args), **detail)
     if not seen:
         return check.result(FAIL, round(gate_s, 2), T(
-            "The gate ended after {g:.1f} s but no self-test drive followed (peak vx {p:.3f} m/s): "
-            "the self-test failed and disabled the motors, or it was skipped.",
-            "启动门限在 {g:.1f} 秒后结束，但没有自检行驶（vx 峰值 {p:.3f} m/s）：自检失败已关闭电机，或被跳过。",
-            g=gate_s, p=peak), selftest_peak=peak)
-    return check.result(PASS, round(gate_s, 2), T(
-        "flag_stop cleared after {g:.1f} s and the self-test drove at {p:.2f} m/s.",
-        "flag_stop 在 {g:.1f} 秒后清除，自检以 {p:.2f} m/s 行驶。", g=gate_s, p=peak), selftest_peak=peak)
+            "The gate ended after {g:.1f} s but the self-test drive peaked at {p:.3f} m/s, not "
+            "≈ 0.2 (C50X) or 0.1 (C50C): cut short (a failed self-test) or not the self-test.",
+            "启动门限在 {g:.1f} 秒后结束，但自检行驶峰值为 {p:.3f} m/s，不是约 0.2（C50X）或 0.1（C50C）："
+            "被中途切断（自检失败）或并非自检。", **args), **detail)
+    return check.result(PASS, round(gate_s, 2), Text(
+        "Commands were ignored for {g:.1f} s ({pr}), then the self-test drove at {p:.2f} m/s; "
+        "{f}.".format(**args),
+        "启动后 {g:.1f} 秒内指令被忽略（{pz}），随后自检以 {p:.2f} m/s 行驶；{fz}。".format(**args)),
+        **detail)
 
 
 # -- at rest --------------------------------------------------------------------------------------
@@ -379,6 +440,39 @@ def _halves(m: Measured, step: Step, axis: str) -> tuple[float, float]:
     return steady(step.t_plus, step.t_minus), steady(step.t_minus, step.t_zero)
 
 
+def settled_at(w: Window, axis: str, band: float, flat_s: float) -> float | None:
+    """The first time from which ``axis`` stays within a band ``band`` wide (max − min) for
+    flat_s, in the frames of ``w`` (one half of a step); None if it never does."""
+    t, v = w.t, w[axis]
+    if not t.size:
+        return None
+    ends = np.searchsorted(t, t + flat_s, "right")
+    for i in np.nonzero(t <= t[-1] - flat_s)[0]:
+        seg = v[i:ends[i]]
+        if float(seg.max() - seg.min()) <= band:
+            return float(t[i])
+    return None
+
+
+def settle_band(limits: Mapping[str, float], target: float) -> float:
+    """How flat a settled response is: within flat × |command|, never finer than flat_floor."""
+    return max(limits["flat"] * abs(target), limits["flat_floor"])
+
+
+def _settled(m: Measured, step: Step, axis: str, limits: Mapping[str, float]
+             ) -> list[tuple[float, float | None]]:
+    """Each half's steady value: the mean from the time it settled to the half's end, with that
+    time; the mean of its last flat_s when it never settled (and None)."""
+    band, flat_s = settle_band(limits, step.target), limits["flat_s"]
+    out = []
+    for t0, t1 in ((step.t_plus, step.t_minus), (step.t_minus, step.t_zero)):
+        w = m.evidence.window(t0, t1)
+        at = settled_at(w, axis, band, flat_s)
+        tail = w[axis][w.t >= (at if at is not None else t1 - flat_s)]
+        out.append((float(np.mean(tail)) if tail.size else math.nan, at))
+    return out
+
+
 def _step_of(m: Measured, axis: str) -> Step | None:
     return next((s for s in m.steps if s.axis == axis), None)
 
@@ -449,26 +543,46 @@ def _sign(check: Check, m: Measured) -> Result:
             "{a} reported {p:+.3f} for +{c:g} {u}: the sign is reversed (wheel wiring, or the "
             "uplink's sign of {a}).", "指令 +{c:g} {u} 时 {a} 反馈 {p:+.3f}：符号相反（车轮接线，或上行 {a} 的符号）。",
             **args), **detail)
+    runaway = check.limits["runaway"] * abs(cmd)
+    if abs(plus) > runaway and abs(minus) > runaway:
+        return check.result(FAIL, round(plus, 4), T(
+            "{a} ran away to {p:+.3f} / {n:+.3f} {u} for ±{c:g}: a motor wired backwards while its "
+            "encoder sees it, so the speed loop drives it ever harder, to full speed (the C50X's "
+            "self-test stops such a chassis at power-on: watch it with --boot).",
+            "指令 ±{c:g} 时 {a} 失控至 {p:+.3f} / {n:+.3f} {u}：电机接反而编码器如实反映，速度环越纠越大直至全速"
+            "（C50X 的上电自检会停住这样的底盘：请用 --boot 观察）。", **args), **detail)
     return check.result(FAIL, round(plus, 4), T(
         "{a} reported {p:+.3f} / {n:+.3f} for ±{c:g} {u}: the same sign both ways.",
         "指令 ±{c:g} {u} 时 {a} 反馈 {p:+.3f} / {n:+.3f}：两个方向符号相同。", **args), **detail)
 
 
 def _gain(check: Check, m: Measured) -> Result:
+    """Steady reported over commanded, each half measured once it has settled (flat within
+    2 % for 0.5 s), not at a fixed time: a motor that the firmware's loop brings up slowly
+    has the right gain, only a slow rise."""
     axis, step, early = _axis_step(check, m)
     if early is not None:
         return early
-    plus, minus = _halves(m, step, axis)
+    (plus, t_p), (minus, t_m) = _settled(m, step, axis, check.limits)
     gain = (abs(plus) + abs(minus)) / (2 * abs(step.target))
-    lo, hi = check.limits["min"], check.limits["max"]
-    args = dict(a=axis, g=gain, lo=lo, hi=hi)
+    L = check.limits
+    lo, hi = L["min"], L["max"]
+    args = dict(a=axis, g=gain, lo=lo, hi=hi, f=L["flat"], s=L["flat_s"])
+    detail = {"settled_s": [None if t is None else round(t - t0, 3)
+                            for t, t0 in ((t_p, step.t_plus), (t_m, step.t_minus))]}
     if not lo <= gain <= hi:
         return check.result(FAIL, round(gain, 3), T(
             "{a} reached {g:.2f} × the command, outside {lo:g}–{hi:g}: the speed loop, the encoder "
             "scale or the wheel diameter is wrong.", "{a} 达到指令的 {g:.2f} 倍，不在 {lo:g}–{hi:g} 内：速度环、编码器比例或轮径有误。",
-            **args))
+            **args), **detail)
+    if t_p is None or t_m is None:
+        return check.result(WARN, round(gain, 3), T(
+            "{a} came to {g:.3f} × the command but never held within {f:.0%} for {s:g} s: a "
+            "noisy or oscillating speed loop (the gain is from the last {s:g} s).",
+            "{a} 达到指令的 {g:.3f} 倍，但从未在 {f:.0%} 内保持 {s:g} 秒：速度环噪声大或振荡（增益取自最后 {s:g} 秒）。",
+            **args), **detail)
     return check.result(PASS, round(gain, 3), T("{a} settled at {g:.3f} × the command.",
-                                                "{a} 稳定在指令的 {g:.3f} 倍。", **args))
+                                                "{a} 稳定在指令的 {g:.3f} 倍。", **args), **detail)
 
 
 def _rise(check: Check, m: Measured) -> Result:
@@ -502,50 +616,103 @@ def _rise(check: Check, m: Measured) -> Result:
                                                 "{a} 在 {r:.2f} 秒内达到 90 %。", **args))
 
 
+def _stop_time(w: Window, t_zero: float, still: float) -> float:
+    """Seconds from the zero command to the frame from which the speed stays at or under
+    ``still``; inf when it does not by the window's end."""
+    if not len(w):
+        return math.inf
+    above = np.nonzero(w.speed() > still)[0]
+    if not above.size:
+        return max(0.0, float(w.t[0] - t_zero))
+    if above[-1] == len(w) - 1:
+        return math.inf
+    return float(w.t[above[-1] + 1] - t_zero)
+
+
 def _stop(check: Check, m: Measured) -> Result:
+    """Zero reached after each step.  The C50X's speed PI works on integers: a small speed error
+    moves nothing, so a wheel can keep turning slowly until the parking check clears it about
+    5 s after the targets reached 0.  Up to ``still`` that is a stop; a residue under
+    ``residue`` that is gone within ``clear_s`` is a warning, not a failure."""
     if (na := _verdict_of_motion(check, m)) is not None:
         return na
-    still, limit = check.limits["still"], check.limits["max_s"]
-    times = {}
+    L = check.limits
+    still, limit, residue, clear = L["still"], L["max_s"], L["residue"], L["clear_s"]
+    times, left = {}, {}
     for step in m.steps:
         w = m.evidence.window(step.t_zero, step.t_end)
-        quiet = np.nonzero(w.speed() < still)[0]
-        times[step.axis] = float(w.t[quiet[0]] - step.t_zero) if quiet.size else math.inf
+        times[step.axis] = _stop_time(w, step.t_zero, still)
+        late = w.speed()[w.t - step.t_zero >= limit] if len(w) else np.zeros(0)
+        left[step.axis] = float(late.max()) if late.size else 0.0
     if not times:
         return check.na(T("No step was driven.", "未执行阶跃。"))
     axis, worst = max(times.items(), key=lambda kv: kv[1])
     detail = {k: (round(v, 3) if math.isfinite(v) else None) for k, v in times.items()}
+    detail["residue"] = {k: round(v, 4) for k, v in left.items()}
+    args = dict(a=axis, t=worst, lim=limit, s=still, r=left[axis], res=residue, c=clear,
+                most=max(left.values()))
+    if worst <= limit:
+        return check.result(PASS, round(worst, 3), T(
+            "Down to |v| ≤ {s:g} within {t:.2f} s of zero (slowest: {a}); at most {most:.3f} left "
+            "after {lim:g} s (the firmware's integer speed loop).",
+            "零速指令后 {t:.2f} 秒内降到 |v| ≤ {s:g}（最慢：{a}）；{lim:g} 秒后最多残留 {most:.3f}（固件的整数速度环）。",
+            **args), **detail)
+    if math.isfinite(worst) and worst <= clear and left[axis] < residue:
+        return check.result(WARN, round(worst, 3), T(
+            "After the zero command of the {a} step {r:.3f} stayed above {s:g} until {t:.1f} s: "
+            "the C50X's integer speed loop leaves a residue that its parking check clears within "
+            "about 5 s. Under {res:g} and gone within {c:g} s, so not a failure.",
+            "{a} 阶跃的零速指令之后，{r:.3f} 的残留速度高于 {s:g} 持续到 {t:.1f} 秒：C50X 的整数速度环会留下残留，"
+            "其驻车检测约 5 秒内清除。低于 {res:g} 且在 {c:g} 秒内消失，不算失败。", **args), **detail)
     if not math.isfinite(worst):
         return check.result(FAIL, None, T(
-            "After the zero command of the {a} step it never came below {s:g}: it keeps driving.",
-            "{a} 阶跃的零速指令之后速度始终未低于 {s:g}：底盘仍在行驶。", a=axis, s=still), **detail)
-    args = dict(a=axis, t=worst, lim=limit)
-    if worst > limit:
-        return check.result(FAIL, round(worst, 3), T(
-            "It took {t:.2f} s to stop after zero ({a} step), more than {lim:g} s.",
-            "零速指令后用了 {t:.2f} 秒才停止（{a} 阶跃），超过 {lim:g} 秒。", **args), **detail)
-    return check.result(PASS, round(worst, 3), T("Stopped within {t:.2f} s of zero (slowest: {a}).",
-                                                 "零速指令后 {t:.2f} 秒内停止（最慢：{a}）。", **args), **detail)
+            "After the zero command of the {a} step it did not stay at |v| ≤ {s:g} ({r:.3f} "
+            "left): it keeps driving.",
+            "{a} 阶跃的零速指令之后速度未能保持在 |v| ≤ {s:g}（残留 {r:.3f}）：底盘仍在行驶。", **args), **detail)
+    return check.result(FAIL, round(worst, 3), T(
+        "It took {t:.2f} s to come down to |v| ≤ {s:g} after zero ({a} step), more than {lim:g} s "
+        "({r:.3f} was left after {lim:g} s).",
+        "零速指令后用了 {t:.2f} 秒才降到 |v| ≤ {s:g}（{a} 阶跃），超过 {lim:g} 秒（{lim:g} 秒后残留 {r:.3f}）。",
+        **args), **detail)
 
 
 def _selftest(check: Check, m: Measured) -> Result:
+    """Do the motors answer?  flag_stop 1 from the start of motion fails at once: on C50X it is
+    the self-test, the e-stop or the battery, and the battery reading says whether it is the
+    battery.  flag_stop 0 with nothing moving for a command is older firmware's failed
+    self-test (it leaves the flag 0), an enable switch, or a run inside the boot gate."""
     if m.motion in ("not planned", "not confirmed", "aborted", "no frames", "running") \
             and m.answer_s is None:
         return _verdict_of_motion(check, m)
-    limit = check.limits["answer_s"]
+    L = check.limits
+    limit = L["answer_s"]
     if m.motion == "flag_stop":
+        w = m.evidence.window(*m.flag_seen) if m.flag_seen else m.rest_window()
+        volts = float(np.median(w["battery"])) if w is not None and len(w) else math.nan
+        args = dict(v=volts, cut=L["low_battery"], s=m.flag_wait_s or 0.0)
+        if volts < L["low_battery"]:
+            return check.result(FAIL, None, T(
+                "flag_stop is 1 from the start of motion and the battery reads {v:.2f} V, under "
+                "the firmware's {cut:g} V cut-off: the motors are off until it is charged.",
+                "运动开始时 flag_stop 即为 1，电池读数 {v:.2f} V，低于固件的 {cut:g} V 截止电压：充电前电机保持关闭。",
+                **args), battery_v=round(volts, 3))
         return check.result(FAIL, None, T(
-            "flag_stop stayed set for {w:.0f} s: the motors are disabled (e-stop or enable switch "
-            "off, battery below 20 V, or a boot check failed).",
-            "flag_stop 持续置位 {w:.0f} 秒：电机失能（急停或使能开关关闭、电池低于 20 V，或启动自检失败）。",
-            w=m.flag_wait_s or 0.0))
+            "flag_stop is 1 from the start of motion with the battery at {v:.2f} V (not the "
+            "{cut:g} V cut-off): on C50X the boot self-test failed (wiring order, direction, a "
+            "wrong model, an encoder or overload) or the e-stop / enable switch is off. "
+            "Power-cycle it and watch with --boot (older firmware also sets it through its boot "
+            "gate: if it was switched on under ~10 s ago, run again).",
+            "运动开始时 flag_stop 即为 1，电池 {v:.2f} V（并非低于 {cut:g} V）：C50X 启动自检失败（接线顺序、方向、"
+            "车型错误、编码器或过载），或急停/使能开关关闭。请重新上电并使用 --boot 观察（旧版固件在启动门限内"
+            "也会置位：若上电不足约 10 秒，请重新运行）。", **args), battery_v=round(volts, 3))
     if m.motion == "no answer":
         return check.result(FAIL, None, T(
             "flag_stop is 0 but nothing moved within {lim:g} s of a command: the boot self-test "
-            "disabled the motors (wiring order, direction, a wrong model, encoders), the enable "
-            "switch is off, or it is still inside the boot gate. Power-cycle it and watch with --boot.",
-            "flag_stop 为 0，但指令后 {lim:g} 秒内没有任何运动：启动自检已关闭电机（接线顺序、方向、车型错误、编码器），"
-            "使能开关关闭，或仍处于启动门限内。请重新上电并使用 --boot 观察。", lim=limit))
+            "disabled the motors (older firmware leaves flag_stop 0: wiring order, direction, a "
+            "wrong model, encoders), the enable switch is off, or it is still inside the boot "
+            "gate. Power-cycle it and watch with --boot.",
+            "flag_stop 为 0，但指令后 {lim:g} 秒内没有任何运动：启动自检已关闭电机（旧版固件 flag_stop 保持 0：接线顺序、"
+            "方向、车型错误、编码器），使能开关关闭，或仍处于启动门限内。请重新上电并使用 --boot 观察。", lim=limit))
     return check.result(PASS, round(m.answer_s, 3), T(
         "The first command showed in the reported velocity after {a:.2f} s.",
         "第一条指令在 {a:.2f} 秒后反映在反馈速度中。", a=m.answer_s))
@@ -582,6 +749,49 @@ def _no_yaw(check: Check, m: Measured) -> Result:
         "车身未转动（最大 {y:+.3f} rad/s）：车轮已架空。", **args))
 
 
+def _straight_turn(m: Measured) -> tuple[float, float, float]:
+    """The largest body turn the gyro felt during the vx steps (less its bias at rest), the
+    reported vz over the same stretch, and the vx command of that half."""
+    bias = m.gyro_rest()
+    worst, vz, command = 0.0, 0.0, 0.0
+    for axis, t0, t1 in _segments(m):
+        step = _step_of(m, axis)
+        if axis != "vx" or step is None or any(step.command[1:]):
+            continue  # (Ackermann's second step is vx with a turn)
+        w = m.evidence.window(t0, t1)
+        if len(w):
+            yaw = float(np.mean(w["gz"])) - bias
+            if abs(yaw) >= abs(worst):
+                worst, vz = yaw, float(np.mean(w["vz"]))
+                command = step.command[0] if t1 <= step.t_minus else step.minus[0]
+    return worst, vz, command
+
+
+def _straight_yaw(check: Check, m: Measured) -> Result:
+    """On the floor a straight drive does not turn the body.  A wheel whose motor and encoder
+    are both reversed (a mirrored harness) is invisible to the reported speeds (the speed loop
+    closes around it) and to the self-test; only the gyro sees the body turn."""
+    if (na := _verdict_of_motion(check, m)) is not None:
+        return na
+    if _step_of(m, "vx") is None:
+        return check.na(T("No vx step was driven.", "未执行 vx 阶跃。"))
+    yaw, vz, command = _straight_turn(m)
+    limit = check.limits["max_yaw"]
+    args = dict(y=yaw, vz=vz, c=command, lim=limit)
+    if abs(yaw) > limit:
+        return check.result(FAIL, round(yaw, 4), T(
+            "Told to go straight (vx {c:+g}), the body turned at {y:+.3f} rad/s on the gyro while "
+            "the reported vz was {vz:+.3f}: a wheel's motor and its encoder are both reversed (a "
+            "mirrored harness). The speed loop closes around it, so the reported speeds look "
+            "right and the self-test cannot see it; swap that wheel's motor and encoder leads.",
+            "直行（vx {c:+g}）时陀螺仪测得车身以 {y:+.3f} rad/s 转动，而反馈 vz 为 {vz:+.3f}：某个车轮的电机和编码器"
+            "同时接反（线束镜像）。速度环围绕它闭环，反馈速度看似正常，自检也发现不了；请对调该轮电机和编码器的接线。",
+            **args), reported_vz=round(vz, 4))
+    return check.result(PASS, round(yaw, 4), T(
+        "Driving straight, the body held its heading (gyro {y:+.3f} rad/s).",
+        "直行时车身保持航向（陀螺仪 {y:+.3f} rad/s）。", **args), reported_vz=round(vz, 4))
+
+
 def _yaw_vs_gyro(check: Check, m: Measured) -> Result:
     if (na := _verdict_of_motion(check, m)) is not None:
         return na
@@ -601,6 +811,15 @@ def _yaw_vs_gyro(check: Check, m: Measured) -> Result:
     args = dict(r=ratio, a=axis, lo=lo, hi=hi)
     detail = {"ratios": [round(r[0], 3) for r in ratios]}
     if not lo <= ratio <= hi:
+        straight, _, _ = _straight_turn(m)
+        if abs(straight) > check.limits["straight_yaw"]:
+            # the body also turned while driving straight: not the model's scale
+            return check.result(FAIL, round(ratio, 3), T(
+                "The gyro turned {r:.2f} × the reported yaw rate ({a} step), and the body turned "
+                "while driving straight too: a wheel's motor and encoder are reversed together "
+                "(see motion.straight_yaw), not the model or wheelbase.",
+                "陀螺仪转速为反馈偏航角速度的 {r:.2f} 倍（{a} 阶跃），且直行时车身也在转动：某个车轮的电机和编码器同时接反"
+                "（见 motion.straight_yaw），而不是车型或轴距。", **args), **detail)
         return check.result(FAIL, round(ratio, 3), T(
             "The gyro turned {r:.2f} × the reported yaw rate ({a} step), outside {lo:g}–{hi:g}: the "
             "firmware's model or wheelbase is wrong (it scales command and feedback alike), or the "
@@ -678,11 +897,22 @@ def _axis_checks(axis: str) -> list[Check]:
               T("{a} sign", "{a} 方向", a=axis),
               T("Step +v then −v on {e} ({a}); the reported {a} must have the commanded sign.",
                 "{z}（{a}）先 +v 后 −v 阶跃；反馈的 {a} 必须与指令同号。", e=name[0], z=name[1], a=axis),
-              {"min_response": 0.3}, _sign, _fmt("commanded sign, |v| ≥ {min_response:g} × command"), u),
+              {"min_response": 0.3,
+               # both halves beyond this many times the command: the loop is running away
+               "runaway": 5.0}, _sign, _fmt("commanded sign, |v| ≥ {min_response:g} × command"), u),
         Check(f"motion.{axis}.gain", MOTION,
               T("{a} gain", "{a} 增益", a=axis),
-              T("Steady reported {a} over commanded, both directions.", "稳态反馈 {a} 与指令之比（两个方向）。", a=axis),
-              {"min": 0.9, "max": 1.1}, _gain, _fmt("{min:g}–{max:g}"), "×"),
+              T("Steady reported {a} over commanded, both directions, measured once the response "
+                "has settled (flat within 2 % for 0.5 s; each half is held up to 5 s for it).",
+                "稳态反馈 {a} 与指令之比（两个方向），在响应稳定后测量（2 % 内保持 0.5 秒；每半段最长保持 5 秒）。", a=axis),
+              {"min": 0.9, "max": 1.1,
+               # settled: every frame within a band flat × |command| wide for flat_s; the C50X's
+               # integer PI leaves a steady error of up to 1/300 m/s per wheel (3 % of 0.1 m/s)
+               # and a slow motor takes longer to get there, not to another value
+               "flat": 0.02, "flat_s": 0.5,
+               "flat_floor": 0.003,  # three counts of the uplink's 0.001: its own jitter
+               "max_hold_s": 5.0},  # the longest the runner holds a half waiting for it
+              _gain, _fmt("{min:g}–{max:g}"), "×"),
         Check(f"motion.{axis}.rise", MOTION,
               T("{a} rise time", "{a} 上升时间", a=axis),
               T("Time from the + step to 90 % of its steady value (the firmware ramps at about 2 m/s²).",
@@ -707,10 +937,21 @@ def catalogue(axes: tuple[str, ...] = ("vx", "vy", "vz")) -> list[Check]:
                 "首个正确帧之后不属于任何帧的字节（之前的启动信息属正常）。"),
               {"max_bytes": 0}, _stray, _fmt("{max_bytes:g} (warn on any)"), "bytes"),
         Check("boot.gate", ALL, T("Boot gate and self-test", "启动门限与自检"),
-              T("Watched from power-on: flag_stop 1 for about 10 s, then 0, then the self-test drive at ~0.2 m/s.",
-                "从上电开始观察：flag_stop 约 10 秒为 1，随后为 0，接着自检以约 0.2 m/s 行驶。"),
-              {"gate_min_s": 8.0, "gate_max_s": 12.0, "selftest_speed": 0.2,
-               "selftest_speed_c50c": 0.1, "selftest_tolerance": 0.25}, _boot,
+              T("Watched from power-on: commands are ignored for about 10 s (a small backwards "
+                "probe must not move it, when motion is allowed), then the self-test drives "
+                "forwards at ~0.2 m/s. flag_stop is not required: a good C50X keeps it 0 through "
+                "the gate, older firmware 1; a C50X whose self-test fails raises it to 1.",
+                "从上电开始观察：约 10 秒内指令被忽略（允许运动时，一个小的后退探测指令不应使其运动），随后自检以约 "
+                "0.2 m/s 前进。不要求 flag_stop 为何值：正常的 C50X 在门限内保持 0，旧版固件为 1；C50X 自检失败则变为 1。"),
+              {"gate_min_s": 8.0,  # C50C's gate is 7.5 s, C50X's 10 s (CONTROL_DELAY ticks)
+               "gate_max_s": 12.0,
+               "selftest_speed": 0.2,  # C50X drives Drive_Motor(0.2) for 2 s
+               "selftest_speed_c50c": 0.1,  # C50C: 0.1 m/s
+               "selftest_tolerance": 0.25,
+               # the self-test has begun: half of the slower (C50C) self-test speed
+               "selftest_moving": 0.05,
+               # the probe (vx -0.1) was obeyed: past the encoders' noise, under the self-test's
+               "probe_moving": 0.02}, _boot,
               _fmt("{gate_min_s:g}–{gate_max_s:g} s; self-test vx ≈ {selftest_speed:g} m/s"), "s",
               optional=True),
         Check("battery", ALL, T("Battery", "电池"),
@@ -737,22 +978,47 @@ def catalogue(axes: tuple[str, ...] = ("vx", "vy", "vz")) -> list[Check]:
         checks += _axis_checks(axis)
     checks += [
         Check("motion.stop", MOTION, T("Stopping", "停止"),
-              T("Time from the zero command to |v| < 0.01, after each step.", "每次阶跃后从零速指令到 |v| < 0.01 的时间。"),
-              {"max_s": 0.5, "still": 0.01}, _stop, _fmt("≤ {max_s:g} s"), "s"),
+              T("Time from the zero command to |v| ≤ 0.02 for good, after each step. The C50X's "
+                "integer speed loop can leave 0.01–0.02 until its parking check clears it (~5 s): "
+                "a residue under 0.03 gone within 6 s is a warning, not a failure.",
+                "每次阶跃后从零速指令到 |v| 持续 ≤ 0.02 的时间。C50X 的整数速度环可能残留 0.01–0.02，直到驻车检测将其清除"
+                "（约 5 秒）：低于 0.03 且 6 秒内消失的残留只是警告，不算失败。"),
+              {"max_s": 0.5,
+               "still": 0.02,  # the integer PI's residue on the reported |v| (m/s or rad/s)
+               "residue": 0.03,  # a larger one than that, still cleared, is a warning
+               "clear_s": 6.0},  # the parking check's 5 s after the targets reach 0, and its walk
+              _stop, _fmt("|v| ≤ {still:g} within {max_s:g} s (warn: < {residue:g} gone by {clear_s:g} s)"),
+              "s"),
         Check("motion.selftest", MOTION, T("Motors answer", "电机响应"),
-              T("With flag_stop 0 the first command must show within 2 s; if nothing moves, the self-test "
-                "disabled the motors or the enable switch is off.",
-                "flag_stop 为 0 时第一条指令须在 2 秒内体现；若毫无运动，说明自检已关闭电机或使能开关关闭。"),
-              {"answer_s": 2.0, "moving": 0.02}, _selftest, _fmt("an answer within {answer_s:g} s"), "s"),
+              T("flag_stop 1 from the start of motion fails at once (C50X: self-test failed, e-stop or "
+                "battery; the battery reading says which); with flag_stop 0 the first command must show "
+                "within 2 s, or older firmware's self-test disabled the motors or the enable switch is off.",
+                "运动开始时 flag_stop 即为 1 则立即判为失败（C50X：自检失败、急停或电池；由电池读数判断是哪一种）；flag_stop 为 0 "
+                "时第一条指令须在 2 秒内体现，否则是旧版固件自检关闭了电机或使能开关关闭。"),
+              {"answer_s": 2.0, "moving": 0.02,
+               "low_battery": 20.0,  # the firmware's cut-off: under it the battery is the cause
+               "flag_confirm_s": 0.5},  # flag_stop read this long is a state, not one frame
+              _selftest, _fmt("an answer within {answer_s:g} s; flag_stop 1 fails at once"), "s"),
         Check("stand.no_yaw", ("stand",), T("Wheels off the ground", "车轮架空"),
               T("Gyro Z during the steps, less its bias at rest: ≈ 0 proves the wheels are off the ground.",
                 "阶跃期间陀螺仪 Z（减去静止偏置）：≈ 0 证明车轮已架空。"),
               {"max_yaw": 0.05}, _no_yaw, _fmt("|gz| ≤ {max_yaw:g} rad/s"), "rad/s"),
+        Check("motion.straight_yaw", ("floor",), T("Straight drive", "直线行驶"),
+              T("Gyro Z during the vx steps on the floor, less its bias at rest: ≈ 0. A wheel whose "
+                "motor and encoder are both reversed reports right (the speed loop closes around it) "
+                "and passes the self-test and a stand run; only the body turning shows it.",
+                "地面上 vx 阶跃期间的陀螺仪 Z（减去静止偏置）：≈ 0。电机和编码器同时接反的车轮反馈正常（速度环围绕它闭环），"
+                "能通过自检和架空测试；只有车身转动能暴露它。"),
+              # a good chassis holds its heading to a few hundredths of a rad/s at 0.1 m/s; a
+              # wheel reversed with its encoder turns it by about 2 v / W (0.5 rad/s on a diff)
+              {"max_yaw": 0.05}, _straight_yaw, _fmt("|gz| ≤ {max_yaw:g} rad/s"), "rad/s"),
         Check("floor.yaw_vs_gyro", ("floor",), T("Gyro vs reported yaw", "陀螺仪与反馈偏航"),
               T("Gyro Z over the reported vz while turning: a wrong model or wheelbase scales command "
                 "and feedback alike, and only the gyro shows it.",
                 "转动时陀螺仪 Z 与反馈 vz 之比：车型或轴距错误时指令与反馈同比例缩放，只有陀螺仪能发现。"),
-              {"min": 0.9, "max": 1.1, "min_turn": 0.05}, _yaw_vs_gyro, _fmt("{min:g}–{max:g}"), "×"),
+              {"min": 0.9, "max": 1.1, "min_turn": 0.05,
+               # a straight drive that turns more than this names the reversed wheel instead
+               "straight_yaw": 0.05}, _yaw_vs_gyro, _fmt("{min:g}–{max:g}"), "×"),
         Check("floor.distance", ("floor",), T("Distance (operator)", "距离（操作员）"),
               T("Integrated vx of a straight drive against the distance the operator measured.",
                 "直线行驶积分的 vx 与操作员测量的距离比较。"),

@@ -207,6 +207,9 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     if scale != 1.0:
         remarks.append(f"Simulated chassis at {scale:g}× real time; every time in this report is "
                        "the chassis's.")
+    if args.setup == "stand":
+        from .checks import STAND_REMARK
+        remarks.append(STAND_REMARK.get(args.lang))
 
     interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
     confirmed_by = ""

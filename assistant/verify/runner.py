@@ -15,10 +15,12 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Protocol, Sequence
 
+import numpy as np
+
 from ..protocol import encode_command
 from ..protocol.fields import Text
 from .checks import (MOTION_SETUPS, PASS, SETUPS, Check, Measured, Result, Step, T,
-                     catalogue)
+                     catalogue, settle_band, settled_at)
 from .evidence import Evidence
 
 MODELS: tuple[str, ...] = ("diff", "akm", "mec", "omni", "4wd")
@@ -27,6 +29,9 @@ ANGULAR = 0.5  # rad/s
 # Ackermann turns by steering: a yaw rate every wheelbase (0.32-0.59 m) reaches without the
 # 30° lock or the larger boards' minimum radius (1.4 m) at 0.1 m/s.
 AKM_TURN = 0.07
+# During the boot gate: a command it must ignore.  Backwards, so that the self-test's forward
+# drive is never mistaken for it being obeyed.
+BOOT_PROBE = (-LINEAR, 0.0, 0.0)
 
 
 def axes_for(model: str) -> list[tuple[str, tuple[float, float, float], tuple[float, float, float]]]:
@@ -109,10 +114,9 @@ class Plan:
     boot: bool = False  # "I am switching it on now"
     limits: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     rest_s: float = 2.5
-    hold_s: float = 1.5
-    settle_s: float = 0.8
+    hold_s: float = 1.5  # each half of a step, at least (then until settled: motion.*.gain)
+    settle_s: float = 0.8  # after the zero, at least (then until stopped: motion.stop)
     first_frame_s: float = 3.0
-    flag_wait_s: float = 15.0
     boot_wait_s: float = 20.0
     selftest_watch_s: float = 2.6
     still_wait_s: float = 4.0
@@ -275,30 +279,60 @@ class Runner:
 
     # -- phases --------------------------------------------------------------------------------
 
-    def _watch_boot(self) -> None:
-        plan, ev = self.plan, self.evidence
-        t_on = ev.first_frame_t
-        seen_set = [False]
+    def _limits(self, check_id: str) -> Mapping[str, float]:
+        """A check's limits in this plan (the catalogue's defaults when it is not in it)."""
+        check = self._check(check_id) or next(c for c in catalogue() if c.id == check_id)
+        return check.limits
 
-        def gate_over() -> bool:
-            newest = ev.newest()
-            if newest["flag_stop"]:
-                seen_set[0] = True
-            return seen_set[0] and not newest["flag_stop"]
-        boot = {"t_on": t_on, "gate_end": None, "selftest_peak": 0.0}
+    def _watch_boot(self) -> None:
+        """From power-on: a backwards probe command (when motion is allowed) that the gate must
+        ignore, until the self-test drive starts, the probe is obeyed, or flag_stop rises to
+        stay (a C50X whose self-test failed); then the self-test drive.  flag_stop is watched,
+        never waited for: a good C50X keeps it 0."""
+        plan, ev = self.plan, self.evidence
+        L = self._limits("boot.gate")
+        t_on = ev.first_frame_t
+        probe = plan.motion and plan.setup in MOTION_SETUPS
+        boot = {"t_on": t_on, "probe": probe, "obeyed": None, "selftest_start": None,
+                "selftest_peak": 0.0, "flag_rise": None, "watched_s": plan.boot_wait_s}
         self.measured.boot = boot
-        if not self._wait_until(gate_over, plan.boot_wait_s,
-                                T("boot gate: flag_stop set, commands ignored",
-                                  "启动门限：flag_stop 置位，忽略指令")):
-            if not seen_set[0]:
-                boot["gate_end"] = t_on  # it was 0 from the first frame: not a power-on
-            return
-        gate = self.evidence.window(t_on)
-        cleared = gate.t[gate["flag_stop"] == 0]
-        boot["gate_end"] = float(cleared[cleared > t_on][0]) if (cleared > t_on).any() else self.now()
-        self._wait(plan.selftest_watch_s, T("self-test drive", "自检行驶"))
-        w = self.evidence.window(boot["gate_end"])
-        boot["selftest_peak"] = float(w["vx"].max()) if len(w) else 0.0
+        confirm = self._limits("motion.selftest")["flag_confirm_s"]
+
+        def seen() -> bool:
+            w = ev.window(t_on)
+            if not len(w):
+                return False
+            forward = np.nonzero(w["vx"] > L["selftest_moving"])[0]
+            if forward.size:
+                boot["selftest_start"] = float(w.t[forward[0]])
+                return True
+            backward = np.nonzero(w["vx"] < -L["probe_moving"])[0]
+            if probe and backward.size:
+                boot["obeyed"] = float(w.t[backward[0]])
+                return True
+            flag = w["flag_stop"]
+            zero = np.nonzero(flag == 0)[0]
+            if zero.size and flag[-1]:
+                rise = zero[0] + int(np.nonzero(flag[zero[0]:])[0][0])
+                if (flag[rise:] != 0).all() and w.t[-1] - w.t[rise] >= confirm:
+                    boot["flag_rise"] = float(w.t[rise])
+                    return True
+            return False
+        if probe:
+            self._drive("vx", BOOT_PROBE)
+        try:
+            self._wait_until(seen, plan.boot_wait_s,
+                             T("boot gate: commands ignored, then the self-test drive",
+                               "启动门限：指令被忽略，随后自检行驶"))
+        finally:
+            if probe:
+                self.commander.stop_motion(resend=True)
+                self.on_event(Driving("vx", (0.0, 0.0, 0.0)))
+        if boot["selftest_start"] is not None:
+            self._wait_to(boot["selftest_start"] + plan.selftest_watch_s,
+                          T("self-test drive", "自检行驶"))
+            w = self.evidence.window(boot["selftest_start"])
+            boot["selftest_peak"] = float(w["vx"].max()) if len(w) else 0.0
         self._wait_still()
 
     def _tilt(self) -> None:
@@ -316,35 +350,40 @@ class Runner:
         op.confirm(T("Put it back level and keep it still.", "请放平并保持静止。"))
 
     def _wait_still(self) -> None:
-        """Until the chassis has reported no motion for 0.5 s (a self-test drive ends)."""
+        """Until the chassis has reported no motion for 0.5 s (a self-test drive ends); no
+        motion being motion.stop's ``still`` (the firmware's integer loop may leave a little)."""
         ev = self.evidence
         quiet = 0.5
+        limit = self._limits("motion.stop")["still"]
 
         def still() -> bool:
             t = self.now()
             w = ev.window(t - quiet)
             return len(w) > 0 and w.t[-1] - ev.window(t - 5 * quiet).t[0] >= quiet \
-                and float(w.speed().max()) < 0.01
+                and float(w.speed().max()) <= limit
         self._wait_until(still, self.plan.still_wait_s, T("waiting for it to stand still", "等待底盘静止"))
 
     def _motion(self) -> None:
         plan, m, ev = self.plan, self.measured, self.evidence
         self.commander.stop_motion(resend=True)
+        selftest = self._limits("motion.selftest")
         if ev.newest()["flag_stop"]:
+            # C50X: the self-test failed, the e-stop or the battery.  Judged at once, once it has
+            # read 1 for flag_confirm_s (one frame is not a state); not waited out.
             t0 = self.now()
-            cleared = self._wait_until(lambda: not ev.newest()["flag_stop"], plan.flag_wait_s,
-                                       T("flag_stop is set: waiting for it to clear (boot gate, "
-                                         "e-stop, battery)", "flag_stop 置位：等待清除（启动门限、急停、电池）"))
+            cleared = self._wait_until(lambda: not ev.newest()["flag_stop"],
+                                       selftest["flag_confirm_s"],
+                                       T("flag_stop is set", "flag_stop 置位"))
             if not cleared:
                 m.motion, m.flag_wait_s = "flag_stop", self.now() - t0
+                m.flag_seen = (t0, self.now())
                 self._judge("motion.selftest")
                 return
-            self._wait_still()  # the self-test drive that follows the gate
+            self._wait_still()
         m.motion = "running"
-        selftest = self._check("motion.selftest")
-        answer_s = selftest.limits["answer_s"] if selftest else 2.0
-        moving = selftest.limits["moving"] if selftest else 0.02
+        answer_s, moving = selftest["answer_s"], selftest["moving"]
         for i, (axis, plus, minus) in enumerate(plan.steps()):
+            gain = self._limits(f"motion.{axis}.gain")
             step = Step(axis, plus, minus, t_plus=self.now())
             self._drive(axis, plus)
             step.t_plus = self.now()
@@ -362,23 +401,46 @@ class Runner:
                 m.answer_s = float(w.t[w.speed() > moving][0] - step.t_plus)
                 m.motion = "done"
                 self._judge("motion.selftest")
-            self._wait_to(step.t_plus + plan.hold_s, T("{a} step +", "{a} 阶跃 +", a=axis))
+            self._hold(axis, step.t_plus, step.target, gain, T("{a} step +", "{a} 阶跃 +", a=axis))
             self._drive(axis, minus)
             step.t_minus = self.now()
-            self._wait(plan.hold_s, T("{a} step −", "{a} 阶跃 −", a=axis))
+            self._hold(axis, step.t_minus, step.target, gain, T("{a} step −", "{a} 阶跃 −", a=axis))
             self.commander.stop_motion()
             step.t_zero = self.now()
             self.on_event(Driving(axis, (0.0, 0.0, 0.0)))
-            self._wait(plan.settle_s, T("{a}: stopping", "{a}：停止中", a=axis))
+            self._wait_stopped(step.t_zero, T("{a}: stopping", "{a}：停止中", a=axis))
             step.t_end = self.now()
             m.steps.append(step)
             self._judge(f"motion.{axis}.sign", f"motion.{axis}.gain", f"motion.{axis}.rise")
         self._judge("motion.stop")
         if self._check("watchdog") is not None:
             self._watchdog()
-        self._judge("stand.no_yaw", "floor.yaw_vs_gyro")
+        self._judge("stand.no_yaw", "motion.straight_yaw", "floor.yaw_vs_gyro")
         self._distance()
         self._judge("floor.distance")
+
+    def _hold(self, axis: str, t0: float, target: float, limits: Mapping[str, float],
+              what: Text) -> None:
+        """One half of a step: at least plan.hold_s, then until ``axis`` has settled (as
+        motion.*.gain judges it) or limits["max_hold_s"] have passed."""
+        band, flat_s = settle_band(limits, target), limits["flat_s"]
+
+        def settled() -> bool:
+            now = self.now()
+            return now - t0 >= self.plan.hold_s and settled_at(
+                self.evidence.window(t0, now), axis, band, flat_s) is not None
+        self._wait_until(settled, max(self.plan.hold_s, limits["max_hold_s"]), what)
+
+    def _wait_stopped(self, t_zero: float, what: Text) -> None:
+        """After a zero: at least plan.settle_s, then until |v| has been at most motion.stop's
+        ``still`` for 0.3 s, or its ``clear_s`` (the parking check's) have passed."""
+        L = self._limits("motion.stop")
+        self._wait(self.plan.settle_s, what)
+
+        def stopped() -> bool:
+            w = self.evidence.window(self.now() - 0.3)
+            return len(w) > 0 and float(w.speed().max()) <= L["still"]
+        self._wait_until(stopped, t_zero + L["clear_s"] + 0.3 - self.now(), what)
 
     def _drive(self, axis: str, command: tuple[float, float, float]) -> None:
         self._raise_if_aborted()
