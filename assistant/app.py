@@ -85,7 +85,8 @@ def run_window(port: str | None = None, lang: str | None = None,
     lang = lang or settings.value("ui/language") or system_language()
     # SIGTERM, SIGHUP (the terminal that started us closed), SIGQUIT, Windows' console events:
     # the guards have closed the link (zero on the wire); the window then quits, 128 + signum.
-    install_exit_guards(on_terminate=lambda signum: app.exit(128 + signum))
+    from .exit_status import SIGNALLED
+    install_exit_guards(on_terminate=lambda signum: app.exit(SIGNALLED + signum))
     # Ctrl-C in the terminal: quit through the window's close path (zero on the wire).  The
     # idle timer lets the interpreter run its signal handlers while Qt's loop is waiting.
     signal.signal(signal.SIGINT, lambda *_: app.quit())

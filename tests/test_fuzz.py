@@ -22,6 +22,7 @@ from wire import MANUAL_COMMAND, MANUAL_UPLINK, uplink
 import assistant.cli as cli
 import assistant.link
 from assistant.cli import main
+from assistant.exit_status import BAD_INPUT, CHECK_FAILED, OK, OUTPUT_FAILED, PORT
 from assistant.protocol import HexError, parse_hex
 from assistant.protocol.compose import (ENCODINGS, ComposeError, Composition, LineEnding,
                                         SendEntry, SendMode, byte_columns, compose)
@@ -285,7 +286,8 @@ def check_cli(argv: list[str], stdin_text: str = "") -> int:
         with open(os.environ["FUZZ_TRACE"], "a") as trace:
             trace.write(f"{code}\t{elapsed:.3f}\t{argv!r}\t{err.splitlines()[:1]!r}\n")
     assert "Traceback" not in err and "Exception" not in err, (argv, err)
-    assert code in (0, 1, 2), (argv, code, err)
+    # one of the README's exit statuses (a path fuzzed as a port cannot be opened: 3)
+    assert code in (OK, CHECK_FAILED, BAD_INPUT, PORT, OUTPUT_FAILED), (argv, code, err)
     if code == 2:
         lines = err.splitlines()
         assert len(lines) == 1 and ERROR_LINE.match(lines[0]), (argv, err)

@@ -215,3 +215,23 @@ def test_a_report_the_disk_fails_after_the_run_is_exit_4(tmp_path, capsys, monke
     err = capsys.readouterr().err
     assert code == 4 and f"cannot write {html}: No space left on device" in err
     assert json.loads((tmp_path / "r.json").read_text(encoding="utf-8"))["verdict"] == "pass"
+
+
+def test_a_read_only_disk_is_said_before_the_run(tmp_path, capsys, monkeypatch):
+    """Root writes through permission bits, not through a read-only mount (EROFS), which a
+    test cannot make without privileges: the open is made to answer as such a mount does."""
+    import errno
+    from assistant.verify import outputs
+    real_open = os.open
+    target = str(tmp_path / "r.json")
+
+    def read_only(path, flags, *args):
+        if path == target and flags & os.O_WRONLY:
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS), path)
+        return real_open(path, flags, *args)
+    monkeypatch.setattr(outputs.os, "open", read_only)
+    code = main(["verify", "sim://diff", "--setup", "bench", "--json", target],
+                out=io.StringIO(), stdin=io.StringIO(""))
+    err = capsys.readouterr().err
+    assert code == 2 and "--json" in err and "the disk is read-only" in err, err
+    assert "verifying" not in err and err.count("\n") == 1

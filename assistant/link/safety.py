@@ -16,6 +16,7 @@ import threading
 import time
 from typing import Callable
 
+from ..exit_status import SIGNALLED
 from .core import live_links, stop_all_links
 
 _installed = False
@@ -43,7 +44,7 @@ class Terminated(SystemExit):
     it to report before the program exits with ``128 + signum``."""
 
     def __init__(self, signum: int) -> None:
-        super().__init__(128 + signum)
+        super().__init__(SIGNALLED + signum)
         self.signum = signum
 
 

@@ -186,7 +186,7 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from ..link import LineSettings, Link, LinkListener, LinkState, install_exit_guards
     from .evidence import Evidence
     from .report import build_report, to_html, to_junit
-    from .runner import Plan, Runner, overall, port_lost
+    from .runner import Plan, Runner, port_lost
 
     firmware = _firmware(args.firmware)
     # Before the port is opened: a report that cannot be written is said now, not after a run.
