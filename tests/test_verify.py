@@ -360,3 +360,44 @@ def test_sigint_during_a_motion_step_leaves_zero_last_on_the_wire(tmp_path):
     finally:
         stop.set()
         server.join(5)
+
+
+def _runner_on(clock: dict) -> Runner:
+    """A runner on a clock the test moves (chassis seconds; Evidence at scale 1)."""
+    return Runner(None, Evidence(1.0), Plan("stand"), clock=lambda: clock["t"], poll_s=0.0)
+
+
+def test_a_silence_the_runner_did_not_watch_is_not_a_lost_link():
+    # A loaded machine: the runner's thread (and the link's) did not run for 3 s.  The frames
+    # come when they run again; the run goes on instead of ending "the link went away".
+    clock = {"t": 100.0}
+    runner = _runner_on(clock)
+    runner.evidence.last_frame_t = 100.0
+    looks = []
+
+    def done() -> bool:
+        looks.append(clock["t"])
+        if len(looks) == 1:
+            clock["t"] += 3.0  # starved between two looks
+        elif len(looks) == 2:
+            runner.evidence.last_frame_t = clock["t"]  # the link read on as soon as it ran
+            clock["t"] += 0.01
+        return len(looks) == 3
+
+    assert runner._wait_until(done, 10.0, "waiting") is True
+    assert not runner.aborted and not runner.lost
+
+
+def test_a_silence_the_runner_watched_for_quiet_s_is_a_lost_link():
+    from assistant.verify.runner import Aborted
+    clock = {"t": 100.0}
+    runner = _runner_on(clock)
+    runner.evidence.last_frame_t = 100.0
+
+    def done() -> bool:
+        clock["t"] += 0.05  # looking every 50 ms; no frame comes
+        return False
+
+    with pytest.raises(Aborted):
+        runner._wait_until(done, 10.0, "waiting")
+    assert runner.lost and "no status frame for 2." in runner.abort_reason

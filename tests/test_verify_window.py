@@ -126,6 +126,25 @@ def test_the_guided_stand_check_passes_every_row_and_saves_a_report_that_validat
     assert window.verify_evidence is None
 
 
+def test_the_checks_evidence_keeps_up_while_the_gui_thread_is_busy(qtbot, window):
+    # It is fed in the link's thread: a busy GUI thread (a paint, an import, a loaded machine)
+    # does not make the check see the link go quiet and abort ("no status frame for 7.4 s: the
+    # link went away", at half a CPU on the 4x simulator), as it did when the drain fed it.
+    import time
+
+    from assistant.verify.evidence import Evidence
+    window.open_port(LineSettings("sim://diff"), False)
+    evidence = Evidence(1.0)
+    window.set_verifying(evidence)
+    qtbot.waitUntil(lambda: evidence.frames >= 3, timeout=10000)
+    time.sleep(2.0)  # the GUI thread runs nothing meanwhile: no drain
+    stale = time.monotonic() - evidence.last_frame_t
+    window.set_verifying(None)
+    window.close_port()
+    assert stale < 1.0, f"the newest frame the check has is {stale:.2f} s old"
+    assert window.controller.traffic_tap is None  # the check is over: nothing taps the link
+
+
 def test_a_reversed_z_turns_the_vz_sign_row_red(qtbot, window, tmp_path):
     from assistant.ui.verify_dialog import COLOURS
     dialog = open_dialog(qtbot, window, GOOD + "&reverse_z=1", tmp_path)
@@ -141,7 +160,7 @@ def test_a_reversed_z_turns_the_vz_sign_row_red(qtbot, window, tmp_path):
 
 def wait_for_driving(qtbot, window):
     qtbot.waitUntil(lambda: "verifying: driving vx 0.1 m/s"
-                    in window.drive_panel.frame_state.text(), timeout=15000)
+                    in window.drive_panel.frame_state.text(), timeout=60000)
 
 
 @pytest.mark.parametrize("key", [Qt.Key.Key_Space, Qt.Key.Key_Escape])

@@ -40,8 +40,9 @@ class _Inbox(LinkListener):
     """Runs in the worker thread: hands everything to the GUI thread through the worker's
     signals and a lock-free deque."""
 
-    def __init__(self, worker: "LinkWorker") -> None:
+    def __init__(self, worker: "LinkWorker", controller: "LinkController") -> None:
         self.worker = worker
+        self.controller = controller
         self.items: deque[Traffic] = deque()
         self.dropped = 0
         self.pending = threading.Event()  # set while the GUI has an undrained signal
@@ -56,6 +57,12 @@ class _Inbox(LinkListener):
         return len(self.items) >= INBOX_HIGH
 
     def on_traffic(self, item: Traffic) -> None:
+        tap = self.controller.traffic_tap
+        if tap is not None:
+            try:
+                tap(item)
+            except Exception as e:  # noqa: BLE001 - a tap's slip must not end the link
+                self.worker.notice.emit(f"a traffic tap failed: {e!r}")
         if len(self.items) >= INBOX_LIMIT:
             self.items.popleft()
             self.dropped += 1
@@ -106,6 +113,10 @@ class LinkController(QObject):
         # A capture tap (assistant.capture: a Tee of the black box and a recording) given to
         # every link this opens, before its thread starts, so its first state is recorded too.
         self.recorder = None
+        # Called with every traffic item in the link's thread, before the GUI thread hears of
+        # it (set from any thread): a guided check's evidence, which must not go stale while
+        # the GUI thread is busy (a stall there read as "no status frame: the link went away").
+        self.traffic_tap = None
 
     # -- state -----------------------------------------------------------------------------
 
@@ -134,7 +145,7 @@ class LinkController(QObject):
         link.set_poll_interval(self._poll_interval)
         link.recorder = self.recorder
         worker = LinkWorker(link)
-        inbox = _Inbox(worker)
+        inbox = _Inbox(worker, self)
         link.listener = inbox
         thread = QThread()
         thread.setObjectName(f"link {settings.url}")

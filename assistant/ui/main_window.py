@@ -326,8 +326,6 @@ class MainWindow(Retranslating, QMainWindow):
             if items:
                 self.session.ingest(items)
                 self.health.add(items)  # health badges: queued while shown, judged at 2 Hz
-                if self.verify_evidence is not None:  # a guided check is running
-                    self.verify_evidence.feed(items)
             more = self.controller.backlog > 0
             if more:
                 # A flood: each step brings the series its own share, not the 32 reads'
@@ -501,9 +499,11 @@ class MainWindow(Retranslating, QMainWindow):
         self._verify_dialog.activateWindow()
 
     def set_verifying(self, evidence) -> None:
-        """A guided check starts (its Evidence, fed from the drain) or ends (None): the link
-        reads at VERIFY_POLL_S meanwhile, the drain runs at the live tick."""
+        """A guided check starts (its Evidence, fed in the link's thread, not by the drain:
+        see LinkController.traffic_tap) or ends (None): the link reads at VERIFY_POLL_S
+        meanwhile, the drain runs at the live tick."""
         self.verify_evidence = evidence
+        self.controller.traffic_tap = None if evidence is None else evidence.add
         self._on_tab(self.tabs.currentIndex())
 
     # -- settings and closing --------------------------------------------------------------

@@ -163,6 +163,11 @@ class Runner:
         self._abort = threading.Event()
         self.abort_reason = ""
         self.lost = False  # the uplink went quiet during the run
+        # The runner's last look at the uplink, and since when it has looked without a break:
+        # a silence it did not watch (its thread, and the link's, starved on a loaded machine)
+        # is no evidence that the link went away.
+        self._last_look = -math.inf
+        self._watched_from = -math.inf
         self.interrupted = False  # ended by Ctrl-C
         self.checks = plan.checks()
         self.measured = Measured(evidence, plan.setup, interactive=operator is not None)
@@ -448,9 +453,12 @@ class Runner:
             while True:
                 self._raise_if_aborted()
                 now = self.now()
+                if now - self._last_look > self.plan.quiet_s / 2:
+                    self._watched_from = now  # a break in watching: the silence counts from now
+                self._last_look = now
                 if need_frames:
                     last = self.evidence.last_frame_t
-                    if last is not None and now - last > self.plan.quiet_s:
+                    if last is not None and now - max(last, self._watched_from) > self.plan.quiet_s:
                         self.lost = True
                         self.abort(f"no status frame for {now - last:.1f} s: the link went away")
                         self._raise_if_aborted()
