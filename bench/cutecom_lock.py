@@ -42,6 +42,7 @@ import tty
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 USER_PYTHON: str | None = None  # --user-python
 SHOTS: str | None = None  # --screenshots
+HOLD_S = 0.0  # --hold
 FRAME = bytes.fromhex("7B 00 00 9B 00 00 FF DF 00 60 00 0C 40 A8 FF FD 00 06 00 1E 5B 87 82 7D")
 CUTECOM_CONF = """[CuteCom]
 session=Default
@@ -362,12 +363,14 @@ def ours_first(run: Run, ours_user, cc_user) -> dict:
     lock = lock_path(pty.path)
     out["lock_before"] = lock_state(lock)  # a leftover on a reused pty number would matter
     try:
-        mon = Monitor(run, ours_user, pty.path, 40)
+        mon = Monitor(run, ours_user, pty.path, 40 + HOLD_S)
         if not mon.opened.wait(20):
             out["monitor"] = {"error": "did not open", "stderr": mon.err}
             return out
         cc = CuteCom(run, cc_user, pty.path)
-        time.sleep(3)
+        time.sleep(3 + HOLD_S)  # past Qt's 30 s staleLockTime, only our flock keeps the lock
+        out["lock_age_s"] = round(time.time() - os.stat(lock).st_mtime, 1) \
+            if os.path.exists(lock) else None
         out["lock_while_ours"] = lock_state(lock)
         t_press = time.monotonic()
         cc.press_open()
@@ -457,13 +460,17 @@ def main() -> int:
                          "without site-packages), when this one is out of its reach")
     ap.add_argument("--screenshots", default=None, metavar="DIR",
                     help="save the screen after CuteCom's Open (ImageMagick's import)")
+    ap.add_argument("--hold", type=float, default=0.0, metavar="S",
+                    help="ours first: wait S more seconds before CuteCom's Open (35: our lock "
+                         "is then older than QLockFile's 30 s staleLockTime)")
     ap.add_argument("--only", nargs="*", default=None,
                     help="e.g. ours-first/root cutecom-first/user")
     args = ap.parse_args()
     global USER_PYTHON
     USER_PYTHON = args.user_python
-    global SHOTS
+    global SHOTS, HOLD_S
     SHOTS = args.screenshots
+    HOLD_S = args.hold
     if os.geteuid() != 0:
         print("error: run as root (CuteCom is started as root and as --user)", file=sys.stderr)
         return 2
