@@ -285,20 +285,24 @@ def test_a_stale_lock_file_of_ours_or_of_a_dead_program_does_not_block(peer, pri
     port.close()
 
 
-def test_a_device_that_cannot_be_flocked_still_opens(peer, monkeypatch):
+def test_a_device_that_cannot_be_flocked_still_opens(peer, monkeypatch, private_lock_dir):
     import serial.serialposix
 
     def no_flock(fd, op):
         raise OSError(errno.ENOLCK, "No locks available")
 
-    monkeypatch.setattr(serial.serialposix.fcntl, "flock", no_flock)
+    monkeypatch.setattr(serial.serialposix.fcntl, "flock", no_flock)  # fcntl's, for all
     port = open_port(LineSettings(peer.path))
+    lock = private_lock_dir / lock_name(peer.path)
     try:
         peer.write(MANUAL_UPLINK)
         time.sleep(0.05)
         assert port.read(100) == MANUAL_UPLINK
+        # Nor its lock file: kept without the flock, as QLockFile keeps one there.
+        assert lock.read_text().splitlines()[0] == str(os.getpid())
     finally:
         port.close()
+    assert not lock.exists()
 
 
 def test_urls_are_not_locked_and_open_twice():

@@ -329,14 +329,20 @@ class LockFile:
                 continue
             except OSError:
                 return None
+            lock = cls(path, fd)
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError as e:
+                    if e.errno in BUSY_ERRNOS:
+                        raise  # someone probes it this instant: make it again
+                    # No flock on this file system: kept without, as QLockFile does.
                 os.write(fd, _lock_contents())
                 if os.stat(path).st_ino == os.fstat(fd).st_ino:
-                    return cls(path, fd)
+                    return lock
             except OSError:
                 pass
-            os.close(fd)  # removed or replaced before it was ours: try once more
+            lock.release()  # half made (it goes), or replaced meanwhile: once more
         return None
 
     def release(self) -> None:
