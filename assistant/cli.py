@@ -320,6 +320,29 @@ def _finite_float(text: str) -> float:
     return value
 
 
+# The longest --duration a command takes: a week of driving or watching.
+# Beyond it a value is a typo; and a wait near 1e12 s overflows the platform's timed wait
+# (threading.TIMEOUT_MAX is about 292 years), which killed send's timer and left it hanging.
+MAX_DURATION_S = 7 * 24 * 3600.0
+MAX_RATE_HZ = 1000.0  # the firmware's fastest control loop
+
+
+def _bounded(low: float, high: float, unit: str, *, low_open: bool = True):
+    """An argparse type: a finite number above ``low`` (or from it: ``low_open=False``) and
+    at most ``high``.  argparse names the option before the message ("argument --rate: ...")."""
+
+    def parse(text: str) -> float:
+        value = _finite_float(text)
+        if value < low or (low_open and value == low) or value > high:
+            above = f"above {low:g}" if low_open else f"at least {low:g}"
+            raise argparse.ArgumentTypeError(
+                f"must be {above} and at most {high:g} {unit}, got {text}")
+        return value
+
+    parse.__name__ = "number"  # argparse's "invalid <name> value" should it ever get that far
+    return parse
+
+
 def _byte(text: str) -> int:
     try:
         value = int(text, 0)
@@ -434,8 +457,6 @@ class _Reporter:
 def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .link import Link, LinkState, install_exit_guards
     from .link.safety import Terminated, raise_if_terminated
-    if args.duration is not None and args.duration <= 0:
-        raise UsageError("--duration must be positive")
     install_exit_guards()
     from .capture.cli import finish_recording, start_recording
     reporter = _Reporter(out, args.json, args.lang)
@@ -520,8 +541,7 @@ class _SendReporter(_Reporter):
 
     def _close_in(self, seconds: float) -> None:
         self.cancel()
-        self._timer = threading.Timer(seconds, self.link.close)
-        self._timer.daemon = True
+        self._timer = _Deadline(seconds, self.link.close)
         self._timer.start()
 
     def cancel(self) -> None:
@@ -532,15 +552,31 @@ class _SendReporter(_Reporter):
             self._timer = None
 
 
+class _Deadline(threading.Timer):
+    """A daemon Timer that calls its function even when the wait itself fails: a wait the
+    platform cannot time (an OverflowError beyond threading.TIMEOUT_MAX, e.g. 1e12 s) used to
+    kill the thread, leaving the link streaming zeros and the program never ending.  Failing
+    safe means ending the drive (or the wait for the port) at once."""
+
+    def __init__(self, seconds: float, function) -> None:
+        super().__init__(seconds, function)
+        self.daemon = True
+
+    def run(self) -> None:
+        try:
+            self.finished.wait(self.interval)
+        except BaseException:  # noqa: BLE001 - whatever broke the wait, the drive ends
+            pass
+        try:
+            if not self.finished.is_set():
+                self.function()
+        finally:
+            self.finished.set()
+
+
 def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .link import Link, install_exit_guards
     from .link.safety import Terminated, raise_if_terminated, signal_name
-    if not args.duration > 0:
-        raise UsageError("--duration must be positive")
-    if not 0 < args.rate <= 1000:
-        raise UsageError("--rate must be between 0 and 1000 Hz")
-    if not 0 <= args.reconnect_for <= 3600:
-        raise UsageError("--reconnect-for must be between 0 and 3600 s")
     install_exit_guards()
     reporter = _SendReporter(out, args.duration, args.reconnect_for)
     link = Link(_line_settings(args), reporter, reconnect=args.reconnect_for > 0,
@@ -707,7 +743,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
     m.add_argument("--json", action="store_true",
                    help="one JSON object per line (as decode --json, plus the host time t)")
-    m.add_argument("--duration", type=_finite_float, metavar="S", help="stop after S seconds")
+    m.add_argument("--duration", type=_bounded(0, MAX_DURATION_S, "s"), metavar="S",
+                   help="stop after S seconds (at most a week)")
     m.add_argument("--lang", choices=("en", "zh"), default="en",
                    help="language of the field names in text output (default en)")
     m.add_argument("--no-reconnect", action="store_true",
@@ -733,12 +770,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "auto-recharge, kept by the zero frames too); the last frame is always "
                         "mode 0 zero, which also ends recharge")
     s.add_argument("--flag", type=_byte, default=0, help="flag byte (S-series: watchdog off)")
-    s.add_argument("--duration", type=_finite_float, default=1.0, metavar="S",
-                   help="seconds to drive (default 1)")
-    s.add_argument("--rate", type=_finite_float, default=20.0, metavar="HZ",
-                   help="frames per second (default 20)")
+    s.add_argument("--duration", type=_bounded(0, MAX_DURATION_S, "s"), default=1.0, metavar="S",
+                   help="seconds to drive (default 1, at most a week)")
+    s.add_argument("--rate", type=_bounded(0, MAX_RATE_HZ, "Hz"), default=20.0, metavar="HZ",
+                   help="frames per second (default 20, at most 1000)")
     s.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
-    s.add_argument("--reconnect-for", type=_finite_float, default=10.0, metavar="S",
+    s.add_argument("--reconnect-for", type=_bounded(0, 3600, "s", low_open=False), default=10.0,
+                   metavar="S",
                    help="if the port goes away while driving, keep trying to reopen it for S "
                         "seconds and send zero there (default 10; 0 = do not wait)")
     s.add_argument("--preamble", action="store_true",
