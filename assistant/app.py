@@ -42,6 +42,46 @@ def end_with_the_session(app, window) -> None:
     QTimer.singleShot(0, app.quit)
 
 
+def stop_everything_when_suspended(window):
+    """Ctrl-Z in the terminal that started the window (SIGTSTP, SIGTTIN, SIGTTOU): the exit
+    guards have held the link at zero; here every pane's repeat and stream ends and the drive
+    panel disarms, in the GUI thread and before the process stops, so that once continued (fg)
+    nothing drives until the person arms the panel again.  The guards wait for it at most
+    SUSPEND_WAIT_S: a GUI thread busy for longer stops with the link held at zero, and does
+    this first thing when continued.  Returns the function that undoes it."""
+    import threading
+
+    from PySide6.QtCore import QObject, Signal, Slot
+
+    from .link.safety import SUSPEND_WAIT_S, on_suspension
+    from .session.outgoing import StopCause
+
+    class Bridge(QObject):
+        """Lives in the GUI thread; ``asked`` is emitted from the guards' thread (queued)."""
+        asked = Signal()
+
+        def __init__(self) -> None:
+            super().__init__(window)
+            self.done = threading.Event()
+            self.asked.connect(self.stop)
+
+        @Slot()
+        def stop(self) -> None:
+            try:
+                window.drive_panel.stop_everything(StopCause.SUSPENDED)
+            finally:
+                self.done.set()
+
+    bridge = Bridge()
+
+    def before(signum: int) -> None:
+        bridge.done.clear()
+        bridge.asked.emit()
+        bridge.done.wait(SUSPEND_WAIT_S)
+
+    return on_suspension(before=before)
+
+
 PREWARM_MS = 1500
 
 
@@ -83,8 +123,9 @@ def run_window(port: str | None = None, lang: str | None = None,
     app.setDesktopFileName("wheeltec-assistant")  # Wayland docks match the window to its entry
     settings = QSettings()
     lang = lang or settings.value("ui/language") or system_language()
-    # SIGTERM, SIGHUP (the terminal that started us closed), SIGQUIT, Windows' console events:
-    # the guards have closed the link (zero on the wire); the window then quits, 128 + signum.
+    # SIGTERM, SIGHUP (the terminal that started us closed), SIGQUIT, every other signal that
+    # would end the process (link/safety.py), Windows' console events: the guards have closed
+    # the link (zero on the wire); the window then quits, 128 + signum.
     install_exit_guards(on_terminate=lambda signum: app.exit(128 + signum))
     # Ctrl-C in the terminal: quit through the window's close path (zero on the wire).  The
     # idle timer lets the interpreter run its signal handlers while Qt's loop is waiting.
@@ -99,6 +140,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     window = MainWindow(settings, lang=lang, translations=translations)
     app.aboutToQuit.connect(window.shutdown)
     app.commitDataRequest.connect(lambda manager: end_with_the_session(app, window))
+    forget_suspension = stop_everything_when_suspended(window)
     settle_memory()
     startup_probe.install(window)  # bench/startup.py's, only when asked for
     window.show()
@@ -113,6 +155,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     # answers meanwhile: an import gives up the interpreter between modules).
     QTimer.singleShot(PREWARM_MS, prewarm_plots)
     code = app.exec()
+    forget_suspension()
     window.save_settings()
     window.shutdown()
     return code

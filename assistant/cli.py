@@ -576,12 +576,21 @@ class _Deadline(threading.Timer):
 
 def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .link import Link, install_exit_guards
-    from .link.safety import Terminated, raise_if_terminated, signal_name
+    from .link.safety import Terminated, on_suspension, raise_if_terminated, signal_name
     install_exit_guards()
     reporter = _SendReporter(out, args.duration, args.reconnect_for)
     link = Link(_line_settings(args), reporter, reconnect=args.reconnect_for > 0,
                 command_rate=args.rate, preamble=args.preamble)
     reporter.link = link
+    suspended: list[int] = []
+
+    def continued(signum: int) -> None:
+        # Ctrl-Z put zero on the wire before the stop; continued (fg), the drive is not
+        # resumed: send ends, zero last, and says so.
+        suspended.append(signum)
+        link.close()
+
+    forget_suspension = on_suspension(after=continued)
     from .capture.cli import finish_recording, start_recording
     recorder = start_recording(args.record, link)
     try:
@@ -609,8 +618,14 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
             pass
         return e.code
     finally:
+        forget_suspension()
         reporter.cancel()
         finish_recording(recorder)  # a failed recording was said when it happened
+    if suspended:
+        print(f"{PROG}: {signal_name(suspended[0])}: zero was sent before it stopped, and the "
+              f"drive is not resumed; sent {link.frames_sent} frames, the last one zero",
+              file=sys.stderr)
+        return 128 + suspended[0]
     if recorder is not None and recorder.error:
         return EXIT_USAGE
     if status.failure:

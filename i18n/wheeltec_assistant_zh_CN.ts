@@ -1642,6 +1642,10 @@ Text: characters with a line ending.</source>
         <translation>已停止：窗口已关闭。</translation>
     </message>
     <message>
+        <source>Stopped: the program was suspended (Ctrl-Z).</source>
+        <translation>已停止：程序已被挂起（Ctrl-Z）。</translation>
+    </message>
+    <message>
         <source>Send a file</source>
         <translation>发送文件</translation>
     </message>

@@ -14,11 +14,29 @@ import threading
 import time
 
 import pytest
-from wire import MANUAL_UPLINK, STOP_COMMAND, command
+from wire import MANUAL_COMMAND, MANUAL_UPLINK, STOP_COMMAND, command
 
 posix_only = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
-SIGNALS = [pytest.param(getattr(signal, name), id=name) for name in ("SIGHUP", "SIGQUIT", "SIGTERM")
-           if hasattr(signal, name)]
+linux_only = pytest.mark.skipif(not os.path.exists("/proc/self/stat"),
+                                reason="a process's state is read from /proc")
+
+
+def _params(*names: str) -> list:
+    return [pytest.param(getattr(signal, name), id=name) for name in names if hasattr(signal, name)]
+
+
+# Every signal whose default action ends the process (signal(7)), written out here rather than
+# taken from the code under test.  Not here: SIGINT (its own tests), SIGKILL (cannot be caught),
+# SIGPIPE and SIGXFSZ (ignored, as documented: a test below), the faults SIGSEGV, SIGBUS, SIGILL
+# and SIGFPE (link/safety.py says why).
+ENDING = ("SIGHUP", "SIGQUIT", "SIGTERM", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGXCPU", "SIGABRT",
+          "SIGPWR", "SIGVTALRM", "SIGPROF", "SIGIO", "SIGSTKFLT", "SIGSYS", "SIGTRAP", "SIGRTMIN",
+          "SIGRTMAX")
+SIGNALS = _params(*ENDING)
+# The window takes the same path for each; these are the ones issue 18 found unguarded.
+WINDOW_SIGNALS = _params("SIGHUP", "SIGQUIT", "SIGTERM", "SIGUSR1", "SIGUSR2", "SIGALRM",
+                         "SIGXCPU", "SIGABRT", "SIGPWR", "SIGVTALRM", "SIGPROF")
+SUSPENDING = _params("SIGTSTP", "SIGTTIN", "SIGTTOU")
 # The zero is on the wire in about a millisecond here; the bound leaves room for a loaded CI
 # machine while catching the 1.0 s a signal used to wait for a helper thread's join.
 ZERO_WITHIN_S = 0.5
@@ -43,6 +61,15 @@ WINDOW = textwrap.dedent("""
             QTimer.singleShot(300, app.quit)
         elif sys.argv[2] == "busy":  # a GUI thread stuck in C++ for 2 s (a paint, a driver)
             QTimer.singleShot(300, busy)
+        elif sys.argv[2] == "repeat":  # the send pane repeats the manual's forward frame too
+            QTimer.singleShot(700, repeat)  # once the pane has heard that the port is open
+
+    def repeat():
+        pane = window().send_pane
+        pane.input.setText("7B 00 00 00 64 00 00 00 00")
+        pane.repeat_interval.setValue(100)
+        pane.repeat_check.setChecked(True)
+        print("repeating", pane.repeat_check.isChecked(), flush=True)
 
     def busy():
         print("busy", flush=True)
@@ -57,8 +84,15 @@ WINDOW = textwrap.dedent("""
 def _default_dispositions() -> None:
     # A test runner started under nohup (or as a background job) passes SIGHUP (or SIGQUIT)
     # on ignored, and the guards rightly leave an ignored signal alone.
-    for sig in SIGNALS:
+    for sig in SIGNALS + SUSPENDING:
         signal.signal(sig.values[0], signal.SIG_DFL)
+
+
+def _own_process_group() -> None:
+    """A job of its own, as a shell starts one: the kernel stops a process group on SIGTSTP
+    only while some member's parent (here the test) is in the same session but outside it."""
+    _default_dispositions()
+    os.setpgrp()
 
 
 def _start(argv: list[str], tmp_path, preexec=_default_dispositions) -> subprocess.Popen:
@@ -144,7 +178,7 @@ def test_monitor_sends_zero_at_once_and_still_prints_its_summary(peer, tmp_path,
 
 
 @posix_only
-@pytest.mark.parametrize("sig", SIGNALS)
+@pytest.mark.parametrize("sig", WINDOW_SIGNALS)
 def test_the_window_stops_the_robot_at_once_on_a_termination_signal(peer, tmp_path, sig):
     # Signalled while its GUI thread is busy: the zero must not wait for the GUI thread (the
     # signal's Python handler can only run there, after the 2 s).
@@ -285,9 +319,12 @@ def test_the_exit_guards_install_without_the_posix_signals_and_use_the_windows_c
     kernel32 that records the call."""
     code = textwrap.dedent("""
         import ctypes, signal, sys, types
-        for name in ("SIGHUP", "SIGQUIT", "SIGKILL", "SIGUSR1", "SIGALRM", "pthread_sigmask",
-                     "setitimer", "siginterrupt"):
-            if hasattr(signal, name):
+        # Windows' signal module has these signals and no others.
+        windows = {"SIGABRT", "SIGFPE", "SIGILL", "SIGINT", "SIGSEGV", "SIGTERM"}
+        for name in dir(signal):
+            posix_signal = name.startswith("SIG") and not name.startswith("SIG_")
+            if (posix_signal and name not in windows) or name in (
+                    "pthread_sigmask", "pthread_kill", "setitimer", "siginterrupt", "alarm"):
                 delattr(signal, name)
         signal.SIGBREAK = 21  # Windows' Ctrl-Break; SIGTERM exists on Windows too
         calls = []
@@ -297,7 +334,9 @@ def test_the_exit_guards_install_without_the_posix_signals_and_use_the_windows_c
         import assistant.link
         from assistant.link import safety
         sys.platform = "win32"  # after pyserial chose its back end
-        assert safety.TERMINATION_SIGNALS == (signal.SIGTERM, 21), safety.TERMINATION_SIGNALS
+        assert safety.TERMINATION_SIGNALS == (signal.SIGTERM, 21, signal.SIGABRT), \
+            safety.TERMINATION_SIGNALS
+        assert safety.SUSPEND_SIGNALS == (), safety.SUSPEND_SIGNALS
         assistant.link.install_exit_guards()
         assert len(calls) == 1 and calls[0][1] is True, calls
         assert calls[0][0] == ("callback", safety._on_console_event)
@@ -365,3 +404,161 @@ def test_closing_the_terminal_it_runs_in_stops_the_robot(peer, tmp_path, program
     peer.read_for(0.1)
     assert STOP_COMMAND in peer.received[before:] and peer.received.endswith(STOP_COMMAND)
     assert latency < ZERO_WITHIN_S, f"zero {latency * 1000:.0f} ms after the terminal closed"
+
+
+@posix_only
+@pytest.mark.parametrize("sig", _params("SIGPIPE", "SIGXFSZ"))
+def test_sigpipe_and_sigxfsz_stay_ignored_as_documented(peer, tmp_path, sig):
+    # Python ignores both from the start: a closed pipe is an EPIPE write error (monitor | head
+    # ends quietly, zero sent: test_cli_edges), a file past ulimit -f an EFBIG one.  A kill of
+    # either changes nothing; the drive goes on until it is stopped.
+    with _Finish(_start(["-m", "assistant", "send", peer.path, "--vx", "0.2", "--duration", "60"],
+                        tmp_path)) as proc:
+        peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=20)
+        proc.send_signal(sig)
+        assert peer.read_until(lambda b: b.count(DRIVING) >= 5, timeout=5)
+        assert proc.poll() is None
+        _signal_and_time_the_zero(proc, peer, signal.SIGTERM)
+        out, err = proc.communicate(timeout=10)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+
+
+# -- Ctrl-Z: SIGTSTP, and SIGTTIN/SIGTTOU (a background job at its terminal) ---------------------
+
+def _state(pid: int) -> str:
+    """The process's state letter in /proc (T: stopped)."""
+    with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+        return f.read().rsplit(")", 1)[1].split()[0]
+
+
+def _until_stopped(proc, peer, timeout: float = 10.0) -> None:
+    end = time.monotonic() + timeout
+    while _state(proc.pid) != "T":
+        assert proc.poll() is None, "it ended instead of stopping"
+        assert time.monotonic() < end, f"not stopped: state {_state(proc.pid)}"
+        peer.read_for(0.02)
+    peer.read_for(0.1)  # what was on its way before it stopped
+
+
+def _moving(data: bytes) -> list[bytes]:
+    """The frames in what the program wrote that are not the stop frame (it writes whole
+    11-byte command frames, back to back)."""
+    assert len(data) % 11 == 0, data.hex(" ")
+    frames = [data[i:i + 11] for i in range(0, len(data), 11)]
+    return [f for f in frames if f != STOP_COMMAND]
+
+
+def _suspend_and_continue(proc, peer, sig, stopped_s: float = 0.4) -> bytes:
+    """``sig`` while it drives: it must stop with zero last and stay silent while stopped.
+    Then SIGCONT; returns what it wrote from then on for ``stopped_s`` more."""
+    proc.send_signal(sig)
+    _until_stopped(proc, peer)
+    assert peer.received.endswith(STOP_COMMAND), peer.received[-33:].hex(" ")
+    assert peer.read_for(stopped_s) == b"", "it wrote while stopped"
+    assert _state(proc.pid) == "T"
+    since = len(peer.received)
+    proc.send_signal(signal.SIGCONT)
+    peer.read_for(1.0)
+    return bytes(peer.received[since:])
+
+
+@linux_only
+@pytest.mark.parametrize("sig", SUSPENDING)
+def test_ctrl_z_puts_zero_on_the_wire_before_send_stops_and_fg_does_not_resume_the_drive(
+        peer, tmp_path, sig):
+    with _Finish(_start(["-m", "assistant", "send", peer.path, "--vx", "0.2", "--duration", "60"],
+                        tmp_path, preexec=_own_process_group)) as proc:
+        peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=20)
+        after = _suspend_and_continue(proc, peer, sig)
+        out, err = proc.communicate(timeout=10)
+    peer.read_for(0.1)
+    assert not _moving(after), after.hex(" ")
+    assert peer.received.endswith(STOP_COMMAND), err
+    assert proc.returncode == 128 + sig, err
+    assert f"{sig.name}: zero was sent before it stopped, and the drive is not resumed" in err
+    assert "Traceback" not in err
+
+
+@linux_only
+def test_ctrl_z_twice_and_a_kill_while_stopped_still_end_with_zero(peer, tmp_path):
+    with _Finish(_start(["-m", "assistant", "monitor", peer.path], tmp_path,
+                        preexec=_own_process_group)) as proc:
+        assert "open:" in proc.stderr.readline()
+        for _ in range(2):  # each Ctrl-Z stops it; each fg lets it go on monitoring
+            after = _suspend_and_continue(proc, peer, signal.SIGTSTP, stopped_s=0.1)
+            assert not _moving(after) and proc.poll() is None
+        proc.send_signal(signal.SIGTSTP)
+        _until_stopped(proc, peer)
+        proc.send_signal(signal.SIGTERM)  # what a shell's kill %1 sends a stopped job ...
+        proc.send_signal(signal.SIGCONT)  # ... with this
+        out, err = proc.communicate(timeout=10)
+    peer.read_for(0.1)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert peer.received.endswith(STOP_COMMAND) and not _moving(bytes(peer.received))
+
+
+@linux_only
+def test_ctrl_z_stops_monitor_with_zero_sent_and_fg_goes_on_monitoring(peer, tmp_path):
+    stop = threading.Event()
+    feeder = threading.Thread(target=_feed_uplink, args=(peer, stop), daemon=True)
+    with _Finish(_start(["-m", "assistant", "monitor", peer.path, "--json"], tmp_path,
+                        preexec=_own_process_group)) as proc:
+        try:
+            assert "open:" in proc.stderr.readline()
+            feeder.start()
+            assert '"uplink"' in proc.stdout.readline()
+            after = _suspend_and_continue(proc, peer, signal.SIGTSTP)
+            for _ in range(40):  # continued: it reads and prints again (the backlog first)
+                assert '"uplink"' in proc.stdout.readline()
+            assert proc.poll() is None
+            _signal_and_time_the_zero(proc, peer, signal.SIGTERM)
+        finally:
+            stop.set()
+            if feeder.is_alive():
+                feeder.join()
+        out, err = proc.communicate(timeout=10)
+    assert not _moving(after)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert '"kind": "summary"' in out.strip().splitlines()[-1]
+
+
+@linux_only
+def test_ctrl_z_ends_a_verify_run_with_zero_sent_before_it_stops(peer, tmp_path):
+    from peers import Streaming
+    from wire import uplink
+    with Streaming(peer, uplink(), period=0.02), \
+            _Finish(_start(["-m", "assistant", "verify", peer.path, "--setup", "stand", "--yes"],
+                           tmp_path, preexec=_own_process_group)) as proc:
+        # at rest for 2.5 s, then the first step: vx 0.1 until the chassis answers (it will not)
+        peer.read_until(lambda b: bool(_moving(b)), timeout=30)
+        after = _suspend_and_continue(proc, peer, signal.SIGTSTP)
+        out, err = proc.communicate(timeout=20)
+    peer.read_for(0.1)
+    assert not _moving(after), after.hex(" ")
+    assert peer.received.endswith(STOP_COMMAND), err
+    assert proc.returncode == 128 + signal.SIGTSTP, err
+    assert "SIGTSTP: the run was ended when it was suspended" in err and "Traceback" not in err
+
+
+@linux_only
+@pytest.mark.parametrize("mode", ["drive", "repeat"])
+def test_ctrl_z_stops_the_window_with_zero_last_and_nothing_drives_when_it_goes_on(
+        peer, tmp_path, mode):
+    # "repeat": the send pane repeats the manual's forward frame too; once continued it must
+    # not start again (the window stops every pane before it stops).
+    with _Finish(_start(["-c", WINDOW, peer.path, mode], tmp_path,
+                        preexec=_own_process_group)) as proc:
+        peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=30)
+        if mode == "repeat":
+            line = " "
+            while line and not line.startswith("repeating"):
+                line = proc.stdout.readline()
+            assert line.startswith("repeating True"), line
+            peer.read_until(lambda b: b.count(MANUAL_COMMAND) >= 2, timeout=10)
+        after = _suspend_and_continue(proc, peer, signal.SIGTSTP)
+        assert proc.poll() is None  # the window is still there
+        _signal_and_time_the_zero(proc, peer, signal.SIGTERM)
+        out, err = proc.communicate(timeout=10)
+    assert not _moving(after), after.hex(" ")
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err

@@ -299,6 +299,12 @@ class Link:
         self._next_command = 0.0
         self._closing = threading.Event()
         self._wakeup = threading.Event()  # set by every request from another thread
+        # A suspension (Ctrl-Z; safety.py): hold() asks for a zero on the wire at the loop's
+        # next turn, and mutes the link until release(), so that a program that is stopped and
+        # then continued does not pick up the drive where it left it.
+        self._hold_asked = 0
+        self._hold_done = 0
+        self._muted = False
         self._port: serial.SerialBase | None = None
         self._identity: UsbIdentity | None = None
         self._device = settings.url
@@ -365,6 +371,8 @@ class Link:
         command = Command(float(vx), float(vy), float(vz), mode, flag)
         frame = command.frame()  # validates ranges before anything is queued
         with self._lock:
+            if self._muted:
+                return frame  # held at zero (a suspension): nothing drives until release()
             if command != self._command:
                 self._command = command
                 self._command_changed = True
@@ -379,6 +387,8 @@ class Link:
         recharge is on must not cancel it).  A Stop passes mode 0, which also ends docking;
         closing the port always ends with a plain mode-0 zero."""
         with self._lock:
+            if self._muted:
+                return  # at zero already, and nothing may be written (a suspension)
             current = self._command
             zero = Command(mode=current.mode if mode is None else mode,
                            flag=current.flag if flag is None else flag)
@@ -394,8 +404,8 @@ class Link:
         self._wake()
 
     def send(self, data: bytes) -> None:
-        """Queue raw bytes (the hex box, the text box) exactly as given."""
-        if data:
+        """Queue raw bytes (the hex box, the text box) exactly as given (dropped while held)."""
+        if data and not self._muted:
             self._writes.put(("raw", bytes(data)))
             self._wake()
 
@@ -412,6 +422,31 @@ class Link:
         """Ask the loop to send zero, close the port and return.  Does not wait."""
         self._closing.set()
         self._wake()
+
+    def hold(self) -> int:
+        """A suspension (SIGTSTP and its kin, see safety.py): one zero frame goes on the wire
+        at the loop's next turn (after the bytes already queued, as at close) and is flushed;
+        from now until ``release()`` every command, stop and raw write is dropped.  Returns the
+        ticket ``held()`` takes.  Takes the command lock: never call it from a signal handler."""
+        with self._lock:
+            self._muted = True
+            self._command = ZERO
+            self._command_changed = False
+            self._zeros_left = 0
+            self._hold_asked += 1
+            ticket = self._hold_asked
+        self._wake()
+        return ticket
+
+    def held(self, ticket: int) -> bool:
+        """The zero of ``hold()``'s ``ticket`` is on the wire, or there is no port to put it on."""
+        return self._hold_done >= ticket or not self._running
+
+    def release(self) -> None:
+        """The end of a suspension: commands are taken again.  The link stays at zero until
+        one comes."""
+        with self._lock:
+            self._muted = False
 
     def retry_now(self) -> None:
         """The port list changed (hotplug): a link waiting for its device looks at once."""
@@ -457,6 +492,7 @@ class Link:
                 if deadline is not None and time.monotonic() >= deadline:
                     break
                 if self._port is None:
+                    self._hold_done = self._hold_asked  # no port: no zero to wait for
                     if not self._reconnect_once():
                         break
                     continue
@@ -799,6 +835,13 @@ class Link:
                     if payload else
                     Message("link", QT_TRANSLATE_NOOP("link", "{line} off"), line=kind.upper())))
         if closing:
+            return
+        if self._hold_done != self._hold_asked:
+            asked = self._hold_asked
+            if self.zero_on_close:  # (not to a device that is no chassis, as at close)
+                self._write_command(port, ZERO)  # plain mode 0, as at close: it ends docking too
+                port.flush()
+            self._hold_done = asked
             return
         now = time.monotonic()
         with self._lock:

@@ -1,14 +1,21 @@
 """Exit guards: however the program ends — normal exit, Ctrl-C, SIGTERM, the terminal closed
-(SIGHUP), SIGQUIT, Windows closing the console or ending the session, an unhandled exception in
-any thread — every open link sends zero velocity first.  Most WHEELTEC firmware keeps executing
-the last command for ever, so this is the last line of defence.
+(SIGHUP), SIGQUIT, any other signal whose default action ends the process, Windows closing the
+console or ending the session, an unhandled exception in any thread — every open link sends
+zero velocity first.  Most WHEELTEC firmware keeps executing the last command for ever, so this
+is the last line of defence.  And however it is suspended (Ctrl-Z: SIGTSTP; SIGTTIN, SIGTTOU)
+the zero is on the wire before it stops, and nothing drives when it is continued.
 
 Every termination takes one path: the links are closed at once (each loop's way out sends the
-zero), then the program exits with 128 + the signal's number.
+zero), then the program exits with 128 + the signal's number.  Every suspension takes another:
+each link is held at zero (``Link.hold``), the commands' hooks run (``on_suspension``), the
+process stops with the signal's own default action, and once continued the links are
+released (at zero) and the hooks' ``after`` run.
 """
 from __future__ import annotations
 
 import atexit
+import os
+import select
 import signal
 import socket
 import sys
@@ -20,12 +27,47 @@ from .core import live_links, stop_all_links
 
 _installed = False
 STOP_WAIT_S = 1.5  # how long a termination waits for the links to stop before the program goes on
-# The signals that mean "end now": the terminal that started us went away (SIGHUP), Ctrl-\
-# (SIGQUIT), Ctrl-Break on Windows (SIGBREAK), a service manager or kill (SIGTERM).  Windows
-# has only SIGTERM and SIGBREAK of them.
-TERMINATION_SIGNALS: tuple[int, ...] = tuple(
-    getattr(signal, name) for name in ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGBREAK")
-    if hasattr(signal, name))
+SUSPEND_WAIT_S = 1.5  # how long a suspension waits for the zeros (and the window) before it stops
+
+
+def _signals(*names: str) -> tuple[int, ...]:
+    """The ones of ``names`` this platform has (Windows has few), each number once (SIGIO and
+    SIGPOLL are one signal on Linux)."""
+    return tuple(dict.fromkeys(getattr(signal, n) for n in names if hasattr(signal, n)))
+
+
+def _realtime_signals() -> tuple[int, ...]:
+    """SIGRTMIN..SIGRTMAX (Linux): their default action ends the process too."""
+    low, high = getattr(signal, "SIGRTMIN", None), getattr(signal, "SIGRTMAX", None)
+    return tuple(range(low, high + 1)) if low is not None and high is not None else ()
+
+
+# Every signal, in one table, by what it does to a program that may be driving (signal(7)).
+#
+# TERMINATION_SIGNALS: the default action ends the process, so each takes the zero path and the
+# program exits with 128 + its number.  The terminal that started us went away (SIGHUP), Ctrl-\
+# (SIGQUIT), Ctrl-Break on Windows (SIGBREAK), a service manager or kill (SIGTERM); and every
+# other one a person, a script or a limit can send: kill -USR1/-USR2, timers and profilers
+# nobody here set (SIGALRM, SIGVTALRM, SIGPROF), ``ulimit -t`` (SIGXCPU), kill -ABRT, a UPS
+# daemon (SIGPWR), SIGIO/SIGPOLL, SIGSTKFLT, SIGSYS, SIGTRAP, SIGEMT, SIGLOST and the real-time
+# signals.  Windows has only SIGTERM, SIGBREAK and SIGABRT of them.
+TERMINATION_SIGNALS: tuple[int, ...] = _signals(
+    "SIGTERM", "SIGHUP", "SIGQUIT", "SIGBREAK", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGVTALRM",
+    "SIGPROF", "SIGXCPU", "SIGABRT", "SIGPWR", "SIGIO", "SIGPOLL", "SIGSTKFLT", "SIGSYS",
+    "SIGTRAP", "SIGEMT", "SIGLOST") + _realtime_signals()
+# SUSPEND_SIGNALS: the default action stops the process (Ctrl-Z; a background job reading or
+# writing its terminal): zero on the wire first, then the stop the shell expects.
+SUSPEND_SIGNALS: tuple[int, ...] = _signals("SIGTSTP", "SIGTTIN", "SIGTTOU")
+# Left as they are, on purpose:
+#   SIGINT                  Ctrl-C: KeyboardInterrupt in a command (its loop's way out sends the
+#                           zero), the window's own quit (app.py).
+#   SIGKILL, SIGSTOP        cannot be caught: the README's safety section says what then.
+#   SIGSEGV, SIGBUS,        a real fault: a handler that returns runs the faulting instruction
+#   SIGILL, SIGFPE          again, for ever; faulthandler reports them (the window's log).
+#   SIGPIPE, SIGXFSZ        ignored by Python from the start: a closed pipe is an EPIPE write
+#                           error (``monitor | head`` ends quietly, zero sent), a file past
+#                           ``ulimit -f`` an EFBIG one (the recording fails and says so).
+#   SIGCHLD, SIGURG, SIGWINCH, SIGCONT   their default action ends nothing.
 # Windows console events (wincon.h).  Ctrl-Break also arrives as SIGBREAK; close, log-off and
 # shut-down arrive only here.  A process that loads user32 (the window) is not sent log-off
 # and shut-down: Qt's commitDataRequest brings those (app.py).
@@ -35,6 +77,15 @@ CONSOLE_EVENTS = (CTRL_BREAK_EVENT, CTRL_CLOSE_EVENT, CTRL_LOGOFF_EVENT, CTRL_SH
 _terminating: int | None = None  # the signal being handled; a second one changes nothing
 _wakeup: socket.socket | None = None  # where the interpreter writes each signal's number (kept open)
 _console_handler = None  # the ctypes callback, kept referenced while Windows may call it
+_watching = False  # the signal watcher thread runs (else a suspension starts a helper)
+_handled: dict[int, str] = {}  # the signals the guards took over: "terminate" or "suspend"
+# A suspension in progress: the signal the main thread is to stop with now that the zeros are
+# out (set by the thread doing the suspension), and whether it has stopped and been continued
+# (set by the main thread's handler).  Plain values: the handler takes no lock.
+_suspending = False
+_stop_with: int | None = None
+_continued = False
+_suspension_hooks: list[tuple[Callable[[int], None] | None, Callable[[int], None] | None]] = []
 
 
 class Terminated(SystemExit):
@@ -88,11 +139,104 @@ def _close_links_elsewhere(timeout: float = STOP_WAIT_S, thread: int | None = No
             time.sleep(0.002)
 
 
+def on_suspension(before: Callable[[int], None] | None = None,
+                  after: Callable[[int], None] | None = None) -> Callable[[], None]:
+    """Hooks of a suspension (SIGTSTP, SIGTTIN, SIGTTOU), called with the signal's number in
+    a thread that is not the main thread: ``before`` once every link is held at zero and before
+    the process stops (end what would drive again: a check, the window's panes; it may wait, up
+    to SUSPEND_WAIT_S), ``after`` once it has been continued and the links released.  Returns
+    the function that removes them."""
+    entry = (before, after)
+    _suspension_hooks.append(entry)
+
+    def remove() -> None:
+        if entry in _suspension_hooks:
+            _suspension_hooks.remove(entry)
+
+    return remove
+
+
+def _run_hooks(which: int, signum: int) -> None:
+    for hooks in list(_suspension_hooks):
+        hook = hooks[which]
+        if hook is not None:
+            try:
+                hook(signum)
+            except Exception:  # a hook must not keep the zero off the wire or the stop away
+                pass
+
+
+def _suspend(signum: int, sock: socket.socket | None = None) -> None:
+    """Not the main thread (the watcher, or a helper): hold every link at zero and wait for the
+    zeros, run the hooks, have the main thread stop the process, and once it is continued,
+    release the links.  Termination signals that come meanwhile still close the links."""
+    global _suspending, _stop_with, _continued
+    try:
+        held = []
+        for link in live_links():
+            try:
+                held.append((link, link.hold()))
+            except Exception:
+                pass
+        _run_hooks(0, signum)
+        end = time.monotonic() + SUSPEND_WAIT_S
+        while time.monotonic() < end and not all(link.held(t) for link, t in held):
+            time.sleep(0.002)
+        _continued = False
+        _stop_with = signum
+        import _thread
+        _thread.interrupt_main(signum)  # its handler stops the process (signal.signal: main only)
+        main = threading.main_thread().ident
+        while not _continued and _terminating is None:
+            for link in live_links():
+                if link.loop_thread == main:
+                    link.retry_now()  # a loop waiting in select() lets the handler run
+            _wait_on(sock, 0.01)
+        for link, _ in held:
+            try:
+                link.release()
+            except Exception:
+                pass
+        _run_hooks(1, signum)
+    finally:
+        _stop_with = None
+        _suspending = False
+
+
+def _wait_on(sock: socket.socket | None, seconds: float) -> None:
+    """Sleep, or read the signals that come meanwhile: a termination closes the links still."""
+    if sock is None:
+        time.sleep(seconds)
+        return
+    try:
+        if select.select([sock], [], [], seconds)[0] and _is_termination(sock.recv(64)):
+            _close_links_elsewhere()
+    except (OSError, ValueError):
+        time.sleep(seconds)
+
+
+def _is_termination(data: bytes) -> bool:
+    return any(_handled.get(b) == "terminate" for b in data)
+
+
+def _stop_process(signum: int) -> None:
+    """Main thread, in the signal's handler: stop as the signal's default action does (the
+    shell sees SIGTSTP, SIGTTIN or SIGTTOU, as it expects), and carry on when continued.  An
+    orphaned process group is not stopped by the kernel (nobody could continue it): then this
+    returns at once."""
+    previous = signal.signal(signum, signal.SIG_DFL)
+    try:
+        os.kill(os.getpid(), signum)  # returns once the process is continued (SIGCONT)
+    finally:
+        signal.signal(signum, previous)
+
+
 def _watch_signals(sock: socket.socket) -> None:
     """A thread: the interpreter writes each signal's number to ``sock`` from its C handler,
     whatever the main thread is doing (Qt's event loop, a long paint, holding a lock).  The
     links on other threads are closed from here at once; the main thread's Python handler,
-    whenever it gets to run, does the exit."""
+    whenever it gets to run, does the exit.  A suspension is run from here."""
+    global _suspending
     while True:
         try:
             data = sock.recv(64)
@@ -100,9 +244,17 @@ def _watch_signals(sock: socket.socket) -> None:
             return
         if not data:
             return
-        if any(b in TERMINATION_SIGNALS for b in data):
+        if _is_termination(data):
             try:
                 _close_links_elsewhere()
+            except Exception:
+                pass
+            continue  # on the way out: a suspension now would only delay the exit
+        suspend = next((b for b in data if _handled.get(b) == "suspend"), None)
+        if suspend is not None and _terminating is None and not _suspending:
+            _suspending = True
+            try:
+                _suspend(suspend, sock)
             except Exception:
                 pass
 
@@ -121,9 +273,11 @@ def _start_signal_watcher() -> None:
         reader.close()
         writer.close()
         return
+    global _watching
     _wakeup = writer
     threading.Thread(target=_watch_signals, args=(reader,), name="exit guard signals",
                      daemon=True).start()
+    _watching = True
 
 
 def _on_console_event(event: int) -> bool:
@@ -219,12 +373,74 @@ def install_exit_guards(on_terminate: Callable[[int], None] | None = None) -> No
         else:
             raise Terminated(signum)
 
-    installed = False
-    for signum in TERMINATION_SIGNALS:
-        # An ignored signal stays ignored: ``nohup`` asked for the drive to outlive the terminal.
-        if signal.getsignal(signum) == signal.SIG_IGN:
-            continue
-        signal.signal(signum, on_termination)
-        installed = True
-    if installed:
+    def on_suspension_signal(signum, frame):
+        # Ctrl-Z.  Lock-free like the handler above: the watcher thread holds the links at zero
+        # and then has this run again (interrupt_main) to stop the process, in the main thread,
+        # as signal.signal requires.
+        global _suspending, _stop_with, _continued
+        if _terminating is not None:
+            _continued = True  # on the way out: no stop; whoever suspends gives up waiting
+            return
+        stop_with = _stop_with
+        if stop_with is not None:
+            _stop_with = None
+            try:
+                _stop_process(stop_with)
+            finally:
+                _continued = True
+            return
+        if not _watching and not _suspending:
+            # No watcher thread (another wakeup fd was set): a helper does its part.
+            _suspending = True
+            threading.Thread(target=_suspend, args=(signum,), name="exit guard suspend",
+                             daemon=True).start()
+
+    table = [(s, "terminate", on_termination) for s in TERMINATION_SIGNALS]
+    table += [(s, "suspend", on_suspension_signal) for s in SUSPEND_SIGNALS]
+    for signum, kind, handler in table:
+        if _take_over(signum):
+            signal.signal(signum, handler)
+            _handled[signum] = kind
+    _keep_faulthandler_first()
+    if _handled:
         _start_signal_watcher()
+
+
+def _take_over(signum: int) -> bool:
+    """Whether the guards handle ``signum``: not when it is ignored (``nohup`` asked for the
+    drive to outlive the terminal), nor when someone installed a Python handler of their own
+    (pytest-timeout's SIGALRM, a profiler's SIGPROF): that handler decides.  Nor SIGABRT while
+    faulthandler has it and is not the window's log's (_keep_faulthandler_first)."""
+    try:
+        current = signal.getsignal(signum)
+    except (OSError, ValueError):
+        return False
+    if current == signal.SIG_IGN or callable(current):
+        return False
+    if signum == getattr(signal, "SIGABRT", None):
+        import faulthandler
+        return not faulthandler.is_enabled() or _log_fault_file() is not None
+    return True
+
+
+def _log_fault_file():
+    """The crash file faulthandler writes to in a window with no console (logfile.py), if any."""
+    logfile = sys.modules.get(__package__.rpartition(".")[0] + ".logfile")
+    return getattr(logfile, "_fault_file", None)
+
+
+def _keep_faulthandler_first() -> None:
+    """The window's crash file keeps SIGABRT (a qFatal's abort()): faulthandler is enabled
+    again after our handler, so that it writes its report first and then passes the signal on
+    to ours (it re-raises it with the handler it found), which puts zero on the wire."""
+    import faulthandler
+    abort = getattr(signal, "SIGABRT", None)
+    fault_file = _log_fault_file()
+    if abort is None or fault_file is None or not faulthandler.is_enabled():
+        return
+    if not callable(signal.getsignal(abort)):
+        return
+    handler = signal.getsignal(abort)
+    faulthandler.disable()  # puts back the handlers it found (the default ones)
+    signal.signal(abort, handler)
+    faulthandler.enable(fault_file)

@@ -68,6 +68,7 @@ class StopCause(Enum):
     PORT_CLOSED = "port_closed"  # the person closed the port (the link sends zero as it closes)
     LINK_LOST = "link_lost"  # the port went away: nothing can be sent
     WINDOW_CLOSED = "window_closed"  # the window is closing (the link sends zero as it closes)
+    SUSPENDED = "suspended"  # Ctrl-Z (SIGTSTP): the link is held at zero (link/safety.py)
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,7 @@ def zero_needed(cause: StopCause, ended: tuple[Activity, ...]) -> bool:
     keeps the last velocity it was given, whoever gave it).  A space typed into a text box
     stops what streams, and sends zero only if something did: every typed space must not put a
     frame on the wire.  Closing the port or the window leaves the zero to the link, which sends
-    it as it closes; a lost port takes nothing."""
+    it as it closes; a lost port takes nothing; a suspension has held the link at zero."""
     if cause is StopCause.STOP:
         return True
     if cause is StopCause.TYPED_SPACE:

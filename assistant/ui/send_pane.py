@@ -628,7 +628,9 @@ class SendPane(Retranslating, QWidget):
                   StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
                   StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
                   StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
-                  StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed.")}[cause]
+                  StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed."),
+                  StopCause.SUSPENDED: self.tr("Stopped: the program was suspended (Ctrl-Z).")
+                  }[cause]
         if self._repeat.isActive() or self.repeat_check.isChecked():
             self._stop_repeat(reason)
             self._stop_said = True

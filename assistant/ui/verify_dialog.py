@@ -604,7 +604,8 @@ class VerifyDialog(Retranslating, QDialog):
             runner.abort({StopCause.STOP: "Stop", StopCause.TYPED_SPACE: "Stop (Space)",
                           StopCause.PORT_CLOSED: "the port was closed",
                           StopCause.LINK_LOST: "the port went away",
-                          StopCause.WINDOW_CLOSED: "the window was closed"}[cause])
+                          StopCause.WINDOW_CLOSED: "the window was closed",
+                          StopCause.SUSPENDED: "the program was suspended"}[cause])
         self.main_window.outgoing.end(Source.VERIFY)
 
     @Slot(object)

@@ -224,8 +224,19 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     plan = Plan(args.setup, model, motion=bool(confirmed_by), boot=args.boot)
 
     install_exit_guards()
+    from ..link.safety import on_suspension, signal_name
     evidence = Evidence(scale)
     runner_box: list = [None]
+    suspended: list[int] = []
+
+    def suspend(signum: int) -> None:
+        # Ctrl-Z: a check cannot be timed across a stop of unknown length; the run ends (the
+        # link is held at zero already).
+        suspended.append(signum)
+        if runner_box[0] is not None:
+            runner_box[0].abort(f"suspended ({signal_name(signum)})")
+
+    forget_suspension = on_suspension(before=suspend)
     lost = threading.Event()
     opened = threading.Event()
     statuses: list = []
@@ -278,6 +289,8 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         runner_box[0] = runner
         if lost.is_set():
             runner.abort("the port went away")
+        if suspended:
+            runner.abort(f"suspended ({signal_name(suspended[0])})")
         try:
             results = runner.run()
         except KeyboardInterrupt:  # a second Ctrl-C while the results were judged
@@ -285,6 +298,7 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
             raise
         interrupted = runner.interrupted
     finally:
+        forget_suspension()
         closing.set()
         if runner is None or interrupted:
             link.stop_motion(resend=True)
@@ -316,6 +330,10 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     out.write(f"{'PASS' if verdict == 'pass' else 'FAIL'}: {s['pass']} pass, {s['warn']} warn, "
               f"{s['fail']} fail, {s['n/a']} n/a, {s['info']} info in {duration:.1f} s\n")
     out.flush()
+    if suspended:
+        print(f"{PROG}: {signal_name(suspended[0])}: the run was ended when it was suspended; "
+              f"zero was sent before it stopped", file=sys.stderr)
+        return 128 + suspended[0]
     if interrupted:
         print(f"{PROG}: interrupted; zero was sent", file=sys.stderr)
         return EXIT_INTERRUPTED
