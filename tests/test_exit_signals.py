@@ -562,3 +562,46 @@ def test_ctrl_z_stops_the_window_with_zero_last_and_nothing_drives_when_it_goes_
     assert not _moving(after), after.hex(" ")
     assert proc.returncode == 128 + signal.SIGTERM, err
     assert "Traceback" not in err
+
+
+ABORT_IN_A_WINDOW_WITHOUT_A_CONSOLE = """
+    import faulthandler, os, signal, sys, threading, time
+    from pathlib import Path
+    result = open(sys.argv[3], "w", encoding="utf-8")
+    sys.stdout = sys.stderr = None  # a window started from the desktop: no console
+    from assistant.logfile import setup_logging
+    setup_logging(Path(sys.argv[2]))  # faulthandler writes its crash file there
+    from assistant.link import Link, LineSettings, install_exit_guards
+    ended = []
+    install_exit_guards(on_terminate=ended.append)  # as the window does: its loop would quit
+    link = Link(LineSettings(sys.argv[1]))
+    link.set_command(vx=0.2)
+    loop = threading.Thread(target=link.run, daemon=True)
+    loop.start()
+    time.sleep(0.5)
+    os.kill(os.getpid(), signal.SIGABRT)
+    end = time.monotonic() + 10
+    while not ended and time.monotonic() < end:
+        time.sleep(0.01)
+    result.write(f"{ended} {link.running} {faulthandler.is_enabled()}\\n")
+    result.close()
+"""
+
+
+@posix_only
+def test_sigabrt_in_a_window_without_a_console_is_reported_by_faulthandler_then_stops(
+        peer, tmp_path):
+    # The crash file keeps SIGABRT (a qFatal's abort() is reported there), and a kill -ABRT
+    # still takes the zero path after it: faulthandler passes the signal on to the guards.
+    result = tmp_path / "result.txt"
+    with _Finish(_start(["-c", textwrap.dedent(ABORT_IN_A_WINDOW_WITHOUT_A_CONSOLE), peer.path,
+                         str(tmp_path / "logs"), str(result)], tmp_path)) as proc:
+        peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=20)
+        out, err = proc.communicate(timeout=20)
+    peer.read_for(0.1)
+    assert proc.returncode == 0, err
+    assert result.read_text(encoding="utf-8").split() == [f"[{int(signal.SIGABRT)}]", "False",
+                                                          "True"]
+    assert peer.received.endswith(STOP_COMMAND)
+    assert "Fatal Python error: Aborted" in (tmp_path / "logs" / "faults.log").read_text(
+        encoding="utf-8")
