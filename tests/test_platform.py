@@ -330,11 +330,14 @@ def test_the_link_imports_and_explains_a_held_port_without_the_posix_only_module
             sys.modules[name] = None  # importing it now raises ImportError
         del os.openpty
         import signal
-        for name in ("SIGHUP", "SIGQUIT"):  # the exit guards' (link/safety.py)
-            delattr(signal, name)
+        windows = {"SIGABRT", "SIGFPE", "SIGILL", "SIGINT", "SIGSEGV", "SIGTERM"}
+        for name in dir(signal):  # the exit guards' table (link/safety.py) names many more
+            if name.startswith("SIG") and not name.startswith("SIG_") and name not in windows:
+                delattr(signal, name)
         import assistant.link
         from assistant.link import core, exclusive, line, safety
-        assert safety.TERMINATION_SIGNALS == (signal.SIGTERM,)
+        assert safety.TERMINATION_SIGNALS == (signal.SIGTERM, signal.SIGABRT)
+        assert safety.SUSPEND_SIGNALS == ()
         from assistant.link.line import describe_open_error
         os.name = "nt"
         assert exclusive.holders_of("COM3") == []
