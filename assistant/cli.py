@@ -621,7 +621,7 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         forget_suspension()
         reporter.cancel()
         finish_recording(recorder)  # a failed recording was said when it happened
-    if suspended:
+    if suspended and reporter.lost_after is None:  # (a lost port is said below: it matters more)
         print(f"{PROG}: {signal_name(suspended[0])}: zero was sent before it stopped, and the "
               f"drive is not resumed; sent {link.frames_sent} frames, the last one zero",
               file=sys.stderr)
