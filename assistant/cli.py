@@ -23,6 +23,7 @@ from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, Frame, HexError, P
                        ProtocolError, StreamParser, encode_command, format_hex, parse_hex)
 from .protocol.annotate import clock_text, render_event, render_summary
 from .protocol.parser import BadChecksum, Event, Stray
+from .std_streams import utf8_when_redirected
 
 PROG = "wheeltec-assistant"
 EXIT_USAGE = 2
@@ -780,6 +781,7 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
     real_stdout = out is None
     if real_stdout:
         _fill_closed_std_fds()
+        utf8_when_redirected()  # decode > x on Windows: else the ANSI code page, no ≈ nor Chinese
     out = _Output(out if out is not None else sys.stdout)
     stdin = stdin if stdin is not None else sys.stdin
     parser = build_parser()
