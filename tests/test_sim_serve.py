@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import json
 import os
 import signal
 import subprocess
@@ -157,6 +158,21 @@ def test_tcp_refuses_a_port_it_cannot_bind():
         port = int(url.rsplit(":", 1)[1])
         with pytest.raises(ServeError, match="cannot listen"):
             serve_tcp(SimConfig(), port)
+
+
+def test_monitor_of_the_tcp_server_reads_every_frame_not_a_byte_a_poll(monkeypatch):
+    """pyserial's socket:// says 0 or 1 byte waiting; a read of that much got 1 frame in 5 s
+    of a 20-frame/s chassis.  The path the --pty message sends Windows users down."""
+    import assistant.link
+    from assistant.cli import main
+    # in-process: no signal handlers left in the test runner (tests/test_cli_link.py does so)
+    monkeypatch.setattr(assistant.link, "install_exit_guards", lambda *a, **k: None)
+    with serving(serve_tcp, SimConfig(rate=50), 0) as url:
+        out = io.StringIO()
+        assert main(["monitor", url, "--duration", "2", "--json", "--no-reconnect"], out=out) == 0
+    summary = json.loads(out.getvalue().splitlines()[-1])
+    assert summary["kind"] == "summary" and summary["bad_checksum"] == 0
+    assert summary["frames"]["uplink"] >= 50  # 100 are sent in the 2 s; a byte a poll read 1
 
 
 # -- the sim sub-command ------------------------------------------------------------------------

@@ -560,8 +560,10 @@ class Link:
             data, now = b"", time.monotonic()
             wait = SATURATED_WAIT_S
         else:
-            # read() rather than in_waiting alone: a hung-up pty only says so to a read
-            data = port.read(max(port.in_waiting, 1))
+            # read() rather than in_waiting alone: a hung-up pty only says so to a read.  At
+            # timeout 0 every backend returns what is there, so ask for a chunk: socket://
+            # says 0 or 1 waiting and was read a byte a poll.
+            data = port.read(max(port.in_waiting, READ_CHUNK))
             now = time.monotonic()
             wait = None
         if data:
