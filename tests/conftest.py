@@ -13,6 +13,8 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 @pytest.fixture
 def peer():
     """The far end of a pty pair: the test plays the chassis (tests/peers.py)."""
+    if os.name != "posix":
+        pytest.skip("pty pairs are POSIX (the test plays the chassis on a pty master)")
     from peers import PtyPeer
     p = PtyPeer()
     yield p

@@ -6,7 +6,6 @@ import os
 import select
 import threading
 import time
-import tty
 
 from assistant.link import Link, LinkListener, LinkState, LinkStatus, Received, Sent
 
@@ -16,6 +15,7 @@ class PtyPeer:
     name, or a symlink to it that survives the pty being replaced)."""
 
     def __init__(self, link: str | None = None) -> None:
+        import tty  # POSIX only: imported here so that this module still imports on Windows
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)
         tty.setraw(self.master)

@@ -39,6 +39,13 @@ def run_cli(*argv: str) -> tuple[int, str, str]:
     return code, out.getvalue(), err.getvalue()
 
 
+# How far a replayed or decoded event's time may be from the live one: the times are the
+# recorded reads' own, up to the wall-clock/monotonic pair they are turned into wall time with.
+# On Windows the wall clock ticks in coarse steps (1 ms under Wine, 15.6 ms by default on
+# Windows itself), and the pair is read on one of those steps.
+SAME_TIME_S = 1e-3 + (time.get_clock_info("time").resolution if os.name == "nt" else 0.0)
+
+
 def jsonl(text: str) -> list[dict]:
     return [json.loads(line) for line in text.splitlines() if line.strip()]
 
@@ -70,7 +77,7 @@ def test_a_replayed_session_gives_the_frames_offsets_and_faults_seen_live(sessio
     fast = jsonl(out)[:-1]
     assert without_t(fast) == without_t(live)
     # each event carries the recorded time of its read: the live time, to the clock pair
-    assert max(abs(a["t"] - b["t"]) for a, b in zip(live, fast)) < 1e-3
+    assert max(abs(a["t"] - b["t"]) for a, b in zip(live, fast)) < SAME_TIME_S
 
 
 def test_at_speed_one_the_same_events_come_with_the_same_times_and_never_early(session):
@@ -98,8 +105,8 @@ def test_at_speed_one_the_same_events_come_with_the_same_times_and_never_early(s
     link.run(10)
     assert [o for _, o in got] == fast  # identical, times included
     for arrived, obj in got:  # bytes are never delivered before their recorded moment
-        assert arrived - started >= obj["t"] - wall0 - 1e-3
-    assert max(abs(a["t"] - b["t"]) for a, b in zip(live, fast)) < 1e-3
+        assert arrived - started >= obj["t"] - wall0 - SAME_TIME_S
+    assert max(abs(a["t"] - b["t"]) for a, b in zip(live, fast)) < SAME_TIME_S
 
 
 def test_decode_of_a_capture_prints_the_objects_monitor_printed(session):
@@ -108,7 +115,7 @@ def test_decode_of_a_capture_prints_the_objects_monitor_printed(session):
     assert code == 0, err
     decoded = jsonl(out)
     assert without_t(decoded[:-1]) == without_t(live)
-    assert max(abs(a["t"] - b["t"]) for a, b in zip(live, decoded)) < 1e-3
+    assert max(abs(a["t"] - b["t"]) for a, b in zip(live, decoded)) < SAME_TIME_S
     # and the text form decodes too, with the read's clock
     code, out, _ = run_cli("decode", "--brief", "--file", path)
     assert code == 0 and "uplink" in out
@@ -285,7 +292,7 @@ def test_a_killed_recorder_leaves_a_capture_that_replays_to_its_last_read(tmp_pa
             assert line, "monitor ended early"
             printed.append(json.loads(line))
     finally:
-        proc.send_signal(signal.SIGKILL)
+        proc.kill()  # SIGKILL; TerminateProcess on Windows, as abrupt
         proc.wait(10)
         proc.stdout.close()
     code, out, err = run_cli("decode", "--json", "--file", path)
@@ -352,7 +359,9 @@ def test_export_refuses_missing_files_directories_and_unwritable_output(tmp_path
     assert code == 2 and "cannot write the capture" in err and err.count("\n") == 1
 
 
-@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0,
+@pytest.mark.skipif(os.name != "posix",
+                    reason="chmod cannot take the write permission of a folder away on Windows")
+@pytest.mark.skipif(os.name == "posix" and os.geteuid() == 0,
                     reason="root may write anywhere; the permission cannot be refused")
 def test_a_folder_without_write_permission_is_refused_before_the_port_opens(tmp_path):
     folder = tmp_path / "ro"

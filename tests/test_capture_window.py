@@ -126,6 +126,7 @@ def test_the_window_records_a_sim_session_with_a_marker_that_replays(qtbot, wind
     assert replay_frames(path, recorded) == recorded
 
 
+@pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
 def test_recording_goes_on_across_a_reconnect_of_the_same_link(qtbot, window, tmp_path):
     from peers import PtyPeer, Streaming
     path = str(tmp_path / "ttyUSB0")

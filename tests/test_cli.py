@@ -16,6 +16,16 @@ from wire import MANUAL_COMMAND, MANUAL_UPLINK, STOP_COMMAND, recharge, uplink
 MANUAL_HEX = MANUAL_UPLINK.hex(" ").upper()
 
 
+def _reason_for_opening(path: str) -> str:
+    """The system's own words for why ``path`` cannot be opened ("No such file or directory";
+    Windows says "The system cannot find the path specified")."""
+    try:
+        open(path, "rb").close()
+    except OSError as e:
+        return e.strerror
+    raise AssertionError(f"{path} exists")
+
+
 def run(argv, stdin_text=""):
     out = io.StringIO()
     code = main(argv, out=out, stdin=io.StringIO(stdin_text))
@@ -124,7 +134,8 @@ def test_encode_warns_when_the_firmware_will_clamp(capsys):
 @pytest.mark.parametrize("argv, words", [
     (["decode", "7B", "0"], "odd number of hex digits"),
     (["decode", "7B", "0G"], "'G' at column 5 is not a hex digit"),
-    (["decode", "--file", "/nonexistent/capture.bin"], "No such file"),
+    (["decode", "--file", "/nonexistent/capture.bin"],
+     _reason_for_opening("/nonexistent/capture.bin")),
     (["decode", "--file", "/"], "cannot read '/'"),
     (["decode", "--file", "x.bin", "7B"], "not both"),
     (["encode", "--vx", "40"], "outside the int16 range"),
@@ -180,20 +191,28 @@ from PySide6.QtWidgets import QApplication
 app = QApplication([])
 found = {}
 def check():
-    w = next(w for w in app.topLevelWidgets() if w.objectName() == "mainWindow")
+    # until 20 frames came, or 30 s: how long the window takes to open (seconds under Wine)
+    # is not the question
+    w = next((w for w in app.topLevelWidgets() if w.objectName() == "mainWindow"), None)
+    if w is None or (w.session.stats.frames < 20 and app.property("t") < 300):
+        app.setProperty("t", (app.property("t") or 0) + 1)
+        QTimer.singleShot(100, check)
+        return
     found["title"] = w.windowTitle()
     found["frames"] = w.session.stats.frames
     w.close()
     app.quit()
-QTimer.singleShot(2500, check)
+app.setProperty("t", 0)
+QTimer.singleShot(100, check)
 from assistant.app import run_window
 code = run_window("sim://diff")
 print(found["title"], found["frames"], code)
 """
+    # PYTHONIOENCODING: the title could be Chinese, and Windows prints into a pipe in cp1252
     env = dict(os.environ, QT_QPA_PLATFORM="offscreen", HOME=str(tmp_path),
-               XDG_CONFIG_HOME=str(tmp_path))
+               XDG_CONFIG_HOME=str(tmp_path), PYTHONIOENCODING="utf-8")
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                            timeout=60, env=env)
+                            encoding="utf-8", timeout=90, env=env)
     assert result.returncode == 0, result.stderr
     title, frames, code = result.stdout.split("\n")[-2].rsplit(" ", 2)
     assert "WHEELTEC" in title and int(frames) >= 20 and code == "0"

@@ -290,12 +290,14 @@ def test_the_exit_guards_install_without_the_posix_signals_and_use_the_windows_c
             if hasattr(signal, name):
                 delattr(signal, name)
         signal.SIGBREAK = 21  # Windows' Ctrl-Break; SIGTERM exists on Windows too
+        import assistant.link
+        from assistant.link import safety
+        # After the import: on Windows, pyserial's port listing loads its DLLs through the real
+        # ctypes.windll at import; the guards look kernel32 up only when they install.
         calls = []
         kernel32 = types.SimpleNamespace(SetConsoleCtrlHandler=lambda f, add: calls.append((f, add)) or 1)
         ctypes.windll = types.SimpleNamespace(kernel32=kernel32)
         ctypes.WINFUNCTYPE = lambda *types_: (lambda f: ("callback", f))
-        import assistant.link
-        from assistant.link import safety
         sys.platform = "win32"  # after pyserial chose its back end
         assert safety.TERMINATION_SIGNALS == (signal.SIGTERM, 21), safety.TERMINATION_SIGNALS
         assistant.link.install_exit_guards()
@@ -310,6 +312,59 @@ def test_the_exit_guards_install_without_the_posix_signals_and_use_the_windows_c
                             timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "installed"
+
+
+# The child: ``send`` on the socket, and a thread that, when told on stdin, calls the console
+# handler the guards registered with the real kernel32 (the ctypes callback itself, in a
+# thread of its own, as Windows calls it when the console closes).
+CONSOLE_CLOSE = textwrap.dedent("""
+    import sys, threading
+    from assistant.cli import main
+    from assistant.link import safety
+
+    def close_the_console():
+        sys.stdin.readline()
+        assert safety._console_handler is not None, "no console handler registered"
+        print("handler returned", safety._console_handler(safety.CTRL_CLOSE_EVENT), flush=True)
+
+    threading.Thread(target=close_the_console, daemon=True).start()
+    raise SystemExit(main(["send", sys.argv[1], "--vx", "0.2", "--duration", "60"]))
+""")
+
+
+@pytest.mark.skipif(sys.platform != "win32",
+                    reason="the console's close event is Windows' (SetConsoleCtrlHandler)")
+def test_the_console_closing_stops_send_through_the_handler_kernel32_holds(tmp_path):
+    """Wine sends no CTRL_CLOSE_EVENT, but its kernel32 registers the handler: the handler
+    Windows would call sends the zero, holds Windows off until it is out, and the program
+    exits with SIGTERM's status."""
+    import socket
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        server.settimeout(30)
+        url = f"socket://127.0.0.1:{server.getsockname()[1]}"
+        env = dict(os.environ, HOME=str(tmp_path), WHEELTEC_ASSISTANT_LOG_DIR=str(tmp_path))
+        proc = subprocess.Popen([sys.executable, "-c", CONSOLE_CLOSE, url], stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env=env)
+        with _Finish(proc):
+            connection, _ = server.accept()
+            with connection:
+                connection.settimeout(10)
+                received = bytearray()
+                while received.count(DRIVING) < 3:
+                    received += connection.recv(4096)
+                proc.stdin.write("close\n")
+                proc.stdin.flush()
+                while True:  # until the program closes the socket
+                    chunk = connection.recv(4096)
+                    if not chunk:
+                        break
+                    received += chunk
+            out, err = proc.communicate(timeout=20)
+    assert received.endswith(STOP_COMMAND), err
+    assert "handler returned 1" in out, (out, err)  # TRUE: handled, Windows may end it now
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "SIGTERM; sent" in err and "the last one zero" in err and "Traceback" not in err
 
 
 @posix_only

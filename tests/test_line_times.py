@@ -7,7 +7,6 @@ import json
 import os
 import subprocess
 import sys
-import tty
 
 import pytest
 from PySide6.QtCore import QSettings
@@ -52,6 +51,7 @@ def window(qtbot, tmp_path):
 
 @pytest.mark.parametrize("period", [0.05, 0.01])  # 20 Hz (the firmware's) and 100 frames/s
 def test_pane_times_are_the_arrival_times_and_in_order(qtbot, window, period):
+    import tty  # POSIX only, as the whole module (pytestmark): not imported on Windows
     master, slave = os.openpty()
     tty.setraw(master)
     tty.setraw(slave)

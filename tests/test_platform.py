@@ -69,8 +69,9 @@ def test_the_rule_covers_exactly_the_adapters_the_port_list_marks():
 def test_the_installed_command_prints_the_rule_for_tee():
     result = subprocess.run(_entry_point() + ["udev-rule"], capture_output=True, timeout=60)
     assert result.returncode == 0 and result.stderr == b""
-    assert result.stdout.decode("utf-8") == (PACKAGE_RESOURCES / resources.UDEV_RULE).read_text(
-        encoding="utf-8")
+    # (text output on Windows ends its lines with CRLF; the rule is for Linux anyway)
+    assert result.stdout.decode("utf-8").replace(os.linesep, "\n") == (
+        PACKAGE_RESOURCES / resources.UDEV_RULE).read_text(encoding="utf-8")
 
 
 def test_the_rule_is_package_data_and_the_only_copy():
@@ -147,6 +148,9 @@ def test_the_windows_ico_holds_the_packaged_pngs():
         assert data[offset:offset + length] == png, f"the {size} px entry is stale: render again"
 
 
+@pytest.mark.skipif(sys.platform in ("win32", "darwin"),
+                    reason="desktop entries are the Linux desktops' (XDG); elsewhere the command "
+                           "refuses (test_install_desktop_is_refused_off_linux)")
 def test_install_desktop_writes_the_entry_for_this_installation_and_remove_undoes_it(
         tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path))
@@ -164,6 +168,15 @@ def test_install_desktop_writes_the_entry_for_this_installation_and_remove_undoe
 
     assert main(["install-desktop", "--remove"], out=io.StringIO()) == 0
     assert [p for p in tmp_path.rglob("*") if p.is_file()] == []
+
+
+@pytest.mark.parametrize("platform", ["win32", "darwin"])
+def test_install_desktop_is_refused_off_linux(tmp_path, monkeypatch, capsys, platform):
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path))
+    monkeypatch.setattr(sys, "platform", platform)
+    assert main(["install-desktop"], out=io.StringIO()) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_path_with_spaces_is_quoted_for_exec():
@@ -328,10 +341,12 @@ def test_the_link_imports_and_explains_a_held_port_without_the_posix_only_module
         import serial  # pyserial's own POSIX back end may have them; ours must not
         for name in ("fcntl", "termios", "tty", "pty"):
             sys.modules[name] = None  # importing it now raises ImportError
-        del os.openpty
+        if hasattr(os, "openpty"):  # (Windows has none to remove)
+            del os.openpty
         import signal
         for name in ("SIGHUP", "SIGQUIT"):  # the exit guards' (link/safety.py)
-            delattr(signal, name)
+            if hasattr(signal, name):
+                delattr(signal, name)
         import assistant.link
         from assistant.link import core, exclusive, line, safety
         assert safety.TERMINATION_SIGNALS == (signal.SIGTERM,)

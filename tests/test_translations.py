@@ -89,9 +89,11 @@ app = QCoreApplication([])
 assert Translations(app).install("zh")
 print(QCoreApplication.translate("MainWindow", "WHEELTEC Serial Assistant"))
 """
+    # PYTHONIOENCODING: it prints Chinese, which Windows would write into the pipe in cp1252
     run = subprocess.run([sys.executable, "-s", "-c", code], capture_output=True, text=True,
-                         timeout=120, cwd=tmp_path,
-                         env=dict(os.environ, PYTHONPATH="", QT_QPA_PLATFORM="offscreen"))
+                         encoding="utf-8", timeout=120, cwd=tmp_path,
+                         env=dict(os.environ, PYTHONPATH="", QT_QPA_PLATFORM="offscreen",
+                                  PYTHONIOENCODING="utf-8"))
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "WHEELTEC 底盘调试助手"
 

@@ -226,7 +226,7 @@ def test_without_yes_or_a_terminal_motion_is_na_and_nothing_moves(tmp_path, caps
     report = tmp_path / "r.json"
     code = main(["verify", f"sim://diff?timescale={SCALE}&stand=1", "--setup", "stand",
                  "--json", str(report)], out=io.StringIO(), stdin=io.StringIO(""))
-    r = json.loads(report.read_text())
+    r = json.loads(report.read_text(encoding="utf-8"))
     assert code == 0 and r["motion"] == {"planned": True, "confirmed": False,
                                          "confirmed_by": "", "state": "not confirmed"}
     assert all(c["verdict"] == "n/a" for c in r["checks"] if c["id"].startswith("motion."))

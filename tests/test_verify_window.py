@@ -119,7 +119,8 @@ def test_the_guided_stand_check_passes_every_row_and_saves_a_report_that_validat
     assert report["motion"]["confirmed_by"] == "window" and report["port"]["url"] == GOOD
     page = open(html_path, encoding="utf-8").read()
     assert page.lstrip().lower().startswith("<!doctype html") and "motion.vz.sign" in page
-    assert [u.toLocalFile() for u in opened] == [html_path]
+    # (Qt's local file names use / on Windows too)
+    assert [os.path.normpath(u.toLocalFile()) for u in opened] == [os.path.normpath(html_path)]
     # the window is itself again: nothing locked, the drive panel no longer "verifying"
     assert window.drive_panel.arm_check.isEnabled() and window.send_pane.isEnabled()
     assert "verifying" not in window.drive_panel.frame_state.text()
