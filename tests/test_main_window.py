@@ -212,7 +212,7 @@ def test_a_lost_port_and_its_reconnect_do_not_move_the_tabs_or_cut_the_state(qtb
     from assistant.link import LinkStatus
     from assistant.messages import Message
     bar = window.port_bar
-    window.resize(1100, 700)
+    window.resize(1280, 700)  # a 1280-px screen: the state has its whole text there
     qtbot.wait(50)
     top = window.tabs.mapTo(window, window.tabs.rect().topLeft()).y()
     bar.show_status(LinkStatus(LinkState.OPEN, "/dev/ttyUSB0", reason="115200 8N1"))

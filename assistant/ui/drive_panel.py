@@ -34,7 +34,7 @@ import math
 from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, QTimer, Signal, Slot
 from PySide6.QtGui import QColor, QFontDatabase, QKeyEvent, QKeySequence, QPalette, QShortcut
 from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QComboBox,
-                               QDoubleSpinBox, QGraphicsOpacityEffect, QGridLayout, QGroupBox, QHBoxLayout,
+                               QDoubleSpinBox, QGraphicsOpacityEffect, QGridLayout, QHBoxLayout,
                                QLabel, QLineEdit, QPlainTextEdit, QPushButton, QSizePolicy,
                                QSlider, QSpinBox, QTextEdit, QVBoxLayout, QWidget)
 
@@ -50,6 +50,7 @@ from ..session.outgoing import Activity, Outgoing, Source, StopCause
 from ..sim.kinematics import VELOCITY_LIMIT
 from ..translation import system_language
 from .boundary import qt_override
+from .fold import FoldingGroupBox
 from .palette import BAD
 from .retranslating import Retranslating
 
@@ -211,8 +212,9 @@ class DrivePanel(Retranslating, QWidget):
             grid.addWidget(axis.slider, row, 1)
             grid.addWidget(axis.spin, row, 2)
         grid.setColumnStretch(1, 1)
-        self.axes_box = QGroupBox()
-        self.axes_box.setLayout(grid)
+        self.axes_box = FoldingGroupBox()
+        self.axes_box.setObjectName("velocityBox")
+        self.axes_box.body.setLayout(grid)
 
         self.max_linear = QDoubleSpinBox(objectName="maxLinear")
         self.max_angular = QDoubleSpinBox(objectName="maxAngular")
@@ -227,14 +229,15 @@ class DrivePanel(Retranslating, QWidget):
         self.key_speed.setRange(10, 100)
         self.key_speed.setSingleStep(10)
         self.key_speed.setValue(key_speed)
+        # One to a row: the dock stays narrow enough for a 1280-px screen beside the panes.
         limits = QGridLayout()
         self._limit_labels = [QLabel(), QLabel(), QLabel()]
         limits.addWidget(self._limit_labels[0], 0, 0)
         limits.addWidget(self.max_linear, 0, 1)
-        limits.addWidget(self._limit_labels[1], 0, 2)
-        limits.addWidget(self.max_angular, 0, 3)
-        limits.addWidget(self._limit_labels[2], 1, 0)
-        limits.addWidget(self.key_speed, 1, 1)
+        limits.addWidget(self._limit_labels[1], 1, 0)
+        limits.addWidget(self.max_angular, 1, 1)
+        limits.addWidget(self._limit_labels[2], 2, 0)
+        limits.addWidget(self.key_speed, 2, 1)
         rate, preamble = self._load_stream_options()
         self.command_rate = QSpinBox(objectName="commandRate")
         self.command_rate.setRange(MIN_COMMAND_RATE, MAX_COMMAND_RATE)
@@ -243,18 +246,19 @@ class DrivePanel(Retranslating, QWidget):
         self.preamble_check = QCheckBox(objectName="preambleCheck")
         self.preamble_check.setChecked(preamble)
         self._limit_labels.append(QLabel())
-        limits.addWidget(self._limit_labels[3], 2, 0)
-        limits.addWidget(self.command_rate, 2, 1)
-        limits.addWidget(self.preamble_check, 2, 2, 1, 3)
-        limits.setColumnStretch(4, 1)
-        self.limits_box = QGroupBox()
-        self.limits_box.setLayout(limits)
+        limits.addWidget(self._limit_labels[3], 3, 0)
+        limits.addWidget(self.command_rate, 3, 1)
+        limits.addWidget(self.preamble_check, 4, 0, 1, 3)
+        limits.setColumnStretch(2, 1)
+        self.limits_box = FoldingGroupBox()
+        self.limits_box.setObjectName("limitsBox")
+        self.limits_box.body.setLayout(limits)
 
         self.ackermann_label = QLabel(objectName="ackermannLabel")
         self.ackermann_label.setWordWrap(True)
         self.ackermann_label.setTextFormat(Qt.TextFormat.RichText)
         self.ackermann_label.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
-        # Below STOP and of one height whatever it says (see ACKERMANN_LINES).
+        # Of one height whatever it says (see ACKERMANN_LINES).
         self.ackermann_label.setFixedHeight(
             self.ackermann_label.fontMetrics().lineSpacing() * ACKERMANN_LINES + 4)
         self.keys_label = QLabel(objectName="keysLabel")
@@ -293,20 +297,25 @@ class DrivePanel(Retranslating, QWidget):
         toggles.addWidget(self.arm_check)
         toggles.addWidget(self.hold_check)
         toggles.addStretch(1)
-        frame = QHBoxLayout()
-        frame.addWidget(self.frame_label)
-        frame.addStretch(1)
+        # STOP and what goes out, first and of one height whatever is said: the window keeps
+        # them above the dock's scrolling part, in the same place whatever the rest shows.
+        self.stop_area = QWidget(self, objectName="stopArea")
+        stop_column = QVBoxLayout(self.stop_area)
+        stop_column.setContentsMargins(0, 0, 0, 0)
+        stop_column.setSpacing(2)
+        stop_column.addWidget(self.stop_button)
+        stop_column.addWidget(self.frame_label)
+        stop_column.addWidget(self.frame_state)
+        self.stop_area.setFixedHeight(stop_column.sizeHint().height())
         outer = QVBoxLayout(self)
         outer.setContentsMargins(6, 6, 6, 6)
         outer.setSpacing(6)
+        outer.addWidget(self.stop_area)
         outer.addLayout(top)
         outer.addLayout(toggles)
         outer.addWidget(self.keys_label)
         outer.addWidget(self.axes_box)
         outer.addWidget(self.limits_box)
-        outer.addWidget(self.stop_button)
-        outer.addLayout(frame)
-        outer.addWidget(self.frame_state)
         outer.addWidget(self.ackermann_label)
         outer.addWidget(self.hint_label)
         outer.addStretch(1)

@@ -8,17 +8,17 @@ from __future__ import annotations
 from typing import Iterable
 
 from PySide6.QtCore import Qt, QTimer, Signal
-from PySide6.QtWidgets import QGridLayout, QGroupBox, QLabel, QWidget
+from PySide6.QtWidgets import QLabel, QWidget
 
 from ..session import Session
-from .boundary import qt_override
+from .flow_layout import FlowLayout
+from .fold import FoldingGroupBox
 from .retranslating import Retranslating
 
 # Twice a second, as the status bar: at 4 Hz the judging cost 0.45 % of a core at 100 frames/s
 # (the window's whole budget is 4 %); a badge that tells of the last 8 s needs no more.
 REFRESH_MS = 500
 FIRST_MS = 300  # assistant.verify is imported this long after the first show, not at start-up
-COLUMNS = 3
 TIP_WIDTH = 420  # px: a tooltip of two sentences, not a narrow column
 # (by the badge's name: a bare style would colour its tooltip too)
 STYLE = "QLabel#{name} {{ border-radius: 3px; padding: 1px 5px; color: {fg}; background: {bg}; }}"
@@ -27,7 +27,7 @@ COLOURS = {"pass": ("#ffffff", "#2e7d32"), "warn": ("#1a1a1a", "#f9a825"),
            "info": ("#404040", "#d0d0d0")}
 
 
-class HealthBadges(Retranslating, QGroupBox):
+class HealthBadges(Retranslating, FoldingGroupBox):
     turned_red = Signal(str)  # why, in the window's language
 
     def __init__(self, session: Session, parent: QWidget | None = None, lang: str = "en",
@@ -41,9 +41,11 @@ class HealthBadges(Retranslating, QGroupBox):
         self.results: dict = {}
         self._tipped: dict = {}  # the result each badge's tooltip tells of
         self.badges: dict[str, QLabel] = {}
-        self._grid = QGridLayout(self)
-        self._grid.setContentsMargins(8, 4, 8, 4)
-        self._grid.setSpacing(3)
+        # as many to a row as the dock's width holds: never wider than the widest badge
+        self._flow = FlowLayout(self.body, spacing=3)
+        self._flow.setContentsMargins(8, 4, 8, 4)
+        self.body.shown.connect(self._on_shown)
+        self.body.hidden.connect(self._timer_stop)
         self._link_seq = None
         self._timer = QTimer(self, interval=REFRESH_MS)
         self._timer.timeout.connect(self.refresh)
@@ -65,28 +67,27 @@ class HealthBadges(Retranslating, QGroupBox):
                                 "of telemetry; hover a badge for its value and why.")
                         .replace("%1", f"{self.window_s:g}"))
 
-    @qt_override()
-    def showEvent(self, event) -> None:
-        super().showEvent(event)
+    def _on_shown(self) -> None:
+        """In sight (the dock shown, the section unfolded): judge from now on; folded or
+        hidden, nothing is queued or judged."""
         if self.health is None:
             QTimer.singleShot(FIRST_MS, self._start)
         else:
             self._start()
 
-    @qt_override()
-    def hideEvent(self, event) -> None:
+    def _timer_stop(self) -> None:
         self._timer.stop()
-        super().hideEvent(event)
 
     def _start(self) -> None:
-        if not self.isVisible():
+        if not self.body.isVisible():
             return
         if self.health is None:
             from ..verify.live import BADGES, LiveHealth
             self.health = LiveHealth(self.window_s)
-            for i, bid in enumerate(BADGES):
-                label = QLabel(objectName=f"health_{bid}".replace(".", "_"), alignment=Qt.AlignmentFlag.AlignCenter)
-                self._grid.addWidget(label, i // COLUMNS, i % COLUMNS)
+            for bid in BADGES:
+                label = QLabel(objectName=f"health_{bid}".replace(".", "_"),
+                               alignment=Qt.AlignmentFlag.AlignCenter)
+                self._flow.addWidget(label)
                 self.badges[bid] = label
         else:
             self.health.reset()  # what came while hidden was not kept: start afresh

@@ -3,9 +3,10 @@ checksums, stray bytes, gaps and the age of the last frame — sampled from the 
 statistics on the window's status tick."""
 from __future__ import annotations
 
-from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QWidget
+from PySide6.QtWidgets import QFormLayout, QLabel, QWidget
 
 from ..session import StatsSnapshot
+from .fold import FoldingGroupBox
 from .retranslating import Retranslating
 from .steady import make_steady, set_steady_text
 
@@ -13,11 +14,11 @@ WARN = "color: #b35900;"
 BAD = "color: #c62828;"
 
 
-class LinkQuality(Retranslating, QGroupBox):
+class LinkQuality(Retranslating, FoldingGroupBox):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setObjectName("linkQuality")
-        self._form = QFormLayout(self)
+        self._form = QFormLayout(self.body)
         self._form.setContentsMargins(8, 4, 8, 4)
         self.values = {k: QLabel(objectName=f"quality_{k}") for k in
                        ("rate", "jitter", "bad", "stray", "gaps", "age")}

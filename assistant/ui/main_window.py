@@ -29,6 +29,7 @@ from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .capture_controls import CaptureControls
 from .drive_panel import DrivePanel
+from .elided import ElidingStatusBar
 from .health_badges import HealthBadges
 from .link_quality import LinkQuality
 from .port_bar import PortBar
@@ -37,6 +38,7 @@ from .receive_pane import ReceivePane
 from .retranslating import Retranslating
 from .steady import make_steady, set_steady_text
 from .send_pane import SendPane
+from .side_dock import DockBody
 
 # The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
 # reads 480 lines a second, every refresh repaints each visible line (they all scroll), and on
@@ -64,6 +66,8 @@ LIVE_TICK_MS = 50
 FAST_LINES_PER_S = 50
 FAST_PANE_TICKS = 3
 PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
+FIRST_SIZE = (1280, 720)  # the window's size at its first start: a 1366×768 laptop holds it
+TITLE_BAR_ALLOWANCE = 48  # px of a screen's height the window manager's frame may take
 STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
 # While a guided check runs the link reads every few ms, so each frame is timed to a few ms
 # (the rise times it judges are 50-300 ms), and the drain feeds its evidence at 20 Hz.
@@ -109,11 +113,12 @@ class MainWindow(Retranslating, QMainWindow):
         layout.setContentsMargins(6, 6, 6, 6)
         layout.addWidget(self.port_bar)
         # Record and Marker beside the tabs (in sight on every tab, in room the row has
-        # spare), the replay's transport under the port (assistant.capture is imported later)
+        # spare), the replay's transport under them (assistant.capture is imported later)
         self.capture = CaptureControls(self)
         self.tabs.setCornerWidget(self.capture.record_bar, Qt.Corner.TopRightCorner)
-        layout.addWidget(self.capture.transport_bar)
         layout.addWidget(self.tabs, 1)
+        # under the tabs, as a player's transport: opening a capture does not move the tabs
+        layout.addWidget(self.capture.transport_bar)
         self.setCentralWidget(central)
 
         # Drive and link quality sit beside every tab: an engineer drives while watching the
@@ -124,20 +129,25 @@ class MainWindow(Retranslating, QMainWindow):
         self.readout = LiveReadout(self.session, self, lang=self.lang)
         self.health = HealthBadges(self.session, self, lang=self.lang)  # health badges
         self.health.turned_red.connect(lambda why: self.statusBar().showMessage(why, 15000))
-        side = QWidget(self)
-        side_layout = QVBoxLayout(side)
-        side_layout.setContentsMargins(4, 4, 4, 4)
-        side_layout.addWidget(self.drive_panel)
-        side_layout.addWidget(self.readout)
-        side_layout.addWidget(self.health)  # health badges: the verify checks on live telemetry
-        side_layout.addWidget(self.link_quality)
-        side_layout.addStretch(1)
+        # STOP fixed at the dock's top, the sections scrolling under it, each folding to its
+        # title (remembered): the window fits a 1280×720 screen (see ui/side_dock.py).
+        # (health badges: the verify checks on live telemetry)
+        self.dock_body = DockBody(self.drive_panel.stop_area, (
+            self.drive_panel, self.readout, self.health, self.link_quality), self)
+        for box, key, folded in ((self.drive_panel.axes_box, "velocity", False),
+                                 (self.drive_panel.limits_box, "limits", True),
+                                 (self.readout, "readout", False),
+                                 (self.health, "health", False),
+                                 (self.link_quality, "linkQuality", False)):
+            box.remember(self.settings, key, folded)
         self.drive_dock = QDockWidget(self, objectName="driveDock")
-        self.drive_dock.setWidget(side)
+        self.drive_dock.setWidget(self.dock_body)
         self.drive_dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
                                     | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
         self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.drive_dock)
 
+        # messages cut in the middle to the room the counters leave (ui/elided.py)
+        self.setStatusBar(ElidingStatusBar(self))
         self._status_labels = {k: QLabel(objectName=f"status_{k}") for k in
                                ("rate", "bytes", "bad", "stray", "age", "sent")}
         for label in self._status_labels.values():
@@ -421,7 +431,7 @@ class MainWindow(Retranslating, QMainWindow):
         stale = live and s.last_frame_age_s is not None and s.last_frame_age_s > 1.0
         put("age", age, "color: #b35900;" if stale else "")
         put("sent", self.tr("sent: %1").replace("%1", str(s.writes)))
-        if self.link_quality.isVisible():
+        if self.link_quality.body.isVisible():  # shown and not folded
             self.link_quality.show_stats(s, live)
 
     # -- the pages built when first shown -------------------------------------------------
@@ -514,7 +524,10 @@ class MainWindow(Retranslating, QMainWindow):
         if isinstance(geometry, QByteArray) and not geometry.isEmpty():
             self.restoreGeometry(geometry)
         else:
-            self.resize(1180, 760)
+            # The first start: 1280×720, or the screen's room less a title bar if smaller.
+            room = self.screen().availableGeometry()
+            self.resize(min(FIRST_SIZE[0], room.width()),
+                        min(FIRST_SIZE[1], room.height() - TITLE_BAR_ALLOWANCE))
         dock_state = s.value("window/state")
         if isinstance(dock_state, QByteArray):
             self.restoreState(dock_state)

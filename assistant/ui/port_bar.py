@@ -8,8 +8,7 @@ thread; the port list arrives from a ``PortWatcher`` that polls on a thread of i
 """
 from __future__ import annotations
 
-from PySide6.QtCore import QCoreApplication, QPoint, QSettings, QSize, Qt, Signal
-from PySide6.QtGui import QPainter
+from PySide6.QtCore import QCoreApplication, QPoint, QSettings, Qt, Signal
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QFrame, QHBoxLayout, QLabel,
                                QPushButton, QSizePolicy, QToolButton, QVBoxLayout, QWidget)
 
@@ -20,7 +19,7 @@ from assistant.link.ports import CONTROLLER_LINK, PortInfo
 from assistant.messages import as_text
 from assistant.sim import MODELS as SIM_MODELS
 
-from .boundary import qt_override
+from .elided import ElidedLabel
 from .retranslating import Retranslating
 
 DEFAULT_URL = "sim://diff"  # what a first-time user with no robot can open at once
@@ -39,41 +38,6 @@ _COLOURS = {
 }
 _PROBLEM_STYLE = "color: #b71c1c;"
 _INVALID_FIELD_STYLE = "QLineEdit { background: #fde0de; color: #8b0000; }"
-
-
-class ElidedLabel(QLabel):
-    """A one-line label that ends in "…" when the row is too narrow; the full text stays in
-    ``text()`` and in the tooltip, so nothing the link says is ever lost."""
-
-    def __init__(self, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
-        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
-
-    def setText(self, text: str) -> None:
-        super().setText(text)
-        self.setToolTip(text)
-
-    @qt_override(lambda self: QSize(self.minimumWidth(), 0))
-    def minimumSizeHint(self) -> QSize:
-        # However long the text, the label asks only for its minimum width: it elides.
-        hint = super().minimumSizeHint()
-        hint.setWidth(self.minimumWidth())
-        return hint
-
-    @qt_override(lambda self: QSize(self.minimumWidth(), 0))
-    def sizeHint(self) -> QSize:
-        hint = super().sizeHint()
-        hint.setWidth(self.minimumWidth())
-        return hint
-
-    @qt_override()
-    def paintEvent(self, event) -> None:
-        painter = QPainter(self)
-        rect = self.contentsRect()
-        elided = self.fontMetrics().elidedText(self.text(), Qt.TextElideMode.ElideRight,
-                                              rect.width())
-        painter.drawText(rect, int(Qt.AlignmentFlag.AlignVCenter | Qt.AlignmentFlag.AlignLeft),
-                         elided)
 
 
 class PortCombo(QComboBox):
@@ -240,7 +204,8 @@ class PortBar(Retranslating, QWidget):
         self.port_combo.setCompleter(None)
         self.port_combo.setSizeAdjustPolicy(
             QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
-        self.port_combo.setMinimumContentsLength(20)
+        # (a port's name and what it is get the row's spare width; this is its least)
+        self.port_combo.setMinimumContentsLength(12)
         self.port_combo.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
         self.port_label = QLabel(self)
         self.port_label.setBuddy(self.port_combo)
@@ -298,7 +263,7 @@ class PortBar(Retranslating, QWidget):
         row = QHBoxLayout()
         row.setSpacing(6)
         row.addWidget(self.port_label)
-        row.addWidget(self.port_combo, 3)
+        row.addWidget(self.port_combo, 2)
         row.addWidget(self.baud_label)
         row.addWidget(self.baud_combo)
         row.addWidget(self.settings_button)
@@ -306,7 +271,10 @@ class PortBar(Retranslating, QWidget):
         row.addWidget(self.reconnect_check)
         row.addSpacing(8)
         row.addWidget(self.state_dot)
-        row.addWidget(self.state_label, 1)
+        # Most of the spare width to the state (its news is whole on a 1280-px screen), the
+        # rest to the port list; neither width follows what the state says, so nothing in
+        # the row moves when it changes.
+        row.addWidget(self.state_label, 3)
         column = QVBoxLayout(self)
         column.setContentsMargins(6, 4, 6, 4)
         column.setSpacing(2)
@@ -471,14 +439,13 @@ class PortBar(Retranslating, QWidget):
             "to come back, even under a new name, and reopen it. Applies the next time the "
             "port opens."))
         # The state must never be elided away: room for the longest word, and for the line
-        # settings an open port shows.
+        # settings an open port shows.  Longer news ("Open — reconnected after 12.3 s on
+        # /dev/ttyUSB1") takes the row's spare width, and is cut in the middle only in a
+        # window at its narrowest (the whole of it in the tooltip).
         metrics = self.fontMetrics()
-        back = QCoreApplication.translate("link", "reconnected after {seconds:.1f} s").format(
-            seconds=88.8)  # what an open port says after a replug ("Open — reconnecte…" was cut)
         self.state_label.setMinimumWidth(8 + max(
             metrics.horizontalAdvance(self.tr("Reconnecting…")),
-            metrics.horizontalAdvance(self.tr("Open", "link state") + " — 921600 8N1"),
-            metrics.horizontalAdvance(self.tr("Open", "link state") + " — " + back)))
+            metrics.horizontalAdvance(self.tr("Open", "link state") + " — 921600 8N1")))
         self._rebuild_port_list()
         self._show_baud_validity()
         self._update_settings_tooltip()

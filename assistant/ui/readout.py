@@ -6,12 +6,12 @@ from __future__ import annotations
 
 
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtWidgets import QGridLayout, QGroupBox, QLabel, QWidget
+from PySide6.QtWidgets import QGridLayout, QLabel, QWidget
 
 from ..protocol.fields import UPLINK
 from ..session import NewestFrame, Session
 from ..session.readout import battery_text, readout
-from .boundary import qt_override
+from .fold import FoldingGroupBox
 from .retranslating import Retranslating
 
 REFRESH_MS = 250
@@ -29,13 +29,13 @@ ROWS = (
 )
 
 
-class LiveReadout(Retranslating, QGroupBox):
+class LiveReadout(Retranslating, FoldingGroupBox):
     def __init__(self, session: Session, parent: QWidget | None = None, lang: str = "en") -> None:
         super().__init__(parent)
         self.setObjectName("liveReadout")
         self.session = session
         self.lang = lang
-        grid = QGridLayout(self)
+        grid = QGridLayout(self.body)
         grid.setContentsMargins(8, 4, 8, 4)
         grid.setHorizontalSpacing(10)
         grid.setVerticalSpacing(2)
@@ -64,6 +64,9 @@ class LiveReadout(Retranslating, QGroupBox):
         self._shown: NewestFrame | None = None
         self._timer = QTimer(self, interval=REFRESH_MS)
         self._timer.timeout.connect(self.refresh)
+        # refreshed while in sight only (the dock shown and the section unfolded)
+        self.body.shown.connect(self._on_shown)
+        self.body.hidden.connect(self._timer.stop)
         self.retranslate()
         self.refresh()
 
@@ -86,16 +89,9 @@ class LiveReadout(Retranslating, QGroupBox):
             label.setToolTip(f"{f.label.get(self.lang)}: {f.explain.get(self.lang)}")
         self._names["velocity"].setToolTip(self.tr("vx and vy in m/s, vz (yaw rate) in rad/s"))
 
-    @qt_override()
-    def showEvent(self, event) -> None:
-        super().showEvent(event)
+    def _on_shown(self) -> None:
         self._timer.start()
         self.refresh()
-
-    @qt_override()
-    def hideEvent(self, event) -> None:
-        self._timer.stop()
-        super().hideEvent(event)
 
     def refresh(self) -> None:
         newest = self.session.newest(UPLINK.name)
