@@ -507,8 +507,40 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>健康状态</translation>
     </message>
     <message>
+        <source>Setup:</source>
+        <translation>场景：</translation>
+    </message>
+    <message>
+        <source>Bench: no motion</source>
+        <translation>台架：不运动</translation>
+    </message>
+    <message>
+        <source>Stand: wheels off the ground</source>
+        <translation>支架：车轮架空</translation>
+    </message>
+    <message>
+        <source>Floor: room to move</source>
+        <translation>地面：有活动空间</translation>
+    </message>
+    <message>
+        <source>Where the chassis is: the checks that need the floor are not judged on a stand, where the wheels turn and the body does not.</source>
+        <translation>底盘所在的场景：需要地面的检查在支架上不做判断，因为那时车轮在转而车身不动。</translation>
+    </message>
+    <message>
         <source>The verify checks that need no motion script, on the last %1 s of telemetry; hover a badge for its value and why.</source>
         <translation>verify 中无需运动脚本的检查项，基于最近 %1 秒的遥测数据；悬停徽标可查看数值和原因。</translation>
+    </message>
+    <message>
+        <source>No data: the port is not open.</source>
+        <translation>无数据：串口未打开。</translation>
+    </message>
+    <message>
+        <source>No data: no status frame yet.</source>
+        <translation>无数据：还没有收到状态帧。</translation>
+    </message>
+    <message>
+        <source>No data: no status frame for %1 s.</source>
+        <translation>无数据：已有 %1 秒没有收到状态帧。</translation>
     </message>
     <message>
         <source>%1: %2</source>
@@ -1594,10 +1626,6 @@ Text: characters with a line ending.</source>
         <translation>发送这 {bytes}（回车）</translation>
     </message>
     <message>
-        <source>Send the entry again and again at this interval; it stops when the entry becomes invalid or the link closes</source>
-        <translation>按此间隔反复发送输入内容；输入无效或连接关闭时自动停止</translation>
-    </message>
-    <message>
         <source>… ({bytes} in all)</source>
         <translation>…（共 {bytes}）</translation>
     </message>
@@ -1622,6 +1650,10 @@ Text: characters with a line ending.</source>
         <translation>请先打开串口：未发送任何数据。</translation>
     </message>
     <message>
+        <source>Ticked, Send sends the entry again and again at this interval; it stops when you untick it, on Stop, when the entry becomes invalid or the link closes</source>
+        <translation>勾选后，点击“发送”即按此间隔反复发送输入内容；取消勾选、停止、输入无效或连接关闭时停止</translation>
+    </message>
+    <message>
         <source>Sent the file {name}: {bytes}.</source>
         <translation>已发送文件 {name}：{bytes}。</translation>
     </message>
@@ -1644,6 +1676,10 @@ Text: characters with a line ending.</source>
     <message>
         <source>Send a file</source>
         <translation>发送文件</translation>
+    </message>
+    <message>
+        <source>Send starts it: every {ms} ms until you untick it or stop.</source>
+        <translation>点击“发送”开始：每 {ms} ms 发送一次，直到取消勾选或停止。</translation>
     </message>
     <message>
         <source>Repeat stopped.</source>

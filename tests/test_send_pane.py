@@ -148,8 +148,10 @@ def test_a_closed_link_sends_nothing_and_says_why(qtbot, pane, sent):
 # -- send every N ms ------------------------------------------------------------------------
 
 def start_repeat(qtbot, pane, interval_ms: int) -> None:
+    """Tick "Send every" (which arms it) and press Send (which starts it)."""
     pane.findChild(type(pane.repeat_interval), "repeatInterval").setValue(interval_ms)
     pane.findChild(QCheckBox, "repeatCheck").setChecked(True)
+    qtbot.mouseClick(send_button(pane), Qt.MouseButton.LeftButton)
 
 
 def test_send_every_repeats_at_roughly_the_interval(qtbot, pane, sent):

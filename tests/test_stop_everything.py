@@ -80,13 +80,14 @@ def open_port(qtbot, window, peer) -> Wire:
 
 def start_repeat(qtbot, window, wire: Wire) -> None:
     """The issue's steps: the manual's forward frame in the box, "Send every 100 ms" ticked
-    with the mouse (the check box has the focus, as it had for the person)."""
+    with the mouse and Send clicked (the check box has the focus, as it had for the person)."""
     pane = window.send_pane
     pane.input.setText(MANUAL_BODY)
     pane.repeat_interval.setValue(100)
     qtbot.mouseClick(pane.repeat_check, Qt.MouseButton.LeftButton)
-    pane.repeat_check.setFocus()
     assert pane.repeat_check.isChecked()
+    qtbot.mouseClick(pane.send_button, Qt.MouseButton.LeftButton)
+    pane.repeat_check.setFocus()
     qtbot.waitUntil(lambda: wire.count(MANUAL_COMMAND) >= 3, timeout=5000)
 
 

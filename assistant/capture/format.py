@@ -63,6 +63,29 @@ def is_capture_head(head: bytes) -> bool:
     return head.startswith(MAGIC)
 
 
+# A clock pair read within this of itself: a thread switch between the two reads (up to
+# the interpreter's switch interval, 5 ms, or a lock waited for) would shift every wall time
+# made from the pair, so a pair that took longer is read again.
+PAIR_TOLERANCE_NS = 200_000
+PAIR_TRIES = 5
+
+
+def clock_pair() -> tuple[float, int]:
+    """(wall-clock seconds, monotonic ns) of one moment, read back to back: the pair every
+    capture header keeps, and what the link's own stamps are (wall = now's wall less the
+    monotonic time since the read)."""
+    best: tuple[int, float, int] | None = None
+    for _ in range(PAIR_TRIES):
+        before = time.monotonic_ns()
+        wall = time.time()
+        after = time.monotonic_ns()
+        if best is None or after - before < best[0]:
+            best = (after - before, wall, (before + after) // 2)
+        if after - before <= PAIR_TOLERANCE_NS:
+            break
+    return best[1], best[2]
+
+
 def make_header(*, port: str = "", device: str = "", usb: dict | None = None,
                 line: dict | None = None, dtr: bool | None = None, rts: bool | None = None,
                 model: str | None = None, notes: str = "", source: str = "link",
@@ -70,8 +93,11 @@ def make_header(*, port: str = "", device: str = "", usb: dict | None = None,
                 extra: dict | None = None) -> dict:
     """The header of a new capture: who wrote it, what port with which settings, and the
     clock pair that turns a record's monotonic time into wall-clock time."""
-    mono_ns = time.monotonic_ns() if mono_ns is None else int(mono_ns)
-    wall = time.time() if wall_time is None else float(wall_time)
+    if mono_ns is None and wall_time is None:
+        wall, mono_ns = clock_pair()
+    else:
+        mono_ns = time.monotonic_ns() if mono_ns is None else int(mono_ns)
+        wall = time.time() if wall_time is None else float(wall_time)
     header = {
         "format": FORMAT_NAME,
         "version": f"{FORMAT_VERSION[0]}.{FORMAT_VERSION[1]}",

@@ -21,8 +21,8 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Callable
 
-from .format import (EVENT, RECORD, RX, TX, CaptureError, CaptureWriter, encode_record,
-                     event_payload, make_header)
+from .format import (EVENT, RECORD, RX, TX, CaptureError, CaptureWriter, clock_pair,
+                     encode_record, event_payload, make_header)
 
 BLACK_BOX_SECONDS = 600.0
 BLACK_BOX_BYTES = 16 << 20  # bound on what it holds (compressed chunks + the open one)
@@ -223,17 +223,16 @@ class Recorder:
         with self._lock:
             if writer.started or writer.closed:
                 return writer.started and writer.error is None
-            now_ns = time.monotonic_ns()
+            wall_now, now_ns = clock_pair()
             mono_ns = now_ns if first_ns is None else min(now_ns, first_ns)
+            wall = wall_now - (now_ns - mono_ns) / 1e9
             try:
                 header = link_header(link, notes=self.notes, model=self.model,
-                                     wall_time=time.time() - (now_ns - mono_ns) / 1e9,
-                                     mono_ns=mono_ns)
+                                     wall_time=wall, mono_ns=mono_ns)
             except Exception as e:  # noqa: BLE001 - never into the link
                 header = make_header(port=str(getattr(link.settings, "url", "")),
                                      notes=self.notes, extra={"header_error": str(e)},
-                                     wall_time=time.time() - (now_ns - mono_ns) / 1e9,
-                                     mono_ns=mono_ns)
+                                     wall_time=wall, mono_ns=mono_ns)
             self.started_mono = time.monotonic()
             if not writer.start(header):
                 return False
@@ -321,7 +320,10 @@ class BlackBox:
         """Write what it holds (the last ``seconds``) as a capture; returns the number of
         records written.  Raises CaptureError (one plain line) when the file cannot be
         written; the box keeps its contents either way."""
-        now_ns = time.monotonic_ns()
+        # The clock pair first, and read together: it was read apart, the wall clock after
+        # the box's lock and the chunks' decompression, and every time the capture gave was
+        # that much late (10-11 ms against the pane's, a recording's and the link's stamps).
+        wall_now, now_ns = clock_pair()
         cutoff = now_ns - int(self.seconds * 1e9)
         with self._lock:
             chunks = [(c.data if not c.closed else zlib.decompress(c.data)) for c in self._chunks
@@ -330,9 +332,10 @@ class BlackBox:
         link = self._link
         if link is not None:
             header = link_header(link, notes=notes, source="black box",
-                                 wall_time=time.time(), mono_ns=now_ns)
+                                 wall_time=wall_now, mono_ns=now_ns)
         else:
-            header = make_header(notes=notes, source="black box", mono_ns=now_ns)
+            header = make_header(notes=notes, source="black box", wall_time=wall_now,
+                                 mono_ns=now_ns)
         header["black_box_seconds"] = self.seconds
         writer = CaptureWriter(path, header)
         count = 0

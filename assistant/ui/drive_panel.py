@@ -709,12 +709,12 @@ class DrivePanel(Retranslating, QWidget):
                 event.accept()  # Space and Esc are ours: no shortcut may take them
                 return True
             if kind == QEvent.Type.KeyPress and not event.isAutoRepeat():
-                if typing:
+                if typing and key == Qt.Key.Key_Space:
                     # Stop everything and disarm, but a space typed in the hex box must not
                     # put a raw zero frame on the wire each time (see zero_needed).
                     self.stop_everything(StopCause.TYPED_SPACE)
                 else:
-                    self.stop()
+                    self.stop()  # Esc types nothing: in a text box too it is STOP
             return not typing  # in a text box the space is typed too
         drive_key = _DRIVE_KEYS.get(key)
         if drive_key is None:

@@ -71,6 +71,7 @@ class FoldingGroupBox(QGroupBox):
     def set_folded(self, folded: bool) -> None:
         if folded != self.folded:
             self.body.setVisible(not folded)
+            self.setFlat(folded)  # a title line alone, not an empty frame under it
             self.setTitle(self._plain_title)
             self.fold_changed.emit(folded)
         if self._settings is not None:

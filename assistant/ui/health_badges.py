@@ -2,14 +2,19 @@
 (assistant.verify.live) judged on the last seconds of telemetry twice a second while
 shown, each a small coloured badge — green pass, amber warn, red fail, grey not judged — with
 its value, the check's explanation and why on hover, in the window's language.  A badge that
-turns red says why in the status bar, once (``turned_red``)."""
+turns red says why in the status bar, once (``turned_red``).  With no port open, or no status
+frame for a second, every badge is grey and says there is no data: what the last seconds of
+a closed port said is no verdict on the chassis now.  The setup (bench, stand, floor) is the
+person's, as in Tools → Verify chassis…: a floor check is not judged on a stand, where the
+wheels turn and the body does not."""
 from __future__ import annotations
 
 from typing import Iterable
 
-from PySide6.QtCore import Qt, QTimer, Signal
-from PySide6.QtWidgets import QLabel, QWidget
+from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
+from ..protocol.fields import UPLINK
 from ..session import Session
 from .flow_layout import FlowLayout
 from .fold import FoldingGroupBox
@@ -20,6 +25,10 @@ from .retranslating import Retranslating
 REFRESH_MS = 500
 FIRST_MS = 300  # assistant.verify is imported this long after the first show, not at start-up
 TIP_WIDTH = 420  # px: a tooltip of two sentences, not a narrow column
+NO_DATA_S = 1.0  # no status frame for this long: no verdict (the readout greys then too)
+SETUPS = ("bench", "stand", "floor")  # as the guided check's
+SETUP_KEY = "health/setup"
+DEFAULT_SETUP = "stand"  # as the guided check's first choice
 # (by the badge's name: a bare style would colour its tooltip too)
 STYLE = "QLabel#{name} {{ border-radius: 3px; padding: 1px 5px; color: {fg}; background: {bg}; }}"
 COLOURS = {"pass": ("#ffffff", "#2e7d32"), "warn": ("#1a1a1a", "#f9a825"),
@@ -31,19 +40,40 @@ class HealthBadges(Retranslating, FoldingGroupBox):
     turned_red = Signal(str)  # why, in the window's language
 
     def __init__(self, session: Session, parent: QWidget | None = None, lang: str = "en",
-                 window_s: float = 8.0) -> None:
+                 window_s: float = 8.0, settings: QSettings | None = None) -> None:
         super().__init__(parent)
         self.setObjectName("healthBadges")
         self.session = session
         self.lang = lang
         self.window_s = window_s
+        self._settings = settings
         self.health = None  # assistant.verify.live.LiveHealth, made at the first refresh
         self.results: dict = {}
-        self._tipped: dict = {}  # the result each badge's tooltip tells of
+        self.no_data: str | None = None  # why every badge is grey, when it is
+        self._link_open = False
+        self._tipped: dict = {}  # what each badge's tooltip tells of
         self.badges: dict[str, QLabel] = {}
+        self.setup_label = QLabel()
+        self.setup_combo = QComboBox(objectName="healthSetup")
+        for setup in SETUPS:
+            self.setup_combo.addItem("", setup)
+        saved = str(settings.value(SETUP_KEY, DEFAULT_SETUP)) if settings is not None \
+            else DEFAULT_SETUP
+        self.setup_combo.setCurrentIndex(SETUPS.index(saved if saved in SETUPS
+                                                      else DEFAULT_SETUP))
+        self.setup_combo.currentIndexChanged.connect(self._on_setup)
+        setup_row = QHBoxLayout()
+        setup_row.addWidget(self.setup_label)
+        setup_row.addWidget(self.setup_combo, 1)
+        column = QVBoxLayout(self.body)
+        column.setContentsMargins(8, 4, 8, 4)
+        column.setSpacing(4)
+        column.addLayout(setup_row)
         # as many to a row as the dock's width holds: never wider than the widest badge
-        self._flow = FlowLayout(self.body, spacing=3)
-        self._flow.setContentsMargins(8, 4, 8, 4)
+        badges = QWidget(self.body)
+        self._flow = FlowLayout(badges, spacing=3)
+        self._flow.setContentsMargins(0, 0, 0, 0)
+        column.addWidget(badges)
         self.body.shown.connect(self._on_shown)
         self.body.hidden.connect(self._timer_stop)
         self._link_seq = None
@@ -61,8 +91,38 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         self.retranslate()
         self._show(self.results)
 
+    @property
+    def setup(self) -> str:
+        return SETUPS[max(0, self.setup_combo.currentIndex())]
+
+    def set_setup(self, setup: str) -> None:
+        self.setup_combo.setCurrentIndex(SETUPS.index(setup))
+
+    def _on_setup(self) -> None:
+        if self._settings is not None:
+            self._settings.setValue(SETUP_KEY, self.setup)
+        if self.health is not None:
+            self.health.setup = self.setup  # judged in the new setup from the next refresh
+            self.refresh()
+
+    def set_link_open(self, is_open: bool) -> None:
+        """The window's port opened, or closed, was lost or is reconnecting."""
+        if is_open != self._link_open:
+            self._link_open = is_open
+            if self.health is not None and self._timer.isActive():
+                self.refresh()
+
     def retranslate(self) -> None:
         self.setTitle(self.tr("Health"))
+        self.setup_label.setText(self.tr("Setup:"))
+        names = {"bench": self.tr("Bench: no motion"),
+                 "stand": self.tr("Stand: wheels off the ground"),
+                 "floor": self.tr("Floor: room to move")}
+        for i, setup in enumerate(SETUPS):
+            self.setup_combo.setItemText(i, names[setup])
+        self.setup_combo.setToolTip(self.tr(
+            "Where the chassis is: the checks that need the floor are not judged on a stand, "
+            "where the wheels turn and the body does not."))
         self.setToolTip(self.tr("The verify checks that need no motion script, on the last %1 s "
                                 "of telemetry; hover a badge for its value and why.")
                         .replace("%1", f"{self.window_s:g}"))
@@ -83,7 +143,7 @@ class HealthBadges(Retranslating, FoldingGroupBox):
             return
         if self.health is None:
             from ..verify.live import BADGES, LiveHealth
-            self.health = LiveHealth(self.window_s)
+            self.health = LiveHealth(self.window_s, setup=self.setup)
             for bid in BADGES:
                 label = QLabel(objectName=f"health_{bid}".replace(".", "_"),
                                alignment=Qt.AlignmentFlag.AlignCenter)
@@ -101,7 +161,24 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         if seq != self._link_seq:  # a new port: forget the last one's traffic
             self._link_seq = seq
             self.health.reset()
-        results = self.health.evaluate(self.session.now())
+        now = self.session.now()
+        newest = self.session.newest(UPLINK.name)
+        if not self._link_open:
+            no_data = self.tr("No data: the port is not open.")
+        elif newest is None:
+            no_data = self.tr("No data: no status frame yet.")
+        elif now - newest.mono > NO_DATA_S:
+            no_data = self.tr("No data: no status frame for %1 s.").replace(
+                "%1", f"{now - newest.mono:.0f}")
+        else:
+            no_data = None
+        if no_data is not None:
+            self.health.evaluate(now)  # what is queued is taken in, and ages out
+            self.results, self.no_data = {}, no_data
+            self._show({}, everything=False)
+            return
+        self.no_data = None
+        results = self.health.evaluate(now)
         said = []  # the badges that turned red at this refresh, in one message
         for bid, result in results.items():
             before = self.results.get(bid)
@@ -122,13 +199,12 @@ class HealthBadges(Retranslating, FoldingGroupBox):
             return
         for bid, label in self.badges.items():
             result = results.get(bid)
-            old = self._tipped.get(bid)
-            if not (everything or label.underMouse() or old is None or result is None
-                    or old.verdict != result.verdict):
-                continue
-            self._tipped[bid] = result
-            title, explain = self.health.title(bid)
             verdict = result.verdict if result is not None else "n/a"
+            if not (everything or label.underMouse()
+                    or self._tipped.get(bid) != (verdict, self.no_data)):
+                continue
+            self._tipped[bid] = (verdict, self.no_data)
+            title, explain = self.health.title(bid)
             fg, bg = COLOURS[verdict]
             text = title.get(self.lang)
             if label.text() != text:
@@ -142,7 +218,9 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         words = {"pass": self.tr("pass"), "warn": self.tr("warning"), "fail": self.tr("fail"),
                  "n/a": self.tr("not judged"), "info": self.tr("information")}
         lines = [f"<b>{_html(title)}</b>: {_html(explain)}"]
-        if result is not None:
+        if self.no_data is not None:
+            lines.append(_html(self.no_data))
+        elif result is not None:
             value = "–" if result.value is None else f"{result.value:g}" if isinstance(
                 result.value, float) else str(result.value)
             unit = f" {result.unit}" if result.unit and result.value is not None else ""

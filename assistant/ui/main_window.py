@@ -127,7 +127,8 @@ class MainWindow(Retranslating, QMainWindow):
                                       outgoing=self.outgoing)
         self.link_quality = LinkQuality(self)
         self.readout = LiveReadout(self.session, self, lang=self.lang)
-        self.health = HealthBadges(self.session, self, lang=self.lang)  # health badges
+        self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
+                                   settings=self.settings)
         self.health.turned_red.connect(lambda why: self.statusBar().showMessage(why, 15000))
         # STOP fixed at the dock's top, the sections scrolling under it, each folding to its
         # title (remembered): the window fits a 1280×720 screen (see ui/side_dock.py).
@@ -294,6 +295,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.port_bar.show_status(status)
         self.receive_pane.set_link_state(status.state, self.session.log.link_seq)
         self.send_pane.set_link_open(status.state == LinkState.OPEN)
+        self.health.set_link_open(status.state == LinkState.OPEN)  # else no data: grey
         if status.state == LinkState.OPEN:
             self.settings.setValue("port/lastUrl", status.url)
             # a port that names its model (sim://mec) sets the drive panel's

@@ -45,6 +45,7 @@ class ModesPanel(Retranslating, QScrollArea):
         self.model = RechargeModel(outgoing)
         self.view: RechargeView | None = None
         self._colour: tuple[int, int, int] = (255, 255, 255)
+        self._sent_port: str | None = None  # the port the "Sent:" line's frame went to
         self._build()
         self._timer = QTimer(self, interval=TICK_MS)
         self._timer.timeout.connect(self.refresh)
@@ -254,6 +255,8 @@ class ModesPanel(Retranslating, QScrollArea):
     def _send(self, frame: bytes) -> None:
         self.controller.send(frame)
         self.last_sent.setText(self.tr("Sent: %1").replace("%1", format_hex(frame)))
+        status = self.controller.status  # the port it went to (see _on_link_status)
+        self._sent_port = status.url if status is not None else None
         self.frame_sent.emit(frame)
 
     # -- what the panel shows ---------------------------------------------------------------
@@ -349,6 +352,10 @@ class ModesPanel(Retranslating, QScrollArea):
         if not is_open:
             self.model.reset()
             self._check_button(0)
+        if is_open and self._sent_port not in (None, status.url):
+            # what went to the port before is not what this one was sent
+            self.last_sent.setText("")
+            self._sent_port = None
         # Nothing can be asked of a chassis that is not there (nor confirmed by it).
         for widget in (*self.recharge_buttons.values(), self.docking_send, self.colour_button,
                        self.lights_default, self.buzzer_button):

@@ -283,7 +283,7 @@ class SendPane(Retranslating, QWidget):
         if not is_open and self._transmission is not None:
             self._stop_repeat(self.tr("Stopped: the link closed."))
             self._cancel_transmission(self.tr("Stopped: the link closed."))
-        elif not is_open and self._repeat.isActive():
+        elif not is_open and (self._repeat.isActive() or self.repeat_check.isChecked()):
             self._stop_repeat(self.tr("Repeat stopped: the link closed."))
         elif not is_open and stop_said:
             pass  # what the stop ended stays said; the buttons' tips say to open a port
@@ -334,10 +334,14 @@ class SendPane(Retranslating, QWidget):
 
     @Slot()
     def send(self) -> bool:
-        """Send the entry once, if it is valid, the link is open and no file is going out."""
+        """Send the entry once, if it is valid, the link is open and no file is going out; with
+        "Send every" ticked, start sending it at that interval (the first one now)."""
         comp = self._sendable()
         if comp is None or self._transmission is not None:
             return False
+        if self.repeat_check.isChecked():
+            self._start_repeat(comp)
+            return True
         self._remember(self.entry(), comp.data)
         if self._paced(comp.data, Source.PACED):
             return True
@@ -498,8 +502,8 @@ class SendPane(Retranslating, QWidget):
         # Checked-and-disabled cannot happen: invalid entries and a closed link stop it first.
         self.repeat_check.setEnabled(can_send or self.repeat_check.isChecked())
         self.repeat_check.setToolTip(why if not can_send else self.tr(
-            "Send the entry again and again at this interval; it stops when the entry becomes "
-            "invalid or the link closes"))
+            "Ticked, Send sends the entry again and again at this interval; it stops when you "
+            "untick it, on Stop, when the entry becomes invalid or the link closes"))
         self.save_button.setEnabled(valid)
         sending_file = self._transmission_source is Source.FILE and self._transmission is not None
         if sending_file:
@@ -685,6 +689,11 @@ class SendPane(Retranslating, QWidget):
                             and self._transmission_source is Source.FILE):
             self.repeat_check.setChecked(False)
             return
+        # Ticked, the repeat is armed only: nothing moves until Send is pressed.
+        self._say(self.tr("Send starts it: every {ms} ms until you untick it or stop.")
+                  .format(ms=self.repeat_interval.value()))
+
+    def _start_repeat(self, comp: Composition) -> None:
         self._repeat_count = 0
         self._remember(self.entry(), comp.data)  # once, not on every tick
         self._repeat.start(self.repeat_interval.value())

@@ -144,6 +144,7 @@ class VerifyDialog(Retranslating, QDialog):
         self._context: dict = {}
         self._saved_rate: float | None = None
         self._link = None
+        self._planned_for = window.controller.link  # the link the table was last set out for
         self._drive_text = self._wait_text = ""  # what the run drives, what it waits for
         self._bridge = _Bridge(self)
         self._bridge.happened.connect(self._on_event, Qt.ConnectionType.QueuedConnection)
@@ -443,11 +444,17 @@ class VerifyDialog(Retranslating, QDialog):
     # -- the table --------------------------------------------------------------------------
 
     def _show_plan(self) -> None:
-        """Every check the run will report, grey, before it starts."""
+        """Every check the run will report, grey, before it starts; nothing of an earlier run
+        (its verdict, its report) stays over the grey table — another port opened, another
+        setup or model picked."""
         self._plan = Plan(self.setup, self.model, motion=self.setup != "bench")
         self._results = {}
         self._running_id = None
         self._fill_rows(self._plan.checks())
+        self.report, self.saved = None, None
+        for label in (self.verdict_label, self.now_label, self.saved_label):
+            label.setText("")
+        self._update_buttons()  # nothing to save
 
     def _fill_rows(self, checks) -> None:
         self._checks = list(checks)
@@ -613,7 +620,12 @@ class VerifyDialog(Retranslating, QDialog):
                 and status.state != LinkState.OPEN and not self.runner.aborted:
             self.runner.abort(f"the port went away ({status.reason or status.state.value})")
         self._update_buttons()
-        if self._thread is None and status is not None and status.state == LinkState.OPEN:
+        link = self.main_window.controller.link
+        # Another port (not the same one back after a reconnect, nor a status said again):
+        # a fresh plan, and nothing of the last port's run (see _show_plan).
+        if self._thread is None and status is not None and status.state == LinkState.OPEN \
+                and link is not self._planned_for:
+            self._planned_for = link
             self._follow_port_model()
             self._show_plan()
 
