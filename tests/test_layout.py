@@ -170,3 +170,16 @@ def test_the_dock_sections_fold_and_the_window_remembers(qtbot, window, tmp_path
     qtbot.mouseClick(again.readout, Qt.MouseButton.LeftButton, pos=title)
     assert not again.readout.folded
     again.close()
+
+
+def test_the_verify_dialog_fits_the_screen(qtbot, window):
+    window.open_verify()  # Tools → Verify chassis…
+    dialog = window._verify_dialog
+    qtbot.waitExposed(dialog)
+    least = dialog.minimumSizeHint().expandedTo(dialog.minimumSize())
+    assert least.width() <= LIMIT_W and least.height() <= LIMIT_H - 48, least
+    room = dialog.screen().availableGeometry()
+    # it opens no larger than the screen holds (less a title bar), unless that is below its least
+    assert dialog.height() <= max(room.height() - 48, least.height()), (dialog.size(), room)
+    assert dialog.width() <= max(room.width(), least.width()), (dialog.size(), room)
+    dialog.close()

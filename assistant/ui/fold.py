@@ -9,12 +9,15 @@ from __future__ import annotations
 
 from PySide6.QtCore import QSettings, QSize, Qt, Signal
 from PySide6.QtGui import QMouseEvent
-from PySide6.QtWidgets import QGroupBox, QStyle, QStyleOptionGroupBox, QVBoxLayout, QWidget
+from PySide6.QtWidgets import (QGroupBox, QStyle, QStyleOptionGroupBox, QStylePainter,
+                               QVBoxLayout, QWidget)
 
 from .boundary import qt_override
 
 OPEN_MARK, FOLDED_MARK = "▾", "▸"
 SETTINGS_GROUP = "dock/folded"
+FOLDED_PAD_PX = 3  # below a folded section's title
+QWIDGETSIZE_MAX = (1 << 24) - 1
 
 
 class FoldBody(QWidget):
@@ -71,7 +74,11 @@ class FoldingGroupBox(QGroupBox):
     def set_folded(self, folded: bool) -> None:
         if folded != self.folded:
             self.body.setVisible(not folded)
-            self.setFlat(folded)  # a title line alone, not an empty frame under it
+            if folded:  # the title line alone (see paintEvent)
+                self.setFixedHeight(self._title_rect().bottom() + FOLDED_PAD_PX)
+            else:
+                self.setMinimumHeight(0)
+                self.setMaximumHeight(QWIDGETSIZE_MAX)
             self.setTitle(self._plain_title)
             self.fold_changed.emit(folded)
         if self._settings is not None:
@@ -87,13 +94,28 @@ class FoldingGroupBox(QGroupBox):
                               + margins.left() + margins.right()))
         return hint
 
-    def _on_title(self, pos) -> bool:
+    def _title_rect(self):
         option = QStyleOptionGroupBox()
         self.initStyleOption(option)
-        label = self.style().subControlRect(QStyle.ComplexControl.CC_GroupBox, option,
-                                            QStyle.SubControl.SC_GroupBoxLabel, self)
+        return self.style().subControlRect(QStyle.ComplexControl.CC_GroupBox, option,
+                                           QStyle.SubControl.SC_GroupBoxLabel, self)
+
+    def _on_title(self, pos) -> bool:
         # the whole row of the title, not only its letters
-        return 0 <= pos.y() <= max(label.bottom(), self.fontMetrics().height())
+        return 0 <= pos.y() <= max(self._title_rect().bottom(), self.fontMetrics().height())
+
+    @qt_override(lambda self, event: QGroupBox.paintEvent(self, event))
+    def paintEvent(self, event) -> None:  # noqa: N802
+        if not self.folded:
+            super().paintEvent(event)
+            return
+        # Folded: the title without the frame (Fusion draws a flat box's frame too, an empty
+        # box that looks like a field to type in).
+        painter = QStylePainter(self)
+        option = QStyleOptionGroupBox()
+        self.initStyleOption(option)
+        option.subControls = QStyle.SubControl.SC_GroupBoxLabel
+        painter.drawComplexControl(QStyle.ComplexControl.CC_GroupBox, option)
 
     @qt_override(lambda self, event: QGroupBox.mouseReleaseEvent(self, event))
     def mouseReleaseEvent(self, event: QMouseEvent) -> None:

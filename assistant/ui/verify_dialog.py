@@ -267,7 +267,10 @@ class VerifyDialog(Retranslating, QDialog):
         outer.addWidget(self.progress)
         outer.addWidget(self.saved_label)
         outer.addLayout(buttons)
-        self.resize(1000, 900)
+        # 1000×900, or the screen's room less a title bar: on a 1366×768 laptop its buttons
+        # were below the screen's edge
+        room = self.main_window.screen().availableGeometry()
+        self.resize(min(1000, room.width()), min(900, room.height() - 48))
 
         # Space and Esc stop a run (as in the window); they are live only while one runs, so
         # a space typed into the operator's name before it is a space.
