@@ -123,7 +123,9 @@ class Chassis:
     Introspection (read-only unless said otherwise): ``time``; ``target`` (the latched host
     command, clamped); ``setpoint`` (the ramped velocity being driven); ``velocity`` (what the
     uplink reports, from the wheel encoders); ``wheel_speeds``; ``steering_angle`` (rad,
-    Ackermann); ``flag_stop``; ``estop`` (settable); ``battery_volts``; ``last_mode``;
+    Ackermann); ``flag_stop``; ``motors_enabled``; ``selftest_error`` (the boot self-test
+    failed); ``speed_loop`` (motor=firmware: the PIs, ``output`` their PWMs); ``obeying`` (host
+    commands drive); ``estop`` (settable); ``battery_volts``; ``last_mode``;
     ``commands_accepted``/``commands_ignored``; the receiver's ``frames_dropped`` and
     ``receiver_in_window``; and the fault counters ``frames_sent``, ``corrupted_frames``,
     ``noise_bursts``, ``noise_bytes``.  Auto-recharge: ``recharge_on`` (0x7C byte 5),
