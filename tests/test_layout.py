@@ -132,10 +132,13 @@ def test_stop_the_tabs_and_the_panes_stay_put(qtbot, window):
     assert not any(moved.values()), (first, moved)
 
 
-def test_a_long_message_is_cut_in_the_middle_not_covered_by_the_counters(qtbot, window):
+def test_a_long_message_is_cut_in_the_middle_not_covered_by_the_counters(qtbot, window,
+                                                                          caplog):
     bar = window.statusBar()
-    bar.showMessage(LONG_MESSAGE, 5000)
+    with caplog.at_level("INFO", logger="wheeltec.ui"):
+        bar.showMessage(LONG_MESSAGE, 5000)
     settle(qtbot)
+    assert LONG_MESSAGE in caplog.text  # the window's log keeps it whole
     # the whole message is still what the bar says, and its tooltip
     assert bar.currentMessage() == LONG_MESSAGE
     assert bar.toolTip() == LONG_MESSAGE
