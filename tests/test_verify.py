@@ -542,7 +542,7 @@ def test_sigint_during_a_motion_step_leaves_zero_last_on_the_wire(tmp_path):
         server.join(5)
 
 
-def _runner_on(clock: dict) -> Runner:
+def _runner_on_clock(clock: dict) -> Runner:
     """A runner on a clock the test moves (chassis seconds; Evidence at scale 1)."""
     return Runner(None, Evidence(1.0), Plan("stand"), clock=lambda: clock["t"], poll_s=0.0)
 
@@ -551,7 +551,7 @@ def test_a_silence_the_runner_did_not_watch_is_not_a_lost_link():
     # A loaded machine: the runner's thread (and the link's) did not run for 3 s.  The frames
     # come when they run again; the run goes on instead of ending "the link went away".
     clock = {"t": 100.0}
-    runner = _runner_on(clock)
+    runner = _runner_on_clock(clock)
     runner.evidence.last_frame_t = 100.0
     looks = []
 
@@ -571,7 +571,7 @@ def test_a_silence_the_runner_did_not_watch_is_not_a_lost_link():
 def test_a_silence_the_runner_watched_for_quiet_s_is_a_lost_link():
     from assistant.verify.runner import Aborted
     clock = {"t": 100.0}
-    runner = _runner_on(clock)
+    runner = _runner_on_clock(clock)
     runner.evidence.last_frame_t = 100.0
 
     def done() -> bool:
