@@ -144,8 +144,8 @@ def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(q
     assert window.controller.link.poll_interval == pytest.approx(LIVE_TICK_MS / 1000)
     window.tabs.setCurrentWidget(window.splitter)
     open_on(qtbot, window, "sim://diff?rate=20")
-    qtbot.wait(1500)
-    assert window.controller.poll_interval == TICK_MS / 1000
+    # a second of the slower lines (longer on a loaded machine) sets the pace back
+    qtbot.waitUntil(lambda: window.controller.poll_interval == TICK_MS / 1000, timeout=15000)
 
 
 def test_traffic_after_a_quiet_tick_is_drained_at_once_and_a_burst_waits_for_the_tick(window):
