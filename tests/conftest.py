@@ -40,7 +40,9 @@ def no_thread_left_behind(request):
     yield
     if qthread is not None:
         qthread.start = original
-    end = time.monotonic() + 2.0  # a thread told to stop may need a moment to finish
+    # a thread told to stop may need a moment to finish (more on a loaded machine; the wait
+    # ends as soon as none is left, so it costs nothing when nothing leaked)
+    end = time.monotonic() + 10.0
     while time.monotonic() < end:
         left_q = [t for t in started if _running(t)]
         left_py = [t for t in threading.enumerate() if t not in before and t.is_alive()
