@@ -40,9 +40,9 @@ class _Inbox(LinkListener):
     """Runs in the worker thread: hands everything to the GUI thread through the worker's
     signals and a lock-free deque."""
 
-    def __init__(self, worker: "LinkWorker", controller: "LinkController") -> None:
+    def __init__(self, worker: "LinkWorker") -> None:
         self.worker = worker
-        self.controller = controller
+        self.tap = None  # see LinkController.traffic_tap
         self.items: deque[Traffic] = deque()
         self.dropped = 0
         self.pending = threading.Event()  # set while the GUI has an undrained signal
@@ -57,7 +57,7 @@ class _Inbox(LinkListener):
         return len(self.items) >= INBOX_HIGH
 
     def on_traffic(self, item: Traffic) -> None:
-        tap = self.controller.traffic_tap
+        tap = self.tap
         if tap is not None:
             try:
                 tap(item)
@@ -113,10 +113,7 @@ class LinkController(QObject):
         # A capture tap (assistant.capture: a Tee of the black box and a recording) given to
         # every link this opens, before its thread starts, so its first state is recorded too.
         self.recorder = None
-        # Called with every traffic item in the link's thread, before the GUI thread hears of
-        # it (set from any thread): a guided check's evidence, which must not go stale while
-        # the GUI thread is busy (a stall there read as "no status frame: the link went away").
-        self.traffic_tap = None
+        self._traffic_tap = None
 
     # -- state -----------------------------------------------------------------------------
 
@@ -133,6 +130,20 @@ class LinkController(QObject):
     def dropped(self) -> int:
         return self._inbox.dropped if self._inbox else 0
 
+    @property
+    def traffic_tap(self):
+        """Called with every traffic item in the link's thread, before the GUI thread hears
+        of it (this link's and the next ones'; set from the GUI thread): a guided check's
+        evidence, which must not go stale while the GUI thread is busy (a stall there read as
+        "no status frame: the link went away")."""
+        return self._traffic_tap
+
+    @traffic_tap.setter
+    def traffic_tap(self, tap) -> None:
+        self._traffic_tap = tap
+        if self._inbox is not None:
+            self._inbox.tap = tap
+
     # -- open and close --------------------------------------------------------------------
 
     def open(self, settings: LineSettings, **link_options) -> Link:
@@ -145,7 +156,8 @@ class LinkController(QObject):
         link.set_poll_interval(self._poll_interval)
         link.recorder = self.recorder
         worker = LinkWorker(link)
-        inbox = _Inbox(worker, self)
+        inbox = _Inbox(worker)
+        inbox.tap = self._traffic_tap
         link.listener = inbox
         thread = QThread()
         thread.setObjectName(f"link {settings.url}")
