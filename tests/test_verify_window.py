@@ -22,6 +22,10 @@ from assistant.session.telemetry import command_values
 from assistant.ui.main_window import MainWindow
 
 GOOD = "sim://diff?timescale=4&stand=1"
+# The tests that stop a run in the middle of a motion step: on the real clock, so the step
+# (1.5 s each way) is still on when the test, seeing it, stops it, however loaded the machine
+# (at 4x a step is 0.4 s, and at load 10 it had been judged before the key press arrived).
+MID_RUN = "sim://diff?timescale=1&stand=1"
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -166,7 +170,7 @@ def wait_for_driving(qtbot, window):
 @pytest.mark.parametrize("key", [Qt.Key.Key_Space, Qt.Key.Key_Escape])
 def test_space_or_esc_during_a_motion_step_ends_the_run_with_zero_last(qtbot, window, tmp_path,
                                                                        key):
-    dialog = open_dialog(qtbot, window, GOOD, tmp_path)
+    dialog = open_dialog(qtbot, window, MID_RUN, tmp_path)
     sent = SentLog(window)
     start_stand(qtbot, dialog)
     wait_for_driving(qtbot, window)
@@ -185,7 +189,7 @@ def test_space_or_esc_during_a_motion_step_ends_the_run_with_zero_last(qtbot, wi
 
 
 def test_space_in_the_window_ends_the_run_too(qtbot, window, tmp_path):
-    dialog = open_dialog(qtbot, window, GOOD, tmp_path)
+    dialog = open_dialog(qtbot, window, MID_RUN, tmp_path)
     sent = SentLog(window)
     start_stand(qtbot, dialog)
     wait_for_driving(qtbot, window)
@@ -196,7 +200,7 @@ def test_space_in_the_window_ends_the_run_too(qtbot, window, tmp_path):
 
 
 def test_closing_the_dialog_mid_run_aborts_it_with_zero(qtbot, window, tmp_path):
-    dialog = open_dialog(qtbot, window, GOOD, tmp_path)
+    dialog = open_dialog(qtbot, window, MID_RUN, tmp_path)
     sent = SentLog(window)
     start_stand(qtbot, dialog)
     wait_for_driving(qtbot, window)
@@ -209,7 +213,7 @@ def test_closing_the_dialog_mid_run_aborts_it_with_zero(qtbot, window, tmp_path)
 
 
 def test_closing_the_window_mid_run_ends_it_and_joins_its_thread(qtbot, window, tmp_path):
-    dialog = open_dialog(qtbot, window, GOOD, tmp_path)
+    dialog = open_dialog(qtbot, window, MID_RUN, tmp_path)
     start_stand(qtbot, dialog)
     wait_for_driving(qtbot, window)
     runner = dialog.runner
