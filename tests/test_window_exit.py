@@ -121,6 +121,7 @@ def _open_and_close(i: int, tmp_path) -> str:
 
 
 @posix_only
+@pytest.mark.timeout(1200)  # a minute on a quiet machine; over 300 s (the default) at load 12
 def test_the_window_opens_and_closes_fifty_times_without_a_crash_and_leaves_zero_last(tmp_path):
     with ThreadPoolExecutor(max_workers=AT_ONCE) as pool:
         results = list(pool.map(lambda i: _open_and_close(i, tmp_path), range(RUNS)))
