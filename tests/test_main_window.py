@@ -180,7 +180,8 @@ def test_a_flood_from_a_pty_is_counted_whole_with_a_bounded_backlog(qtbot, windo
 
     window.controller.drain = drain
     writer.start()
-    qtbot.waitUntil(lambda: window.session.stats.frames >= frames, timeout=60000)
+    # a deadline, not a speed: at load 12 the 2.4 MB took over a minute
+    qtbot.waitUntil(lambda: window.session.stats.frames >= frames, timeout=240000)
     writer.join()
     assert window.session.stats.frames == frames and window.session.stats.bad_checksum == 0
     assert most[0] <= 16 + 1  # the link waited for the window instead of piling up
