@@ -171,8 +171,8 @@ def _suspend(signum: int, sock: socket.socket | None = None) -> None:
     zeros, run the hooks, have the main thread stop the process, and once it is continued,
     release the links.  Termination signals that come meanwhile still close the links."""
     global _suspending, _stop_with, _continued
+    held = []
     try:
-        held = []
         for link in live_links():
             try:
                 held.append((link, link.hold()))
@@ -192,15 +192,15 @@ def _suspend(signum: int, sock: socket.socket | None = None) -> None:
                 if link.loop_thread == main:
                     link.retry_now()  # a loop waiting in select() lets the handler run
             _wait_on(sock, 0.01)
-        for link, _ in held:
+    finally:
+        _stop_with = None
+        for link, _ in held:  # whatever happened: a link must not stay mute for good
             try:
                 link.release()
             except Exception:
                 pass
-        _run_hooks(1, signum)
-    finally:
-        _stop_with = None
         _suspending = False
+    _run_hooks(1, signum)
 
 
 def _wait_on(sock: socket.socket | None, seconds: float) -> None:
@@ -261,7 +261,7 @@ def _watch_signals(sock: socket.socket) -> None:
 
 def _start_signal_watcher() -> None:
     """Main thread only (set_wakeup_fd).  Leaves a wakeup fd someone else set alone."""
-    global _wakeup
+    global _wakeup, _watching
     try:
         reader, writer = socket.socketpair()
         writer.setblocking(False)
@@ -273,7 +273,6 @@ def _start_signal_watcher() -> None:
         reader.close()
         writer.close()
         return
-    global _watching
     _wakeup = writer
     threading.Thread(target=_watch_signals, args=(reader,), name="exit guard signals",
                      daemon=True).start()
@@ -438,7 +437,7 @@ def _keep_faulthandler_first() -> None:
     fault_file = _log_fault_file()
     if abort is None or fault_file is None or not faulthandler.is_enabled():
         return
-    if not callable(signal.getsignal(abort)):
+    if _handled.get(abort) != "terminate":
         return
     handler = signal.getsignal(abort)
     faulthandler.disable()  # puts back the handlers it found (the default ones)
