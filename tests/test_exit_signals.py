@@ -33,8 +33,9 @@ ENDING = ("SIGHUP", "SIGQUIT", "SIGTERM", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGX
           "SIGPWR", "SIGVTALRM", "SIGPROF", "SIGIO", "SIGSTKFLT", "SIGSYS", "SIGTRAP", "SIGRTMIN",
           "SIGRTMAX")
 SIGNALS = _params(*ENDING)
-# The window takes the same path for each; these are the ones issue 18 found unguarded.
-WINDOW_SIGNALS = _params("SIGHUP", "SIGQUIT", "SIGTERM", "SIGUSR1", "SIGUSR2", "SIGALRM",
+# monitor and the window take the same path as send for each (one handler): these are the old
+# three and the ones issue 18 found unguarded; send is tried with every one.
+FOUND_SIGNALS = _params("SIGHUP", "SIGQUIT", "SIGTERM", "SIGUSR1", "SIGUSR2", "SIGALRM",
                          "SIGXCPU", "SIGABRT", "SIGPWR", "SIGVTALRM", "SIGPROF")
 SUSPENDING = _params("SIGTSTP", "SIGTTIN", "SIGTTOU")
 # The zero is on the wire in about a millisecond here; the bound leaves room for a loaded CI
@@ -152,7 +153,7 @@ def test_send_stops_the_robot_at_once_on_a_termination_signal(peer, tmp_path, si
 
 
 @posix_only
-@pytest.mark.parametrize("sig", SIGNALS)
+@pytest.mark.parametrize("sig", FOUND_SIGNALS)
 def test_monitor_sends_zero_at_once_and_still_prints_its_summary(peer, tmp_path, sig):
     stop = threading.Event()
     feeder = threading.Thread(target=_feed_uplink, args=(peer, stop), daemon=True)
@@ -178,7 +179,7 @@ def test_monitor_sends_zero_at_once_and_still_prints_its_summary(peer, tmp_path,
 
 
 @posix_only
-@pytest.mark.parametrize("sig", WINDOW_SIGNALS)
+@pytest.mark.parametrize("sig", FOUND_SIGNALS)
 def test_the_window_stops_the_robot_at_once_on_a_termination_signal(peer, tmp_path, sig):
     # Signalled while its GUI thread is busy: the zero must not wait for the GUI thread (the
     # signal's Python handler can only run there, after the 2 s).
