@@ -16,14 +16,18 @@ from wire import MANUAL_COMMAND, MANUAL_UPLINK, STOP_COMMAND, recharge, uplink
 MANUAL_HEX = MANUAL_UPLINK.hex(" ").upper()
 
 
-def _reason_for_opening(path: str) -> str:
-    """The system's own words for why ``path`` cannot be opened ("No such file or directory";
-    Windows says "The system cannot find the path specified")."""
-    try:
-        open(path, "rb").close()
-    except OSError as e:
-        return e.strerror
-    raise AssertionError(f"{path} exists")
+def _reasons_for_missing(path: str) -> tuple[str, ...]:
+    """The system's own words for why ``path`` cannot be read, from open() and from stat():
+    "No such file or directory" for both on POSIX; on Windows the C library's words for the
+    one and Windows' ("The system cannot find the path specified") for the other."""
+    reasons = []
+    for attempt in (lambda: open(path, "rb").close(), lambda: os.stat(path)):
+        try:
+            attempt()
+        except OSError as e:
+            reasons.append(e.strerror)
+    assert reasons, f"{path} exists"
+    return tuple(reasons)
 
 
 def run(argv, stdin_text=""):
@@ -135,7 +139,7 @@ def test_encode_warns_when_the_firmware_will_clamp(capsys):
     (["decode", "7B", "0"], "odd number of hex digits"),
     (["decode", "7B", "0G"], "'G' at column 5 is not a hex digit"),
     (["decode", "--file", "/nonexistent/capture.bin"],
-     _reason_for_opening("/nonexistent/capture.bin")),
+     _reasons_for_missing("/nonexistent/capture.bin")),
     (["decode", "--file", "/"], "cannot read '/'"),
     (["decode", "--file", "x.bin", "7B"], "not both"),
     (["encode", "--vx", "40"], "outside the int16 range"),
@@ -150,7 +154,9 @@ def test_bad_input_is_one_clear_line_and_status_2(capsys, argv, words):
     code, out = run(argv)
     err = capsys.readouterr().err
     assert code == 2 and out == ""
-    assert err.count("\n") == 1 and words in err and err.startswith("wheeltec-assistant: error:")
+    words = (words,) if isinstance(words, str) else words  # (any of them)
+    assert err.count("\n") == 1 and any(w in err for w in words)
+    assert err.startswith("wheeltec-assistant: error:")
 
 
 def test_bad_hex_on_standard_input_names_the_line(capsys):

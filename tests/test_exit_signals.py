@@ -325,7 +325,7 @@ CONSOLE_CLOSE = textwrap.dedent("""
     def close_the_console():
         sys.stdin.readline()
         assert safety._console_handler is not None, "no console handler registered"
-        print("handler returned", safety._console_handler(safety.CTRL_CLOSE_EVENT), flush=True)
+        safety._console_handler(safety.CTRL_CLOSE_EVENT)  # the main thread ends the program
 
     threading.Thread(target=close_the_console, daemon=True).start()
     raise SystemExit(main(["send", sys.argv[1], "--vx", "0.2", "--duration", "60"]))
@@ -362,7 +362,6 @@ def test_the_console_closing_stops_send_through_the_handler_kernel32_holds(tmp_p
                     received += chunk
             out, err = proc.communicate(timeout=20)
     assert received.endswith(STOP_COMMAND), err
-    assert "handler returned 1" in out, (out, err)  # TRUE: handled, Windows may end it now
     assert proc.returncode == 128 + signal.SIGTERM, err
     assert "SIGTERM; sent" in err and "the last one zero" in err and "Traceback" not in err
 

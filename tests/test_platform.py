@@ -349,7 +349,9 @@ def test_the_link_imports_and_explains_a_held_port_without_the_posix_only_module
                 delattr(signal, name)
         import assistant.link
         from assistant.link import core, exclusive, line, safety
-        assert safety.TERMINATION_SIGNALS == (signal.SIGTERM,)
+        # (Windows' Ctrl-Break, SIGBREAK, is one of them there)
+        assert safety.TERMINATION_SIGNALS == tuple(
+            s for s in (signal.SIGTERM, getattr(signal, "SIGBREAK", None)) if s is not None)
         from assistant.link.line import describe_open_error
         os.name = "nt"
         assert exclusive.holders_of("COM3") == []

@@ -29,7 +29,9 @@ from assistant.sim.serve import serve_pty
 from assistant.verify import Evidence, Plan, Runner, load_schema, validate
 from assistant.verify.report import to_html, to_junit
 
-SCALE = 4
+# Windows wakes a waiting thread on its timer's tick (up to 15.6 ms; later under Wine), which
+# at 4 times real time is a quarter of the 0.5 s the stop check allows: half the speed there.
+SCALE = 4 if os.name == "posix" else 2
 MODELS = ("diff", "akm", "mec", "omni", "4wd")
 # Each fault, the setup that shows it, and the verdicts it changes from the good run's.
 FAULTS = {

@@ -21,7 +21,8 @@ from assistant.link.hotplug import PortWatcher
 from assistant.session.telemetry import command_values
 from assistant.ui.main_window import MainWindow
 
-GOOD = "sim://diff?timescale=4&stand=1"
+# (half the speed on Windows, whose waits end on a timer tick: see tests/test_verify.py)
+GOOD = f"sim://diff?timescale={4 if os.name == 'posix' else 2}&stand=1"
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 

@@ -400,7 +400,7 @@ PY
 
 step_suite() {
     local log=$OUT/suite.log last t0=$SECONDS
-    (cd "$W/src" && win 3600 "$PY" -m pytest -q -p no:cacheprovider -rs "${TESTS[@]}") >"$log"
+    (cd "$W/src" && win 3600 "$PY" -m pytest -q -p no:cacheprovider -rfEs "${TESTS[@]}") >"$log"
     local code=$?
     last=$(tr -d '\r' <"$log" | grep -E '^(=+ )?[0-9]+ (passed|failed|error|skipped)' | tail -1 | tr -d '=')
     # Every skip has to say why: list the reasons, and fail on one without.
