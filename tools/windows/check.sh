@@ -127,17 +127,29 @@ ensure_wine() {
         fi
     fi
     say "$(wine --version 2>/dev/null)"
-    local fonts=(/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
-                 /usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf
-                 /usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf
-                 /usr/share/fonts/truetype/wqy/wqy-microhei.ttc)
-    if ! ls "${fonts[@]}" >/dev/null 2>&1 && command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+}
+
+FONTS=(/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf  # first: the monospaced one
+       /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
+       /usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf
+       /usr/share/fonts/truetype/wqy/wqy-microhei.ttc)
+
+ensure_fonts() {  # the offscreen platform's font folder (fonts.py says why it is made so)
+    [ -f "$W/fonts/monospace.ttf" ] && return 0
+    if ! ls "${FONTS[@]}" >/dev/null 2>&1 && command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
         DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
             fonts-dejavu-core fonts-wqy-microhei >>"$OUT/apt.log" 2>&1
     fi
-    mkdir -p "$W/fonts"
-    cp -u "${fonts[@]}" "$W/fonts/" 2>/dev/null \
-        || say "fonts missing (fonts-dejavu-core, fonts-wqy-microhei): the images will show boxes"
+    if ! ls "${FONTS[@]}" >/dev/null 2>&1; then
+        say "fonts missing (fonts-dejavu-core, fonts-wqy-microhei): the window's text will be boxes"
+        return 0
+    fi
+    ensure_wheels fonts fonttools
+    pip_install fonts fonttools
+    local args=() f
+    for f in "${FONTS[@]}"; do args+=("$(winpath "$f")"); done
+    win 300 "$PY" "$(winpath "$HERE/fonts.py")" "$(winpath "$W/fonts")" "${args[@]}" \
+        >"$OUT/fonts.log" || say "fonts.py failed (see $OUT/fonts.log)"
 }
 
 ensure_python() {
@@ -229,6 +241,7 @@ setup() {
         unzip -qo "$(ls "$W"/wheels/pip-*.whl | head -1)" -d "$PYDIR/Lib/site-packages"
     fi
     pip_install base "${BUILD[@]}" "${DEPS[@]}"
+    ensure_fonts
     ensure_project
     result setup pass "$(win 60 "$PY" -c 'import sys; print(sys.version.split()[0], sys.platform)' \
         | tr -d '\r'), $((SECONDS - t0)) s"
