@@ -241,7 +241,7 @@ setup() {
         unzip -qo "$(ls "$W"/wheels/pip-*.whl | head -1)" -d "$PYDIR/Lib/site-packages"
     fi
     pip_install base "${BUILD[@]}" "${DEPS[@]}"
-    ensure_fonts
+    case " ${STEPS[*]} " in *" window "*|*" suite "*|*" exe "*) ensure_fonts ;; esac  # Qt's text
     ensure_project
     result setup pass "$(win 60 "$PY" -c 'import sys; print(sys.version.split()[0], sys.platform)' \
         | tr -d '\r'), $((SECONDS - t0)) s"
@@ -432,8 +432,16 @@ step_exe() {
     ensure_wheels exe "${EXE_DEPS[@]}"
     pip_install exe "${EXE_DEPS[@]}"
     local log=$OUT/exe-build.log t0=$SECONDS dist=$W/exe/dist
-    rm -rf "$W/exe"
-    (cd "$W/src" && win 1800 "$PY" -m PyInstaller --noconfirm --distpath "$(winpath "$dist")" \
+    rm -rf "$dist" "$W/exe/logs"  # (the work folder stays: PyInstaller reuses its analysis)
+    # The .exe imports no sitecustomize.py: the copy of the spec takes the same shims as a
+    # runtime hook (pyserial's import needs the cfgmgr32 one; QT_* come in as WINEQT_*).
+    local spec=$W/src/packaging/wheeltec-assistant.spec
+    sed -i "s|^    pathex=\[ROOT\],\$|&\n    runtime_hooks=[r\"$(winpath "$HERE/sitecustomize.py" | sed 's/\\/\\\\/g')\"],|" "$spec"
+    if ! grep -q "runtime_hooks=" "$spec"; then
+        result exe FAIL "no 'pathex=[ROOT],' line in the spec to add the Wine shims after: update check.sh"
+        return
+    fi
+    (cd "$W/src" && win 3600 "$PY" -m PyInstaller --noconfirm --distpath "$(winpath "$dist")" \
         --workpath "$(winpath "$W/exe/build")" packaging/wheeltec-assistant.spec) >"$log"
     local exe="$dist/WHEELTEC Serial Assistant/WHEELTEC Serial Assistant.exe"
     if [ ! -f "$exe" ]; then
@@ -449,9 +457,7 @@ step_exe() {
     win 120 "$exe" decode --brief $MANUAL_HEX >"$OUT/exe-decode.log"
     grep -q "uplink" "$logs/wheeltec-assistant.log" 2>/dev/null \
         || problems+=("decode from the .exe logged nothing (see $logs)")
-    # The window: QT_QPA_PLATFORM from the registry (the .exe has no sitecustomize.py), the
-    # startup probe's file written once the first frame is painted.
-    win 60 reg add 'HKCU\Environment' /v QT_QPA_PLATFORM /d offscreen /f >/dev/null
+    # The window, offscreen: the startup probe's file is written once the first frame is painted.
     local probe=$W/exe/first-frame.txt t_open opened=""
     rm -f "$probe"
     t_open=$(date +%s.%N)
@@ -465,7 +471,6 @@ step_exe() {
     kill "$window" 2>/dev/null
     stop_wine  # the windowed .exe has no console to close
     wait "$window" 2>/dev/null
-    win 60 reg delete 'HKCU\Environment' /v QT_QPA_PLATFORM /f >/dev/null
     [ -n "$opened" ] || problems+=("the .exe's window painted no frame in 60 s (see $logs)")
     if [ ${#problems[@]} = 0 ]; then
         result exe pass "built in $built s, $size MB; sub-command logged; first frame painted $(printf '%.1f' "$opened") s after start"
