@@ -21,7 +21,8 @@ from assistant.link.hotplug import PortWatcher
 from assistant.session.telemetry import command_values
 from assistant.ui.main_window import MainWindow
 
-GOOD = "sim://diff?timescale=4&stand=1"
+# (half the speed on Windows, whose waits end on a timer tick: see tests/test_verify.py)
+GOOD = f"sim://diff?timescale={4 if os.name == 'posix' else 2}&stand=1"
 # The tests that stop a run in the middle of a motion step: on the real clock, so the step
 # (1.5 s each way) is still on when the test, seeing it, stops it, however loaded the machine
 # (at 4x a step is 0.4 s, and at load 10 it had been judged before the key press arrived).

@@ -127,17 +127,29 @@ ensure_wine() {
         fi
     fi
     say "$(wine --version 2>/dev/null)"
-    local fonts=(/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
-                 /usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf
-                 /usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf
-                 /usr/share/fonts/truetype/wqy/wqy-microhei.ttc)
-    if ! ls "${fonts[@]}" >/dev/null 2>&1 && command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+}
+
+FONTS=(/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf  # first: the monospaced one
+       /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
+       /usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf
+       /usr/share/fonts/truetype/wqy/wqy-microhei.ttc)
+
+ensure_fonts() {  # the offscreen platform's font folder (fonts.py says why it is made so)
+    [ -f "$W/fonts/monospace.ttf" ] && return 0
+    if ! ls "${FONTS[@]}" >/dev/null 2>&1 && command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
         DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
             fonts-dejavu-core fonts-wqy-microhei >>"$OUT/apt.log" 2>&1
     fi
-    mkdir -p "$W/fonts"
-    cp -u "${fonts[@]}" "$W/fonts/" 2>/dev/null \
-        || say "fonts missing (fonts-dejavu-core, fonts-wqy-microhei): the images will show boxes"
+    if ! ls "${FONTS[@]}" >/dev/null 2>&1; then
+        say "fonts missing (fonts-dejavu-core, fonts-wqy-microhei): the window's text will be boxes"
+        return 0
+    fi
+    ensure_wheels fonts fonttools
+    pip_install fonts fonttools
+    local args=() f
+    for f in "${FONTS[@]}"; do args+=("$(winpath "$f")"); done
+    win 300 "$PY" "$(winpath "$HERE/fonts.py")" "$(winpath "$W/fonts")" "${args[@]}" \
+        >"$OUT/fonts.log" || say "fonts.py failed (see $OUT/fonts.log)"
 }
 
 ensure_python() {
@@ -229,6 +241,7 @@ setup() {
         unzip -qo "$(ls "$W"/wheels/pip-*.whl | head -1)" -d "$PYDIR/Lib/site-packages"
     fi
     pip_install base "${BUILD[@]}" "${DEPS[@]}"
+    case " ${STEPS[*]} " in *" window "*|*" suite "*|*" exe "*) ensure_fonts ;; esac  # Qt's text
     ensure_project
     result setup pass "$(win 60 "$PY" -c 'import sys; print(sys.version.split()[0], sys.platform)' \
         | tr -d '\r'), $((SECONDS - t0)) s"
@@ -400,7 +413,7 @@ PY
 
 step_suite() {
     local log=$OUT/suite.log last t0=$SECONDS
-    (cd "$W/src" && win 3600 "$PY" -m pytest -q -p no:cacheprovider -rs "${TESTS[@]}") >"$log"
+    (cd "$W/src" && win 3600 "$PY" -m pytest -q -p no:cacheprovider -rfEs "${TESTS[@]}") >"$log"
     local code=$?
     last=$(tr -d '\r' <"$log" | grep -E '^(=+ )?[0-9]+ (passed|failed|error|skipped)' | tail -1 | tr -d '=')
     # Every skip has to say why: list the reasons, and fail on one without.
@@ -419,8 +432,16 @@ step_exe() {
     ensure_wheels exe "${EXE_DEPS[@]}"
     pip_install exe "${EXE_DEPS[@]}"
     local log=$OUT/exe-build.log t0=$SECONDS dist=$W/exe/dist
-    rm -rf "$W/exe"
-    (cd "$W/src" && win 1800 "$PY" -m PyInstaller --noconfirm --distpath "$(winpath "$dist")" \
+    rm -rf "$dist" "$W/exe/logs"  # (the work folder stays: PyInstaller reuses its analysis)
+    # The .exe imports no sitecustomize.py: the copy of the spec takes the same shims as a
+    # runtime hook (pyserial's import needs the cfgmgr32 one; QT_* come in as WINEQT_*).
+    local spec=$W/src/packaging/wheeltec-assistant.spec
+    sed -i "s|^    pathex=\[ROOT\],\$|&\n    runtime_hooks=[r\"$(winpath "$HERE/sitecustomize.py" | sed 's/\\/\\\\/g')\"],|" "$spec"
+    if ! grep -q "runtime_hooks=" "$spec"; then
+        result exe FAIL "no 'pathex=[ROOT],' line in the spec to add the Wine shims after: update check.sh"
+        return
+    fi
+    (cd "$W/src" && win 3600 "$PY" -m PyInstaller --noconfirm --distpath "$(winpath "$dist")" \
         --workpath "$(winpath "$W/exe/build")" packaging/wheeltec-assistant.spec) >"$log"
     local exe="$dist/WHEELTEC Serial Assistant/WHEELTEC Serial Assistant.exe"
     if [ ! -f "$exe" ]; then
@@ -436,9 +457,7 @@ step_exe() {
     win 120 "$exe" decode --brief $MANUAL_HEX >"$OUT/exe-decode.log"
     grep -q "uplink" "$logs/wheeltec-assistant.log" 2>/dev/null \
         || problems+=("decode from the .exe logged nothing (see $logs)")
-    # The window: QT_QPA_PLATFORM from the registry (the .exe has no sitecustomize.py), the
-    # startup probe's file written once the first frame is painted.
-    win 60 reg add 'HKCU\Environment' /v QT_QPA_PLATFORM /d offscreen /f >/dev/null
+    # The window, offscreen: the startup probe's file is written once the first frame is painted.
     local probe=$W/exe/first-frame.txt t_open opened=""
     rm -f "$probe"
     t_open=$(date +%s.%N)
@@ -452,7 +471,6 @@ step_exe() {
     kill "$window" 2>/dev/null
     stop_wine  # the windowed .exe has no console to close
     wait "$window" 2>/dev/null
-    win 60 reg delete 'HKCU\Environment' /v QT_QPA_PLATFORM /f >/dev/null
     [ -n "$opened" ] || problems+=("the .exe's window painted no frame in 60 s (see $logs)")
     if [ ${#problems[@]} = 0 ]; then
         result exe pass "built in $built s, $size MB; sub-command logged; first frame painted $(printf '%.1f' "$opened") s after start"
