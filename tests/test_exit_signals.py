@@ -76,8 +76,21 @@ WINDOW = textwrap.dedent("""
         print("busy", flush=True)
         QThread.msleep(2000)
 
+    def prewarmed():
+        # The Plots tab's pyqtgraph is imported on a helper thread a moment after the start; a
+        # process that ends during that import can crash in the interpreter's teardown (a
+        # daemon thread inside shiboken then): tests that end the window wait for it.
+        import threading
+        if "pyqtgraph" in sys.modules and not any(
+                t.name == "prewarm plots" for t in threading.enumerate()):
+            print("prewarmed", flush=True)
+            ticker.stop()
+
     app = QApplication(sys.argv[:1])  # run_window takes it; the timer needs it first
     QTimer.singleShot(300, drive)
+    ticker = QTimer(interval=100)
+    ticker.timeout.connect(prewarmed)
+    ticker.start()
     raise SystemExit(run_window(sys.argv[1]))
 """)
 
@@ -441,6 +454,20 @@ def _until_stopped(proc, peer, timeout: float = 10.0) -> None:
     peer.read_for(0.1)  # what was on its way before it stopped
 
 
+class _Lines:
+    """A child's standard output, read a line at a time up to the one wanted."""
+
+    def __init__(self, stream) -> None:
+        self.stream, self.seen = stream, []
+
+    def until(self, start: str) -> str:
+        while not any(line.startswith(start) for line in self.seen):
+            line = self.stream.readline()
+            assert line, f"it ended before printing {start!r}: {self.seen}"
+            self.seen.append(line.strip())
+        return next(line for line in self.seen if line.startswith(start))
+
+
 def _moving(data: bytes) -> list[bytes]:
     """The frames in what the program wrote that are not the stop frame (it writes whole
     11-byte command frames, back to back)."""
@@ -550,14 +577,13 @@ def test_ctrl_z_stops_the_window_with_zero_last_and_nothing_drives_when_it_goes_
     with _Finish(_start(["-c", WINDOW, peer.path, mode], tmp_path,
                         preexec=_own_process_group)) as proc:
         peer.read_until(lambda b: b.count(DRIVING) >= 3, timeout=30)
+        lines = _Lines(proc.stdout)
         if mode == "repeat":
-            line = " "
-            while line and not line.startswith("repeating"):
-                line = proc.stdout.readline()
-            assert line.startswith("repeating True"), line
+            assert lines.until("repeating") == "repeating True"
             peer.read_until(lambda b: b.count(MANUAL_COMMAND) >= 2, timeout=10)
         after = _suspend_and_continue(proc, peer, signal.SIGTSTP)
         assert proc.poll() is None  # the window is still there
+        lines.until("prewarmed")  # (see WINDOW)
         _signal_and_time_the_zero(proc, peer, signal.SIGTERM)
         out, err = proc.communicate(timeout=10)
     assert not _moving(after), after.hex(" ")
