@@ -352,6 +352,7 @@ BOOTS = [("diff", "stand", "boot=10"), ("mec", "floor", "boot=10"),
          ("diff", "bench", "boot=10"), ("diff", "stand", "boot=10&selftest_failed=1"),
          ("diff", "stand", "boot=10&firmware=c50c"),
          ("diff", "stand", "boot=10&firmware=c50c&selftest_failed=1"),
+         ("diff", "stand", "boot=10&reversed=left"),  # the self-test catches a reversed motor
          ("diff", "stand", "")]  # no boot gate: it was on already
 
 
@@ -397,6 +398,14 @@ def test_older_firmware_keeps_its_own_gate_and_its_silent_self_test_failure(boot
     gate, st = _check(report, "boot.gate"), _check(report, "motion.selftest")
     assert gate["verdict"] == "fail" and "No self-test drive" in gate["why"]["en"], out
     assert st["verdict"] == "fail" and "flag_stop is 0 but nothing moved" in st["why"]["en"]
+
+
+def test_a_motor_wired_backwards_drives_the_self_test_the_wrong_way_and_fails_it(boots):
+    code, report, out = boots[("diff", "stand", "boot=10&reversed=left")]
+    gate, st = _check(report, "boot.gate"), _check(report, "motion.selftest")
+    assert gate["verdict"] == "fail" and "went the wrong way" in gate["why"]["en"], out
+    assert gate["value"] == pytest.approx(10, abs=0.3)  # not taken for the probe obeyed
+    assert st["verdict"] == "fail" and "flag_stop is 1 from the start" in st["why"]["en"]
 
 
 def test_a_chassis_that_was_on_already_obeys_the_probe_and_fails_the_gate(boots):

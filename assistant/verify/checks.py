@@ -80,7 +80,7 @@ class Measured:
     interactive: bool = False
     rest: tuple[float, float] | None = None
     # when watched from power-on: {"t_on", "probe", "obeyed", "selftest_start", "selftest_peak",
-    # "flag_rise"} (times in chassis seconds; see _boot)
+    # "selftest_low", "flag_rise", "watched_s"} (times in chassis seconds; see _boot)
     boot: dict | None = None
     motion: str = "not planned"
     answer_s: float | None = None  # how long the first motion command took to show
@@ -313,6 +313,14 @@ def _boot(check: Check, m: Measured) -> Result:
             "not the firmware's boot gate (was it switched on when told?).",
             "自检行驶在首帧后 {g:.1f} 秒开始，不在 {lo:g}–{hi:g} 秒内：不是固件的启动门限（是否按提示上电？）。",
             **args), **detail)
+    low = b.get("selftest_low", 0.0)
+    if low < -L["probe_moving"]:
+        return check.result(FAIL, round(gate_s, 2), T(
+            "The gate ended after {g:.1f} s but the self-test drive went the wrong way (vx down to "
+            "{low:+.3f} m/s, up to {p:+.3f}): a motor wired backwards or the wrong car model; the "
+            "self-test fails that and the motors stay off (see motion.selftest).",
+            "启动门限在 {g:.1f} 秒后结束，但自检行驶方向错误（vx 低至 {low:+.3f} m/s，最高 {p:+.3f}）：电机接反或车型选错；"
+            "自检因此失败，电机保持关闭（见 motion.selftest）。", low=low, **args), **detail)
     if not seen:
         return check.result(FAIL, round(gate_s, 2), T(
             "The gate ended after {g:.1f} s but the self-test drive peaked at {p:.3f} m/s, not "

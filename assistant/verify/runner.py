@@ -302,13 +302,16 @@ class Runner:
             w = ev.window(t_on)
             if not len(w):
                 return False
-            forward = np.nonzero(w["vx"] > L["selftest_moving"])[0]
-            if forward.size:
-                boot["selftest_start"] = float(w.t[forward[0]])
-                return True
-            backward = np.nonzero(w["vx"] < -L["probe_moving"])[0]
+            # Backwards before any gate could have ended: the probe obeyed.  Any motion after
+            # that (or forwards) is the self-test drive, going the right way or not.
+            early = w.t - t_on < L["gate_min_s"]
+            backward = np.nonzero(early & (w["vx"] < -L["probe_moving"]))[0]
             if probe and backward.size:
                 boot["obeyed"] = float(w.t[backward[0]])
+                return True
+            moving = np.nonzero(w.speed() > L["selftest_moving"])[0]
+            if moving.size:
+                boot["selftest_start"] = float(w.t[moving[0]])
                 return True
             flag = w["flag_stop"]
             zero = np.nonzero(flag == 0)[0]
@@ -333,6 +336,7 @@ class Runner:
                           T("self-test drive", "自检行驶"))
             w = self.evidence.window(boot["selftest_start"])
             boot["selftest_peak"] = float(w["vx"].max()) if len(w) else 0.0
+            boot["selftest_low"] = float(w["vx"].min()) if len(w) else 0.0
         self._wait_still()
 
     def _tilt(self) -> None:
