@@ -51,24 +51,22 @@ class SpeedLoop:
     def tick(self, targets: tuple[float, ...], measured: tuple[float, ...]) -> list[int]:
         """One control period: the parking check, then each wheel's PI; the new PWMs."""
         self._park(targets)
-        for i, (target, speed) in enumerate(zip(targets, measured)):
-            if abs(target) < self.reset_below:
-                self.output[i], self._last_bias[i] = 0, 0.0
+        kp, ki, below = self.kp, self.ki, self.reset_below
+        output, last = self.output, self._last_bias
+        for i, target in enumerate(targets):
+            if below and -below < target < below:
+                output[i], last[i] = 0, 0.0
                 continue
-            bias = target - speed
-            step = self.kp * (bias - self._last_bias[i]) + self.ki * bias
-            if step > STEP_LIMIT:
-                out = self.output[i] + STEP_LIMIT
-            elif step < -STEP_LIMIT:
-                out = self.output[i] - STEP_LIMIT
-            else:
-                out = self.output[i] + _truncate(step)
-            self.output[i] = max(-FULL_DUTY, min(FULL_DUTY, out))
-            self._last_bias[i] = bias
-        return list(self.output)
+            bias = target - measured[i]
+            step = kp * (bias - last[i]) + ki * bias
+            out = output[i] + (STEP_LIMIT if step > STEP_LIMIT else -STEP_LIMIT
+                               if step < -STEP_LIMIT else _truncate(step))
+            output[i] = FULL_DUTY if out > FULL_DUTY else -FULL_DUTY if out < -FULL_DUTY else out
+            last[i] = bias
+        return list(output)
 
     def _park(self, targets: tuple[float, ...]) -> None:
-        if any(t != 0.0 for t in targets):
+        if any(targets):
             self._park_armed, self._park_ticks, self._clearing = True, 0, False
         elif self._park_armed:
             self._park_ticks += 1

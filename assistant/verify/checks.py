@@ -449,17 +449,18 @@ def _halves(m: Measured, step: Step, axis: str) -> tuple[float, float]:
 
 
 def settled_at(w: Window, axis: str, band: float, flat_s: float) -> float | None:
-    """The first time from which ``axis`` stays within a band ``band`` wide (max − min) for
-    flat_s, in the frames of ``w`` (one half of a step); None if it never does."""
+    """The time from which ``axis`` stays, to the end of ``w`` (one half of a step), within a
+    band ``band`` wide (max − min), for at least flat_s; None if the end has no such stretch.
+    To the end: a plateau before a late command took effect is not the steady state."""
     t, v = w.t, w[axis]
     if not t.size:
         return None
-    ends = np.searchsorted(t, t + flat_s, "right")
-    for i in np.nonzero(t <= t[-1] - flat_s)[0]:
-        seg = v[i:ends[i]]
-        if float(seg.max() - seg.min()) <= band:
-            return float(t[i])
-    return None
+    high = np.maximum.accumulate(v[::-1])[::-1]  # max of v[i:]
+    low = np.minimum.accumulate(v[::-1])[::-1]
+    flat = np.nonzero((high - low) <= band)[0]  # a suffix: once out, every earlier i is too
+    if not flat.size or t[-1] - t[flat[0]] < flat_s:
+        return None
+    return float(t[flat[0]])
 
 
 def settle_band(limits: Mapping[str, float], target: float) -> float:

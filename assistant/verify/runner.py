@@ -390,7 +390,7 @@ class Runner:
             gain = self._limits(f"motion.{axis}.gain")
             step = Step(axis, plus, minus, t_plus=self.now())
             self._drive(axis, plus)
-            step.t_plus = self.now()
+            step.t_plus = self._on_wire(plus, step.t_plus)
             if i == 0:
                 def answered() -> bool:
                     w = ev.window(step.t_plus)
@@ -406,11 +406,13 @@ class Runner:
                 m.motion = "done"
                 self._judge("motion.selftest")
             self._hold(axis, step.t_plus, step.target, gain, T("{a} step +", "{a} 阶跃 +", a=axis))
+            t = self.now()
             self._drive(axis, minus)
-            step.t_minus = self.now()
+            step.t_minus = self._on_wire(minus, t)
             self._hold(axis, step.t_minus, step.target, gain, T("{a} step −", "{a} 阶跃 −", a=axis))
+            t = self.now()
             self.commander.stop_motion()
-            step.t_zero = self.now()
+            step.t_zero = self._on_wire((0.0, 0.0, 0.0), t)
             self.on_event(Driving(axis, (0.0, 0.0, 0.0)))
             self._wait_stopped(step.t_zero, T("{a}: stopping", "{a}：停止中", a=axis))
             step.t_end = self.now()
@@ -422,6 +424,21 @@ class Runner:
         self._judge("stand.no_yaw", "motion.straight_yaw", "floor.yaw_vs_gyro")
         self._distance()
         self._judge("floor.distance")
+
+    def _on_wire(self, command: tuple[float, float, float], since: float) -> float:
+        """When ``command`` went out (its first write from ``since`` on, from the link's Sent
+        items), in chassis seconds: the steps are timed from the wire, not from when the link
+        was told (a busy host writes later).  ``since`` if no write of it shows within 0.3 s."""
+        found: list[float] = []
+
+        def written() -> bool:
+            for t, values in self.evidence.commands[-64:]:  # chronological; a list append
+                if t >= since and all(abs(a - b) < 5e-4 for a, b in zip(values, command)):
+                    found.append(t)
+                    return True
+            return False
+        self._wait_until(written, 0.3, T("command on the wire", "指令已发出"))
+        return found[0] if found else since
 
     def _hold(self, axis: str, t0: float, target: float, limits: Mapping[str, float],
               what: Text) -> None:
