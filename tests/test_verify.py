@@ -5,7 +5,7 @@ references nothing outside itself, the JUnit XML has one testcase per check), an
 motion step leaves zero last on the wire.
 
 The full runs use the simulator's ``timescale=4`` (its clock and verify's run 4 times real
-time) and run three at a time in threads, once per module: ~80 s for ~40 runs.  The simulator
+time) and run three at a time in threads, once per module: ~80 s for ~50 runs.  The simulator
 runs its defaults, the C50X firmware's rules (``firmware=c50x``) and its integer speed loop
 (``motor=firmware``), unless a scenario says otherwise.
 """
