@@ -5,7 +5,7 @@ references nothing outside itself, the JUnit XML has one testcase per check), an
 motion step leaves zero last on the wire.
 
 The full runs use the simulator's ``timescale=4`` (its clock and verify's run 4 times real
-time) and run three at a time in threads, once per module: ~80 s for ~40 runs.  The simulator
+time) and run three at a time in threads, once per module: ~80 s for ~50 runs.  The simulator
 runs its defaults, the C50X firmware's rules (``firmware=c50x``) and its integer speed loop
 (``motor=firmware``), unless a scenario says otherwise.
 """
@@ -354,6 +354,7 @@ BOOTS = [("diff", "stand", "boot=10"), ("mec", "floor", "boot=10"),
          ("diff", "bench", "boot=10"), ("diff", "stand", "boot=10&selftest_failed=1"),
          ("diff", "stand", "boot=10&firmware=c50c"),
          ("diff", "stand", "boot=10&firmware=c50c&selftest_failed=1"),
+         ("diff", "stand", "boot=10&reversed=left"),  # the self-test catches a reversed motor
          ("diff", "stand", "")]  # no boot gate: it was on already
 
 
@@ -399,6 +400,14 @@ def test_older_firmware_keeps_its_own_gate_and_its_silent_self_test_failure(boot
     gate, st = _check(report, "boot.gate"), _check(report, "motion.selftest")
     assert gate["verdict"] == "fail" and "No self-test drive" in gate["why"]["en"], out
     assert st["verdict"] == "fail" and "flag_stop is 0 but nothing moved" in st["why"]["en"]
+
+
+def test_a_motor_wired_backwards_drives_the_self_test_the_wrong_way_and_fails_it(boots):
+    code, report, out = boots[("diff", "stand", "boot=10&reversed=left")]
+    gate, st = _check(report, "boot.gate"), _check(report, "motion.selftest")
+    assert gate["verdict"] == "fail" and "went the wrong way" in gate["why"]["en"], out
+    assert gate["value"] == pytest.approx(10, abs=0.3)  # not taken for the probe obeyed
+    assert st["verdict"] == "fail" and "flag_stop is 1 from the start" in st["why"]["en"]
 
 
 def test_a_chassis_that_was_on_already_obeys_the_probe_and_fails_the_gate(boots):

@@ -80,7 +80,7 @@ class Measured:
     interactive: bool = False
     rest: tuple[float, float] | None = None
     # when watched from power-on: {"t_on", "probe", "obeyed", "selftest_start", "selftest_peak",
-    # "flag_rise"} (times in chassis seconds; see _boot)
+    # "selftest_low", "flag_rise", "watched_s"} (times in chassis seconds; see _boot)
     boot: dict | None = None
     motion: str = "not planned"
     answer_s: float | None = None  # how long the first motion command took to show
@@ -322,6 +322,14 @@ def _boot(check: Check, m: Measured) -> Result:
             "not the firmware's boot gate (was it switched on when told?).",
             "自检行驶在首帧后 {g:.1f} 秒开始，不在 {lo:g}–{hi:g} 秒内：不是固件的启动门限（是否按提示上电？）。",
             **args), **detail)
+    low = b.get("selftest_low", 0.0)
+    if low < -L["probe_moving"]:
+        return check.result(FAIL, round(gate_s, 2), T(
+            "The gate ended after {g:.1f} s but the self-test drive went the wrong way (vx down to "
+            "{low:+.3f} m/s, up to {p:+.3f}): a motor wired backwards or the wrong car model; the "
+            "self-test fails that and the motors stay off (see motion.selftest).",
+            "启动门限在 {g:.1f} 秒后结束，但自检行驶方向错误（vx 低至 {low:+.3f} m/s，最高 {p:+.3f}）：电机接反或车型选错；"
+            "自检因此失败，电机保持关闭（见 motion.selftest）。", low=low, **args), **detail)
     if not seen:
         return check.result(FAIL, round(gate_s, 2), T(
             "The gate ended after {g:.1f} s but the self-test drive peaked at {p:.3f} m/s, not "
@@ -450,17 +458,18 @@ def _halves(m: Measured, step: Step, axis: str) -> tuple[float, float]:
 
 
 def settled_at(w: Window, axis: str, band: float, flat_s: float) -> float | None:
-    """The first time from which ``axis`` stays within a band ``band`` wide (max − min) for
-    flat_s, in the frames of ``w`` (one half of a step); None if it never does."""
+    """The time from which ``axis`` stays, to the end of ``w`` (one half of a step), within a
+    band ``band`` wide (max − min), for at least flat_s; None if the end has no such stretch.
+    To the end: a plateau before a late command took effect is not the steady state."""
     t, v = w.t, w[axis]
     if not t.size:
         return None
-    ends = np.searchsorted(t, t + flat_s, "right")
-    for i in np.nonzero(t <= t[-1] - flat_s)[0]:
-        seg = v[i:ends[i]]
-        if float(seg.max() - seg.min()) <= band:
-            return float(t[i])
-    return None
+    high = np.maximum.accumulate(v[::-1])[::-1]  # max of v[i:]
+    low = np.minimum.accumulate(v[::-1])[::-1]
+    flat = np.nonzero((high - low) <= band)[0]  # a suffix: once out, every earlier i is too
+    if not flat.size or t[-1] - t[flat[0]] < flat_s:
+        return None
+    return float(t[flat[0]])
 
 
 def settle_band(limits: Mapping[str, float], target: float) -> float:

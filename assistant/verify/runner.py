@@ -310,13 +310,16 @@ class Runner:
             w = ev.window(t_on)
             if not len(w):
                 return False
-            forward = np.nonzero(w["vx"] > L["selftest_moving"])[0]
-            if forward.size:
-                boot["selftest_start"] = float(w.t[forward[0]])
-                return True
-            backward = np.nonzero(w["vx"] < -L["probe_moving"])[0]
+            # Backwards before any gate could have ended: the probe obeyed.  Any motion after
+            # that (or forwards) is the self-test drive, going the right way or not.
+            early = w.t - t_on < L["gate_min_s"]
+            backward = np.nonzero(early & (w["vx"] < -L["probe_moving"]))[0]
             if probe and backward.size:
                 boot["obeyed"] = float(w.t[backward[0]])
+                return True
+            moving = np.nonzero(w.speed() > L["selftest_moving"])[0]
+            if moving.size:
+                boot["selftest_start"] = float(w.t[moving[0]])
                 return True
             flag = w["flag_stop"]
             zero = np.nonzero(flag == 0)[0]
@@ -341,6 +344,7 @@ class Runner:
                           T("self-test drive", "自检行驶"))
             w = self.evidence.window(boot["selftest_start"])
             boot["selftest_peak"] = float(w["vx"].max()) if len(w) else 0.0
+            boot["selftest_low"] = float(w["vx"].min()) if len(w) else 0.0
         self._wait_still()
 
     def _tilt(self) -> None:
@@ -394,7 +398,7 @@ class Runner:
             gain = self._limits(f"motion.{axis}.gain")
             step = Step(axis, plus, minus, t_plus=self.now())
             self._drive(axis, plus)
-            step.t_plus = self.now()
+            step.t_plus = self._on_wire(plus, step.t_plus)
             if i == 0:
                 def answered() -> bool:
                     w = ev.window(step.t_plus)
@@ -410,11 +414,13 @@ class Runner:
                 m.motion = "done"
                 self._judge("motion.selftest")
             self._hold(axis, step.t_plus, step.target, gain, T("{a} step +", "{a} 阶跃 +", a=axis))
+            t = self.now()
             self._drive(axis, minus)
-            step.t_minus = self.now()
+            step.t_minus = self._on_wire(minus, t)
             self._hold(axis, step.t_minus, step.target, gain, T("{a} step −", "{a} 阶跃 −", a=axis))
+            t = self.now()
             self.commander.stop_motion()
-            step.t_zero = self.now()
+            step.t_zero = self._on_wire((0.0, 0.0, 0.0), t)
             self.on_event(Driving(axis, (0.0, 0.0, 0.0)))
             self._wait_stopped(step.t_zero, T("{a}: stopping", "{a}：停止中", a=axis))
             step.t_end = self.now()
@@ -426,6 +432,21 @@ class Runner:
         self._judge("stand.no_yaw", "motion.straight_yaw", "floor.yaw_vs_gyro")
         self._distance()
         self._judge("floor.distance")
+
+    def _on_wire(self, command: tuple[float, float, float], since: float) -> float:
+        """When ``command`` went out (its first write from ``since`` on, from the link's Sent
+        items), in chassis seconds: the steps are timed from the wire, not from when the link
+        was told (a busy host writes later).  ``since`` if no write of it shows within 0.3 s."""
+        found: list[float] = []
+
+        def written() -> bool:
+            for t, values in self.evidence.commands[-64:]:  # chronological; a list append
+                if t >= since and all(abs(a - b) < 5e-4 for a, b in zip(values, command)):
+                    found.append(t)
+                    return True
+            return False
+        self._wait_until(written, 0.3, T("command on the wire", "指令已发出"))
+        return found[0] if found else since
 
     def _hold(self, axis: str, t0: float, target: float, limits: Mapping[str, float],
               what: Text) -> None:
