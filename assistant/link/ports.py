@@ -1,6 +1,9 @@
 """Which serial ports this machine has, which of them look like a WHEELTEC chassis, and how to
 find the same device again after it is unplugged.  Qt-free: the CLI's ``ports`` command and the
 window's port picker (polled off the GUI thread) share it.
+
+pyserial's list is completed on Linux from sysfs (``sysfs.py``): the ports of WCH's own
+drivers (``/dev/ttyCH343USB0`` for a CH9102 under ch343ser) are USB ports pyserial never shows.
 """
 from __future__ import annotations
 
@@ -10,6 +13,8 @@ from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
 from serial.tools import list_ports
+
+from . import sysfs as _sysfs
 
 # The USB-serial bridges WHEELTEC boards carry (protocol.md).
 CHASSIS_ADAPTERS: dict[tuple[int, int], str] = {
@@ -86,11 +91,35 @@ def _from_pyserial(p) -> PortInfo:
     return PortInfo(p.device, p.description or "", usb, p.manufacturer)
 
 
-def list_ports(comports: Callable[[], Iterable] = list_ports.comports) -> list[PortInfo]:
+def _from_sysfs(device: _sysfs.UsbDevice, tty: _sysfs.UsbTty, dev: str) -> PortInfo:
+    # The socket as pyserial words it: the device, or its interface when it has several.
+    location = tty.interface if len(device.interfaces) > 1 else device.name
+    usb = UsbIdentity(device.vid, device.pid, device.serial_number, location)
+    return PortInfo(os.path.join(dev, tty.name), device.product or tty.name, usb,
+                    device.manufacturer)
+
+
+def missed_ports(sysfs: str = _sysfs.SYSFS, dev: str = "/dev") -> list[PortInfo]:
+    """The USB serial ports pyserial's Linux list misses (``ttyCH343USB0``, ``ttyCH9344USB0``,
+    ``ttyCH341USB0``, ...), each with its USB identity; only those with a device node."""
+    found = []
+    for device in _sysfs.usb_devices(sysfs):
+        for tty in device.ttys:
+            if _sysfs.missed_by_pyserial(tty.name) and os.path.exists(os.path.join(dev, tty.name)):
+                found.append(_from_sysfs(device, tty, dev))
+    return found
+
+
+def list_ports(comports: Callable[[], Iterable] = list_ports.comports, *,
+               sysfs: str | None = _sysfs.SYSFS, dev: str = "/dev") -> list[PortInfo]:
     """Every serial port, likely chassis first, then by name.  The vendor's udev link is listed
-    as its own entry carrying the adapter's identity.  May take seconds on Windows: never call it
-    on the GUI thread."""
+    as its own entry carrying the adapter's identity.  ``sysfs``: where to look for the ports
+    pyserial misses (Linux; None: nowhere).  May take seconds on Windows: never call it on the
+    GUI thread."""
     found = [_from_pyserial(p) for p in comports()]
+    if sysfs is not None and sys.platform.startswith("linux"):
+        listed = {p.device for p in found}
+        found += [p for p in missed_ports(sysfs, dev) if p.device not in listed]
     if sys.platform != "win32" and os.path.islink(CONTROLLER_LINK):
         target = os.path.realpath(CONTROLLER_LINK)
         under = next((p for p in found if os.path.realpath(p.device) == target), None)
