@@ -620,8 +620,18 @@ def cmd_ports(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
 
 def cmd_udev_rule(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .resources import udev_rule
-    out.write(udev_rule())
+    out.write(udev_rule(args.chip))
     return 0
+
+
+def _usb_ids(text: str) -> tuple[int, int]:
+    vid, sep, pid = text.partition(":")
+    try:
+        if sep and len(vid) == 4 and len(pid) == 4:
+            return int(vid, 16), int(pid, 16)
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(f"'{text}' is not a USB ID such as 1a86:7523")
 
 
 def cmd_install_desktop(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
@@ -758,6 +768,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "bridge (CH9102, CH343, CH340, CP2102) the name "
                                    "/dev/wheeltec_controller.  Install it with: "
                                    f"{PROG} udev-rule | sudo tee /etc/udev/rules.d/99-wheeltec.rules")
+    u.add_argument("--chip", type=_usb_ids, metavar="VID:PID",
+                   help="the rule for this chip alone (e.g. 1a86:7523, a CH340), as "
+                        f"'{PROG} doctor' suggests for the chip it sees")
     u.set_defaults(run=cmd_udev_rule)
 
     i = sub.add_parser("install-desktop", help="add the window to the desktop's application menu",
@@ -772,6 +785,8 @@ def build_parser() -> argparse.ArgumentParser:
     from .verify.cli import add_parser as add_verify_parser  # post-flash checks (issue 14)
     add_verify_parser(sub, _ArgParser)
     add_export_parser(sub, _ArgParser)  # the capture's export
+    from .doctor.cli import add_parser as add_doctor_parser  # why is there no port? (issue 25)
+    add_doctor_parser(sub, _ArgParser)
     return p
 
 

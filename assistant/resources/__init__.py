@@ -7,6 +7,7 @@ PyInstaller bundle alike.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import sys
 from dataclasses import dataclass
@@ -24,9 +25,39 @@ def _file(name: str):
     return resources.files(__name__).joinpath(name)
 
 
-def udev_rule() -> str:
-    """The text of the udev rule that links the controller to /dev/wheeltec_controller."""
-    return _file(UDEV_RULE).read_text(encoding="utf-8")
+def udev_rule(chip: tuple[int, int] | None = None) -> str:
+    """The text of the udev rule that links the controller to /dev/wheeltec_controller; with
+    ``chip`` (VID, PID), the rule for that chip alone (the port doctor writes the one for the
+    chip it sees, so a lidar's CP2102 does not compete for the name with a CH340 chassis)."""
+    text = _file(UDEV_RULE).read_text(encoding="utf-8")
+    if chip is None:
+        return text
+    return _one_chip(text, *chip)
+
+
+_RULE_IDS = re.compile(r'ATTRS\{idVendor\}=="([0-9a-fA-F]{4})", ATTRS\{idProduct\}=="([0-9a-fA-F]{4})"')
+
+
+def _one_chip(text: str, vid: int, pid: int) -> str:
+    """The comments of the rule file, then its line for (vid, pid); a chip the file does not
+    list gets a line of the same form."""
+    head, rules, said = [], [], ""
+    for line in text.splitlines():
+        m = _RULE_IDS.search(line)
+        if m:
+            rules.append((line, (int(m.group(1), 16), int(m.group(2), 16)), said))
+        elif not rules:
+            head.append(line)
+        said = line[1:].strip() if line.startswith("#") else ""  # "# CH340" names the next
+    # the file's header ends at its last blank line before the rules (what follows names a chip)
+    blank = max((i for i, line in enumerate(head) if not line.strip()), default=len(head))
+    comments = head[:blank]
+    line, name = next(((r, n) for r, ids, n in rules if ids == (vid, pid)), (None, ""))
+    if line is None:
+        line = _RULE_IDS.sub(f'ATTRS{{idVendor}}=="{vid:04x}", ATTRS{{idProduct}}=="{pid:04x}"',
+                             rules[0][0])
+    name = f"{name} ({vid:04x}:{pid:04x})" if name else f"{vid:04x}:{pid:04x}"
+    return "\n".join(comments) + f"\n\n# {name}\n{line}\n"
 
 
 def desktop_entry() -> str:
