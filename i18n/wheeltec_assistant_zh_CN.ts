@@ -189,6 +189,37 @@
     </message>
 </context>
 <context>
+    <name>DoctorDialog</name>
+    <message>
+        <source>Why is there no port?</source>
+        <translation>为什么没有串口？</translation>
+    </message>
+    <message>
+        <source>Check again</source>
+        <translation>再检查一次</translation>
+    </message>
+    <message>
+        <source>Copy</source>
+        <translation>复制</translation>
+    </message>
+    <message>
+        <source>Checking the USB devices, drivers and ports…</source>
+        <translation>正在检查 USB 设备、驱动和串口…</translation>
+    </message>
+    <message>
+        <source>The check failed: {error}</source>
+        <translation>检查失败：{error}</translation>
+    </message>
+    <message>
+        <source>A chassis port can be opened: {ports}</source>
+        <translation>可以打开的底盘串口：{ports}</translation>
+    </message>
+    <message>
+        <source>No chassis port can be opened yet. Do the fix under the first PROBLEM, then press Check again.</source>
+        <translation>还没有可以打开的底盘串口。先按第一个“问题”下面的解决办法做，然后点“再检查一次”。</translation>
+    </message>
+</context>
+<context>
     <name>DrivePanel</name>
     <message>
         <source>Differential (diff)</source>
@@ -794,6 +825,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
+    </message>
+    <message>
+        <source>Why is there no &amp;port?</source>
+        <translation>为什么没有串口(&amp;P)？</translation>
     </message>
     <message>
         <source>About</source>

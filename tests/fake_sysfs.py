@@ -1,11 +1,15 @@
 """A fake Linux sysfs and /dev under a temporary directory, laid out as the kernel lays them
 out for a USB serial adapter: the device under its controller, its interface with a
 ``driver`` link, the tty under the interface (cdc_acm, WCH's drivers) or under a usb-serial
-port (ch341, cp210x), ``class/tty/NAME/device`` pointing back, and ``bus/usb/devices``."""
+port (ch341, cp210x), ``class/tty/NAME/device`` pointing back, and ``bus/usb/devices``; and
+a whole fake machine around it for the port doctor."""
 from __future__ import annotations
 
 import os
 import pathlib
+import stat
+
+from assistant.doctor import Environment
 
 # Drivers that make their ttys through usb-serial (ttyUSB0 under the interface, then tty/).
 USB_SERIAL_DRIVERS = ("ch341", "cp210x", "ftdi_sio", "pl2303")
@@ -65,3 +69,58 @@ class FakeSysfs:
             if node:
                 (self.dev / tty).write_bytes(b"")
         return device
+
+
+DIALOUT, ALICE = 20, 1000  # the group a port belongs to, and the user (and her own group)
+
+
+class Machine:
+    """A fake Linux machine for the port doctor: its sysfs, /dev, /proc and udev rules, who
+    the user is and which groups she has now (``session``) and at her next login (``login``),
+    and the kernel log (None: unreadable).  A node's owner, group and mode are made up by
+    ``own`` (the test cannot chown), as ``stat`` reports them."""
+
+    def __init__(self, tmp_path):
+        self.tmp = tmp_path
+        self.sysfs = FakeSysfs(tmp_path)
+        self.proc = tmp_path / "proc"
+        self.proc.mkdir()
+        self.rules = tmp_path / "rules.d"
+        self.rules.mkdir()
+        (tmp_path / "lock").mkdir()
+        self.nodes: dict[str, tuple[int, int, int]] = {}  # name -> (uid, gid, mode)
+        self.session, self.login = {ALICE, DIALOUT}, {ALICE, DIALOUT}
+        self.log: list[str] | None = []
+
+    def node(self, name: str) -> str:
+        return str(self.sysfs.dev / name)
+
+    def own(self, name: str, uid: int = 0, gid: int = DIALOUT, mode: int = 0o660) -> None:
+        self.nodes[name] = (uid, gid, mode)
+
+    def process(self, pid: int, comm: str, argv: list[str] = (), holding: str | None = None):
+        d = self.proc / str(pid)
+        (d / "fd").mkdir(parents=True)
+        (d / "comm").write_text(comm + "\n", encoding="utf-8")
+        (d / "cmdline").write_bytes(b"\0".join(a.encode() for a in (argv or [comm])) + b"\0")
+        if holding:
+            os.symlink(os.path.realpath(holding), d / "fd" / "5")
+
+    def stat(self, path: str) -> os.stat_result:
+        st = os.stat(path)
+        uid, gid, mode = self.nodes.get(os.path.basename(os.path.realpath(path)),
+                                        (0, DIALOUT, 0o660))
+        fields = list(st)
+        fields[0], fields[4], fields[5] = stat.S_IFCHR | mode, uid, gid
+        return os.stat_result(fields)
+
+    def env(self, **over) -> Environment:
+        values = dict(platform="linux", sysfs=str(self.sysfs.root), proc=str(self.proc),
+                      dev=str(self.sysfs.dev), rules_dirs=(str(self.rules),),
+                      controller_link=str(self.sysfs.dev / "wheeltec_controller"),
+                      lock_dirs=(str(self.tmp / "lock"),), uid=ALICE, user="alice",
+                      session_groups=frozenset(self.session), login_groups=frozenset(self.login),
+                      group_name={DIALOUT: "dialout", ALICE: "alice", 0: "root"}.get,
+                      stat=self.stat, kernel_log=lambda: self.log, self_pid=os.getpid())
+        values.update(over)
+        return Environment(**values)

@@ -6,11 +6,10 @@ from __future__ import annotations
 import io
 import json
 import os
-import stat
 from types import SimpleNamespace
 
 import pytest
-from fake_sysfs import FakeSysfs
+from fake_sysfs import ALICE, DIALOUT, Machine
 
 import assistant.doctor
 from assistant.cli import main
@@ -18,61 +17,11 @@ from assistant.doctor import NOTE, OK, PROBLEM, Environment, examine
 from assistant.doctor.environment import PnpDevice
 from assistant.doctor.render import render_text, user_language
 
-DIALOUT, ALICE = 20, 1000
 BRLTTY_LOG = ["usb 1-1: new full-speed USB device number 5 using xhci_hcd",
               "ch341 1-1:1.0: ch341-uart converter detected",
               "usb 1-1: ch341-uart converter now attached to ttyUSB0",
               "usb 1-1: usbfs: interface 0 claimed by ch341 while 'brltty' sets config #1",
               "ch341-uart ttyUSB0: ch341-uart converter now disconnected from ttyUSB0"]
-
-
-class Machine:
-    """A fake Linux machine: its sysfs, /dev, /proc and udev rules, and who the user is."""
-
-    def __init__(self, tmp_path):
-        self.tmp = tmp_path
-        self.sysfs = FakeSysfs(tmp_path)
-        self.proc = tmp_path / "proc"
-        self.proc.mkdir()
-        self.rules = tmp_path / "rules.d"
-        self.rules.mkdir()
-        (tmp_path / "lock").mkdir()
-        self.nodes: dict[str, tuple[int, int, int]] = {}  # name -> (uid, gid, mode)
-        self.session, self.login = {ALICE, DIALOUT}, {ALICE, DIALOUT}
-        self.log: list[str] | None = []
-
-    def node(self, name: str) -> str:
-        return str(self.sysfs.dev / name)
-
-    def own(self, name: str, uid: int = 0, gid: int = DIALOUT, mode: int = 0o660) -> None:
-        self.nodes[name] = (uid, gid, mode)
-
-    def process(self, pid: int, comm: str, argv: list[str] = (), holding: str | None = None):
-        d = self.proc / str(pid)
-        (d / "fd").mkdir(parents=True)
-        (d / "comm").write_text(comm + "\n", encoding="utf-8")
-        (d / "cmdline").write_bytes(b"\0".join(a.encode() for a in (argv or [comm])) + b"\0")
-        if holding:
-            os.symlink(os.path.realpath(holding), d / "fd" / "5")
-
-    def stat(self, path: str) -> os.stat_result:
-        st = os.stat(path)
-        uid, gid, mode = self.nodes.get(os.path.basename(os.path.realpath(path)),
-                                        (0, DIALOUT, 0o660))
-        fields = list(st)
-        fields[0], fields[4], fields[5] = stat.S_IFCHR | mode, uid, gid
-        return os.stat_result(fields)
-
-    def env(self, **over) -> Environment:
-        values = dict(platform="linux", sysfs=str(self.sysfs.root), proc=str(self.proc),
-                      dev=str(self.sysfs.dev), rules_dirs=(str(self.rules),),
-                      controller_link=str(self.sysfs.dev / "wheeltec_controller"),
-                      lock_dirs=(str(self.tmp / "lock"),), uid=ALICE, user="alice",
-                      session_groups=frozenset(self.session), login_groups=frozenset(self.login),
-                      group_name={DIALOUT: "dialout", ALICE: "alice", 0: "root"}.get,
-                      stat=self.stat, kernel_log=lambda: self.log, self_pid=os.getpid())
-        values.update(over)
-        return Environment(**values)
 
 
 linux_fake = pytest.mark.skipif(os.name != "posix", reason="the fake tree uses symlinks")

@@ -211,6 +211,9 @@ class MainWindow(Retranslating, QMainWindow):
         self.help_menu = self.menuBar().addMenu("")
         self.about_action = QAction(self)
         self.about_action.triggered.connect(self._about)
+        self.doctor_action = QAction(self, objectName="doctorAction")  # the port doctor
+        self.doctor_action.triggered.connect(self.open_doctor)
+        self.help_menu.addAction(self.doctor_action)
         self.help_menu.addAction(self.about_action)
 
     def retranslate(self) -> None:
@@ -228,6 +231,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.verify_action.setText(self.tr("&Verify chassis…"))
         self.help_menu.setTitle(self.tr("&Help"))
         self.about_action.setText(self.tr("&About"))
+        self.doctor_action.setText(self.tr("Why is there no &port?"))
         self.receive_pane.retranslate()
         self.capture.retranslate()
         if hasattr(self, "_status_timer"):
@@ -499,6 +503,11 @@ class MainWindow(Retranslating, QMainWindow):
         self._verify_dialog.show()
         self._verify_dialog.raise_()
         self._verify_dialog.activateWindow()
+
+    def open_doctor(self) -> None:
+        """Help → Why is there no port?: the port doctor's report (ui/doctor_dialog.py)."""
+        from .doctor_dialog import show_doctor
+        show_doctor(self)
 
     def set_verifying(self, evidence) -> None:
         """A guided check starts (its Evidence, fed from the drain) or ends (None): the link
