@@ -304,3 +304,31 @@ def test_render_text_puts_the_fix_under_its_finding():
     assert render_text(report, "en").splitlines()[1:3] == ["  PROBLEM  gone",
                                                            "           fix: plug"]
     assert "  问题  不见了" in render_text(report, "zh")
+
+
+def test_the_doctor_imports_and_runs_where_the_posix_only_modules_are_missing():
+    """Windows has no grp, pwd, fcntl, termios or /proc: the doctor must not need them."""
+    import subprocess
+    import sys
+    import textwrap
+    code = textwrap.dedent("""
+        import sys
+        import serial, serial.tools.list_ports  # pyserial's POSIX back end may have them; ours not
+        for name in ("grp", "pwd", "fcntl", "termios", "tty", "pty"):
+            sys.modules[name] = None  # importing it now raises ImportError
+        from types import SimpleNamespace
+        from assistant.doctor import Environment, examine
+        from assistant.doctor.render import render_text
+        from assistant.doctor.environment import _group_name, _login_groups
+        assert _login_groups("alice") is None and _group_name(20) == "20"
+        com = SimpleNamespace(device="COM4", vid=0x10C4, pid=0xEA60, manufacturer="Silicon Labs",
+                              description="Silicon Labs CP210x USB to UART Bridge (COM4)")
+        report = examine(Environment(platform="win32", comports=lambda: [com]))
+        assert report.usable == ("COM4",), report
+        print(render_text(report, "zh").splitlines()[-1])
+    """)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=60, cwd=os.path.dirname(os.path.dirname(__file__)),
+                            encoding="utf-8")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "结论：COM4 可以打开。"
