@@ -2,6 +2,25 @@
 <!DOCTYPE TS>
 <TS version="2.1" language="zh_CN">
 <context>
+    <name>BaudOffer</name>
+    <message>
+        <source>Finding the baud rate (listening, sending nothing)…</source>
+        <translation>正在查找波特率（只监听，不发送）…</translation>
+    </message>
+    <message>
+        <source>Bytes but no valid frame: find the baud rate</source>
+        <translation>有数据但没有有效帧：查找波特率</translation>
+    </message>
+    <message>
+        <source>The baud rate could not be looked for: {error}</source>
+        <translation>无法查找波特率：{error}</translation>
+    </message>
+    <message>
+        <source>{port} speaks at {baud} baud: reopened at that rate.</source>
+        <translation>{port} 的波特率是 {baud}：已按这个波特率重新打开。</translation>
+    </message>
+</context>
+<context>
     <name>CaptureControls</name>
     <message>
         <source>&amp;Record</source>

@@ -1,116 +1,24 @@
-"""The baud finder names the rate a chassis speaks at, listening only.
-
-A pty has no baud rate of its own, so the test's chassis plays a UART at a fixed rate: before
-each write it reads the speed the finder set on the slave (``tcgetattr`` on the master shows
-the slave's settings) and, unless the two match, turns its bytes into what a UART at the
-finder's rate would make of them (the line's bits resampled at the other rate, framing errors
-as NUL).  Whatever the finder writes would arrive at the master: nothing may."""
+"""The baud finder names the rate a chassis speaks at, listening only: against a pty chassis
+that garbles its bytes unless the finder's rate is its own (tests/uart_chassis.py), and whose
+master would receive whatever the finder wrote: nothing may arrive."""
 from __future__ import annotations
 
-import errno
 import io
 import json
 import os
-import select
-import threading
-import tty
 
 import pytest
-from wire import uplink
 
 import assistant.doctor
 from assistant.cli import main
 from assistant.doctor import Environment
 from assistant.doctor.baud import STANDARD_BAUDS, find_baud
+from assistant.doctor.garble import GarbleWatch
 
-termios = pytest.importorskip("termios")
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
-
-SPEEDS = {getattr(termios, f"B{b}"): b for b in (*STANDARD_BAUDS, 1200, 4800, 250000)
-          if hasattr(termios, f"B{b}")}
-
-
-def uart_bits(data: bytes) -> list[int]:
-    """The line level, one entry per bit time of the sender: idle, then per byte a start bit,
-    8 data bits LSB first and a stop bit; then idle again."""
-    bits = [1, 1]
-    for byte in data:
-        bits += [0] + [(byte >> i) & 1 for i in range(8)] + [1]
-    return bits + [1, 1]
-
-
-def as_received(data: bytes, sent_at: int, read_at: int) -> bytes:
-    """What a UART reading at ``read_at`` baud makes of ``data`` sent at ``sent_at``."""
-    if sent_at == read_at:
-        return data
-    bits = uart_bits(data)
-    tx, rx = 1.0 / sent_at, 1.0 / read_at
-
-    def level(t: float) -> int:
-        i = int(t / tx)
-        return bits[i] if i < len(bits) else 1
-
-    out, t = bytearray(), 0.0
-    while True:
-        # the next falling edge at or after t (edges fall on the sender's bit boundaries)
-        i = max(1, int(t / tx + 0.999999))
-        while i < len(bits) and not (bits[i] == 0 and bits[i - 1] == 1):
-            i += 1
-        if i >= len(bits):
-            return bytes(out)
-        start = i * tx
-        value = sum(level(start + (k + 1.5) * rx) << k for k in range(8))
-        framing_error = level(start + 9.5 * rx) == 0
-        out.append(0 if framing_error else value)
-        t = start + 9.5 * rx
-
-
-class UartChassis(threading.Thread):
-    """Sends uplink frames at ``baud`` into the pty's master, garbled for any other rate the
-    reader set; keeps whatever the reader wrote."""
-
-    def __init__(self, baud: int | None) -> None:
-        super().__init__(daemon=True, name=f"uart chassis {baud}")
-        self.baud = baud  # None: silent
-        self.master, slave = os.openpty()
-        self.path = os.ttyname(slave)
-        tty.setraw(slave)  # no echo of what the chassis sends back into its own ears
-        os.close(slave)  # the finder opens the slave by its name, as a port
-        os.set_blocking(self.master, False)
-        self.frames = uplink(vx=120, vz=-300) + uplink(battery_mv=23800)
-        self.received = bytearray()
-        self.stop = threading.Event()
-
-    def run(self) -> None:
-        while not self.stop.wait(0.01):
-            try:
-                readable, _, _ = select.select([self.master], [], [], 0)
-                if readable:
-                    self.received += os.read(self.master, 4096)
-            except OSError as e:
-                if e.errno != errno.EIO:  # EIO: no one has the slave open right now
-                    raise
-            if self.baud is None:
-                continue
-            reader = SPEEDS.get(termios.tcgetattr(self.master)[5], 0)
-            try:
-                os.write(self.master, as_received(self.frames, self.baud, reader))
-            except OSError as e:
-                if e.errno not in (errno.EAGAIN, errno.EIO):
-                    raise
-
-    def __enter__(self) -> "UartChassis":
-        self.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.stop.set()
-        self.join()
-        try:
-            self.received += os.read(self.master, 4096)
-        except OSError:
-            pass
-        os.close(self.master)
+if os.name == "posix":
+    from uart_chassis import UartChassis, as_received
+    from wire import uplink
 
 
 def test_the_resampler_garbles_a_mismatched_rate_and_keeps_a_matched_one():
@@ -173,3 +81,24 @@ def test_doctor_port_baud_exits_1_when_no_rate_fits(tmp_path, monkeypatch):
     baud = next(f for f in report["findings"] if f["cause"] == "baud")
     assert baud["level"] == "problem" and "said nothing" in baud["said"]["en"]
     assert baud["facts"]["fits"] is None
+
+
+def test_the_finder_is_offered_after_seconds_of_bytes_with_no_valid_frame():
+    watch = GarbleWatch()
+    assert not watch.observe(0.0, 0, 0, True)
+    assert not watch.observe(1.0, 100, 0, True)  # garble starts at t = 1
+    assert not watch.observe(3.5, 400, 0, True)
+    assert watch.observe(4.1, 500, 0, True)  # 3 s of garble: offer, once
+    assert not watch.observe(5.0, 600, 0, True)
+    assert not watch.observe(6.0, 700, 3, True)  # frames came: the watch starts again
+    assert not watch.observe(10.0, 2000, 3, True)  # frames (3) and bytes since: again garble
+    assert watch.observe(10.0 + 3.0 + 0.1, 2100, 3, True)
+
+
+def test_the_finder_is_not_offered_for_a_quiet_port_a_trickle_or_a_closed_one():
+    watch = GarbleWatch()
+    assert not any(watch.observe(t, 0, 0, True) for t in range(20))  # silent: nothing to fix
+    watch = GarbleWatch()
+    assert not any(watch.observe(t, t, 0, True) for t in range(0, 40))  # < 48 bytes in all
+    watch = GarbleWatch()
+    assert not any(watch.observe(t, 1000 * t, 0, False) for t in range(10))

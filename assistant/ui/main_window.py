@@ -27,6 +27,7 @@ from ..session import Session
 from ..session.drive import Mismatch, ModelCheck, model_from_url
 from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
+from .baud_offer import BaudOffer
 from .capture_controls import CaptureControls
 from .drive_panel import DrivePanel
 from .health_badges import HealthBadges
@@ -146,6 +147,7 @@ class MainWindow(Retranslating, QMainWindow):
             make_steady(label, "0" * 14)
             self.statusBar().addPermanentWidget(label)
         self._build_menus()
+        self.baud_offer = BaudOffer(self)  # bytes but no frame: offer the baud finder
 
         # Drain on a throttle (see _schedule_drain), and a flood in slices (see drain).
         self._tick = QTimer(self, singleShot=True)
@@ -427,6 +429,7 @@ class MainWindow(Retranslating, QMainWindow):
         put("sent", self.tr("sent: %1").replace("%1", str(s.writes)))
         if self.link_quality.isVisible():
             self.link_quality.show_stats(s, live)
+        self.baud_offer.observe(s, live)
 
     # -- the pages built when first shown -------------------------------------------------
 

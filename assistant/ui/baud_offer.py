@@ -1,0 +1,125 @@
+"""The window's offer of the baud finder: when the open port gives bytes but no valid frame
+for a few seconds (``doctor/garble.py`` decides), a button in the status bar offers to find
+the rate.  Pressed, it closes the port (the link sends its zero as it always does), listens
+at each standard rate without sending (``doctor/baud.py``, on a thread of its own), and
+reopens the port at the rate that fits, saying so in the status bar.
+
+Which thread: everything here runs in the GUI thread except ``_scan``, which hands its
+result back through the ``_found`` signal (queued to the GUI thread).
+"""
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import replace
+
+from PySide6.QtCore import QEvent, QObject, Signal, Slot
+from PySide6.QtWidgets import QPushButton
+
+from ..doctor import baud
+from ..doctor.garble import GarbleWatch
+from ..link import LineSettings, PortOpenError
+from .boundary import qt_override
+
+
+class BaudOffer(QObject):
+    """Signals (GUI thread): ``scanned(BaudScan | None)`` when a scan ends (None: the port
+    could not be opened for it)."""
+    scanned = Signal(object)
+    _found = Signal(object, object)  # from the scan's thread: (LineSettings, BaudScan | error)
+
+    def __init__(self, window) -> None:
+        super().__init__(window)
+        self.window = window
+        self.watch = GarbleWatch()
+        self.button = QPushButton(objectName="baudOfferButton")
+        self.button.setFlat(True)
+        self.button.setStyleSheet("color: #b35900; font-weight: bold;")
+        self.button.hide()
+        self.button.clicked.connect(self.scan)
+        self.button.installEventFilter(self)  # its LanguageChange retranslates it
+        window.statusBar().addWidget(self.button)
+        self._thread: threading.Thread | None = None
+        self._found.connect(self._on_found)
+        self.retranslate()
+
+    def retranslate(self) -> None:
+        if self._thread is not None:
+            self.button.setText(self.tr("Finding the baud rate (listening, sending nothing)…"))
+        else:
+            self.button.setText(self.tr("Bytes but no valid frame: find the baud rate"))
+
+    @qt_override(False)
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:
+        if watched is self.button and event.type() == QEvent.Type.LanguageChange:
+            self.retranslate()
+        return False
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None
+
+    def observe(self, snapshot, live: bool) -> None:
+        """The status tick: offer the scan once the port has given garble long enough."""
+        status = self.window.controller.status
+        device = live and status is not None and "://" not in status.url
+        if self.watch.observe(time.monotonic(), snapshot.bytes_in, snapshot.frames,
+                              bool(device)):
+            self.button.show()
+        elif snapshot.frames and self._thread is None:
+            self.button.hide()
+
+    def scan(self) -> None:
+        status = self.window.controller.status
+        if self._thread is not None or status is None or "://" in status.url:
+            return
+        try:
+            settings = self.window.port_bar.line_settings().with_url(status.url)
+        except ValueError:
+            settings = LineSettings(status.url)
+        self.window.close_port()  # the finder needs the port to itself
+        self.button.setEnabled(False)
+        self._thread = threading.Thread(target=self._scan, args=(settings,),
+                                        name="baud finder", daemon=True)
+        self.retranslate()
+        self._thread.start()
+
+    def _scan(self, settings: LineSettings) -> None:  # the finder's thread
+        try:
+            result = baud.find_baud(settings.url)
+        except (PortOpenError, OSError) as e:
+            result = e
+        try:
+            self._found.emit(settings, result)
+        except RuntimeError:  # the window was deleted meanwhile
+            pass
+
+    @Slot(object, object)
+    def _on_found(self, settings: LineSettings, result) -> None:
+        self.finish()
+        self.button.setEnabled(True)
+        self.button.hide()
+        self.retranslate()
+        bar = self.window.statusBar()
+        if not isinstance(result, baud.BaudScan):
+            bar.showMessage(self.tr("The baud rate could not be looked for: {error}").format(
+                error=str(result)), 15000)
+            self.scanned.emit(None)
+            return
+        fits = result.fits
+        if fits is not None:
+            self.window.port_bar.baud_combo.setCurrentText(str(fits))
+            self.window.open_port(replace(settings, baud=fits), self.window.port_bar
+                                  .reconnect_enabled())
+            bar.showMessage(self.tr("{port} speaks at {baud} baud: reopened at that rate.")
+                            .format(port=settings.url, baud=fits), 15000)
+        else:
+            lang = getattr(self.window, "lang", "en")
+            bar.showMessage(baud.verdict(result).said.get(lang), 20000)
+        self.scanned.emit(result)
+
+    def finish(self) -> None:
+        """Wait for a scan still running (at most the eight rates' listening)."""
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
