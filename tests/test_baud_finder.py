@@ -102,3 +102,12 @@ def test_the_finder_is_not_offered_for_a_quiet_port_a_trickle_or_a_closed_one():
     assert not any(watch.observe(t, t, 0, True) for t in range(0, 40))  # < 48 bytes in all
     watch = GarbleWatch()
     assert not any(watch.observe(t, 1000 * t, 0, False) for t in range(10))
+
+
+def test_doctor_port_baud_on_a_port_that_cannot_be_opened_says_why_it_did_not_listen(
+        tmp_path, monkeypatch):
+    monkeypatch.setattr(assistant.doctor, "system", lambda: _plain_machine(tmp_path))
+    out = io.StringIO()
+    assert main(["doctor", str(tmp_path / "ttyUSB9"), "--baud", "--lang", "en"], out=out) == 1
+    assert "does not exist" in out.getvalue()
+    assert "was not looked for: the port cannot be opened yet" in out.getvalue()

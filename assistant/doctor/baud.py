@@ -147,3 +147,14 @@ def with_baud(report: Report, port: str,
     usable = report.usable if finding.level != PROBLEM else tuple(
         p for p in report.usable if p != port)
     return replace(report, findings=findings, usable=usable)
+
+
+def not_looked_for(report: Report, port: str) -> Report:
+    """The report with a word that the baud rate was not looked for: the port cannot be
+    opened (the findings above say why)."""
+    finding = Finding("baud", NOTE,
+                      Text(f"The baud rate of {port} was not looked for: the port cannot be "
+                           f"opened yet (see above).",
+                           f"没有查找 {port} 的波特率：这个串口现在还打不开（原因见上）。"),
+                      port=port)
+    return replace(report, findings=report.findings + (finding,))

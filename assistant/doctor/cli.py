@@ -40,9 +40,10 @@ def cmd_doctor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     if args.baud and not args.port:
         raise ValueError("--baud needs the PORT to listen to")
     report = examine(port=args.port)
-    if args.baud and report.usable:
-        from .baud import with_baud
-        report = with_baud(report, args.port)
+    if args.baud:
+        from .baud import not_looked_for, with_baud
+        report = with_baud(report, args.port) if report.usable else not_looked_for(report,
+                                                                                   args.port)
     if args.json:
         out.write(json.dumps(report.to_json(), ensure_ascii=False) + "\n")
     else:
