@@ -27,6 +27,7 @@ from ..session import Session
 from ..session.drive import Mismatch, ModelCheck, model_from_url
 from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
+from .baud_offer import BaudOffer
 from .capture_controls import CaptureControls
 from .drive_panel import DrivePanel
 from .elided import ElidingStatusBar
@@ -157,6 +158,7 @@ class MainWindow(Retranslating, QMainWindow):
             make_steady(label, "0" * 14)
             self.statusBar().addPermanentWidget(label)
         self._build_menus()
+        self.baud_offer = BaudOffer(self)  # bytes but no frame: offer the baud finder
 
         # Drain on a throttle (see _schedule_drain), and a flood in slices (see drain).
         self._tick = QTimer(self, singleShot=True)
@@ -222,6 +224,9 @@ class MainWindow(Retranslating, QMainWindow):
         self.help_menu = self.menuBar().addMenu("")
         self.about_action = QAction(self)
         self.about_action.triggered.connect(self._about)
+        self.doctor_action = QAction(self, objectName="doctorAction")  # the port doctor
+        self.doctor_action.triggered.connect(self.open_doctor)
+        self.help_menu.addAction(self.doctor_action)
         self.help_menu.addAction(self.about_action)
 
     def retranslate(self) -> None:
@@ -239,6 +244,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.verify_action.setText(self.tr("&Verify chassis…"))
         self.help_menu.setTitle(self.tr("&Help"))
         self.about_action.setText(self.tr("&About"))
+        self.doctor_action.setText(self.tr("Why is there no &port?"))
         self.receive_pane.retranslate()
         self.capture.retranslate()
         if hasattr(self, "_status_timer"):
@@ -433,6 +439,7 @@ class MainWindow(Retranslating, QMainWindow):
         put("sent", self.tr("sent: %1").replace("%1", str(s.writes)))
         if self.link_quality.body.isVisible():  # shown and not folded
             self.link_quality.show_stats(s, live)
+        self.baud_offer.observe(s, live)
 
     # -- the pages built when first shown -------------------------------------------------
 
@@ -509,6 +516,11 @@ class MainWindow(Retranslating, QMainWindow):
         self._verify_dialog.show()
         self._verify_dialog.raise_()
         self._verify_dialog.activateWindow()
+
+    def open_doctor(self) -> None:
+        """Help → Why is there no port?: the port doctor's report (ui/doctor_dialog.py)."""
+        from .doctor_dialog import show_doctor
+        show_doctor(self)
 
     def set_verifying(self, evidence) -> None:
         """A guided check starts (its Evidence, fed in the link's thread, not by the drain:
