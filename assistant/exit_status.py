@@ -7,7 +7,7 @@ from __future__ import annotations
 OK = 0
 # verify: a check failed (the chassis is not good).  Python itself also exits 1 after an
 # unhandled exception, with a traceback: that is a bug to report, never a verdict.
-CHECK_FAILED = 1
+CHECK_FAILED = 1  # also doctor's: no chassis port is usable yet (its findings say why)
 # Bad input: an argument, a file or a path the command cannot use, said before anything is
 # sent or written (a report or recording path that cannot be written is refused before the
 # first motion); a capture that is damaged or ends inside a record (decode, export, replay://).

@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import TextIO
 
-EXIT_FINDINGS = 1
+from ..exit_status import CHECK_FAILED as EXIT_FINDINGS  # noqa: F401 (the README's one table; for callers)
 
 
 def add_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:

@@ -51,7 +51,8 @@ class Report:
     @property
     def exit_status(self) -> int:
         """0 when a chassis port (the one asked about) is usable, 1 otherwise."""
-        return 0 if self.usable else 1
+        from ..exit_status import CHECK_FAILED, OK
+        return OK if self.usable else CHECK_FAILED
 
     def to_json(self) -> dict:
         return {"platform": self.platform, "port": self.port, "usable": list(self.usable),
