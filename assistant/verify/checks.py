@@ -449,22 +449,35 @@ def _halves(m: Measured, step: Step, axis: str) -> tuple[float, float]:
 
 
 def settled_at(w: Window, axis: str, band: float, flat_s: float) -> float | None:
-    """The time from which ``axis`` stays, to the end of ``w`` (one half of a step), within a
-    band ``band`` wide (max − min), for at least flat_s; None if the end has no such stretch.
-    To the end: a plateau before a late command took effect is not the steady state."""
+    """The earliest time from which ``axis``, to the end of ``w`` (one half of a step), is
+    flat: a straight line through it changes by at most ``band`` over it, the frames scatter
+    about that line by at most ``band`` (standard deviation), and it lasts flat_s or more.
+    None if there is no such stretch.  To the end: a plateau before a late command took effect
+    is not the steady state; a line, not max − min: the reported vz of a two-wheel chassis
+    carries its encoders' noise over its track, which a band this narrow would never hold."""
     t, v = w.t, w[axis]
-    if not t.size:
+    if t.size < 3:
         return None
-    high = np.maximum.accumulate(v[::-1])[::-1]  # max of v[i:]
-    low = np.minimum.accumulate(v[::-1])[::-1]
-    flat = np.nonzero((high - low) <= band)[0]  # a suffix: once out, every earlier i is too
-    if not flat.size or t[-1] - t[flat[0]] < flat_s:
-        return None
-    return float(t[flat[0]])
+    x = t - t[0]  # shifted: the sums of squares of monotonic seconds would cancel
+
+    def suffix(a: np.ndarray) -> np.ndarray:
+        return np.cumsum(a[::-1])[::-1]
+    n = np.arange(t.size, 0, -1, dtype=float)
+    mx, mv = suffix(x) / n, suffix(v) / n
+    var_x = np.maximum(suffix(x * x) / n - mx * mx, 0.0)
+    cov = suffix(x * v) / n - mx * mv
+    var_v = np.maximum(suffix(v * v) / n - mv * mv, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = np.where(var_x > 0, cov / var_x, 0.0)
+        scatter = np.sqrt(np.maximum(var_v - np.where(var_x > 0, cov * cov / var_x, 0.0), 0.0))
+    length = t[-1] - t
+    ok = (length >= flat_s) & (np.abs(slope) * length <= band) & (scatter <= band) & (n >= 3)
+    found = np.nonzero(ok)[0]
+    return float(t[found[0]]) if found.size else None
 
 
 def settle_band(limits: Mapping[str, float], target: float) -> float:
-    """How flat a settled response is: within flat × |command|, never finer than flat_floor."""
+    """How flat a settled response is: flat × |command|, never finer than flat_floor."""
     return max(limits["flat"] * abs(target), limits["flat_floor"])
 
 
@@ -915,9 +928,10 @@ def _axis_checks(axis: str) -> list[Check]:
                 "has settled (flat within 2 % for 0.5 s; each half is held up to 5 s for it).",
                 "稳态反馈 {a} 与指令之比（两个方向），在响应稳定后测量（2 % 内保持 0.5 秒；每半段最长保持 5 秒）。", a=axis),
               {"min": 0.9, "max": 1.1,
-               # settled: every frame within a band flat × |command| wide for flat_s; the C50X's
-               # integer PI leaves a steady error of up to 1/300 m/s per wheel (3 % of 0.1 m/s)
-               # and a slow motor takes longer to get there, not to another value
+               # settled: from then on to the end of the half (flat_s at least) a line through
+               # the frames changes by at most flat × |command| and they scatter about it by no
+               # more; the C50X's integer PI leaves a steady error of up to 1/300 m/s per wheel
+               # (3 % of 0.1 m/s) and a slow motor takes longer to get there, not elsewhere
                "flat": 0.02, "flat_s": 0.5,
                "flat_floor": 0.003,  # three counts of the uplink's 0.001: its own jitter
                "max_hold_s": 5.0},  # the longest the runner holds a half waiting for it
