@@ -1910,8 +1910,8 @@ Text: characters with a line ending.</source>
         <translation>关闭</translation>
     </message>
     <message>
-        <source>After power-on the firmware ignores every command for about 12 s (flag_stop is set: the boot gate) and then drives itself forward briefly as a self-test. If you switch it on now, tick the box below; otherwise the check waits while flag_stop is set, and a chassis that answers no command is reported as the self-test / enable switch case.</source>
-        <translation>上电后固件约 12 秒内忽略所有指令（flag_stop 置位：启动门限），随后自行短暂前进作为自检。若您现在开机，请勾选下面的选项；否则检查会在 flag_stop 置位期间等待，对指令毫无响应的底盘将报告为自检 / 使能开关问题。</translation>
+        <source>After power-on the firmware ignores every command for about 10 s (the boot gate; on C50X flag_stop stays 0 through it) and then drives itself briefly as a self-test. A failed self-test sets flag_stop to 1 for good. If you switch it on now, tick the box below; otherwise a flag_stop of 1 at the start fails the self-test check at once, and a chassis that answers no command with flag_stop 0 is reported as the self-test / enable switch case (older firmware).</source>
+        <translation>上电后固件约 10 秒内忽略所有指令（启动门限；C50X 在此期间 flag_stop 保持 0），随后自行短暂行驶作为自检。自检失败会让 flag_stop 一直为 1。若您现在开机，请勾选下面的选项；否则一开始 flag_stop 为 1 会让自检检查立即失败，而 flag_stop 为 0 且对指令毫无响应的底盘将报告为自检 / 使能开关问题（旧版固件）。</translation>
     </message>
     <message>
         <source>&lt;b&gt;Bench.&lt;/b&gt; Nothing is driven. Switch the chassis on (or leave it on), keep it still and level: the link, the battery and the IMU are checked at rest.</source>

@@ -102,7 +102,8 @@ class ModesPanel(Retranslating, QScrollArea):
         for col, (axis, unit) in enumerate((("vx", "m/s"), ("vy", "m/s"), ("vz", "rad/s"))):
             spin = QDoubleSpinBox(objectName=f"docking_{axis}", decimals=3, singleStep=0.01,
                                   minimum=-3.5, maximum=3.5, suffix=f" {unit}")
-            spin.setValue(0.15 if axis == "vx" else 0.0)
+            # the C50X firmware's own docking speeds: backwards onto the dock, turning 0.2
+            spin.setValue({"vx": -0.1, "vz": 0.2}.get(axis, 0.0))
             spin.valueChanged.connect(self._show_docking_frame)
             label = QLabel(axis[1].upper())
             dock.addWidget(label, 1, 2 * col)

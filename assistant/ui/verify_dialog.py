@@ -347,11 +347,12 @@ class VerifyDialog(Retranslating, QDialog):
 
     def _instruction(self, setup: str) -> str:
         boot = self.tr(
-            "After power-on the firmware ignores every command for about 12 s (flag_stop is "
-            "set: the boot gate) and then drives itself forward briefly as a self-test. If you "
-            "switch it on now, tick the box below; otherwise the check waits while flag_stop is "
-            "set, and a chassis that answers no command is reported as the self-test / enable "
-            "switch case.")
+            "After power-on the firmware ignores every command for about 10 s (the boot gate; "
+            "on C50X flag_stop stays 0 through it) and then drives itself briefly as a "
+            "self-test. A failed self-test sets flag_stop to 1 for good. If you switch it on "
+            "now, tick the box below; otherwise a flag_stop of 1 at the start fails the "
+            "self-test check at once, and a chassis that answers no command with flag_stop 0 "
+            "is reported as the self-test / enable switch case (older firmware).")
         if setup == "bench":
             text = self.tr(
                 "<b>Bench.</b> Nothing is driven. Switch the chassis on (or leave it on), keep "
