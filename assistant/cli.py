@@ -415,13 +415,24 @@ class _Reporter:
             return
         if not isinstance(item, Received):
             return
-        n = len(item.batch.blocks["uplink"]) if "uplink" in item.batch.blocks else 0
+        block = item.batch.blocks.get("uplink")
+        n = len(block) if block is not None else 0
         if n:
+            # By the read each frame's last byte came in (the link hands several reads over
+            # at once; a replay, each recorded read alone): the same figure either way.
+            size = block.spec.length
             if self.first_t is None:
-                self.first_t, self.first_n = item.mono, n
                 self._segment_start = self.uplink
+                first_end = int(block.offsets[0]) + size
+                read = next(((end, mono) for end, mono in item.arrival_stamps()
+                             if end >= first_end), None)
+                if read is None:  # stamps that do not cover it: the whole item at its time
+                    self.first_t, self.first_n = item.mono, n
+                else:
+                    self.first_t = read[1]
+                    self.first_n = int((block.offsets + size <= read[0]).sum())
             self.uplink += n
-            self.last_t = item.mono
+            self.last_t = self._arrivals.mono(int(block.offsets[-1]) + size, item)
         if not self.show:
             return
         # each event at the time its last byte arrived (the link stamps every read)

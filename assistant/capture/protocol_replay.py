@@ -13,7 +13,8 @@ from .replay import Player, ReplayWriteRefused, open_player
 
 class Serial(SerialBase):
     """A ``replay://`` port.  ``player`` is the Player (transport controls); the link asks
-    ``recorded_reads(data)`` for the recorded reads and times behind what it read."""
+    ``recorded_traffic(data)`` for the recorded reads and times behind what it read, and what
+    was recorded between them."""
 
     def __init__(self, *args, **kwargs) -> None:
         self.player: Player | None = None
@@ -80,6 +81,16 @@ class Serial(SerialBase):
         """``data`` (the last read) as the recorded reads it came from, each with its recorded
         wall-clock and monotonic time (the link stamps them so)."""
         return self._player().stamps(data)
+
+    def recorded_traffic(self, data: bytes) -> list:
+        """The same, with the writes and the port's losses and returns recorded between those
+        reads in their places (``Replayed``): the link reports them as it did live."""
+        return self._player().recorded(data)
+
+    @property
+    def recorded_waiting(self) -> bool:
+        """The last read returned no byte but took writes or events (``recorded_traffic(b"")``)."""
+        return self._player().recorded_waiting
 
     def write(self, data: bytes) -> int:
         self._player()

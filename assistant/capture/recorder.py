@@ -6,6 +6,7 @@ Each is a *capture tap*: a link with ``link.recorder = tap`` calls, in its own t
     tap.rx(link, mono_s, data)      the bytes of one read, with the link's monotonic stamp
     tap.tx(link, mono_s, data)      the bytes of one write
     tap.status(link, LinkStatus)    open, lost, reconnected, closed
+    tap.gap(link, Gap)              the link's own measure of a loss, just before "reconnected"
     tap.modem(link, "dtr"|"rts", on)
 
 A tap never raises into the link and never blocks it for longer than one write to the OS.
@@ -70,14 +71,28 @@ class _StatusEvents:
     def __init__(self) -> None:
         self._lost_at: int | None = None
         self._opened = False
+        self._gap: tuple[float, int] | None = None  # the link's Gap: (duration, when)
+
+    def gap(self, gap, mono_ns: int) -> None:
+        """The link's Gap, reported at ``mono_ns`` just before the status that says it is
+        back: the "reconnected" event keeps its duration and that time, which a replay gives
+        back as the Gap the link reported live (the statuses come a little later)."""
+        self._gap = (float(gap.duration), mono_ns)
+
+    def stamp(self, status, mono_ns: int) -> int:
+        """When the event for ``status`` happened: the Gap's time for the return it reports."""
+        if self._gap is not None and self._lost_at is not None \
+                and getattr(status.state, "value", "") == "open":
+            return self._gap[1]
+        return mono_ns
 
     def event(self, link, status, mono_ns: int) -> bytes | None:
         state = getattr(status.state, "value", str(status.state))
         reason = str(status.reason)
         if state == "open":
             if self._lost_at is not None:
-                gap = (mono_ns - self._lost_at) / 1e9
-                self._lost_at = None
+                gap = (mono_ns - self._lost_at) / 1e9 if self._gap is None else self._gap[0]
+                self._lost_at = self._gap = None
                 return event_payload("reconnected", device=status.device, gap_s=round(gap, 6))
             self._opened = True
             s = link.settings
@@ -191,7 +206,7 @@ class Recorder:
             self.tx_bytes += len(data)
 
     def status(self, link, status) -> None:
-        mono_ns = time.monotonic_ns()
+        mono_ns = self._events.stamp(status, time.monotonic_ns())
         payload = self._events.event(link, status, mono_ns)
         if payload is None:
             return
@@ -199,6 +214,9 @@ class Recorder:
             return  # a port that never opened leaves no capture behind
         if self._begin(link, joined=False):
             self._writer.write_raw(encode_record(EVENT, mono_ns, payload))
+
+    def gap(self, link, gap) -> None:
+        self._events.gap(gap, time.monotonic_ns())
 
     def modem(self, link, line: str, on: bool) -> None:
         if self._begin(link):
@@ -290,10 +308,13 @@ class BlackBox:
 
     def status(self, link, status) -> None:
         self._link = link
-        mono_ns = self._clock_ns()
+        mono_ns = self._events.stamp(status, self._clock_ns())
         payload = self._events.event(link, status, mono_ns)
         if payload is not None:
             self._append(EVENT, mono_ns, payload)
+
+    def gap(self, link, gap) -> None:
+        self._events.gap(gap, self._clock_ns())
 
     def modem(self, link, line: str, on: bool) -> None:
         self._append(EVENT, self._clock_ns(), event_payload("modem", line=line, on=bool(on)))
@@ -447,6 +468,9 @@ class Tee:
 
     def status(self, link, status) -> None:
         self._each("status", link, status)
+
+    def gap(self, link, gap) -> None:
+        self._each("gap", link, gap)
 
     def modem(self, link, line: str, on: bool) -> None:
         self._each("modem", link, line, on)

@@ -4,7 +4,9 @@ pace (or as fast as they are read), with the transport controls a window needs.
 The ``replay://`` port (``protocol_replay.py``) reads from a player, so a replay goes through
 the link, the parser and every view exactly as live traffic does.  Each read the port returns
 is split back into the reads that were recorded, each stamped with its recorded time, so the
-events a replay produces are the ones seen live, at the times they were seen.
+events a replay produces are the ones seen live, at the times they were seen.  What was
+recorded between the reads comes back in its place among them (``recorded``): the writes, and
+the port lost and back, which the link turns into the Sent and Gap it reported live.
 """
 from __future__ import annotations
 
@@ -22,11 +24,14 @@ from typing import Iterator
 
 import serial
 
-from .format import EVENT, RX, Capture, CaptureError, Record
+from ..protocol.codec import ProtocolError, check_frame
+from ..protocol.fields import COMMAND
+from .format import EVENT, RECORD_SIZE, RX, TX, Capture, CaptureError, Record
 
 # How many bytes of due records a read or in_waiting looks at, at most (speed 0 makes the
 # whole file due at once; a read stays a sensible size).
 MAX_READ = 1 << 16
+MAX_PIECES = 4096  # reads, writes and events one read hands over, at most
 _players: "weakref.WeakValueDictionary[int, Player]" = weakref.WeakValueDictionary()
 _ids = itertools.count(1)
 
@@ -53,6 +58,28 @@ class ReplayEnded(serial.SerialException):
     def __init__(self, message: str, truncation: str = "") -> None:
         super().__init__(message)
         self.truncation = truncation
+
+
+@dataclass(frozen=True)
+class Replayed:
+    """Something recorded between two reads, given back in its place among them: ``what`` is
+    "tx" (``data`` was written; ``kind`` as the link says it: "command", "zero" or "raw"),
+    "lost" (the port went away: the link decides what its parser holds, as it did live) or
+    "back" (the port came back; ``lost_wall`` is when it went).  Times are the recorded ones:
+    ``wall`` in epoch seconds, ``mono`` in the recording's monotonic seconds."""
+
+    what: str
+    wall: float
+    mono: float
+    data: bytes = b""
+    kind: str = ""
+    reason: str = ""
+    lost_wall: float = 0.0
+
+
+# A write or an event counts this many bytes against what a read looks ahead at (they carry
+# no RX bytes, and a capture of writes alone must not be read whole into memory).
+_EXTRA_COST = RECORD_SIZE
 
 
 @dataclass(frozen=True)
@@ -136,11 +163,15 @@ class Player:
         self._paused = False
         self.generation = 0  # +1 at every seek: the stream jumped (views may start afresh)
         self._loop_ns = 0  # added to recorded times after each loop
-        self._ahead: deque[list] = deque()  # [mono_ns (looped), bytes] of RX records to come
+        # Records to come: [mono_ns (looped), RX bytes, None], or [mono_ns, b"", (TX, bytes)]
+        # or [mono_ns, b"", (EVENT, event)]: what the link is given in its place among them.
+        self._ahead: deque[list] = deque()
         self._records: Iterator | None = None
         self._exhausted = False
         self._delivered_ns = self._mono0  # recorded time of the last byte delivered
-        self._segments: list[tuple[int, int]] = []  # (bytes, mono_ns) of the last read
+        # (bytes, mono_ns, None) for each RX piece of the last read, (0, mono_ns, (TX or
+        # EVENT, ...)) for what was recorded between them
+        self._segments: list[tuple[int, int, tuple | None]] = []
         self._origin_real = time.monotonic()
         self._origin_ns = self._mono0
         self.id = next(_ids)
@@ -221,7 +252,7 @@ class Player:
             self._segments = []
             while True:
                 out = self._take(size)
-                if out:
+                if out or self._segments:  # a write or a gap with no byte after it yet: now
                     return out
                 if self.finished:
                     if not self.hold_at_end:
@@ -243,16 +274,24 @@ class Player:
         """``data`` (what the last read returned) cut back into the recorded reads, each with
         its recorded wall-clock and monotonic time; for b"" the recorded time now."""
         with self._cond:
-            segments = self._segments if data else []
-            if not data or sum(n for n, _ in segments) != len(data):
+            if not data:
                 now = self._rec_now()  # a flush when the line went quiet: the time now
                 at = self._delivered_ns if math.isinf(now) else max(int(now), self._delivered_ns)
                 return [(data, self._wall(at), at / 1e9)]
-            out, pos = [], 0
-            for n, mono_ns in segments:
-                out.append((data[pos:pos + n], self._wall(mono_ns), mono_ns / 1e9))
-                pos += n
-            return out
+            return [x for x in self._recorded(data) if isinstance(x, tuple)]
+
+    def recorded(self, data: bytes) -> list[tuple[bytes, float, float] | Replayed]:
+        """What the last read took, in recorded order: its bytes (``data``) cut back into the
+        recorded reads as ``stamps`` gives them, and a ``Replayed`` for each write, loss and
+        return recorded between them (for b"": those alone, when the read found no byte)."""
+        with self._cond:
+            return self._recorded(data)
+
+    @property
+    def recorded_waiting(self) -> bool:
+        """The last read found writes or events due but no bytes: ``recorded(b"")`` has them."""
+        with self._cond:
+            return bool(self._segments) and not any(n for n, _, _ in self._segments)
 
     def wake(self) -> None:
         with self._cond:
@@ -268,6 +307,34 @@ class Player:
 
     def _wall(self, mono_ns: int) -> float:
         return self._wall0 + (mono_ns - self._mono0) / 1e9
+
+    def _recorded(self, data: bytes) -> list:
+        segments = self._segments
+        if sum(n for n, _, _ in segments) != len(data):
+            # not what this player's last read returned: all of it at the time now
+            now = self._rec_now()
+            at = self._delivered_ns if math.isinf(now) else max(int(now), self._delivered_ns)
+            return [(data, self._wall(at), at / 1e9)] if data else []
+        out, pos = [], 0
+        for n, mono_ns, extra in segments:
+            if extra is None:
+                out.append((data[pos:pos + n], self._wall(mono_ns), mono_ns / 1e9))
+                pos += n
+            else:
+                out.append(self._replayed(mono_ns, *extra))
+        return out
+
+    def _replayed(self, mono_ns: int, kind: int, what) -> Replayed:
+        wall, mono = self._wall(mono_ns), mono_ns / 1e9
+        if kind == TX:
+            return Replayed("tx", wall, mono, what, kind=sent_kind(what))
+        event = what
+        if event.get("event") == "lost":
+            return Replayed("lost", wall, mono, reason=str(event.get("reason", "")))
+        gap = event.get("gap_s")
+        gap = float(gap) if isinstance(gap, (int, float)) and math.isfinite(gap) and gap >= 0 \
+            else 0.0
+        return Replayed("back", wall, mono, lost_wall=wall - gap)
 
     def _rec_now(self) -> float:
         if self._paused:
@@ -298,23 +365,36 @@ class Player:
         self._origin_real = time.monotonic()
         self.generation += 1
 
-    def _iterate(self, pos: int | None, skip_before: int) -> Iterator[tuple[int, bytes]]:
+    def _iterate(self, pos: int | None, skip_before: int
+                 ) -> Iterator[tuple[int, bytes, tuple | None]]:
+        """From ``pos`` on, the records at or after ``skip_before`` in file order: (mono_ns,
+        bytes, None) for a read, (mono_ns, b"", (TX, bytes)) for a write and (mono_ns, b"",
+        (EVENT, the event)) for the port lost or back."""
         if pos is None:
             return
         reader = Capture(self.path)
         try:
             for index in reader.chunks(pos):
                 data = index.data
-                rx = (index.kinds == RX) & (index.mono_ns >= skip_before)
-                for i in rx.nonzero()[0].tolist():
+                kinds = index.kinds
+                for i in (index.mono_ns >= skip_before).nonzero()[0].tolist():
                     s = int(index.starts[i])
-                    yield int(index.mono_ns[i]), data[s:s + int(index.lengths[i])]
+                    piece = data[s:s + int(index.lengths[i])]
+                    kind = int(kinds[i])
+                    if kind == RX:
+                        yield int(index.mono_ns[i]), piece, None
+                    elif kind == TX:
+                        yield int(index.mono_ns[i]), b"", (TX, piece)
+                    else:  # (markers, modem lines and the rest are the window's, not the link's)
+                        event = Record(EVENT, 0, piece).event
+                        if event.get("event") in ("lost", "reconnected"):
+                            yield int(index.mono_ns[i]), b"", (EVENT, event)
         finally:
             reader.close()
 
     def _fill(self, budget: int) -> None:
         """Records ahead until ``budget`` bytes are buffered or the capture ends."""
-        held = sum(len(r[1]) for r in self._ahead)
+        held = sum(len(r[1]) or _EXTRA_COST for r in self._ahead)
         while held < budget and not self._exhausted:
             rec = next(self._records, None) if self._records is not None else None
             if rec is None:
@@ -324,13 +404,13 @@ class Player:
                     continue
                 self._exhausted = True
                 break
-            self._ahead.append([rec[0] + self._loop_ns, rec[1]])
-            held += len(rec[1])
+            self._ahead.append([rec[0] + self._loop_ns, rec[1], rec[2]])
+            held += len(rec[1]) or _EXTRA_COST
 
     def _due_bytes(self, now: float, budget: int) -> int:
         self._fill(budget)
         total = 0
-        for mono, data in self._ahead:
+        for mono, data, _ in self._ahead:
             if mono > now or total >= budget:
                 break
             total += len(data)
@@ -340,10 +420,17 @@ class Player:
         now = self._rec_now()
         self._fill(min(size, MAX_READ))
         out = bytearray()
-        while self._ahead and len(out) < size:
+        while self._ahead and len(out) < size and len(self._segments) < MAX_PIECES:
             head = self._ahead[0]
             if head[0] > now:
                 break
+            if head[2] is not None:  # a write or an event: its place among the reads
+                self._ahead.popleft()
+                self._segments.append((0, head[0], head[2]))
+                self._delivered_ns = head[0]
+                if not self._ahead:
+                    self._fill(1)
+                continue
             room = size - len(out)
             data = head[1]
             if len(data) <= room:
@@ -352,7 +439,7 @@ class Player:
             else:  # a read smaller than the recorded one: the rest stays, same stamp
                 piece, head[1] = data[:room], data[room:]
             out += piece
-            self._segments.append((len(piece), head[0]))
+            self._segments.append((len(piece), head[0], None))
             self._delivered_ns = head[0]
             if not self._ahead:
                 self._fill(1)
@@ -363,6 +450,19 @@ class Player:
             return 0.1
         ahead = self._ahead[0][0] - self._rec_now()
         return max(0.0, min(0.1, ahead / 1e9 / self._speed))
+
+
+def sent_kind(data: bytes) -> str:
+    """What the link called a write when it made it: "command" or "zero" for a velocity frame
+    (after the re-align preamble, when it had one), "raw" for anything else."""
+    frame = bytes(data[-COMMAND.length:])
+    try:
+        check_frame(COMMAND, frame)
+    except ProtocolError:
+        return "raw"
+    if len(data) != len(frame) and any(data[:-COMMAND.length]):
+        return "raw"  # bytes before the frame that are not the link's preamble of zeros
+    return "zero" if not any(frame[3:9]) else "command"
 
 
 def player_by_id(ident: int) -> Player | None:
@@ -453,4 +553,4 @@ def open_player(url: str) -> Player:
 
 
 __all__ = ["GapSpan", "Marker", "Player", "ReplayEnded", "ReplayError", "ReplayUrl",
-           "ReplayWriteRefused", "open_player", "parse_replay_url"]
+           "ReplayWriteRefused", "Replayed", "open_player", "parse_replay_url", "sent_kind"]

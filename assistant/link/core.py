@@ -612,6 +612,8 @@ class Link:
             if len(data) >= BURST_BYTES:
                 self._busy_until = now + BUSY_HOLD_S
                 return  # more is waiting: read again at once
+        elif getattr(port, "recorded_waiting", False):
+            self._ingest(data)  # a replay's writes or gap, recorded with no read after them yet
         elif wait is None and self._holding and now - self._last_byte > IDLE_FLUSH_S:
             self._emit_batch(self.parser.flush(), b"")
         # A line that just delivered a burst is polled fast for a while: a flood arrives in
@@ -785,14 +787,37 @@ class Link:
 
     def _ingest(self, data: bytes) -> None:
         mono, now = time.monotonic(), time.time()  # both when the bytes were read
-        self._last_byte = mono
-        self._tap("rx", mono, data)
-        for piece, t, stamp in self._stamps(data, mono):
+        if data:
+            self._last_byte = mono
+            self._tap("rx", mono, data)
+        # A replayed capture gives back what was recorded between its reads too, in place.
+        recorded = getattr(self._port, "recorded_traffic", None)
+        for piece in (recorded(data) if recorded is not None else self._stamps(data, mono)):
+            if not isinstance(piece, tuple):
+                self._replayed(piece)
+                continue
+            piece, t, stamp = piece
             offset = self.parser.offset
             batch = self.parser.feed(piece)
             self._holding = self.parser.holding
             self.listener.on_traffic(Received(now if t is None else t, stamp, offset, piece,
                                               batch))
+
+    def _replayed(self, item) -> None:
+        """What a replayed capture recorded between two reads (capture.replay.Replayed), told
+        as the link told it live: a write is a Sent; the port lost ends what the parser holds
+        (as _lost does); the port back is the Gap."""
+        if item.what == "tx":
+            self._tap("tx", item.mono, item.data)
+            self.listener.on_traffic(Sent(item.wall, item.mono, item.data, item.kind))
+        elif item.what == "lost":
+            batch = self.parser.flush()
+            self._holding = False
+            if batch:
+                self.listener.on_traffic(Received(item.wall, item.mono, self.parser.offset, b"",
+                                                  batch))
+        elif item.what == "back":
+            self.listener.on_traffic(Gap(item.lost_wall, item.wall, self.parser.offset))
 
     def _emit_batch(self, batch: ParseBatch, data: bytes) -> None:
         self._holding = False
@@ -939,6 +964,7 @@ class Link:
         self._silent_node = None
         t_back = time.time()
         gap = Gap(self._lost_at, t_back, self.parser.offset)
+        self._tap("gap", gap)  # a recording keeps this measure of it (a replay gives it back)
         self.listener.on_traffic(gap)
         self._set_status(LinkState.OPEN, Message(
             "link", QT_TRANSLATE_NOOP("link", "reconnected after {seconds:.1f} s"),
