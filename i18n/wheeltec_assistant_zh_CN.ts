@@ -140,6 +140,10 @@
         <translation>文件提前结束：%1</translation>
     </message>
     <message>
+        <source>Closed %1 for the replay.</source>
+        <translation>已关闭 %1，以便回放。</translation>
+    </message>
+    <message>
         <source>Replay: %1</source>
         <translation>回放：%1</translation>
     </message>
@@ -1151,6 +1155,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>{reason} on {device}</source>
         <translation>{device}：{reason}</translation>
+    </message>
+    <message>
+        <source>Replay: %1</source>
+        <translation>回放：%1</translation>
     </message>
     <message>
         <source>Close</source>

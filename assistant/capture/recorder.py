@@ -117,7 +117,8 @@ class Recorder:
     thread) when a write fails; the link runs on and what was written stays readable.
     """
 
-    def __init__(self, path: str | os.PathLike, *, notes: str = "", model: str | None = None,
+    def __init__(self, path: str | os.PathLike, *, notes: str = "",
+                 model: str | Callable[[object], str | None] | None = None,
                  on_error: Callable[[str], None] | None = None, link=None) -> None:
         self.path = os.fspath(path)
         self.notes = notes
@@ -245,7 +246,9 @@ class Recorder:
             mono_ns = now_ns if first_ns is None else min(now_ns, first_ns)
             wall = wall_now - (now_ns - mono_ns) / 1e9
             try:
-                header = link_header(link, notes=self.notes, model=self.model,
+                # (a callable: the model as it is when the port first reports, from the link)
+                model = self.model(link) if callable(self.model) else self.model
+                header = link_header(link, notes=self.notes, model=model,
                                      wall_time=wall, mono_ns=mono_ns)
             except Exception as e:  # noqa: BLE001 - never into the link
                 header = make_header(port=str(getattr(link.settings, "url", "")),
@@ -341,7 +344,7 @@ class BlackBox:
             self._chunks.clear()
             self._held = 0
 
-    def save(self, path: str | os.PathLike, *, notes: str = "") -> int:
+    def save(self, path: str | os.PathLike, *, notes: str = "", model: str | None = None) -> int:
         """Write what it holds (the last ``seconds``) as a capture; returns the number of
         records written.  Raises CaptureError (one plain line) when the file cannot be
         written; the box keeps its contents either way."""
@@ -361,7 +364,7 @@ class BlackBox:
             chunks = [bytes(c) for c in chunks]
         link = self._link
         if link is not None:
-            header = link_header(link, notes=notes, source="black box",
+            header = link_header(link, notes=notes, model=model, source="black box",
                                  wall_time=wall_now, mono_ns=now_ns)
         else:
             header = make_header(notes=notes, source="black box", wall_time=wall_now,

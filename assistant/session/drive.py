@@ -302,6 +302,20 @@ def model_from_url(url: str) -> str | None:
     return name if name in CHASSIS_MODELS else None
 
 
+def model_from_header(header: dict) -> str | None:
+    """The chassis model a capture's header names: its ``model`` ("sim mec" for a simulated
+    chassis, "mec" where the window recorded its drive panel's), else the one its port's URL
+    names; None when neither does (a replay then leaves the person's pick)."""
+    model = header.get("model")
+    if isinstance(model, str):
+        name = model.strip().lower()
+        name = name[4:].strip() if name.startswith("sim ") else name
+        if name in CHASSIS_MODELS:
+            return name
+    port = header.get("port")
+    return model_from_url(port) if isinstance(port, str) else None
+
+
 class Mismatch(Enum):
     SIDEWAYS = "sideways"  # vy on a model that has no Y
     SPINS = "spins"  # a turn on the spot on an Ackermann chassis

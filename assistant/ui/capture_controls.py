@@ -24,6 +24,7 @@ from PySide6.QtWidgets import (QComboBox, QDialog, QDialogButtonBox, QFileDialog
                                QToolButton, QVBoxLayout, QWidget)
 
 from ..link import LineSettings, LinkState
+from ..session.drive import model_from_header, model_from_url
 from .boundary import qt_override
 from .retranslating import Retranslating
 
@@ -590,7 +591,8 @@ class CaptureControls(QObject):
         try:
             os.makedirs(folder, exist_ok=True)
             path = unique_path(folder, capture.default_name())
-            recorder = capture.Recorder(path, on_error=self._record_failed.emit)
+            recorder = capture.Recorder(path, on_error=self._record_failed.emit,
+                                        model=self._recorded_model)
         except (OSError, capture.CaptureError) as e:
             reason = getattr(e, "strerror", None) or str(e)
             text = self.tr("Cannot record into %1: %2. Choose another folder in File → "
@@ -629,6 +631,14 @@ class CaptureControls(QObject):
         self._show_recording()
         self._update_actions()
         return recorder.path if kept else None
+
+    def _recorded_model(self, link) -> str | None:
+        """The model a recording's header names (a replay takes it back): a simulated chassis
+        names its own ("sim mec"); for any other port, the drive panel's, what the window
+        drove it as.  Called in the link's thread, once, when the port first reports."""
+        if model_from_url(link.settings.url) is not None:
+            return None
+        return self.window.drive_panel.model.chassis
 
     @Slot(str)
     def _on_record_failed(self, error: str) -> None:
@@ -694,9 +704,11 @@ class CaptureControls(QObject):
             if not path:
                 return None
         span = box.span_s
+        link = self.controller.link
+        model = self._recorded_model(link) if link is not None else None
 
         def work():
-            return box.save(path, notes="saved from the window's black box")
+            return box.save(path, notes="saved from the window's black box", model=model)
 
         def said(result, error):
             if error is not None:
@@ -726,7 +738,10 @@ class CaptureControls(QObject):
             return False
         if self._player is not None:
             self._end_replay(close_link=True)
-        if self.controller.active:
+        closed = ""
+        if self.controller.active:  # the port first, and said: a replay is not that port
+            status = self.controller.status
+            closed = (status.device or status.url) if status is not None else ""
             self.window.close_port()  # a recording of it is complete
         self._saved_last_url = self.settings.value("port/lastUrl")
         self._player = player
@@ -736,6 +751,7 @@ class CaptureControls(QObject):
         except (TypeError, ValueError):
             self._replay_baud = 115200
         player.set_speed(self.transport_bar.speed_combo.currentData())
+        self.window.port_bar.show_replay(path, player.url())
         self._start_replay_link()
         t = self.transport_bar
         t.slider.blockSignals(True)
@@ -758,8 +774,18 @@ class CaptureControls(QObject):
             .replace("%3", str(len(player.markers)))
         if player.truncated:
             text += " — " + self.tr("the file ends early: %1").replace("%1", str(player.truncation))
+        if closed:
+            text = self.tr("Closed %1 for the replay.").replace("%1", closed) + " " + text
         self._say(text)
         return True
+
+    def port_model(self, url: str) -> str | None:
+        """The chassis model the port ``url`` names when it is this replay's: the capture's
+        header's (None for any other port, or a header that names none)."""
+        player = self._player
+        if player is None or url != player.url():
+            return None
+        return model_from_header(player.header)
 
     def _show_title(self) -> None:
         if self._player is not None:
@@ -801,6 +827,7 @@ class CaptureControls(QObject):
             player.close()
         self.settings.setValue("port/lastUrl", self._saved_last_url or "")
         self.window.session.clock = None  # the host's clock again
+        self.window.port_bar.show_replay(None)
         self.transport_bar.hide()
         self.controller.recorder = self._tee
         self._update_actions()

@@ -298,8 +298,9 @@ class MainWindow(Retranslating, QMainWindow):
         self.health.set_link_open(status.state == LinkState.OPEN)  # else no data: grey
         if status.state == LinkState.OPEN:
             self.settings.setValue("port/lastUrl", status.url)
-            # a port that names its model (sim://mec) sets the drive panel's
-            self.drive_panel.set_port_model(model_from_url(status.url))
+            # a port that names its model (sim://mec, a capture's header) sets the drive panel's
+            self.drive_panel.set_port_model(model_from_url(status.url)
+                                            or self.capture.port_model(status.url))
             self._model_check.reset()
 
     @Slot(str)

@@ -8,6 +8,8 @@ thread; the port list arrives from a ``PortWatcher`` that polls on a thread of i
 """
 from __future__ import annotations
 
+import os
+
 from PySide6.QtCore import QCoreApplication, QPoint, QSettings, Qt, Signal
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QFrame, QHBoxLayout, QLabel,
                                QPushButton, QSizePolicy, QToolButton, QVBoxLayout, QWidget)
@@ -189,6 +191,7 @@ class PortBar(Retranslating, QWidget):
         self._user_chose = False
         self._status = LinkStatus(LinkState.CLOSED, "")
         self._look = "closed"  # how the status is drawn: the state, or what it means here
+        self._replay: tuple[str, str] | None = None  # (capture path, its replay:// URL)
         self._close_requested = False
         self._settings_problem = ""
         self._link_problem = ""
@@ -362,6 +365,12 @@ class PortBar(Retranslating, QWidget):
         """The last status shown."""
         return self._status
 
+    def show_replay(self, path: str | None, url: str = "") -> None:
+        """A capture is being played as the port (``url``, its replay:// URL): the state says
+        "Replay: FILE" while that link is open, not the port picked above; None: no replay."""
+        self._replay = (path, url) if path else None
+        self._render_status()
+
     def show_status(self, status: LinkStatus) -> None:
         """Show the link's state; connect it to ``LinkController.status_changed``."""
         previous = self._status.state
@@ -414,7 +423,14 @@ class PortBar(Retranslating, QWidget):
                                                                 device=status.device)
         word = words[self._look]
         text = f"{word} — {inline}" if inline else word
+        replay = self._replay
+        replaying = replay is not None and self._look in ("opening", "open") \
+            and status.url == replay[1]
+        if replaying:  # not the port picked above: that one was closed for the replay
+            text = self.tr("Replay: %1").replace("%1", os.path.basename(replay[0]))
         self.state_label.setText(text)
+        if replaying:
+            self.state_label.setToolTip(replay[0])
         colour = _COLOURS[colours.get(self._look, self._look)]
         self.state_dot.setStyleSheet(f"background: {colour}; border-radius: 6px;")
         self.state_dot.setToolTip(text)
