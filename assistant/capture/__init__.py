@@ -36,7 +36,9 @@ Replay (``Player``, with the transport the window shows)::
 Writing to a replay raises ``ReplayWriteRefused`` (a SerialException); the link reports its
 message as a notice and carries on.  The end of a capture (not held, not looping) raises
 ``ReplayEnded`` in the port, and the link closes as if asked to.  A replayed read is stamped
-with its recorded time, so the log and the plots show when things happened.
+with its recorded time, so the log and the plots show when things happened; the recorded
+writes and the port's losses and returns come out of the link, in their places, as the Sent
+and Gap items it reported live (``Player.recorded``, ``Replayed``).
 
 Export (``export(path, "csv" | "mcap" | "pcap", out=None) -> ExportResult``; CaptureError in
 one line, MissingDependency when the mcap package is not installed).
