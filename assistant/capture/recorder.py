@@ -6,6 +6,7 @@ Each is a *capture tap*: a link with ``link.recorder = tap`` calls, in its own t
     tap.rx(link, mono_s, data)      the bytes of one read, with the link's monotonic stamp
     tap.tx(link, mono_s, data)      the bytes of one write
     tap.status(link, LinkStatus)    open, lost, reconnected, closed
+    tap.gap(link, Gap)              the link's own measure of a loss, just before "reconnected"
     tap.modem(link, "dtr"|"rts", on)
 
 A tap never raises into the link and never blocks it for longer than one write to the OS.
@@ -70,14 +71,28 @@ class _StatusEvents:
     def __init__(self) -> None:
         self._lost_at: int | None = None
         self._opened = False
+        self._gap: tuple[float, int] | None = None  # the link's Gap: (duration, when)
+
+    def gap(self, gap, mono_ns: int) -> None:
+        """The link's Gap, reported at ``mono_ns`` just before the status that says it is
+        back: the "reconnected" event keeps its duration and that time, which a replay gives
+        back as the Gap the link reported live (the statuses come a little later)."""
+        self._gap = (float(gap.duration), mono_ns)
+
+    def stamp(self, status, mono_ns: int) -> int:
+        """When the event for ``status`` happened: the Gap's time for the return it reports."""
+        if self._gap is not None and self._lost_at is not None \
+                and getattr(status.state, "value", "") == "open":
+            return self._gap[1]
+        return mono_ns
 
     def event(self, link, status, mono_ns: int) -> bytes | None:
         state = getattr(status.state, "value", str(status.state))
         reason = str(status.reason)
         if state == "open":
             if self._lost_at is not None:
-                gap = (mono_ns - self._lost_at) / 1e9
-                self._lost_at = None
+                gap = (mono_ns - self._lost_at) / 1e9 if self._gap is None else self._gap[0]
+                self._lost_at = self._gap = None
                 return event_payload("reconnected", device=status.device, gap_s=round(gap, 6))
             self._opened = True
             s = link.settings
@@ -102,7 +117,8 @@ class Recorder:
     thread) when a write fails; the link runs on and what was written stays readable.
     """
 
-    def __init__(self, path: str | os.PathLike, *, notes: str = "", model: str | None = None,
+    def __init__(self, path: str | os.PathLike, *, notes: str = "",
+                 model: str | Callable[[object], str | None] | None = None,
                  on_error: Callable[[str], None] | None = None, link=None) -> None:
         self.path = os.fspath(path)
         self.notes = notes
@@ -191,7 +207,7 @@ class Recorder:
             self.tx_bytes += len(data)
 
     def status(self, link, status) -> None:
-        mono_ns = time.monotonic_ns()
+        mono_ns = self._events.stamp(status, time.monotonic_ns())
         payload = self._events.event(link, status, mono_ns)
         if payload is None:
             return
@@ -199,6 +215,9 @@ class Recorder:
             return  # a port that never opened leaves no capture behind
         if self._begin(link, joined=False):
             self._writer.write_raw(encode_record(EVENT, mono_ns, payload))
+
+    def gap(self, link, gap) -> None:
+        self._events.gap(gap, time.monotonic_ns())
 
     def modem(self, link, line: str, on: bool) -> None:
         if self._begin(link):
@@ -227,7 +246,9 @@ class Recorder:
             mono_ns = now_ns if first_ns is None else min(now_ns, first_ns)
             wall = wall_now - (now_ns - mono_ns) / 1e9
             try:
-                header = link_header(link, notes=self.notes, model=self.model,
+                # (a callable: the model as it is when the port first reports, from the link)
+                model = self.model(link) if callable(self.model) else self.model
+                header = link_header(link, notes=self.notes, model=model,
                                      wall_time=wall, mono_ns=mono_ns)
             except Exception as e:  # noqa: BLE001 - never into the link
                 header = make_header(port=str(getattr(link.settings, "url", "")),
@@ -290,10 +311,13 @@ class BlackBox:
 
     def status(self, link, status) -> None:
         self._link = link
-        mono_ns = self._clock_ns()
+        mono_ns = self._events.stamp(status, self._clock_ns())
         payload = self._events.event(link, status, mono_ns)
         if payload is not None:
             self._append(EVENT, mono_ns, payload)
+
+    def gap(self, link, gap) -> None:
+        self._events.gap(gap, self._clock_ns())
 
     def modem(self, link, line: str, on: bool) -> None:
         self._append(EVENT, self._clock_ns(), event_payload("modem", line=line, on=bool(on)))
@@ -320,7 +344,7 @@ class BlackBox:
             self._chunks.clear()
             self._held = 0
 
-    def save(self, path: str | os.PathLike, *, notes: str = "") -> int:
+    def save(self, path: str | os.PathLike, *, notes: str = "", model: str | None = None) -> int:
         """Write what it holds (the last ``seconds``) as a capture; returns the number of
         records written.  Raises CaptureError (one plain line) when the file cannot be
         written; the box keeps its contents either way."""
@@ -340,7 +364,7 @@ class BlackBox:
             chunks = [bytes(c) for c in chunks]
         link = self._link
         if link is not None:
-            header = link_header(link, notes=notes, source="black box",
+            header = link_header(link, notes=notes, model=model, source="black box",
                                  wall_time=wall_now, mono_ns=now_ns)
         else:
             header = make_header(notes=notes, source="black box", wall_time=wall_now,
@@ -447,6 +471,9 @@ class Tee:
 
     def status(self, link, status) -> None:
         self._each("status", link, status)
+
+    def gap(self, link, gap) -> None:
+        self._each("gap", link, gap)
 
     def modem(self, link, line: str, on: bool) -> None:
         self._each("modem", link, line, on)
