@@ -346,3 +346,33 @@ def test_a_taker_that_is_behind_makes_the_link_leave_the_bytes_in_the_port(peer)
         rec.full = False  # caught up: everything that waited in the port arrives, whole
         rec.wait(lambda r: len(r.frames()) == 10)
         link.set_command()
+
+
+def test_a_frame_cut_by_a_pause_of_the_taker_is_not_given_up_as_stray_bytes(peer):
+    # Under a flood on a loaded machine the window falls behind, the link stops reading, and
+    # the frame the last read cut in two waited in the parser while its rest waited in the
+    # port.  Once the taker caught up, more than IDLE_FLUSH_S had passed since the last byte
+    # was read, and the half frame was flushed as stray (2 frames of 100 000 lost as 48 stray
+    # bytes): a pause in reading is no silence on the line.
+    class Behind(Recorder):
+        full = False
+
+        def saturated(self) -> bool:
+            return self.full
+
+    from assistant.link import core
+    rec = Behind()
+    link = Link(LineSettings(peer.path), rec)
+    with LinkRunner(link):
+        rec.wait_state(LinkState.OPEN)
+        peer.write(MANUAL_UPLINK + MANUAL_UPLINK[:12])  # one frame and half of the next
+        rec.wait(lambda r: len(r.frames()) == 1)
+        rec.full = True  # the taker falls behind
+        time.sleep(0.1)  # the link has seen it (it looks every SATURATED_WAIT_S)
+        peer.write(MANUAL_UPLINK[12:] + MANUAL_UPLINK)
+        time.sleep(3 * core.IDLE_FLUSH_S)
+        rec.full = False
+        rec.wait(lambda r: len(r.frames()) == 3)
+    strays = [e for t in rec.traffic if isinstance(t, Received) for e in t.batch.events()
+              if getattr(e, "kind", "") == "stray"]
+    assert strays == [] and len(rec.frames()) == 3

@@ -594,7 +594,11 @@ class Link:
         self._do_writes(port)
         saturated = getattr(self.listener, "saturated", None)
         if saturated is not None and saturated():
-            self._wakeup.wait(SATURATED_WAIT_S)  # the taker is behind: see _serve_once
+            # The taker is behind: see _serve_once.  Not reading is no silence on the line:
+            # the idle flush counts from when reading resumes (else a frame the last read cut
+            # in two is given up as stray bytes while its rest waits in the port).
+            self._last_byte = max(self._last_byte, time.monotonic())
+            self._wakeup.wait(SATURATED_WAIT_S)
             return
         now = time.monotonic()
         if self._pending:
