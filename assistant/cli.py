@@ -19,6 +19,7 @@ import time
 from typing import Iterator, NoReturn, Sequence, TextIO
 
 from . import __version__
+from .pathcheck import PathError, check_input, refusal
 from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, Frame, HexError, ParseBatch,
                        ProtocolError, StreamParser, encode_command, format_hex, parse_hex)
 from .protocol.annotate import clock_text, render_event, render_summary
@@ -175,38 +176,24 @@ def _fd_stat(stream) -> os.stat_result | None:
 def _refuse_endless(st: os.stat_result | None, name: str, *, tty: bool = False) -> None:
     """Refuse input that never ends or is not a capture: a directory, a disk, and a character
     device other than the null device (``/dev/zero`` would be read for ever, a serial port
-    is for ``monitor``).  ``tty``: standard input is a terminal, where a person may type."""
+    is for ``monitor``).  ``tty``: standard input is a terminal, where a person may type.
+    A pipe (a FIFO) and a socket end when their writer does."""
     if st is None:
         return
-    mode = st.st_mode
-    if stat.S_ISDIR(mode):
-        raise UsageError(f"cannot read {name}: it is a directory, not a capture file")
-    if stat.S_ISBLK(mode):
-        raise UsageError(f"cannot read {name}: it is a disk, not a capture file")
-    if stat.S_ISCHR(mode) and not tty and not _is_null_device(st):
-        raise UsageError(f"cannot read {name}: it is a device, not a capture file, and its "
-                         f"bytes would never end (a serial port is decoded live: "
-                         f"{PROG} monitor PORT)")
-
-
-def _is_null_device(st: os.stat_result) -> bool:
-    try:
-        null = os.stat(os.devnull)
-    except OSError:
-        return False
-    return stat.S_ISCHR(null.st_mode) and st.st_rdev == null.st_rdev
+    problem = refusal(st, name, "capture file", fifo=True, null=True, socket=True, terminal=tty)
+    if problem:
+        raise UsageError(problem)
 
 
 def _open_capture(path: str):
-    """Open a binary capture for reading, refusing what would never end or never start:
-    devices (``/dev/zero``), directories, and a FIFO that no program writes to within
-    FIFO_WAIT_S (opening one would otherwise wait for a writer for ever)."""
+    """Open a binary capture for reading, refusing what would never end or never start
+    (pathcheck): devices (``/dev/zero``), directories, sockets, and a FIFO that no program
+    writes to within FIFO_WAIT_S (opening one would otherwise wait for a writer for ever)."""
     name = f"'{path}'"
     try:
-        st = os.stat(path)
-    except OSError as e:
-        raise UsageError(f"cannot read {name}: {e.strerror or e}") from None
-    _refuse_endless(st, name)
+        st = check_input(path, "capture file", fifo=True, null=True)
+    except PathError as e:
+        raise UsageError(str(e)) from None
     try:
         if stat.S_ISFIFO(st.st_mode) and hasattr(os, "O_NONBLOCK"):
             return _open_fifo(path, name)

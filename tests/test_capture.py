@@ -3,6 +3,7 @@ refuse bad input in one line (issue 13)."""
 from __future__ import annotations
 
 import csv
+import errno
 import hashlib
 import io
 import json
@@ -256,20 +257,37 @@ def test_a_5_mb_pty_flood_is_in_the_capture_byte_for_byte(peer, tmp_path):
     assert recorder.error is None
 
 
-def test_a_full_disk_stops_the_recording_not_the_link(tmp_path):
-    if not os.path.exists("/dev/full"):
-        pytest.skip("needs /dev/full")
+def _full_disk(monkeypatch, path) -> None:
+    """Writes to the file at ``path`` fail as on a full disk (ENOSPC); every other write goes
+    through.  (A device such as /dev/full is refused as a recording's file.)"""
+    real = os.write
+
+    def write(fd, data):
+        try:
+            st, target = os.fstat(fd), os.stat(path)
+        except OSError:
+            return real(fd, data)
+        if (st.st_dev, st.st_ino) == (target.st_dev, target.st_ino):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd, data)
+
+    monkeypatch.setattr(os, "write", write)
+
+
+def test_a_full_disk_stops_the_recording_not_the_link(tmp_path, monkeypatch):
+    path = str(tmp_path / "full.wtcap")
+    _full_disk(monkeypatch, path)
     errors = []
     link = Link(LineSettings("sim://diff?rate=100"), LinkListener())
-    recorder = Recorder("/dev/full", link=link, on_error=errors.append)
+    recorder = Recorder(path, link=link, on_error=errors.append)
     link.run(0.4)
     recorder.close()
     assert len(errors) == 1 and "No space left" in errors[0] and "kept" in errors[0]
     assert link.parser.frames["uplink"] > 10  # the link went on reading
     code, out, err = run_cli("monitor", "sim://diff?rate=100", "--duration", "0.3", "--json",
-                             "--record", "/dev/full")
+                             "--record", path)
     assert code == 2
-    assert err.count("\n") <= 3 and "cannot write '/dev/full'" in err and "Traceback" not in err
+    assert err.count("\n") <= 3 and f"cannot write '{path}'" in err and "Traceback" not in err
     assert sum(o["kind"] == "uplink" for o in jsonl(out)) > 5
 
 

@@ -419,3 +419,31 @@ def test_the_record_controls_sit_beside_the_tabs_without_widening_the_window(qtb
     with_bar = window.minimumSizeHint().width()
     bar.hide()
     assert window.minimumSizeHint().width() == with_bar
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="FIFOs are POSIX")
+def test_opening_a_fifo_is_refused_at_once(qtbot, window, tmp_path):
+    """Issue 18.8: File → Open capture… on a FIFO waited for a writer for ever, in the GUI
+    thread (the window froze)."""
+    fifo = tmp_path / "fifo.wtcap"
+    os.mkfifo(fifo)
+    started = time.monotonic()
+    assert not window.capture.open_capture(str(fifo))
+    assert time.monotonic() - started < 5
+    message = window.statusBar().currentMessage()
+    assert message.startswith("Cannot open the capture:") and "FIFO" in message
+    assert window.capture.player is None
+
+
+def test_exporting_over_the_capture_itself_is_refused_and_it_is_kept(qtbot, window, tmp_path):
+    """Issue 18.3: an export whose output is the capture destroyed it."""
+    path = record_with_marker(qtbot, window)
+    with open(path, "rb") as f:
+        blob = f.read()
+    with qtbot.waitSignal(window.capture.job_done, timeout=20000) as done:
+        window.capture.start_export(path, "pcap", path)
+    what, result, said = done.args
+    assert result is None and said.startswith("Export failed: cannot write")
+    assert "the file being read" in said
+    with open(path, "rb") as f:
+        assert f.read() == blob

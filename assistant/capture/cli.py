@@ -13,6 +13,7 @@ from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, StreamParser
 from .export import FORMATS, export
 from .format import EVENT, Capture, CaptureError, sniff
 from .recorder import Recorder
+from .replay import replay_source
 
 PROG = "wheeltec-assistant"
 
@@ -65,15 +66,17 @@ def run_export(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
 
 def start_recording(path: str | None, link, report: Callable[[str], None] | None = None
                     ) -> Recorder | None:
-    """A Recorder on ``link`` for ``--record``; CaptureInputError when the file cannot be made.
-    A write that fails later (a full disk) is said once through ``report``; the link runs on."""
+    """A Recorder on ``link`` for ``--record``; CaptureInputError when the file cannot be made
+    (or is the capture the link replays).  A write that fails later (a full disk) is said
+    once through ``report``; the link runs on."""
     if path is None:
         return None
     if path == "":
         raise CaptureInputError("--record needs a file name")
     say = report or (lambda text: print(f"{PROG}: error: {text}", file=sys.stderr))
+    source = replay_source(link.settings.url)
     try:
-        return Recorder(path, link=link, on_error=say)
+        return Recorder(path, link=link, on_error=say, inputs=[source] if source else ())
     except CaptureError as e:
         raise CaptureInputError(str(e)) from None
 

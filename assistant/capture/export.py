@@ -21,6 +21,7 @@ import numpy as np
 
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, FrameBlock, ParseBatch, StreamParser
 from ..protocol.fields import COMMAND, COMMAND_VARIANTS, Field, FrameSpec, command_mode_spec
+from ..pathcheck import PathError, StagedFiles, check_output
 from .format import EVENT, RX, TX, Capture, CaptureError, Record, RecordIndex
 
 FORMATS = ("csv", "mcap", "pcap")
@@ -379,6 +380,12 @@ def _csv_prefix(capture_path: str, out: str | None) -> str:
     return out[:-4] if out.lower().endswith(".csv") else out
 
 
+def csv_paths(prefix: str) -> list[str]:
+    """Every file a CSV export to ``prefix`` may write, one per frame table."""
+    names = [spec.name for spec in UPLINK_SPECS] + [lay.name for lay in COMMAND_LAYOUTS]
+    return [f"{prefix}.{name}.csv" for name in dict.fromkeys(names)]
+
+
 def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
     """One CSV per frame type that occurs: ``PREFIX.uplink.csv``, ``.recharge.csv``,
     ``.ultrasonic.csv``, ``.command.csv`` (TX, modes 0-2), and for command frames of other
@@ -386,10 +393,12 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
     ``.command_buzzer.csv``, ``.command_raw.csv`` (unknown modes; see COMMAND_LAYOUTS).
     ``out``: a prefix, or a folder."""
     prefix = _csv_prefix(cap.path, out)
+    for path in csv_paths(prefix):  # refused before anything is read or written
+        _checked_output(path, cap)
     files: dict[str, object] = {}
     result = ExportResult([])
     wall0_us = round(cap.wall0 * 1e6)
-    try:
+    with StagedFiles() as stage:
         for st in stretches(cap):
             result.reads += int((st.index.kinds != EVENT).sum())
             for name, block in st.blocks.items():
@@ -397,9 +406,9 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
                 f = files.get(name)
                 if f is None:
                     path = f"{prefix}.{name}.csv"
-                    f = files[name] = _open_out(path, "wb")
+                    f = files[name] = _open_out(stage, path, cap)
                     result.paths.append(path)
-                    f.write((",".join(csv_columns(spec)) + "\n").encode("ascii"))
+                    _write(f, (",".join(csv_columns(spec)) + "\n").encode("ascii"), path)
                 rel_us = (st.times[name] - cap.mono0) // 1000
                 cells = [_fixed_cells(wall0_us + rel_us), _fixed_cells(rel_us),
                          _int_cells(block.offsets)]
@@ -407,20 +416,24 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
                 text, _ = _join(cells, [b""] + [b","] * (len(cells) - 1) + [b"\n"])
                 _write(f, text, path=f"{prefix}.{name}.csv")
                 result.frames[name] = result.frames.get(name, 0) + len(block)
-    finally:
-        for f in files.values():
-            f.close()
     result.truncated = cap.truncation
     return result
 
 
-def _open_out(path: str, mode: str):
+def _checked_output(path: str, cap: Capture) -> str:
     try:
-        if os.path.isdir(path):
-            raise CaptureError(f"cannot write '{path}': it is a directory")
-        return open(path, mode)
-    except OSError as e:
-        raise CaptureError(f"cannot write '{path}': {e.strerror or e}") from None
+        return check_output(path, "export", inputs=[cap.path], null=True)
+    except PathError as e:
+        raise CaptureError(str(e)) from None
+
+
+def _open_out(stage: StagedFiles, path: str, cap: Capture):
+    """A temporary beside ``path``, renamed over it when the export has succeeded (never
+    the capture being read: refused)."""
+    try:
+        return stage.open(path, "export", inputs=[cap.path], null=True)
+    except PathError as e:
+        raise CaptureError(str(e)) from None
 
 
 def _write(f, data: bytes, path: str) -> None:
@@ -451,7 +464,8 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
     result = ExportResult([path])
     lines = (RTAC_DTR if cap.header.get("dtr") else 0) | (RTAC_RTS if cap.header.get("rts") else 0)
     wall0_us = round(cap.wall0 * 1e6)
-    with _open_out(path, "wb") as f:
+    with StagedFiles() as stage:
+        f = _open_out(stage, path, cap)
         _write(f, PCAP_HEADER.pack(0xA1B2C3D4, 2, 4, 0, 0, 0xFFFF, LINKTYPE_RTAC_SERIAL), path)
         for index in cap.chunks():
             kinds = index.kinds
@@ -570,7 +584,8 @@ def _schema(topic: str) -> dict:
             "properties": props}
 
 
-def _mcap_writer(f):
+def _mcap_writer_class() -> Callable:
+    """What makes an mcap Writer on a file; MissingDependency when the package is missing."""
     try:
         from mcap.writer import CompressionType, Writer
     except ImportError:
@@ -582,7 +597,7 @@ def _mcap_writer(f):
         compression = CompressionType.ZSTD
     except ImportError:
         compression = CompressionType.NONE
-    return Writer(f, compression=compression)
+    return lambda f: Writer(f, compression=compression)
 
 
 _LITERALS: dict[str, list[bytes]] = {}
@@ -738,8 +753,10 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
     path = out or os.path.splitext(cap.path)[0] + ".mcap"
     result = ExportResult([path])
     from .. import __version__
-    with _open_out(path, "wb") as f:
-        writer = _mcap_writer(f)
+    make_writer = _mcap_writer_class()  # a missing package is said before any file is made
+    with StagedFiles() as stage:
+        f = _open_out(stage, path, cap)
+        writer = make_writer(f)
         writer.start(profile="", library=f"wheeltec-assistant {__version__}")
         ids: dict[str, int] = {}
 

@@ -26,11 +26,12 @@ import threading
 import time
 from array import array
 from dataclasses import dataclass
-from typing import Callable, Iterator
+from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
 from .. import __version__
+from ..pathcheck import PathError, check_input, check_output
 
 FORMAT_NAME = "wheeltec-capture"
 FORMAT_VERSION = (1, 0)
@@ -125,22 +126,30 @@ class CaptureWriter:
     reports as truncated) and every later write is ignored."""
 
     def __init__(self, path: str | os.PathLike, header: dict | None = None,
-                 on_error: Callable[[str], None] | None = None) -> None:
+                 on_error: Callable[[str], None] | None = None,
+                 inputs: Iterable[str | os.PathLike] = ()) -> None:
         self.path = os.fspath(path)
         self.header: dict | None = None
         self.on_error = on_error
         self.error: str | None = None
+        self.reason: str | None = None  # the OS's words for the failed write
         self.bytes_written = 0
         self.writes = 0  # successful writes (a record, or a batch of them)
         self._lock = threading.Lock()
+        self._fd: int | None = None
         try:
-            self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC
-                                           | getattr(os, "O_BINARY", 0), 0o644)
+            # a FIFO, a device, a folder, a missing folder, or the capture being replayed
+            # (``inputs``) is refused before anything is opened or truncated
+            check_output(self.path, "capture", inputs=inputs, null=True)
+        except PathError as e:
+            raise CaptureError(str(e).replace("cannot write '", "cannot write the capture '", 1)) \
+                from None
+        try:
+            self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC
+                               | getattr(os, "O_BINARY", 0), 0o644)
         except OSError as e:
             raise CaptureError(f"cannot write the capture '{self.path}': "
                                f"{e.strerror or e}") from None
-        if os.path.isdir(self.path):  # pragma: no cover - open() refuses a directory already
-            raise CaptureError(f"cannot write the capture '{self.path}': it is a directory")
         if header is not None:
             self.start(header)
             if self.error:
@@ -193,6 +202,7 @@ class CaptureWriter:
             return False
 
     def _fail(self, reason: str) -> None:
+        self.reason = reason
         self.error = (f"recording stopped: cannot write '{self.path}': {reason}; what was "
                       f"recorded before is kept")
         callback = self.on_error
@@ -267,9 +277,12 @@ class Capture:
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = os.fspath(path)
         name = f"'{self.path}'"
+        try:  # a FIFO would never open, a device never end, a folder is no capture
+            check_input(self.path, "capture file")
+        except PathError as e:
+            missing = not os.path.lexists(self.path)
+            raise (CaptureError if missing else NotACapture)(str(e)) from None
         try:
-            if os.path.isdir(self.path):
-                raise NotACapture(f"cannot read {name}: it is a directory, not a capture")
             self._f = open(self.path, "rb")
         except OSError as e:
             raise CaptureError(f"cannot read {name}: {e.strerror or e}") from None

@@ -19,8 +19,9 @@ import time
 import zlib
 from collections import deque
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterable
 
+from ..pathcheck import PathError, check_output, temporary_beside
 from .format import (EVENT, RECORD, RX, TX, CaptureError, CaptureWriter, encode_record,
                      event_payload, make_header)
 
@@ -103,11 +104,13 @@ class Recorder:
     """
 
     def __init__(self, path: str | os.PathLike, *, notes: str = "", model: str | None = None,
-                 on_error: Callable[[str], None] | None = None, link=None) -> None:
+                 on_error: Callable[[str], None] | None = None, link=None,
+                 inputs: Iterable[str | os.PathLike] = ()) -> None:
         self.path = os.fspath(path)
         self.notes = notes
         self.model = model
-        self._writer = CaptureWriter(self.path, on_error=on_error)
+        # ``inputs``: files being read (the capture a replay plays), never written over
+        self._writer = CaptureWriter(self.path, on_error=on_error, inputs=inputs)
         self._events = _StatusEvents()
         self._lock = threading.Lock()
         self._link = None
@@ -334,18 +337,40 @@ class BlackBox:
         else:
             header = make_header(notes=notes, source="black box", mono_ns=now_ns)
         header["black_box_seconds"] = self.seconds
-        writer = CaptureWriter(path, header)
-        count = 0
+        # written under a temporary name and renamed when complete: a failed save leaves
+        # no file, and never half of one over an older capture of the same name
         try:
-            for data in chunks:
-                kept, n = _records_since(data, cutoff)
-                if kept and not writer.write_raw(kept):
-                    break
-                count += n
+            target = check_output(path, "capture")
+        except PathError as e:
+            raise CaptureError(str(e)) from None
+        temp = temporary_beside(target)
+        try:
+            writer = CaptureWriter(temp)
+        except CaptureError as e:
+            raise CaptureError(str(e).replace(temp, os.fspath(path))) from None
+        count, saved = 0, False
+        try:
+            if writer.start(header):
+                for data in chunks:
+                    kept, n = _records_since(data, cutoff)
+                    if kept and not writer.write_raw(kept):
+                        break
+                    count += n
+            writer.close()
+            if writer.reason is None:
+                os.replace(temp, target)
+                saved = True
+        except OSError as e:
+            writer.reason = writer.reason or e.strerror or str(e)
         finally:
             writer.close()
-        if writer.error:
-            raise CaptureError(writer.error)
+            if not saved:
+                try:
+                    os.remove(temp)
+                except OSError:
+                    pass
+        if not saved:
+            raise CaptureError(f"cannot write '{os.fspath(path)}': {writer.reason}")
         return count
 
     # -- inside ----------------------------------------------------------------------------

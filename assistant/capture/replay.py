@@ -429,6 +429,17 @@ def parse_replay_url(url: str) -> ReplayUrl:
     return ReplayUrl(**values)
 
 
+def replay_source(url: str) -> str | None:
+    """The capture a ``replay://`` URL plays, or None (another kind of port, or a URL that
+    does not parse: opening it says why)."""
+    if not url.lower().startswith(SCHEME + "://"):
+        return None
+    try:
+        return parse_replay_url(url).path
+    except ReplayError:
+        return None
+
+
 def open_player(url: str) -> Player:
     """The player a ``replay://`` URL names: the window's own (``player=ID``), else a new one."""
     spec = parse_replay_url(url)
@@ -447,4 +458,4 @@ def open_player(url: str) -> Player:
 
 
 __all__ = ["GapSpan", "Marker", "Player", "ReplayEnded", "ReplayError", "ReplayUrl",
-           "ReplayWriteRefused", "open_player", "parse_replay_url"]
+           "ReplayWriteRefused", "open_player", "parse_replay_url", "replay_source"]
