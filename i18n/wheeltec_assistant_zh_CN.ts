@@ -136,6 +136,10 @@
         <translation>正在回放 %1：时长 %2，%3 个标记</translation>
     </message>
     <message>
+        <source>the file is damaged: %1</source>
+        <translation>文件已损坏：%1</translation>
+    </message>
+    <message>
         <source>the file ends early: %1</source>
         <translation>文件提前结束：%1</translation>
     </message>

@@ -58,9 +58,10 @@ def run_export(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
         out.write(f"wrote {path}\n")
     what = ", ".join(f"{n} {name}" for name, n in result.frames.items()) or "no frames"
     out.write(f"{result.reads} reads; {what}\n")
-    if result.truncated:
+    trouble = "; ".join(t for t in (result.damage, result.truncated) if t)
+    if trouble:  # what could be read was exported; the file is not whole, and that is said
         out.flush()
-        raise CaptureInputError(f"{result.truncated} (exported)")
+        raise CaptureInputError(f"{trouble} (exported)")
     return 0
 
 
@@ -139,9 +140,9 @@ def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
             raise CaptureInputError(str(e)) from None
         summary = parser.summary()
         out.write((json.dumps(summary) if args.json else render_summary(summary, args.lang)) + "\n")
-        if cap.truncated:
+        if cap.trouble:
             out.flush()
-            raise CaptureInputError(f"{cap.truncation} (decoded)")
+            raise CaptureInputError(f"{cap.trouble} (decoded)")
     return 0
 
 

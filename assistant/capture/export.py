@@ -37,6 +37,7 @@ class ExportResult:
     reads: int = 0
     messages: int = 0
     truncated: str = ""  # the reader's words when the capture was cut off
+    damage: str = ""  # the reader's words for what it skipped (Capture.damage)
 
     @property
     def frame_count(self) -> int:
@@ -416,7 +417,7 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
                 text, _ = _join(cells, [b""] + [b","] * (len(cells) - 1) + [b"\n"])
                 _write(f, text, path=f"{prefix}.{name}.csv")
                 result.frames[name] = result.frames.get(name, 0) + len(block)
-    result.truncated = cap.truncation
+    result.truncated, result.damage = cap.truncation, cap.damage
     return result
 
 
@@ -474,8 +475,7 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
             lengths = index.lengths.copy()
             line_bits = np.full(kinds.size, lines, dtype=np.uint8)
             for i in (kinds == EVENT).nonzero()[0].tolist():
-                s = int(index.starts[i])
-                ev = Record(EVENT, 0, index.data[s:s + int(index.lengths[i])]).event
+                ev = index.event(i)
                 name = ev.get("event")
                 if name == "modem" and ev.get("line") in ("dtr", "rts"):
                     bit = RTAC_DTR if ev["line"] == "dtr" else RTAC_RTS
@@ -503,7 +503,7 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
                                   index.starts[sel], lens), path)
             result.reads += int(((kinds == RX) | (kinds == TX)).sum())
             result.messages += n
-    result.truncated = cap.truncation
+    result.truncated, result.damage = cap.truncation, cap.damage
     return result
 
 
@@ -815,7 +815,7 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
         except OSError as e:
             raise CaptureError(f"cannot write '{path}': {e.strerror or e}") from None
     result.messages = bulk.count
-    result.truncated = cap.truncation
+    result.truncated, result.damage = cap.truncation, cap.damage
     return result
 
 
@@ -846,8 +846,7 @@ def _event_messages(st: Stretch, cap: Capture, channel: int, to_ns: float):
     index = st.index
     items: list[tuple[int, bytes]] = []
     for i in (index.kinds == EVENT).nonzero()[0].tolist():
-        s = int(index.starts[i])
-        ev = Record(EVENT, 0, index.data[s:s + int(index.lengths[i])]).event
+        ev = index.event(i)
         mono = int(index.mono_ns[i])
         items.append((mono, json.dumps({"t": round(cap.wall(mono), 6), **ev}).encode()))
     for mono, ev in st.bad_times:

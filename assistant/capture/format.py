@@ -25,13 +25,14 @@ import struct
 import threading
 import time
 from array import array
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
 from .. import __version__
 from ..pathcheck import PathError, check_input, check_output
+from . import checks
 
 FORMAT_NAME = "wheeltec-capture"
 FORMAT_VERSION = (1, 0)
@@ -246,12 +247,11 @@ class Record:
 
     @property
     def event(self) -> dict:
-        """An EVENT's JSON object ({} for a damaged one)."""
+        """An EVENT's JSON object ({} for a damaged one: the reader skips those)."""
         try:
-            value = json.loads(self.data)
-        except ValueError:
+            return checks.event(self.data)
+        except checks.Damage:
             return {}
-        return value if isinstance(value, dict) else {}
 
 
 @dataclass
@@ -264,15 +264,30 @@ class RecordIndex:
     lengths: np.ndarray  # int64
     data: bytes  # the chunk of the file the records were found in
     base: int = 0  # the file offset of data[0]
+    # the JSON object of each EVENT record, by its place in the arrays (checked already)
+    events: dict[int, dict] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.kinds.size)
+
+    def event(self, i: int) -> dict:
+        return self.events.get(i, {})
+
+
+MAX_PROBLEMS = 20  # problems kept in words; the rest are counted
 
 
 class Capture:
     """A capture file opened for reading.  ``header`` is its header; ``records()`` iterates
     without loading the file.  After a full iteration, ``truncated`` says whether the last
-    record was cut off (``truncation`` says it in words)."""
+    record was cut off (``truncation`` says it in words).
+
+    Every header field and every record is checked as it is read (``checks.py``): a bad
+    header field is dropped (a bad clock pair gets a stand-in: the clock starts at the first
+    record), a record whose time is impossible or whose event is not a sane JSON object is
+    skipped, and a place where no record starts ends the reading there; each is one line in
+    ``problems`` (with its byte offset), ``damage`` says them in one line, ``skipped``
+    counts the records left out."""
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = os.fspath(path)
@@ -292,7 +307,7 @@ class Capture:
             self._f.close()
             raise CaptureError(f"cannot read {name}: {e.strerror or e}") from None
         try:
-            self.header = _parse_header(head, name)
+            header = _parse_header(head, name)
         except CaptureError:
             self._f.close()
             raise
@@ -300,8 +315,47 @@ class Capture:
         self.size = os.fstat(self._f.fileno()).st_size
         self.truncated = False
         self.truncation = ""
-        self.wall0 = float(self.header.get("wall_time") or 0.0)
-        self.mono0 = int(self.header.get("mono_ns") or 0)
+        self._header_problems: list[tuple[int, str]] = []
+        self.header = self._checked_header(header, head, _first_mono(head, self.data_start))
+        self.problems: list[str] = [text for _, text in self._header_problems]
+        self.skipped = 0
+        self._problem_offsets = [at for at, _ in self._header_problems]
+        self._unsaid: list[int] = []  # offsets of the problems not kept in words
+        # the records' monotonic times whose wall-clock time is sane (1970 to 2106)
+        span_lo = self.mono0 - round((self.wall0 - checks.WALL_MIN_S) * 1e9)
+        span_hi = self.mono0 + round((checks.WALL_MAX_S - self.wall0) * 1e9) - 1
+        self._mono_lo = max(0, span_lo)
+        self._mono_hi = min(checks.MONO_MAX_NS, span_hi)
+
+    def _checked_header(self, header: dict, head: bytes, first_mono: int | None) -> dict:
+        """The header without its bad fields, and the clock pair (``wall0``, ``mono0``)."""
+        clean = dict(header)
+        bad = {d.key: d for d in checks.header_problems(header)}
+        mono = header.get("mono_ns")
+        if "mono_ns" in bad or "mono_ns" not in header:
+            mono = first_mono if first_mono is not None else 0
+        self.mono0 = int(mono)
+        wall = header.get("wall_time")
+        if "wall_time" in bad or "wall_time" not in header:
+            # unknown: the first record at 1970-01-01 00:00 UTC, the rest after it
+            start = first_mono if first_mono is not None else self.mono0
+            wall = max(0.0, (self.mono0 - start) / 1e9)
+        self.wall0 = float(wall)
+        clean["mono_ns"], clean["wall_time"] = self.mono0, self.wall0  # what is used
+        for key, damage in bad.items():
+            at = head.find(b'"' + key.encode() + b'"')
+            if key == "wall_time":
+                then = ("the wall-clock times are unknown: they are counted from 1970-01-01 "
+                        "00:00 UTC at its first record")
+            elif key == "mono_ns":
+                then = "its clock starts at its first record instead"
+            else:
+                then = "that field is left out"
+                clean.pop(key, None)
+            self._header_problems.append(
+                (max(at, 0), f"'{self.path}' has a damaged header: {damage} (at byte "
+                             f"{max(at, 0)}); {then}"))
+        return clean
 
     def close(self) -> None:
         self._f.close()
@@ -316,11 +370,33 @@ class Capture:
         """The wall-clock time of a record."""
         return self.wall0 + (mono_ns - self.mono0) / 1e9
 
+    @property
+    def damage(self) -> str:
+        """The problems found (header, and records of the last iteration) in one line; ""
+        when there were none."""
+        if not self.problems:
+            return ""
+        offsets = self._problem_offsets[1:] + self._unsaid
+        if not offsets:
+            return self.problems[0]
+        shown = ", ".join(str(o) for o in offsets[:5]) + (", …" if len(offsets) > 5 else "")
+        return f"{self.problems[0]} (and {len(offsets)} more: at bytes {shown})"
+
+    @property
+    def trouble(self) -> str:
+        """Everything wrong with the file in one line (damage, a cut-off end), or ""."""
+        return "; ".join(t for t in (self.damage, self.truncation) if t)
+
     def chunks(self, start: int | None = None) -> Iterator[RecordIndex]:
         """The records in stretches of about READ_CHUNK bytes, as arrays (vectorised
-        exports).  Sets ``truncated`` when the last record is cut off."""
+        exports), the damaged ones left out.  Sets ``truncated`` when the last record is cut
+        off, and ``problems`` and ``skipped`` as it goes."""
         pos = self.data_start if start is None else start
         self.truncated, self.truncation = False, ""
+        self.problems = [text for _, text in self._header_problems]
+        self._problem_offsets = [at for at, _ in self._header_problems]
+        self._unsaid = []
+        self.skipped = 0
         carry = b""
         f = self._f
         while True:
@@ -332,10 +408,18 @@ class Capture:
             buf = carry + more if carry else more
             if not buf:
                 return
-            index, used = _scan(buf, self.path, pos)
+            index, used, stop = _scan(buf, pos)
             if index is not None:
                 index.base = pos
-                yield index
+                index = self._checked(index, pos)
+                if index is not None:
+                    yield index
+            if stop is not None:
+                at, kind, length = stop
+                self._problem(at, f"'{self.path}' is damaged at byte {at}: no record starts "
+                                  f"there (kind {kind}, length {length}); the "
+                                  f"{max(0, self.size - at)} bytes from there on are not read")
+                return
             pos += used
             carry = buf[used:]
             if not more:
@@ -344,6 +428,46 @@ class Capture:
                 return
             if len(carry) > MAX_RECORD + RECORD_SIZE:  # pragma: no cover - _scan refuses first
                 raise CaptureError(f"'{self.path}' is damaged at byte {pos}")
+
+    def _checked(self, index: RecordIndex, base: int) -> RecordIndex | None:
+        """The index without its damaged records: a time out of the sane span (by the
+        header's clock pair), an event that is not a sane JSON object.  Each is a problem."""
+        keep = (index.mono_ns >= self._mono_lo) & (index.mono_ns <= self._mono_hi)
+        for i in (~keep).nonzero()[0].tolist():
+            mono = int(index.mono_ns[i]) & ((1 << 64) - 1)  # as it is in the file: unsigned
+            self._problem(base + int(index.starts[i]) - RECORD_SIZE,
+                          f"'{self.path}' is damaged at byte "
+                          f"{base + int(index.starts[i]) - RECORD_SIZE}: the record's time "
+                          f"(mono_ns {mono}) is not from 1970 to 2106 by the header's clock; "
+                          f"that record is skipped")
+        events = {}
+        data = index.data
+        for i in ((index.kinds == EVENT) & keep).nonzero()[0].tolist():
+            s = int(index.starts[i])
+            try:
+                events[i] = checks.event(data[s:s + int(index.lengths[i])])
+            except checks.Damage as e:
+                keep[i] = False
+                at = base + s - RECORD_SIZE
+                self._problem(at, f"'{self.path}' is damaged at byte {at}: {e}; that event "
+                                  f"is skipped")
+        if keep.all():
+            index.events = events
+            return index
+        self.skipped += int((~keep).sum())
+        if not keep.any():
+            return None
+        place = np.cumsum(keep) - 1
+        return RecordIndex(index.kinds[keep], index.mono_ns[keep], index.starts[keep],
+                           index.lengths[keep], data, index.base,
+                           {int(place[i]): ev for i, ev in events.items()})
+
+    def _problem(self, at: int, text: str) -> None:
+        if len(self.problems) < MAX_PROBLEMS:
+            self.problems.append(text)
+            self._problem_offsets.append(at)
+        else:
+            self._unsaid.append(at)
 
     def records(self, start: int | None = None) -> Iterator[Record]:
         """Every record in file order."""
@@ -370,12 +494,17 @@ def _parse_header(head: bytes, name: str) -> dict:
     if end < 0:
         raise NotACapture(f"{name} is not a complete capture: its header line never ends")
     try:
-        header = json.loads(head[:end])
-    except ValueError:
-        raise NotACapture(f"{name} is damaged: its header is not valid JSON") from None
-    if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
+        header = checks.json_object(head[:end], "its header", constants=True,
+                                    depth=checks.MAX_HEADER_DEPTH)
+    except checks.Damage as e:
+        if "not valid JSON" in str(e):
+            raise NotACapture(f"{name} is damaged: its header is not valid JSON") from None
+        raise NotACapture(f"{name} is damaged: {e}") from None
+    if header.get("format") != FORMAT_NAME:
         raise NotACapture(f"{name} is not a wheeltec capture")
-    version = str(header.get("version", ""))
+    version = header.get("version", "")
+    if not isinstance(version, str):
+        raise NotACapture(f"{name} has no readable format version ({checks.shown(version)})")
     try:
         major = int(version.split(".")[0])
     except ValueError:
@@ -388,21 +517,36 @@ def _parse_header(head: bytes, name: str) -> dict:
     return header
 
 
+def _first_mono(head: bytes, data_start: int) -> int | None:
+    """The time of the first record when it is in ``head`` and sane (the stand-in clock of
+    a header whose own is damaged)."""
+    if len(head) < data_start + RECORD_SIZE:
+        return None
+    kind, mono, _ = RECORD.unpack_from(head, data_start)
+    return mono if kind in KIND_NAMES and mono <= checks.MONO_MAX_NS else None
+
+
 _LENGTH = struct.Struct("<I")  # a record's length, at byte 9 of its head
 _MONO = np.arange(1, 9)  # a record's monotonic time, bytes 1-8 of its head
+_LENGTH_BYTES = np.arange(9, 13)
+_RUN_PROBE = 8  # records of one length in a row before the rest of the run is looked for
 
 
-def _scan(buf: bytes, path: str, base: int) -> tuple[RecordIndex | None, int]:
-    """The whole records at the start of ``buf``, and how many bytes they take.  The loop
-    only hops from length to length (the one thing that must be sequential); kinds and
-    times are read with numpy afterwards, and a damaged record is reported at the first
-    place the record-by-record check would have stopped."""
+def _scan(buf: bytes, base: int) -> tuple[RecordIndex | None, int, tuple[int, int, int] | None]:
+    """The whole records at the start of ``buf``, how many bytes they take, and where no
+    record starts (file offset, kind, length) when the chain of lengths hit damage.  The loop
+    only hops from length to length (the one thing that must be sequential), and hops over a
+    run of records of one length (many empty or one-byte reads) with numpy; kinds and times
+    are read with numpy afterwards."""
     starts = array("q")
     add = starts.append
+    pieces: list[np.ndarray] = []
     unpack = _LENGTH.unpack_from
+    u8 = np.frombuffer(buf, dtype=np.uint8)
     n = len(buf)
     last = n - RECORD_SIZE
     pos = 0
+    prev, same = -1, 0
     while pos <= last:
         (length,) = unpack(buf, pos + 9)
         end = pos + RECORD_SIZE + length
@@ -410,23 +554,64 @@ def _scan(buf: bytes, path: str, base: int) -> tuple[RecordIndex | None, int]:
             break
         add(pos)
         pos = end
-    heads = np.frombuffer(starts, dtype=np.int64)
-    u8 = np.frombuffer(buf, dtype=np.uint8)
+        if length != prev:
+            prev, same = length, 0
+            continue
+        same += 1
+        if same < _RUN_PROBE:
+            continue
+        same = 0
+        run = _uniform_run(u8, pos, length)
+        if run.size:
+            pieces.append(np.frombuffer(starts, dtype=np.int64).copy())
+            starts = array("q")
+            add = starts.append
+            pieces.append(run)
+            pos = int(run[-1]) + RECORD_SIZE + length
+    pieces.append(np.frombuffer(starts, dtype=np.int64))
+    heads = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
+    stop = None
     kinds = u8[heads]
     bad = ((kinds < RX) | (kinds > EVENT)).nonzero()[0]
-    if bad.size or pos <= last:
-        at = int(heads[bad[0]]) if bad.size else pos
-        kind, _, length = RECORD.unpack_from(buf, at)
+    if bad.size:
+        pos = int(heads[bad[0]])
+        heads, kinds = heads[:bad[0]], kinds[:bad[0]]
+        kind, _, length = RECORD.unpack_from(buf, pos)
+        stop = (base + pos, kind, length)
+    elif pos <= last:
+        kind, _, length = RECORD.unpack_from(buf, pos)
         if kind not in KIND_NAMES or length > MAX_RECORD:
-            raise CaptureError(f"'{path}' is damaged at byte {base + at}: no record starts "
-                               f"there (kind {kind}, length {length})")
+            stop = (base + pos, kind, length)
     if not heads.size:
-        return None, pos
+        return None, pos, stop
     monos = np.ascontiguousarray(u8[heads[:, None] + _MONO]).view("<i8").ravel()
     lengths = np.empty(heads.size, dtype=np.int64)
     lengths[:-1] = np.diff(heads) - RECORD_SIZE
     lengths[-1] = pos - heads[-1] - RECORD_SIZE
-    return RecordIndex(kinds, monos.astype(np.int64), heads + RECORD_SIZE, lengths, buf), pos
+    return RecordIndex(kinds, monos.astype(np.int64), heads + RECORD_SIZE, lengths, buf), pos, stop
+
+
+def _uniform_run(u8: np.ndarray, pos: int, length: int) -> np.ndarray:
+    """The heads of the records from ``pos`` on that are all ``length`` long, up to the
+    first that is not (or the end of the buffer): looked at in growing blocks, so a run that
+    ends soon costs little."""
+    stride = RECORD_SIZE + length
+    count = (u8.size - pos) // stride
+    found = []
+    block = 64
+    while count > 0:
+        take = min(block, count)
+        heads = pos + stride * np.arange(take, dtype=np.int64)
+        lens = np.ascontiguousarray(u8[heads[:, None] + _LENGTH_BYTES]).view("<u4").ravel()
+        off = np.flatnonzero(lens != length)
+        m = int(off[0]) if off.size else take
+        found.append(heads[:m])
+        if m < take:
+            break
+        pos += stride * take
+        count -= take
+        block *= 4
+    return np.concatenate(found) if found else np.empty(0, dtype=np.int64)
 
 
 def open_capture(path: str | os.PathLike) -> Capture:

@@ -41,6 +41,14 @@ class Serial(SerialBase):
             else:
                 player.wake()
 
+    def notices(self) -> list[str]:
+        """What the link says once the port is open: the damage its capture's reading found
+        (one line), when this port opened the player (the window says its own's itself)."""
+        player = self.player
+        if player is None or not self._owns_player or not player.damage:
+            return []
+        return [player.damage]
+
     def _reconfigure_port(self) -> None:
         # A recording has no line to set; only nonsense is refused, as a port would.
         if not isinstance(self._baudrate, numbers.Integral) or not 0 < self._baudrate < 2 ** 32:

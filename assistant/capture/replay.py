@@ -22,7 +22,7 @@ from typing import Iterator
 
 import serial
 
-from .format import EVENT, RX, Capture, CaptureError, Record
+from .format import EVENT, RX, Capture, CaptureError
 
 # How many bytes of due records a read or in_waiting looks at, at most (speed 0 makes the
 # whole file due at once; a read stays a sensible size).
@@ -104,9 +104,8 @@ class Player:
                 self.rx_records += int(rx.sum())
                 self.rx_bytes += int(index.lengths[rx].sum())
                 for i in (index.kinds == EVENT).nonzero()[0].tolist():
-                    s = int(index.starts[i])
                     rec_t = (int(index.mono_ns[i]) - self._mono0) / 1e9
-                    ev = Record(EVENT, 0, index.data[s:s + int(index.lengths[i])]).event
+                    ev = index.event(i)
                     self.events.append((rec_t, ev))
                     name = ev.get("event")
                     if name == "marker":
@@ -118,6 +117,9 @@ class Player:
                         lost = None
         finally:
             self.truncated, self.truncation = self._scan.truncated, self._scan.truncation
+            # what was skipped (damaged header fields, impossible times, broken events) or
+            # ended the reading early, one line each, and all of it in one line
+            self.problems, self.damage = list(self._scan.problems), self._scan.damage
         if lost is not None:
             self.gaps.append(GapSpan(lost[0], None, lost[1]))
         self._first_ns = self._mono0 if first is None else min(first, self._mono0)

@@ -529,6 +529,8 @@ class Link:
         return "select"
 
     def _port_opened(self, port: serial.SerialBase) -> None:
+        for text in getattr(port, "notices", list)():  # a replayed capture's damage, said once
+            self.listener.on_notice(text)
         self._pending.clear()
         self._pending_bytes = 0
         self._last_read = -math.inf

@@ -756,6 +756,8 @@ class CaptureControls(QObject):
         text = self.tr("Replaying %1: %2 long, %3 markers").replace("%1", path) \
             .replace("%2", format_duration(player.duration_s)) \
             .replace("%3", str(len(player.markers)))
+        if player.damage:
+            text += " — " + self.tr("the file is damaged: %1").replace("%1", player.damage)
         if player.truncated:
             text += " — " + self.tr("the file ends early: %1").replace("%1", str(player.truncation))
         self._say(text)
@@ -956,6 +958,8 @@ class CaptureControls(QObject):
                 return self.tr("Export failed: %1").replace("%1", str(error))
             text = self.tr("Exported %1 frames to %2").replace(
                 "%1", str(result.frame_count)).replace("%2", ", ".join(result.paths))
+            if result.damage:
+                text += " — " + self.tr("the file is damaged: %1").replace("%1", result.damage)
             if result.truncated:
                 text += " — " + self.tr("the capture ends early: %1").replace(
                     "%1", result.truncated)
