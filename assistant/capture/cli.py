@@ -11,7 +11,7 @@ from typing import Callable, TextIO
 
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, StreamParser
 from .export import FORMATS, export
-from .format import EVENT, Capture, CaptureError, sniff
+from .format import Capture, CaptureError, sniff
 from .recorder import Recorder
 from .replay import replay_source
 
@@ -106,36 +106,27 @@ def is_capture_file(path: str | None) -> bool:
 
 
 def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
-    """``decode --file CAPTURE``: the reads fed one by one as the link fed them, each event
-    with the time of its read (``--json``: the objects ``monitor --json`` printed live)."""
-    from ..cli import _event_end, event_json
-    from ..link.core import ArrivalTimes, Received
-    from ..protocol.annotate import clock_text, render_event, render_summary
-    from .export import decoded_reads
-    arrivals = ArrivalTimes()
+    """``decode --file CAPTURE``: the events of the reads as the link fed them, each with the
+    time of the read its last byte came in (``--json``: the objects ``monitor --json``
+    printed), found in bulk (capture/decode.py)."""
+    from ..cli import event_json
+    from ..protocol.annotate import clock_text, render_summary
+    from .decode import EventLines, GapLine, decoded_events
     try:
         cap = Capture(args.file)
     except CaptureError as e:
         raise CaptureInputError(str(e)) from None
     parser = StreamParser(DOWNLINK_SPECS if args.commands else UPLINK_SPECS)
+    lines = EventLines(args.json, args.lang, not args.brief, clock_text, event_json)
     with cap:
         try:
-            for rec, t, batch in decoded_reads(cap, parser, commands=args.commands):
-                if batch is None:
-                    if rec.kind == EVENT and rec.event.get("event") == "reconnected":
-                        gap = float(rec.event.get("gap_s", 0.0))
-                        _emit(out, args, {"kind": "gap", "t": round(t, 6),
-                                          "offset": parser.offset, "duration": round(gap, 3)},
-                              f"--- gap of {gap:.2f} s: the link was lost ---")
+            for item in decoded_events(cap, parser, commands=args.commands):
+                if isinstance(item, GapLine):
+                    _emit(out, args, {"kind": "gap", "t": round(item.t, 6),
+                                      "offset": item.offset, "duration": round(item.duration, 3)},
+                          f"--- gap of {item.duration:.2f} s: the link was lost ---")
                     continue
-                # each event at the time of the read its last byte came in, as monitor does
-                item = Received(t, t, parser.offset - len(rec.data), rec.data, batch)
-                for event in batch.events():
-                    te = arrivals.wall(_event_end(event), item)
-                    _emit(out, args, dict(event_json(event), t=round(te, 6)),
-                          f"{clock_text(te)} {render_event(event, args.lang, explain=not args.brief)}"
-                          + ("" if args.brief else "\n"))
-                arrivals.add(item)
+                out.write("\n".join([lines.line(event, t) for event, t in item]) + "\n")
         except CaptureError as e:
             raise CaptureInputError(str(e)) from None
         summary = parser.summary()

@@ -527,20 +527,18 @@ def _first_mono(head: bytes, data_start: int) -> int | None:
 
 
 _LENGTH = struct.Struct("<I")  # a record's length, at byte 9 of its head
-_MONO = np.arange(1, 9)  # a record's monotonic time, bytes 1-8 of its head
-_LENGTH_BYTES = np.arange(9, 13)
 _RUN_PROBE = 8  # records of one length in a row before the rest of the run is looked for
 
 
 def _scan(buf: bytes, base: int) -> tuple[RecordIndex | None, int, tuple[int, int, int] | None]:
     """The whole records at the start of ``buf``, how many bytes they take, and where no
     record starts (file offset, kind, length) when the chain of lengths hit damage.  The loop
-    only hops from length to length (the one thing that must be sequential), and hops over a
-    run of records of one length (many empty or one-byte reads) with numpy; kinds and times
-    are read with numpy afterwards."""
+    only hops from length to length (the one thing that must be sequential), and over a run
+    of records of one length (many empty or one-byte reads) with numpy; kinds and times are
+    read with numpy afterwards, a run's as a strided view of the buffer."""
     starts = array("q")
     add = starts.append
-    pieces: list[np.ndarray] = []
+    pieces: list[tuple[np.ndarray, int]] = []  # (heads, stride of a run or 0)
     unpack = _LENGTH.unpack_from
     u8 = np.frombuffer(buf, dtype=np.uint8)
     n = len(buf)
@@ -563,19 +561,23 @@ def _scan(buf: bytes, base: int) -> tuple[RecordIndex | None, int, tuple[int, in
         same = 0
         run = _uniform_run(u8, pos, length)
         if run.size:
-            pieces.append(np.frombuffer(starts, dtype=np.int64).copy())
+            pieces.append((np.frombuffer(starts, dtype=np.int64).copy(), 0))
             starts = array("q")
             add = starts.append
-            pieces.append(run)
+            pieces.append((run, RECORD_SIZE + length))
             pos = int(run[-1]) + RECORD_SIZE + length
-    pieces.append(np.frombuffer(starts, dtype=np.int64))
-    heads = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
+    pieces.append((np.frombuffer(starts, dtype=np.int64), 0))
+    pieces = [(h, stride) for h, stride in pieces if h.size]
+    if not pieces:
+        pieces = [(np.empty(0, dtype=np.int64), 0)]
+    heads = np.concatenate([h for h, _ in pieces])
+    kinds = np.concatenate([_bytes_at(u8, h, stride, 1, "u1") for h, stride in pieces])
     stop = None
-    kinds = u8[heads]
     bad = ((kinds < RX) | (kinds > EVENT)).nonzero()[0]
     if bad.size:
-        pos = int(heads[bad[0]])
-        heads, kinds = heads[:bad[0]], kinds[:bad[0]]
+        cut = int(bad[0])
+        pos = int(heads[cut])
+        heads, kinds = heads[:cut], kinds[:cut]
         kind, _, length = RECORD.unpack_from(buf, pos)
         stop = (base + pos, kind, length)
     elif pos <= last:
@@ -584,11 +586,29 @@ def _scan(buf: bytes, base: int) -> tuple[RecordIndex | None, int, tuple[int, in
             stop = (base + pos, kind, length)
     if not heads.size:
         return None, pos, stop
-    monos = np.ascontiguousarray(u8[heads[:, None] + _MONO]).view("<i8").ravel()
+    monos = np.concatenate([_bytes_at(u8, h + 1, stride, 8, "<i8") for h, stride in pieces])
+    monos = monos[:heads.size]
     lengths = np.empty(heads.size, dtype=np.int64)
     lengths[:-1] = np.diff(heads) - RECORD_SIZE
     lengths[-1] = pos - heads[-1] - RECORD_SIZE
-    return RecordIndex(kinds, monos.astype(np.int64), heads + RECORD_SIZE, lengths, buf), pos, stop
+    return RecordIndex(kinds, monos, heads + RECORD_SIZE, lengths, buf), pos, stop
+
+
+def _bytes_at(u8: np.ndarray, offsets: np.ndarray, stride: int, size: int, dtype: str
+              ) -> np.ndarray:
+    """The ``size``-byte value of ``dtype`` at each offset: a strided view of the buffer for
+    a run (offsets ``stride`` apart), else a gather."""
+    if stride:
+        return _strided(u8, int(offsets[0]), offsets.size, stride, size, dtype)
+    if size == 1:
+        return u8[offsets]
+    return np.ascontiguousarray(u8[offsets[:, None] + np.arange(size)]).view(dtype).ravel()
+
+
+def _strided(u8: np.ndarray, first: int, count: int, stride: int, size: int, dtype: str
+             ) -> np.ndarray:
+    rows = np.lib.stride_tricks.as_strided(u8[first:], shape=(count, size), strides=(stride, 1))
+    return np.ascontiguousarray(rows).view(dtype).ravel()
 
 
 def _uniform_run(u8: np.ndarray, pos: int, length: int) -> np.ndarray:
@@ -601,11 +621,11 @@ def _uniform_run(u8: np.ndarray, pos: int, length: int) -> np.ndarray:
     block = 64
     while count > 0:
         take = min(block, count)
-        heads = pos + stride * np.arange(take, dtype=np.int64)
-        lens = np.ascontiguousarray(u8[heads[:, None] + _LENGTH_BYTES]).view("<u4").ravel()
+        # the four length bytes of each, as a strided view of the buffer (no index array)
+        lens = _strided(u8, pos + 9, take, stride, 4, "<u4")
         off = np.flatnonzero(lens != length)
         m = int(off[0]) if off.size else take
-        found.append(heads[:m])
+        found.append(pos + stride * np.arange(m, dtype=np.int64))
         if m < take:
             break
         pos += stride * take

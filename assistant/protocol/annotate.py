@@ -6,6 +6,7 @@ table and hover text read the same ``FieldReading`` objects.
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Iterable
@@ -213,6 +214,7 @@ def render_frame(spec: FrameSpec, data: bytes, offset: int, lang: str = "en",
     return "\n".join(lines)
 
 
+@functools.lru_cache(maxsize=4096)  # the few labels, measured for every line of every frame
 def _width(text: str) -> int:
     """Display width in a terminal: CJK characters take two columns."""
     return sum(2 if ord(ch) >= 0x1100 and not 0x2000 <= ord(ch) < 0x3000 else 1 for ch in text)
