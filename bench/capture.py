@@ -10,10 +10,18 @@ the time spent inside the recorder's own calls (the part of the difference that 
 (reads split back into the recorded ones and parsed one by one, as the window gets them).
 ``export``: a capture of ``--hours`` hours at 480 frames/s (1.73 M frames an hour; a read
 every 10 ms, a command at 20 Hz) exported to each format: seconds, frames/s, reads/s.
+``small_reads``: the records a capture's reader gets through when they are many and small —
+500 000 one-byte reads (7 MB: 20 833 frames, a byte a read, as a port read byte by byte
+records them) and 2 000 000 empty reads (26 MB) — through ``decode --file`` (text and
+``--json``, to a null stream: the lines are made, not written) and ``export`` to each format:
+seconds of wall clock and of this process's CPU (the machine may be shared), records/s.
+
+    python bench/capture.py --only small_reads      # just this part
 """
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import subprocess
@@ -171,20 +179,103 @@ def bench_export(folder: str, hours: float) -> dict:
     return out
 
 
+def small_reads_capture(path: str, kind: str) -> tuple[int, int]:
+    """500 000 one-byte reads of an uplink stream (10 us apart), or 2 000 000 empty reads
+    (1 us apart); returns (records, frames in it)."""
+    mono0 = 10**12
+    header = make_header(port="bench", mono_ns=mono0, wall_time=1.8e9, source="bench")
+    with CaptureWriter(path, header) as w:
+        if kind == "one_byte":
+            n = 500_000
+            frames = n // 24
+            raw = np.zeros(frames + 1, dtype=UPLINK.dtype)
+            raw["header"], raw["tail"] = 0x7B, 0x7D
+            i = np.arange(frames + 1)
+            raw["vx"] = (np.sin(i / 50) * 300).astype(np.int16)
+            raw["az"] = 16384 + (i % 7) - 3
+            raw["battery"] = 24000 - i // 100
+            rows = raw.view(np.uint8).reshape(frames + 1, 24)
+            rows[:, 22] = np.bitwise_xor.reduce(rows[:, :22], axis=1)
+            data = rows.tobytes()[:n]
+            recs = np.zeros(n, dtype=[("kind", "u1"), ("mono", "<u8"), ("len", "<u4"),
+                                      ("byte", "u1")])
+            recs["kind"], recs["len"], recs["byte"] = RX, 1, np.frombuffer(data, np.uint8)
+            recs["mono"] = mono0 + 10_000 * np.arange(n, dtype=np.uint64)
+        else:
+            n, frames = 2_000_000, 0
+            recs = np.zeros(n, dtype=[("kind", "u1"), ("mono", "<u8"), ("len", "<u4")])
+            recs["kind"] = RX
+            recs["mono"] = mono0 + 1_000 * np.arange(n, dtype=np.uint64)
+        w.write_raw(recs.tobytes())
+    return n, frames
+
+
+class _Null(io.TextIOBase):
+    def write(self, text: str) -> int:
+        return len(text)
+
+
+def _timed(work) -> tuple[float, float]:
+    c0, w0 = time.process_time(), time.perf_counter()
+    work()
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
+def bench_small_reads(folder: str) -> dict:
+    from assistant.cli import main as cli_main
+    out = {}
+    for kind, name in (("one_byte", "one_byte_reads_500k"), ("empty", "empty_records_2m")):
+        path = os.path.join(folder, f"{kind}.wtcap")
+        records, frames = small_reads_capture(path, kind)
+        entry = {"records": records, "frames": frames,
+                 "capture_mb": round(os.path.getsize(path) / 1e6, 1)}
+        for label, flags in (("decode", []), ("decode_json", ["--json"])):
+            wall, cpu = _timed(lambda: cli_main(["decode", *flags, "--file", path], out=_Null()))
+            entry[label] = {"seconds": round(wall, 3), "cpu_s": round(cpu, 3),
+                            "records_per_s": round(records / wall),
+                            "records_per_cpu_s": round(records / cpu)}
+        for fmt in ("csv", "pcap", "mcap"):
+            target = os.path.join(folder, "small" if fmt == "csv" else f"small.{fmt}")
+            result = {}
+            try:
+                wall, cpu = _timed(lambda: result.setdefault("r", export(path, fmt, target)))
+            except Exception as e:  # noqa: BLE001 - the mcap package may be missing
+                entry[f"export_{fmt}"] = {"error": str(e)}
+                continue
+            entry[f"export_{fmt}"] = {"seconds": round(wall, 3), "cpu_s": round(cpu, 3),
+                                      "records_per_s": round(records / wall),
+                                      "records_per_cpu_s": round(records / cpu)}
+            for p in result["r"].paths:
+                os.remove(p)
+        os.remove(path)
+        out[name] = entry
+    out["target_decode_records_per_s_min"] = 1_000_000
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=4.0, help="each recording stretch")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--hours", type=float, default=1.0)
+    ap.add_argument("--only", choices=("recording", "replay", "export", "small_reads"),
+                    help="run one part only")
     args = ap.parse_args()
+    parts = {
+        "recording_480_frames_per_s": ("recording",
+                                       lambda f: bench_recording(args.seconds, args.rounds, f)),
+        "replay_speed0": ("replay", bench_replay),
+        "export_480_frames_per_s": ("export", lambda f: bench_export(f, args.hours)),
+        "small_reads": ("small_reads", bench_small_reads),
+    }
+    result = {}
     with tempfile.TemporaryDirectory() as folder:
-        result = {
-            "recording_480_frames_per_s": bench_recording(args.seconds, args.rounds, folder),
-            "replay_speed0": bench_replay(folder),
-            "export_480_frames_per_s": bench_export(folder, args.hours),
-            "targets": {"recording_overhead_pct_max": 0.5, "csv_frames_per_s_min": 500_000,
-                        "mcap_frames_per_s_min": 150_000, "pcap_reads_per_s_min": 1_000_000},
-        }
+        for key, (name, run) in parts.items():
+            if args.only in (None, name):
+                result[key] = run(folder)
+    if args.only in (None, "export", "recording"):
+        result["targets"] = {"recording_overhead_pct_max": 0.5, "csv_frames_per_s_min": 500_000,
+                             "mcap_frames_per_s_min": 150_000, "pcap_reads_per_s_min": 1_000_000}
     print(json.dumps(result, indent=1))
 
 

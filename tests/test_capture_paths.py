@@ -403,3 +403,19 @@ def test_the_checks_need_no_posix_only_names(tmp_path, monkeypatch):
         check_input(tmp_path)
     if os.path.exists(os.devnull):
         assert pathcheck.is_null_device(NoRdev(real_stat(os.devnull))) is False
+
+
+def test_an_export_or_a_black_box_never_overwrites_the_capture_being_replayed(tmp_path):
+    """The window exports the black box (through a temporary capture) or saves it while it
+    replays a capture: that capture is one of the inputs, refused as an output."""
+    replayed = tmp_path / "replayed.wtcap"
+    blob = make_capture(replayed)
+    other = tmp_path / "other.wtcap"
+    make_capture(other)
+    with pytest.raises(CaptureError, match="the file being read"):
+        export(str(other), "pcap", str(replayed), inputs=[str(replayed)])
+    box = BlackBox()
+    box.rx(None, time.monotonic(), MANUAL_UPLINK)
+    with pytest.raises(CaptureError, match="the file being read"):
+        box.save(str(replayed), inputs=[str(replayed)])
+    assert replayed.read_bytes() == blob and leftovers(tmp_path) == []

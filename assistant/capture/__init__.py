@@ -31,6 +31,7 @@ Replay (``Player``, with the transport the window shows)::
     player.markers  -> [Marker(t_s, text)];  player.gaps -> [GapSpan(lost_s, back_s, reason)]
     player.generation   # +1 at each seek: the stream jumped, views may start afresh
     player.truncated, player.truncation     # a capture whose end was cut off, in words
+    player.problems, player.damage          # what the reader skipped (checks.py), per line / in one
     player.close()      # after the link has closed
 
 Writing to a replay raises ``ReplayWriteRefused`` (a SerialException); the link reports its
@@ -39,7 +40,11 @@ message as a notice and carries on.  The end of a capture (not held, not looping
 with its recorded time, so the log and the plots show when things happened.
 
 Export (``export(path, "csv" | "mcap" | "pcap", out=None) -> ExportResult``; CaptureError in
-one line, MissingDependency when the mcap package is not installed).
+one line, MissingDependency when the mcap package is not installed).  Every output is written
+under a temporary name and renamed when complete; an output that is the capture itself (by
+any link) is refused, as are FIFOs, sockets, devices and folders, for reading and writing
+alike (``assistant.pathcheck``).  ``result.damage`` / ``result.truncated``: what the reader
+skipped or found cut off (the export holds everything else).
 """
 from __future__ import annotations
 

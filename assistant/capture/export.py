@@ -423,7 +423,7 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
 
 def _checked_output(path: str, cap: Capture) -> str:
     try:
-        return check_output(path, "export", inputs=[cap.path], null=True)
+        return check_output(path, "export", inputs=_protected(cap), null=True)
     except PathError as e:
         raise CaptureError(str(e)) from None
 
@@ -432,9 +432,15 @@ def _open_out(stage: StagedFiles, path: str, cap: Capture):
     """A temporary beside ``path``, renamed over it when the export has succeeded (never
     the capture being read: refused)."""
     try:
-        return stage.open(path, "export", inputs=[cap.path], null=True)
+        return stage.open(path, "export", inputs=_protected(cap), null=True)
     except PathError as e:
         raise CaptureError(str(e)) from None
+
+
+def _protected(cap: Capture) -> list[str]:
+    """The files an export of ``cap`` must not write: the capture, and what else its caller
+    named (``export(inputs=...)``: the capture a window replays while it exports another)."""
+    return [cap.path, *getattr(cap, "protected", ())]
 
 
 def _write(f, data: bytes, path: str) -> None:
@@ -868,12 +874,14 @@ EXPORTERS: dict[str, Callable[[Capture, str | None], ExportResult]] = {
     "csv": export_csv, "mcap": export_mcap, "pcap": export_pcap}
 
 
-def export(path: str, to: str, out: str | None = None) -> ExportResult:
+def export(path: str, to: str, out: str | None = None, *, inputs=()) -> ExportResult:
     """Export the capture at ``path`` to ``to`` (csv, mcap or pcap); CaptureError in one
-    line for a file that is not a capture, one that cannot be written, a missing package."""
+    line for a file that is not a capture, one that cannot be written, a missing package.
+    No output may be the capture, nor any of ``inputs`` (other files being read)."""
     if to not in EXPORTERS:
         raise CaptureError(f"cannot export to {to!r}: the formats are {', '.join(FORMATS)}")
     with Capture(path) as cap:
+        cap.protected = [os.fspath(p) for p in inputs]
         try:
             return EXPORTERS[to](cap, out)
         except OSError as e:  # closing a file on a full disk, say

@@ -320,10 +320,12 @@ class BlackBox:
             self._chunks.clear()
             self._held = 0
 
-    def save(self, path: str | os.PathLike, *, notes: str = "") -> int:
+    def save(self, path: str | os.PathLike, *, notes: str = "",
+             inputs: Iterable[str | os.PathLike] = ()) -> int:
         """Write what it holds (the last ``seconds``) as a capture; returns the number of
         records written.  Raises CaptureError (one plain line) when the file cannot be
-        written; the box keeps its contents either way."""
+        written, or is one of ``inputs`` (a capture being replayed); the box keeps its
+        contents either way."""
         now_ns = time.monotonic_ns()
         cutoff = now_ns - int(self.seconds * 1e9)
         with self._lock:
@@ -340,7 +342,7 @@ class BlackBox:
         # written under a temporary name and renamed when complete: a failed save leaves
         # no file, and never half of one over an older capture of the same name
         try:
-            target = check_output(path, "capture")
+            target = check_output(path, "capture", inputs=inputs)
         except PathError as e:
             raise CaptureError(str(e)) from None
         temp = temporary_beside(target)

@@ -694,9 +694,10 @@ class CaptureControls(QObject):
             if not path:
                 return None
         span = box.span_s
+        replayed = [self._player.path] if self._player is not None else []
 
         def work():
-            return box.save(path, notes="saved from the window's black box")
+            return box.save(path, notes="saved from the window's black box", inputs=replayed)
 
         def said(result, error):
             if error is not None:
@@ -940,14 +941,17 @@ class CaptureControls(QObject):
                       problem=True)
             return None
 
+        # never written over: the capture the window replays, whatever is exported
+        replayed = [self._player.path] if self._player is not None else []
+
         def work():
             if source != BLACK_BOX_SOURCE:
-                return capture.export(source, fmt, out)
+                return capture.export(source, fmt, out, inputs=replayed)
             folder = tempfile.mkdtemp(prefix="wheeltec-blackbox-")
             try:
                 path = os.path.join(folder, "black-box" + capture.SUFFIX)
                 box.save(path, notes="the window's black box, exported")
-                return capture.export(path, fmt, out)
+                return capture.export(path, fmt, out, inputs=replayed)
             finally:
                 shutil.rmtree(folder, ignore_errors=True)
 
