@@ -172,6 +172,9 @@ def test_saving_the_black_box_writes_a_capture_with_the_last_traffic(qtbot, wind
     window.capture.add_marker()  # no recording: the marker goes into the black box
     qtbot.waitUntil(lambda: frames_in_log(window) >= 14, timeout=5000)
     out = str(tmp_path / "box.wtcap")
+    # the newest frame shown when saving (the link tapped it into the box before the window
+    # saw it); one read after the save may have arrived since, on a busy machine
+    newest = window.session.newest()
     with qtbot.waitSignal(window.capture.job_done, timeout=10000) as done:
         assert window.capture.save_black_box(out) is not None
     what, count, said = done.args
@@ -181,7 +184,6 @@ def test_saving_the_black_box_writes_a_capture_with_the_last_traffic(qtbot, wind
         records = list(cap.records())
         assert cap.header["source"] == "black box"
     rx = b"".join(r.data for r in records if r.kind == capture.RX)
-    newest = window.session.newest()
     assert newest is not None and len(rx) >= 24 * 10
     # the last traffic: the newest frame the window had shown when saving is in the file
     assert newest.data in rx

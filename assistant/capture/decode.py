@@ -22,7 +22,7 @@ from ..protocol import StreamParser
 from ..protocol.annotate import render_event
 from ..protocol.hextext import format_hex
 from ..protocol.parser import BadChecksum, Event, Frame, Stray
-from .export import IDLE_FLUSH_NS
+from .export import IDLE_FLUSH_NS, _gather
 from .format import EVENT, RX, TX, Capture, RecordIndex
 
 _FLUSHING = ("lost", "close")  # the link flushes its parser when these happen
@@ -155,25 +155,6 @@ def _feed(cap: Capture, index: RecordIndex, sel: np.ndarray, parser: StreamParse
     timed = list(zip(events, reads.times(events))) if events else []
     reads.keep_for(parser)
     return timed
-
-
-def _gather(data: bytes, starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """The bytes of many records of one buffer, back to back: by one numpy index when the
-    reads are small (one-byte reads: a slice each would cost more than the bytes), else
-    slices joined."""
-    total = int(lengths.sum())
-    if total == 0:
-        return np.empty(0, dtype=np.uint8)
-    src = np.frombuffer(data, dtype=np.uint8)
-    if starts.size == 1:
-        s = int(starts[0])
-        return src[s:s + total]
-    if total < 64 * starts.size:
-        firsts = np.cumsum(lengths) - lengths  # where each read's bytes go in the result
-        return src[np.repeat(starts - firsts, lengths) + np.arange(total)]
-    view = memoryview(data)
-    return np.frombuffer(b"".join([view[s:e] for s, e in zip(
-        starts.tolist(), (starts + lengths).tolist())]), dtype=np.uint8)
 
 
 # -- the lines ---------------------------------------------------------------------------------

@@ -319,14 +319,19 @@ def _merge(a: ParseBatch, b: ParseBatch, specs) -> ParseBatch:
 
 
 def _gather(data: bytes, starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """The bytes of several records of one buffer, back to back (slices joined: a per-byte
-    numpy gather cost ~5x more)."""
+    """The bytes of several records of one buffer, back to back: by one numpy index when the
+    reads are small (one-byte reads: a slice each cost 10 us a read), else slices joined (a
+    per-byte gather of big reads cost ~5x more)."""
     total = int(lengths.sum())
     if total == 0:
         return np.empty(0, np.uint8)
+    src = np.frombuffer(data, dtype=np.uint8)
     if starts.size == 1:
         s = int(starts[0])
-        return np.frombuffer(data, dtype=np.uint8)[s:s + total]
+        return src[s:s + total]
+    if total < 64 * starts.size:
+        firsts = np.cumsum(lengths) - lengths  # where each read's bytes go in the result
+        return src[np.repeat(starts - firsts, lengths) + np.arange(total)]
     view = memoryview(data)
     pieces = [view[s:e] for s, e in zip(starts.tolist(), (starts + lengths).tolist())]
     return np.frombuffer(b"".join(pieces), dtype=np.uint8)
