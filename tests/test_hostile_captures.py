@@ -18,7 +18,7 @@ import pytest
 from wire import MANUAL_UPLINK, uplink
 
 import assistant.link
-from assistant.capture import Capture, Player, export
+from assistant.capture import Capture, Player
 from assistant.cli import main
 
 RX, TX, EVENT = 1, 2, 3
@@ -236,7 +236,7 @@ def test_mcap_export_of_a_hostile_capture_writes_valid_json(tmp_path, name):
         reader = make_reader(f)
         odom = [json.loads(m.data) for _, c, m in reader.iter_messages()
                 if c.topic == "/wheeltec/odom"]
-        for _, c, m in reader.iter_messages():
+        for _, _channel, m in reader.iter_messages():
             json.loads(m.data)  # every message is JSON (NaN would not be)
     assert [o["vx"] for o in odom][-3:] == [0.1, 0.2, 0.3]
 

@@ -21,9 +21,9 @@ import numpy as np
 from ..protocol import StreamParser
 from ..protocol.annotate import render_event
 from ..protocol.hextext import format_hex
-from ..protocol.parser import BadChecksum, Event, Frame, Stray
+from ..protocol.parser import Event, Frame, Stray
 from .export import IDLE_FLUSH_NS, _gather
-from .format import EVENT, RX, TX, Capture, RecordIndex
+from .format import RX, TX, Capture, RecordIndex
 
 _FLUSHING = ("lost", "close")  # the link flushes its parser when these happen
 
