@@ -21,6 +21,7 @@ import numpy as np
 
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, FrameBlock, ParseBatch, StreamParser
 from ..protocol.fields import COMMAND, COMMAND_VARIANTS, Field, FrameSpec, command_mode_spec
+from ..pathcheck import PathError, StagedFiles, check_output
 from .format import EVENT, RX, TX, Capture, CaptureError, Record, RecordIndex
 
 FORMATS = ("csv", "mcap", "pcap")
@@ -36,6 +37,7 @@ class ExportResult:
     reads: int = 0
     messages: int = 0
     truncated: str = ""  # the reader's words when the capture was cut off
+    damage: str = ""  # the reader's words for what it skipped (Capture.damage)
 
     @property
     def frame_count(self) -> int:
@@ -321,14 +323,19 @@ def _merge(a: ParseBatch, b: ParseBatch, specs) -> ParseBatch:
 
 
 def _gather(data: bytes, starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """The bytes of several records of one buffer, back to back (slices joined: a per-byte
-    numpy gather cost ~5x more)."""
+    """The bytes of several records of one buffer, back to back: by one numpy index when the
+    reads are small (one-byte reads: a slice each cost 10 us a read), else slices joined (a
+    per-byte gather of big reads cost ~5x more)."""
     total = int(lengths.sum())
     if total == 0:
         return np.empty(0, np.uint8)
+    src = np.frombuffer(data, dtype=np.uint8)
     if starts.size == 1:
         s = int(starts[0])
-        return np.frombuffer(data, dtype=np.uint8)[s:s + total]
+        return src[s:s + total]
+    if total < 64 * starts.size:
+        firsts = np.cumsum(lengths) - lengths  # where each read's bytes go in the result
+        return src[np.repeat(starts - firsts, lengths) + np.arange(total)]
     view = memoryview(data)
     pieces = [view[s:e] for s, e in zip(starts.tolist(), (starts + lengths).tolist())]
     return np.frombuffer(b"".join(pieces), dtype=np.uint8)
@@ -383,6 +390,12 @@ def _csv_prefix(capture_path: str, out: str | None) -> str:
     return out[:-4] if out.lower().endswith(".csv") else out
 
 
+def csv_paths(prefix: str) -> list[str]:
+    """Every file a CSV export to ``prefix`` may write, one per frame table."""
+    names = [spec.name for spec in UPLINK_SPECS] + [lay.name for lay in COMMAND_LAYOUTS]
+    return [f"{prefix}.{name}.csv" for name in dict.fromkeys(names)]
+
+
 def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
     """One CSV per frame type that occurs: ``PREFIX.uplink.csv``, ``.recharge.csv``,
     ``.ultrasonic.csv``, ``.command.csv`` (TX, modes 0-2), and for command frames of other
@@ -390,10 +403,12 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
     ``.command_buzzer.csv``, ``.command_raw.csv`` (unknown modes; see COMMAND_LAYOUTS).
     ``out``: a prefix, or a folder."""
     prefix = _csv_prefix(cap.path, out)
+    for path in csv_paths(prefix):  # refused before anything is read or written
+        _checked_output(path, cap)
     files: dict[str, object] = {}
     result = ExportResult([])
     wall0_us = round(cap.wall0 * 1e6)
-    try:
+    with StagedFiles() as stage:
         for st in stretches(cap):
             result.reads += int((st.index.kinds != EVENT).sum())
             for name, block in st.blocks.items():
@@ -401,9 +416,9 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
                 f = files.get(name)
                 if f is None:
                     path = f"{prefix}.{name}.csv"
-                    f = files[name] = _open_out(path, "wb")
+                    f = files[name] = _open_out(stage, path, cap)
                     result.paths.append(path)
-                    f.write((",".join(csv_columns(spec)) + "\n").encode("ascii"))
+                    _write(f, (",".join(csv_columns(spec)) + "\n").encode("ascii"), path)
                 rel_us = (st.times[name] - cap.mono0) // 1000
                 cells = [_fixed_cells(wall0_us + rel_us), _fixed_cells(rel_us),
                          _int_cells(block.offsets)]
@@ -411,20 +426,30 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
                 text, _ = _join(cells, [b""] + [b","] * (len(cells) - 1) + [b"\n"])
                 _write(f, text, path=f"{prefix}.{name}.csv")
                 result.frames[name] = result.frames.get(name, 0) + len(block)
-    finally:
-        for f in files.values():
-            f.close()
-    result.truncated = cap.truncation
+    result.truncated, result.damage = cap.truncation, cap.damage
     return result
 
 
-def _open_out(path: str, mode: str):
+def _checked_output(path: str, cap: Capture) -> str:
     try:
-        if os.path.isdir(path):
-            raise CaptureError(f"cannot write '{path}': it is a directory")
-        return open(path, mode)
-    except OSError as e:
-        raise CaptureError(f"cannot write '{path}': {e.strerror or e}") from None
+        return check_output(path, "export", inputs=_protected(cap), null=True)
+    except PathError as e:
+        raise CaptureError(str(e)) from None
+
+
+def _open_out(stage: StagedFiles, path: str, cap: Capture):
+    """A temporary beside ``path``, renamed over it when the export has succeeded (never
+    the capture being read: refused)."""
+    try:
+        return stage.open(path, "export", inputs=_protected(cap), null=True)
+    except PathError as e:
+        raise CaptureError(str(e)) from None
+
+
+def _protected(cap: Capture) -> list[str]:
+    """The files an export of ``cap`` must not write: the capture, and what else its caller
+    named (``export(inputs=...)``: the capture a window replays while it exports another)."""
+    return [cap.path, *getattr(cap, "protected", ())]
 
 
 def _write(f, data: bytes, path: str) -> None:
@@ -455,7 +480,8 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
     result = ExportResult([path])
     lines = (RTAC_DTR if cap.header.get("dtr") else 0) | (RTAC_RTS if cap.header.get("rts") else 0)
     wall0_us = round(cap.wall0 * 1e6)
-    with _open_out(path, "wb") as f:
+    with StagedFiles() as stage:
+        f = _open_out(stage, path, cap)
         _write(f, PCAP_HEADER.pack(0xA1B2C3D4, 2, 4, 0, 0, 0xFFFF, LINKTYPE_RTAC_SERIAL), path)
         for index in cap.chunks():
             kinds = index.kinds
@@ -464,8 +490,7 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
             lengths = index.lengths.copy()
             line_bits = np.full(kinds.size, lines, dtype=np.uint8)
             for i in (kinds == EVENT).nonzero()[0].tolist():
-                s = int(index.starts[i])
-                ev = Record(EVENT, 0, index.data[s:s + int(index.lengths[i])]).event
+                ev = index.event(i)
                 name = ev.get("event")
                 if name == "modem" and ev.get("line") in ("dtr", "rts"):
                     bit = RTAC_DTR if ev["line"] == "dtr" else RTAC_RTS
@@ -493,7 +518,7 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
                                   index.starts[sel], lens), path)
             result.reads += int(((kinds == RX) | (kinds == TX)).sum())
             result.messages += n
-    result.truncated = cap.truncation
+    result.truncated, result.damage = cap.truncation, cap.damage
     return result
 
 
@@ -574,7 +599,8 @@ def _schema(topic: str) -> dict:
             "properties": props}
 
 
-def _mcap_writer(f):
+def _mcap_writer_class() -> Callable:
+    """What makes an mcap Writer on a file; MissingDependency when the package is missing."""
     try:
         from mcap.writer import CompressionType, Writer
     except ImportError:
@@ -586,7 +612,7 @@ def _mcap_writer(f):
         compression = CompressionType.ZSTD
     except ImportError:
         compression = CompressionType.NONE
-    return Writer(f, compression=compression)
+    return lambda f: Writer(f, compression=compression)
 
 
 _LITERALS: dict[str, list[bytes]] = {}
@@ -742,8 +768,10 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
     path = out or os.path.splitext(cap.path)[0] + ".mcap"
     result = ExportResult([path])
     from .. import __version__
-    with _open_out(path, "wb") as f:
-        writer = _mcap_writer(f)
+    make_writer = _mcap_writer_class()  # a missing package is said before any file is made
+    with StagedFiles() as stage:
+        f = _open_out(stage, path, cap)
+        writer = make_writer(f)
         writer.start(profile="", library=f"wheeltec-assistant {__version__}")
         ids: dict[str, int] = {}
 
@@ -802,7 +830,7 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
         except OSError as e:
             raise ExportWriteFailed(f"cannot write '{path}': {e.strerror or e}") from None
     result.messages = bulk.count
-    result.truncated = cap.truncation
+    result.truncated, result.damage = cap.truncation, cap.damage
     return result
 
 
@@ -833,8 +861,7 @@ def _event_messages(st: Stretch, cap: Capture, channel: int, to_ns: float):
     index = st.index
     items: list[tuple[int, bytes]] = []
     for i in (index.kinds == EVENT).nonzero()[0].tolist():
-        s = int(index.starts[i])
-        ev = Record(EVENT, 0, index.data[s:s + int(index.lengths[i])]).event
+        ev = index.event(i)
         mono = int(index.mono_ns[i])
         items.append((mono, json.dumps({"t": round(cap.wall(mono), 6), **ev}).encode()))
     for mono, ev in st.bad_times:
@@ -856,12 +883,14 @@ EXPORTERS: dict[str, Callable[[Capture, str | None], ExportResult]] = {
     "csv": export_csv, "mcap": export_mcap, "pcap": export_pcap}
 
 
-def export(path: str, to: str, out: str | None = None) -> ExportResult:
+def export(path: str, to: str, out: str | None = None, *, inputs=()) -> ExportResult:
     """Export the capture at ``path`` to ``to`` (csv, mcap or pcap); CaptureError in one
-    line for a file that is not a capture, one that cannot be written, a missing package."""
+    line for a file that is not a capture, one that cannot be written, a missing package.
+    No output may be the capture, nor any of ``inputs`` (other files being read)."""
     if to not in EXPORTERS:
         raise CaptureError(f"cannot export to {to!r}: the formats are {', '.join(FORMATS)}")
     with Capture(path) as cap:
+        cap.protected = [os.fspath(p) for p in inputs]
         try:
             return EXPORTERS[to](cap, out)
         except OSError as e:  # closing a file on a full disk, say

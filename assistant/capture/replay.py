@@ -136,9 +136,8 @@ class Player:
                 self.rx_records += int(rx.sum())
                 self.rx_bytes += int(index.lengths[rx].sum())
                 for i in (index.kinds == EVENT).nonzero()[0].tolist():
-                    s = int(index.starts[i])
                     rec_t = (int(index.mono_ns[i]) - self._mono0) / 1e9
-                    ev = Record(EVENT, 0, index.data[s:s + int(index.lengths[i])]).event
+                    ev = index.event(i)
                     self.events.append((rec_t, ev))
                     name = ev.get("event")
                     if name == "marker":
@@ -150,6 +149,9 @@ class Player:
                         lost = None
         finally:
             self.truncated, self.truncation = self._scan.truncated, self._scan.truncation
+            # what was skipped (damaged header fields, impossible times, broken events) or
+            # ended the reading early, one line each, and all of it in one line
+            self.problems, self.damage = list(self._scan.problems), self._scan.damage
         if lost is not None:
             self.gaps.append(GapSpan(lost[0], None, lost[1]))
         self._first_ns = self._mono0 if first is None else min(first, self._mono0)
@@ -535,6 +537,17 @@ def parse_replay_url(url: str) -> ReplayUrl:
     return ReplayUrl(**values)
 
 
+def replay_source(url: str) -> str | None:
+    """The capture a ``replay://`` URL plays, or None (another kind of port, or a URL that
+    does not parse: opening it says why)."""
+    if not url.lower().startswith(SCHEME + "://"):
+        return None
+    try:
+        return parse_replay_url(url).path
+    except ReplayError:
+        return None
+
+
 def open_player(url: str) -> Player:
     """The player a ``replay://`` URL names: the window's own (``player=ID``), else a new one."""
     spec = parse_replay_url(url)
@@ -553,4 +566,5 @@ def open_player(url: str) -> Player:
 
 
 __all__ = ["GapSpan", "Marker", "Player", "ReplayEnded", "ReplayError", "ReplayUrl",
-           "ReplayWriteRefused", "Replayed", "open_player", "parse_replay_url", "sent_kind"]
+           "ReplayWriteRefused", "Replayed", "open_player", "parse_replay_url", "replay_source",
+           "sent_kind"]

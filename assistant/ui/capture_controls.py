@@ -706,9 +706,11 @@ class CaptureControls(QObject):
         span = box.span_s
         link = self.controller.link
         model = self._recorded_model(link) if link is not None else None
+        replayed = [self._player.path] if self._player is not None else []
 
         def work():
-            return box.save(path, notes="saved from the window's black box", model=model)
+            return box.save(path, notes="saved from the window's black box", model=model,
+                            inputs=replayed)
 
         def said(result, error):
             if error is not None:
@@ -772,6 +774,8 @@ class CaptureControls(QObject):
         text = self.tr("Replaying %1: %2 long, %3 markers").replace("%1", path) \
             .replace("%2", format_duration(player.duration_s)) \
             .replace("%3", str(len(player.markers)))
+        if player.damage:
+            text += " — " + self.tr("the file is damaged: %1").replace("%1", player.damage)
         if player.truncated:
             text += " — " + self.tr("the file ends early: %1").replace("%1", str(player.truncation))
         if closed:
@@ -965,14 +969,17 @@ class CaptureControls(QObject):
                       problem=True)
             return None
 
+        # never written over: the capture the window replays, whatever is exported
+        replayed = [self._player.path] if self._player is not None else []
+
         def work():
             if source != BLACK_BOX_SOURCE:
-                return capture.export(source, fmt, out)
+                return capture.export(source, fmt, out, inputs=replayed)
             folder = tempfile.mkdtemp(prefix="wheeltec-blackbox-")
             try:
                 path = os.path.join(folder, "black-box" + capture.SUFFIX)
                 box.save(path, notes="the window's black box, exported")
-                return capture.export(path, fmt, out)
+                return capture.export(path, fmt, out, inputs=replayed)
             finally:
                 shutil.rmtree(folder, ignore_errors=True)
 
@@ -983,6 +990,8 @@ class CaptureControls(QObject):
                 return self.tr("Export failed: %1").replace("%1", str(error))
             text = self.tr("Exported %1 frames to %2").replace(
                 "%1", str(result.frame_count)).replace("%2", ", ".join(result.paths))
+            if result.damage:
+                text += " — " + self.tr("the file is damaged: %1").replace("%1", result.damage)
             if result.truncated:
                 text += " — " + self.tr("the capture ends early: %1").replace(
                     "%1", result.truncated)
