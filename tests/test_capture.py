@@ -368,8 +368,9 @@ def test_export_refuses_missing_files_directories_and_unwritable_output(tmp_path
     p = tmp_path / "ok.wtcap"
     p.write_bytes(_capture_bytes())
     if os.path.exists("/dev/full"):
+        # a device is not a file to export into: refused before anything is written
         code, _, err = run_cli("export", str(p), "--to", "pcap", "-o", "/dev/full")
-        assert code == 4 and "cannot write '/dev/full'" in err and err.count("\n") == 1
+        assert code == 2 and "cannot write '/dev/full'" in err and err.count("\n") == 1
     code, _, err = run_cli("export", str(p), "--to", "mcap", "-o", str(tmp_path / "no" / "x.mcap"))
     assert code == 2 and "cannot write" in err and err.count("\n") == 1
     code, _, err = run_cli("monitor", "sim://diff", "--duration", "0.1",

@@ -11,6 +11,7 @@ import re
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -20,12 +21,22 @@ from assistant.capture.format import RECORD, encode_header
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 ASSISTANT = [sys.executable, "-m", "assistant"]
-needs_dev_full = pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+# A disk that fills part-way: the child may write at most this many bytes to any file
+# (RLIMIT_FSIZE; Python ignores SIGXFSZ, so a write past it fails with EFBIG).  /dev/full
+# cannot stand in: a device is refused as an output before anything starts (bad input, 2).
+FILE_LIMIT = 4096
+needs_file_limit = pytest.mark.skipif(os.name != "posix", reason="RLIMIT_FSIZE is POSIX")
 
 
-def run(*argv: str, timeout: float = 30) -> subprocess.CompletedProcess:
+def _limit_files() -> None:
+    import resource
+    resource.setrlimit(resource.RLIMIT_FSIZE, (FILE_LIMIT, FILE_LIMIT))
+
+
+def run(*argv: str, timeout: float = 30, disk_fills: bool = False) -> subprocess.CompletedProcess:
     return subprocess.run([*ASSISTANT, *argv], capture_output=True, text=True, timeout=timeout,
-                          cwd=ROOT, stdin=subprocess.DEVNULL)
+                          cwd=ROOT, stdin=subprocess.DEVNULL,
+                          preexec_fn=_limit_files if disk_fills else None)
 
 
 def _table_statuses(readme: str, heading: str) -> set[str]:
@@ -44,23 +55,31 @@ def test_the_readme_table_lists_exactly_the_statuses_the_code_defines(readme, he
     assert _table_statuses(readme, heading) == defined | {f"{exit_status.SIGNALLED}+N"}
 
 
-@needs_dev_full
-@pytest.mark.parametrize("command", [["monitor", "sim://diff?rate=100", "--duration", "0.3"],
-                                     ["send", "sim://diff", "--duration", "0.3"]])
-def test_a_full_disk_under_record_is_an_output_failure_not_bad_input(command):
-    proc = run(*command, "--record", "/dev/full")
+@needs_file_limit
+@pytest.mark.parametrize("command", [["monitor", "sim://diff?rate=100", "--duration", "1.5"],
+                                     ["send", "sim://diff?rate=100", "--duration", "1.5"]])
+def test_a_full_disk_under_record_is_an_output_failure_not_bad_input(command, tmp_path):
+    path = str(tmp_path / "full.wtcap")
+    proc = run(*command, "--record", path, disk_fills=True)
     assert proc.returncode == exit_status.OUTPUT_FAILED == 4, proc.stderr
-    assert "recording stopped: cannot write '/dev/full': No space left" in proc.stderr
+    assert f"recording stopped: cannot write '{path}'" in proc.stderr, proc.stderr
     assert "Traceback" not in proc.stderr
 
 
-@needs_dev_full
-@pytest.mark.skipif(os.name != "posix", reason="sim --pty is POSIX")
-def test_the_simulator_recording_to_a_full_disk_ends_with_status_4():
-    proc = subprocess.Popen([*ASSISTANT, "sim", "--pty", "--record", "/dev/full"], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+@needs_file_limit
+def test_the_simulator_recording_to_a_full_disk_ends_with_status_4(tmp_path):
+    path = str(tmp_path / "full.wtcap")
+    proc = subprocess.Popen([*ASSISTANT, "sim", "--pty", "--rate", "100", "--record", path],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_limit_files)
     try:
-        assert proc.stdout.readline().startswith("/dev/")  # serving: where to connect
+        pty = proc.stdout.readline().strip()
+        assert pty.startswith("/dev/")  # serving: where to connect
+        # a client that reads for a while: the simulator's frames are recorded past the limit
+        with open(pty, "rb", buffering=0) as client:
+            deadline = time.monotonic() + 20
+            while os.path.getsize(path) < FILE_LIMIT and time.monotonic() < deadline:
+                client.read(64)
         proc.send_signal(signal.SIGTERM)  # its documented way to stop
         _, err = proc.communicate(timeout=10)
     finally:
@@ -68,15 +87,17 @@ def test_the_simulator_recording_to_a_full_disk_ends_with_status_4():
             proc.kill()
             proc.wait()
     assert proc.returncode == 4, err
-    assert "cannot write '/dev/full'" in err and "Traceback" not in err
+    assert f"cannot write '{path}'" in err and "Traceback" not in err
 
 
-@needs_dev_full
+@needs_file_limit
 def test_an_export_the_disk_fails_part_way_is_status_4(tmp_path):
     p = tmp_path / "ok.wtcap"
-    p.write_bytes(_capture(((RX, 1, b"\x7b" * 5),)))
-    proc = run("export", str(p), "--to", "pcap", "-o", "/dev/full")
+    p.write_bytes(_capture([(RX, 1 + i, UPLINK) for i in range(1000)]))
+    out = tmp_path / "x.pcap"
+    proc = run("export", str(p), "--to", "pcap", "-o", str(out), disk_fills=True)
     assert proc.returncode == 4 and proc.stderr.count("\n") == 1, proc.stderr
+    assert not out.exists() and os.listdir(tmp_path) == ["ok.wtcap"]  # nothing left behind
     proc = run("export", str(p), "--to", "pcap", "-o", str(tmp_path / "no" / "x.pcap"))
     assert proc.returncode == 2, proc.stderr  # a folder that is not there: refused up front
 
