@@ -302,7 +302,8 @@ step_cli() {
     # B1: Windows' os.stat has no st_rdev; the null device is an empty capture
     cli_case decode-nul-B1 0 "bytes" decode --json --file NUL
     cli_case bad-hex 2 "odd number of hex digits" decode 7B 0
-    cli_case verify-bench 0 "^PASS: " verify "sim://diff?timescale=4" --setup bench
+    # (real time: a time-scaled run measures the rate of a loaded machine as well)
+    cli_case verify-bench 0 "^PASS: " verify sim://diff --setup bench
     # B3: socket:// read a byte a poll; the simulator on TCP is what Windows users get
     local port log=$OUT/cli-sim-tcp.log
     port=$(free_port)
@@ -452,11 +453,12 @@ step_exe() {
     size=$(du -sm "$dist/WHEELTEC Serial Assistant" | cut -f1)
     local problems=() logs=$W/exe/logs
     mkdir -p "$logs"
-    # A windowed build prints nowhere: a sub-command's output goes to its log file.
+    # A windowed build started without a console prints nowhere: a sub-command's output goes
+    # to its log file.  Given a pipe (here, Wine passes it on) it prints into that.
     WIN_ENV+=("WHEELTEC_ASSISTANT_LOG_DIR=$(winpath "$logs")")
     win 120 "$exe" decode --brief $MANUAL_HEX >"$OUT/exe-decode.log"
-    grep -q "uplink" "$logs/wheeltec-assistant.log" 2>/dev/null \
-        || problems+=("decode from the .exe logged nothing (see $logs)")
+    grep -q "uplink" "$OUT/exe-decode.log" "$logs/wheeltec-assistant.log" 2>/dev/null \
+        || problems+=("decode from the .exe printed and logged nothing (see $logs)")
     # The window, offscreen: the startup probe's file is written once the first frame is painted.
     local probe=$W/exe/first-frame.txt t_open opened=""
     rm -f "$probe"
@@ -475,7 +477,7 @@ step_exe() {
     if [ ${#problems[@]} = 0 ]; then
         result exe pass "built in $built s, $size MB; sub-command logged; first frame painted $(printf '%.1f' "$opened") s after start"
     else
-        result exe FAIL "built in $built s, $size MB; ${problems[*]}"
+        result exe FAIL "built in $built s, $size MB; first frame ${opened:-never}; ${problems[*]}"
     fi
 }
 
