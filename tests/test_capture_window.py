@@ -173,6 +173,7 @@ def test_saving_the_black_box_writes_a_capture_with_the_last_traffic(qtbot, wind
     window.capture.add_marker()  # no recording: the marker goes into the black box
     qtbot.waitUntil(lambda: frames_in_log(window) >= 14, timeout=5000)
     out = str(tmp_path / "box.wtcap")
+    shown = window.session.newest()  # taken before: the link goes on while the file is written
     with qtbot.waitSignal(window.capture.job_done, timeout=10000) as done:
         assert window.capture.save_black_box(out) is not None
     what, count, said = done.args
@@ -182,10 +183,9 @@ def test_saving_the_black_box_writes_a_capture_with_the_last_traffic(qtbot, wind
         records = list(cap.records())
         assert cap.header["source"] == "black box"
     rx = b"".join(r.data for r in records if r.kind == capture.RX)
-    newest = window.session.newest()
-    assert newest is not None and len(rx) >= 24 * 10
+    assert shown is not None and len(rx) >= 24 * 10
     # the last traffic: the newest frame the window had shown when saving is in the file
-    assert newest.data in rx
+    assert shown.data in rx
     player = capture.Player(out)
     assert [m.text for m in player.markers] == ["just now"]
     player.close()
