@@ -187,7 +187,7 @@ def test_saving_the_black_box_writes_a_capture_with_the_last_traffic(qtbot, wind
     rx = b"".join(r.data for r in records if r.kind == capture.RX)
     assert newest is not None and len(rx) >= 24 * 10
     # the last traffic: the newest frame the window had shown when saving is in the file
-    assert shown.data in rx
+    assert newest.data in rx
     player = capture.Player(out)
     assert [m.text for m in player.markers] == ["just now"]
     player.close()

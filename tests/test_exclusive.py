@@ -14,7 +14,7 @@ import textwrap
 import time
 
 import pytest
-from peers import LinkRunner, PtyPeer, Recorder
+from peers import LinkRunner, Recorder
 from wire import MANUAL_UPLINK
 
 import assistant.link
@@ -112,7 +112,7 @@ def test_a_single_open_works_and_a_second_one_in_the_same_program_is_refused(pee
             open_port(LineSettings(peer.path))
         assert refused.value.reason == "busy"
         if sys.platform.startswith("linux"):
-            assert f"already open in this program" in str(refused.value)
+            assert "already open in this program" in str(refused.value)
             assert f"PID {os.getpid()}" in str(refused.value)
         peer.write(MANUAL_UPLINK)
         time.sleep(0.05)

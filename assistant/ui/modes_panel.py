@@ -7,7 +7,7 @@ from __future__ import annotations
 from PySide6.QtCore import QSettings, QTimer, Signal, Slot
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QColorDialog, QDoubleSpinBox,
-                               QFormLayout, QGridLayout, QGroupBox, QHBoxLayout, QLabel,
+                               QFormLayout, QGridLayout, QGroupBox, QLabel,
                                QPushButton, QRadioButton, QScrollArea, QVBoxLayout, QWidget)
 
 from ..link import LinkState, LinkStatus
