@@ -1,6 +1,7 @@
 """Benchmark: our window beside CuteCom on the same stream, A B A B.  Prints one JSON object.
 
     python bench/side_by_side.py [--seconds 30] [--repeats 2] [--rates 100,480] [--display 91]
+                                 [--also DIR ...] [--no-cutecom]
 
 For each repeat and each rate, our window (``python -m assistant --port <pty>``) and then
 CuteCom each get a fresh pty and are fed the same chassis stream (bench/gui_ingest.py's
@@ -19,6 +20,9 @@ window every ~20 ms: the answer comes from its GUI thread's event loop, the same
 both programs), and whether it kept up: bytes still unread in the pty when the feed stops and
 how long its CPU stays busy after (``catch_up_s``: a view that has fallen behind keeps
 working).  Per rate: the ratio ours/CuteCom of each A B pair, its median and spread.
+``--also DIR`` measures another checkout of the assistant (a ``git worktree add`` of the
+commit before a change, say) in the same rounds, right after ours: an A/B of a change on the
+same loaded machine, each run beside the same CuteCom run.
 Everything started here (Xvfb, both programs, feeders, ptys, the temp dir, CuteCom's lock
 file) is stopped and removed at the end, on an error, or on Ctrl-C.
 """
@@ -87,6 +91,28 @@ def cpu_s(pid: int) -> float:
         except (OSError, IndexError, ValueError):
             pass
     return total / TICK
+
+
+def thread_cpu_s(pid: int) -> dict[str, float]:
+    """utime + stime of each thread of pid, in seconds, by kind: "gui" (the main thread),
+    "link" (our link thread), "port watcher", else "other"."""
+    out: dict[str, float] = {}
+    try:
+        tids = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return out
+    for tid in tids:
+        try:
+            with open(f"/proc/{pid}/task/{tid}/comm") as f:
+                name = f.read().strip()
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        key = ("gui" if int(tid) == pid else "link" if name.startswith("link")
+               else "port watcher" if name == "port watcher" else "other")
+        out[key] = out.get(key, 0.0) + (int(fields[11]) + int(fields[12])) / TICK
+    return out
 
 
 def rss_kib(pid: int) -> int:
@@ -361,9 +387,10 @@ size=1
 """
 
 
-def launch_ours(run: Runner, display: str, device: str) -> subprocess.Popen:
+def launch_ours(run: Runner, display: str, device: str, root: str = ROOT) -> subprocess.Popen:
     env = private_env(run, "ours", display)
-    return run.popen([sys.executable, "-m", "assistant", "--port", device], cwd=ROOT, env=env,
+    env["PYTHONPATH"] = root  # the checkout asked for, whatever the caller's path says
+    return run.popen([sys.executable, "-m", "assistant", "--port", device], cwd=root, env=env,
                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 
@@ -387,11 +414,15 @@ def open_cutecom(display: str, window: int) -> None:
 
 
 def window_run(run: Runner, which: str, display: str, rate: float, seconds: float,
-               stream_path: str, settle: float) -> dict:
+               stream_path: str, settle: float, root: str = ROOT) -> dict:
+    """``which``: "cutecom", or one of our checkouts ("ours", or "ours@..." from ``root``)."""
     from gui_ingest import FEEDER
     master, slave, device = run.openpty()
     t_launch = time.monotonic()
-    prog = (launch_ours if which == "ours" else launch_cutecom)(run, display, device)
+    if which == "cutecom":
+        prog = launch_cutecom(run, display, device)
+    else:
+        prog = launch_ours(run, display, device, root)
     feeder = None
     try:
         win = find_window(display, prog.pid, 60)
@@ -413,11 +444,13 @@ def window_run(run: Runner, which: str, display: str, rate: float, seconds: floa
         pinger = Pinger(display, win)
         pinger.start()
         rss0, cpu0, t0 = rss_kib(prog.pid), cpu_s(prog.pid), time.monotonic()
+        threads0 = thread_cpu_s(prog.pid)
         feeder = run.popen([sys.executable, "-c", FEEDER, str(master), str(rate), str(seconds),
                             stream_path, os.path.join(run.scratch, "stamps.txt")],
                            pass_fds=[master], stdout=subprocess.PIPE, text=True)
         sent = int(feeder.communicate(timeout=seconds + 30)[0].strip())
         cpu1, t1 = cpu_s(prog.pid), time.monotonic()
+        threads1 = thread_cpu_s(prog.pid)
         rss1, backlog = rss_kib(prog.pid), unread_bytes(slave)
         run.stop(feeder)
         feeder = None
@@ -434,6 +467,8 @@ def window_run(run: Runner, which: str, display: str, rate: float, seconds: floa
         still_open = holds(prog.pid, device)
         wall = t1 - t0
         return {"cpu_percent": round(100 * (cpu1 - cpu0) / wall, 2),
+                "cpu_percent_by_thread": {k: round(100 * (v - threads0.get(k, 0.0)) / wall, 2)
+                                          for k, v in threads1.items()},
                 "seconds": round(wall, 2),
                 "frames_sent": sent,
                 "frames_per_s_sent": round(sent / wall, 1),
@@ -471,8 +506,17 @@ def main() -> int:
     ap.add_argument("--display", type=int, default=91, help="first Xvfb display number to try")
     ap.add_argument("--settle", type=float, default=3.0,
                     help="seconds between the port opening and the feed")
+    ap.add_argument("--also", action="append", default=[], metavar="DIR",
+                    help="another checkout of the assistant, measured in the same rounds "
+                         "right after ours (repeatable): an A/B of a change")
+    ap.add_argument("--no-cutecom", action="store_true", help="our window(s) only")
     args = ap.parse_args()
     rates = [float(r) for r in args.rates.split(",")]
+    # ours first, then each other checkout, then CuteCom: (name, checkout)
+    programs = [("ours", ROOT)] + [(f"ours@{os.path.basename(os.path.abspath(d))}",
+                                    os.path.abspath(d)) for d in args.also]
+    if not args.no_cutecom:
+        programs.append(("cutecom", ""))
 
     scratch = tempfile.mkdtemp(prefix=f"sbs-{os.getpid()}-", dir="/tmp")
     run = Runner(scratch)
@@ -484,7 +528,8 @@ def main() -> int:
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGHUP, on_signal)
     result: dict = {"seconds_per_window": args.seconds, "repeats": args.repeats,
-                    "order": "per repeat, per rate: ours then CuteCom (A B A B)",
+                    "order": "per repeat, per rate: " + ", then ".join(n for n, _ in programs)
+                             + " (A B A B)",
                     "cpu": "utime+stime of the process tree over the feed, % of one core"}
     try:
         from gui_ingest import chassis_stream
@@ -500,16 +545,19 @@ def main() -> int:
             ver = subprocess.run(["dpkg-query", "-W", "-f", "${Version}", "cutecom"],
                                  capture_output=True, text=True).stdout.strip()
             result["cutecom_version"] = ver or "?"
-        windows: dict[str, dict[str, list[dict]]] = {"ours": {}, "cutecom": {}}
+        if args.no_cutecom:
+            cutecom_error = "not asked for (--no-cutecom)"
+        windows: dict[str, dict[str, list[dict]]] = {name: {} for name, _ in programs}
+        windows.setdefault("cutecom", {})
         for rep in range(args.repeats):
             for rate in rates:
                 key = f"{rate:g}"
-                for which in ("ours", "cutecom"):
+                for which, root in programs:
                     if which == "cutecom" and cutecom_error:
                         continue
                     try:
                         r = window_run(run, which, display, rate, args.seconds, stream_path,
-                                       args.settle)
+                                       args.settle, root or ROOT)
                     except RuntimeError as e:
                         if which == "cutecom":
                             cutecom_error = str(e)
@@ -518,27 +566,38 @@ def main() -> int:
                     r["repeat"] = rep
                     windows[which].setdefault(key, []).append(r)
                     print(f"[{which} {key}/s rep {rep}] cpu {r['cpu_percent']} % "
+                          f"{r['cpu_percent_by_thread']} "
                           f"ping max {r['gui_ping'].get('max_ms')} ms", file=sys.stderr)
         per_rate = {}
         for rate in rates:
             key = f"{rate:g}"
-            ours = windows["ours"].get(key, [])
             cc = windows["cutecom"].get(key, [])
-            entry = {"ours": {"cpu_percent": spread([w["cpu_percent"] for w in ours]),
-                              "max_ping_ms": spread([w["gui_ping"].get("max_ms", -1)
-                                                     for w in ours]),
-                              "windows": ours}}
+            entry = {}
+            for name, _ in programs:
+                if name == "cutecom":
+                    continue
+                ours = windows[name].get(key, [])
+                entry[name] = {"cpu_percent": spread([w["cpu_percent"] for w in ours]),
+                               "max_ping_ms": spread([w["gui_ping"].get("max_ms", -1)
+                                                      for w in ours]),
+                               "windows": ours}
+                if cc:
+                    # each of our runs over the CuteCom run of the same round
+                    ratios = [a["cpu_percent"] / b["cpu_percent"] for a, b in zip(ours, cc)
+                              if b["cpu_percent"] > 0]
+                    suffix = "" if name == "ours" else "_" + name
+                    entry["cpu_ratio_ours_over_cutecom" + suffix] = spread(ratios)
+                    if name == "ours":
+                        entry["target_at_most_half"] = bool(ratios) and max(ratios) <= 0.5
             if cc:
                 entry["cutecom"] = {"cpu_percent": spread([w["cpu_percent"] for w in cc]),
                                     "max_ping_ms": spread([w["gui_ping"].get("max_ms", -1)
                                                            for w in cc]),
                                     "windows": cc}
-                ratios = [a["cpu_percent"] / b["cpu_percent"] for a, b in zip(ours, cc)
-                          if b["cpu_percent"] > 0]
-                entry["cpu_ratio_ours_over_cutecom"] = spread(ratios)
-                entry["target_at_most_half"] = bool(ratios) and max(ratios) <= 0.5
             per_rate[key] = entry
         result["rates"] = per_rate
+        if args.also:
+            result["checkouts"] = {name: root for name, root in programs if root}
         if cutecom_error:
             result["cutecom"] = {"error": cutecom_error}
         else:
