@@ -499,3 +499,71 @@ def test_copied_lines_decode_to_the_same_frames(pane, qtbot):
     assert [e["kind"] for e in events].count("bad_checksum") == 1
     commands = [e for e in decode("--commands") if e["kind"] == "command"]
     assert [c["vx"] for c in commands] == [0.1]
+
+
+class _CountingPainter(QPainter):
+    """A painter that counts the texts it is asked to shape (drawText) and the glyph runs."""
+
+    def __init__(self, device) -> None:
+        super().__init__(device)
+        self.texts: list[str] = []
+        self.runs = 0
+
+    def drawText(self, *args):  # noqa: N802 - Qt's name
+        self.texts.append(str(args[-1]))
+        return super().drawText(*args)
+
+    def drawGlyphRun(self, *args):  # noqa: N802 - Qt's name
+        self.runs += 1
+        return super().drawGlyphRun(*args)
+
+
+def _paint_rows(painter_of, pane, image: QImage, draw_cells=None) -> _CountingPainter:
+    rows = pane.view.rows
+    painter = painter_of(image)
+    delegate = pane.delegate
+    if draw_cells is not None:
+        delegate.cells.draw = draw_cells
+    try:
+        for i, row in enumerate(rows):
+            rect = QRect(0, i * delegate.row_height, image.width(), delegate.row_height)
+            delegate.paint(painter, row, rect, False, QColor("blue"), QColor("white"))
+    finally:
+        painter.end()
+        if draw_cells is not None:
+            del delegate.cells.draw
+    return painter
+
+
+def test_a_frames_stamp_and_reading_are_drawn_as_glyphs_not_shaped_text(pane):
+    """drawText shapes its string at every call: the stamp and the reading of every frame's
+    row were most of the pane's painting.  They are glyph runs at arithmetic positions, and
+    the pixels are the very ones drawText gives."""
+    feed = Feed()
+    feed.rx(MANUAL_UPLINK + uplink(vx=-1250, battery_mv=24500) + MANUAL_UPLINK)
+    pane.pull(feed.session)
+    assert len(pane.view.rows) == 3
+    size = (1100, 3 * pane.delegate.row_height)
+    fast, slow = (QImage(*size, QImage.Format.Format_RGB32) for _ in range(2))
+    fast.fill(QColor("white"))
+    slow.fill(QColor("white"))
+    painter = _paint_rows(_CountingPainter, pane, fast)
+    assert painter.texts == [] and painter.runs == 6  # stamp and reading, three rows
+    painter = _paint_rows(_CountingPainter, pane, slow, draw_cells=lambda *a: False)
+    assert len(painter.texts) == 6 and painter.runs == 0  # (the old way, to compare)
+    assert fast == slow
+
+
+def test_a_reading_with_a_character_the_font_lacks_is_left_to_drawtext(pane):
+    """A character the pane's font has no glyph for (drawText takes it from a fallback font)
+    makes the text go through drawText."""
+    cells = pane.delegate.cells
+    image = QImage(400, 40, QImage.Format.Format_RGB32)
+    painter = QPainter(image)
+    try:
+        assert cells.draw(painter, 4, 20, "vx 0.155 m/s")
+        lacking = next(ch for ch in ("\ue000", "\U0010fffd", "\u4e2d")
+                       if 0 in cells.raw.glyphIndexesForString(ch))
+        assert not cells.draw(painter, 4, 20, f"vx {lacking}")
+    finally:
+        painter.end()

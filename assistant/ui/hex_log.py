@@ -12,8 +12,8 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 from PySide6.QtCore import QEvent, QPoint, QPointF, QRect, Qt, Signal
-from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QKeySequence, QPainter, QPixmap,
-                           QTextCharFormat, QTextLayout)
+from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QGlyphRun, QKeySequence, QPainter,
+                           QPixmap, QRawFont, QTextCharFormat, QTextLayout)
 from PySide6.QtWidgets import QAbstractScrollArea, QToolButton, QToolTip, QWidget
 
 from ..protocol.annotate import (DEFAULT_SUMMARY, clock_text, line_summary, printable,
@@ -101,6 +101,38 @@ class _ColourPens(dict):
         return c
 
 
+class CellText:
+    """Text in a fixed-pitch font drawn as a run of glyphs at arithmetic positions, never
+    shaped: drawText shapes its string anew at every call, and the two of a frame's row (the
+    stamp and the reading) were most of the row's cost (~125 us of ~250 here).  A text with
+    a character the font lacks (which drawText would take from a fallback font) is left to
+    drawText: ``draw`` returns False."""
+
+    def __init__(self, font: QFont, cw: float) -> None:
+        self.raw = QRawFont.fromFont(font)
+        self.cw = cw
+        self._run = QGlyphRun()
+        self._run.setRawFont(self.raw)
+        self._positions: dict[int, list[QPointF]] = {}  # length -> each cell's position
+
+    def draw(self, painter: QPainter, x: float, baseline: float, text: str) -> bool:
+        if not text or not self.raw.isValid():
+            return not text
+        indexes = self.raw.glyphIndexesForString(text)
+        if 0 in indexes:
+            return False
+        positions = self._positions.get(len(text))
+        if positions is None:
+            cw = self.cw
+            positions = self._positions[len(text)] = [QPointF(cw * i, 0.0)
+                                                      for i in range(len(text))]
+        run = self._run
+        run.setGlyphIndexes(indexes)
+        run.setPositions(positions)
+        painter.drawGlyphRun(QPointF(x, baseline), run)
+        return True
+
+
 class RowPainter:
     """Paints one row: time, direction tag, coloured hex, then a short reading.  Every
     character is one cell wide, so a byte's position is arithmetic (hover, selection)."""
@@ -110,6 +142,7 @@ class RowPainter:
         # Float metrics: an integer advance drifts by a pixel every few characters.
         self.metrics = QFontMetricsF(font)
         self.cw = self.metrics.horizontalAdvance("0")
+        self.cells = CellText(font, self.cw)
         self.show_time = True
         self.summary_groups = DEFAULT_SUMMARY  # what a line's reading shows
         self.lang = "en"
@@ -257,10 +290,11 @@ class RowPainter:
         base = top + self.metrics.ascent()
         painter.setFont(self.font)
         painter.setPen(self._pens[palette.TIME])
-        if self.show_time:  # the stamp and the tag share a colour: one text
-            painter.drawText(QPointF(x, base), clock_text(e.t) + " RX")
-        else:
-            painter.drawText(QPointF(x, base), "RX")
+        cells = self.cells
+        # the stamp and the tag share a colour: one text
+        text = clock_text(e.t) + " RX" if self.show_time else "RX"
+        if not cells.draw(painter, x, base, text):
+            painter.drawText(QPointF(x, base), text)
         dpr = painter.device().devicePixelRatioF()
         if dpr != self._glyph_dpr:  # another screen: the glyphs are drawn again for it
             self._glyph_dpr = dpr
@@ -274,7 +308,9 @@ class RowPainter:
             draw(left + dx, top, glyph if glyph is not None else self._glyph(colour, b))
         painter.setPen(self._pens[palette.DEFAULT])
         summary_x = rect.x() + self.hex_x() + self.cw * (3 * len(data) + 1)
-        painter.drawText(QPointF(summary_x, base), _summary(e, self.summary_groups))
+        text = _summary(e, self.summary_groups)
+        if not cells.draw(painter, summary_x, base, text):
+            painter.drawText(QPointF(summary_x, base), text)
 
     def _columns(self, spec: FrameSpec) -> tuple[list[int], list[str], list[dict[int, QPixmap]]]:
         """Per byte of a frame: its x offset from the first hex digit (whole pixels, so the
