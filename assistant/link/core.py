@@ -1107,7 +1107,7 @@ def _node(path: str, follow: bool = True) -> tuple | None:
         st = os.stat(path) if follow else os.lstat(path)
     except (OSError, ValueError):
         return None
-    return (st.st_dev, st.st_ino, st.st_rdev, st.st_ctime_ns)
+    return (st.st_dev, st.st_ino, getattr(st, "st_rdev", 0), st.st_ctime_ns)  # no st_rdev on Windows
 
 
 def _mtime(directory: str) -> int | None:

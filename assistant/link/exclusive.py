@@ -164,7 +164,7 @@ def holders_of(device: str, *, proc: str = PROC,
 def _is_pty(fd: int, path: str) -> bool:
     try:
         rdev = os.fstat(fd).st_rdev
-    except OSError:
+    except (OSError, AttributeError):  # (Windows' stat has no st_rdev)
         return False
     if sys.platform.startswith("linux"):
         return os.major(rdev) in PTY_SLAVE_MAJORS
