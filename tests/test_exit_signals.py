@@ -69,7 +69,8 @@ WINDOW = textwrap.dedent("""
         pane = window().send_pane
         pane.input.setText("7B 00 00 00 64 00 00 00 00")
         pane.repeat_interval.setValue(100)
-        pane.repeat_check.setChecked(True)
+        pane.repeat_check.setChecked(True)  # arms the repeat; Send starts it
+        pane.send_button.click()
         print("repeating", pane.repeat_check.isChecked(), flush=True)
 
     def busy():
