@@ -88,7 +88,18 @@ def main() -> int:
         stop.set()
         if feeder is not None:
             feeder.join()
-        QTimer.singleShot(1500, close)
+        # close once every byte fed has been read (or 10 s): on a busy machine 1.5 s was not
+        # always enough for the last reads, and the count came out short of what was fed
+        deadline = time.monotonic() + 10
+
+        def close_when_read() -> None:
+            window.drain()
+            if (feeder is None or window.session.stats.bytes_in >= fed[0]
+                    or time.monotonic() > deadline):
+                QTimer.singleShot(1500, close)
+            else:
+                QTimer.singleShot(100, close_when_read)
+        close_when_read()
 
     def close() -> None:
         window.close_port()
