@@ -41,6 +41,11 @@ def test_garble_at_the_wrong_rate_offers_the_finder_which_reopens_at_the_right_o
         qtbot.waitUntil(lambda: offer.button.isVisible(), timeout=10000)
         assert window.session.stats.frames == 0 and window.session.stats.bytes_in >= 48
         assert "find the baud rate" in offer.button.text()
+        # Every message the status bar shows from here on: the reopen's message may be
+        # followed by the health checks' own (this chassis sends 200 frames/s, which the
+        # rate check rightly calls off any firmware rate), so the current message is no test.
+        shown: list[str] = []
+        window.statusBar().messageChanged.connect(shown.append)
         with qtbot.waitSignal(offer.scanned, timeout=15000) as done:
             offer.button.click()
         assert done.args[0].fits == 57600
@@ -49,6 +54,6 @@ def test_garble_at_the_wrong_rate_offers_the_finder_which_reopens_at_the_right_o
         qtbot.waitUntil(lambda: window.controller.status.state == LinkState.OPEN
                         and window.session.stats.frames >= 3, timeout=10000)
         assert window.controller.status.url == chassis.path
-        assert "57600" in window.statusBar().currentMessage()
+        assert any("57600" in m for m in shown), shown
         window.close_port()
 
