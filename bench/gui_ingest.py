@@ -10,7 +10,8 @@ the firmware's 20 Hz can be asked for too):
   plots  100 frames/s for --seconds with the Plots tab shown (all four plots redrawing)
   flood_plots  the flood with the Plots tab shown (not in the default phases)
 For each: ``cpu_percent`` (this process — the window, its link thread and its parser — as a
-share of one core; the feeder is a separate process), ``frames_per_s`` decoded, RSS at the
+share of one core; the feeder is a separate process; ``cpu_percent_by_thread`` splits it),
+``display_wakeups_per_s`` (how often the window's display clock woke), ``frames_per_s`` decoded, RSS at the
 start and end in KiB, and ``max_stall_ms``: the worst lateness of a 10 ms timer on the GUI
 thread (how long the window could not answer).  Run it offscreen or under Xvfb.
 ``--trace`` also times every event the application delivers (what it went to, the event's
@@ -269,9 +270,11 @@ def main() -> int:
     settle_memory()  # as the program does once its window is up
     watcher.start()
     if tracer is not None:
-        for name in ("_tick", "_slice", "_status_timer"):
+        for name in ("_slice",):
             if hasattr(window, name):
                 tracer.name_timer(getattr(window, name), f"window.{name}")
+        if hasattr(window, "clock"):  # the display clock: every live view's turns
+            tracer.name_timer(window.clock._timer, "window.clock")
 
     master, slave = os.openpty()
     tty.setraw(slave)
@@ -328,6 +331,8 @@ def main() -> int:
             tracer.forget_before(time.perf_counter())
         frames0 = window.session.stats.frames
         bytes0 = window.session.stats.bytes_in
+        clock = getattr(window, "clock", None)
+        wakeups0 = clock.wakeups if clock is not None else 0
         rss0, cpu0, t0 = rss_kib(), cpu_s(), time.monotonic()
         t0_pc = time.perf_counter()
         threads0 = thread_cpu_s()
@@ -386,6 +391,9 @@ def main() -> int:
             "rss_end_kib": rss_kib(),
             "rss_growth_kib": rss_kib() - rss0,
             "max_stall_ms": round(stall, 1),
+            # the display clock's wake-ups: every live view's turns (ui/display_clock.py)
+            "display_wakeups_per_s": (round((clock.wakeups - wakeups0) / wall, 1)
+                                      if clock is not None else None),
             # a pane line's time against the feeder's own clock at the write (target 10 ms)
             "line_time_error_ms": errors,
         }

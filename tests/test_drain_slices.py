@@ -63,11 +63,10 @@ def flood(window, reads: int, cost_per_read: float, monkeypatch) -> list[float]:
     monkeypatch.setattr(window, "drain", drain)
     window._slice.timeout.disconnect()
     window._slice.timeout.connect(window.drain)
-    window._tick.timeout.disconnect()
-    window._tick.timeout.connect(window.drain)
 
     parser = StreamParser(UPLINK_SPECS)
-    inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: None)))
+    inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: None)),
+                   SimpleNamespace(traffic_tap=None))
     for i in range(reads):
         data = b"".join(uplink(vx=(i * FRAMES_PER_READ + k) % 1000)
                         for k in range(FRAMES_PER_READ))

@@ -51,7 +51,7 @@ def test_a_flat_battery_turns_the_battery_badge_red_and_says_why_once(qtbot, win
     assert "Battery: 19." in window.statusBar().currentMessage()
     assert "below 20 V" in window.statusBar().currentMessage()
     assert len([s for s in said if "Battery" in s]) == 1
-    n = window.health._timer.interval()
+    n = round(window.health._turn.period * 1000)
     qtbot.wait(3 * n)  # more refreshes, still red: not said again
     assert verdict(window, "battery") == "fail"
     assert len([s for s in said if "Battery" in s]) == 1

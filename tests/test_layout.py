@@ -162,7 +162,7 @@ def test_the_dock_sections_fold_and_the_window_remembers(qtbot, window, tmp_path
     title = QPoint(box.width() // 2, box.fontMetrics().height() // 2)
     qtbot.mouseClick(box, Qt.MouseButton.LeftButton, pos=title)
     assert box.folded and not box.body.isVisible()
-    assert not box._timer.isActive()  # folded, it does not refresh
+    assert not box._turn.isActive()  # folded, it does not refresh
     assert box.title().startswith("▸")
     settle(qtbot)
     assert window.drive_dock.width() == width  # folding does not move the panes

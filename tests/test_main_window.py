@@ -148,17 +148,97 @@ def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(q
     qtbot.waitUntil(lambda: window.controller.poll_interval == TICK_MS / 1000, timeout=15000)
 
 
-def test_traffic_after_a_quiet_tick_is_drained_at_once_and_a_burst_waits_for_the_tick(window):
+def _fake_inbox(window, reads: int = 0):
+    """The link's inbox with ``reads`` reads of one frame waiting (no link behind it)."""
+    import time
+    from types import SimpleNamespace
+
+    from assistant.link.core import Received
+    from assistant.link.worker import _Inbox
+    from assistant.protocol.parser import StreamParser
+
+    parser = StreamParser()
+    signals = []
+    inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: signals.append(1))),
+                   SimpleNamespace(traffic_tap=None))
+
+    def read(vx: int) -> None:
+        data = uplink(vx=vx)
+        inbox.on_traffic(Received(time.time(), time.monotonic(), parser.offset, data,
+                                  parser.feed(data)))
+
+    for i in range(reads):
+        read(i)
+    window.controller._inbox = inbox
+    return read, signals
+
+
+def test_traffic_after_a_quiet_tick_is_drained_at_once_and_a_burst_waits_for_the_tick(
+        qtbot, window):
     import time
     calls = []
     real = window.drain
     window.drain = lambda: (calls.append(time.monotonic()), real())
-    window._last_drain = time.monotonic() - 1.0  # quiet for a second
+    read, signals = _fake_inbox(window)
+    view = window._drain_view
+    assert not view.active  # nothing came: the drain has no turns, the port wakes nothing
+    read(1)  # the link's signal after a quiet spell...
+    assert signals == [1]
     window._schedule_drain()
-    assert len(calls) == 1 and not window._tick.isActive()  # at once, no timer
-    window._schedule_drain()  # more, right after: throttled to the rest of the tick
-    assert len(calls) == 1 and window._tick.isActive()
-    assert window._tick.interval() <= 0.8 * window._tick_ms
+    assert len(calls) == 1 and window.controller.backlog == 0  # ...is drained at once
+    assert view.active  # and the drain has its turns while traffic comes
+    read(2)
+    assert signals == [1]  # the link hands over without waking the window meanwhile
+    window._schedule_drain()  # (as if it had)
+    assert len(calls) == 1  # throttled to the drain's next turn
+    # its next turn on its grid: at least half a period after the poked one, at most 1.5
+    assert 0.5 * view.period - 0.001 <= view.due() - calls[0] <= 1.5 * view.period + 0.001
+    qtbot.waitUntil(lambda: window.controller.backlog == 0, timeout=3000)
+    assert len(calls) == 2 and calls[1] - calls[0] >= 0.5 * view.period - 0.005
+    # a turn that finds nothing gives up the turns and asks the link to signal again
+    qtbot.waitUntil(lambda: not view.active, timeout=3000)
+    read(3)
+    assert signals == [1, 1]
+
+
+def test_at_a_hundred_frames_a_second_the_views_share_the_windows_few_wake_ups(qtbot, window):
+    """The drain, the decoded table, the readout, the health badges and the status bar each
+    had a timer of their own and woke the window on their own (about 19 times a second at
+    100 frames/s).  On the display clock their turns fall on the pane's pace (300 ms when
+    lines come this fast), and the link does not wake the window while the drain has its
+    turns."""
+    from PySide6.QtCore import QEvent, QObject
+    from PySide6.QtWidgets import QApplication
+
+    class TimerEvents(QObject):
+        count = 0
+
+        def eventFilter(self, obj, event):  # noqa: N802 - Qt's name
+            if event.type() == QEvent.Type.Timer:
+                TimerEvents.count += 1
+            return False
+
+    signals = []
+    window.controller.traffic_ready.connect(lambda: signals.append(1))
+    open_on(qtbot, window, "sim://diff?rate=100")
+    qtbot.waitUntil(lambda: window.controller.poll_interval == pytest.approx(0.3),
+                    timeout=5000)  # the pane's fast pace
+    qtbot.wait(600)
+    counter = TimerEvents()
+    QApplication.instance().installEventFilter(counter)
+    try:
+        signals.clear()
+        frames0, t0 = window.session.stats.frames, window.clock.wakeups
+        qtbot.wait(3000)
+    finally:
+        QApplication.instance().removeEventFilter(counter)
+    frames = window.session.stats.frames - frames0
+    assert frames >= 200  # the stream was drained all along
+    # 3 s at 300 ms: 10 turns of the drain, with everything else on them (and a few pokes
+    # where the link's hand-over and the drain's turn cross; qtbot.wait's own timer counts)
+    assert window.clock.wakeups - t0 <= 16
+    assert TimerEvents.count <= 20
+    assert len(signals) <= 4
 
 
 def test_a_flood_from_a_pty_is_counted_whole_with_a_bounded_backlog(qtbot, window, peer,
@@ -174,9 +254,9 @@ def test_a_flood_from_a_pty_is_counted_whole_with_a_bounded_backlog(qtbot, windo
     most = [0]
     real = window.controller.drain
 
-    def drain(limit=None):
+    def drain(limit=None, **kw):
         most[0] = max(most[0], window.controller.backlog)
-        return real(limit)
+        return real(limit, **kw)
 
     window.controller.drain = drain
     writer.start()

@@ -5,7 +5,9 @@ Why the split: a worker's signal connected to a lambda would run in the worker t
 queued ``finished -> quit`` while the GUI thread sits in ``wait()`` deadlocks.  So the worker
 only emits; the controller, a GUI-thread object, receives (queued) and re-emits, and it quits
 and joins the thread itself.  Traffic is not signalled per read: it piles up in an inbox that
-the views drain on their own tick, and ``traffic_ready`` fires once per drain at most.
+the views drain on their own tick, and ``traffic_ready`` fires once per drain at most — and
+not at all while the taker drains on a clock of its own (``drain(signal_next=False)``) until
+it asks again (``signal_next()``).
 """
 from __future__ import annotations
 
@@ -237,13 +239,16 @@ class LinkController(QObject):
         if self.link is not None and self.active:
             self.link.set_modem_line(line, on)
 
-    def drain(self, limit: int | None = None) -> list[Traffic]:
+    def drain(self, limit: int | None = None, *, signal_next: bool = True) -> list[Traffic]:
         """What was received and sent since the last drain, oldest first, at most ``limit``
-        items (GUI thread; see ``backlog`` for what is left)."""
+        items (GUI thread; see ``backlog`` for what is left).  ``signal_next``: the next item
+        the link hands over fires ``traffic_ready``; False for a taker that will drain again
+        on its own clock anyway (each signal is a wake-up of the GUI thread)."""
         inbox = self._inbox
         if inbox is None:
             return []
-        inbox.pending.clear()  # before popping: a read landing now signals again
+        if signal_next:
+            inbox.pending.clear()  # before popping: a read landing now signals again
         items = []
         pop = inbox.items.popleft
         n = len(inbox.items) if limit is None else min(limit, len(inbox.items))
@@ -253,6 +258,14 @@ class LinkController(QObject):
         except IndexError:
             pass
         return items
+
+    def signal_next(self) -> None:
+        """The next item the link hands over fires ``traffic_ready`` (after a drain with
+        ``signal_next=False``).  Look at ``backlog`` after this: what came just before was
+        not signalled."""
+        inbox = self._inbox
+        if inbox is not None:
+            inbox.pending.clear()
 
     @property
     def backlog(self) -> int:

@@ -26,14 +26,17 @@ from PySide6.QtWidgets import (QComboBox, QDialog, QDialogButtonBox, QFileDialog
 from ..link import LineSettings, LinkState
 from ..session.drive import model_from_header, model_from_url
 from .boundary import qt_override
+from .display_clock import DisplayClock
 from .retranslating import Retranslating
 
 log = logging.getLogger("wheeltec.ui")
 
 FOLDER_KEY = "capture/folder"
 DEFAULT_FOLDER_NAME = "WHEELTEC captures"
-RECORD_TICK_MS = 500  # the Record button's clock and size
-TRANSPORT_TICK_MS = 200  # the replay's position
+# The Record button's clock and size, and the replay's position: on the window's display clock,
+# 300 ms (a multiple of its other periods, so they take no wake-ups of their own).
+RECORD_TICK_MS = 300
+TRANSPORT_TICK_MS = 300
 SEEK_SETTLE_MS = 150  # keys held on the slider seek once they rest, not at every step
 MESSAGE_MS = 15000  # what the captures say stays in the status bar this long
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 0.0)  # 0: as fast as it can be read
@@ -386,10 +389,10 @@ class CaptureControls(QObject):
         self.transport_bar.hide()
         self._build_actions()
 
-        self._record_timer = QTimer(self, interval=RECORD_TICK_MS)
-        self._record_timer.timeout.connect(self._show_recording)
-        self._transport_timer = QTimer(self, interval=TRANSPORT_TICK_MS)
-        self._transport_timer.timeout.connect(self._transport_tick)
+        clock = getattr(window, "clock", None) or DisplayClock(self)
+        self._record_timer = clock.add("recording", self._show_recording, RECORD_TICK_MS / 1000)
+        self._transport_timer = clock.add("replay position", self._transport_tick,
+                                          TRANSPORT_TICK_MS / 1000)
         self._seek_timer = QTimer(self, singleShot=True, interval=SEEK_SETTLE_MS)
         self._seek_timer.timeout.connect(self._seek_to_slider)
 

@@ -1,6 +1,6 @@
 """The live health badges beside the readout: the verify checks that need no motion script
-(assistant.verify.live) judged on the last seconds of telemetry twice a second while
-shown, each a small coloured badge — green pass, amber warn, red fail, grey not judged — with
+(assistant.verify.live) judged on the last seconds of telemetry about twice a second while
+shown (on the window's display clock), each a small coloured badge — green pass, amber warn, red fail, grey not judged — with
 its value, the check's explanation and why on hover, in the window's language.  A badge that
 turns red says why in the status bar, once (``turned_red``).  With no port open, or no status
 frame for a second, every badge is grey and says there is no data: what the last seconds of
@@ -16,13 +16,15 @@ from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidg
 
 from ..protocol.fields import UPLINK
 from ..session import Session
+from .display_clock import DisplayClock
 from .flow_layout import FlowLayout
 from .fold import FoldingGroupBox
 from .retranslating import Retranslating
 
-# Twice a second, as the status bar: at 4 Hz the judging cost 0.45 % of a core at 100 frames/s
-# (the window's whole budget is 4 %); a badge that tells of the last 8 s needs no more.
-REFRESH_MS = 500
+# About twice a second, as the status bar: at 4 Hz the judging cost 0.45 % of a core at 100
+# frames/s (the window's whole budget is 4 %); a badge that tells of the last 8 s needs no
+# more.  (600 ms: a multiple of the window's other display periods, ui/display_clock.py.)
+REFRESH_MS = 600
 FIRST_MS = 300  # assistant.verify is imported this long after the first show, not at start-up
 TIP_WIDTH = 420  # px: a tooltip of two sentences, not a narrow column
 NO_DATA_S = 1.0  # no status frame for this long: no verdict (the readout greys then too)
@@ -40,7 +42,9 @@ class HealthBadges(Retranslating, FoldingGroupBox):
     turned_red = Signal(str)  # why, in the window's language
 
     def __init__(self, session: Session, parent: QWidget | None = None, lang: str = "en",
-                 window_s: float = 8.0, settings: QSettings | None = None) -> None:
+                 window_s: float = 8.0, settings: QSettings | None = None,
+                 clock: DisplayClock | None = None) -> None:
+        """``clock``: the window's display clock (badges of their own have one of their own)."""
         super().__init__(parent)
         self.setObjectName("healthBadges")
         self.session = session
@@ -75,15 +79,15 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         self._flow.setContentsMargins(0, 0, 0, 0)
         column.addWidget(badges)
         self.body.shown.connect(self._on_shown)
-        self.body.hidden.connect(self._timer_stop)
+        self.body.hidden.connect(self._turn_stop)
         self._link_seq = None
-        self._timer = QTimer(self, interval=REFRESH_MS)
-        self._timer.timeout.connect(self.refresh)
+        clock = clock if clock is not None else DisplayClock(self)
+        self._turn = clock.add("health badges", self.refresh, REFRESH_MS / 1000)
         self.retranslate()
 
     def add(self, items: Iterable) -> None:
         """The window's drain hands over what it ingested; queued only, and only while shown."""
-        if self.health is not None and self._timer.isActive():
+        if self.health is not None and self._turn.isActive():
             self.health.add(items)
 
     def set_language(self, lang: str) -> None:
@@ -109,7 +113,7 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         """The window's port opened, or closed, was lost or is reconnecting."""
         if is_open != self._link_open:
             self._link_open = is_open
-            if self.health is not None and self._timer.isActive():
+            if self.health is not None and self._turn.isActive():
                 self.refresh()
 
     def retranslate(self) -> None:
@@ -135,8 +139,8 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         else:
             self._start()
 
-    def _timer_stop(self) -> None:
-        self._timer.stop()
+    def _turn_stop(self) -> None:
+        self._turn.stop()
 
     def _start(self) -> None:
         if not self.body.isVisible():
@@ -151,7 +155,7 @@ class HealthBadges(Retranslating, FoldingGroupBox):
                 self.badges[bid] = label
         else:
             self.health.reset()  # what came while hidden was not kept: start afresh
-        self._timer.start()
+        self._turn.start()
         self.refresh()
 
     def refresh(self) -> None:

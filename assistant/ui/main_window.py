@@ -1,8 +1,9 @@
 """The main window: the port bar on top, the receive pane, the send pane, the status bar.
 
 It owns the link controller and the session and moves data one way: the link's inbox is
-drained on a throttled tick into the session, and the views sample the session.  Nothing
-here reads per frame, and nothing here touches pyserial.
+drained into the session on the window's display clock, and the views sample the session on
+the same clock (ui/display_clock.py: one timer for all of them, their turns on one grid).
+Nothing here reads per frame, and nothing here touches pyserial.
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .baud_offer import BaudOffer
 from .capture_controls import CaptureControls
+from .display_clock import DisplayClock
 from .drive_panel import DrivePanel
 from .elided import ElidingStatusBar
 from .health_badges import HealthBadges
@@ -44,6 +46,8 @@ from .side_dock import DockBody
 # The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
 # reads 480 lines a second, every refresh repaints each visible line (they all scroll), and on
 # these machines every wake-up has a price.  A read after a quiet tick is drained at once.
+# Every period of the display clock here is a multiple of the ones before it (50, 100, 300,
+# 600 ms), so the views' turns fall on the same wake-ups.
 TICK_MS = 100
 DRAIN_SLICE = 24  # reads per slice at most
 # A slice also ends once its time is spent: it takes the reads a few at a time and looks at
@@ -69,7 +73,9 @@ FAST_PANE_TICKS = 3
 PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
 FIRST_SIZE = (1280, 720)  # the window's size at its first start: a 1366×768 laptop holds it
 TITLE_BAR_ALLOWANCE = 48  # px of a screen's height the window manager's frame may take
-STATUS_MS = 500  # the status bar and link quality: twice a second is plenty to read
+# the status bar and link quality: about twice a second is plenty to read (600 ms: on the
+# pane's fast pace, 300 ms, every other turn; 500 ms made wake-ups of its own)
+STATUS_MS = 600
 # While a guided check runs the link reads every few ms, so each frame is timed to a few ms
 # (the rise times it judges are 50-300 ms), and the drain feeds its evidence at 20 Hz.
 VERIFY_POLL_S = 0.002
@@ -84,13 +90,16 @@ class MainWindow(Retranslating, QMainWindow):
         self.setObjectName("mainWindow")
         self.settings = settings if settings is not None else QSettings()
         self.lang = lang
+        # One timer for every live view of the window (the drain first: it is added first).
+        self.clock = DisplayClock(self)
+        self._drain_view = self.clock.add("drain", self._drain_turn, TICK_MS / 1000)
         self.session = Session()
         self.controller = LinkController(self)
         self._owns_watcher = watcher is None
         self.watcher = watcher if watcher is not None else PortWatcher(self)
 
         self.port_bar = PortBar(self.watcher, self)
-        self.receive_pane = ReceivePane(self, settings=self.settings)
+        self.receive_pane = ReceivePane(self, settings=self.settings, clock=self.clock)
         # What every pane sends, and what Stop ends (the send pane's and the drive panel's).
         self.outgoing = Outgoing()
         self.send_pane = SendPane(self.settings, self, outgoing=self.outgoing)
@@ -127,9 +136,9 @@ class MainWindow(Retranslating, QMainWindow):
         self.drive_panel = DrivePanel(self.controller, self.settings, self,
                                       outgoing=self.outgoing)
         self.link_quality = LinkQuality(self)
-        self.readout = LiveReadout(self.session, self, lang=self.lang)
+        self.readout = LiveReadout(self.session, self, lang=self.lang, clock=self.clock)
         self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
-                                   settings=self.settings)
+                                   settings=self.settings, clock=self.clock)
         self.health.turned_red.connect(lambda why: self.statusBar().showMessage(why, 15000))
         # STOP fixed at the dock's top, the sections scrolling under it, each folding to its
         # title (remembered): the window fits a 1280×720 screen (see ui/side_dock.py).
@@ -160,15 +169,13 @@ class MainWindow(Retranslating, QMainWindow):
         self._build_menus()
         self.baud_offer = BaudOffer(self)  # bytes but no frame: offer the baud finder
 
-        # Drain on a throttle (see _schedule_drain), and a flood in slices (see drain).
-        self._tick = QTimer(self, singleShot=True)
-        self._tick.timeout.connect(self.drain)
-        self._tick_ms = TICK_MS
+        # Drain on the clock while traffic comes, at once after a quiet spell (see
+        # _schedule_drain), and a flood in slices (see drain).
+        self._tick_ms = TICK_MS  # the drain's period with no pane to pace it
         self._slice = QTimer(self, singleShot=True, interval=SLICE_GAP_MS)
         self._slice.timeout.connect(self.drain)
         self._last_pull = 0.0
         self._pull_cost = 0.0  # how long the pane's last pull took
-        self._last_drain = 0.0
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
         self._model_check = ModelCheck()
         self._model_checked = None
@@ -176,9 +183,8 @@ class MainWindow(Retranslating, QMainWindow):
         # while it runs, its Evidence is fed every traffic item the drain takes.
         self._verify_dialog = None
         self.verify_evidence = None
-        self._status_timer = QTimer(self, interval=STATUS_MS)
-        self._status_timer.timeout.connect(self.update_status)
-        self._status_timer.start()
+        self._status_view = self.clock.add("status", self.update_status, STATUS_MS / 1000)
+        self._status_view.start()
 
         self.controller.traffic_ready.connect(self._schedule_drain)
         self.controller.status_changed.connect(self._on_link_status)
@@ -247,7 +253,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.doctor_action.setText(self.tr("Why is there no &port?"))
         self.receive_pane.retranslate()
         self.capture.retranslate()
-        if hasattr(self, "_status_timer"):
+        if hasattr(self, "_status_view"):
             self.update_status()
 
     def set_language(self, lang: str) -> None:
@@ -315,17 +321,28 @@ class MainWindow(Retranslating, QMainWindow):
 
     @Slot()
     def _schedule_drain(self) -> None:
-        """A leading-edge throttle: traffic after a quiet tick is drained at once (one
-        wake-up per read, no latency added to the link's poll); traffic within a tick of the
-        last drain waits for the rest of that tick."""
-        if self._tick.isActive() or self._slice.isActive():
+        """The link has news after a quiet spell (it signals only then: while the drain has
+        its turns on the clock, the link hands over without waking the window).  A
+        leading-edge throttle: drained at once if the last drain was most of a period ago,
+        else at the drain's next turn."""
+        if self._slice.isActive():
+            return  # a flood's slices take it
+        self._drain_view.poke()
+
+    def _drain_turn(self) -> None:
+        """The drain's turn on the clock: what the link handed over since, and the pane's
+        lines held back.  A turn that finds nothing asks the link to signal its next read
+        and gives up the turns until then: a quiet port wakes nothing."""
+        if self._slice.isActive():
             return
-        # (reads come about a poll apart, now and then a little less: hence the slack)
-        wait = 0.8 * self._tick_ms / 1000 - (time.monotonic() - self._last_drain)
-        if wait <= 0:
+        if self.controller.backlog or self.receive_pane.behind(self.session):
             self.drain()
-        else:
-            self._tick.start(max(1, round(wait * 1000)))
+            return
+        self.controller.signal_next()
+        if self.controller.backlog:  # a read came in between: no signal for it
+            self.drain()
+            return
+        self._drain_view.stop()
 
     @Slot()
     def drain(self) -> None:
@@ -334,13 +351,15 @@ class MainWindow(Retranslating, QMainWindow):
         # taking reads once SLICE_BUDGET_S is spent (the pane's pull, when due, counting as
         # much as it took last time), so no slice keeps the window from answering for long.
         start = time.monotonic()
-        self._last_drain = start
         pull = self._pane_due(start)
         deadline = start + SLICE_BUDGET_S - (self._pull_cost if pull else 0.0)
         taken, now = 0, start
+        # While the drain has its turns, the link need not wake the window for what comes.
+        signal_next = not self._drain_view.active
         while True:
             step_start = now
-            items = self.controller.drain(min(SLICE_STEP, DRAIN_SLICE - taken))
+            items = self.controller.drain(min(SLICE_STEP, DRAIN_SLICE - taken),
+                                          signal_next=signal_next)
             taken += len(items)
             if items:
                 self.session.ingest(items)
@@ -363,30 +382,25 @@ class MainWindow(Retranslating, QMainWindow):
         if self.controller.backlog:
             # One chain of slices, whoever drained, with the pause counted from the end of
             # this one's work (counted from its start, it had passed before the work ended).
-            self._tick.stop()
             self._slice.start()
 
     def _pane_due(self, now: float) -> bool:
-        """Whether the hex pane shows what is new at this drain; sets the link's pace to the
-        pane's, and the tick that shows lines held back."""
+        """Whether the hex pane shows what is new at this drain; sets the link's pace and
+        the drain's to the pane's (the lines held back are shown at the drain's next turn)."""
         if not self.receive_pane.isVisible():
             return False
         fast = self._lines_per_s(now) > FAST_LINES_PER_S
         # Lines too fast to read: the link may gather them for a whole refresh (as long as
         # the line is slow enough for that), one read and one parse per refresh.
-        poll = (FAST_PANE_TICKS if fast else 1) * TICK_MS / 1000
-        if self.verify_evidence is not None:
-            poll = VERIFY_POLL_S
+        pace = (FAST_PANE_TICKS if fast else 1) * TICK_MS / 1000
+        poll = VERIFY_POLL_S if self.verify_evidence is not None else pace
         if poll != self.controller.poll_interval:
             self.controller.set_poll_interval(poll)
+        if self._tick_ms == TICK_MS:  # (the live pace of the plots, the path or a check wins)
+            self._drain_view.set_period(pace)
         # (the reads come about that far apart, a little less now and then: hence the slack)
         early = 0.8 * FAST_PANE_TICKS * TICK_MS / 1000 - (now - self._last_pull)
-        if fast and early > 0:
-            if not self._tick.isActive() and not self._slice.isActive():
-                # the lines waiting are shown once it is time
-                self._tick.start(max(1, round(early * 1000)))
-            return False
-        return True
+        return not (fast and early > 0)
 
     def _lines_per_s(self, now: float) -> float:
         """New log lines a second, over about the last second (from the log alone: reading
@@ -450,7 +464,8 @@ class MainWindow(Retranslating, QMainWindow):
         if self._plots is None:
             from .plots import PlotsPanel
             self._plots = self._put_page(PLOTS_TAB, PlotsPanel(self.session.telemetry, self,
-                                                               lang=self.lang))
+                                                               lang=self.lang,
+                                                               clock=self.clock))
         return self._plots
 
     @property
@@ -459,7 +474,8 @@ class MainWindow(Retranslating, QMainWindow):
         if self._odometry_view is None:
             from .odometry_view import OdometryView
             self._odometry_view = self._put_page(PATH_TAB,
-                                                 OdometryView(self.session.odometry, self))
+                                                 OdometryView(self.session.odometry, self,
+                                                                              clock=self.clock))
         return self._odometry_view
 
     @property
@@ -469,7 +485,7 @@ class MainWindow(Retranslating, QMainWindow):
             from .modes_panel import ModesPanel
             self._modes_panel = self._put_page(MODES_TAB, ModesPanel(
                 self.session, self.controller, self.outgoing, self.settings, self,
-                lang=self.lang))
+                lang=self.lang, clock=self.clock))
         return self._modes_panel
 
     def _put_page(self, index: int, page: QWidget) -> QWidget:
@@ -503,6 +519,8 @@ class MainWindow(Retranslating, QMainWindow):
             self.modes_panel  # noqa: B018
         live = index in (PLOTS_TAB, PATH_TAB)
         self._tick_ms = LIVE_TICK_MS if live or self.verify_evidence is not None else TICK_MS
+        self._drain_view.set_period(self._tick_ms / 1000)
+        self._drain_view.poke()  # a page shown again shows what came meanwhile
         self.controller.set_poll_interval(VERIFY_POLL_S if self.verify_evidence is not None
                                           else (LIVE_TICK_MS if live else TICK_MS) / 1000)
 
@@ -583,9 +601,8 @@ class MainWindow(Retranslating, QMainWindow):
         if self._owns_watcher:
             self.watcher.stop()
         self.port_bar.shutdown()
-        self._tick.stop()
+        self.clock.stop()
         self._slice.stop()
-        self._status_timer.stop()
 
     @qt_override(degrade=lambda self, event: self.shutdown())
     def closeEvent(self, event: QCloseEvent) -> None:

@@ -4,7 +4,7 @@ values, the docking speeds (mode 3), and on the S-series the lights (mode 4), th
 ``session.modes`` and ``session.outgoing``."""
 from __future__ import annotations
 
-from PySide6.QtCore import QSettings, QTimer, Signal, Slot
+from PySide6.QtCore import QSettings, Signal, Slot
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QColorDialog, QDoubleSpinBox,
                                QFormLayout, QGridLayout, QGroupBox, QLabel,
@@ -17,9 +17,12 @@ from ..session.modes import (DropReason, RechargeModel, RechargeState, RechargeV
                              buzzer_frame, docking_frame, lights_frame, s_series_shown)
 from ..session.outgoing import Outgoing
 from .boundary import qt_override
+from .display_clock import DisplayClock
 from .retranslating import Retranslating
 
-TICK_MS = 250  # 0x7C frames come at 20 Hz; four looks a second are plenty to read
+# 0x7C frames come at 20 Hz; three or four looks a second are plenty to read (300 ms: a
+# multiple of the window's other display periods, ui/display_clock.py)
+TICK_MS = 300
 OK = "color: #2e7d32; font-weight: bold;"
 WARN = "color: #b35900; font-weight: bold;"
 BAD = "color: #c62828; font-weight: bold;"
@@ -35,7 +38,8 @@ class ModesPanel(Retranslating, QScrollArea):
 
     def __init__(self, session, controller, outgoing: Outgoing,
                  settings: QSettings | None = None, parent: QWidget | None = None, *,
-                 lang: str = "en") -> None:
+                 lang: str = "en", clock: DisplayClock | None = None) -> None:
+        """``clock``: the window's display clock (a panel of its own has one of its own)."""
         super().__init__(parent)
         self.setObjectName("modesPanel")
         self.setWidgetResizable(True)
@@ -47,8 +51,8 @@ class ModesPanel(Retranslating, QScrollArea):
         self._colour: tuple[int, int, int] = (255, 255, 255)
         self._sent_port: str | None = None  # the port the "Sent:" line's frame went to
         self._build()
-        self._timer = QTimer(self, interval=TICK_MS)
-        self._timer.timeout.connect(self.refresh)
+        clock = clock if clock is not None else DisplayClock(self)
+        self._timer = clock.add("modes", self.refresh, TICK_MS / 1000)
         self._timer.start()
         outgoing.subscribe_mode(self._on_stream_mode)
         controller.status_changed.connect(self._on_link_status)

@@ -1,13 +1,14 @@
 """The top-down odometry view: the x–y path dead-reckoned from the reported velocities, the
 robot's pose as a triangle, and a read-out of x, y, θ and the distance, with a Reset button.
-It samples an ``Odometry`` on its own tick, only while shown and only when the pose moved."""
+It samples an ``Odometry`` on the window's display clock, only while shown and only when the
+pose moved."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, Qt, QTimer
+from PySide6.QtCore import QPointF, Qt
 from PySide6.QtGui import QPolygonF
 from PySide6.QtWidgets import (QGraphicsPolygonItem, QHBoxLayout, QLabel, QPushButton,
                                QVBoxLayout, QWidget)
@@ -15,6 +16,7 @@ from PySide6.QtWidgets import (QGraphicsPolygonItem, QHBoxLayout, QLabel, QPushB
 from ..session.odometry import Odometry, Pose
 from . import palette
 from .boundary import qt_override
+from .display_clock import DisplayClock
 from .retranslating import Retranslating
 
 REFRESH_MS = 100  # a path grows slowly: 10 Hz looks smooth
@@ -41,7 +43,9 @@ class OdometryView(Retranslating, QWidget):
     """Attributes: ``plot`` (the pyqtgraph PlotItem), ``path_curve``, ``robot``, ``readout``
     (QLabel), ``reset_button``, ``redraws``."""
 
-    def __init__(self, odometry: Odometry | None = None, parent: QWidget | None = None) -> None:
+    def __init__(self, odometry: Odometry | None = None, parent: QWidget | None = None,
+                 clock: DisplayClock | None = None) -> None:
+        """``clock``: the window's display clock (a view of its own has one of its own)."""
         super().__init__(parent)
         self.odometry: Odometry | None = None
         self.redraws = 0
@@ -78,8 +82,8 @@ class OdometryView(Retranslating, QWidget):
         layout.addLayout(bar)
         layout.addWidget(self.graphics, 1)
 
-        self.timer = QTimer(self, interval=REFRESH_MS)
-        self.timer.timeout.connect(self.refresh)
+        clock = clock if clock is not None else DisplayClock(self)
+        self.timer = clock.add("path", self.refresh, REFRESH_MS / 1000)
         self.retranslate()
         if odometry is not None:
             self.set_odometry(odometry)

@@ -1,5 +1,6 @@
 """The plots: velocities (measured, and the commanded ones dashed), accelerations, angular rates
-and battery voltage, stacked on one time axis, drawn from a ``Telemetry`` on a ~30 Hz tick.
+and battery voltage, stacked on one time axis, drawn from a ``Telemetry`` at 20 Hz (the pace
+the window takes data at while they are shown), on the window's display clock.
 
 Channels, labels and units come from the UPLINK field table; colours from the palette, so a
 colour means the same here as in the hex pane.  The x axis is seconds before the newest sample
@@ -16,7 +17,7 @@ from html import escape
 import numpy as np
 import pyqtgraph as pg
 from pyqtgraph.exporters import ImageExporter
-from PySide6.QtCore import QPointF, Qt, QTimer, Signal
+from PySide6.QtCore import QPointF, Qt, Signal
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (QComboBox, QFileDialog, QHBoxLayout, QLabel, QMenu,
                                QToolButton, QVBoxLayout, QWidget)
@@ -25,9 +26,12 @@ from ..protocol.fields import UPLINK, Field
 from ..session.telemetry import COMMAND_CHANNELS, Telemetry
 from . import palette
 from .boundary import qt_override
+from .display_clock import DisplayClock
 from .retranslating import Retranslating
 
-REFRESH_MS = 33  # ~30 Hz: smooth to the eye, and never per frame
+# 20 Hz: smooth to the eye, never per frame, and the pace the window takes data at while the
+# plots are shown (30 Hz woke the window a third more for no new data)
+REFRESH_MS = 50
 REDRAW_PIXELS = 2  # ...but only once the newest data has moved the curves this far
 WINDOWS_S: tuple[float, ...] = (10.0, 60.0, 600.0)
 DEFAULT_WINDOW_S = 60.0
@@ -81,13 +85,16 @@ class PlotsPanel(Retranslating, QWidget):
     pyqtgraph PlotItem), ``curves`` (channel key -> PlotDataItem; measured curves are keyed by
     field name, commanded ones ``command.vx`` ...), ``channels`` (group -> Channel tuple),
     ``side_views`` (accel Z's own right-hand view), ``cursor_lines``, ``window_s``, ``paused``,
-    ``redraws`` (how many redraws happened: tests and the bench count them), ``timer``.
+    ``redraws`` (how many redraws happened: tests and the bench count them), ``timer`` (its
+    turns on the display clock: start, stop, isActive).
     """
 
     paused_changed = Signal(bool)
 
     def __init__(self, telemetry: Telemetry | None = None, parent: QWidget | None = None,
-                 lang: str = "en", groups: Sequence[str] = PLOT_GROUPS) -> None:
+                 lang: str = "en", groups: Sequence[str] = PLOT_GROUPS,
+                 clock: DisplayClock | None = None) -> None:
+        """``clock``: the window's display clock (a panel of its own has one of its own)."""
         super().__init__(parent)
         unknown = set(groups) - set(PLOT_GROUPS)
         if unknown or not groups:
@@ -135,8 +142,8 @@ class PlotsPanel(Retranslating, QWidget):
         layout.addLayout(bar)
         layout.addWidget(self.graphics, 1)
 
-        self.timer = QTimer(self, interval=REFRESH_MS)
-        self.timer.timeout.connect(self.refresh)
+        clock = clock if clock is not None else DisplayClock(self)
+        self.timer = clock.add("plots", self.refresh, REFRESH_MS / 1000)
         self.window_combo.currentIndexChanged.connect(
             lambda i: self.set_window(self.window_combo.itemData(i)))
         self.pause_button.toggled.connect(self.set_paused)

@@ -1,20 +1,21 @@
 """The live readout beside the link quality: the newest uplink frame as numbers — flag_stop,
-vx/vy/vz, the IMU's three axes, the battery in volts and percent — refreshed four times a
-second while shown.  Labels and explanations come from the field table, in the window's
+vx/vy/vz, the IMU's three axes, the battery in volts and percent — refreshed about three
+times a second while shown, on the window's display clock.  Labels and explanations come from the field table, in the window's
 language; values older than a second are greyed and say how old they are."""
 from __future__ import annotations
 
 
-from PySide6.QtCore import Qt, QTimer
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGridLayout, QLabel, QWidget
 
 from ..protocol.fields import UPLINK
 from ..session import NewestFrame, Session
 from ..session.readout import battery_text, readout
+from .display_clock import DisplayClock
 from .fold import FoldingGroupBox
 from .retranslating import Retranslating
 
-REFRESH_MS = 250
+REFRESH_MS = 300  # (a multiple of the window's other display periods: ui/display_clock.py)
 STALE_S = 1.0
 STALE = "color: #8a8a8a;"
 BAD = "color: #c62828;"
@@ -30,7 +31,9 @@ ROWS = (
 
 
 class LiveReadout(Retranslating, FoldingGroupBox):
-    def __init__(self, session: Session, parent: QWidget | None = None, lang: str = "en") -> None:
+    def __init__(self, session: Session, parent: QWidget | None = None, lang: str = "en",
+                 clock: DisplayClock | None = None) -> None:
+        """``clock``: the window's display clock (a readout of its own has one of its own)."""
         super().__init__(parent)
         self.setObjectName("liveReadout")
         self.session = session
@@ -62,11 +65,11 @@ class LiveReadout(Retranslating, FoldingGroupBox):
         self._age = _fixed(QLabel(objectName="readout_age"), digits * 4)
         grid.addWidget(self._age, len(ROWS) + 1, 0, 1, 4)
         self._shown: NewestFrame | None = None
-        self._timer = QTimer(self, interval=REFRESH_MS)
-        self._timer.timeout.connect(self.refresh)
+        clock = clock if clock is not None else DisplayClock(self)
+        self._turn = clock.add("readout", self.refresh, REFRESH_MS / 1000)
         # refreshed while in sight only (the dock shown and the section unfolded)
         self.body.shown.connect(self._on_shown)
-        self.body.hidden.connect(self._timer.stop)
+        self.body.hidden.connect(self._turn.stop)
         self.retranslate()
         self.refresh()
 
@@ -90,7 +93,7 @@ class LiveReadout(Retranslating, FoldingGroupBox):
         self._names["velocity"].setToolTip(self.tr("vx and vy in m/s, vz (yaw rate) in rad/s"))
 
     def _on_shown(self) -> None:
-        self._timer.start()
+        self._turn.start()
         self.refresh()
 
     def refresh(self) -> None:

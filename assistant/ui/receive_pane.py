@@ -4,13 +4,14 @@ a byte's field, the decoded table (the newest frame live, or the selected line),
 clear, copy, the fields a line's reading shows, and a plain-text mode for devices that are
 not chassis.
 
-The window calls ``pull(session)`` on its tick; the pane never reads per frame.
+The window calls ``pull(session)`` on its tick; the pane never reads per frame.  The decoded
+table's live refresh takes its turns on the window's display clock.
 """
 from __future__ import annotations
 
 import codecs
 
-from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtCore import QSettings, Qt, Signal
 from PySide6.QtGui import QAction, QColor, QFontDatabase, QGuiApplication
 from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QHBoxLayout,
                                QHeaderView, QLabel, QMenu, QPlainTextEdit, QSplitter,
@@ -22,11 +23,14 @@ from ..protocol.annotate import clock_text, format_si, printable, read_fields, s
 from ..protocol.fields import SUMMARY_GROUPS
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry, Session
 from . import palette
+from .display_clock import DisplayClock
 from .hex_log import VIEW_ROWS, HexLogView, Row, _field_at, row_text
 from .retranslating import Retranslating
 
 TEXT_BLOCKS = 5_000  # plain-text mode scrollback
-LIVE_TABLE_MS = 250  # the decoded table's live refresh: a few times a second is readable
+# the decoded table's live refresh: a few times a second is readable (a multiple of the
+# window's other display periods: see ui/display_clock.py)
+LIVE_TABLE_MS = 300
 SUMMARY_KEY = "receive/summaryFields"  # QSettings: the SUMMARY_GROUPS keys a line shows
 
 
@@ -35,7 +39,8 @@ class ReceivePane(Retranslating, QWidget):
     entry_selected = Signal(object)  # LogEntry
 
     def __init__(self, parent: QWidget | None = None, *,
-                 settings: QSettings | None = None) -> None:
+                 settings: QSettings | None = None, clock: DisplayClock | None = None) -> None:
+        """``clock``: the window's display clock (a pane of its own has one of its own)."""
         super().__init__(parent)
         self.lang = "en"
         self.settings = settings
@@ -50,8 +55,8 @@ class ReceivePane(Retranslating, QWidget):
         self._newest_frame: LogEntry | None = None
         self._link_seq = 0  # the first log entry of the current link
         self._link_state: LinkState | None = None
-        self._live_timer = QTimer(self, singleShot=True, interval=LIVE_TABLE_MS)
-        self._live_timer.timeout.connect(self._refresh_live)
+        clock = clock if clock is not None else DisplayClock(self)
+        self._live_turn = clock.add("decoded table", self._refresh_live, LIVE_TABLE_MS / 1000)
         self._live_due = False
         font = QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont)
         self.font_ = font
@@ -180,6 +185,12 @@ class ReceivePane(Retranslating, QWidget):
         self.view.invalidate()
 
     # -- feeding ---------------------------------------------------------------------------
+
+    def behind(self, session: Session) -> bool:
+        """Whether the session logged lines this pane, shown and not paused, has not shown
+        yet (a pull would show them)."""
+        return (not self._paused and session.log.next_seq != self._seq
+                and self.isVisible())
 
     def pull(self, session: Session) -> int:
         """Show what the session logged since the last pull (nothing while paused)."""
@@ -376,7 +387,7 @@ class ReceivePane(Retranslating, QWidget):
         before says it is from an earlier connection; the view follows the new traffic."""
         self._link_seq = link_seq
         if self._table_mode == "live":
-            self._live_timer.stop()
+            self._live_turn.stop(forget=True)  # the new link's first frame shows at once
             self._show_table(None)
         else:
             self._show_caption()
@@ -389,18 +400,17 @@ class ReceivePane(Retranslating, QWidget):
     def _schedule_live(self) -> None:
         """A throttle (leading edge): the first new frame shows at once, then at most one
         refresh per LIVE_TABLE_MS however fast frames come."""
-        if self._live_timer.isActive():
-            self._live_due = True
-            return
-        self._show_table(self._newest_frame)
-        self._live_due = False
-        self._live_timer.start()
+        self._live_due = True
+        self._live_turn.poke()
 
     def _refresh_live(self) -> None:
+        """The table's turn: the newest frame if a new one came, else no more turns until
+        one comes."""
         if self._live_due and self._table_mode == "live":
             self._live_due = False
             self._show_table(self._newest_frame)
-            self._live_timer.start()
+        else:
+            self._live_turn.stop()
 
     def show_entry(self, e: LogEntry) -> None:
         """Fill the decoded table with one line: field, bytes, raw, SI value, meaning."""
