@@ -567,3 +567,40 @@ def test_a_reading_with_a_character_the_font_lacks_is_left_to_drawtext(pane):
         assert not cells.draw(painter, 4, 20, f"vx {lacking}")
     finally:
         painter.end()
+
+
+def test_a_reading_is_drawn_up_to_the_edge_of_sight_and_no_further(pane):
+    """In a window of ordinary size the pane shows a third of a frame's reading: the rest is
+    not drawn (it cost as much as the row's hex), and what is in sight is the same."""
+    feed = Feed()
+    feed.rx(MANUAL_UPLINK + uplink(vx=-1250, battery_mv=24500))
+    pane.pull(feed.session)
+    delegate = pane.delegate
+    summary_x = delegate.hex_x() + delegate.cw * (3 * 24 + 1)
+    right = int(summary_x + 12.5 * delegate.cw)  # twelve and a half characters in sight
+    size = (1100, 2 * delegate.row_height)
+    whole, cut = (QImage(*size, QImage.Format.Format_RGB32) for _ in range(2))
+    glyphs = {}
+    for image, edge in ((whole, None), (cut, right)):
+        image.fill(QColor("white"))
+
+        class Counting(QPainter):
+            def drawGlyphRun(self, pos, run, edge=edge):  # noqa: N802 - Qt's name
+                glyphs.setdefault(edge, []).append(len(run.glyphIndexes()))
+                return super().drawGlyphRun(pos, run)
+
+        painter = Counting(image)
+        try:
+            delegate.begin(painter, edge)
+            for i, row in enumerate(pane.view.rows):
+                rect = QRect(0, i * delegate.row_height, size[0], delegate.row_height)
+                delegate.paint(painter, row, rect, False, QColor("blue"), QColor("white"))
+        finally:
+            painter.end()
+    assert whole.copy(0, 0, right + 1, size[1]) == cut.copy(0, 0, right + 1, size[1])
+    readings = glyphs[right][1::2]  # (stamp, reading) per row
+    in_sight = int((right - summary_x) / delegate.cw)  # whole characters in sight
+    assert readings == [in_sight + 2] * 2  # and two more, for a glyph's overhang
+    assert all(n > 40 for n in glyphs[None][1::2])
+    assert cut.copy(right + 3 * int(delegate.cw), 0, 200, size[1]) != \
+        whole.copy(right + 3 * int(delegate.cw), 0, 200, size[1])  # (the rest was not drawn)

@@ -157,6 +157,8 @@ class RowPainter:
         self._pens = _ColourPens()
         self._widths: dict[tuple, int] = {}  # see width()
         self.row_width = self.width_of_chars(150)  # the widest row so far: the view keeps it
+        self._painter: QPainter | None = None  # the painter begin() was last called with
+        self._right = float("inf")  # what lies right of this x (device) is not painted
 
     @property
     def row_height(self) -> int:
@@ -259,6 +261,19 @@ class RowPainter:
             self._cache.popitem(last=False)
         return layout
 
+    def begin(self, painter: QPainter, right: float | None = None) -> None:
+        """Before a paint's rows: the painter's screen (glyphs are drawn again for another),
+        and ``right``, the x past which nothing is in sight (the paint's area): a frame's
+        reading is cut there.  In a 1280-px window the pane shows about a third of a frame's
+        reading, and drawing the rest cost as much as the whole row's hex."""
+        self._painter = painter
+        self._right = float("inf") if right is None else right
+        dpr = painter.device().devicePixelRatioF()
+        if dpr != self._glyph_dpr:  # another screen: the glyphs are drawn again for it
+            self._glyph_dpr = dpr
+            for glyphs in self._glyphs.values():
+                glyphs.clear()
+
     def paint(self, painter: QPainter, row: Row, rect: QRect, selected: bool,
               highlight: QColor, highlighted_text: QColor) -> None:
         if selected:
@@ -284,6 +299,8 @@ class RowPainter:
         glyphs (one pixmap per byte value and colour) and the rest as two plain texts, which
         costs a fraction of laying the line out with a format per field.  At 100 frames/s
         this is most of what the window does, hence the tables made once per frame type."""
+        if painter is not self._painter:
+            self.begin(painter)  # (a caller that paints rows of its own)
         e = row.entry
         x = rect.x() + 4.0
         top = rect.y() + 1
@@ -295,20 +312,23 @@ class RowPainter:
         text = clock_text(e.t) + " RX" if self.show_time else "RX"
         if not cells.draw(painter, x, base, text):
             painter.drawText(QPointF(x, base), text)
-        dpr = painter.device().devicePixelRatioF()
-        if dpr != self._glyph_dpr:  # another screen: the glyphs are drawn again for it
-            self._glyph_dpr = dpr
-            for glyphs in self._glyphs.values():
-                glyphs.clear()
         draw = painter.drawPixmap
         left = int(self.hex_x() + rect.x())
         data = e.data
+        right = self._right
         for dx, colour, glyphs, b in zip(*self._columns(e.spec), data):
+            if left + dx > right:
+                break  # out of sight, and so is the rest
             glyph = glyphs.get(b)
             draw(left + dx, top, glyph if glyph is not None else self._glyph(colour, b))
-        painter.setPen(self._pens[palette.DEFAULT])
         summary_x = rect.x() + self.hex_x() + self.cw * (3 * len(data) + 1)
+        if summary_x > right:
+            return
+        painter.setPen(self._pens[palette.DEFAULT])
         text = _summary(e, self.summary_groups)
+        if right < summary_x + self.cw * len(text):
+            # the characters up to the edge of sight (and two more, for a glyph's overhang)
+            text = text[:int((right - summary_x) / self.cw) + 2]
         if not cells.draw(painter, summary_x, base, text):
             painter.drawText(QPointF(summary_x, base), text)
 
@@ -595,6 +615,7 @@ class HexLogView(Retranslating, QAbstractScrollArea):
             hi = min(len(self.rows), first + area.bottom() // h + 1)
             pal = self.palette()
             highlight, highlighted = pal.highlight().color(), pal.highlightedText().color()
+            self.painter.begin(p, area.right())
             for i in range(lo, hi):
                 row = self.rows[i]
                 rect = self.row_rect(i)
