@@ -604,3 +604,32 @@ def test_a_reading_is_drawn_up_to_the_edge_of_sight_and_no_further(pane):
     assert all(n > 40 for n in glyphs[None][1::2])
     assert cut.copy(right + 3 * int(delegate.cw), 0, 200, size[1]) != \
         whole.copy(right + 3 * int(delegate.cw), 0, 200, size[1])  # (the rest was not drawn)
+
+
+def test_a_colours_hex_glyphs_are_made_all_at_once_and_as_each_alone_would_be(pane):
+    """The first frame in a colour makes all 256 of its two-digit glyphs on one image (one
+    painter, not one each: ~130 us a glyph in the running window, for a minute of noise);
+    each is the very pixmap a painter of its own would draw."""
+    from PySide6.QtCore import QPointF
+
+    feed = Feed()
+    feed.rx(MANUAL_UPLINK)
+    pane.pull(feed.session)
+    delegate = pane.delegate
+    image = QImage(1100, delegate.row_height, QImage.Format.Format_RGB32)
+    _paint_rows(QPainter, pane, image)
+    colours = set(delegate._columns(UPLINK)[1])
+    assert colours and all(len(delegate._glyphs[c]) == 256 for c in colours)
+    w, h = 2 * delegate.cw + 1, delegate.row_height
+    for colour in sorted(colours)[:2]:
+        for value in (0x00, 0x7B, 0xFF):
+            alone = QImage(int(w + 1), int(h + 1), QImage.Format.Format_ARGB32_Premultiplied)
+            alone.fill(Qt.GlobalColor.transparent)
+            painter = QPainter(alone)
+            painter.setFont(delegate.font)
+            painter.setPen(QColor(colour))
+            painter.drawText(QPointF(0, delegate.metrics.ascent()), f"{value:02X}")
+            painter.end()
+            made = delegate._glyphs[colour][value].toImage().convertToFormat(
+                QImage.Format.Format_ARGB32_Premultiplied)
+            assert made == alone, (colour, value)

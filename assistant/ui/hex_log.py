@@ -12,8 +12,8 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 from PySide6.QtCore import QEvent, QPoint, QPointF, QRect, Qt, Signal
-from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QGlyphRun, QKeySequence, QPainter,
-                           QPixmap, QRawFont, QTextCharFormat, QTextLayout)
+from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QGlyphRun, QImage, QKeySequence,
+                           QPainter, QPixmap, QRawFont, QTextCharFormat, QTextLayout)
 from PySide6.QtWidgets import QAbstractScrollArea, QToolButton, QToolTip, QWidget
 
 from ..protocol.annotate import (DEFAULT_SUMMARY, clock_text, line_summary, printable,
@@ -347,19 +347,30 @@ class RowPainter:
         return cols[0], cols[1], cols[2]
 
     def _glyph(self, colour: str, value: int) -> QPixmap:
-        """A byte's two hex digits in one colour, rendered once."""
+        """A byte's two hex digits in one colour.  The first time a colour is asked for, all
+        256 are rendered, side by side on one image by one painter, and cut out: a painter
+        of its own for each glyph cost ~130 us a glyph in the running window, and the glyphs
+        a noisy stream needs were still being made a minute on (0.3 % of a core)."""
         dpr = self._glyph_dpr
         w, h = 2 * self.cw + 1, self.row_height
-        glyph = QPixmap(int(w * dpr + 1), int(h * dpr + 1))
-        glyph.setDevicePixelRatio(dpr)
-        glyph.fill(Qt.GlobalColor.transparent)
-        p = QPainter(glyph)
-        p.setFont(self.font)
-        p.setPen(QColor(colour))
-        p.drawText(QPointF(0, self.metrics.ascent()), f"{value:02X}")
-        p.end()
-        self._glyphs[colour][value] = glyph
-        return glyph
+        gw, gh = int(w * dpr + 1), int(h * dpr + 1)
+        sheet = QImage(gw * 256, gh, QImage.Format.Format_ARGB32_Premultiplied)
+        sheet.setDevicePixelRatio(dpr)
+        sheet.fill(Qt.GlobalColor.transparent)
+        p = QPainter(sheet)
+        try:
+            p.setFont(self.font)
+            p.setPen(QColor(colour))
+            for v in range(256):  # each at a whole pixel: as if drawn on a pixmap of its own
+                p.drawText(QPointF(v * gw / dpr, self.metrics.ascent()), f"{v:02X}")
+        finally:
+            p.end()
+        glyphs = self._glyphs[colour]
+        for v in range(256):
+            glyph = QPixmap.fromImage(sheet.copy(v * gw, 0, gw, gh))
+            glyph.setDevicePixelRatio(dpr)
+            glyphs[v] = glyph
+        return glyphs[value]
 
     def invalidate(self) -> None:
         self._cache.clear()
