@@ -633,3 +633,40 @@ def test_a_colours_hex_glyphs_are_made_all_at_once_and_as_each_alone_would_be(pa
             made = delegate._glyphs[colour][value].toImage().convertToFormat(
                 QImage.Format.Format_ARGB32_Premultiplied)
             assert made == alone, (colour, value)
+
+
+def test_a_live_refresh_touches_only_the_cells_of_the_fields_that_changed(pane, monkeypatch):
+    """Frame after frame, the decoded table formats the fields whose bytes are new and asks
+    the table for the items of the cells that changed, and nothing else (asking for every
+    item's text was most of a refresh's ~0.7 ms)."""
+    from PySide6.QtWidgets import QTableWidget
+
+    feed = Feed()
+    feed.rx(uplink(vx=100))
+    pane.pull(feed.session)
+    before = pane._newest_frame
+    feed.rx(uplink(vx=200))
+    pane.pull(feed.session)  # (throttled: the table still shows the first frame)
+    after = pane._newest_frame
+    t = pane.table
+
+    def texts() -> dict:
+        return {(r, c): t.item(r, c).text() for r in range(t.rowCount()) for c in range(5)}
+
+    pane._show_table(before)
+    shown = texts()
+    asked = []
+    real_item = QTableWidget.item
+    monkeypatch.setattr(QTableWidget, "item",
+                        lambda self, r, c: (asked.append((r, c)), real_item(self, r, c))[1])
+    pane._show_table(after)
+    monkeypatch.setattr(QTableWidget, "item", real_item)
+    now = texts()
+    changed = {cell for cell in now if now[cell] != shown[cell]}
+    assert "0.200 m/s" in now.values()
+    assert changed and set(asked) == changed  # vx's and the checksum's changed cells only
+    monkeypatch.setattr(QTableWidget, "item",
+                        lambda self, r, c: (asked.append((r, c)), real_item(self, r, c))[1])
+    asked.clear()
+    pane._show_table(after)  # the same bytes again: nothing to do
+    assert asked == []

@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QHBoxLay
 
 from ..link.core import LinkState
 from ..protocol.annotate import clock_text, format_si, printable, read_fields, summary_groups
+from ..protocol.codec import bcc
 from ..protocol.fields import SUMMARY_GROUPS
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry, Session
 from . import palette
@@ -31,6 +32,9 @@ TEXT_BLOCKS = 5_000  # plain-text mode scrollback
 # the decoded table's live refresh: a few times a second is readable (a multiple of the
 # window's other display periods: see ui/display_clock.py)
 LIVE_TABLE_MS = 300
+# A field's row of the decoded table is the same for the same bytes: the rows made are kept
+# (up to this many; then made afresh), and a row whose bytes did not change is not touched.
+TABLE_ROWS_KEPT = 4096
 SUMMARY_KEY = "receive/summaryFields"  # QSettings: the SUMMARY_GROUPS keys a line shows
 
 
@@ -103,6 +107,13 @@ class ReceivePane(Retranslating, QWidget):
         self.table.horizontalHeader().setSectionResizeMode(4, QHeaderView.ResizeMode.Stretch)
         self.table.setWordWrap(False)
         self._table_spec = None  # the frame type whose rows the table holds (set in place)
+        # What each row shows now (its cells, whether marked bad), and the rows made so far
+        # for each field's bytes: a live refresh formats only the fields whose bytes are
+        # new, and sets only the cells that changed, without asking the table for its
+        # items' texts (all of that was ~0.7 ms a refresh, 1.5 ms in the running window).
+        self._cells: dict[int, tuple[tuple[str, ...], bool]] = {}
+        self._rows_made: dict[tuple, tuple[tuple[str, ...], QColor | None, bool]] = {}
+        self._rows_made_for: tuple | None = None  # (frame type, language) they were made in
         self.table_caption = QLabel(objectName="decodedCaption")
         self.live_button = QToolButton(objectName="decodedLiveButton")
         self.live_button.clicked.connect(self.show_live)
@@ -422,13 +433,13 @@ class ReceivePane(Retranslating, QWidget):
         self._show_caption()
         table = self.table
         if e is None:
-            table.setRowCount(0)
+            self._clear_rows()
             self._table_spec = None
             return
         if e.spec is None or len(e.data) != e.spec.length:
             label = {STRAY: self.tr("stray bytes"), SENT: self.tr("sent bytes"),
                      GAP: self.tr("gap"), BAD: self.tr("bad frame")}.get(e.kind, "")
-            table.setRowCount(0)
+            self._clear_rows()
             self._table_spec = None
             self._set_row(0, [label, f"{len(e.data)}", "", "", printable(e.data)], None)
             return
@@ -436,20 +447,37 @@ class ReceivePane(Retranslating, QWidget):
         # columns measured again) — the live table refreshes a few times a second.
         same = self._table_spec is e.spec and table.rowCount() == len(e.spec.fields)
         if not same:
-            table.setRowCount(0)
-        for n, r in enumerate(read_fields(e.spec, e.data, self.lang)):
-            f = r.field
-            value = format_si(f, r.value) if f.scaled else (f"0x{r.raw:02X}" if not f.is_value
-                                                            else str(r.raw))
-            raw = f"{r.raw} {f.raw_unit}".strip()
-            meaning = f.explain.get(self.lang) + (f" — {r.note}" if r.note else "")
-            self._set_row(n, [f.label.get(self.lang), f"{r.span_text}: {r.data.hex(' ').upper()}",
-                              raw, value, meaning], palette.field_color(f),
-                          bad=r.note.startswith("✗"))
+            self._clear_rows()
+        spec, data = e.spec, e.data
+        made = self._rows_made
+        if self._rows_made_for != (spec, self.lang) or len(made) > TABLE_ROWS_KEPT:
+            made.clear()
+            self._rows_made_for = (spec, self.lang)
+        # A row is its field's bytes, but the checksum's row also says what was expected.
+        expected = bcc(data[:spec.bcc_index])
+        readings = None
+        for n, f in enumerate(spec.fields):
+            key = (n, data[f.offset:f.offset + f.size], expected if f.kind == "bcc" else None)
+            row = made.get(key)
+            if row is None:
+                if readings is None:
+                    readings = read_fields(spec, data, self.lang)
+                row = made[key] = self._field_row(readings[n])
+            self._set_row(n, *row)
         if not same or force:
             self._table_spec = e.spec
             table.resizeColumnsToContents()
             table.horizontalHeader().setSectionResizeMode(4, QHeaderView.ResizeMode.Stretch)
+
+    def _field_row(self, r) -> tuple[tuple[str, ...], QColor | None, bool]:
+        """A field's row of the decoded table: (cells, colour, marked bad)."""
+        f = r.field
+        value = format_si(f, r.value) if f.scaled else (f"0x{r.raw:02X}" if not f.is_value
+                                                        else str(r.raw))
+        raw = f"{r.raw} {f.raw_unit}".strip()
+        meaning = f.explain.get(self.lang) + (f" — {r.note}" if r.note else "")
+        return ((f.label.get(self.lang), f"{r.span_text}: {r.data.hex(' ').upper()}", raw, value,
+                 meaning), palette.field_color(f), r.note.startswith("✗"))
 
     def _show_caption(self) -> None:
         """Say which line the table shows, from when and where, and whether it is live."""
@@ -489,14 +517,24 @@ class ReceivePane(Retranslating, QWidget):
             self.table_caption.setStyleSheet("color: #b35900;" if stale else "")
         self.table_caption.setToolTip(tip or text)
 
-    def _set_row(self, n: int, cells: list[str], colour: QColor | None,
-                 bad: bool = False) -> None:
+    def _clear_rows(self) -> None:
+        self.table.setRowCount(0)
+        self._cells.clear()
+
+    def _set_row(self, n: int, cells, colour: QColor | None, bad: bool = False) -> None:
         """Row ``n`` of the table holds ``cells``: made when new, else only the texts that
         changed are set (the Meaning column, cut to its width, also as the tool tip)."""
         table = self.table
+        cells = tuple(cells)
+        before = self._cells.get(n)
+        if before == (cells, bad):
+            return  # as it is shown
+        self._cells[n] = (cells, bad)
         if n >= table.rowCount():
             table.insertRow(n)
         for col, text in enumerate(cells):
+            if before is not None and before[1] == bad and before[0][col] == text:
+                continue
             item = table.item(n, col)
             if item is None:
                 item = QTableWidgetItem(text)
