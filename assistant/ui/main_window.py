@@ -69,6 +69,10 @@ LIVE_TICK_MS = 50
 # read them), each refresh paints a whole screen of new lines, and each read and parse costs
 # about the same whatever its size.
 FAST_LINES_PER_S = 50
+# ...and back to every tick only below this many: a stream near the line between the two
+# paces (the estimate moves by a read's worth of lines) is not flipped from one to the other.
+SLOW_LINES_PER_S = 40
+LINE_RATE_S = 2.0  # the lines a second are counted over about this long
 FAST_PANE_TICKS = 3
 PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
 FIRST_SIZE = (1280, 720)  # the window's size at its first start: a 1366×768 laptop holds it
@@ -177,6 +181,7 @@ class MainWindow(Retranslating, QMainWindow):
         self._last_pull = 0.0
         self._pull_cost = 0.0  # how long the pane's last pull took
         self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
+        self._fast = False  # lines too fast to read: the pane's pace is FAST_PANE_TICKS
         self._model_check = ModelCheck()
         self._model_checked = None
         # Tools → Verify chassis…: the dialog (and assistant.verify) made when first asked for;
@@ -287,6 +292,7 @@ class MainWindow(Retranslating, QMainWindow):
     def open_port(self, settings: LineSettings, reconnect: bool = True) -> None:
         self.capture.before_open(settings)  # the black box (and a waiting recording) listen
         self.drain()  # what the previous link said stays in the log, before the new one
+        self._line_marks.clear()  # a new line, a new pace: counted afresh
         self.session.new_link(settings.baud)
         self.send_pane.set_baud(settings.baud)
         self.controller.open(settings, reconnect=reconnect)
@@ -389,7 +395,8 @@ class MainWindow(Retranslating, QMainWindow):
         the drain's to the pane's (the lines held back are shown at the drain's next turn)."""
         if not self.receive_pane.isVisible():
             return False
-        fast = self._lines_per_s(now) > FAST_LINES_PER_S
+        rate = self._lines_per_s(now)
+        fast = self._fast = rate > (SLOW_LINES_PER_S if self._fast else FAST_LINES_PER_S)
         # Lines too fast to read: the link may gather them for a whole refresh (as long as
         # the line is slow enough for that), one read and one parse per refresh.
         pace = (FAST_PANE_TICKS if fast else 1) * TICK_MS / 1000
@@ -403,11 +410,12 @@ class MainWindow(Retranslating, QMainWindow):
         return not (fast and early > 0)
 
     def _lines_per_s(self, now: float) -> float:
-        """New log lines a second, over about the last second (from the log alone: reading
-        the statistics would make them catch up at every tick)."""
+        """New log lines a second, over about the last LINE_RATE_S (from the log alone:
+        reading the statistics would make them catch up at every tick).  The lines come a
+        hand-over at a time, so over one second the estimate moved by a third either way."""
         marks = self._line_marks
         marks.append((now, self.session.log.next_seq))
-        while len(marks) > 2 and marks[1][0] < now - 1.0:
+        while len(marks) > 2 and marks[1][0] < now - LINE_RATE_S:
             marks.popleft()
         span = now - marks[0][0]
         return (marks[-1][1] - marks[0][1]) / span if span >= 0.2 else 0.0
