@@ -111,9 +111,9 @@ class CellText:
     def __init__(self, font: QFont, cw: float) -> None:
         self.raw = QRawFont.fromFont(font)
         self.cw = cw
-        self._run = QGlyphRun()
-        self._run.setRawFont(self.raw)
-        self._positions: dict[int, list[QPointF]] = {}  # length -> each cell's position
+        # A run per length, its cells' positions set once: handing a run its positions cost
+        # as much again as its glyphs (~10 us for a reading's worth).
+        self._runs: dict[int, QGlyphRun] = {}
 
     def draw(self, painter: QPainter, x: float, baseline: float, text: str) -> bool:
         if not text or not self.raw.isValid():
@@ -121,14 +121,12 @@ class CellText:
         indexes = self.raw.glyphIndexesForString(text)
         if 0 in indexes:
             return False
-        positions = self._positions.get(len(text))
-        if positions is None:
-            cw = self.cw
-            positions = self._positions[len(text)] = [QPointF(cw * i, 0.0)
-                                                      for i in range(len(text))]
-        run = self._run
+        run = self._runs.get(len(text))
+        if run is None:
+            run = self._runs[len(text)] = QGlyphRun()
+            run.setRawFont(self.raw)
+            run.setPositions([QPointF(self.cw * i, 0.0) for i in range(len(text))])
         run.setGlyphIndexes(indexes)
-        run.setPositions(positions)
         painter.drawGlyphRun(QPointF(x, baseline), run)
         return True
 
