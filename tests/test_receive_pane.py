@@ -608,21 +608,25 @@ def test_a_reading_is_drawn_up_to_the_edge_of_sight_and_no_further(pane):
 
 def test_a_colours_hex_glyphs_are_made_all_at_once_and_as_each_alone_would_be(pane):
     """The first frame in a colour makes all 256 of its two-digit glyphs on one image (one
-    painter, not one each: ~130 us a glyph in the running window, for a minute of noise);
-    each is the very pixmap a painter of its own would draw."""
+    painter, not one each: ~130 us a glyph in the running window, for a minute of noise),
+    one colour a paint, the others' glyphs one at a time meanwhile (all eight colours of a
+    frame at once made its paint a 76 ms stall); each is the very pixmap a painter of its
+    own would draw."""
     from PySide6.QtCore import QPointF
 
     feed = Feed()
-    feed.rx(MANUAL_UPLINK)
+    feed.rx(MANUAL_UPLINK + uplink(vx=-1250, battery_mv=24500))
     pane.pull(feed.session)
     delegate = pane.delegate
-    image = QImage(1100, delegate.row_height, QImage.Format.Format_RGB32)
-    _paint_rows(QPainter, pane, image)
+    image = QImage(1100, 2 * delegate.row_height, QImage.Format.Format_RGB32)
     colours = set(delegate._columns(UPLINK)[1])
-    assert colours and all(len(delegate._glyphs[c]) == 256 for c in colours)
+    assert len(colours) > 2
+    _paint_rows(QPainter, pane, image)
+    whole = [c for c in colours if len(delegate._glyphs[c]) == 256]
+    assert len(whole) == 1  # one colour's sheet in this paint, the others' glyphs alone
     w, h = 2 * delegate.cw + 1, delegate.row_height
-    for colour in sorted(colours)[:2]:
-        for value in (0x00, 0x7B, 0xFF):
+    for colour in sorted(colours):
+        for value, made in list(delegate._glyphs[colour].items())[:3]:
             alone = QImage(int(w + 1), int(h + 1), QImage.Format.Format_ARGB32_Premultiplied)
             alone.fill(Qt.GlobalColor.transparent)
             painter = QPainter(alone)
@@ -630,9 +634,14 @@ def test_a_colours_hex_glyphs_are_made_all_at_once_and_as_each_alone_would_be(pa
             painter.setPen(QColor(colour))
             painter.drawText(QPointF(0, delegate.metrics.ascent()), f"{value:02X}")
             painter.end()
-            made = delegate._glyphs[colour][value].toImage().convertToFormat(
-                QImage.Format.Format_ARGB32_Premultiplied)
-            assert made == alone, (colour, value)
+            assert made.toImage().convertToFormat(
+                QImage.Format.Format_ARGB32_Premultiplied) == alone, (colour, value)
+    _paint_rows(QPainter, pane, image)  # the next paint: the next colour short of a glyph
+    feed.rx(uplink(vx=-1249, battery_mv=24501))
+    pane.pull(feed.session)
+    image = QImage(1100, 3 * delegate.row_height, QImage.Format.Format_RGB32)
+    _paint_rows(QPainter, pane, image)
+    assert sum(len(delegate._glyphs[c]) == 256 for c in colours) == 2
 
 
 def test_a_live_refresh_touches_only_the_cells_of_the_fields_that_changed(pane, monkeypatch):

@@ -157,6 +157,7 @@ class RowPainter:
         self.row_width = self.width_of_chars(150)  # the widest row so far: the view keeps it
         self._painter: QPainter | None = None  # the painter begin() was last called with
         self._right = float("inf")  # what lies right of this x (device) is not painted
+        self._sheets_left = 1
 
     @property
     def row_height(self) -> int:
@@ -266,6 +267,7 @@ class RowPainter:
         reading, and drawing the rest cost as much as the whole row's hex."""
         self._painter = painter
         self._right = float("inf") if right is None else right
+        self._sheets_left = 1  # colours whose 256 glyphs this paint may make (see _glyph)
         dpr = painter.device().devicePixelRatioF()
         if dpr != self._glyph_dpr:  # another screen: the glyphs are drawn again for it
             self._glyph_dpr = dpr
@@ -348,10 +350,26 @@ class RowPainter:
         """A byte's two hex digits in one colour.  The first time a colour is asked for, all
         256 are rendered, side by side on one image by one painter, and cut out: a painter
         of its own for each glyph cost ~130 us a glyph in the running window, and the glyphs
-        a noisy stream needs were still being made a minute on (0.3 % of a core)."""
+        a noisy stream needs were still being made a minute on (0.3 % of a core).  A paint
+        makes one colour's 256 (3-5 ms) and the other glyphs it needs one at a time: the
+        first frame has eight colours, and all of them at once made its paint a 76 ms stall."""
         dpr = self._glyph_dpr
         w, h = 2 * self.cw + 1, self.row_height
         gw, gh = int(w * dpr + 1), int(h * dpr + 1)
+        if self._sheets_left <= 0:
+            glyph = QPixmap(gw, gh)
+            glyph.setDevicePixelRatio(dpr)
+            glyph.fill(Qt.GlobalColor.transparent)
+            p = QPainter(glyph)
+            try:
+                p.setFont(self.font)
+                p.setPen(QColor(colour))
+                p.drawText(QPointF(0, self.metrics.ascent()), f"{value:02X}")
+            finally:
+                p.end()
+            self._glyphs[colour][value] = glyph
+            return glyph
+        self._sheets_left -= 1
         sheet = QImage(gw * 256, gh, QImage.Format.Format_ARGB32_Premultiplied)
         sheet.setDevicePixelRatio(dpr)
         sheet.fill(Qt.GlobalColor.transparent)
@@ -359,8 +377,20 @@ class RowPainter:
         try:
             p.setFont(self.font)
             p.setPen(QColor(colour))
-            for v in range(256):  # each at a whole pixel: as if drawn on a pixmap of its own
-                p.drawText(QPointF(v * gw / dpr, self.metrics.ascent()), f"{v:02X}")
+            # Each at a whole pixel, as if drawn on a pixmap of its own; all 512 digits in
+            # one glyph run (256 drawText calls made the first paint a 100 ms stall).
+            raw = self.cells.raw
+            digits = raw.glyphIndexesForString("0123456789ABCDEF") if raw.isValid() else [0]
+            if 0 in digits:
+                for v in range(256):  # (a font without them: the fallback font's digits)
+                    p.drawText(QPointF(v * gw / dpr, self.metrics.ascent()), f"{v:02X}")
+            else:
+                run = QGlyphRun()
+                run.setRawFont(raw)
+                run.setGlyphIndexes([digits[v >> i & 15] for v in range(256) for i in (4, 0)])
+                run.setPositions([QPointF(v * gw / dpr + i * self.cw, 0.0)
+                                  for v in range(256) for i in (0, 1)])
+                p.drawGlyphRun(QPointF(0, self.metrics.ascent()), run)
         finally:
             p.end()
         glyphs = self._glyphs[colour]
