@@ -170,12 +170,13 @@ SUBSTRUCTURE_REDIRECT = 1 << 20
 
 
 class Pinger(threading.Thread):
-    """_NET_WM_PING the window every ~20 ms; the round trips (ms).  A Qt window answers from
-    its GUI thread, so a round trip is how long the window could not answer."""
+    """_NET_WM_PING the window every ~20 ms (``interval``); the round trips (ms).  A Qt window
+    answers from its GUI thread, so a round trip is how long the window could not answer."""
 
-    def __init__(self, display: str, window: int) -> None:
+    def __init__(self, display: str, window: int, interval: float = 0.02) -> None:
         super().__init__(daemon=True)
         self.display, self.window = display, window
+        self.interval = interval
         self.rtts: list[float] = []
         self.error: str | None = None
         self._halt = threading.Event()
@@ -227,7 +228,7 @@ class Pinger(threading.Thread):
                     x.XFlush(dpy)
                     sent_at = now
                 if not x.XEventsQueued(dpy, 0):  # nothing already read off the socket
-                    select.select([conn], [], [], 0.02)
+                    select.select([conn], [], [], self.interval)
                 while x.XPending(dpy):
                     x.XNextEvent(dpy, ctypes.byref(ev))
                     c = ev.xclient
@@ -235,10 +236,10 @@ class Pinger(threading.Thread):
                             and c.data[0] == ping and c.data[1] == seq and sent_at is not None):
                         self.rtts.append((time.perf_counter() - sent_at) * 1000)
                         sent_at = None
-                if sent_at is not None and time.perf_counter() - sent_at < 0.02:
+                if sent_at is not None and time.perf_counter() - sent_at < self.interval:
                     continue
                 if sent_at is None:
-                    time.sleep(max(0.0, 0.02 - (time.perf_counter() - now)))
+                    time.sleep(max(0.0, self.interval - (time.perf_counter() - now)))
             if sent_at is not None:  # unanswered at the end: count how long so far
                 self.rtts.append((time.perf_counter() - sent_at) * 1000)
         finally:
@@ -414,7 +415,7 @@ def open_cutecom(display: str, window: int) -> None:
 
 
 def window_run(run: Runner, which: str, display: str, rate: float, seconds: float,
-               stream_path: str, settle: float, root: str = ROOT) -> dict:
+               stream_path: str, settle: float, root: str = ROOT, ping_ms: float = 20) -> dict:
     """``which``: "cutecom", or one of our checkouts ("ours", or "ours@..." from ``root``)."""
     from gui_ingest import FEEDER
     master, slave, device = run.openpty()
@@ -441,8 +442,9 @@ def window_run(run: Runner, which: str, display: str, rate: float, seconds: floa
         time.sleep(settle)
         if not holds(prog.pid, device):
             raise RuntimeError(f"{which} closed {device} again right after opening it")
-        pinger = Pinger(display, win)
-        pinger.start()
+        pinger = Pinger(display, win, ping_ms / 1000) if ping_ms > 0 else None
+        if pinger is not None:
+            pinger.start()
         rss0, cpu0, t0 = rss_kib(prog.pid), cpu_s(prog.pid), time.monotonic()
         threads0 = thread_cpu_s(prog.pid)
         feeder = run.popen([sys.executable, "-c", FEEDER, str(master), str(rate), str(seconds),
@@ -463,7 +465,8 @@ def window_run(run: Runner, which: str, display: str, rate: float, seconds: floa
                 catch_up = round(t_last - t1, 2)
                 break
             last, t_last = c, t
-        pinger.stop()
+        if pinger is not None:
+            pinger.stop()
         still_open = holds(prog.pid, device)
         wall = t1 - t0
         return {"cpu_percent": round(100 * (cpu1 - cpu0) / wall, 2),
@@ -473,7 +476,7 @@ def window_run(run: Runner, which: str, display: str, rate: float, seconds: floa
                 "frames_sent": sent,
                 "frames_per_s_sent": round(sent / wall, 1),
                 "rss_start_kib": rss0, "rss_end_kib": rss1, "rss_growth_kib": rss1 - rss0,
-                "gui_ping": pinger.summary(),
+                "gui_ping": pinger.summary() if pinger is not None else {"error": "no probe"},
                 "unread_at_end_bytes": backlog,
                 "catch_up_s": catch_up if catch_up is not None else ">15",
                 "port_still_open": still_open,
@@ -510,6 +513,9 @@ def main() -> int:
                     help="another checkout of the assistant, measured in the same rounds "
                          "right after ours (repeatable): an A/B of a change")
     ap.add_argument("--no-cutecom", action="store_true", help="our window(s) only")
+    ap.add_argument("--ping-ms", type=float, default=20,
+                    help="the stall probe's interval (default 20 ms; 0: no probe, to see what "
+                         "the probe itself costs each window)")
     args = ap.parse_args()
     rates = [float(r) for r in args.rates.split(",")]
     # ours first, then each other checkout, then CuteCom: (name, checkout)
@@ -557,7 +563,7 @@ def main() -> int:
                         continue
                     try:
                         r = window_run(run, which, display, rate, args.seconds, stream_path,
-                                       args.settle, root or ROOT)
+                                       args.settle, root or ROOT, args.ping_ms)
                     except RuntimeError as e:
                         if which == "cutecom":
                             cutecom_error = str(e)
