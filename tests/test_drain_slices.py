@@ -65,8 +65,7 @@ def flood(window, reads: int, cost_per_read: float, monkeypatch) -> list[float]:
     window._slice.timeout.connect(window.drain)
 
     parser = StreamParser(UPLINK_SPECS)
-    inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: None)),
-                   SimpleNamespace(traffic_tap=None))
+    inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: None)))
     for i in range(reads):
         data = b"".join(uplink(vx=(i * FRAMES_PER_READ + k) % 1000)
                         for k in range(FRAMES_PER_READ))

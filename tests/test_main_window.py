@@ -159,8 +159,7 @@ def _fake_inbox(window, reads: int = 0):
 
     parser = StreamParser()
     signals = []
-    inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: signals.append(1))),
-                   SimpleNamespace(traffic_tap=None))
+    inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: signals.append(1))))
 
     def read(vx: int) -> None:
         data = uplink(vx=vx)
