@@ -66,7 +66,19 @@ def main() -> int:
         url = sys.argv[3]
     window.open_port(LineSettings(url), False)
     if feeder is not None:
-        feeder.start()
+        # Feed only once the port is open: opening flushes the tty's input (pyserial's open()
+        # ends in reset_input_buffer), so bytes written before it are gone by design, and on
+        # a busy machine the link's thread opens the port tens of ms after open_port returns
+        # (87 and 177 bytes were lost so, one run in two).
+        from assistant.link import LinkState
+
+        def start_when_open() -> None:
+            status = window.controller.status
+            if status is not None and status.state == LinkState.OPEN:
+                feeder.start()
+            else:
+                QTimer.singleShot(5, start_when_open)
+        start_when_open()
 
     # Let the panes scroll and paint as a person watching would see them; switch tabs so the
     # plots paint too.

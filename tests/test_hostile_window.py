@@ -29,7 +29,6 @@ from assistant.ui.main_window import MainWindow
 HERE = Path(__file__).resolve().parent
 CHILD = HERE / "hostile_window.py"
 SOAK_S = float(os.environ.get("HOSTILE_SECONDS", "60"))
-HELD_AT_CLOSE = 512  # bytes (see the assertion that uses it)
 
 # What Qt calls from C++ on a QObject subclass: an exception escaping one of these is fatal.
 VIRTUAL = re.compile(r"^(\w+Event|event|eventFilter|sizeHint|minimumSizeHint|scrollContentsBy|"
@@ -141,12 +140,10 @@ def test_the_window_stays_up_on_a_wrong_baud_rate_and_a_noisy_chassis_every_byte
         ["random"], ["sim", "sim://diff?noise=0.3&bad_bcc=0.05&rate=200"], seconds=SOAK_S)
     # random bytes (what a wrong baud rate looks like): every byte fed was read and counted
     assert random_line["fed"] > 0.8 * 11520 * SOAK_S
-    # KNOWN WEAK (issue 18 follow-up): in about one 60 s soak in two, a few hundred of
-    # ~690 000 bytes were missing from one of these counts at the close (seen: 687 798 against
-    # 687 975); which count, and why, is not found yet.  Until it is, the counts must agree
-    # within HELD_AT_CLOSE bytes, not exactly.
-    assert abs(random_line["bytes_in"] - random_line["fed"]) <= HELD_AT_CLOSE, random_line
-    assert abs(random_line["accounted"] - random_line["bytes_in"]) <= HELD_AT_CLOSE, random_line
+    # Exactly: the feeder starts only once the port is open (opening flushes the tty's
+    # input), and the window closes the port only once it has read all that was fed.
+    assert random_line["bytes_in"] == random_line["fed"], random_line
+    assert random_line["accounted"] == random_line["bytes_in"], random_line
     assert random_line["caught"] == 0  # nothing even had to be caught
     # the noisy simulator: frames, bad BCCs and stray bytes, each byte counted once
     assert noisy["frames"] > 100 * SOAK_S and noisy["bad"] > 0 and noisy["stray"] > 0
