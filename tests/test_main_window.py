@@ -135,8 +135,12 @@ def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(q
     qtbot.waitUntil(lambda: window.controller.poll_interval == FAST_PANE_TICKS * TICK_MS / 1000,
                     timeout=5000)
     assert window.controller.link.poll_interval == pytest.approx(FAST_PANE_TICKS * TICK_MS / 1000)
+    # the decoded table under the pane keeps the pane's pace
+    assert window.receive_pane._live_turn.period == pytest.approx(FAST_PANE_TICKS * TICK_MS / 1000)
     before = window.session.log.next_seq
-    qtbot.wait(1500)
+    # 2.5 s of 100 frames/s: the link hands over and the pane shows at most a pace (0.6 s)
+    # late each, so at least 100 of the 250 lines are in sight by then
+    qtbot.wait(2500)
     window.drain()
     shown = [r.entry.seq for r in rows(window)]
     assert shown[-1] >= before + 100 and shown == list(range(shown[0], shown[-1] + 1))
@@ -146,6 +150,8 @@ def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(q
     open_on(qtbot, window, "sim://diff?rate=20")
     # a second of the slower lines (longer on a loaded machine) sets the pace back
     qtbot.waitUntil(lambda: window.controller.poll_interval == TICK_MS / 1000, timeout=15000)
+    from assistant.ui.receive_pane import LIVE_TABLE_MS
+    assert window.receive_pane._live_turn.period == pytest.approx(LIVE_TABLE_MS / 1000)
 
 
 def _fake_inbox(window, reads: int = 0):
@@ -203,8 +209,8 @@ def test_traffic_after_a_quiet_tick_is_drained_at_once_and_a_burst_waits_for_the
 def test_at_a_hundred_frames_a_second_the_views_share_the_windows_few_wake_ups(qtbot, window):
     """The drain, the decoded table, the readout, the health badges and the status bar each
     had a timer of their own and woke the window on their own (about 19 times a second at
-    100 frames/s).  On the display clock their turns fall on the pane's pace (300 ms when
-    lines come this fast), and the link does not wake the window while the drain has its
+    100 frames/s).  On the display clock their turns fall on the pane's pace (600 ms when
+    lines come this fast; the readout's 300 ms), and the link does not wake the window while the drain has its
     turns."""
     from PySide6.QtCore import QEvent, QObject
     from PySide6.QtWidgets import QApplication
@@ -220,7 +226,9 @@ def test_at_a_hundred_frames_a_second_the_views_share_the_windows_few_wake_ups(q
     signals = []
     window.controller.traffic_ready.connect(lambda: signals.append(1))
     open_on(qtbot, window, "sim://diff?rate=100")
-    qtbot.waitUntil(lambda: window.controller.poll_interval == pytest.approx(0.3),
+    from assistant.ui.main_window import FAST_PANE_TICKS, TICK_MS
+    fast = FAST_PANE_TICKS * TICK_MS / 1000
+    qtbot.waitUntil(lambda: window.controller.poll_interval == pytest.approx(fast),
                     timeout=5000)  # the pane's fast pace
     qtbot.wait(600)
     counter = TimerEvents()
@@ -233,7 +241,7 @@ def test_at_a_hundred_frames_a_second_the_views_share_the_windows_few_wake_ups(q
         QApplication.instance().removeEventFilter(counter)
     frames = window.session.stats.frames - frames0
     assert frames >= 200  # the stream was drained all along
-    # 3 s at 300 ms: 10 turns of the drain, with everything else on them (and a few pokes
+    # 3 s at 300 ms: 10 turns of the readout, with everything else on them (and a few pokes
     # where the link's hand-over and the drain's turn cross; qtbot.wait's own timer counts)
     assert window.clock.wakeups - t0 <= 16
     assert TimerEvents.count <= 20

@@ -64,6 +64,7 @@ SATURATED_WAIT_S = 0.005  # how soon a link whose taker is behind looks again
 BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
 FAST_POLL_S = 0.002
 BUSY_HOLD_S = 0.5
+MAX_POLL_S = 0.6  # see set_poll_interval
 # A link shares the interpreter with whatever else runs (the window's GUI thread).  When a
 # command is due or set_command wakes the loop, the loop must take the GIL before it can write,
 # and a busy thread is made to hand it over only after the switch interval: Python's 5 ms
@@ -402,8 +403,9 @@ class Link:
         self._wake()
 
     def set_poll_interval(self, seconds: float) -> None:
-        """How long a quiet line may wait before it is read (a burst is read at once)."""
-        self.poll_interval = min(0.5, max(FAST_POLL_S, float(seconds)))
+        """How long a quiet line may wait before it is read (a burst is read at once): at
+        most MAX_POLL_S, the window's slowest pane pace (ui/main_window.py FAST_PANE_TICKS)."""
+        self.poll_interval = min(MAX_POLL_S, max(FAST_POLL_S, float(seconds)))
         self._wake()
 
     def send(self, data: bytes) -> None:

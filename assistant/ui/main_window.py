@@ -37,7 +37,7 @@ from .health_badges import HealthBadges
 from .link_quality import LinkQuality
 from .port_bar import PortBar
 from .readout import LiveReadout
-from .receive_pane import ReceivePane
+from .receive_pane import LIVE_TABLE_MS, ReceivePane
 from .retranslating import Retranslating
 from .steady import make_steady, set_steady_text
 from .send_pane import SendPane
@@ -64,16 +64,20 @@ SLICE_GAP_MS = 4
 # redraw (which waits until the curves have moved two pixels), with two thirds of the
 # wake-ups 30 Hz would cost.
 LIVE_TICK_MS = 50
-# Above this many new lines a second the pane refreshes every third tick only, and the link
-# is asked to read at that pace too: the lines scroll too fast to read either way (pause to
-# read them), each refresh paints a whole screen of new lines, and each read and parse costs
-# about the same whatever its size.
+# Above this many new lines a second the pane (and its decoded table) refreshes every sixth
+# tick only, and the link is asked to read at that pace too: the lines scroll too fast to
+# read either way (pause to read them), each refresh paints a whole screen of new lines, and
+# each read and parse costs about the same whatever its size.  Every sixth rather than every
+# third tick: painting the pane was more than half the window's work at 100 frames/s, and
+# a screenful that stays 0.6 s is no less readable than one that stays 0.3 s (bench/
+# gui_ingest.py, in one run at load ~5: the GUI thread 5.8 -> 4.95 % of a core at 100
+# frames/s, 5.8 -> 4.8 % at 480).
 FAST_LINES_PER_S = 50
 # ...and back to every tick only below this many: a stream near the line between the two
 # paces (the estimate moves by a read's worth of lines) is not flipped from one to the other.
 SLOW_LINES_PER_S = 40
 LINE_RATE_S = 2.0  # the lines a second are counted over about this long
-FAST_PANE_TICKS = 3
+FAST_PANE_TICKS = 6
 PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
 FIRST_SIZE = (1280, 720)  # the window's size at its first start: a 1366×768 laptop holds it
 TITLE_BAR_ALLOWANCE = 48  # px of a screen's height the window manager's frame may take
@@ -405,6 +409,7 @@ class MainWindow(Retranslating, QMainWindow):
             self.controller.set_poll_interval(poll)
         if self._tick_ms == TICK_MS:  # (the live pace of the plots, the path or a check wins)
             self._drain_view.set_period(pace)
+        self.receive_pane.set_live_period(max(pace, LIVE_TABLE_MS / 1000))
         # (the reads come about that far apart, a little less now and then: hence the slack)
         early = 0.8 * FAST_PANE_TICKS * TICK_MS / 1000 - (now - self._last_pull)
         return not (fast and early > 0)

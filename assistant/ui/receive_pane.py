@@ -414,6 +414,11 @@ class ReceivePane(Retranslating, QWidget):
         self._live_due = True
         self._live_turn.poke()
 
+    def set_live_period(self, seconds: float) -> None:
+        """The decoded table's refresh period: the window slows it with the pane's pace on a
+        stream too fast to read (LIVE_TABLE_MS at the least)."""
+        self._live_turn.set_period(seconds)
+
     def _refresh_live(self) -> None:
         """The table's turn: the newest frame if a new one came, else no more turns until
         one comes."""
