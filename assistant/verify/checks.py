@@ -162,6 +162,19 @@ NO_FRAMES = T("Not measured: no status frame arrived (see link.rate).",
               "未测量：没有收到状态帧（见 link.rate）。")
 
 
+def median(values) -> float:
+    """np.median of a 1-D series (NaN if any value is NaN, as np.median), without np.median:
+    its first call imports numpy.ma (~140 ms here, for its NaN check), and in the window that
+    import fell on the GUI thread at the health badges' first battery reading, a stall."""
+    a = np.asarray(values, dtype=float).ravel()
+    n = len(a)
+    if n == 0 or np.isnan(a).any():
+        return math.nan
+    lo, hi = (n - 1) // 2, n // 2
+    part = np.partition(a, (lo, hi))
+    return float((part[lo] + part[hi]) / 2)
+
+
 def _aborted(m: Measured) -> Text:
     return T("Not measured: the run was aborted ({why}).", "未测量：检查被中止（{why}）。",
              why=m.aborted or "stop")
@@ -351,7 +364,7 @@ def _battery(check: Check, m: Measured) -> Result:
         return check.na(_no_rest(m))
     if not len(w):
         return check.result(FAIL, None, T("No status frame to read the battery from.", "没有可读取电池电压的状态帧。"))
-    volts = float(np.median(w["battery"]))
+    volts = median(w["battery"])
     L = check.limits
     if volts < L["pack_12v_below"]:  # a 12 V (3S) pack
         pack, warn, low, high = "12 V", L["warn_below_12v"], L["fail_below_12v"], L["fail_above_12v"]
@@ -719,7 +732,7 @@ def _selftest(check: Check, m: Measured) -> Result:
     limit = L["answer_s"]
     if m.motion == "flag_stop":
         w = m.evidence.window(*m.flag_seen) if m.flag_seen else m.rest_window()
-        volts = float(np.median(w["battery"])) if w is not None and len(w) else math.nan
+        volts = median(w["battery"]) if w is not None and len(w) else math.nan
         args = dict(v=volts, cut=L["low_battery"], s=m.flag_wait_s or 0.0)
         if volts < L["low_battery"]:
             return check.result(FAIL, None, T(
