@@ -64,3 +64,31 @@ def _running(thread) -> bool:
         return thread.isRunning()
     except RuntimeError:  # the C++ object is already gone: it is not running
         return False
+
+
+@pytest.fixture(autouse=True)
+def no_window_left_open():
+    """After each test (its own fixtures have closed what they made by then): every window
+    still shown is closed and deleted, and what the window's gc.freeze() froze is let go.  A
+    window a test left shown goes on painting, and its clock on ticking, in the tests after
+    it; the window freezes the collector's objects when it builds a page (a real window is
+    the only one in its process), which kept such a leftover alive, and one segfaulted a whole
+    run in pyqtgraph's GraphicsView.paintEvent (its scene already gone) dozens of tests
+    later."""
+    yield
+    widgets = sys.modules.get("PySide6.QtWidgets")
+    if widgets is None or widgets.QApplication.instance() is None:
+        return
+    import gc
+
+    from PySide6.QtCore import QCoreApplication, QEvent
+    left = [w for w in widgets.QApplication.topLevelWidgets() if w.isVisible()]
+    for w in left:
+        try:
+            w.close()
+            w.deleteLater()
+        except RuntimeError:  # already gone
+            pass
+    if left:
+        QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
+    gc.unfreeze()
