@@ -67,7 +67,7 @@ def _running(thread) -> bool:
 
 
 @pytest.fixture(autouse=True)
-def no_window_left_open():
+def no_window_left_open(request):
     """After each test (its own fixtures have closed what they made by then): every window
     still shown is closed and deleted, and what the window's gc.freeze() froze is let go.  A
     window a test left shown goes on painting, and its clock on ticking, in the tests after
@@ -83,6 +83,10 @@ def no_window_left_open():
 
     from PySide6.QtCore import QCoreApplication, QEvent
     left = [w for w in widgets.QApplication.topLevelWidgets() if w.isVisible()]
+    report = os.environ.get("WHEELTEC_LEFTOVERS")  # a file: which tests leave what shown
+    if left and report:
+        with open(report, "a", encoding="utf-8") as f:
+            f.write(f"{request.node.nodeid}: {[type(w).__name__ for w in left]}\n")
     for w in left:
         try:
             w.close()
