@@ -1922,6 +1922,10 @@ Text: characters with a line ending.</source>
         <translation>关闭</translation>
     </message>
     <message>
+        <source>unknown</source>
+        <translation>未知</translation>
+    </message>
+    <message>
         <source>After power-on the firmware ignores every command for about 10 s (the boot gate; on C50X flag_stop stays 0 through it) and then drives itself briefly as a self-test. A failed self-test sets flag_stop to 1 for good. If you switch it on now, tick the box below; otherwise a flag_stop of 1 at the start fails the self-test check at once, and a chassis that answers no command with flag_stop 0 is reported as the self-test / enable switch case (older firmware).</source>
         <translation>上电后固件约 10 秒内忽略所有指令（启动门限；C50X 在此期间 flag_stop 保持 0），随后自行短暂行驶作为自检。自检失败会让 flag_stop 一直为 1。若您现在开机，请勾选下面的选项；否则一开始 flag_stop 为 1 会让自检检查立即失败，而 flag_stop 为 0 且对指令毫无响应的底盘将报告为自检 / 使能开关问题（旧版固件）。</translation>
     </message>
@@ -2068,6 +2072,57 @@ Text: characters with a line ending.</source>
     <message>
         <source>Saved:</source>
         <translation>已保存：</translation>
+    </message>
+</context>
+<context>
+    <name>capture</name>
+    <message>
+        <source>cannot write &apos;{path}&apos;: {error}</source>
+        <translation>无法写入 &apos;{path}&apos;：{error}</translation>
+    </message>
+    <message>
+        <source>MCAP export needs the mcap package: pip install &apos;wheeltec-assistant[mcap]&apos; (or pip install mcap)</source>
+        <translation>导出 MCAP 需要 mcap 包：`pip install &apos;wheeltec-assistant[mcap]&apos;`（或 `pip install mcap`）</translation>
+    </message>
+    <message>
+        <source>cannot read {name}: {error}</source>
+        <translation>无法读取 {name}：{error}</translation>
+    </message>
+    <message>
+        <source>{name} is empty: not a capture (nothing was recorded)</source>
+        <translation>{name} 是空文件，不是捕获文件（什么也没有录制）</translation>
+    </message>
+    <message>
+        <source>{name} is not a wheeltec capture (it does not start with the capture header); raw bytes can be decoded with decode --file</source>
+        <translation>{name} 不是 WHEELTEC 捕获文件（开头没有捕获文件头）；原始字节可以用 decode --file 解码</translation>
+    </message>
+    <message>
+        <source>{name} is not a complete capture: its header line never ends</source>
+        <translation>{name} 不是完整的捕获文件：文件头这一行没有结尾</translation>
+    </message>
+    <message>
+        <source>{name} is damaged: its header is not valid JSON</source>
+        <translation>{name} 已损坏：文件头不是有效的 JSON</translation>
+    </message>
+    <message>
+        <source>{name} is damaged: {error}</source>
+        <translation>{name} 已损坏：{error}</translation>
+    </message>
+    <message>
+        <source>{name} is not a wheeltec capture</source>
+        <translation>{name} 不是 WHEELTEC 捕获文件</translation>
+    </message>
+    <message>
+        <source>{name} has no readable format version ({version})</source>
+        <translation>{name} 没有可读的格式版本（{version}）</translation>
+    </message>
+    <message>
+        <source>{name} is a capture of format {version}, newer than this program reads ({major}.x): update wheeltec-assistant</source>
+        <translation>{name} 是 {version} 格式的捕获文件，比本程序能读取的格式（{major}.x）更新：请升级 `wheeltec-assistant`</translation>
+    </message>
+    <message>
+        <source>{name} has an unknown format version ({version})</source>
+        <translation>{name} 的格式版本未知（{version}）</translation>
     </message>
 </context>
 <context>

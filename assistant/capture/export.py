@@ -19,6 +19,7 @@ from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
+from ..messages import QT_TRANSLATE_NOOP, Message
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, FrameBlock, ParseBatch, StreamParser
 from ..protocol.fields import COMMAND, COMMAND_VARIANTS, Field, FrameSpec, command_mode_spec
 from ..pathcheck import PathError, StagedFiles, check_output
@@ -452,11 +453,16 @@ def _protected(cap: Capture) -> list[str]:
     return [cap.path, *getattr(cap, "protected", ())]
 
 
+def _cannot_write(path: str, e: OSError) -> Message:
+    return Message("capture", QT_TRANSLATE_NOOP("capture", "cannot write '{path}': {error}"),
+                   path=path, error=e.strerror or str(e))
+
+
 def _write(f, data: bytes, path: str) -> None:
     try:
         f.write(data)
     except OSError as e:
-        raise ExportWriteFailed(f"cannot write '{path}': {e.strerror or e}") from None
+        raise ExportWriteFailed(_cannot_write(path, e)) from None
 
 
 # -- pcap ----------------------------------------------------------------------------------------
@@ -604,9 +610,9 @@ def _mcap_writer_class() -> Callable:
     try:
         from mcap.writer import CompressionType, Writer
     except ImportError:
-        raise MissingDependency(
-            "MCAP export needs the mcap package: pip install 'wheeltec-assistant[mcap]' "
-            "(or pip install mcap)") from None
+        raise MissingDependency(Message("capture", QT_TRANSLATE_NOOP(
+            "capture", "MCAP export needs the mcap package: pip install "
+            "'wheeltec-assistant[mcap]' (or pip install mcap)"))) from None
     try:
         import zstandard  # noqa: F401
         compression = CompressionType.ZSTD
@@ -828,7 +834,7 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
                                             for k, v in cap.header.items()})
             writer.finish()
         except OSError as e:
-            raise ExportWriteFailed(f"cannot write '{path}': {e.strerror or e}") from None
+            raise ExportWriteFailed(_cannot_write(path, e)) from None
     result.messages = bulk.count
     result.truncated, result.damage = cap.truncation, cap.damage
     return result
@@ -895,4 +901,4 @@ def export(path: str, to: str, out: str | None = None, *, inputs=()) -> ExportRe
             return EXPORTERS[to](cap, out)
         except OSError as e:  # closing a file on a full disk, say
             where = e.filename or out or "the export"
-            raise ExportWriteFailed(f"cannot write '{where}': {e.strerror or e}") from None
+            raise ExportWriteFailed(_cannot_write(where, e)) from None

@@ -31,6 +31,7 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from .. import __version__
+from ..messages import QT_TRANSLATE_NOOP, Message
 from ..pathcheck import PathError, check_input, check_output
 from . import checks
 
@@ -326,12 +327,14 @@ class Capture:
         try:
             self._f = open(self.path, "rb")
         except OSError as e:
-            raise CaptureError(f"cannot read {name}: {e.strerror or e}") from None
+            raise CaptureError(_say(QT_TRANSLATE_NOOP("capture", "cannot read {name}: {error}"),
+                                    name=name, error=e.strerror or str(e))) from None
         try:
             head = self._f.read(MAX_HEADER)
         except OSError as e:
             self._f.close()
-            raise CaptureError(f"cannot read {name}: {e.strerror or e}") from None
+            raise CaptureError(_say(QT_TRANSLATE_NOOP("capture", "cannot read {name}: {error}"),
+                                    name=name, error=e.strerror or str(e))) from None
         try:
             header = _parse_header(head, name)
         except CaptureError:
@@ -510,36 +513,57 @@ class Capture:
                            f"is read")
 
 
+def _say(template: str, **args: object) -> Message:
+    """The capture core's words: English as they are, translatable in the window."""
+    return Message("capture", template, **args)
+
+
 def _parse_header(head: bytes, name: str) -> dict:
     if not head:
-        raise NotACapture(f"{name} is empty: not a capture (nothing was recorded)")
+        raise NotACapture(_say(QT_TRANSLATE_NOOP(
+            "capture", "{name} is empty: not a capture (nothing was recorded)"), name=name))
     if not head.startswith(MAGIC):
-        raise NotACapture(f"{name} is not a wheeltec capture (it does not start with the "
-                          f"capture header); raw bytes can be decoded with decode --file")
+        raise NotACapture(_say(QT_TRANSLATE_NOOP(
+            "capture", "{name} is not a wheeltec capture (it does not start with the capture "
+            "header); raw bytes can be decoded with decode --file"), name=name))
     end = head.find(b"\n")
     if end < 0:
-        raise NotACapture(f"{name} is not a complete capture: its header line never ends")
+        raise NotACapture(_say(QT_TRANSLATE_NOOP(
+            "capture", "{name} is not a complete capture: its header line never ends"),
+            name=name))
     try:
         header = checks.json_object(head[:end], "its header", constants=True,
                                     depth=checks.MAX_HEADER_DEPTH)
     except checks.Damage as e:
         if "not valid JSON" in str(e):
-            raise NotACapture(f"{name} is damaged: its header is not valid JSON") from None
-        raise NotACapture(f"{name} is damaged: {e}") from None
+            raise NotACapture(_say(QT_TRANSLATE_NOOP(
+                "capture", "{name} is damaged: its header is not valid JSON"),
+                name=name)) from None
+        raise NotACapture(_say(QT_TRANSLATE_NOOP("capture", "{name} is damaged: {error}"),
+                               name=name, error=str(e))) from None
     if header.get("format") != FORMAT_NAME:
-        raise NotACapture(f"{name} is not a wheeltec capture")
+        raise NotACapture(_say(QT_TRANSLATE_NOOP("capture", "{name} is not a wheeltec capture"),
+                               name=name))
     version = header.get("version", "")
     if not isinstance(version, str):
-        raise NotACapture(f"{name} has no readable format version ({checks.shown(version)})")
+        raise NotACapture(_say(QT_TRANSLATE_NOOP(
+            "capture", "{name} has no readable format version ({version})"), name=name,
+            version=checks.shown(version)))
     try:
         major = int(version.split(".")[0])
     except ValueError:
-        raise NotACapture(f"{name} has no readable format version ({version!r})") from None
+        raise NotACapture(_say(QT_TRANSLATE_NOOP(
+            "capture", "{name} has no readable format version ({version})"), name=name,
+            version=repr(version))) from None
     if major > FORMAT_VERSION[0]:
-        raise NewerCapture(f"{name} is a capture of format {version}, newer than this program "
-                           f"reads ({FORMAT_VERSION[0]}.x): update wheeltec-assistant")
+        raise NewerCapture(_say(QT_TRANSLATE_NOOP(
+            "capture", "{name} is a capture of format {version}, newer than this program "
+            "reads ({major}.x): update wheeltec-assistant"), name=name, version=version,
+            major=FORMAT_VERSION[0]))
     if major < 1:
-        raise NotACapture(f"{name} has an unknown format version ({version!r})")
+        raise NotACapture(_say(QT_TRANSLATE_NOOP(
+            "capture", "{name} has an unknown format version ({version})"), name=name,
+            version=repr(version)))
     return header
 
 

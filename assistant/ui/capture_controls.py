@@ -13,9 +13,10 @@ import os
 import shutil
 import tempfile
 import time
+from typing import Callable
 
-from PySide6.QtCore import QObject, QPointF, QRectF, QSettings, QStandardPaths, Qt, QThread, \
-    QTimer, Signal, Slot
+from PySide6.QtCore import QCoreApplication, QObject, QPointF, QRectF, QSettings, QStandardPaths, \
+    Qt, QThread, QTimer, Signal, Slot
 from PySide6.QtGui import QAction, QColor, QCursor, QGuiApplication, QKeySequence, QPainter, \
     QPen, QPolygonF
 from PySide6.QtWidgets import (QComboBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout,
@@ -24,6 +25,7 @@ from PySide6.QtWidgets import (QComboBox, QDialog, QDialogButtonBox, QFileDialog
                                QToolButton, QVBoxLayout, QWidget)
 
 from ..link import LineSettings, LinkState
+from ..messages import as_text, reason_of
 from ..session.drive import model_from_header, model_from_url
 from .boundary import qt_override
 from .retranslating import Retranslating
@@ -44,6 +46,12 @@ BLACK_BOX_SOURCE = "black box"
 REFUSED_PREFIX = "not sent: this port is a replayed capture"
 MARKER_COLOUR = QColor("#e68a00")
 GAP_COLOUR = QColor(211, 47, 47, 170)
+
+
+def _reason(error: BaseException) -> str:
+    """What a capture error says, in the window's language when the core said it as a
+    Message (assistant.messages)."""
+    return as_text(reason_of(error), QCoreApplication.translate)
 
 
 def format_duration(seconds: float) -> str:
@@ -474,10 +482,13 @@ class CaptureControls(QObject):
         self.export_action.setEnabled(not self._jobs)
         self.save_box_action.setEnabled(not replaying)
 
-    def _say(self, text: str, *, problem: bool = False) -> None:
+    def _say(self, text: str | Callable[[], str], *, problem: bool = False) -> None:
         """In the status bar and the window's log; a problem also in a message box when a
-        person asked for what failed."""
-        self.window.statusBar().showMessage(text, MESSAGE_MS)
+        person asked for what failed.  A function gives the text, and gives it again when the
+        window's language changes while it is shown."""
+        make = text if callable(text) else (lambda: text)
+        self.window.statusBar().say(make, MESSAGE_MS)
+        text = make()
         (log.warning if problem else log.info)("%s", text)
         if problem:
             self.last_error = text
@@ -567,7 +578,7 @@ class CaptureControls(QObject):
                                                   self.folder())
         if folder:
             self.set_folder(folder)
-            self._say(self.tr("Recordings go to %1").replace("%1", folder))
+            self._say(lambda: self.tr("Recordings go to %1").replace("%1", folder))
 
     @Slot()
     def toggle_recording(self) -> None:
@@ -582,7 +593,7 @@ class CaptureControls(QObject):
         if self._recorder is not None:
             return True
         if self._player is not None:
-            self._say(self.tr("A replay is not recorded again: close the capture first."))
+            self._say(lambda: self.tr("A replay is not recorded again: close the capture first."))
             self._update_actions()
             return False
         capture = self._capture()
@@ -594,20 +605,23 @@ class CaptureControls(QObject):
             recorder = capture.Recorder(path, on_error=self._record_failed.emit,
                                         model=self._recorded_model)
         except (OSError, capture.CaptureError) as e:
-            reason = getattr(e, "strerror", None) or str(e)
-            text = self.tr("Cannot record into %1: %2. Choose another folder in File → "
-                           "Recording folder…").replace("%1", folder).replace("%2", reason)
+            reason = getattr(e, "strerror", None) or reason_of(e)
+
+            def text():
+                return self.tr("Cannot record into %1: %2. Choose another folder in File → "
+                               "Recording folder…").replace("%1", folder).replace(
+                    "%2", as_text(reason, QCoreApplication.translate))
             self._say(text, problem=True)
-            self._show_recording(tip=text)
+            self._show_recording(tip=text())
             self._update_actions()
-            self._problem_box(self.tr("Record"), text)
+            self._problem_box(self.tr("Record"), text())
             return False
         self._recorder = recorder
         self._tee.add(recorder)
         self._record_timer.start()
         self._show_recording()
         self._update_actions()
-        self._say(self.tr("Recording to %1").replace("%1", path))
+        self._say(lambda: self.tr("Recording to %1").replace("%1", path))
         return True
 
     def stop_recording(self) -> str | None:
@@ -624,10 +638,10 @@ class CaptureControls(QObject):
         if kept:
             self.last_recording = recorder.path
             if recorder.error is None:
-                self._say(self.tr("Recording saved (%1): %2").replace(
+                self._say(lambda: self.tr("Recording saved (%1): %2").replace(
                     "%1", format_size(recorder.bytes_written)).replace("%2", recorder.path))
         else:
-            self._say(self.tr("Recording stopped: nothing was recorded (no port was open)."))
+            self._say(lambda: self.tr("Recording stopped: nothing was recorded (no port was open)."))
         self._show_recording()
         self._update_actions()
         return recorder.path if kept else None
@@ -668,12 +682,13 @@ class CaptureControls(QObject):
             self._box.marker(text)
         self.record_bar.note_edit.clear()
         if recorded:
-            self._say(self.tr("Marker “%1” at %2 in the recording").replace("%1", text)
-                      .replace("%2", format_duration(self._recorder.elapsed_s)))
+            at = format_duration(self._recorder.elapsed_s)  # (said again later: not then's)
+            self._say(lambda: self.tr("Marker “%1” at %2 in the recording").replace("%1", text)
+                      .replace("%2", at))
         elif self._box is not None and self.controller.active:
-            self._say(self.tr("Marker “%1” kept in the black box").replace("%1", text))
+            self._say(lambda: self.tr("Marker “%1” kept in the black box").replace("%1", text))
         else:
-            self._say(self.tr("No marker: nothing is being recorded yet."))
+            self._say(lambda: self.tr("No marker: nothing is being recorded yet."))
 
     def _show_recording(self, tip: str | None = None) -> None:
         recorder = self._recorder
@@ -693,7 +708,7 @@ class CaptureControls(QObject):
         ``path`` is given."""
         box = self._box
         if box is None or box.memory_bytes == 0:
-            self._say(self.tr("The black box is empty: nothing has been received yet."),
+            self._say(lambda: self.tr("The black box is empty: nothing has been received yet."),
                       problem=True)
             return None
         if path is None:
@@ -714,7 +729,7 @@ class CaptureControls(QObject):
 
         def said(result, error):
             if error is not None:
-                return self.tr("The black box could not be saved: %1").replace("%1", str(error))
+                return self.tr("The black box could not be saved: %1").replace("%1", _reason(error))
             return (self.tr("Saved the last %1 (%2 records) to %3")
                     .replace("%1", format_duration(span)).replace("%2", str(result))
                     .replace("%3", path))
@@ -734,9 +749,13 @@ class CaptureControls(QObject):
         try:
             player = capture.Player(path, hold_at_end=True)
         except (capture.CaptureError, OSError, ValueError) as e:
-            text = self.tr("Cannot open the capture: %1").replace("%1", str(e))
+            reason = reason_of(e)
+
+            def text():
+                return self.tr("Cannot open the capture: %1").replace(
+                    "%1", as_text(reason, QCoreApplication.translate))
             self._say(text, problem=True)
-            self._problem_box(self.tr("Open capture"), text)
+            self._problem_box(self.tr("Open capture"), text())
             return False
         if self._player is not None:
             self._end_replay(close_link=True)
@@ -899,7 +918,7 @@ class CaptureControls(QObject):
         if not self.controller.active:
             # the link ended by itself (an unreadable file): the replay is over
             self._end_replay()
-            self._say(self.tr("The replay has ended."))
+            self._say(lambda: self.tr("The replay has ended."))
             return
         if player.generation != self._generation:  # the player jumped on its own
             self.seek(player.position_s)
@@ -954,7 +973,7 @@ class CaptureControls(QObject):
         if dialog.exec() != QDialog.DialogCode.Accepted:
             return
         if not dialog.source or not dialog.out:
-            self._say(self.tr("Nothing exported: choose a capture and where to save it."),
+            self._say(lambda: self.tr("Nothing exported: choose a capture and where to save it."),
                       problem=True)
             return
         self.start_export(dialog.source, dialog.fmt, dialog.out)
@@ -965,7 +984,7 @@ class CaptureControls(QObject):
         capture = self._capture()
         box = self._box
         if source == BLACK_BOX_SOURCE and (box is None or box.memory_bytes == 0):
-            self._say(self.tr("The black box is empty: nothing has been received yet."),
+            self._say(lambda: self.tr("The black box is empty: nothing has been received yet."),
                       problem=True)
             return None
 
@@ -985,9 +1004,9 @@ class CaptureControls(QObject):
 
         def said(result, error):
             if isinstance(error, capture.MissingDependency):
-                return self.tr("Not exported: %1").replace("%1", str(error))
+                return self.tr("Not exported: %1").replace("%1", _reason(error))
             if error is not None:
-                return self.tr("Export failed: %1").replace("%1", str(error))
+                return self.tr("Export failed: %1").replace("%1", _reason(error))
             text = self.tr("Exported %1 frames to %2").replace(
                 "%1", str(result.frame_count)).replace("%2", ", ".join(result.paths))
             if result.damage:
@@ -1009,8 +1028,8 @@ class CaptureControls(QObject):
             job.deleteLater()
             self._show_busy()
             self._update_actions()
+            self._say(lambda: said(result, error), problem=error is not None)
             text = said(result, error)
-            self._say(text, problem=error is not None)
             if error is not None:
                 self._problem_box(self.tr("Export") if what == "export"
                                   else self.tr("Save the last 10 minutes"), text)

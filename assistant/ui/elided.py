@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import Callable
 
-from PySide6.QtCore import QSize, Qt
+from PySide6.QtCore import QEvent, QSize, Qt
 from PySide6.QtGui import QPainter
 from PySide6.QtWidgets import QLabel, QSizePolicy, QStatusBar, QWidget
 
@@ -66,13 +67,21 @@ class ElidingStatusBar(QStatusBar):
         self._full = ""  # the message as it was given
         self._shown = ""  # what is drawn: the message cut to its room
         self._until: float | None = None  # monotonic end of the message's time, if it has one
+        self._make: Callable[[], str] | None = None  # makes the message again (see say)
         self.messageChanged.connect(self._on_changed)
 
     def addPermanentWidget(self, widget: QWidget, stretch: int = 0) -> None:  # noqa: N802
         self._permanent.append(widget)
         super().addPermanentWidget(widget, stretch)
 
+    def say(self, make: Callable[[], str], timeout: int = 0) -> None:
+        """Show ``make()``, and make it again when the window's language changes while it is
+        shown (a message said in English stays no English after a switch to 中文)."""
+        self.showMessage(make(), timeout)
+        self._make = make
+
     def showMessage(self, text: str, timeout: int = 0) -> None:  # noqa: N802
+        self._make = None
         self._full = text
         self._until = time.monotonic() + timeout / 1000 if timeout > 0 else None
         if text:
@@ -101,13 +110,25 @@ class ElidingStatusBar(QStatusBar):
         if text != self._shown:  # cleared, or a status tip Qt showed itself
             self._full = self._shown = ""
             self._until = None
+            self._make = None
             self.setToolTip("")
+
+    def _left_ms(self) -> int:
+        """The time the message shown has left (0: it stays)."""
+        return 0 if self._until is None else max(1, round(
+            (self._until - time.monotonic()) * 1000))
+
+    @qt_override()
+    def changeEvent(self, event: QEvent) -> None:  # noqa: N802
+        super().changeEvent(event)
+        if event.type() == QEvent.Type.LanguageChange and self._make is not None \
+                and self._full and super().currentMessage() == self._shown:
+            self._full = self._make()  # in the new language, for the time it has left
+            self._put(self._left_ms())
 
     @qt_override()
     def resizeEvent(self, event) -> None:  # noqa: N802
         super().resizeEvent(event)
         if self._full and super().currentMessage() == self._shown:
             # cut again to the new room, for the time the message has left
-            left = 0 if self._until is None else max(1, round(
-                (self._until - time.monotonic()) * 1000))
-            self._put(left)
+            self._put(self._left_ms())

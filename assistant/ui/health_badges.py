@@ -14,6 +14,7 @@ from typing import Iterable
 from PySide6.QtCore import QSettings, Qt, QTimer, Signal
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
+from ..messages import in_language
 from ..protocol.fields import UPLINK
 from ..session import Session
 from .flow_layout import FlowLayout
@@ -52,6 +53,7 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         self.no_data: str | None = None  # why every badge is grey, when it is
         self._link_open = False
         self._tipped: dict = {}  # what each badge's tooltip tells of
+        self._red: list = []  # (title, why) of the badges that last turned red
         self.badges: dict[str, QLabel] = {}
         self.setup_label = QLabel()
         self.setup_combo = QComboBox(objectName="healthSetup")
@@ -179,17 +181,26 @@ class HealthBadges(Retranslating, FoldingGroupBox):
             return
         self.no_data = None
         results = self.health.evaluate(now)
-        said = []  # the badges that turned red at this refresh, in one message
+        red = []  # the badges that turned red at this refresh, in one message
         for bid, result in results.items():
             before = self.results.get(bid)
             if result.verdict == "fail" and (before is None or before.verdict != "fail"):
-                title, _ = self.health.title(bid)
-                said.append(self.tr("%1: %2").replace("%1", title.get(self.lang))
-                            .replace("%2", result.why.get(self.lang)))
+                red.append((self.health.title(bid)[0], result.why))
         self.results = results
-        if said:
-            self.turned_red.emit("  ·  ".join(said))
+        if red:
+            self._red = red
+            self.turned_red.emit(self._red_text(red))
         self._show(results, everything=False)
+
+    def red_said(self):
+        """What the last ``turned_red`` said, as a function that says it in the language of
+        the moment it is called (the status bar says it again after a switch)."""
+        red = self._red
+        return lambda: self._red_text(red)
+
+    def _red_text(self, red) -> str:
+        return "  ·  ".join(self.tr("%1: %2").replace("%1", title.get(self.lang))
+                            .replace("%2", why.get(self.lang)) for title, why in red)
 
     def _show(self, results: dict, everything: bool = True) -> None:
         """Colours and texts; the tooltips of the badge under the mouse and of those whose
@@ -223,9 +234,12 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         elif result is not None:
             value = "–" if result.value is None else f"{result.value:g}" if isinstance(
                 result.value, float) else str(result.value)
-            unit = f" {result.unit}" if result.unit and result.value is not None else ""
+            from ..verify.checks import unit_in  # (imported with the badges: see _start)
+            unit = (f" {unit_in(result.unit, self.lang)}"
+                    if result.unit and result.value is not None else "")
             lines.append(self.tr("%1 — value %2, limit %3").replace("%1", words[result.verdict])
-                         .replace("%2", value + unit).replace("%3", _html(result.limit)))
+                         .replace("%2", value + unit)
+                         .replace("%3", _html(in_language(result.limit, self.lang))))
             lines.append(_html(result.why.get(self.lang)))
         return f"<table width='{TIP_WIDTH}'><tr><td>{'<br>'.join(lines)}</td></tr></table>"
 

@@ -130,7 +130,8 @@ class MainWindow(Retranslating, QMainWindow):
         self.readout = LiveReadout(self.session, self, lang=self.lang)
         self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
                                    settings=self.settings)
-        self.health.turned_red.connect(lambda why: self.statusBar().showMessage(why, 15000))
+        self.health.turned_red.connect(  # said again in the new language after a switch
+            lambda _why, said=self.health.red_said: self.statusBar().say(said(), 15000))
         # STOP fixed at the dock's top, the sections scrolling under it, each folding to its
         # title (remembered): the window fits a 1280×720 screen (see ui/side_dock.py).
         # (health badges: the verify checks on live telemetry)
@@ -311,7 +312,7 @@ class MainWindow(Retranslating, QMainWindow):
 
     @Slot(str)
     def _on_notice(self, text: str) -> None:
-        self.statusBar().showMessage(as_text(text, QCoreApplication.translate), 8000)
+        self.statusBar().say(lambda: as_text(text, QCoreApplication.translate), 8000)
 
     @Slot()
     def _schedule_drain(self) -> None:

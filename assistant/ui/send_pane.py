@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import html
 import os
+from typing import Callable
 
 from PySide6.QtCore import (QCoreApplication, QPoint, QSettings, QSignalBlocker,
                             Qt, QTimer, Signal, Slot)
@@ -123,7 +124,12 @@ class SendPane(Retranslating, QWidget):
         for action in self.quick_bar.actions():
             if action.objectName() in names:
                 action.setText(names[action.objectName()])
+        self._retip_quick_bar()
         self._on_mode_changed()
+        if getattr(self, "_status_make", None) is not None:  # the status line, said again
+            stop_said, hint = self._stop_said, self._showing_port_hint
+            self._say(self._status_make, bad=self.status.styleSheet() == f"color: {BAD};")
+            self._stop_said, self._showing_port_hint = stop_said, hint
         if self._showing_port_hint:
             self._say(self.tr("Open a port first."))
             self._showing_port_hint = True  # _say forgets it; it is still the hint
@@ -268,7 +274,7 @@ class SendPane(Retranslating, QWidget):
         self.character_delay.valueChanged.connect(self._on_character_delay_changed)
         self.file_button.clicked.connect(self._ask_file)
         self.cancel_button.clicked.connect(lambda: self._cancel_transmission(
-            self.tr("Cancelled.")))
+            lambda: self.tr("Cancelled.")))
 
     # -- the public face --------------------------------------------------------------------
 
@@ -281,10 +287,10 @@ class SendPane(Retranslating, QWidget):
         self._link_open = is_open
         stop_said, self._stop_said = self._stop_said, False
         if not is_open and self._transmission is not None:
-            self._stop_repeat(self.tr("Stopped: the link closed."))
-            self._cancel_transmission(self.tr("Stopped: the link closed."))
+            self._stop_repeat(lambda: self.tr("Stopped: the link closed."))
+            self._cancel_transmission(lambda: self.tr("Stopped: the link closed."))
         elif not is_open and (self._repeat.isActive() or self.repeat_check.isChecked()):
-            self._stop_repeat(self.tr("Repeat stopped: the link closed."))
+            self._stop_repeat(lambda: self.tr("Repeat stopped: the link closed."))
         elif not is_open and stop_said:
             pass  # what the stop ended stays said; the buttons' tips say to open a port
         elif not is_open:
@@ -303,6 +309,7 @@ class SendPane(Retranslating, QWidget):
         """'en' or 'zh': the language of the decoded meaning, which comes from the field table."""
         self._lang = lang
         self._refresh()
+        self._retip_quick_bar()
 
     def entry(self) -> SendEntry:
         """What is in the box, and how it is read."""
@@ -383,7 +390,7 @@ class SendPane(Retranslating, QWidget):
             self._say(self.tr("{name} is empty: nothing was sent.").format(name=name), bad=True)
             return False
         if self._repeat.isActive():  # one stream at a time: their bytes must not interleave
-            self._stop_repeat(self.tr("Repeat stopped: a file is being sent."))
+            self._stop_repeat(lambda: self.tr("Repeat stopped: a file is being sent."))
         self._start(Transmission(data, character_delay_ms=self.character_delay.value(),
                                  baud=self._baud, name=name), Source.FILE)
         return True
@@ -476,7 +483,7 @@ class SendPane(Retranslating, QWidget):
             self.detail.setCurrentWidget(self.meaning)
         self.preview.setToolTip(format_hex(comp.data) if comp is not None else "")
         if self._repeat.isActive() and (comp is None or comp.empty):
-            self._stop_repeat(self.tr("Repeat stopped: the entry is not valid."))
+            self._stop_repeat(lambda: self.tr("Repeat stopped: the entry is not valid."))
         self._update_controls()
 
     def _sendable(self) -> Composition | None:
@@ -511,8 +518,12 @@ class SendPane(Retranslating, QWidget):
             self.repeat_check.setEnabled(False)
         self.file_button.setEnabled(self._link_open and not sending_file)
 
-    def _say(self, text: str, bad: bool = False) -> None:
-        """The status line: what just happened (sent, repeat stopped, why nothing was sent)."""
+    def _say(self, text: str | Callable[[], str], bad: bool = False) -> None:
+        """The status line: what just happened (sent, repeat stopped, why nothing was sent).
+        A function gives the text, and gives it again after a switch of language."""
+        self._status_make = text if callable(text) else None
+        if callable(text):
+            text = text()
         self.status.setText(text)
         self.status.setToolTip(text)  # the line may be cut short
         self.status.setStyleSheet(f"color: {BAD if bad else self._muted};")
@@ -617,18 +628,19 @@ class SendPane(Retranslating, QWidget):
             self.outgoing.end(source)
         self._update_controls()
 
-    def _cancel_transmission(self, reason: str) -> None:
+    def _cancel_transmission(self, reason: Callable[[], str]) -> None:
+        """``reason()`` says why (again after a switch of language)."""
         t = self._transmission
         if t is None:
             return
         self._end_transmission()
-        self._say(reason + " " + self.tr("{sent} of {total} sent.").format(
+        self._say(lambda: reason() + " " + self.tr("{sent} of {total} sent.").format(
             sent=self._bytes(t.sent), total=self._bytes(t.total)))
 
     def _on_stop(self, cause: StopCause) -> None:
         """Outgoing.stop: the repeat, the file and a paced entry end here and now, before the
         window puts zero on the wire."""
-        reason = {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),
+        reason = lambda: {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),  # noqa: E731
                   StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
                   StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
                   StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
@@ -705,7 +717,7 @@ class SendPane(Retranslating, QWidget):
     def _repeat_tick(self) -> None:
         comp = self._sendable()
         if comp is None:
-            self._stop_repeat(self.tr("Repeat stopped."))
+            self._stop_repeat(lambda: self.tr("Repeat stopped."))
             return
         self.outgoing.show(Activity(Source.REPEAT, comp.data,
                                     self.repeat_interval.value() / 1000.0))
@@ -716,7 +728,7 @@ class SendPane(Retranslating, QWidget):
         self._repeat_count += 1
         self._say(self.tr("Sent {count} times.").format(count=self._repeat_count))
 
-    def _stop_repeat(self, reason: str) -> None:
+    def _stop_repeat(self, reason: Callable[[], str]) -> None:
         self._repeat.stop()
         self.repeat_check.setChecked(False)  # (ends the repeat's activity, and its pacing)
         self.outgoing.end(Source.REPEAT)
@@ -788,6 +800,12 @@ class SendPane(Retranslating, QWidget):
 
     def _quick_action(self, name: str, entry: SendEntry) -> QAction:
         action = QAction(name, self.quick_bar)
+        action.setData(entry)  # for its tooltip, made again in another language
+        action.setToolTip(self._quick_tip(name, entry))
+        action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
+        return action
+
+    def _quick_tip(self, name: str, entry: SendEntry) -> str:
         try:
             comp = compose(entry)
             tip = format_hex(comp.data)
@@ -795,9 +813,14 @@ class SendPane(Retranslating, QWidget):
                 tip += "\n" + comp.describe(self._lang)
         except ComposeError as e:
             tip = as_text(e.message, QCoreApplication.translate)
-        action.setToolTip(f"{name}\n{tip}")
-        action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
-        return action
+        return f"{name}\n{tip}"
+
+    def _retip_quick_bar(self) -> None:
+        """The buttons' tooltips (their name, bytes and meaning) in the language of now."""
+        for action in self.quick_bar.actions():
+            entry = action.data()
+            if isinstance(entry, SendEntry):
+                action.setToolTip(self._quick_tip(action.text(), entry))
 
     def _show_menu(self, widget: QWidget, pos: QPoint, actions: list[QAction]) -> None:
         QMenu.exec(actions, widget.mapToGlobal(pos), None, widget)

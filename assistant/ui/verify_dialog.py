@@ -31,12 +31,14 @@ from PySide6.QtWidgets import (QAbstractItemView, QButtonGroup, QCheckBox, QComb
 
 from .. import __version__
 from ..link import LinkState
+from ..messages import Both, in_language
 from ..protocol import encode_command
 from ..protocol.fields import Text
 from ..session.drive import model_from_url
 from ..session.outgoing import Activity, Source, StopCause
 from ..verify import (CheckDone, CheckStarted, Driving, Evidence, Finished, Plan, Runner, Waiting,
                       build_report, to_html, validate)
+from ..verify.checks import unit_in
 from ..verify.runner import INCOMPLETE, MODELS, port_lost
 from .boundary import qt_override
 from .retranslating import Retranslating
@@ -52,6 +54,15 @@ COMMAND_RATE_HZ = 20.0  # chassis seconds: a sim at timescale K streams K times 
 MAX_COMMAND_RATE_HZ = 200.0
 COL_CHECK, COL_VERDICT, COL_VALUE, COL_LIMIT, COL_WHY = range(5)
 UNITS = {"vx": "m/s", "vy": "m/s", "vz": "rad/s"}
+# Why a run was stopped from the window: the report keeps the English, the window says the
+# Chinese (Both.get), and the checks not judged say it in their own "why".
+STOP_REASONS = {StopCause.STOP: Both("Stop", "停止"),
+                StopCause.TYPED_SPACE: Both("Stop (Space)", "停止（输入了空格）"),
+                StopCause.PORT_CLOSED: Both("the port was closed", "串口已关闭"),
+                StopCause.LINK_LOST: Both("the port went away", "串口已断开"),
+                StopCause.WINDOW_CLOSED: Both("the window was closed", "主窗口已关闭"),
+                StopCause.SUSPENDED: Both("the program was suspended", "程序已挂起")}
+DIALOG_CLOSED = Both("the dialog was closed", "对话框已关闭")
 
 
 def sha256_of(path: str) -> dict:
@@ -64,12 +75,12 @@ def sha256_of(path: str) -> dict:
     return {"name": os.path.basename(path), "sha256": digest.hexdigest(), "bytes": size}
 
 
-def value_text(result) -> str:
+def value_text(result, lang: str = "en") -> str:
     value = result.value
     if value is None:
         return "–"
     if isinstance(value, (int, float)):
-        return f"{value:g} {result.unit}".strip()
+        return f"{value:g} {unit_in(result.unit, lang)}".strip()
     return str(value)
 
 
@@ -146,6 +157,7 @@ class VerifyDialog(Retranslating, QDialog):
         self._link = None
         self._planned_for = window.controller.link  # the link the table was last set out for
         self._drive_text = self._wait_text = ""  # what the run drives, what it waits for
+        self._said: dict = {}  # label -> what makes its text (see _put)
         self._bridge = _Bridge(self)
         self._bridge.happened.connect(self._on_event, Qt.ConnectionType.QueuedConnection)
         self._bridge.question.connect(self._on_question, Qt.ConnectionType.QueuedConnection)
@@ -323,6 +335,10 @@ class VerifyDialog(Retranslating, QDialog):
         self.stop_button.setText(self.tr("STOP (Space)"))
         self.save_button.setText(self.tr("Save report"))
         self.close_button.setText(self.tr("Close"))
+        self.model_combo.setItemText(self.model_combo.findData("unknown"), self.tr("unknown"))
+        for label, make in self._said.items():
+            if make is not None:
+                label.setText(make())
         self._setup_texts()
         # The window switches its language after Qt's catalogs: the check texts follow then.
         # (with the dialog as the context: a dialog deleted meanwhile is not called)
@@ -457,7 +473,7 @@ class VerifyDialog(Retranslating, QDialog):
         self._fill_rows(self._plan.checks())
         self.report, self.saved = None, None
         for label in (self.verdict_label, self.now_label, self.saved_label):
-            label.setText("")
+            self._put(label, None)
         self._update_buttons()  # nothing to save
 
     def _fill_rows(self, checks) -> None:
@@ -496,13 +512,14 @@ class VerifyDialog(Retranslating, QDialog):
             running = check_id == self._running_id
             items[COL_VERDICT].setText(self.tr("running…") if running else "–")
             items[COL_VALUE].setText("")
-            items[COL_LIMIT].setText(check.limit_text(check.limits))
+            items[COL_LIMIT].setText(in_language(check.limit, lang))
             items[COL_WHY].setText("")
+            items[COL_WHY].setToolTip("")  # no why of an earlier run over an empty cell
             colour, background = PENDING, RUNNING_BG if running else None
         else:
             items[COL_VERDICT].setText(self._verdict_word(result.verdict))
-            items[COL_VALUE].setText(value_text(result))
-            items[COL_LIMIT].setText(result.limit)
+            items[COL_VALUE].setText(value_text(result, lang))
+            items[COL_LIMIT].setText(in_language(result.limit, lang))
             items[COL_WHY].setText(result.why.get(lang))
             items[COL_WHY].setToolTip(result.why.get(lang))
             colour, background = COLOURS[result.verdict], VERDICT_BG.get(result.verdict)
@@ -567,8 +584,8 @@ class VerifyDialog(Retranslating, QDialog):
         self.report, self.saved = None, None
         self._results, self._running_id = {}, None
         self._fill_rows(self.runner.checks)
-        self.verdict_label.setText("")
-        self.saved_label.setText("")
+        self._put(self.verdict_label, None)
+        self._put(self.saved_label, None)
         self.progress.setValue(0)
         # Commands at the command line's pace in chassis time (a sim at 4× real time is given
         # them 4× as often), restored when the run ends.
@@ -595,7 +612,7 @@ class VerifyDialog(Retranslating, QDialog):
         try:
             runner.run()
         except Exception as e:  # the run ends, zero was sent; the GUI hears it as aborted
-            runner.abort(f"the check failed: {e!r}")
+            runner.abort(Both(f"the check failed: {e!r}", f"检查出错：{e!r}"))
             try:
                 runner.commander.stop_motion(resend=True)
             finally:
@@ -612,11 +629,7 @@ class VerifyDialog(Retranslating, QDialog):
         window, the port lost) ends the run; the runner sends zero on its way out."""
         runner = self.runner
         if runner is not None and self._thread is not None and not runner.aborted:
-            runner.abort({StopCause.STOP: "Stop", StopCause.TYPED_SPACE: "Stop (Space)",
-                          StopCause.PORT_CLOSED: "the port was closed",
-                          StopCause.LINK_LOST: "the port went away",
-                          StopCause.WINDOW_CLOSED: "the window was closed",
-                          StopCause.SUSPENDED: "the program was suspended"}[cause])
+            runner.abort(STOP_REASONS[cause])
         self.main_window.outgoing.end(Source.VERIFY)
 
     @Slot(object)
@@ -650,7 +663,7 @@ class VerifyDialog(Retranslating, QDialog):
         thread = self._thread
         if thread is not None:
             if self.runner is not None:
-                self.runner.abort("the window was closed")
+                self.runner.abort(STOP_REASONS[StopCause.WINDOW_CLOSED])
             thread.join(3.0)
         self._end_run()
 
@@ -666,6 +679,7 @@ class VerifyDialog(Retranslating, QDialog):
             c = self._link.command
             frame = encode_command(c.vx, c.vy, c.vz)
         self.main_window.outgoing.show(Activity(Source.VERIFY, frame, name=what))
+        self._put(self.now_label, None)
         self.now_label.setText(self.tr("Now: {what}").format(what=what))
 
     @Slot(object)
@@ -713,9 +727,10 @@ class VerifyDialog(Retranslating, QDialog):
         self._refresh_texts()
         self._end_run()
         if runner is None or not results:
-            self.verdict_label.setText(f"<b style='color:{COLOURS['fail']}'>" + html.escape(
-                self.tr("INCOMPLETE") + "  " + self.tr("The check ended: {reason}").format(
-                    reason=self._reason_text(event.aborted))) + "</b>")
+            self._put(self.verdict_label, lambda: f"<b style='color:{COLOURS['fail']}'>"
+                      + html.escape(self.tr("INCOMPLETE") + "  " + self.tr(
+                          "The check ended: {reason}").format(
+                          reason=self._reason_text(event.aborted))) + "</b>")
             self.finished_run.emit(INCOMPLETE, event.aborted)
             return
         c = self._context
@@ -737,25 +752,36 @@ class VerifyDialog(Retranslating, QDialog):
             started=self._started_at, duration_s=time.monotonic() - self._t0,
             tool_version=__version__, aborted=event.aborted, time_scale=c["scale"])
         verdict = self.report["verdict"]  # incomplete when it was cut short: never a pass
+        self._put(self.verdict_label, lambda: self._verdict_html(verdict, event.aborted))
+        self._put(self.now_label, lambda: self.tr("Done. Save the report to keep it."))
+        self._update_buttons()
+        self.finished_run.emit(verdict, event.aborted)
+
+    def _verdict_html(self, verdict: str, aborted: str) -> str:
         s = self.report["summary"]
         counts = self.tr("{p} pass, {w} warn, {f} fail, {n} n/a, {i} info").format(
             p=s["pass"], w=s["warn"], f=s["fail"], n=s["n/a"], i=s["info"])
         if verdict == INCOMPLETE:
             head = self.tr("INCOMPLETE") + "  " + self.tr(
-                "Stopped: {reason}. Zero was sent.").format(reason=self._reason_text(event.aborted))
+                "Stopped: {reason}. Zero was sent.").format(reason=self._reason_text(aborted))
             colour = COLOURS["warn"]
         elif verdict == "pass":
             head, colour = self.tr("PASS"), COLOURS["pass"]
         else:
             head, colour = self.tr("FAIL"), COLOURS["fail"]
-        self.verdict_label.setText(f"<span style='font-size:16pt; color:{colour}'><b>"
-                                   f"{html.escape(head)}</b></span>  {html.escape(counts)}")
-        self.now_label.setText(self.tr("Done. Save the report to keep it."))
-        self._update_buttons()
-        self.finished_run.emit(verdict, event.aborted)
+        return (f"<span style='font-size:16pt; color:{colour}'><b>{html.escape(head)}</b></span>"
+                f"  {html.escape(counts)}")
+
+    def _put(self, label: QLabel, make) -> None:
+        """A text the run says (its verdict, what it did): ``make()`` now and again after a
+        switch of language (None: empty)."""
+        self._said[label] = make
+        label.setText("" if make is None else make())
 
     def _reason_text(self, reason: str) -> str:
         """Why a run ended, in the window's language (the report keeps the English)."""
+        if isinstance(reason, Both):  # the runner's own words, in both languages
+            return reason.get(self.lang)
         return {"Stop": self.tr("STOP"), "Stop (Space)": self.tr("STOP (a space typed)"),
                 "the port was closed": self.tr("the port was closed"),
                 "the port went away": self.tr("the port went away"),
@@ -835,26 +861,27 @@ class VerifyDialog(Retranslating, QDialog):
             with open(html_path, "w", encoding="utf-8") as f:
                 f.write(to_html(self.report, "zh" if self.lang.startswith("zh") else "en"))
         except (OSError, ValueError) as e:
-            self.saved_label.setText(f"<span style='color:{COLOURS['fail']}'>" + html.escape(
-                self.tr("The report was not saved: {error}").format(
-                    error=getattr(e, "strerror", None) or str(e))) + "</span>")
+            error = getattr(e, "strerror", None) or str(e)
+            self._put(self.saved_label, lambda: f"<span style='color:{COLOURS['fail']}'>"
+                      + html.escape(self.tr("The report was not saved: {error}").format(
+                          error=error)) + "</span>")
             return None
         self.main_window.settings.setValue("verify/folder", self.folder_edit.text().strip())
         self.saved = (json_path, html_path)
         links = " · ".join(f"<a href='{QUrl.fromLocalFile(p).toString()}'>{html.escape(p)}</a>"
                            for p in (html_path, json_path))
-        self.saved_label.setText(html.escape(self.tr("Saved:")) + " " + links)
+        self._put(self.saved_label, lambda: html.escape(self.tr("Saved:")) + " " + links)
         if self.open_after_save:
             QDesktopServices.openUrl(QUrl.fromLocalFile(html_path))
         return self.saved
 
     # -- closing ----------------------------------------------------------------------------
 
-    @qt_override(degrade=lambda self, event: self.abort_and_wait("the dialog was closed"))
+    @qt_override(degrade=lambda self, event: self.abort_and_wait(DIALOG_CLOSED))
     def closeEvent(self, event: QCloseEvent) -> None:
         # Closed during a run: it ends, zero is sent, and the table keeps what it judged.
         if self._thread is not None:
-            self.abort_and_wait("the dialog was closed")
+            self.abort_and_wait(DIALOG_CLOSED)
         super().closeEvent(event)
 
     @qt_override()

@@ -14,6 +14,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from ..messages import Both
 from ..protocol.fields import Text
 from .evidence import Evidence, Window
 
@@ -24,12 +25,20 @@ MOTION_SETUPS = ("stand", "floor")
 # The firmware's compile-time uplink rates (RATE_xx_HZ) a host can meet.
 FIRMWARE_RATES_HZ: tuple[float, ...] = (1.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 AXIS_UNITS = {"vx": "m/s", "vy": "m/s", "vz": "rad/s"}
+# The units a result is given in that are words, not symbols: in Chinese as a Chinese reader
+# writes them (the report and the command line keep the English).
+UNIT_WORDS = {"bytes": "字节"}
 GRAVITY = 9.81
 
 
 def T(en: str, zh: str, **values) -> Text:
     """A sentence in both languages, its {placeholders} filled."""
     return Text(en.format(**values), zh.format(**values))
+
+
+def unit_in(unit: str, lang: str) -> str:
+    """A result's unit as the window shows it in ``lang``."""
+    return UNIT_WORDS.get(unit, unit) if lang.lower().startswith("zh") else unit
 
 
 @dataclass(frozen=True)
@@ -41,7 +50,7 @@ class Result:
     verdict: str
     value: float | str | None
     unit: str
-    limit: str
+    limit: str  # the check's limit_text: a Both (English, with limit.get("zh") its Chinese)
     why: Text
     detail: Mapping[str, object] = field(default_factory=dict)
 
@@ -118,7 +127,7 @@ class Check:
     explain: Text
     limits: Mapping[str, float]
     rule: Evaluate
-    limit_text: Callable[[Mapping[str, float]], str]
+    limit_text: Callable[[Mapping[str, float]], Text]  # the limits said in both languages
     unit: str = ""
     optional: bool = False  # needs the operator (imu.tilt, floor.distance) or --boot
     info: bool = False  # reported, never a pass or a fail (watchdog)
@@ -133,8 +142,10 @@ class Check:
         return replace(self, limits={**self.limits, **limits})
 
     @property
-    def limit(self) -> str:
-        return self.limit_text(self.limits)
+    def limit(self) -> Both:
+        """The limits as a report says them (the English), with their Chinese (``get``)."""
+        text = self.limit_text(self.limits)
+        return Both(text.en, text.zh)
 
     def result(self, verdict: str, value: float | str | None, why: Text,
                **detail: object) -> Result:
@@ -163,8 +174,9 @@ NO_FRAMES = T("Not measured: no status frame arrived (see link.rate).",
 
 
 def _aborted(m: Measured) -> Text:
-    return T("Not measured: the run was aborted ({why}).", "未测量：检查被中止（{why}）。",
-             why=m.aborted or "stop")
+    why = m.aborted or "stop"  # a Both says it in Chinese too
+    return Text(f"Not measured: the run was aborted ({why}).",
+                f"未测量：检查被中止（{why.get('zh') if isinstance(why, Both) else why}）。")
 
 
 def _no_rest(m: Measured) -> Text:
@@ -916,8 +928,9 @@ ALL = SETUPS
 MOTION = MOTION_SETUPS
 
 
-def _fmt(template: str) -> Callable[[Mapping[str, float]], str]:
-    return lambda limits: template.format(**limits)
+def _fmt(en: str, zh: str | None = None) -> Callable[[Mapping[str, float]], Text]:
+    """A limit's words in both languages (``zh`` omitted: the same symbols in both)."""
+    return lambda limits: T(en, en if zh is None else zh, **limits)
 
 
 def _axis_checks(axis: str) -> list[Check]:
@@ -930,7 +943,8 @@ def _axis_checks(axis: str) -> list[Check]:
                 "{z}（{a}）先 +v 后 −v 阶跃；反馈的 {a} 必须与指令同号。", e=name[0], z=name[1], a=axis),
               {"min_response": 0.3,
                # both halves beyond this many times the command: the loop is running away
-               "runaway": 5.0}, _sign, _fmt("commanded sign, |v| ≥ {min_response:g} × command"), u),
+               "runaway": 5.0}, _sign, _fmt("commanded sign, |v| ≥ {min_response:g} × command",
+                                    "与指令同号，|v| ≥ {min_response:g} × 指令"), u),
         Check(f"motion.{axis}.gain", MOTION,
               T("{a} gain", "{a} 增益", a=axis),
               T("Steady reported {a} over commanded, both directions, measured once the response "
@@ -960,14 +974,17 @@ def catalogue(axes: tuple[str, ...] = ("vx", "vy", "vz")) -> list[Check]:
               T("Status frames per second against the nearest firmware rate (RATE_1/5/10/20/50/100_HZ).",
                 "每秒状态帧数，与最接近的固件速率（RATE_1/5/10/20/50/100_HZ）比较。"),
               {"tolerance": 0.05, "stock_hz": 20.0, "min_frames": 5}, _rate,
-              _fmt("±{tolerance:.0%} of a firmware rate ({stock_hz:g} Hz stock)"), "Hz"),
+              _fmt("±{tolerance:.0%} of a firmware rate ({stock_hz:g} Hz stock)",
+                   "固件速率 ±{tolerance:.0%}（出厂 {stock_hz:g} Hz）"), "Hz"),
         Check("link.bcc", ALL, T("Checksums", "校验"),
               T("The share of frame candidates whose BCC is right.", "BCC 正确的帧候选所占比例。"),
-              {"min_good": 0.999}, _bcc, lambda L: f"≥ {L['min_good'] * 100:g} %", "%"),
+              {"min_good": 0.999}, _bcc,
+              lambda L: T("≥ {p:g} %", "≥ {p:g} %", p=L["min_good"] * 100), "%"),
         Check("link.stray", ALL, T("Stray bytes", "杂散字节"),
               T("Bytes that belong to no frame, after the first good frame (a boot banner before it is normal).",
                 "首个正确帧之后不属于任何帧的字节（之前的启动信息属正常）。"),
-              {"max_bytes": 0}, _stray, _fmt("{max_bytes:g} (warn on any)"), "bytes"),
+              {"max_bytes": 0}, _stray,
+              _fmt("{max_bytes:g} (warn on any)", "{max_bytes:g}（有即警告）"), "bytes"),
         Check("boot.gate", ALL, T("Boot gate and self-test", "启动门限与自检"),
               T("Watched from power-on: commands are ignored for about 10 s (a small backwards "
                 "probe must not move it, when motion is allowed), then the self-test drives "
@@ -984,27 +1001,32 @@ def catalogue(axes: tuple[str, ...] = ("vx", "vy", "vz")) -> list[Check]:
                "selftest_moving": 0.05,
                # the probe (vx -0.1) was obeyed: past the encoders' noise, under the self-test's
                "probe_moving": 0.02}, _boot,
-              _fmt("{gate_min_s:g}–{gate_max_s:g} s; self-test vx ≈ {selftest_speed:g} m/s"), "s",
+              _fmt("{gate_min_s:g}–{gate_max_s:g} s; self-test vx ≈ {selftest_speed:g} m/s",
+                   "{gate_min_s:g}–{gate_max_s:g} s；自检 vx ≈ {selftest_speed:g} m/s"), "s",
               optional=True),
         Check("battery", ALL, T("Battery", "电池"),
               T("The pack's voltage at rest and the pack it implies (6S: 20.0–25.2 V; 12 V packs: 10–12.5 V).",
                 "静止时的电池电压及其对应的电池类型（6S：20.0–25.2 V；12 V 电池：10–12.5 V）。"),
               {"warn_below": 21.0, "fail_below": 20.0, "fail_above": 25.5, "pack_12v_below": 15.0,
                "warn_below_12v": 10.5, "fail_below_12v": 10.0, "fail_above_12v": 12.8}, _battery,
-              _fmt("6S: warn < {warn_below:g} V, fail < {fail_below:g} or > {fail_above:g} V"), "V"),
+              _fmt("6S: warn < {warn_below:g} V, fail < {fail_below:g} or > {fail_above:g} V",
+                   "6S：低于 {warn_below:g} V 警告，低于 {fail_below:g} V 或高于 {fail_above:g} V 失败"), "V"),
         Check("imu.gravity", ALL, T("Gravity at rest", "静止重力"),
               T("The accelerometer at rest: |a| ≈ 9.81 m/s², on +Z.", "静止时加速度计：|a| ≈ 9.81 m/s²，指向 +Z。"),
               {"gravity": GRAVITY, "tolerance": 0.5, "max_angle_deg": 10.0}, _gravity,
-              _fmt("{gravity:g} ± {tolerance:g} m/s², within {max_angle_deg:g}° of +Z"), "m/s²"),
+              _fmt("{gravity:g} ± {tolerance:g} m/s², within {max_angle_deg:g}° of +Z",
+                   "{gravity:g} ± {tolerance:g} m/s²，与 +Z 相差不超过 {max_angle_deg:g}°"), "m/s²"),
         Check("imu.gyro_bias", ALL, T("Gyro at rest", "静止陀螺仪"),
               T("Each gyro axis at rest (the firmware calibrates it at power-on).",
                 "静止时各轴陀螺仪读数（固件在上电时校准）。"),
-              {"max_bias": 0.02}, _gyro_bias, _fmt("each axis ≤ {max_bias:g} rad/s"), "rad/s"),
+              {"max_bias": 0.02}, _gyro_bias,
+              _fmt("each axis ≤ {max_bias:g} rad/s", "各轴 ≤ {max_bias:g} rad/s"), "rad/s"),
         Check("imu.tilt", ALL, T("Tilt (operator)", "倾斜（操作员）"),
               T("The operator lifts the nose by about 20°: X must rise by about 3.35 m/s² (this checks the axis mapping).",
                 "操作员将车头抬起约 20°：X 应增加约 3.35 m/s²（检验轴映射）。"),
               {"expected": 3.35, "tolerance": 0.30}, _tilt,
-              _fmt("X +{expected:g} m/s² ± {tolerance:.0%}, right sign"), "m/s²", optional=True),
+              _fmt("X +{expected:g} m/s² ± {tolerance:.0%}, right sign",
+                   "X +{expected:g} m/s² ± {tolerance:.0%}，方向正确"), "m/s²", optional=True),
     ]
     for axis in axes:
         checks += _axis_checks(axis)
@@ -1019,7 +1041,8 @@ def catalogue(axes: tuple[str, ...] = ("vx", "vy", "vz")) -> list[Check]:
                "still": 0.02,  # the integer PI's residue on the reported |v| (m/s or rad/s)
                "residue": 0.03,  # a larger one than that, still cleared, is a warning
                "clear_s": 6.0},  # the parking check's 5 s after the targets reach 0, and its walk
-              _stop, _fmt("|v| ≤ {still:g} within {max_s:g} s (warn: < {residue:g} gone by {clear_s:g} s)"),
+              _stop, _fmt("|v| ≤ {still:g} within {max_s:g} s (warn: < {residue:g} gone by {clear_s:g} s)",
+                            "{max_s:g} 秒内 |v| ≤ {still:g}（警告：低于 {residue:g} 且 {clear_s:g} 秒内消失）"),
               "s"),
         Check("motion.selftest", MOTION, T("Motors answer", "电机响应"),
               T("flag_stop 1 from the start of motion fails at once (C50X: self-test failed, e-stop or "
@@ -1030,7 +1053,8 @@ def catalogue(axes: tuple[str, ...] = ("vx", "vy", "vz")) -> list[Check]:
               {"answer_s": 2.0, "moving": 0.02,
                "low_battery": 20.0,  # the firmware's cut-off: under it the battery is the cause
                "flag_confirm_s": 0.5},  # flag_stop read this long is a state, not one frame
-              _selftest, _fmt("an answer within {answer_s:g} s; flag_stop 1 fails at once"), "s"),
+              _selftest, _fmt("an answer within {answer_s:g} s; flag_stop 1 fails at once",
+                              "{answer_s:g} 秒内响应；flag_stop 为 1 立即失败"), "s"),
         Check("stand.no_yaw", ("stand",), T("Wheels off the ground", "车轮架空"),
               T("Gyro Z during the steps, less its bias at rest: ≈ 0 proves the wheels are off the ground.",
                 "阶跃期间陀螺仪 Z（减去静止偏置）：≈ 0 证明车轮已架空。"),
@@ -1061,6 +1085,7 @@ def catalogue(axes: tuple[str, ...] = ("vx", "vy", "vz")) -> list[Check]:
                 "only: most firmware has none, and the tool then sends zero.",
                 "指令中断且不发零速：底盘是否在 1.5 秒内自行停止？仅供参考：大多数固件没有看门狗，本工具随后发送零速。"),
               {"window_s": 1.5, "moving": 0.02, "still": 0.01}, _watchdog,
-              _fmt("info (stops within {window_s:g} s?)"), "s", info=True),
+              _fmt("info (stops within {window_s:g} s?)",
+                                 "仅供参考（{window_s:g} 秒内是否自行停止？）"), "s", info=True),
     ]
     return checks

@@ -57,7 +57,7 @@ def _flag_stop(check: Check, m: Measured) -> Result:
 FLAG_STOP = Check("flag_stop", ALL, T("flag_stop", "flag_stop"),
                   T("The firmware's stop flag in every status frame: 1 means the motors are "
                     "disabled.", "每个状态帧中固件的停止标志：1 表示电机失能。"),
-                  {}, _flag_stop, lambda _L: "0", "")
+                  {}, _flag_stop, lambda _L: T("0", "0"), "")
 
 
 # 8 s at 4800 frames/s, a 921600-baud line's most, with room to spare.

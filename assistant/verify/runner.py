@@ -17,6 +17,7 @@ from typing import Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
+from ..messages import Both
 from ..protocol import encode_command
 from ..protocol.fields import Text
 from .checks import (MOTION_SETUPS, PASS, SETUPS, Check, Measured, Result, Step, T,
@@ -180,7 +181,8 @@ class Runner:
     # -- any thread ----------------------------------------------------------------------------
 
     def abort(self, reason: str = "stopped") -> None:
-        """End the run at the next look (within ~10 ms); it sends zero on its way out."""
+        """End the run at the next look (within ~10 ms); it sends zero on its way out.
+        ``reason`` goes into the report as it is; a Both says it in Chinese too."""
         if not self._abort.is_set():
             self.abort_reason = reason
             self._abort.set()
@@ -201,7 +203,7 @@ class Runner:
                 self._run()
             except KeyboardInterrupt:  # Ctrl-C in the thread that runs it (the command line)
                 self.interrupted = True
-                self.abort("interrupted (Ctrl-C)")
+                self.abort(Both("interrupted (Ctrl-C)", "被中断（Ctrl-C）"))
             except Aborted:
                 pass
             if self.aborted:
@@ -546,7 +548,9 @@ class Runner:
                     last = self.evidence.last_frame_t
                     if last is not None and now - max(last, self._watched_from) > self.plan.quiet_s:
                         self.lost = True
-                        self.abort(f"no status frame for {now - last:.1f} s: the link went away")
+                        quiet = now - last
+                        self.abort(Both(f"no status frame for {quiet:.1f} s: the link went away",
+                                        f"已有 {quiet:.1f} 秒没有状态帧：链路已中断"))
                         self._raise_if_aborted()
                 if done():
                     return True
