@@ -686,11 +686,11 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
     <message>
         <source>Mark</source>
-        <translation>Mark（恒为 1）</translation>
+        <translation>标记校验（恒为 1）</translation>
     </message>
     <message>
         <source>Space</source>
-        <translation>Space（恒为 0）</translation>
+        <translation>空格校验（恒为 0）</translation>
     </message>
     <message>
         <source>Hardware (RTS/CTS)</source>

@@ -22,7 +22,8 @@ from assistant.link.hotplug import PortWatcher
 
 # A chassis on a stand whose line garbles a frame now and then: bad frames in the log, and a
 # health badge that turns red.
-SIM = f"sim://diff?timescale={4 if os.name == 'posix' else 2}&stand=1&bad_bcc=0.05&seed=3"
+SIM = (f"sim://diff?timescale={4 if os.name == 'posix' else 2}&stand=1&bad_bcc=0.05&seed=3"
+       "&recharge=1&s_series=1")  # and the Modes page's charger and lights
 
 
 @pytest.fixture
@@ -80,6 +81,17 @@ class Walk:
                              and w.controller.status.state == LinkState.OPEN, timeout=10000)
         self.qtbot.waitUntil(lambda: w.session.stats.snapshot().frames >= 20, timeout=10000)
 
+    def open_a_missing_port(self) -> None:
+        """A port that is not there: the port bar and the status bar say why."""
+        w = self.window
+        url = str(self.tmp_path / "ttyUSB9")
+        w.open_port(LineSettings(url), False)
+        self.qtbot.waitUntil(lambda: w.controller.status is not None
+                             and w.controller.status.url == url
+                             and w.controller.status.state != LinkState.OPEN
+                             and bool(w.controller.status.reason), timeout=10000)
+        self.qtbot.wait(100)
+
     def verify_at_the_bench(self):
         w = self.window
         w.verify_action.trigger()
@@ -123,6 +135,28 @@ class Walk:
         with self.qtbot.waitSignal(capture.job_done, timeout=20000):
             capture.start_export(str(self.garbage), "csv", str(self.tmp_path / "out.csv"))
 
+    def modes(self) -> None:
+        """The Modes page used: auto-recharge asked for and ended, docking speeds, lights."""
+        panel = self.window.modes_panel
+        panel.request_recharge(1)
+        panel.send_docking_speeds()
+        panel.s_series_check.setChecked(True)
+        panel.send_lights((255, 0, 0))
+        panel.toggle_buzzer()
+        self.qtbot.wait(300)
+        panel.request_recharge(0)
+        self.qtbot.wait(200)
+
+    def record_and_replay(self) -> None:
+        """A recording made, then opened: the replay's transport bar and its messages."""
+        capture = self.window.capture
+        assert capture.start_recording()
+        self.qtbot.wait(600)
+        path = capture.stop_recording()
+        assert path is not None
+        assert capture.open_capture(path)
+        self.qtbot.wait(300)
+
     def ask_the_doctor(self):
         from assistant.ui.doctor_dialog import show_doctor
         dialog = show_doctor(self.window)
@@ -163,6 +197,15 @@ class Walk:
                 verify.set_setup(setup)
                 self.qtbot.wait(10)
                 self.look(verify, f"{label}, verify plan {setup}")
+        w.port_bar.show_settings_popup()  # the line settings
+        popup = w.port_bar.settings_popup
+        self.qtbot.waitExposed(popup)
+        self.look(popup, f"{label}, line settings")
+        popup.hide()
+        w.drive_panel.set_port_model("mec")  # the sideways axis and its texts
+        self.qtbot.wait(50)
+        self.look(w, f"{label}, mecanum")
+        w.drive_panel.set_port_model(None)
         export = ExportDialog(w.capture.export_sources(), w.capture.folder(), w)
         export.show()
         self.qtbot.waitExposed(export)
@@ -209,21 +252,31 @@ def test_a_live_switch_to_chinese_leaves_no_english_anywhere(walk, qtbot):
     walk.verify_stopped_on_the_stand(Qt.Key.Key_Space)
     walk.repeat_stopped_by(Qt.Key.Key_Space)
     walk.capture_problems()
+    walk.modes()
     walk.ask_the_doctor()
+    walk.record_and_replay()
+    w.capture.close_capture()
+    walk.open_a_missing_port()
     w.raise_()
     w.set_language("zh")
     qtbot.wait(50)  # LanguageChange is posted
     assert w.windowTitle() == "WHEELTEC 底盘调试助手"
     walk.look_everywhere("after the switch")
     # And in Chinese from the start: the same things said anew.
+    walk.open_sim()
     del walk.status_shown[:]
     walk.verify_at_the_bench()
     walk.repeat_stopped_by(Qt.Key.Key_Escape)
     walk.capture_problems()
+    walk.modes()
     walk.ask_the_doctor().run()
     qtbot.waitUntil(lambda: not walk.dialogs[-1].running, timeout=30000)
+    walk.record_and_replay()
+    walk.look_everywhere("in Chinese, replaying")
+    w.capture.close_capture()
     w.close_port()
-    walk.look_everywhere("in Chinese")
+    walk.open_a_missing_port()
+    walk.look_everywhere("in Chinese, closed")
     walk.found += [("status message in Chinese", text) for text in walk.status_shown
                    if leftovers([("", text)])]
     if os.environ.get("WALK_REPORT"):  # the whole list, for whoever fixes what it found

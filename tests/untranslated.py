@@ -34,11 +34,21 @@ NAMES = {"CuteCom", "Linux", "Windows", "macOS", "Wine", "Python", "PySide6", "Q
          "Xmodem", "Ymodem", "Zmodem", "dpkg", "apt", "dnf", "pacman", "TTL", "UART", "RS232",
          "RS485", "GND", "TXD", "RXD", "VCC", "DSR", "DCD", "RI", "DB9", "NMEA", "URL", "IP",
          "English", "STOP", "SHA-256", "verify", "doctor", "pandas", "PlotJuggler", "Foxglove",
-         "Wireshark", "watchdog"}
+         "Wireshark", "watchdog", "XON", "XOFF"}
+
+
+def _field_names() -> set[str]:
+    """The field tables' names (vx, charge_current, distance1 ...): the hex log's summaries
+    and the CSV columns use them in both languages, as the command line does."""
+    from assistant.protocol.fields import ALL_SPECS, COMMAND_VARIANTS
+    return {f.name for spec in (*ALL_SPECS, *COMMAND_VARIANTS) for f in spec.fields}
+
+
+NAMES |= _field_names()
 # A path, a file name, a URL or a port: the user's or the system's words, not ours.
 PATHLIKE = re.compile(
     r"(?<![\w.])(?:[A-Za-z]:\\|\\\\|/|~/)[^\s'\"<>()，。：；、]*"  # /dev/ttyUSB0, C:\\...
-    r"|[\w.-]+\.(?:json|html|csv|mcap|pcap|wcap|hex|bin|txt|log|ini|qm|ts|py|conf|rules)\b"
+    r"|[\w.-]+\.(?:json|html|csv|mcap|pcap|wtcap|hex|bin|txt|log|ini|qm|ts|py|conf|rules)\b"
     r"|\b(?:sim|file|socket|rfc2217|loop|spy|hwgrep|alt)://\S*|\bCOM\d+\b"
     r"|\b[0-9a-fA-F]{4}:[0-9a-fA-F]{4}\b|\b0x[0-9A-Fa-f]+\b"  # USB ids, hex
     r"|\bv?\d+(?:\.\d+)+\w*\b|\b\d+[A-Za-z]+\b|\b[A-Z]+\d+[A-Za-z]*\b"  # 1.2.3, 6S, CH340

@@ -790,15 +790,20 @@ class CaptureControls(QObject):
         self._transport_timer.start()
         self._show_position()
         self._update_actions()
-        text = self.tr("Replaying %1: %2 long, %3 markers").replace("%1", path) \
-            .replace("%2", format_duration(player.duration_s)) \
-            .replace("%3", str(len(player.markers)))
-        if player.damage:
-            text += " — " + self.tr("the file is damaged: %1").replace("%1", player.damage)
-        if player.truncated:
-            text += " — " + self.tr("the file ends early: %1").replace("%1", str(player.truncation))
-        if closed:
-            text = self.tr("Closed %1 for the replay.").replace("%1", closed) + " " + text
+        # (what it says taken now: it may be said again after the replay has ended)
+        long, markers = format_duration(player.duration_s), str(len(player.markers))
+        damage, truncation = player.damage, player.truncation if player.truncated else None
+
+        def text():
+            said = self.tr("Replaying %1: %2 long, %3 markers").replace("%1", path) \
+                .replace("%2", long).replace("%3", markers)
+            if damage:
+                said += " — " + self.tr("the file is damaged: %1").replace("%1", damage)
+            if truncation is not None:
+                said += " — " + self.tr("the file ends early: %1").replace("%1", str(truncation))
+            if closed:
+                said = self.tr("Closed %1 for the replay.").replace("%1", closed) + " " + said
+            return said
         self._say(text)
         return True
 

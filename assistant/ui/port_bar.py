@@ -376,7 +376,9 @@ class PortBar(Retranslating, QWidget):
         previous = self._status.state
         self._status = status
         state = status.state
-        reason = as_text(status.reason, QCoreApplication.translate)
+        # kept as the link said it (a Message): put in words when shown, so a switch of
+        # language says it again (see _update_problem_line)
+        reason = status.reason or ""
         if state is LinkState.CLOSED:
             if status.failure:
                 self._look = "failed"
@@ -397,7 +399,7 @@ class PortBar(Retranslating, QWidget):
             self._look = "reconnecting"
             if previous is LinkState.LOST and self._link_problem:
                 if reason:
-                    self._link_problem = f"{self._link_problem}; {reason}"
+                    self._link_problem = (self._link_problem, reason)  # "; " between
             elif reason:
                 self._link_problem = reason
         else:  # OPENING, OPEN: whatever went wrong before is over
@@ -756,11 +758,19 @@ class PortBar(Retranslating, QWidget):
             else self.tr("Fix the baud rate first"))
 
     def _update_problem_line(self) -> None:
-        text = self._settings_problem or self._baud_problem or self._link_problem \
-            or self._scan_problem
+        text = self._settings_problem or self._baud_problem \
+            or _in_words(self._link_problem) or self._scan_problem
         self.problem_label.setText(text)
         self.problem_label.setToolTip(text)  # the whole of it, when two lines cut it short
         self.problem_label.setVisible(bool(text))
+
+
+def _in_words(problem) -> str:
+    """What the link said (a Message, or a lost port's reason and then the reconnect's),
+    in the window's language."""
+    if isinstance(problem, tuple):
+        return "; ".join(_in_words(p) for p in problem)
+    return as_text(problem, QCoreApplication.translate)
 
 
 def _as_int(value: object) -> int | None:

@@ -340,6 +340,8 @@ class VerifyDialog(Retranslating, QDialog):
             if make is not None:
                 label.setText(make())
         self._setup_texts()
+        if hasattr(self, "start_button"):
+            self._update_buttons()  # its tooltips
         # The window switches its language after Qt's catalogs: the check texts follow then.
         # (with the dialog as the context: a dialog deleted meanwhile is not called)
         QTimer.singleShot(0, self, self._refresh_texts)
