@@ -353,7 +353,7 @@ class SendPane(Retranslating, QWidget):
         if self._paced(comp.data, Source.PACED):
             return True
         self._emit(comp.data, Source.PACED)
-        self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
+        self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
         return True
 
     def set_baud(self, baud: int) -> None:
@@ -368,26 +368,27 @@ class SendPane(Retranslating, QWidget):
         Cancel or Stop ends it).  A file that cannot be read is said so, and nothing is sent."""
         name = os.path.basename(path) or path
         if not self._link_open:
-            self._say(self.tr("Open a port first: nothing was sent."))
+            self._say(lambda: self.tr("Open a port first: nothing was sent."))
             return False
         if self._transmission is not None:
-            self._say(self.tr("Something is still being sent: cancel it first."), bad=True)
+            self._say(lambda: self.tr("Something is still being sent: cancel it first."), bad=True)
             return False
         try:
             size = os.path.getsize(path)
             if size > MAX_FILE_BYTES:
-                self._say(self.tr("{name} is {size} MB: files up to {limit} MB can be sent.")
+                self._say(lambda: self.tr("{name} is {size} MB: files up to {limit} MB can be sent.")
                           .format(name=name, size=round(size / 2**20, 1),
                                   limit=MAX_FILE_BYTES // 2**20), bad=True)
                 return False
             with open(path, "rb") as f:
                 data = f.read(MAX_FILE_BYTES + 1)
         except OSError as e:
-            self._say(self.tr("Cannot read {name}: {reason}").format(
-                name=name, reason=e.strerror or str(e)), bad=True)
+            reason = e.strerror or str(e)  # (e is gone once the except block ends)
+            self._say(lambda: self.tr("Cannot read {name}: {reason}").format(
+                name=name, reason=reason), bad=True)
             return False
         if not data:
-            self._say(self.tr("{name} is empty: nothing was sent.").format(name=name), bad=True)
+            self._say(lambda: self.tr("{name} is empty: nothing was sent.").format(name=name), bad=True)
             return False
         if self._repeat.isActive():  # one stream at a time: their bytes must not interleave
             self._stop_repeat(lambda: self.tr("Repeat stopped: a file is being sent."))
@@ -610,10 +611,10 @@ class SendPane(Retranslating, QWidget):
         if t.finished:
             self._end_transmission()
             if self._transmission_source is Source.FILE:
-                self._say(self.tr("Sent the file {name}: {bytes}.").format(
+                self._say(lambda: self.tr("Sent the file {name}: {bytes}.").format(
                     name=t.name, bytes=self._bytes(t.total)))
             elif not self._repeat.isActive():
-                self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(t.total)))
+                self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(t.total)))
         elif self._transmission_source is not Source.REPEAT:
             self.outgoing.show(Activity(self._transmission_source, t.data[:11], None, t.sent,
                                         t.total, t.name))
@@ -640,13 +641,14 @@ class SendPane(Retranslating, QWidget):
     def _on_stop(self, cause: StopCause) -> None:
         """Outgoing.stop: the repeat, the file and a paced entry end here and now, before the
         window puts zero on the wire."""
-        reason = lambda: {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),  # noqa: E731
-                  StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
-                  StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
-                  StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
-                  StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed."),
-                  StopCause.SUSPENDED: self.tr("Stopped: the program was suspended (Ctrl-Z).")
-                  }[cause]
+        def reason() -> str:  # (a function: the status line says it again after a switch)
+            return {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),
+                    StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
+                    StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
+                    StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
+                    StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed."),
+                    StopCause.SUSPENDED: self.tr("Stopped: the program was suspended (Ctrl-Z).")
+                    }[cause]
         if self._repeat.isActive() or self.repeat_check.isChecked():
             self._stop_repeat(reason)
             self._stop_said = True
@@ -673,7 +675,7 @@ class SendPane(Retranslating, QWidget):
 
     def _send_entry(self, entry: SendEntry) -> bool:
         if not self._link_open:
-            self._say(self.tr("Open a port first: nothing was sent."))
+            self._say(lambda: self.tr("Open a port first: nothing was sent."))
             return False
         try:
             comp = compose(entry)
@@ -686,7 +688,7 @@ class SendPane(Retranslating, QWidget):
         if self._paced(comp.data, Source.PACED):
             return True
         self._emit(comp.data, Source.PACED)
-        self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
+        self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
         return True
 
     @Slot(bool)
@@ -704,8 +706,9 @@ class SendPane(Retranslating, QWidget):
             self.repeat_check.setChecked(False)
             return
         # Ticked, the repeat is armed only: nothing moves until Send is pressed.
-        self._say(self.tr("Send starts it: every {ms} ms until you untick it or stop.")
-                  .format(ms=self.repeat_interval.value()))
+        ms = self.repeat_interval.value()
+        self._say(lambda: self.tr("Send starts it: every {ms} ms until you untick it or stop.")
+                  .format(ms=ms))
 
     def _start_repeat(self, comp: Composition) -> None:
         self._repeat_count = 0
@@ -726,7 +729,8 @@ class SendPane(Retranslating, QWidget):
         if not self._paced(comp.data, Source.REPEAT):
             self._emit(comp.data, Source.REPEAT)
         self._repeat_count += 1
-        self._say(self.tr("Sent {count} times.").format(count=self._repeat_count))
+        count = self._repeat_count
+        self._say(lambda: self.tr("Sent {count} times.").format(count=count))
 
     def _stop_repeat(self, reason: Callable[[], str]) -> None:
         self._repeat.stop()
