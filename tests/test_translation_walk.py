@@ -9,7 +9,9 @@ things are done again in Chinese, and every status message shown meanwhile must 
 """
 from __future__ import annotations
 
+import html
 import os
+import re
 
 import pytest
 from PySide6.QtCore import QCoreApplication, QSettings, Qt, QTimer
@@ -313,3 +315,26 @@ def test_the_capture_core_says_its_errors_as_messages_the_window_translates(tmp_
     said = reason_of(caught.value)
     assert isinstance(said, Message) and str(caught.value) == str(said)
     assert "is not a wheeltec capture" in str(caught.value)  # the command line's English
+
+
+def test_the_chinese_html_report_says_the_limits_in_chinese_and_the_json_keeps_the_english():
+    from untranslated import english_words
+
+    from assistant.verify import Plan, build_report, to_html
+    from assistant.verify.checks import Measured
+    from assistant.verify.evidence import Evidence
+    plan = Plan("bench", "diff", motion=False)
+    checks = plan.checks()
+    measured = Measured(Evidence(1.0), "bench")
+    results = [c.evaluate(measured) for c in checks]
+    report = build_report(checks, results, measured, plan,
+                          port={"url": "sim://diff", "device": "sim://diff", "usb": None},
+                          line={"baud": 115200, "framing": "8N1", "flow": "none", "dtr": True,
+                                "rts": False}, model_source="url")
+    battery = next(c for c in report["checks"] if c["id"] == "battery")
+    assert battery["limit"] == "6S: warn < 21 V, fail < 20 or > 25.5 V"
+    page = to_html(report, "zh")
+    assert "6S：低于 21 V 警告，低于 20 V 或高于 25.5 V 失败" in page
+    cells = re.findall(r"<td>([^<]*)</td>", page)
+    assert cells and not [c for c in cells if english_words(html.unescape(c))]
+    assert "6S: warn &lt; 21 V" in to_html(report, "en")

@@ -20,7 +20,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .checks import Check, Measured, Result
+from .checks import Check, Measured, Result, catalogue, unit_in
 from .runner import Plan, axes_for, overall
 
 SCHEMA_VERSION = 1
@@ -249,12 +249,25 @@ def _svg_chart(step: Mapping, words: Mapping[str, str], width: int = 300, height
           f'<tspan fill="#6e7781">{words["commanded"]}</tspan></text></svg>')
 
 
-def _value_text(c: Mapping) -> str:
+def _value_text(c: Mapping, lang: str = "en") -> str:
     v = c["value"]
     if v is None:
         return "–"
-    unit = c["unit"]
+    unit = unit_in(c["unit"], lang)
     return f"{v:g} {unit}".strip() if isinstance(v, (int, float)) else str(v)
+
+
+def _limit_text(c: Mapping, lang: str) -> str:
+    """A check's limit in ``lang``: the report keeps the English (schema 1 has one string);
+    the Chinese is said again from the same check with the limits the report records."""
+    if lang == "zh":
+        check = {k.id: k for k in catalogue()}.get(c["id"])
+        if check is not None:
+            try:
+                return check.with_limits(**c["limits"]).limit.get("zh")
+            except (KeyError, ValueError, TypeError, IndexError):
+                pass  # limits this version does not know: the report's own words
+    return c["limit"]
 
 
 def to_html(report: Mapping, lang: str = "en") -> str:
@@ -275,7 +288,8 @@ def to_html(report: Mapping, lang: str = "en") -> str:
         rows.append(
             f'<tr><td><b>{e(c["title"][lang])}</b><br><span class="small">{e(c["id"])}</span></td>'
             f'<td class="v" style="color:{_COLOURS[c["verdict"]]}">{e(w[c["verdict"]])}</td>'
-            f'<td>{e(_value_text(c))}</td><td>{e(c["limit"])}</td><td>{e(c["why"][lang])}</td></tr>')
+            f'<td>{e(_value_text(c, lang))}</td><td>{e(_limit_text(c, lang))}</td>'
+            f'<td>{e(c["why"][lang])}</td></tr>')
     charts = "".join(
         f'<figure>{_svg_chart(s, w)}<figcaption>{e(s["axis"])}: {s["command"]} / {s["minus"]} → 0'
         f'</figcaption></figure>' for s in report["steps"])
