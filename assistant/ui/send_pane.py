@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import html
 import os
+from typing import Callable
 
 from PySide6.QtCore import (QCoreApplication, QPoint, QSettings, QSignalBlocker,
                             Qt, QTimer, Signal, Slot)
@@ -123,7 +124,12 @@ class SendPane(Retranslating, QWidget):
         for action in self.quick_bar.actions():
             if action.objectName() in names:
                 action.setText(names[action.objectName()])
+        self._retip_quick_bar()
         self._on_mode_changed()
+        if getattr(self, "_status_make", None) is not None:  # the status line, said again
+            stop_said, hint = self._stop_said, self._showing_port_hint
+            self._say(self._status_make, bad=self.status.styleSheet() == f"color: {BAD};")
+            self._stop_said, self._showing_port_hint = stop_said, hint
         if self._showing_port_hint:
             self._say(self.tr("Open a port first."))
             self._showing_port_hint = True  # _say forgets it; it is still the hint
@@ -268,7 +274,7 @@ class SendPane(Retranslating, QWidget):
         self.character_delay.valueChanged.connect(self._on_character_delay_changed)
         self.file_button.clicked.connect(self._ask_file)
         self.cancel_button.clicked.connect(lambda: self._cancel_transmission(
-            self.tr("Cancelled.")))
+            lambda: self.tr("Cancelled.")))
 
     # -- the public face --------------------------------------------------------------------
 
@@ -281,10 +287,10 @@ class SendPane(Retranslating, QWidget):
         self._link_open = is_open
         stop_said, self._stop_said = self._stop_said, False
         if not is_open and self._transmission is not None:
-            self._stop_repeat(self.tr("Stopped: the link closed."))
-            self._cancel_transmission(self.tr("Stopped: the link closed."))
+            self._stop_repeat(lambda: self.tr("Stopped: the link closed."))
+            self._cancel_transmission(lambda: self.tr("Stopped: the link closed."))
         elif not is_open and (self._repeat.isActive() or self.repeat_check.isChecked()):
-            self._stop_repeat(self.tr("Repeat stopped: the link closed."))
+            self._stop_repeat(lambda: self.tr("Repeat stopped: the link closed."))
         elif not is_open and stop_said:
             pass  # what the stop ended stays said; the buttons' tips say to open a port
         elif not is_open:
@@ -303,6 +309,7 @@ class SendPane(Retranslating, QWidget):
         """'en' or 'zh': the language of the decoded meaning, which comes from the field table."""
         self._lang = lang
         self._refresh()
+        self._retip_quick_bar()
 
     def entry(self) -> SendEntry:
         """What is in the box, and how it is read."""
@@ -346,7 +353,7 @@ class SendPane(Retranslating, QWidget):
         if self._paced(comp.data, Source.PACED):
             return True
         self._emit(comp.data, Source.PACED)
-        self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
+        self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
         return True
 
     def set_baud(self, baud: int) -> None:
@@ -361,29 +368,30 @@ class SendPane(Retranslating, QWidget):
         Cancel or Stop ends it).  A file that cannot be read is said so, and nothing is sent."""
         name = os.path.basename(path) or path
         if not self._link_open:
-            self._say(self.tr("Open a port first: nothing was sent."))
+            self._say(lambda: self.tr("Open a port first: nothing was sent."))
             return False
         if self._transmission is not None:
-            self._say(self.tr("Something is still being sent: cancel it first."), bad=True)
+            self._say(lambda: self.tr("Something is still being sent: cancel it first."), bad=True)
             return False
         try:
             size = os.path.getsize(path)
             if size > MAX_FILE_BYTES:
-                self._say(self.tr("{name} is {size} MB: files up to {limit} MB can be sent.")
+                self._say(lambda: self.tr("{name} is {size} MB: files up to {limit} MB can be sent.")
                           .format(name=name, size=round(size / 2**20, 1),
                                   limit=MAX_FILE_BYTES // 2**20), bad=True)
                 return False
             with open(path, "rb") as f:
                 data = f.read(MAX_FILE_BYTES + 1)
         except OSError as e:
-            self._say(self.tr("Cannot read {name}: {reason}").format(
-                name=name, reason=e.strerror or str(e)), bad=True)
+            reason = e.strerror or str(e)  # (e is gone once the except block ends)
+            self._say(lambda: self.tr("Cannot read {name}: {reason}").format(
+                name=name, reason=reason), bad=True)
             return False
         if not data:
-            self._say(self.tr("{name} is empty: nothing was sent.").format(name=name), bad=True)
+            self._say(lambda: self.tr("{name} is empty: nothing was sent.").format(name=name), bad=True)
             return False
         if self._repeat.isActive():  # one stream at a time: their bytes must not interleave
-            self._stop_repeat(self.tr("Repeat stopped: a file is being sent."))
+            self._stop_repeat(lambda: self.tr("Repeat stopped: a file is being sent."))
         self._start(Transmission(data, character_delay_ms=self.character_delay.value(),
                                  baud=self._baud, name=name), Source.FILE)
         return True
@@ -476,7 +484,7 @@ class SendPane(Retranslating, QWidget):
             self.detail.setCurrentWidget(self.meaning)
         self.preview.setToolTip(format_hex(comp.data) if comp is not None else "")
         if self._repeat.isActive() and (comp is None or comp.empty):
-            self._stop_repeat(self.tr("Repeat stopped: the entry is not valid."))
+            self._stop_repeat(lambda: self.tr("Repeat stopped: the entry is not valid."))
         self._update_controls()
 
     def _sendable(self) -> Composition | None:
@@ -511,8 +519,12 @@ class SendPane(Retranslating, QWidget):
             self.repeat_check.setEnabled(False)
         self.file_button.setEnabled(self._link_open and not sending_file)
 
-    def _say(self, text: str, bad: bool = False) -> None:
-        """The status line: what just happened (sent, repeat stopped, why nothing was sent)."""
+    def _say(self, text: str | Callable[[], str], bad: bool = False) -> None:
+        """The status line: what just happened (sent, repeat stopped, why nothing was sent).
+        A function gives the text, and gives it again after a switch of language."""
+        self._status_make = text if callable(text) else None
+        if callable(text):
+            text = text()
         self.status.setText(text)
         self.status.setToolTip(text)  # the line may be cut short
         self.status.setStyleSheet(f"color: {BAD if bad else self._muted};")
@@ -599,10 +611,10 @@ class SendPane(Retranslating, QWidget):
         if t.finished:
             self._end_transmission()
             if self._transmission_source is Source.FILE:
-                self._say(self.tr("Sent the file {name}: {bytes}.").format(
+                self._say(lambda: self.tr("Sent the file {name}: {bytes}.").format(
                     name=t.name, bytes=self._bytes(t.total)))
             elif not self._repeat.isActive():
-                self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(t.total)))
+                self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(t.total)))
         elif self._transmission_source is not Source.REPEAT:
             self.outgoing.show(Activity(self._transmission_source, t.data[:11], None, t.sent,
                                         t.total, t.name))
@@ -617,24 +629,26 @@ class SendPane(Retranslating, QWidget):
             self.outgoing.end(source)
         self._update_controls()
 
-    def _cancel_transmission(self, reason: str) -> None:
+    def _cancel_transmission(self, reason: Callable[[], str]) -> None:
+        """``reason()`` says why (again after a switch of language)."""
         t = self._transmission
         if t is None:
             return
         self._end_transmission()
-        self._say(reason + " " + self.tr("{sent} of {total} sent.").format(
+        self._say(lambda: reason() + " " + self.tr("{sent} of {total} sent.").format(
             sent=self._bytes(t.sent), total=self._bytes(t.total)))
 
     def _on_stop(self, cause: StopCause) -> None:
         """Outgoing.stop: the repeat, the file and a paced entry end here and now, before the
         window puts zero on the wire."""
-        reason = {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),
-                  StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
-                  StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
-                  StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
-                  StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed."),
-                  StopCause.SUSPENDED: self.tr("Stopped: the program was suspended (Ctrl-Z).")
-                  }[cause]
+        def reason() -> str:  # (a function: the status line says it again after a switch)
+            return {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),
+                    StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
+                    StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
+                    StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
+                    StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed."),
+                    StopCause.SUSPENDED: self.tr("Stopped: the program was suspended (Ctrl-Z).")
+                    }[cause]
         if self._repeat.isActive() or self.repeat_check.isChecked():
             self._stop_repeat(reason)
             self._stop_said = True
@@ -661,7 +675,7 @@ class SendPane(Retranslating, QWidget):
 
     def _send_entry(self, entry: SendEntry) -> bool:
         if not self._link_open:
-            self._say(self.tr("Open a port first: nothing was sent."))
+            self._say(lambda: self.tr("Open a port first: nothing was sent."))
             return False
         try:
             comp = compose(entry)
@@ -674,7 +688,7 @@ class SendPane(Retranslating, QWidget):
         if self._paced(comp.data, Source.PACED):
             return True
         self._emit(comp.data, Source.PACED)
-        self._say(self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
+        self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
         return True
 
     @Slot(bool)
@@ -692,8 +706,9 @@ class SendPane(Retranslating, QWidget):
             self.repeat_check.setChecked(False)
             return
         # Ticked, the repeat is armed only: nothing moves until Send is pressed.
-        self._say(self.tr("Send starts it: every {ms} ms until you untick it or stop.")
-                  .format(ms=self.repeat_interval.value()))
+        ms = self.repeat_interval.value()
+        self._say(lambda: self.tr("Send starts it: every {ms} ms until you untick it or stop.")
+                  .format(ms=ms))
 
     def _start_repeat(self, comp: Composition) -> None:
         self._repeat_count = 0
@@ -705,7 +720,7 @@ class SendPane(Retranslating, QWidget):
     def _repeat_tick(self) -> None:
         comp = self._sendable()
         if comp is None:
-            self._stop_repeat(self.tr("Repeat stopped."))
+            self._stop_repeat(lambda: self.tr("Repeat stopped."))
             return
         self.outgoing.show(Activity(Source.REPEAT, comp.data,
                                     self.repeat_interval.value() / 1000.0))
@@ -714,9 +729,10 @@ class SendPane(Retranslating, QWidget):
         if not self._paced(comp.data, Source.REPEAT):
             self._emit(comp.data, Source.REPEAT)
         self._repeat_count += 1
-        self._say(self.tr("Sent {count} times.").format(count=self._repeat_count))
+        count = self._repeat_count
+        self._say(lambda: self.tr("Sent {count} times.").format(count=count))
 
-    def _stop_repeat(self, reason: str) -> None:
+    def _stop_repeat(self, reason: Callable[[], str]) -> None:
         self._repeat.stop()
         self.repeat_check.setChecked(False)  # (ends the repeat's activity, and its pacing)
         self.outgoing.end(Source.REPEAT)
@@ -788,6 +804,12 @@ class SendPane(Retranslating, QWidget):
 
     def _quick_action(self, name: str, entry: SendEntry) -> QAction:
         action = QAction(name, self.quick_bar)
+        action.setData(entry)  # for its tooltip, made again in another language
+        action.setToolTip(self._quick_tip(name, entry))
+        action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
+        return action
+
+    def _quick_tip(self, name: str, entry: SendEntry) -> str:
         try:
             comp = compose(entry)
             tip = format_hex(comp.data)
@@ -795,9 +817,14 @@ class SendPane(Retranslating, QWidget):
                 tip += "\n" + comp.describe(self._lang)
         except ComposeError as e:
             tip = as_text(e.message, QCoreApplication.translate)
-        action.setToolTip(f"{name}\n{tip}")
-        action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
-        return action
+        return f"{name}\n{tip}"
+
+    def _retip_quick_bar(self) -> None:
+        """The buttons' tooltips (their name, bytes and meaning) in the language of now."""
+        for action in self.quick_bar.actions():
+            entry = action.data()
+            if isinstance(entry, SendEntry):
+                action.setToolTip(self._quick_tip(action.text(), entry))
 
     def _show_menu(self, widget: QWidget, pos: QPoint, actions: list[QAction]) -> None:
         QMenu.exec(actions, widget.mapToGlobal(pos), None, widget)
