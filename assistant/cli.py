@@ -376,10 +376,13 @@ class _Reporter:
         self._done_s = 0.0
         self._segment_start = 0  # self.uplink when the current stretch began
         self.last_status = None
+        self.text_log = None  # monitor --log: session/text_log.LinkTextLog
 
     def on_status(self, status) -> None:
         from .link import LinkState
         self.last_status = status
+        if self.text_log is not None:
+            self.text_log.on_status(status)
         if status.failure:
             print(f"{PROG}: error: {status.reason}", file=sys.stderr)
         elif status.state != LinkState.OPENING and status.reason != "closed":
@@ -392,6 +395,8 @@ class _Reporter:
 
     def on_traffic(self, item) -> None:
         from .link import Gap, Received
+        if self.text_log is not None:
+            self.text_log.on_traffic(item)
         if isinstance(item, Gap):
             self._end_segment()
             self.gaps.append(item.duration)
@@ -462,6 +467,7 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     install_exit_guards()
     from .capture.cli import finish_recording, start_recording
     reporter = _Reporter(out, args.json, args.lang)
+    reporter.text_log = _start_text_log(args)
     replay = args.port.lower().startswith("replay://")  # a capture takes no stop frame
     link = Link(_line_settings(args), reporter, reconnect=not args.no_reconnect,
                 zero_on_close=not (args.no_stop_frame or replay))
@@ -476,6 +482,9 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         status, terminated = link.status, e.signum
     finally:
         record_failed = finish_recording(recorder)  # said when it happened
+        if reporter.text_log is not None:
+            reporter.text_log.close()
+            record_failed = record_failed or reporter.text_log.failed
     if status.failure:
         return open_failed(status.failure)
     summary = link.parser.summary()
@@ -504,6 +513,27 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         print(f"{PROG}: error: {cut} (replayed)", file=sys.stderr)
         return EXIT_USAGE
     return 0
+
+
+def _start_text_log(args: argparse.Namespace):
+    """``--log FILE``: the window's text log from the command line (appended to, flushed per
+    line); a path that cannot be written is refused before the port opens."""
+    if args.log is None:
+        if args.log_decoded or args.log_rotate_mb is not None:
+            raise UsageError("--log-decoded and --log-rotate-mb need --log FILE")
+        return None
+    from .pathcheck import check_output
+    from .session.text_log import LinkTextLog, TextLogOptions
+    try:
+        options = TextLogOptions(args.log, decoded=args.log_decoded,
+                                 rotate_mb=args.log_rotate_mb or 0.0, keep=args.log_keep)
+        check_output(options.path, "text log")
+        return LinkTextLog(options, on_failure=lambda text: print(f"{PROG}: error: {text}",
+                                                                  file=sys.stderr))
+    except (ValueError, PathError) as e:
+        raise UsageError(str(e)) from None
+    except OSError as e:
+        raise UsageError(f"cannot write '{args.log}': {e.strerror or e}") from None
 
 
 class _SendReporter(_Reporter):
@@ -788,6 +818,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="do not send the stop frame on close (for devices that are not a chassis)")
     from .capture.cli import add_export_parser, add_record_option
     add_record_option(m)
+    m.add_argument("--log", metavar="FILE",
+                   help="also write the traffic pane's lines to the text file FILE, each with "
+                        "its time (appended to, flushed per line, UTF-8)")
+    m.add_argument("--log-decoded", action="store_true",
+                   help="with --log: each frame's reading after its hex, as the pane shows it "
+                        "(default: hex only)")
+    m.add_argument("--log-rotate-mb", type=_bounded(0, 1e6, "MB"), metavar="N",
+                   help="with --log: begin a new file past N MB (FILE.1 the newest older one)")
+    m.add_argument("--log-keep", type=int, default=5, metavar="K",
+                   help="with --log-rotate-mb: the older files kept (default 5)")
     m.set_defaults(run=cmd_monitor)
 
     s = sub.add_parser(

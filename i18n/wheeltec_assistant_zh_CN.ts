@@ -1777,6 +1777,111 @@ Text: characters with a line ending.</source>
     </message>
 </context>
 <context>
+    <name>TextLog</name>
+    <message>
+        <source>{n} line(s) came too fast to be logged</source>
+        <translation>{n} 行来得太快，未能写入日志</translation>
+    </message>
+    <message>
+        <source>The text log {path} stopped: {reason}</source>
+        <translation>文本日志 {path} 已停止：{reason}</translation>
+    </message>
+</context>
+<context>
+    <name>TextLogControls</name>
+    <message>
+        <source>Log to text file…</source>
+        <translation>记录到文本文件…</translation>
+    </message>
+    <message>
+        <source>Write every line of the traffic pane to a text file, with its time</source>
+        <translation>把收发窗格的每一行连同时间写入文本文件</translation>
+    </message>
+    <message>
+        <source>Cannot write the text log {path}: {reason}</source>
+        <translation>无法写入文本日志 {path}：{reason}</translation>
+    </message>
+    <message>
+        <source>log started{port}</source>
+        <translation>日志开始{port}</translation>
+    </message>
+    <message>
+        <source>Logging to {path}</source>
+        <translation>正在记录到 {path}</translation>
+    </message>
+    <message>
+        <source>log stopped</source>
+        <translation>日志停止</translation>
+    </message>
+    <message>
+        <source>Text log closed: {n} line(s) in {path}</source>
+        <translation>文本日志已关闭：{path} 中共 {n} 行</translation>
+    </message>
+    <message>
+        <source>port lost: {reason}</source>
+        <translation>端口丢失：{reason}</translation>
+    </message>
+    <message>
+        <source>port back: {device}</source>
+        <translation>端口恢复：{device}</translation>
+    </message>
+    <message>
+        <source>Text log</source>
+        <translation>文本日志</translation>
+    </message>
+</context>
+<context>
+    <name>TextLogDialog</name>
+    <message>
+        <source>Log to text file</source>
+        <translation>记录到文本文件</translation>
+    </message>
+    <message>
+        <source>Browse…</source>
+        <translation>浏览…</translation>
+    </message>
+    <message>
+        <source>Hex only</source>
+        <translation>仅十六进制</translation>
+    </message>
+    <message>
+        <source>Hex and the decoded reading, as the pane shows</source>
+        <translation>十六进制加解码读数（与窗格所示相同）</translation>
+    </message>
+    <message>
+        <source>Begin a new file past</source>
+        <translation>超过此大小另起新文件</translation>
+    </message>
+    <message>
+        <source> MB</source>
+        <translation> MB</translation>
+    </message>
+    <message>
+        <source> older files kept</source>
+        <translation> 个旧文件保留</translation>
+    </message>
+    <message>
+        <source>File (appended to):</source>
+        <translation>文件（追加写入）：</translation>
+    </message>
+    <message>
+        <source>Lines:</source>
+        <translation>内容：</translation>
+    </message>
+    <message>
+        <source>Size:</source>
+        <translation>大小：</translation>
+    </message>
+    <message>
+        <source>Start logging</source>
+        <translation>开始记录</translation>
+    </message>
+    <message>
+        <source>Text files (*.txt *.log);;All files (*)</source>
+        <translation>文本文件 (*.txt *.log);;所有文件 (*)</translation>
+    </message>
+</context>
+<context>
     <name>TransportBar</name>
     <message>
         <source>max</source>

@@ -25,7 +25,7 @@ from .boundary import qt_override, report_failure
 from .retranslating import Retranslating
 
 VIEW_ROWS = 5_000  # the view's scrollback (capture to a file for long sessions)
-STRAY_ROW_BYTES = 32  # long stray runs wrap, xxd-like
+from ..session.text_log import STRAY_ROW_BYTES  # long stray runs wrap, xxd-like (as the text log)
 LAYOUT_CACHE = 400  # laid-out rows kept: a few screens' worth
 
 

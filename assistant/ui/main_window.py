@@ -41,6 +41,7 @@ from .receive_pane import ReceivePane
 from .retranslating import Retranslating
 from .steady import make_steady, set_steady_text
 from .send_pane import SendPane
+from .text_log_controls import TextLogControls
 from .side_dock import DockBody
 
 # The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
@@ -129,6 +130,7 @@ class MainWindow(Retranslating, QMainWindow):
         # Record and Marker beside the tabs (in sight on every tab, in room the row has
         # spare), the replay's transport under them (assistant.capture is imported later)
         self.capture = CaptureControls(self)
+        self.text_log = TextLogControls(self)  # File → Log to text file…
         self.tabs.setCornerWidget(self.capture.record_bar, Qt.Corner.TopRightCorner)
         layout.addWidget(self.tabs, 1)
         # under the tabs, as a player's transport: opening a capture does not move the tabs
@@ -215,6 +217,7 @@ class MainWindow(Retranslating, QMainWindow):
     def _build_menus(self) -> None:
         self.file_menu = self.menuBar().addMenu("")
         self.capture.add_to_menu(self.file_menu)
+        self.text_log.add_to_menu(self.file_menu)
         self.quit_action = QAction(self, shortcut=QKeySequence.StandardKey.Quit)
         self.quit_action.triggered.connect(self.close)
         self.file_menu.addAction(self.quit_action)
@@ -258,6 +261,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.doctor_action.setText(self.tr("Why is there no &port?"))
         self.receive_pane.retranslate()
         self.capture.retranslate()
+        self.text_log.retranslate()
         if hasattr(self, "_status_view"):
             self.update_status()
 
@@ -314,6 +318,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.receive_pane.set_link_state(status.state, self.session.log.link_seq)
         self.send_pane.set_link_open(status.state == LinkState.OPEN)
         self.health.set_link_open(status.state == LinkState.OPEN)  # else no data: grey
+        self.text_log.link_status(status)  # a lost port is an event line; the log goes on
         if status.state == LinkState.OPEN:
             self.settings.setValue("port/lastUrl", status.url)
             # a port that names its model (sim://mec, a capture's header) sets the drive panel's
@@ -379,6 +384,7 @@ class MainWindow(Retranslating, QMainWindow):
             # the next step would take about as long as this one
             if not more or not items or taken >= DRAIN_SLICE or 2 * now - step_start > deadline:
                 break
+        self.text_log.follow()  # the pane's lines, paused or not, to the text log if one runs
         if self.tabs.currentWidget() is not self.splitter:
             self.session.catch_up()  # the plots or the path sample the series at this tick
         if pull:
@@ -606,6 +612,7 @@ class MainWindow(Retranslating, QMainWindow):
         finally:
             self.controller.close()
         self.capture.shutdown()  # the recording's file closed, an export finished
+        self.text_log.shutdown()
         if self._owns_watcher:
             self.watcher.stop()
         self.port_bar.shutdown()
