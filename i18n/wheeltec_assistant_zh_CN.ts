@@ -828,6 +828,76 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
 </context>
 <context>
+    <name>MacroDialog</name>
+    <message>
+        <source>WHEELTEC frame (auto BCC)</source>
+        <translation>WHEELTEC 帧（自动 BCC）</translation>
+    </message>
+    <message>
+        <source>Raw hex</source>
+        <translation>十六进制</translation>
+    </message>
+    <message>
+        <source>Text</source>
+        <translation>文本</translation>
+    </message>
+    <message>
+        <source> ms</source>
+        <translation> ms</translation>
+    </message>
+    <message>
+        <source>no: once per click</source>
+        <translation>否：每次点击发送一次</translation>
+    </message>
+    <message>
+        <source>Sent again at this interval from a click until you click it again, STOP, Space or Esc</source>
+        <translation>点击后按此间隔反复发送，直到再次点击、按“停止”、空格或 Esc</translation>
+    </message>
+    <message>
+        <source>Name:</source>
+        <translation>名称：</translation>
+    </message>
+    <message>
+        <source>Sends:</source>
+        <translation>发送：</translation>
+    </message>
+    <message>
+        <source>Bytes:</source>
+        <translation>字节：</translation>
+    </message>
+    <message>
+        <source>Repeat every:</source>
+        <translation>重复间隔：</translation>
+    </message>
+</context>
+<context>
+    <name>Macros</name>
+    <message>
+        <source>A macro needs a name.</source>
+        <translation>宏需要一个名称。</translation>
+    </message>
+    <message>
+        <source>A macro&apos;s name is one line of at most {n} characters.</source>
+        <translation>宏名称须为一行，最多 {n} 个字符。</translation>
+    </message>
+    <message>
+        <source>A macro repeats every {low} to {high} ms (0: once).</source>
+        <translation>宏的重复间隔为 {low} 到 {high} ms（0：只发一次）。</translation>
+    </message>
+    <message>
+        <source>nothing to send</source>
+        <translation>没有要发送的内容</translation>
+    </message>
+    <message>
+        <source>A macro named &apos;{name}&apos; exists already.</source>
+        <translation>已有名为“{name}”的宏。</translation>
+    </message>
+    <message>
+        <source>There is no macro named &apos;{name}&apos;.</source>
+        <translation>没有名为“{name}”的宏。</translation>
+    </message>
+</context>
+<context>
     <name>MainWindow</name>
     <message>
         <source>WHEELTEC Serial Assistant</source>
@@ -1576,14 +1646,6 @@ Text: characters with a line ending.</source>
         <translation>最近发送过的 {limit} 条不同内容；选择一条可放回输入框</translation>
     </message>
     <message>
-        <source>Save…</source>
-        <translation>保存…</translation>
-    </message>
-    <message>
-        <source>Save the entry as a quick-send button</source>
-        <translation>将输入内容保存为快捷发送按钮</translation>
-    </message>
-    <message>
         <source>History</source>
         <translation>历史</translation>
     </message>
@@ -1652,6 +1714,14 @@ Text: characters with a line ending.</source>
         <translation>循环发送已停止：正在发送文件。</translation>
     </message>
     <message>
+        <source>Repeat stopped: the macro was changed.</source>
+        <translation>重复发送已停止：宏已被修改。</translation>
+    </message>
+    <message>
+        <source>Repeat of “{name}” stopped.</source>
+        <translation>“{name}”的重复发送已停止。</translation>
+    </message>
+    <message>
         <source>Stop</source>
         <translation>停止</translation>
     </message>
@@ -1712,8 +1782,36 @@ Text: characters with a line ending.</source>
         <translation>已停止：停止按钮、空格或 Esc。</translation>
     </message>
     <message>
+        <source>every {ms} ms from a click until it is clicked again, STOP, Space or Esc</source>
+        <translation>点击后每 {ms} ms 发送一次，直到再次点击、按“停止”、空格或 Esc</translation>
+    </message>
+    <message>
+        <source>Save as macro</source>
+        <translation>保存为宏</translation>
+    </message>
+    <message>
+        <source>Edit macro</source>
+        <translation>编辑宏</translation>
+    </message>
+    <message>
+        <source>Rename macro</source>
+        <translation>重命名宏</translation>
+    </message>
+    <message>
+        <source>New name:</source>
+        <translation>新名称：</translation>
+    </message>
+    <message>
         <source>Open a port first: nothing was sent.</source>
         <translation>请先打开串口：未发送任何数据。</translation>
+    </message>
+    <message>
+        <source>Save as macro…</source>
+        <translation>保存为宏…</translation>
+    </message>
+    <message>
+        <source>Save the entry as a macro: a quick-send button, sent once or again every N ms (right-click a macro to edit, rename, move or remove it)</source>
+        <translation>把输入内容保存为宏：一个快捷发送按钮，发送一次或每 N ms 重复发送（右键点击宏可编辑、重命名、移动或删除）</translation>
     </message>
     <message>
         <source>Ticked, Send sends the entry again and again at this interval; it stops when you untick it, on Stop, when the entry becomes invalid or the link closes</source>
@@ -1764,16 +1862,24 @@ Text: characters with a line ending.</source>
         <translation>已发送 {count} 条</translation>
     </message>
     <message>
+        <source>Edit…</source>
+        <translation>编辑…</translation>
+    </message>
+    <message>
+        <source>Rename…</source>
+        <translation>重命名…</translation>
+    </message>
+    <message>
+        <source>Move left</source>
+        <translation>左移</translation>
+    </message>
+    <message>
+        <source>Move right</source>
+        <translation>右移</translation>
+    </message>
+    <message>
         <source>Remove “{name}”</source>
         <translation>删除“{name}”</translation>
-    </message>
-    <message>
-        <source>Save quick-send</source>
-        <translation>保存快捷发送</translation>
-    </message>
-    <message>
-        <source>Name of the button:</source>
-        <translation>按钮名称：</translation>
     </message>
 </context>
 <context>

@@ -25,6 +25,7 @@ from ..protocol.compose import (ENCODINGS, ComposeError, Composition, LineEnding
 from ..messages import as_text
 from ..translation import system_language
 from ..protocol.hextext import format_hex
+from ..session.macros import Macro, MacroError, load_macros, moved, put, removed, renamed
 from ..session.outgoing import (DEFAULT_BAUD, MAX_CHARACTER_DELAY_MS, Activity, Outgoing, Source,
                                 StopCause, Transmission)
 from .palette import BAD, SENT
@@ -68,7 +69,11 @@ class SendPane(Retranslating, QWidget):
         self._composition: Composition | None = None
         self._error: ComposeError | None = None
         self._history: list[tuple[SendEntry, bytes]] = []  # most recent first, distinct bytes
-        self._quick_sends: list[tuple[str, SendEntry]] = []  # the user's, in saving order
+        self._quick_sends: list[Macro] = []  # the user's macros, in their order
+        # A repeating macro being sent (on the repeat's timer, in place of the box's entry)
+        self._repeat_macro: Macro | None = None
+        self._repeat_macro_data = b""
+        self.macro_dialog = None  # the open "Save as macro…" or "Edit…" dialog
         self._repeat_count = 0
         self._showing_port_hint = False
         self._repeat = QTimer(self)
@@ -100,8 +105,10 @@ class SendPane(Retranslating, QWidget):
         self.history_combo.setToolTip(self.tr(
             "The last {limit} distinct payloads sent; pick one to put it back in the box").format(
             limit=HISTORY_LIMIT))
-        self.save_button.setText(self.tr("Save…"))
-        self.save_button.setToolTip(self.tr("Save the entry as a quick-send button"))
+        self.save_button.setText(self.tr("Save as macro…"))
+        self.save_button.setToolTip(self.tr("Save the entry as a macro: a quick-send button, "
+                                            "sent once or again every N ms (right-click a "
+                                            "macro to edit, rename, move or remove it)"))
         self.history_label.setText(self.tr("History"))
         self.quick_label.setText(self.tr("Quick send"))
         self.delay_label.setText(self.tr("Delay between bytes:"))
@@ -202,8 +209,6 @@ class SendPane(Retranslating, QWidget):
         self.quick_bar.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
         self.quick_bar.setContentsMargins(0, 0, 0, 0)
         self.save_button = QToolButton(objectName="saveQuickSendButton")
-        self.save_button.setText(self.tr("Save…"))
-        self.save_button.setToolTip(self.tr("Save the entry as a quick-send button"))
 
         top = QHBoxLayout()
         top.addWidget(self.mode_combo)
@@ -264,7 +269,7 @@ class SendPane(Retranslating, QWidget):
         self.repeat_check.toggled.connect(self._on_repeat_toggled)
         self.repeat_interval.valueChanged.connect(self._repeat.setInterval)
         self.history_combo.activated.connect(self._on_history_picked)
-        self.save_button.clicked.connect(self._ask_quick_send_name)
+        self.save_button.clicked.connect(self._ask_macro)
         self.character_delay.valueChanged.connect(self._on_character_delay_changed)
         self.file_button.clicked.connect(self._ask_file)
         self.cancel_button.clicked.connect(lambda: self._cancel_transmission(
@@ -398,7 +403,90 @@ class SendPane(Retranslating, QWidget):
 
     def quick_sends(self) -> list[tuple[str, SendEntry]]:
         """Every quick-send button, presets first."""
-        return self._presets() + list(self._quick_sends)
+        return self._presets() + [(m.name, m.entry) for m in self._quick_sends]
+
+    def macros(self) -> list[Macro]:
+        """The user's macros, in their order on the bar."""
+        return list(self._quick_sends)
+
+    def set_macros(self, macros: list[Macro]) -> None:
+        """Replace every macro (a session loaded); a repeating one that runs is stopped."""
+        if self._repeat_macro is not None:
+            self._stop_repeat(self.tr("Repeat stopped."))
+        self._quick_sends = list(macros)
+        self._store_quick_sends()
+        self._rebuild_quick_bar()
+
+    def set_history(self, entries: list[SendEntry]) -> None:
+        """Replace the history (a session loaded), most recent first."""
+        history: list[tuple[SendEntry, bytes]] = []
+        for entry in entries:
+            data = _payload_or_none(entry)
+            if data is not None and all(d != data for _, d in history):
+                history.append((entry, data))
+        self._history = history[:HISTORY_LIMIT]
+        self._store(HISTORY_KEY, [e.to_strings() for e, _ in self._history])
+        self._rebuild_history()
+
+    def save_macro(self, macro: Macro, replacing: str | None = None) -> None:
+        """Keep ``macro`` (in the place of ``replacing``, or of one of its name, else last);
+        MacroError when its name is another macro's."""
+        self._quick_sends = put(self._quick_sends, macro, replacing)
+        if self._repeat_macro is not None and self._repeat_macro.name in (macro.name, replacing):
+            self._stop_repeat(self.tr("Repeat stopped: the macro was changed."))
+        self._store_quick_sends()
+        self._rebuild_quick_bar()
+
+    def rename_macro(self, old: str, new: str) -> None:
+        self._quick_sends = renamed(self._quick_sends, old, new)
+        if self._repeat_macro is not None and self._repeat_macro.name == old:
+            self._repeat_macro = next(m for m in self._quick_sends if m.name == new.strip())
+        self._store_quick_sends()
+        self._rebuild_quick_bar()
+
+    def move_macro(self, name: str, step: int) -> None:
+        self._quick_sends = moved(self._quick_sends, name, step)
+        self._store_quick_sends()
+        self._rebuild_quick_bar()
+
+    def send_macro(self, name: str) -> bool:
+        """A click on a macro: sent once; or, for one that repeats, its repeat started (or,
+        if it is the one repeating, stopped)."""
+        macro = next((m for m in self._quick_sends if m.name == name), None)
+        if macro is None:
+            raise KeyError(name)
+        if not macro.repeats:
+            return self._send_entry(macro.entry)
+        if self._repeat_macro is not None and self._repeat_macro.name == name:
+            self._stop_repeat(self.tr("Repeat of “{name}” stopped.").format(name=name))
+            return True
+        if not self._link_open:
+            self._say(self.tr("Open a port first: nothing was sent."))
+            self._rebuild_macro_checks()
+            return False
+        try:
+            data = macro.composition().data
+        except ComposeError as e:
+            self._say(as_text(e.message, QCoreApplication.translate), bad=True)
+            return False
+        if self._transmission is not None and self._transmission_source is Source.FILE:
+            self._say(self.tr("Something is still being sent: cancel it first."), bad=True)
+            self._rebuild_macro_checks()
+            return False
+        if self._repeat.isActive() or self.repeat_check.isChecked():
+            # one stream at a time: their bytes must not interleave
+            self._stop_repeat(self.tr("Repeat stopped."))
+        self._repeat_macro, self._repeat_macro_data = macro, data
+        self._repeat_count = 0
+        self._remember(macro.entry, data)
+        self._repeat.start(macro.period_ms)
+        self._rebuild_macro_checks()
+        self._repeat_tick()  # the first one now
+        return True
+
+    def repeating_macro(self) -> str | None:
+        """The name of the macro whose repeat runs, or None."""
+        return self._repeat_macro.name if self._repeat_macro is not None else None
 
     def quick_send(self, name: str) -> bool:
         """Send the quick-send called ``name`` at once, if the link is open."""
@@ -407,26 +495,22 @@ class SendPane(Retranslating, QWidget):
                 return self._send_entry(entry)
         raise KeyError(name)
 
-    def save_quick_send(self, name: str) -> bool:
-        """Keep the entry in the box as a quick-send button; a saved one of the same name is
-        replaced.  Only a valid, non-empty entry can be saved."""
-        name = name.strip()
-        if not name or self._composition is None or self._composition.empty:
+    def save_quick_send(self, name: str, period_ms: int = 0) -> bool:
+        """Keep the entry in the box as a macro (sent once, or every ``period_ms``); a saved
+        one of the same name is replaced.  Only a valid, non-empty entry can be saved."""
+        if self._composition is None or self._composition.empty:
             return False
-        entry = self.entry()
-        for i, (label, _) in enumerate(self._quick_sends):
-            if label == name:
-                self._quick_sends[i] = (name, entry)
-                break
-        else:
-            self._quick_sends.append((name, entry))
-        self._store_quick_sends()
-        self._rebuild_quick_bar()
+        try:
+            self.save_macro(Macro(name, self.entry(), period_ms))
+        except MacroError:
+            return False
         return True
 
     def remove_quick_send(self, name: str) -> None:
-        """Forget a saved quick-send (presets cannot be removed)."""
-        self._quick_sends = [(n, e) for n, e in self._quick_sends if n != name]
+        """Forget a saved macro (presets cannot be removed)."""
+        if self._repeat_macro is not None and self._repeat_macro.name == name:
+            self._stop_repeat(self.tr("Repeat stopped."))
+        self._quick_sends = removed(self._quick_sends, name)
         self._store_quick_sends()
         self._rebuild_quick_bar()
 
@@ -475,7 +559,7 @@ class SendPane(Retranslating, QWidget):
             self.meaning.setText(comp.describe(self._lang) or self._plain_meaning(entry, comp))
             self.detail.setCurrentWidget(self.meaning)
         self.preview.setToolTip(format_hex(comp.data) if comp is not None else "")
-        if self._repeat.isActive() and (comp is None or comp.empty):
+        if self._repeat.isActive() and self._repeat_macro is None and (comp is None or comp.empty):
             self._stop_repeat(self.tr("Repeat stopped: the entry is not valid."))
         self._update_controls()
 
@@ -696,6 +780,8 @@ class SendPane(Retranslating, QWidget):
                   .format(ms=self.repeat_interval.value()))
 
     def _start_repeat(self, comp: Composition) -> None:
+        if self._repeat_macro is not None:  # the box's repeat takes the timer over
+            self._stop_repeat(self.tr("Repeat stopped."))
         self._repeat_count = 0
         self._remember(self.entry(), comp.data)  # once, not on every tick
         self._repeat.start(self.repeat_interval.value())
@@ -703,22 +789,34 @@ class SendPane(Retranslating, QWidget):
 
     @Slot()
     def _repeat_tick(self) -> None:
-        comp = self._sendable()
-        if comp is None:
+        macro = self._repeat_macro
+        if macro is not None:
+            data = self._repeat_macro_data if self._link_open else None
+            period_s = macro.period_ms / 1000.0
+        else:
+            comp = self._sendable()
+            data = comp.data if comp is not None else None
+            period_s = self.repeat_interval.value() / 1000.0
+        if data is None:
             self._stop_repeat(self.tr("Repeat stopped."))
             return
-        self.outgoing.show(Activity(Source.REPEAT, comp.data,
-                                    self.repeat_interval.value() / 1000.0))
+        self.outgoing.show(Activity(Source.REPEAT, data, period_s, name=macro.name if macro
+                                    else ""))
         if self._transmission is not None:
             return  # the last one is still going out byte by byte: this tick is skipped
-        if not self._paced(comp.data, Source.REPEAT):
-            self._emit(comp.data, Source.REPEAT)
+        if not self._paced(data, Source.REPEAT):
+            self._emit(data, Source.REPEAT)
         self._repeat_count += 1
         self._say(self.tr("Sent {count} times.").format(count=self._repeat_count))
 
     def _stop_repeat(self, reason: str) -> None:
         self._repeat.stop()
         self.repeat_check.setChecked(False)  # (ends the repeat's activity, and its pacing)
+        if self._repeat_macro is not None:
+            self._repeat_macro = None
+            if self._transmission is not None and self._transmission_source is Source.REPEAT:
+                self._end_transmission()
+            self._rebuild_macro_checks()
         self.outgoing.end(Source.REPEAT)
         self._say(reason)
 
@@ -772,21 +870,42 @@ class SendPane(Retranslating, QWidget):
             bar.widgetForAction(action).setAutoRaise(False)
         if self._quick_sends:
             bar.addSeparator()
-        for name, entry in self._quick_sends:
-            action = self._quick_action(name, entry)
+        for macro in self._quick_sends:
+            name = macro.name
+            action = self._quick_action(name, macro.entry, macro)
             action.setObjectName(f"quickSend:{name}")
             bar.addAction(action)
             # Not button.addAction: a tool button with actions grows a press-and-hold menu.
             button = bar.widgetForAction(action)
             button.setAutoRaise(False)  # flat text does not look clickable
-            remove = QAction(self.tr("Remove “{name}”").format(name=name), button)
-            remove.setObjectName("removeQuickSend")
-            remove.triggered.connect(lambda _=False, n=name: self.remove_quick_send(n))
+            menu = []
+            for key, text, slot in (
+                    ("editMacro", self.tr("Edit…"), lambda _=False, n=name: self._ask_edit(n)),
+                    ("renameMacro", self.tr("Rename…"),
+                     lambda _=False, n=name: self._ask_rename(n)),
+                    ("moveMacroLeft", self.tr("Move left"),
+                     lambda _=False, n=name: self.move_macro(n, -1)),
+                    ("moveMacroRight", self.tr("Move right"),
+                     lambda _=False, n=name: self.move_macro(n, 1)),
+                    ("removeQuickSend", self.tr("Remove “{name}”").format(name=name),
+                     lambda _=False, n=name: self.remove_quick_send(n))):
+                item = QAction(text, button)
+                item.setObjectName(key)
+                item.triggered.connect(slot)
+                menu.append(item)
             button.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
             button.customContextMenuRequested.connect(
-                lambda pos, b=button, r=remove: self._show_menu(b, pos, [r]))
+                lambda pos, b=button, m=menu: self._show_menu(b, pos, m))
+        self._rebuild_macro_checks()
 
-    def _quick_action(self, name: str, entry: SendEntry) -> QAction:
+    def _rebuild_macro_checks(self) -> None:
+        """A repeating macro's button is pressed in while its repeat runs."""
+        running = self.repeating_macro()
+        for action in self.quick_bar.actions():
+            if action.isCheckable():
+                action.setChecked(action.objectName() == f"quickSend:{running}")
+
+    def _quick_action(self, name: str, entry: SendEntry, macro: Macro | None = None) -> QAction:
         action = QAction(name, self.quick_bar)
         try:
             comp = compose(entry)
@@ -795,20 +914,54 @@ class SendPane(Retranslating, QWidget):
                 tip += "\n" + comp.describe(self._lang)
         except ComposeError as e:
             tip = as_text(e.message, QCoreApplication.translate)
+        if macro is not None and macro.repeats:
+            action.setCheckable(True)
+            tip += "\n" + self.tr("every {ms} ms from a click until it is clicked again, STOP, "
+                                  "Space or Esc").format(ms=macro.period_ms)
         action.setToolTip(f"{name}\n{tip}")
-        action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
+        if macro is not None:
+            action.triggered.connect(lambda _=False, n=name: self.send_macro(n))
+        else:
+            action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
         return action
 
     def _show_menu(self, widget: QWidget, pos: QPoint, actions: list[QAction]) -> None:
         QMenu.exec(actions, widget.mapToGlobal(pos), None, widget)
 
     @Slot()
-    def _ask_quick_send_name(self) -> None:
-        name, ok = QInputDialog.getText(self, self.tr("Save quick-send"),
-                                        self.tr("Name of the button:"),
-                                        text=self.input.text().strip()[:24])
-        if ok:
-            self.save_quick_send(name)
+    def _ask_macro(self) -> None:
+        """Save as macro…: the dialog, with the box's entry and its repeat interval if ticked."""
+        if self._composition is None or self._composition.empty:
+            return
+        period = self.repeat_interval.value() if self.repeat_check.isChecked() else 0
+        self._open_macro_dialog(Macro(self.input.text().strip()[:24] or "macro", self.entry(),
+                                      period), self.tr("Save as macro"), None)
+
+    def _ask_edit(self, name: str) -> None:
+        macro = next((m for m in self._quick_sends if m.name == name), None)
+        if macro is not None:
+            self._open_macro_dialog(macro, self.tr("Edit macro"), name)
+
+    def _open_macro_dialog(self, macro: Macro, title: str, replacing: str | None) -> None:
+        from .macro_dialog import MacroDialog
+        dialog = self.macro_dialog = MacroDialog(self, macro, title=title)
+
+        def done() -> None:
+            try:
+                self.save_macro(dialog.result_macro, replacing)
+            except MacroError as e:
+                self._say(as_text(e.args[0], QCoreApplication.translate), bad=True)
+        dialog.accepted.connect(done)
+        dialog.open()
+
+    def _ask_rename(self, name: str) -> None:
+        new, ok = QInputDialog.getText(self, self.tr("Rename macro"), self.tr("New name:"),
+                                       text=name)
+        if ok and new.strip() != name:
+            try:
+                self.rename_macro(name, new)
+            except MacroError as e:
+                self._say(as_text(e.args[0], QCoreApplication.translate), bad=True)
 
     # -- settings ---------------------------------------------------------------------------
 
@@ -821,17 +974,12 @@ class SendPane(Retranslating, QWidget):
                 out.append((entry, data))  # type: ignore[arg-type]
         return out[:HISTORY_LIMIT]
 
-    def _load_quick_sends(self) -> list[tuple[str, SendEntry]]:
-        out = []
-        for row in self._load(QUICK_SENDS_KEY):
-            entry = _entry_or_none(row)
-            name = row.get("name", "").strip()
-            if entry is not None and name:
-                out.append((name, entry))
-        return out
+    def _load_quick_sends(self) -> list[Macro]:
+        return load_macros(self._load(QUICK_SENDS_KEY))
 
     def _store_quick_sends(self) -> None:
-        self._store(QUICK_SENDS_KEY, [{"name": n, **e.to_strings()} for n, e in self._quick_sends])
+        self._store(QUICK_SENDS_KEY, [{k: str(v) for k, v in m.to_dict().items()}
+                                      for m in self._quick_sends])
 
     def _load(self, key: str) -> list[dict[str, str]]:
         s = self._settings
@@ -841,7 +989,8 @@ class SendPane(Retranslating, QWidget):
             rows = []
             for i in range(n):
                 s.setArrayIndex(i)
-                rows.append({k: str(s.value(k)) for k in ("name",) + _ENTRY_KEYS if s.contains(k)})
+                rows.append({k: str(s.value(k)) for k in ("name", "period_ms") + _ENTRY_KEYS
+                             if s.contains(k)})
             s.endArray()
         finally:
             s.endGroup()
