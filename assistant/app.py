@@ -125,8 +125,18 @@ def close_down(app, window, timers, on_commit) -> None:
     QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
 
 
+def saved_session(name: str):
+    """The session (session/profiles.Profile) the window saved as ``name``, read from its
+    settings for the command line's ``--session``; ProfileError when there is none, and
+    ImportError without PySide6 (QSettings is where the window keeps them)."""
+    from PySide6.QtCore import QSettings
+
+    from .session.profiles import ProfileBook
+    return ProfileBook(QSettings(ORGANIZATION, APPLICATION)).get(name)
+
+
 def run_window(port: str | None = None, lang: str | None = None,
-               argv: list[str] | None = None) -> int:
+               argv: list[str] | None = None, session: str | None = None) -> int:
     from .logfile import start_window_log
 
     # First, before Qt loads its platform plugin and before the exit guards chain onto the
@@ -148,6 +158,13 @@ def run_window(port: str | None = None, lang: str | None = None,
     app.setWindowIcon(window_icon())
     app.setDesktopFileName("wheeltec-assistant")  # Wayland docks match the window to its entry
     settings = QSettings()
+    if session is not None:  # --session NAME: a name that is not saved is said before any window
+        from .exit_status import BAD_INPUT
+        from .session.profiles import ProfileBook
+        book = ProfileBook(settings)
+        if session not in book:
+            print(f"wheeltec-assistant: error: {book.unknown(session)}", file=sys.stderr)
+            return BAD_INPUT
     lang = lang or settings.value("ui/language") or system_language()
     # SIGTERM, SIGHUP (the terminal that started us closed), SIGQUIT, every other signal that
     # would end the process (link/safety.py), Windows' console events: the guards have closed
@@ -174,6 +191,8 @@ def run_window(port: str | None = None, lang: str | None = None,
     forget_suspension = stop_everything_when_suspended(window)
     settle_memory()
     startup_probe.install(window)  # bench/startup.py's, only when asked for
+    if session is not None:
+        window.sessions.load(session)
     window.show()
     if port:
         window.port_bar.select_url(port)

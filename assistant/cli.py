@@ -351,10 +351,60 @@ EXIT_LINK = PORT  # the port could not be opened or went away
 
 def _line_settings(args: argparse.Namespace):
     from .link import LineSettings
+    _apply_session(args)
     try:
-        return LineSettings(args.port, baud=args.baud)
+        return LineSettings(args.port, baud=args.baud, **getattr(args, "session_line", {}))
     except ValueError as e:
         raise UsageError(str(e)) from None
+
+
+DEFAULT_BAUD, DEFAULT_RATE_HZ = 115200, 20.0
+
+
+def _apply_session(args: argparse.Namespace) -> None:
+    """``--session NAME`` (monitor, send): what the window saved under that name fills what
+    the command line leaves out (the port, the baud rate and line settings; send's command
+    rate and preamble).  An unknown name is bad input, said in one line."""
+    if getattr(args, "session_applied", False):
+        return
+    args.session_applied = True
+    name = getattr(args, "session", None)
+    profile = _saved_session(name) if name is not None else None
+    if args.port is None:
+        if profile is None:
+            raise UsageError("give a PORT, or --session NAME")
+        if not profile.url:
+            raise UsageError(f"the session '{name}' names no port; give a PORT")
+        args.port = profile.url
+    if args.baud is None:
+        args.baud = (profile.baud if profile is not None else None) or DEFAULT_BAUD
+    if profile is not None:
+        line = {k: profile.port[k] for k in ("data_bits", "parity", "stop_bits", "flow", "dtr",
+                                             "rts") if k in profile.port}
+        for k in ("data_bits",):
+            if k in line:
+                line[k] = int(line[k])
+        if "stop_bits" in line:
+            line["stop_bits"] = float(line["stop_bits"])
+        for k in ("dtr", "rts"):
+            if k in line:
+                line[k] = str(line[k]).lower() in ("true", "1")
+        args.session_line = line
+    if hasattr(args, "rate"):
+        if args.rate is None:
+            args.rate = (float(profile.command_rate_hz) if profile is not None
+                         and profile.command_rate_hz else DEFAULT_RATE_HZ)
+        if profile is not None and profile.preamble:
+            args.preamble = True
+
+
+def _saved_session(name: str):
+    """The session the window saved as ``name`` (in its settings: see app.saved_session)."""
+    from .app import saved_session
+    try:
+        return saved_session(name)  # ProfileError (a ValueError): one line, status 2
+    except ImportError:
+        raise UsageError("--session reads the window's settings, which need PySide6") from None
 
 
 class _Reporter:
@@ -466,10 +516,11 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .link.safety import Terminated, raise_if_terminated
     install_exit_guards()
     from .capture.cli import finish_recording, start_recording
+    settings = _line_settings(args)
     reporter = _Reporter(out, args.json, args.lang)
     reporter.text_log = _start_text_log(args)
     replay = args.port.lower().startswith("replay://")  # a capture takes no stop frame
-    link = Link(_line_settings(args), reporter, reconnect=not args.no_reconnect,
+    link = Link(settings, reporter, reconnect=not args.no_reconnect,
                 zero_on_close=not (args.no_stop_frame or replay))
     recorder = start_recording(args.record, link)
     terminated = None
@@ -618,8 +669,9 @@ def cmd_send(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from .link import Link, install_exit_guards
     from .link.safety import Terminated, on_suspension, raise_if_terminated, signal_name
     install_exit_guards()
+    settings = _line_settings(args)
     reporter = _SendReporter(out, args.duration, args.reconnect_for)
-    link = Link(_line_settings(args), reporter, reconnect=args.reconnect_for > 0,
+    link = Link(settings, reporter, reconnect=args.reconnect_for > 0,
                 command_rate=args.rate, preamble=args.preamble)
     reporter.link = link
     suspended: list[int] = []
@@ -765,6 +817,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lang", dest="ui_lang", choices=("en", "zh"),
                    help="with no command: the window's language (default: as last time, "
                         "else the system's)")
+    p.add_argument("--session", dest="window_session", metavar="NAME",
+                   help="with no command: load this session saved in the window (File → "
+                        "Sessions)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_ArgParser)
 
     d = sub.add_parser(
@@ -804,8 +859,12 @@ def build_parser() -> argparse.ArgumentParser:
                     "socket://host:port) and decode everything the chassis says, one line per "
                     "frame, until Ctrl-C or --duration; then a summary with the measured rate. "
                     "A stop frame is sent when the port closes.")
-    m.add_argument("port", metavar="PORT")
-    m.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
+    m.add_argument("port", metavar="PORT", nargs="?",
+                   help="the port (may be left out with --session)")
+    m.add_argument("--baud", type=_baud, help="baud rate (default 115200)")
+    m.add_argument("--session", metavar="NAME",
+                   help="a session saved in the window (File → Sessions): its port, baud rate "
+                        "and line settings, where not given here")
     m.add_argument("--json", action="store_true",
                    help="one JSON object per line (as decode --json, plus the host time t)")
     m.add_argument("--duration", type=_bounded(0, MAX_DURATION_S, "s"), metavar="S",
@@ -835,7 +894,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Stream the velocity command to PORT at --rate for --duration seconds, "
                     "then send zero and exit.  Ctrl-C stops at once, with zero.  Lift the "
                     "wheels first.")
-    s.add_argument("port", metavar="PORT")
+    s.add_argument("port", metavar="PORT", nargs="?",
+                   help="the port (may be left out with --session)")
+    s.add_argument("--session", metavar="NAME",
+                   help="a session saved in the window (File → Sessions): its port, baud rate, "
+                        "line settings, command rate and preamble, where not given here")
     s.add_argument("--vx", type=_finite_float, default=0.0, help="forward, m/s")
     s.add_argument("--vy", type=_finite_float, default=0.0, help="left, m/s (mecanum/omni)")
     s.add_argument("--vz", type=_finite_float, default=0.0,
@@ -847,9 +910,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--flag", type=_byte, default=0, help="flag byte (S-series: watchdog off)")
     s.add_argument("--duration", type=_bounded(0, MAX_DURATION_S, "s"), default=1.0, metavar="S",
                    help="seconds to drive (default 1, at most a week)")
-    s.add_argument("--rate", type=_bounded(0, MAX_RATE_HZ, "Hz"), default=20.0, metavar="HZ",
+    s.add_argument("--rate", type=_bounded(0, MAX_RATE_HZ, "Hz"), metavar="HZ",
                    help="frames per second (default 20, at most 1000)")
-    s.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
+    s.add_argument("--baud", type=_baud, help="baud rate (default 115200)")
     s.add_argument("--reconnect-for", type=_bounded(0, 3600, "s", low_open=False), default=10.0,
                    metavar="S",
                    help="if the port goes away while driving, keep trying to reopen it for S "
@@ -906,7 +969,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         args = parser.parse_args(argv)
         if not getattr(args, "run", None):
             from .app import run_window  # Qt is imported only when the window opens
-            return run_window(args.port, args.ui_lang)
+            more = {"session": args.window_session} if args.window_session is not None else {}
+            return run_window(args.port, args.ui_lang, **more)
         if out.stream is None:  # refused before a port is opened or a wheel turns
             raise OutputError(OSError(errno.EBADF, "it is closed (give it somewhere to go: "
                                                    "> /dev/null discards it)"))

@@ -1414,6 +1414,29 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
 </context>
 <context>
+    <name>Profiles</name>
+    <message>
+        <source>A session needs a name.</source>
+        <translation>会话需要一个名称。</translation>
+    </message>
+    <message>
+        <source>A session&apos;s name is at most {n} characters.</source>
+        <translation>会话名称最多 {n} 个字符。</translation>
+    </message>
+    <message>
+        <source>A session&apos;s name cannot hold control characters.</source>
+        <translation>会话名称不能包含控制字符。</translation>
+    </message>
+    <message>
+        <source>no session named &apos;{name}&apos; (saved: {saved})</source>
+        <translation>没有名为“{name}”的会话（已保存：{saved}）</translation>
+    </message>
+    <message>
+        <source>A session named &apos;{name}&apos; exists already.</source>
+        <translation>已有名为“{name}”的会话。</translation>
+    </message>
+</context>
+<context>
     <name>ReceivePane</name>
     <message>
         <source>Resume</source>
@@ -1880,6 +1903,73 @@ Text: characters with a line ending.</source>
     <message>
         <source>Remove “{name}”</source>
         <translation>删除“{name}”</translation>
+    </message>
+</context>
+<context>
+    <name>SessionMenu</name>
+    <message>
+        <source>Sessions</source>
+        <translation>会话</translation>
+    </message>
+    <message>
+        <source>Save session “{name}”</source>
+        <translation>保存会话“{name}”</translation>
+    </message>
+    <message>
+        <source>Save session</source>
+        <translation>保存会话</translation>
+    </message>
+    <message>
+        <source>Save session as…</source>
+        <translation>会话另存为…</translation>
+    </message>
+    <message>
+        <source>Rename session…</source>
+        <translation>重命名会话…</translation>
+    </message>
+    <message>
+        <source>Delete session…</source>
+        <translation>删除会话…</translation>
+    </message>
+    <message>
+        <source>(no session saved yet)</source>
+        <translation>（尚未保存任何会话）</translation>
+    </message>
+    <message>
+        <source>Session “{name}” saved.</source>
+        <translation>会话“{name}”已保存。</translation>
+    </message>
+    <message>
+        <source>Session “{name}” loaded; its port settings are used at the next Open.</source>
+        <translation>会话“{name}”已载入；其串口设置在下次打开串口时生效。</translation>
+    </message>
+    <message>
+        <source>Session “{name}” loaded.</source>
+        <translation>会话“{name}”已载入。</translation>
+    </message>
+    <message>
+        <source>Session “{name}” deleted.</source>
+        <translation>会话“{name}”已删除。</translation>
+    </message>
+    <message>
+        <source>Name of the session:</source>
+        <translation>会话名称：</translation>
+    </message>
+    <message>
+        <source>Rename session</source>
+        <translation>重命名会话</translation>
+    </message>
+    <message>
+        <source>New name:</source>
+        <translation>新名称：</translation>
+    </message>
+    <message>
+        <source>Delete session</source>
+        <translation>删除会话</translation>
+    </message>
+    <message>
+        <source>Delete the session “{name}”?</source>
+        <translation>删除会话“{name}”？</translation>
     </message>
 </context>
 <context>

@@ -41,6 +41,7 @@ from .receive_pane import ReceivePane
 from .retranslating import Retranslating
 from .steady import make_steady, set_steady_text
 from .send_pane import SendPane
+from .session_menu import SessionMenu
 from .text_log_controls import TextLogControls
 from .side_dock import DockBody
 
@@ -206,6 +207,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.receive_pane.pause_button.toggled.connect(lambda _on: self._schedule_drain())
 
         self._restore()
+        self.sessions.restore_last()  # the last session used, as it was at the last close
         self.set_language(lang)  # the panes' field labels, and the catalogs if not yet in
         self.retranslate()
         self.update_status()
@@ -218,6 +220,8 @@ class MainWindow(Retranslating, QMainWindow):
         self.file_menu = self.menuBar().addMenu("")
         self.capture.add_to_menu(self.file_menu)
         self.text_log.add_to_menu(self.file_menu)
+        self.sessions = SessionMenu(self)  # File → Sessions (session/profiles.py)
+        self.sessions.add_to_menu(self.file_menu)
         self.quit_action = QAction(self, shortcut=QKeySequence.StandardKey.Quit)
         self.quit_action.triggered.connect(self.close)
         self.file_menu.addAction(self.quit_action)
@@ -262,6 +266,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.receive_pane.retranslate()
         self.capture.retranslate()
         self.text_log.retranslate()
+        self.sessions.retranslate()
         if hasattr(self, "_status_view"):
             self.update_status()
 
@@ -600,6 +605,7 @@ class MainWindow(Retranslating, QMainWindow):
         s.setValue("window/receiveSplitter", self.receive_pane.splitter.saveState())
         s.setValue("ui/language", self.lang)
         self.port_bar.save_state(s)
+        self.sessions.save_on_close()
         s.sync()
 
     def shutdown(self) -> None:
