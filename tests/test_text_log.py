@@ -291,3 +291,36 @@ def test_monitor_says_a_failed_log_once_and_monitors_on_with_status_4(tmp_path):
 def test_monitor_refuses_a_log_it_cannot_write_before_the_port_opens(tmp_path):
     run = monitor("--log", str(tmp_path / "gone" / "m.log"))
     assert run.returncode == 2 and "does not exist" in run.stderr and "open:" not in run.stderr
+
+
+def test_the_text_log_speaks_the_windows_language_as_the_pane_does(qtbot, tmp_path, qapp):
+    from PySide6.QtCore import QSettings
+
+    from assistant.link import LineSettings, LinkState
+    from assistant.link.hotplug import PortWatcher
+    from assistant.translation import Translations
+    from assistant.ui.main_window import MainWindow
+    translations = Translations(qapp)
+    w = MainWindow(QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat),
+                   watcher=PortWatcher(scan=lambda: [], interval_ms=1000),
+                   translations=translations)
+    qtbot.addWidget(w)
+    try:
+        w.show()
+        w.set_language("zh")
+        qapp.processEvents()  # the LanguageChange
+        assert w.text_log.action.text() == "记录到文本文件…"
+        path = tmp_path / "log.txt"
+        w.open_port(LineSettings("sim://diff"), True)
+        qtbot.waitUntil(lambda: state(w) == LinkState.OPEN, timeout=5000)
+        assert w.text_log.start(TextLogOptions(str(path)))
+        qtbot.waitUntil(lambda: len(lines_of(path)) > 5, timeout=5000)
+        w.text_log.stop()
+        got = lines_of(path)
+        assert got[0].endswith("## 日志开始: sim://diff") and got[-1].endswith("## 日志停止")
+        assert w.text_log._words().gap == "连接中断 {seconds} s"  # the pane's own words
+        assert all(" RX 7B " in line for line in got[1:-1])
+    finally:
+        w.close_port()
+        w.close()
+        translations.install("en")
