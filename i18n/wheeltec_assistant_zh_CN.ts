@@ -1908,8 +1908,8 @@ Text: characters with a line ending.</source>
 <context>
     <name>SessionMenu</name>
     <message>
-        <source>Sessions</source>
-        <translation>会话</translation>
+        <source>&amp;Sessions</source>
+        <translation>会话(&amp;S)</translation>
     </message>
     <message>
         <source>Save session “{name}”</source>
@@ -1986,8 +1986,8 @@ Text: characters with a line ending.</source>
 <context>
     <name>TextLogControls</name>
     <message>
-        <source>Log to text file…</source>
-        <translation>记录到文本文件…</translation>
+        <source>Log to &amp;text file…</source>
+        <translation>记录到文本文件(&amp;T)…</translation>
     </message>
     <message>
         <source>Write every line of the traffic pane to a text file, with its time</source>

@@ -154,7 +154,7 @@ def test_the_sessions_menu_fits_in_both_languages(qtbot, settings):
             size = w.minimumSizeHint().expandedTo(w.minimumSize())
             assert size.width() <= 1280 and size.height() <= 720, (lang, size)
             title = w.sessions.menu.title()
-            assert title == ("Sessions" if lang == "en" else "会话")
+            assert title == ("&Sessions" if lang == "en" else "会话(&S)")
     finally:
         translations.install("en")
         w.close()

@@ -309,7 +309,7 @@ def test_the_text_log_speaks_the_windows_language_as_the_pane_does(qtbot, tmp_pa
         w.show()
         w.set_language("zh")
         qapp.processEvents()  # the LanguageChange
-        assert w.text_log.action.text() == "记录到文本文件…"
+        assert w.text_log.action.text() == "记录到文本文件(&T)…"
         path = tmp_path / "log.txt"
         w.open_port(LineSettings("sim://diff"), True)
         qtbot.waitUntil(lambda: state(w) == LinkState.OPEN, timeout=5000)

@@ -44,7 +44,7 @@ class SessionMenu(QObject):
 
     def retranslate(self) -> None:
         if self.menu is not None:
-            self.menu.setTitle(self.tr("Sessions"))
+            self.menu.setTitle(self.tr("&Sessions"))
         self._rebuild()
 
     def _rebuild(self) -> None:

@@ -7,9 +7,10 @@ event line.  A write that fails ends the log, says why, and leaves the port alon
 """
 from __future__ import annotations
 
+import os
 import time
 
-from PySide6.QtCore import QCoreApplication, QObject, QSettings, Slot
+from PySide6.QtCore import QCoreApplication, QObject, QSettings, QStandardPaths, Slot
 from PySide6.QtGui import QAction
 from PySide6.QtWidgets import (QCheckBox, QDialog, QDialogButtonBox, QDoubleSpinBox,
                                QFileDialog, QFormLayout, QHBoxLayout, QLineEdit, QMessageBox,
@@ -24,6 +25,12 @@ from ..session.text_log import (DEFAULT_KEEP, DEFAULT_ROTATE_MB, MAX_KEEP, LineW
 SETTINGS_GROUP = "textLog"  # the dialog's last choices (the log itself is not restarted)
 
 
+def default_path() -> str:
+    """The first offer: a file in the Documents folder (as the recordings' folder is)."""
+    folder = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.DocumentsLocation)
+    return os.path.join(folder or os.path.expanduser("~"), "wheeltec-log.txt")
+
+
 class TextLogDialog(QDialog):
     """Where to log and how: the file (appended to), hex only or hex + decoded, and a size
     past which a new file is begun with K older ones kept."""
@@ -33,7 +40,7 @@ class TextLogDialog(QDialog):
         self.setObjectName("textLogDialog")
         self.setWindowTitle(self.tr("Log to text file"))
         s = settings
-        self.path_edit = QLineEdit(str(s.value(f"{SETTINGS_GROUP}/path", "") or ""),
+        self.path_edit = QLineEdit(str(s.value(f"{SETTINGS_GROUP}/path", "") or default_path()),
                                    objectName="textLogPath")
         self.path_edit.setMinimumWidth(320)
         self.browse_button = QPushButton(self.tr("Browse…"), objectName="textLogBrowse")
@@ -140,7 +147,7 @@ class TextLogControls(QObject):
         menu.addAction(self.action)
 
     def retranslate(self) -> None:
-        self.action.setText(self.tr("Log to text file…"))
+        self.action.setText(self.tr("Log to &text file…"))
         self.action.setToolTip(self.tr("Write every line of the traffic pane to a text file, "
                                        "with its time"))
 
