@@ -13,8 +13,8 @@ CHECK_FAILED = 1  # also doctor's: no chassis port is usable yet (its findings s
 # first motion); a capture that is damaged or ends inside a record (decode, export, replay://).
 BAD_INPUT = 2
 PORT = 3  # the port could not be opened, or went away while the command needed it
-# Writing failed part-way: standard output, a --record capture, a report, an export (a full
-# disk, an I/O error); what could be written before is kept.
+# Writing failed part-way: standard output, a --record capture or a --log text log, a report,
+# an export (a full disk, an I/O error); what could be written before is kept.
 OUTPUT_FAILED = 4
 INTERRUPTED = 130  # Ctrl-C cut the work short (send, verify); zero was sent
 SIGNALLED = 128  # + N: ended by signal N (SIGTERM 143, SIGHUP 129, SIGQUIT 131); zero was sent
