@@ -215,3 +215,31 @@ print('qt-free')
 """)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "qt-free"
+
+
+def test_the_window_opens_with_the_session_named_on_the_command_line(config):
+    """``wheeltec-assistant --session NAME``: the window comes up with that session loaded
+    (the event loop is replaced by a look at the window)."""
+    from assistant.app import APPLICATION, ORGANIZATION
+    store = QSettings(str(config / ORGANIZATION / f"{APPLICATION}.conf"), QSettings.Format.IniFormat)
+    ProfileBook(store).save("other", Profile(port={"url": "sim://mec"}, command_rate_hz=30))
+    store.sync()  # the last used is now "other"
+    script = """
+import sys
+from PySide6.QtWidgets import QApplication
+from assistant.ui.main_window import MainWindow
+def look(self=None):
+    w = next(x for x in QApplication.topLevelWidgets() if isinstance(x, MainWindow))
+    print("SESSION", w.sessions.current, w.port_bar.line_settings().url,
+          w.drive_panel.command_rate.value())
+    return 0
+QApplication.exec = look
+from assistant.cli import main
+sys.exit(main(["--session", "sim"]))
+"""
+    env = dict(os.environ, XDG_CONFIG_HOME=str(config), PYTHONPATH=ROOT,
+               QT_QPA_PLATFORM="offscreen")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=60, cwd=ROOT, env=env, stdin=subprocess.DEVNULL)
+    assert run.returncode == 0, run.stderr
+    assert "SESSION sim sim://diff 50" in run.stdout

@@ -7,10 +7,9 @@ import errno
 import io
 import os
 import sys
-import time
 
 import pytest
-from wire import MANUAL_UPLINK, uplink
+from wire import uplink
 
 from assistant.link.core import Gap, Received
 from assistant.protocol.parser import StreamParser

@@ -144,7 +144,7 @@ class ProfileBook:
             sessions = book["sessions"]
             if not isinstance(sessions, dict):
                 raise ValueError("its sessions are not an object")
-            for name, d in sessions.items():
+            for d in sessions.values():
                 Profile.from_dict(d)  # each one readable, or the book is not
             self._profiles = dict(sessions)
             last = book.get("last")

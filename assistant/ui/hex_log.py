@@ -20,12 +20,12 @@ from ..protocol.annotate import (DEFAULT_SUMMARY, clock_text, line_summary, prin
                                   summary_width)
 from ..protocol.fields import FrameSpec
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry
+from ..session.text_log import STRAY_ROW_BYTES  # long stray runs wrap, xxd-like (as the text log)
 from . import palette
 from .boundary import qt_override, report_failure
 from .retranslating import Retranslating
 
 VIEW_ROWS = 5_000  # the view's scrollback (capture to a file for long sessions)
-from ..session.text_log import STRAY_ROW_BYTES  # long stray runs wrap, xxd-like (as the text log)
 LAYOUT_CACHE = 400  # laid-out rows kept: a few screens' worth
 
 
