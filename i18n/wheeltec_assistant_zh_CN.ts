@@ -2022,6 +2022,14 @@ Text: characters with a line ending.</source>
         <translation>端口恢复：{device}</translation>
     </message>
     <message>
+        <source>port open: {device}</source>
+        <translation>端口打开：{device}</translation>
+    </message>
+    <message>
+        <source>port closed: {device}</source>
+        <translation>端口关闭：{device}</translation>
+    </message>
+    <message>
         <source>Text log</source>
         <translation>文本日志</translation>
     </message>

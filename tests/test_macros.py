@@ -205,3 +205,23 @@ def test_a_second_click_ends_the_macros_repeat_and_the_box_repeat_takes_the_time
     qtbot.waitUntil(lambda: wire.count(b"\x5a") >= 3, timeout=5000)
     assert wire.count(b"\xa5") == count
     pane.repeat_check.setChecked(False)
+
+
+@pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
+def test_loading_a_session_while_a_macro_streams_stops_it_with_zero_last(qtbot, window, peer):
+    from test_stop_everything import Wire, settled_at_zero
+
+    from assistant.link import LineSettings, LinkState
+    pane = window.send_pane
+    window.sessions.save("empty")
+    pane.save_macro(Macro("forward", SendEntry(SendMode.FRAME, MANUAL_BODY), 50))
+    window.open_port(LineSettings(peer.path), False)
+    qtbot.waitUntil(lambda: window.controller.status is not None
+                    and window.controller.status.state == LinkState.OPEN, timeout=5000)
+    wire = Wire(peer)
+    pane.send_macro("forward")
+    qtbot.waitUntil(lambda: wire.count(MANUAL_COMMAND) >= 3, timeout=5000)
+    since = len(wire.pump())
+    assert window.sessions.load("empty")  # its macros: none
+    settled_at_zero(qtbot, wire, since)
+    assert pane.macros() == [] and not window.outgoing.busy

@@ -205,7 +205,7 @@ def test_the_text_log_is_the_panes_lines_for_1000_frames_through_a_reconnect(qtb
         assert at_least <= sum(" RX 7B " in line for line in shown) <= 1000
         assert any("-- link lost for" in line for line in shown)  # the gap, in both
         assert [e.split(f" {EVENT_TAG} ")[1].split(":")[0] for e in events] == \
-            ["log started", "port lost", "port back"]
+            ["log started", "port open", "port lost", "port back"]
     finally:
         window.close_port()
         first.close()

@@ -14,6 +14,7 @@ from ..link.core import LinkState
 from ..messages import as_text
 from ..protocol.compose import SendEntry
 from ..session.macros import load_macros
+from ..session.outgoing import StopCause
 from ..session.profiles import PORT_KEYS, MemoryStore, Profile, ProfileBook, ProfileError
 
 
@@ -144,6 +145,9 @@ class SessionMenu(QObject):
             self._say(as_text(e.args[0], QCoreApplication.translate), bad=True)
             self._rebuild()
             return False
+        if self.window.outgoing.busy or self.window.drive_panel.armed:
+            # new limits, a new model, other macros: what streams now stops first, with zero
+            self.window.drive_panel.stop_everything(StopCause.STOP)
         self.apply(profile)
         self.current = name
         self._rebuild()

@@ -139,6 +139,7 @@ class TextLogControls(QObject):
         self.window = window
         self.log: TextLog | None = None
         self._lost = False  # the port was lost: its return is an event line
+        self._open = False  # the port is open (as the log last heard)
         self.action = QAction(window, checkable=True, objectName="textLogAction")
         self.action.triggered.connect(self._on_triggered)
         self.dialog: TextLogDialog | None = None
@@ -176,6 +177,7 @@ class TextLogControls(QObject):
         self.log = log
         self._lost = False
         status = self.window.controller.status
+        self._open = status is not None and status.state == LinkState.OPEN
         where = status.device or status.url if status is not None else ""
         log.event(time.time(), self.tr("log started{port}").format(
             port=f": {where}" if where and status.state == LinkState.OPEN else ""))
@@ -210,15 +212,20 @@ class TextLogControls(QObject):
         log = self.log
         if log is None:
             return
+        where = status.device or status.url
         if status.state == LinkState.LOST:
             self.window.drain()  # the lines that came before it are written before it
             self._lost = True
             log.event(status.t, self.tr("port lost: {reason}").format(
-                reason=as_text(status.reason, QCoreApplication.translate) or status.url))
-        elif status.state == LinkState.OPEN and self._lost:
+                reason=as_text(status.reason, QCoreApplication.translate) or where))
+        elif status.state == LinkState.OPEN and not self._open:
+            log.event(status.t, (self.tr("port back: {device}") if self._lost
+                                 else self.tr("port open: {device}")).format(device=where))
             self._lost = False
-            log.event(status.t, self.tr("port back: {device}").format(
-                device=status.device or status.url))
+        elif status.state == LinkState.CLOSED and self._open:
+            log.event(status.t, self.tr("port closed: {device}").format(device=where))
+            self._lost = False
+        self._open = status.state == LinkState.OPEN
         self._check(log)
 
     def _check(self, log: TextLog) -> None:
