@@ -828,6 +828,76 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
 </context>
 <context>
+    <name>MacroDialog</name>
+    <message>
+        <source>WHEELTEC frame (auto BCC)</source>
+        <translation>WHEELTEC 帧（自动 BCC）</translation>
+    </message>
+    <message>
+        <source>Raw hex</source>
+        <translation>十六进制</translation>
+    </message>
+    <message>
+        <source>Text</source>
+        <translation>文本</translation>
+    </message>
+    <message>
+        <source> ms</source>
+        <translation> ms</translation>
+    </message>
+    <message>
+        <source>no: once per click</source>
+        <translation>否：每次点击发送一次</translation>
+    </message>
+    <message>
+        <source>Sent again at this interval from a click until you click it again, STOP, Space or Esc</source>
+        <translation>点击后按此间隔反复发送，直到再次点击、按“停止”、空格或 Esc</translation>
+    </message>
+    <message>
+        <source>Name:</source>
+        <translation>名称：</translation>
+    </message>
+    <message>
+        <source>Sends:</source>
+        <translation>发送：</translation>
+    </message>
+    <message>
+        <source>Bytes:</source>
+        <translation>字节：</translation>
+    </message>
+    <message>
+        <source>Repeat every:</source>
+        <translation>重复间隔：</translation>
+    </message>
+</context>
+<context>
+    <name>Macros</name>
+    <message>
+        <source>A macro needs a name.</source>
+        <translation>宏需要一个名称。</translation>
+    </message>
+    <message>
+        <source>A macro&apos;s name is one line of at most {n} characters.</source>
+        <translation>宏名称须为一行，最多 {n} 个字符。</translation>
+    </message>
+    <message>
+        <source>A macro repeats every {low} to {high} ms (0: once).</source>
+        <translation>宏的重复间隔为 {low} 到 {high} ms（0：只发一次）。</translation>
+    </message>
+    <message>
+        <source>nothing to send</source>
+        <translation>没有要发送的内容</translation>
+    </message>
+    <message>
+        <source>A macro named &apos;{name}&apos; exists already.</source>
+        <translation>已有名为“{name}”的宏。</translation>
+    </message>
+    <message>
+        <source>There is no macro named &apos;{name}&apos;.</source>
+        <translation>没有名为“{name}”的宏。</translation>
+    </message>
+</context>
+<context>
     <name>MainWindow</name>
     <message>
         <source>WHEELTEC Serial Assistant</source>
@@ -1344,6 +1414,29 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     </message>
 </context>
 <context>
+    <name>Profiles</name>
+    <message>
+        <source>A session needs a name.</source>
+        <translation>会话需要一个名称。</translation>
+    </message>
+    <message>
+        <source>A session&apos;s name is at most {n} characters.</source>
+        <translation>会话名称最多 {n} 个字符。</translation>
+    </message>
+    <message>
+        <source>A session&apos;s name cannot hold control characters.</source>
+        <translation>会话名称不能包含控制字符。</translation>
+    </message>
+    <message>
+        <source>no session named &apos;{name}&apos; (saved: {saved})</source>
+        <translation>没有名为“{name}”的会话（已保存：{saved}）</translation>
+    </message>
+    <message>
+        <source>A session named &apos;{name}&apos; exists already.</source>
+        <translation>已有名为“{name}”的会话。</translation>
+    </message>
+</context>
+<context>
     <name>ReceivePane</name>
     <message>
         <source>Resume</source>
@@ -1576,14 +1669,6 @@ Text: characters with a line ending.</source>
         <translation>最近发送过的 {limit} 条不同内容；选择一条可放回输入框</translation>
     </message>
     <message>
-        <source>Save…</source>
-        <translation>保存…</translation>
-    </message>
-    <message>
-        <source>Save the entry as a quick-send button</source>
-        <translation>将输入内容保存为快捷发送按钮</translation>
-    </message>
-    <message>
         <source>History</source>
         <translation>历史</translation>
     </message>
@@ -1652,6 +1737,14 @@ Text: characters with a line ending.</source>
         <translation>循环发送已停止：正在发送文件。</translation>
     </message>
     <message>
+        <source>Repeat stopped: the macro was changed.</source>
+        <translation>重复发送已停止：宏已被修改。</translation>
+    </message>
+    <message>
+        <source>Repeat of “{name}” stopped.</source>
+        <translation>“{name}”的重复发送已停止。</translation>
+    </message>
+    <message>
         <source>Stop</source>
         <translation>停止</translation>
     </message>
@@ -1712,8 +1805,36 @@ Text: characters with a line ending.</source>
         <translation>已停止：停止按钮、空格或 Esc。</translation>
     </message>
     <message>
+        <source>every {ms} ms from a click until it is clicked again, STOP, Space or Esc</source>
+        <translation>点击后每 {ms} ms 发送一次，直到再次点击、按“停止”、空格或 Esc</translation>
+    </message>
+    <message>
+        <source>Save as macro</source>
+        <translation>保存为宏</translation>
+    </message>
+    <message>
+        <source>Edit macro</source>
+        <translation>编辑宏</translation>
+    </message>
+    <message>
+        <source>Rename macro</source>
+        <translation>重命名宏</translation>
+    </message>
+    <message>
+        <source>New name:</source>
+        <translation>新名称：</translation>
+    </message>
+    <message>
         <source>Open a port first: nothing was sent.</source>
         <translation>请先打开串口：未发送任何数据。</translation>
+    </message>
+    <message>
+        <source>Save as macro…</source>
+        <translation>保存为宏…</translation>
+    </message>
+    <message>
+        <source>Save the entry as a macro: a quick-send button, sent once or again every N ms (right-click a macro to edit, rename, move or remove it)</source>
+        <translation>把输入内容保存为宏：一个快捷发送按钮，发送一次或每 N ms 重复发送（右键点击宏可编辑、重命名、移动或删除）</translation>
     </message>
     <message>
         <source>Ticked, Send sends the entry again and again at this interval; it stops when you untick it, on Stop, when the entry becomes invalid or the link closes</source>
@@ -1764,16 +1885,204 @@ Text: characters with a line ending.</source>
         <translation>已发送 {count} 条</translation>
     </message>
     <message>
+        <source>Edit…</source>
+        <translation>编辑…</translation>
+    </message>
+    <message>
+        <source>Rename…</source>
+        <translation>重命名…</translation>
+    </message>
+    <message>
+        <source>Move left</source>
+        <translation>左移</translation>
+    </message>
+    <message>
+        <source>Move right</source>
+        <translation>右移</translation>
+    </message>
+    <message>
         <source>Remove “{name}”</source>
         <translation>删除“{name}”</translation>
     </message>
+</context>
+<context>
+    <name>SessionMenu</name>
     <message>
-        <source>Save quick-send</source>
-        <translation>保存快捷发送</translation>
+        <source>&amp;Sessions</source>
+        <translation>会话(&amp;S)</translation>
     </message>
     <message>
-        <source>Name of the button:</source>
-        <translation>按钮名称：</translation>
+        <source>Save session “{name}”</source>
+        <translation>保存会话“{name}”</translation>
+    </message>
+    <message>
+        <source>Save session</source>
+        <translation>保存会话</translation>
+    </message>
+    <message>
+        <source>Save session as…</source>
+        <translation>会话另存为…</translation>
+    </message>
+    <message>
+        <source>Rename session…</source>
+        <translation>重命名会话…</translation>
+    </message>
+    <message>
+        <source>Delete session…</source>
+        <translation>删除会话…</translation>
+    </message>
+    <message>
+        <source>(no session saved yet)</source>
+        <translation>（尚未保存任何会话）</translation>
+    </message>
+    <message>
+        <source>Session “{name}” saved.</source>
+        <translation>会话“{name}”已保存。</translation>
+    </message>
+    <message>
+        <source>Session “{name}” loaded; its port settings are used at the next Open.</source>
+        <translation>会话“{name}”已载入；其串口设置在下次打开串口时生效。</translation>
+    </message>
+    <message>
+        <source>Session “{name}” loaded.</source>
+        <translation>会话“{name}”已载入。</translation>
+    </message>
+    <message>
+        <source>Session “{name}” deleted.</source>
+        <translation>会话“{name}”已删除。</translation>
+    </message>
+    <message>
+        <source>Name of the session:</source>
+        <translation>会话名称：</translation>
+    </message>
+    <message>
+        <source>Rename session</source>
+        <translation>重命名会话</translation>
+    </message>
+    <message>
+        <source>New name:</source>
+        <translation>新名称：</translation>
+    </message>
+    <message>
+        <source>Delete session</source>
+        <translation>删除会话</translation>
+    </message>
+    <message>
+        <source>Delete the session “{name}”?</source>
+        <translation>删除会话“{name}”？</translation>
+    </message>
+</context>
+<context>
+    <name>TextLog</name>
+    <message>
+        <source>{n} line(s) came too fast to be logged</source>
+        <translation>{n} 行来得太快，未能写入日志</translation>
+    </message>
+    <message>
+        <source>The text log {path} stopped: {reason}</source>
+        <translation>文本日志 {path} 已停止：{reason}</translation>
+    </message>
+</context>
+<context>
+    <name>TextLogControls</name>
+    <message>
+        <source>Log to &amp;text file…</source>
+        <translation>记录到文本文件(&amp;T)…</translation>
+    </message>
+    <message>
+        <source>Write every line of the traffic pane to a text file, with its time</source>
+        <translation>把收发窗格的每一行连同时间写入文本文件</translation>
+    </message>
+    <message>
+        <source>Cannot write the text log {path}: {reason}</source>
+        <translation>无法写入文本日志 {path}：{reason}</translation>
+    </message>
+    <message>
+        <source>log started{port}</source>
+        <translation>日志开始{port}</translation>
+    </message>
+    <message>
+        <source>Logging to {path}</source>
+        <translation>正在记录到 {path}</translation>
+    </message>
+    <message>
+        <source>log stopped</source>
+        <translation>日志停止</translation>
+    </message>
+    <message>
+        <source>Text log closed: {n} line(s) in {path}</source>
+        <translation>文本日志已关闭：{path} 中共 {n} 行</translation>
+    </message>
+    <message>
+        <source>port lost: {reason}</source>
+        <translation>端口丢失：{reason}</translation>
+    </message>
+    <message>
+        <source>port back: {device}</source>
+        <translation>端口恢复：{device}</translation>
+    </message>
+    <message>
+        <source>port open: {device}</source>
+        <translation>端口打开：{device}</translation>
+    </message>
+    <message>
+        <source>port closed: {device}</source>
+        <translation>端口关闭：{device}</translation>
+    </message>
+    <message>
+        <source>Text log</source>
+        <translation>文本日志</translation>
+    </message>
+</context>
+<context>
+    <name>TextLogDialog</name>
+    <message>
+        <source>Log to text file</source>
+        <translation>记录到文本文件</translation>
+    </message>
+    <message>
+        <source>Browse…</source>
+        <translation>浏览…</translation>
+    </message>
+    <message>
+        <source>Hex only</source>
+        <translation>仅十六进制</translation>
+    </message>
+    <message>
+        <source>Hex and the decoded reading, as the pane shows</source>
+        <translation>十六进制加解码读数（与窗格所示相同）</translation>
+    </message>
+    <message>
+        <source>Begin a new file past</source>
+        <translation>超过此大小另起新文件</translation>
+    </message>
+    <message>
+        <source> MB</source>
+        <translation> MB</translation>
+    </message>
+    <message>
+        <source> older files kept</source>
+        <translation> 个旧文件保留</translation>
+    </message>
+    <message>
+        <source>File (appended to):</source>
+        <translation>文件（追加写入）：</translation>
+    </message>
+    <message>
+        <source>Lines:</source>
+        <translation>内容：</translation>
+    </message>
+    <message>
+        <source>Size:</source>
+        <translation>大小：</translation>
+    </message>
+    <message>
+        <source>Start logging</source>
+        <translation>开始记录</translation>
+    </message>
+    <message>
+        <source>Text files (*.txt *.log);;All files (*)</source>
+        <translation>文本文件 (*.txt *.log);;所有文件 (*)</translation>
     </message>
 </context>
 <context>

@@ -41,6 +41,8 @@ from .receive_pane import LIVE_TABLE_MS, ReceivePane
 from .retranslating import Retranslating
 from .steady import make_steady, set_steady_text
 from .send_pane import SendPane
+from .session_menu import SessionMenu
+from .text_log_controls import TextLogControls
 from .side_dock import DockBody
 
 # The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
@@ -133,6 +135,7 @@ class MainWindow(Retranslating, QMainWindow):
         # Record and Marker beside the tabs (in sight on every tab, in room the row has
         # spare), the replay's transport under them (assistant.capture is imported later)
         self.capture = CaptureControls(self)
+        self.text_log = TextLogControls(self)  # File → Log to text file…
         self.tabs.setCornerWidget(self.capture.record_bar, Qt.Corner.TopRightCorner)
         layout.addWidget(self.tabs, 1)
         # under the tabs, as a player's transport: opening a capture does not move the tabs
@@ -209,6 +212,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.receive_pane.pause_button.toggled.connect(lambda _on: self._schedule_drain())
 
         self._restore()
+        self.sessions.restore_last()  # the last session used, as it was at the last close
         self.set_language(lang)  # the panes' field labels, and the catalogs if not yet in
         self.retranslate()
         self.update_status()
@@ -220,6 +224,9 @@ class MainWindow(Retranslating, QMainWindow):
     def _build_menus(self) -> None:
         self.file_menu = self.menuBar().addMenu("")
         self.capture.add_to_menu(self.file_menu)
+        self.text_log.add_to_menu(self.file_menu)
+        self.sessions = SessionMenu(self)  # File → Sessions (session/profiles.py)
+        self.sessions.add_to_menu(self.file_menu)
         self.quit_action = QAction(self, shortcut=QKeySequence.StandardKey.Quit)
         self.quit_action.triggered.connect(self.close)
         self.file_menu.addAction(self.quit_action)
@@ -263,6 +270,8 @@ class MainWindow(Retranslating, QMainWindow):
         self.doctor_action.setText(self.tr("Why is there no &port?"))
         self.receive_pane.retranslate()
         self.capture.retranslate()
+        self.text_log.retranslate()
+        self.sessions.retranslate()
         if hasattr(self, "_status_view"):
             self.update_status()
 
@@ -319,6 +328,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.receive_pane.set_link_state(status.state, self.session.log.link_seq)
         self.send_pane.set_link_open(status.state == LinkState.OPEN)
         self.health.set_link_open(status.state == LinkState.OPEN)  # else no data: grey
+        self.text_log.link_status(status)  # a lost port is an event line; the log goes on
         if status.state == LinkState.OPEN:
             self.settings.setValue("port/lastUrl", status.url)
             # a port that names its model (sim://mec, a capture's header) sets the drive panel's
@@ -384,6 +394,7 @@ class MainWindow(Retranslating, QMainWindow):
             # the next step would take about as long as this one
             if not more or not items or taken >= DRAIN_SLICE or 2 * now - step_start > deadline:
                 break
+        self.text_log.follow()  # the pane's lines, paused or not, to the text log if one runs
         if self.tabs.currentWidget() is not self.splitter:
             self.session.catch_up()  # the plots or the path sample the series at this tick
         if pull:
@@ -600,6 +611,7 @@ class MainWindow(Retranslating, QMainWindow):
         s.setValue("window/receiveSplitter", self.receive_pane.splitter.saveState())
         s.setValue("ui/language", self.lang)
         self.port_bar.save_state(s)
+        self.sessions.save_on_close()
         s.sync()
 
     def shutdown(self) -> None:
@@ -612,6 +624,7 @@ class MainWindow(Retranslating, QMainWindow):
         finally:
             self.controller.close()
         self.capture.shutdown()  # the recording's file closed, an export finished
+        self.text_log.shutdown()
         if self._owns_watcher:
             self.watcher.stop()
         self.port_bar.shutdown()
