@@ -925,11 +925,18 @@ class SendPane(Retranslating, QWidget):
     def _quick_action(self, name: str, entry: SendEntry, macro: Macro | None = None) -> QAction:
         action = QAction(name, self.quick_bar)
         action.setData(entry)  # for its tooltip, made again in another language
-        action.setToolTip(self._quick_tip(name, entry))
-        action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
+        period_ms = macro.period_ms if macro is not None and macro.repeats else 0
+        action.setProperty("repeatMs", period_ms)
+        if period_ms:
+            action.setCheckable(True)
+        action.setToolTip(self._quick_tip(name, entry, period_ms))
+        if macro is not None:
+            action.triggered.connect(lambda _=False, n=name: self.send_macro(n))
+        else:
+            action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
         return action
 
-    def _quick_tip(self, name: str, entry: SendEntry) -> str:
+    def _quick_tip(self, name: str, entry: SendEntry, period_ms: int = 0) -> str:
         try:
             comp = compose(entry)
             tip = format_hex(comp.data)
@@ -937,16 +944,18 @@ class SendPane(Retranslating, QWidget):
                 tip += "\n" + comp.describe(self._lang)
         except ComposeError as e:
             tip = as_text(e.message, QCoreApplication.translate)
-        if macro is not None and macro.repeats:
-            action.setCheckable(True)
+        if period_ms:
             tip += "\n" + self.tr("every {ms} ms from a click until it is clicked again, STOP, "
-                                  "Space or Esc").format(ms=macro.period_ms)
-        action.setToolTip(f"{name}\n{tip}")
-        if macro is not None:
-            action.triggered.connect(lambda _=False, n=name: self.send_macro(n))
-        else:
-            action.triggered.connect(lambda _=False, e=entry: self._send_entry(e))
-        return action
+                                  "Space or Esc").format(ms=period_ms)
+        return f"{name}\n{tip}"
+
+    def _retip_quick_bar(self) -> None:
+        """The buttons' tooltips (their name, bytes and meaning) in the language of now."""
+        for action in self.quick_bar.actions():
+            entry = action.data()
+            if isinstance(entry, SendEntry):
+                action.setToolTip(self._quick_tip(action.text(), entry,
+                                                  int(action.property("repeatMs") or 0)))
 
     def _show_menu(self, widget: QWidget, pos: QPoint, actions: list[QAction]) -> None:
         QMenu.exec(actions, widget.mapToGlobal(pos), None, widget)
