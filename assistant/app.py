@@ -126,7 +126,7 @@ def close_down(app, window, timers, on_commit) -> None:
 
 
 def run_window(port: str | None = None, lang: str | None = None,
-               argv: list[str] | None = None) -> int:
+               argv: list[str] | None = None, open_without_reset: bool | None = None) -> int:
     from .logfile import start_window_log
 
     # First, before Qt loads its platform plugin and before the exit guards chain onto the
@@ -175,6 +175,8 @@ def run_window(port: str | None = None, lang: str | None = None,
     settle_memory()
     startup_probe.install(window)  # bench/startup.py's, only when asked for
     window.show()
+    if open_without_reset is not None:  # --no-reset / --reset-on-open
+        window.port_bar.set_open_without_reset(open_without_reset)
     if port:
         window.port_bar.select_url(port)
         try:

@@ -352,7 +352,8 @@ EXIT_LINK = PORT  # the port could not be opened or went away
 def _line_settings(args: argparse.Namespace):
     from .link import LineSettings
     try:
-        return LineSettings(args.port, baud=args.baud)
+        return LineSettings(args.port, baud=args.baud,
+                            open_without_reset=getattr(args, "open_without_reset", None))
     except ValueError as e:
         raise UsageError(str(e)) from None
 
@@ -735,6 +736,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lang", dest="ui_lang", choices=("en", "zh"),
                    help="with no command: the window's language (default: as last time, "
                         "else the system's)")
+    from .link.held_lines import add_reset_options
+    add_reset_options(p)  # with no command: the window's line setting
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_ArgParser)
 
     d = sub.add_parser(
@@ -776,6 +779,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "A stop frame is sent when the port closes.")
     m.add_argument("port", metavar="PORT")
     m.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
+    add_reset_options(m)
     m.add_argument("--json", action="store_true",
                    help="one JSON object per line (as decode --json, plus the host time t)")
     m.add_argument("--duration", type=_bounded(0, MAX_DURATION_S, "s"), metavar="S",
@@ -810,6 +814,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--rate", type=_bounded(0, MAX_RATE_HZ, "Hz"), default=20.0, metavar="HZ",
                    help="frames per second (default 20, at most 1000)")
     s.add_argument("--baud", type=_baud, default=115200, help="baud rate (default 115200)")
+    add_reset_options(s)
     s.add_argument("--reconnect-for", type=_bounded(0, 3600, "s", low_open=False), default=10.0,
                    metavar="S",
                    help="if the port goes away while driving, keep trying to reopen it for S "
@@ -866,7 +871,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         args = parser.parse_args(argv)
         if not getattr(args, "run", None):
             from .app import run_window  # Qt is imported only when the window opens
-            return run_window(args.port, args.ui_lang)
+            return run_window(args.port, args.ui_lang,
+                              open_without_reset=args.open_without_reset)
         if out.stream is None:  # refused before a port is opened or a wheel turns
             raise OutputError(OSError(errno.EBADF, "it is closed (give it somewhere to go: "
                                                    "> /dev/null discards it)"))

@@ -29,6 +29,7 @@ from ..protocol.fields import FrameSpec
 from ..protocol.parser import ParseBatch
 from .line import LineSettings, PortOpenError, open_port, set_modem_line
 from .ports import UsbIdentity, find_again, identity_of, list_ports
+from .restart_watch import RestartWatch, frame_times
 
 DEFAULT_COMMAND_RATE_HZ = 20.0
 # A run of nine bytes that are not 0x7B re-aligns the firmware's byte-counter receiver
@@ -341,6 +342,7 @@ class Link:
         self._rest_until = 0.0
         self._wake_pipe: tuple[int, int] | None = None
         self._pipe_lock = threading.Lock()
+        self._restart_watch: RestartWatch | None = None
 
     # -- any thread ------------------------------------------------------------------------
 
@@ -576,6 +578,11 @@ class Link:
         self._last_read = -math.inf
         self._rest_until = 0.0
         self._wait_mode = self._choose_wait(port)
+        # Did the open restart the chassis?  Not asked of a replayed capture (its reads are
+        # the recording's, not this open's).
+        self._restart_watch = None if hasattr(port, "recorded_reads") else RestartWatch(
+            time.monotonic(), "://" in self.settings.url or self.settings.holds_lines(),
+            getattr(port, "clock_scale", 1.0))
 
     def _serve_once(self, deadline: float | None) -> None:
         """One turn of the loop: queued writes, a non-blocking read, then a wait.
@@ -779,7 +786,7 @@ class Link:
         wall = time.time() - (time.monotonic() - last)
         batch = self.parser.feed(data)
         self._holding = self.parser.holding
-        self.listener.on_traffic(Received(wall, last, offset, data, batch, tuple(arrivals)))
+        self._received(Received(wall, last, offset, data, batch, tuple(arrivals)))
 
     def _poll_wait(self) -> float:
         """The asked interval; beyond POLL_S only while the line is slow enough for it (a
@@ -806,8 +813,7 @@ class Link:
             offset = self.parser.offset
             batch = self.parser.feed(piece)
             self._holding = self.parser.holding
-            self.listener.on_traffic(Received(now if t is None else t, stamp, offset, piece,
-                                              batch))
+            self._received(Received(now if t is None else t, stamp, offset, piece, batch))
 
     def _replayed(self, item) -> None:
         """What a replayed capture recorded between two reads (capture.replay.Replayed), told
@@ -829,8 +835,17 @@ class Link:
         self._holding = False
         if batch:
             _, t, mono = self._stamps(b"", time.monotonic())[0]
-            self.listener.on_traffic(Received(time.time() if t is None else t, mono,
-                                              self.parser.offset, data, batch))
+            self._received(Received(time.time() if t is None else t, mono,
+                                    self.parser.offset, data, batch))
+
+    def _received(self, item: Received) -> None:
+        self.listener.on_traffic(item)
+        watch = self._restart_watch
+        if watch is not None and not watch.done:
+            frames = frame_times(item)
+            if frames is not None:
+                for text in watch.frames(*frames):
+                    self.listener.on_notice(text)
 
     def _stamps(self, data: bytes, mono: float) -> Sequence[tuple[bytes, float | None, float]]:
         """The reads behind ``data`` and their times (None: the wall clock now).  A replayed
@@ -923,6 +938,8 @@ class Link:
         mono = time.monotonic()
         self._tap("tx", mono, data)
         self.listener.on_traffic(Sent(time.time(), mono, data, kind))
+        if self._restart_watch is not None:
+            self._restart_watch.sent(mono, kind in ("command", "raw"))
         return True
 
     def _lost(self, error: BaseException) -> None:

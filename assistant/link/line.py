@@ -16,6 +16,8 @@ import serial
 from .. import capture, sim  # register the replay:// and sim:// URL schemes with pyserial
 from ..messages import QT_TRANSLATE_NOOP, Message
 from .exclusive import BUSY_ERRNOS, ClaimedSerial, holders_of
+from .held_lines import HeldLinesMixin
+from .ports import is_chassis_port
 from .urls import url_problem
 
 COMMON_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
@@ -43,6 +45,11 @@ class LineSettings:
     flow: str = "none"
     dtr: bool = True
     rts: bool = False
+    # Open without a reset (held_lines): DTR and RTS held from the first moment of the open
+    # and kept through the close.  None: on for chassis adapters (by VID/PID), off for other
+    # ports, which get pyserial's plain open (the OS's own line changes: an Arduino-style
+    # board restarts, as its users expect).
+    open_without_reset: bool | None = None
 
     def __post_init__(self) -> None:
         if not self.url.strip():
@@ -65,9 +72,19 @@ class LineSettings:
     def with_url(self, url: str) -> "LineSettings":
         return replace(self, url=url)
 
+    def holds_lines(self) -> bool:
+        """Whether this port is opened without a reset (the automatic choice resolved)."""
+        if self.open_without_reset is not None:
+            return self.open_without_reset
+        return is_chassis_port(self.url)
+
     def describe(self) -> str:
         stop = {1: "1", 1.5: "1.5", 2: "2"}[self.stop_bits]
         return f"{self.baud} {self.data_bits}{PARITIES[self.parity]}{stop}"
+
+
+class HeldClaimedSerial(HeldLinesMixin, ClaimedSerial):
+    """A POSIX device opened so no other program shares it and without a reset."""
 
 
 def _say(template: str, **args: object) -> Message:
@@ -85,11 +102,14 @@ class PortOpenError(Exception):
 
 
 def open_port(settings: LineSettings) -> serial.SerialBase:
-    """Open ``settings.url`` with every line setting applied before the port opens (so DTR and
-    RTS never glitch), or raise PortOpenError."""
+    """Open ``settings.url`` with every line setting given to pyserial before the port opens,
+    or raise PortOpenError.  A POSIX device opened without a reset (``holds_lines``) has DTR
+    and RTS put to their state right after the open, before the line settings, and keeps
+    them through the close (``held_lines`` says what the OS does anyway)."""
     try:
         if os.name == "posix" and "://" not in settings.url:
-            port = ClaimedSerial()  # a device path: opened so no other program shares it
+            # a device path: opened so no other program shares it
+            port = HeldClaimedSerial() if settings.holds_lines() else ClaimedSerial()
             port.port = settings.url
         else:  # a URL, or a COM port (Windows opens those exclusively itself)
             port = serial.serial_for_url(settings.url, do_not_open=True)

@@ -130,6 +130,36 @@ def list_ports(comports: Callable[[], Iterable] = list_ports.comports, *,
                                         _natural(p.device)))
 
 
+def is_chassis_port(device: str, sysfs: str = _sysfs.SYSFS) -> bool:
+    """True when ``device`` is a chassis adapter by its VID/PID (or the vendor's udev link),
+    told without listing every port: on Linux from the tty's own sysfs entry (a file read
+    or two, fine on any thread); elsewhere on POSIX from pyserial's list.  False for URLs and
+    on Windows (where nothing asks: opening is the same either way, see ``held_lines``)."""
+    if "://" in device or sys.platform == "win32":
+        return False
+    if device == CONTROLLER_LINK:
+        return True
+    real = os.path.realpath(device)
+    if os.path.islink(CONTROLLER_LINK) and os.path.realpath(CONTROLLER_LINK) == real:
+        return True
+    if sys.platform.startswith("linux"):
+        entry = os.path.join(sysfs, "class", "tty", os.path.basename(real), "device")
+        if not os.path.exists(entry):
+            return False  # a pty, a virtual tty
+        root = os.path.realpath(sysfs)
+        under = _sysfs._usb_ancestor(os.path.realpath(entry), root)
+        if under is None:
+            return False
+        vid, pid = _sysfs._hex(under[0], "idVendor"), _sysfs._hex(under[0], "idProduct")
+        return (vid, pid) in CHASSIS_ADAPTERS
+    try:
+        ports = list_ports(sysfs=None)
+    except Exception:  # noqa: BLE001 - the list is a nicety; the port still opens
+        return False
+    usb = identity_of(device, ports)
+    return usb is not None and (usb.vid, usb.pid) in CHASSIS_ADAPTERS
+
+
 def _natural(name: str) -> tuple:
     """ttyUSB2 before ttyUSB10, COM3 before COM12."""
     head = name.rstrip("0123456789")

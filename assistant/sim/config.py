@@ -65,6 +65,9 @@ class SimConfig:
     parking check clears it 5 s later (motor.py); "ideal": the wheels follow their setpoint
     with a 30 ms lag.  ``motor_speed``: the wheel speed (m/s) a motor reaches at full PWM under
     motor=firmware: a weaker motor or a heavier gearbox is lower, and the loop closes slower.
+    ``startup``: seconds from power-on (for ``sim://``, the open: a board its port's opening
+    resets) to the first uplink frame, while the microcontroller starts; the boot gate counts
+    from the end of it.  0 = frames from power-on.
 
     Auto-recharge (protocol.md, "The mode byte in detail"): ``recharge`` fits the charger board
     (the 0x7C frames, and the firmware keeps recharge mode on only while the board answers);
@@ -101,6 +104,7 @@ class SimConfig:
     motor: str = "firmware"
     reverse_wheel_encoder: str = ""
     motor_speed: float = 8.0
+    startup: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -133,6 +137,7 @@ class SimConfig:
             raise SimConfigError("motor", f"motor must be {' or '.join(MOTORS)}, "
                                           f"got {self.motor!r}")
         _check("motor_speed", self.motor_speed, 0.5, 20.0, "m/s")
+        _check("startup", self.startup, 0.0, 60.0, "s")
         wheel = self.reverse_wheel_encoder
         if not isinstance(wheel, str):
             raise SimConfigError("reverse_wheel_encoder", f"reverse_wheel_encoder must be a "

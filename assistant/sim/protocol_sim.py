@@ -57,7 +57,8 @@ class Serial(SerialBase):
         with self._lock:
             self.chassis = Chassis(self.config)
             self._timescale = self.config.timescale  # chassis seconds per real second
-            self._power_on = time.monotonic()
+            # (a start-up silence: the chassis's clock starts that much after the open)
+            self._power_on = time.monotonic() + self.config.startup / self._timescale
             self._backlog.clear()
             self._cancel_pending = False
             self.overrun_bytes = 0
@@ -87,6 +88,12 @@ class Serial(SerialBase):
         """A break is accepted and has no effect."""
 
     # -- the simulation clock -------------------------------------------------------------------
+
+    @property
+    def clock_scale(self) -> float:
+        """Chassis seconds per real second (``timescale``): what a watch of the chassis's own
+        timings (the link's restart watch) scales the host's clock by."""
+        return self._timescale
 
     def _now(self) -> float:
         """Chassis seconds since power-on (``timescale`` of them per real second)."""

@@ -37,7 +37,7 @@ class _Powered:
     def __init__(self, config: SimConfig) -> None:
         self.chassis = Chassis(config)
         self._timescale = config.timescale  # chassis seconds per real second
-        self._power_on = time.monotonic()
+        self._power_on = time.monotonic() + config.startup / self._timescale  # its start-up
         self.pending = bytearray()
         self.overrun_bytes = 0
         # tap("rx", bytes) for what the chassis sent, tap("tx", bytes) for what it was sent,

@@ -28,6 +28,8 @@ DEFAULT_URL = "sim://diff"  # what a first-time user with no robot can open at o
 _DEFAULTS = LineSettings(DEFAULT_URL)
 _URL_ROLE = Qt.ItemDataRole.UserRole
 _STOP_BITS = (1, 1.5, 2)
+# "Open without a reset" (LineSettings.open_without_reset) as the pop-up offers it.
+_RESET_CHOICES = {"auto": None, "hold": True, "plain": False}
 _DATA_BITS = (5, 6, 7, 8)
 
 # Dot colours: grey closed, amber on the way, green open, red when something went wrong.
@@ -70,6 +72,7 @@ class LineSettingsPopup(Retranslating, QFrame):
         self.dtr.setObjectName("dtrCheck")
         self.rts = QCheckBox(self)
         self.rts.setObjectName("rtsCheck")
+        self.reset = _combo(self, "resetOnOpenCombo", [(key, key) for key in _RESET_CHOICES])
         self.note = QLabel(self)
         self.note.setObjectName("lineSettingsNote")
         self.note.setWordWrap(True)
@@ -77,14 +80,14 @@ class LineSettingsPopup(Retranslating, QFrame):
         self.defaults.setObjectName("lineDefaultsButton")
         self.defaults.clicked.connect(self.restore_defaults)
 
-        self._row_labels = [QLabel(self) for _ in range(5)]
+        self._row_labels = [QLabel(self) for _ in range(6)]
         form = QFormLayout()
         lines = QHBoxLayout()
         lines.addWidget(self.dtr)
         lines.addWidget(self.rts)
         lines.addStretch(1)
         for label, field in zip(self._row_labels, (self.data_bits, self.parity, self.stop_bits,
-                                                   self.flow, lines)):
+                                                   self.flow, lines, self.reset)):
             form.addRow(label, field)
         column = QVBoxLayout(self)
         column.addLayout(form)
@@ -98,7 +101,7 @@ class LineSettingsPopup(Retranslating, QFrame):
         """Every text again, in the current language (values and selections are kept)."""
         for label, text in zip(self._row_labels, (
                 self.tr("Data bits:"), self.tr("Parity:"), self.tr("Stop bits:"),
-                self.tr("Flow control:"), self.tr("Modem lines:"))):
+                self.tr("Flow control:"), self.tr("Modem lines:"), self.tr("On open:"))):
             label.setText(text)
         _name_items(self.parity, {"none": self.tr("None"), "even": self.tr("Even"),
                                   "odd": self.tr("Odd"), "mark": self.tr("Mark"),
@@ -109,6 +112,17 @@ class LineSettingsPopup(Retranslating, QFrame):
             "On WHEELTEC boards with one-click flashing, DTR and RTS are wired to reset and "
             "boot the microcontroller. They are set when the port opens (DTR on, RTS off, as "
             "the vendor's ROS driver holds them) and changed only when you change them here.")
+        _name_items(self.reset, {
+            "auto": self.tr("No reset for chassis adapters (automatic)"),
+            "hold": self.tr("Open without a reset (hold DTR/RTS)"),
+            "plain": self.tr("Let the system reset the board")})
+        self.reset.setToolTip(self.tr(
+            "Opening a port makes the system raise DTR and RTS, and closing it drops them: "
+            "that restarts a board wired for one-click flashing, which then ignores commands "
+            "for about 10 s. Without a reset, DTR and RTS are set to the state above right "
+            "after the open, before anything else, and stay so when the port closes. "
+            "Automatic: without a reset for the USB bridges WHEELTEC boards carry. "
+            "The status bar says when the chassis restarted anyway."))
         self.dtr.setText(self.tr("DTR on"))
         self.dtr.setToolTip(lines_tip)
         self.rts.setText(self.tr("RTS on"))
@@ -131,6 +145,12 @@ class LineSettingsPopup(Retranslating, QFrame):
         _select_data(self.flow, settings.flow)
         self.dtr.setChecked(settings.dtr)
         self.rts.setChecked(settings.rts)
+        _select_data(self.reset, next(key for key, value in _RESET_CHOICES.items()
+                                      if value is settings.open_without_reset))
+
+    def open_without_reset(self) -> bool | None:
+        """The choice for LineSettings.open_without_reset (None: automatic)."""
+        return _RESET_CHOICES.get(self.reset.currentData())
 
     def summary(self) -> str:
         """e.g. "8N1, no flow control, DTR on, RTS off" for the Settings button's tooltip."""
@@ -312,6 +332,11 @@ class PortBar(Retranslating, QWidget):
 
     # -- what the window asks ----------------------------------------------------------------
 
+    def set_open_without_reset(self, choice: bool | None) -> None:
+        """``--no-reset`` / ``--reset-on-open`` on the command line: the pop-up's choice."""
+        _select_data(self.settings_popup.reset, next(
+            key for key, value in _RESET_CHOICES.items() if value is choice))
+
     def shutdown(self) -> None:
         """Stop the port watcher if this bar made it (joins its thread).  Call it before the
         window goes away; a watcher passed in is left to its owner."""
@@ -359,7 +384,8 @@ class PortBar(Retranslating, QWidget):
                             parity=str(popup.parity.currentData()),
                             stop_bits=popup.stop_bits.currentData(),
                             flow=str(popup.flow.currentData()),
-                            dtr=popup.dtr.isChecked(), rts=popup.rts.isChecked())
+                            dtr=popup.dtr.isChecked(), rts=popup.rts.isChecked(),
+                            open_without_reset=popup.open_without_reset())
 
     def status(self) -> LinkStatus:
         """The last status shown."""
@@ -482,6 +508,7 @@ class PortBar(Retranslating, QWidget):
         settings.setValue("port/flow", str(popup.flow.currentData()))
         settings.setValue("port/dtr", popup.dtr.isChecked())
         settings.setValue("port/rts", popup.rts.isChecked())
+        settings.setValue("port/reset_on_open", str(popup.reset.currentData()))
         settings.setValue("port/auto_reconnect", self.reconnect_check.isChecked())
 
     def restore_state(self, settings: QSettings) -> None:
@@ -511,6 +538,9 @@ class PortBar(Retranslating, QWidget):
         flow = str(settings.value("port/flow", ""))
         if flow in FLOW_CONTROLS:
             _select_data(popup.flow, flow)
+        reset = str(settings.value("port/reset_on_open", ""))
+        if reset in _RESET_CHOICES:
+            _select_data(popup.reset, reset)
         for key, widget in (("port/dtr", popup.dtr), ("port/rts", popup.rts),
                             ("port/auto_reconnect", self.reconnect_check)):
             value = _as_bool(settings.value(key))

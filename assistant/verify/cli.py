@@ -73,6 +73,8 @@ def add_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:
     p.add_argument("--boot", action="store_true",
                    help="I am switching it on now: watch the boot gate and the self-test")
     p.add_argument("--baud", type=int, default=115200, help="baud rate (default 115200)")
+    from ..link.held_lines import add_reset_options
+    add_reset_options(p)
     p.add_argument("--lang", choices=("en", "zh"), default="en",
                    help="language of the check lines and the HTML report (default en)")
     p.set_defaults(run=cmd_verify)
@@ -194,7 +196,8 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
                    ("--capture", args.capture)), inputs=(("--firmware", args.firmware),))
     model, model_source, scale = _model_and_scale(args)
     try:
-        settings = LineSettings(args.port, baud=args.baud)
+        settings = LineSettings(args.port, baud=args.baud,
+                                open_without_reset=args.open_without_reset)
     except ValueError as e:
         raise VerifyUsageError(str(e)) from None
     remarks = []
