@@ -673,6 +673,10 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>控制线：</translation>
     </message>
     <message>
+        <source>On open:</source>
+        <translation>打开时：</translation>
+    </message>
+    <message>
         <source>None</source>
         <translation>无</translation>
     </message>
@@ -703,6 +707,22 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>On WHEELTEC boards with one-click flashing, DTR and RTS are wired to reset and boot the microcontroller. They are set when the port opens (DTR on, RTS off, as the vendor&apos;s ROS driver holds them) and changed only when you change them here.</source>
         <translation>在支持一键烧录的 WHEELTEC 控制板上，DTR 和 RTS 接到单片机的复位和启动引脚。打开串口时会设置这两条线（DTR 开、RTS 关，与厂家 ROS 驱动的设置一致），之后只有在此处修改时才会改变。</translation>
+    </message>
+    <message>
+        <source>No reset for chassis adapters (automatic)</source>
+        <translation>底盘串口芯片不复位（自动）</translation>
+    </message>
+    <message>
+        <source>Open without a reset (hold DTR/RTS)</source>
+        <translation>打开时不复位（保持 DTR/RTS）</translation>
+    </message>
+    <message>
+        <source>Let the system reset the board</source>
+        <translation>由系统复位主板</translation>
+    </message>
+    <message>
+        <source>Opening a port makes the system raise DTR and RTS, and closing it drops them: that restarts a board wired for one-click flashing, which then ignores commands for about 10 s. Without a reset, DTR and RTS are set to the state above right after the open, before anything else, and stay so when the port closes. Automatic: without a reset for the USB bridges WHEELTEC boards carry. The status bar says when the chassis restarted anyway.</source>
+        <translation>打开串口时系统会拉高 DTR 和 RTS，关闭时又会拉低：带一键下载电路的主板会因此重启，之后约 10 秒内忽略所有命令。选择不复位时，DTR 和 RTS 在打开后立即（先于其他任何设置）设为上面的状态，关闭串口后也保持不变。自动：对 WHEELTEC 主板所用的 USB 串口芯片不复位。若底盘仍然重启，状态栏会提示。</translation>
     </message>
     <message>
         <source>DTR on</source>
@@ -2217,6 +2237,22 @@ Text: characters with a line ending.</source>
     <message>
         <source>could not set {line}: {error}</source>
         <translation>无法设置 {line}：{error}</translation>
+    </message>
+    <message>
+        <source> To open it without a reset: --no-reset, or &apos;Open without a reset&apos; in the line settings.</source>
+        <translation> 若要打开时不复位：命令行加 --no-reset，或在串口设置中选择“打开时不复位”。</translation>
+    </message>
+    <message>
+        <source>The chassis sent nothing for {gap:.1f} s after the port opened, then started afresh: it probably restarted as the port opened (or was just switched on). For about 10 s after a start it ignores every command (its boot gate), then drives itself forward for about 2 s (its self-test).{hint}</source>
+        <translation>串口打开后底盘 {gap:.1f} 秒没有发送任何数据，然后重新开始发送：它很可能在串口打开时重启了（或刚刚开机）。底盘启动后约 10 秒内会忽略所有命令（开机门限），然后自行向前行驶约 2 秒（自检）。{hint}</translation>
+    </message>
+    <message>
+        <source>The chassis drove itself forward {seconds:.0f} s after the port opened: its self-test after a start. It did restart as the port opened; commands take effect from now on.</source>
+        <translation>串口打开 {seconds:.0f} 秒后底盘自行向前行驶：这是启动后的自检。它确实在串口打开时重启了；从现在起命令生效。</translation>
+    </message>
+    <message>
+        <source>The chassis drove itself forward {seconds:.0f} s after the port opened: its self-test after a start, so it was switched on or restarted about then (perhaps by the port opening). Commands take effect from now on.</source>
+        <translation>串口打开 {seconds:.0f} 秒后底盘自行向前行驶：这是启动后的自检，说明它大约在那时开机或重启（可能是串口打开导致的）。从现在起命令生效。</translation>
     </message>
 </context>
 </TS>

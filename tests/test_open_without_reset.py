@@ -295,3 +295,33 @@ def test_a_chassis_that_kept_running_across_the_open_says_nothing():
         stop.set()
         server.join(5)
     assert said == []
+
+
+# -- the window's line setting -------------------------------------------------------------
+
+def test_the_port_bar_offers_the_choice_and_keeps_it(qtbot, tmp_path):
+    from PySide6.QtCore import QSettings
+    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.port_bar import PortBar
+
+    def bar() -> PortBar:
+        made = PortBar(PortWatcher(scan=list, interval_ms=20))
+        qtbot.addWidget(made)
+        return made
+
+    first = bar()
+    first.select_url("/dev/ttyUSB0")
+    assert first.line_settings().open_without_reset is None  # automatic by default
+    reset = first.settings_popup.reset
+    reset.setCurrentIndex(reset.findData("plain"))
+    assert first.line_settings().open_without_reset is False
+    store = QSettings(str(tmp_path / "a.ini"), QSettings.Format.IniFormat)
+    first.save_state(store)
+    store.sync()
+    second = bar()
+    second.restore_state(QSettings(str(tmp_path / "a.ini"), QSettings.Format.IniFormat))
+    assert second.line_settings().open_without_reset is False
+    second.set_open_without_reset(True)  # --no-reset on the command line
+    assert second.line_settings().open_without_reset is True
+    second.settings_popup.restore_defaults()
+    assert second.line_settings().open_without_reset is None
