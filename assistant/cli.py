@@ -855,6 +855,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_export_parser(sub, _ArgParser)  # the capture's export
     from .doctor.cli import add_parser as add_doctor_parser  # why is there no port? (issue 25)
     add_doctor_parser(sub, _ArgParser)
+    from .tee.cli import add_parser as add_tee_parser  # watch while ROS drives (issue 25.5)
+    add_tee_parser(sub, _ArgParser)
     return p
 
 
