@@ -355,3 +355,30 @@ def test_record_keeps_what_the_writer_sent_and_the_chassis_answered(tmp_path):
     heard = b"".join(r.data for r in records if r.kind == RX)
     assert sent == FORWARD + 2 * (PREAMBLE + ZERO)  # its writer left while driving, the stop
     assert StreamParser().feed(heard).frame_count >= 5
+
+
+@posix
+def test_the_vendor_link_leads_to_the_tee_while_it_runs_and_back_after(tmp_path):
+    """tee /dev/wheeltec_controller --link /dev/wheeltec_controller: the ROS launch file's
+    port name is kept; the chassis is opened where the link led, and the link is put back."""
+    chassis = ServedChassis()
+    link = tmp_path / "wheeltec_controller"
+    os.symlink(chassis.path, link)
+    proc = _start_tee(str(link), tmp_path, "--link", str(link), "--duration", "30")
+    fd = None
+    try:
+        fd = _drive_through(proc, chassis)  # through the link: the tee's pty
+        assert os.readlink(link) != chassis.path
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=15)
+        assert proc.returncode == SIGNALLED + 15, err
+        assert f"the chassis is opened as {os.path.realpath(chassis.path)}" in err
+        assert os.readlink(link) == chassis.path
+        chassis.wait_received(lambda b: b.endswith(PREAMBLE + ZERO))
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=10)
+        if fd is not None:
+            os.close(fd)
+        chassis.unplug()

@@ -78,11 +78,16 @@ def run_tee(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
         raise ValueError(f"--duration must be above 0 and at most a week, got {args.duration:g}")
     if not 0 <= args.reconnect_for <= 3600:
         raise ValueError(f"--reconnect-for must be 0..3600 s, got {args.reconnect_for:g}")
-    try:
-        settings = LineSettings(args.port, baud=args.baud,
-                                open_without_reset=args.open_without_reset)
-    except ValueError as e:
-        raise ValueError(str(e)) from None
+    port = args.port
+    if any(os.path.abspath(link) == os.path.abspath(port) for link in args.link):
+        # --link /dev/wheeltec_controller with that same name as the PORT: the chassis is
+        # opened where the link leads now, and the link leads to the tee until it ends.
+        if not os.path.islink(port):
+            raise ValueError(f"--link {port} is the chassis PORT itself and not a symlink: "
+                             f"give the device it is (e.g. /dev/ttyACM0) as PORT")
+        port = os.path.realpath(port)
+        say(f"the chassis is opened as {port}; {args.port} leads to the tee until it ends")
+    settings = LineSettings(port, baud=args.baud, open_without_reset=args.open_without_reset)
     endpoints: list = []
     recording = None
     try:

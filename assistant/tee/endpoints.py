@@ -69,6 +69,10 @@ class PtyEndpoint(Client):
         os.set_blocking(master, False)
         self.master = master
         self.link = None
+        # A --link that is a symlink already (the vendor's /dev/wheeltec_controller): it leads
+        # to the tee while the tee runs, so a ROS launch file need not change, and is put back
+        # at the end.
+        self.previous = os.readlink(link) if link and os.path.islink(link) else None
         try:
             if link:
                 _make_link(self.path, link)
@@ -116,7 +120,7 @@ class PtyEndpoint(Client):
 
     def close(self) -> None:
         if self.link:
-            _remove_link(self.path, self.link)
+            _remove_link(self.path, self.link, self.previous)
             self.link = None
         if self.master >= 0:
             os.close(self.master)
@@ -136,10 +140,16 @@ def _make_link(path: str, link: str) -> None:
         raise EndpointError(f"cannot create --link {link}: {e.strerror or e}") from None
 
 
-def _remove_link(path: str, link: str) -> None:
+def _remove_link(path: str, link: str, previous: str | None = None) -> None:
     try:
-        if os.readlink(link) == path:  # someone else's link by now: leave it alone
+        if os.readlink(link) != path:  # someone else's link by now: leave it alone
+            return
+        if previous is None:
             os.unlink(link)
+            return
+        temp = f"{link}.{os.getpid()}.tmp"
+        os.symlink(previous, temp)
+        os.replace(temp, link)  # the link it replaced, back as it was
     except OSError:
         pass
 

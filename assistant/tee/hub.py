@@ -22,7 +22,7 @@ from typing import Callable, Sequence
 
 import serial
 
-from ..link.core import PREAMBLE
+from ..link.core import ANSWER_S, PREAMBLE
 from ..link.line import LineSettings, PortOpenError, open_port
 from ..protocol import DOWNLINK_SPECS, StreamParser, encode_command
 from .endpoints import Client, PtyEndpoint, TcpListener
@@ -401,6 +401,9 @@ class Tee:
                 port = open_port(self.settings)
             except PortOpenError:
                 port = None
+            if port is not None and not _answers_like_a_chassis(port):
+                _close_quietly(port)  # a pty number reused by a terminal: nothing is sent
+                port = None
             if port is not None:
                 self._port, self._lost = port, None
                 try:
@@ -410,6 +413,29 @@ class Tee:
             if time.monotonic() + REOPEN_EVERY_S > end:
                 return False
             time.sleep(REOPEN_EVERY_S)
+
+
+def _answers_like_a_chassis(port: serial.SerialBase) -> bool:
+    """Whether a reopened device sends an uplink frame within ANSWER_S before anything is
+    written to it: the same path may now be something else (the link's rule, core.py)."""
+    parser = StreamParser()
+    end = time.monotonic() + ANSWER_S
+    try:
+        port.timeout = 0.02
+        while time.monotonic() < end:
+            data = port.read(port.in_waiting or 1)
+            if data and parser.feed(data).frame_count:
+                return True
+    except (serial.SerialException, OSError):
+        return False
+    return False
+
+
+def _close_quietly(port: serial.SerialBase) -> None:
+    try:
+        port.close()
+    except Exception:  # noqa: BLE001 - it may be gone already
+        pass
 
 
 def _mask_sigint():
