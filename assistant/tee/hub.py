@@ -15,6 +15,7 @@ from __future__ import annotations
 import select
 import signal
 import socket
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -22,7 +23,7 @@ from typing import Callable, Sequence
 
 import serial
 
-from ..link.core import ANSWER_S, PREAMBLE
+from ..link.core import ANSWER_S, PREAMBLE, SWITCH_INTERVAL_S
 from ..link.line import LineSettings, PortOpenError, open_port
 from ..protocol import DOWNLINK_SPECS, StreamParser, encode_command
 from .endpoints import Client, PtyEndpoint, TcpListener
@@ -154,6 +155,11 @@ class Tee:
         chassis last.  PortOpenError when the port cannot be opened (nothing was offered
         yet).  KeyboardInterrupt and the exit guards' Terminated pass through, after the zero."""
         self._port = open_port(self.settings)
+        # Two threads share the interpreter: a thread woken by the port (or a client) waits
+        # for the other to hand over the GIL, up to Python's 5 ms switch interval; the link's
+        # reasoning (core.SWITCH_INTERVAL_S) holds here too.
+        switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(switch, SWITCH_INTERVAL_S))
         try:
             if self.recording is not None:
                 self.recording.opened(self.settings.url, "tee: " + ", ".join(
@@ -173,6 +179,7 @@ class Tee:
             raise
         finally:
             self._finish()
+            sys.setswitchinterval(switch)
         return self.result
 
     def _serve(self, duration: float | None) -> None:
