@@ -132,9 +132,10 @@ def test_two_readers_and_a_writer_on_ptys():
     chassis = ServedChassis()
     try:
         ptys = [PtyEndpoint(), PtyEndpoint(), PtyEndpoint()]
-        with RunningTee(Tee(LineSettings(chassis.path), ptys)) as running:
-            writer, reader1, reader2 = (_open(p.path) for p in ptys)
-            try:
+        fds = []
+        try:
+            with RunningTee(Tee(LineSettings(chassis.path), ptys)) as running:
+                writer, reader1, reader2 = fds = [_open(p.path) for p in ptys]
                 running.wait_said(f"{ptys[2].path} opened")
                 counts = [_frames(fd, 0.6) for fd in (writer, reader1, reader2)]
                 assert all(n >= 5 for n in counts), counts  # 20 frames/s to each of them
@@ -147,9 +148,9 @@ def test_two_readers_and_a_writer_on_ptys():
                 assert TURN not in chassis.received
                 assert sum(f"{ptys[1].path} is read-only" in s for s in running.said) == 1
                 assert _frames(reader2, 0.3) >= 2  # the readers are still served
-            finally:
-                for fd in (writer, reader1, reader2):
-                    os.close(fd)
+        finally:  # closed after the stop: the writer is still there, driving, when it comes
+            for fd in fds:
+                os.close(fd)
         assert running.error is None and running.result.zero_sent
         assert running.result.refused == {ptys[1].path: 2 * len(TURN)}
         # (the chassis's thread takes what the pty holds in its own time)
@@ -206,6 +207,7 @@ def test_a_named_writer_and_a_tcp_reader_against_the_simulator_url():
         finally:
             client.close()
             os.close(fd)
+        running.wait_said("left while driving")  # before the stop: the count is fixed
     # the command, the zero when its writer left while driving, the zero at the stop
     assert running.result.to_chassis == len(FORWARD) + 2 * len(PREAMBLE + ZERO)
     assert running.result.zero_sent
@@ -349,6 +351,7 @@ def test_record_keeps_what_the_writer_sent_and_the_chassis_answered(tmp_path):
             _frames(fd, 0.4)
         finally:
             os.close(fd)
+        running.wait_said("left while driving")
     with Capture(path) as cap:
         records = list(cap.records())
     sent = b"".join(r.data for r in records if r.kind == TX)
