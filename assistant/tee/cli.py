@@ -91,11 +91,12 @@ def run_tee(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
     endpoints: list = []
     recording = None
     try:
+        owner = _sudo_user()
         try:
             for link in args.link:
-                endpoints.append(PtyEndpoint(link))
+                endpoints.append(PtyEndpoint(link, owner))
             for _ in range(args.pty):
-                endpoints.append(PtyEndpoint())
+                endpoints.append(PtyEndpoint(owner=owner))
             for where in args.tcp:
                 endpoints.append(TcpListener(where))
         except EndpointError as e:
@@ -158,6 +159,16 @@ def run_tee(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
     if recording is not None and recording.error:
         return OUTPUT_FAILED
     return 0
+
+
+def _sudo_user() -> tuple[int, int] | None:
+    """The user who ran ``sudo wheeltec-assistant tee``, whose programs open the ptys."""
+    if os.name != "posix" or os.geteuid() != 0:
+        return None
+    try:
+        return int(os.environ["SUDO_UID"]), int(os.environ["SUDO_GID"])
+    except (KeyError, ValueError):
+        return None
 
 
 def _zero_words(sent: bool) -> str:

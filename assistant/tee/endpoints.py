@@ -54,7 +54,7 @@ class PtyEndpoint(Client):
     hang-up (POLLHUP, reads fail with EIO), which is how a client's coming and going is seen.
     Its raw settings are kept by the kernel across those opens."""
 
-    def __init__(self, link: str | None = None) -> None:
+    def __init__(self, link: str | None = None, owner: tuple[int, int] | None = None) -> None:
         if os.name != "posix":
             raise EndpointError("--pty and --link need a POSIX system (Linux, macOS); on "
                                 "Windows use --tcp HOST:PORT and open socket://HOST:PORT")
@@ -64,6 +64,10 @@ class PtyEndpoint(Client):
         try:
             tty.setraw(slave, termios.TCSANOW)  # no echo, no CR/LF translation, no signals
             self.path = os.ttyname(slave)
+            if owner is not None:
+                # Run with sudo (to take over /dev/wheeltec_controller): the pty is the user's,
+                # so the ROS driver they run can open it.
+                os.fchown(slave, *owner)
         finally:
             os.close(slave)  # a client's open is what ends the hang-up
         os.set_blocking(master, False)
