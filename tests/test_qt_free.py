@@ -30,6 +30,7 @@ import assistant.protocol, assistant.sim, assistant.cli, assistant.capture
 import assistant.capture.export, assistant.capture.cli, assistant.capture.protocol_replay
 import assistant.verify, assistant.verify.cli
 import assistant.doctor, assistant.doctor.cli, assistant.doctor.render
+import assistant.tee, assistant.tee.cli
 from assistant.cli import main
 assert main(['decode', '--json', '7B0000000064000000001F7D', '--commands']) == 0
 assert not any(m.split('.')[0] in ('PySide6', 'shiboken6') for m in sys.modules)
@@ -43,7 +44,7 @@ def test_no_module_of_the_protocol_package_names_qt():
     root = pathlib.Path(assistant.__file__).parent
     files = sorted((root / "protocol").glob("*.py")) + sorted((root / "capture").glob("*.py")) \
         + sorted((root / "verify").glob("*.py")) + sorted((root / "doctor").glob("*.py")) \
-        + [root / "cli.py"]
+        + sorted((root / "tee").glob("*.py")) + [root / "cli.py"]
     assert len(files) > 3
     for path in files:
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):

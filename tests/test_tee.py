@@ -10,6 +10,7 @@ import signal
 import socket
 import subprocess
 import sys
+import textwrap
 import threading
 import time
 
@@ -385,3 +386,45 @@ def test_the_vendor_link_leads_to_the_tee_while_it_runs_and_back_after(tmp_path)
         if fd is not None:
             os.close(fd)
         chassis.unplug()
+
+
+def test_without_the_posix_only_modules_tcp_still_tees():
+    """Windows has no fcntl, termios, tty, os.openpty nor select.poll: the tee imports, says
+    ptys are POSIX with the way that works, and tees the simulator over TCP."""
+    code = textwrap.dedent("""
+        import os, select, socket, sys, threading, time
+        import serial  # pyserial's own POSIX back end may have them; ours must not
+        for name in ("fcntl", "termios", "tty", "pty"):
+            sys.modules[name] = None
+        for owner, name in ((os, "openpty"), (select, "poll")):
+            if hasattr(owner, name):
+                delattr(owner, name)
+        import assistant.tee, assistant.tee.cli, assistant.link.held_lines
+        from assistant.link import LineSettings
+        from assistant.protocol import StreamParser
+        from assistant.tee import EndpointError, PtyEndpoint, TcpListener, Tee
+        os.name = "nt"
+        try:
+            PtyEndpoint()
+        except EndpointError as e:
+            assert "--tcp" in str(e), e
+        listener = TcpListener("127.0.0.1:0")
+        tee = Tee(LineSettings("sim://diff"), [], [listener], say=lambda text: None)
+        thread = threading.Thread(target=tee.run)
+        thread.start()
+        assert tee.ready.wait(10)
+        host, port = listener.endpoint.rsplit(":", 1)
+        client = socket.create_connection((host, int(port)), timeout=5)
+        parser, frames, end = StreamParser(), 0, time.monotonic() + 10
+        while frames < 3 and time.monotonic() < end:
+            frames += parser.feed(client.recv(4096)).frame_count
+        client.close()
+        tee.stop()
+        thread.join(10)
+        assert frames >= 3 and tee.result.zero_sent, (frames, tee.result)
+        print("tees without them")
+    """)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=60, cwd=os.path.dirname(os.path.dirname(__file__)))
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "tees without them"
