@@ -325,3 +325,27 @@ def test_the_port_bar_offers_the_choice_and_keeps_it(qtbot, tmp_path):
     assert second.line_settings().open_without_reset is True
     second.settings_popup.restore_defaults()
     assert second.line_settings().open_without_reset is None
+
+
+def test_the_window_says_the_restart_in_its_language(qtbot, qapp, tmp_path):
+    """The restart watch's words reach the status bar, in Chinese when the window speaks it."""
+    from PySide6.QtCore import QSettings
+    from assistant.link.hotplug import PortWatcher
+    from assistant.translation import Translations
+    from assistant.ui.main_window import MainWindow
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    translations = Translations(qapp)
+    window = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000),
+                        translations=translations)
+    qtbot.addWidget(window)
+    shown: list[str] = []
+    window.statusBar().messageChanged.connect(shown.append)
+    try:
+        assert translations.install("zh")
+        window.open_port(LineSettings("sim://diff?boot=10&startup=0.8&timescale=4"), False)
+        qtbot.waitUntil(lambda: any("很可能在串口打开时重启了" in m for m in shown), timeout=10000)
+        qtbot.waitUntil(lambda: any("确实在串口打开时重启了" in m for m in shown), timeout=10000)
+    finally:
+        window.controller.close()
+        window.close()
+        translations.install("en")

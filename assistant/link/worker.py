@@ -75,7 +75,7 @@ class _Inbox(LinkListener):
 class LinkWorker(QObject):
     """Lives in the link thread.  Emits only."""
     status = Signal(object)
-    notice = Signal(str)
+    notice = Signal(object)  # a str, or a Message: the window says it in its language
     traffic = Signal()
     finished = Signal()
 
@@ -96,7 +96,7 @@ class LinkController(QObject):
     thread: ``status_changed(LinkStatus)``, ``notice(str)``, ``traffic_ready()`` (call
     ``drain()``), ``finished()`` when the link's loop has ended."""
     status_changed = Signal(object)
-    notice = Signal(str)
+    notice = Signal(object)  # a str, or a Message: the window says it in its language
     traffic_ready = Signal()
     finished = Signal()
 
@@ -266,7 +266,7 @@ class LinkController(QObject):
         self._status = status
         self.status_changed.emit(status)
 
-    @Slot(str)
+    @Slot(object)
     def _on_notice(self, text: str) -> None:
         self.notice.emit(text)
 

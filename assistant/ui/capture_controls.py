@@ -541,7 +541,7 @@ class CaptureControls(QObject):
             self.settings.setValue("port/lastUrl", self._saved_last_url or "")
         self._update_actions()
 
-    @Slot(str)
+    @Slot(object)
     def _on_notice(self, text: str) -> None:
         if self._player is not None and str(text).startswith(REFUSED_PREFIX):
             said = self.tr("Not sent: this port is a replayed capture, it takes no commands. "

@@ -309,7 +309,7 @@ class MainWindow(Retranslating, QMainWindow):
                                             or self.capture.port_model(status.url))
             self._model_check.reset()
 
-    @Slot(str)
+    @Slot(object)
     def _on_notice(self, text: str) -> None:
         self.statusBar().showMessage(as_text(text, QCoreApplication.translate), 8000)
 
