@@ -428,3 +428,12 @@ def test_without_the_posix_only_modules_tcp_still_tees():
                             timeout=60, cwd=os.path.dirname(os.path.dirname(__file__)))
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "tees without them"
+
+
+def test_a_chassis_the_tee_restarted_is_said():
+    """The tee's own open restarted the chassis (the simulator with a start-up silence and
+    its boot gate): said on stderr, so the ROS user knows why the first 10 s do nothing."""
+    listener = TcpListener("127.0.0.1:0")
+    with RunningTee(Tee(LineSettings("sim://diff?boot=10&startup=0.8&timescale=4"), [],
+                        [listener])) as running:
+        running.wait_said("probably restarted as the port opened", timeout=10)

@@ -34,13 +34,14 @@ import serial
 NO_MODEM_LINES = (errno.ENOTTY, errno.EINVAL)
 
 
-def hold_modem_lines(fd: int, dtr: bool, rts: bool) -> bool:
-    """Put DTR and RTS of ``fd`` to ``dtr``/``rts``: the lines to clear first (one TIOCMBIC),
-    then the lines to set (one TIOCMBIS), so a line that must be off is off as soon as the
-    kernel allows.  False when the tty has no modem lines (a pty)."""
+def hold_modem_lines(fd: int, dtr: bool | None, rts: bool | None) -> bool:
+    """Put DTR and RTS of ``fd`` to ``dtr``/``rts`` (None: leave that line alone): the lines
+    to clear first (one TIOCMBIC), then the lines to set (one TIOCMBIS), so a line that must
+    be off is off as soon as the kernel allows.  False when the tty has no modem lines (a
+    pty)."""
     import fcntl
     import termios
-    clear = (0 if dtr else termios.TIOCM_DTR) | (0 if rts else termios.TIOCM_RTS)
+    clear = (termios.TIOCM_DTR if dtr is False else 0) | (termios.TIOCM_RTS if rts is False else 0)
     raise_ = (termios.TIOCM_DTR if dtr else 0) | (termios.TIOCM_RTS if rts else 0)
     try:
         if clear:
@@ -79,7 +80,10 @@ class HeldLinesMixin:
             # rate, a few USB control transfers) and its own DTR/RTS ioctls, which come after.
             if self._exclusive:
                 self._lock_first()  # never touch the lines of a port another program holds
-            self.has_modem_lines = hold_modem_lines(self.fd, self._dtr_state, self._rts_state)
+            # (a line that hardware flow control drives is left to it, as pyserial leaves it)
+            self.has_modem_lines = hold_modem_lines(
+                self.fd, None if self._dsrdtr else self._dtr_state,
+                None if self._rtscts else self._rts_state)
             keep_lines_on_close(self.fd)
         super()._reconfigure_port(force_update)
 

@@ -21,11 +21,13 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
+import numpy as np
 import serial
 
 from ..link.core import ANSWER_S, PREAMBLE, SWITCH_INTERVAL_S
 from ..link.line import LineSettings, PortOpenError, open_port
-from ..protocol import DOWNLINK_SPECS, StreamParser, encode_command
+from ..link.restart_watch import RestartWatch
+from ..protocol import DOWNLINK_SPECS, UPLINK, StreamParser, encode_command
 from .endpoints import Client, PtyEndpoint, TcpListener
 
 ZERO_FRAME = encode_command(0.0, 0.0, 0.0)
@@ -128,6 +130,7 @@ class Tee:
         self._wake_w.setblocking(False)
         self._commands = StreamParser(DOWNLINK_SPECS)
         self._driving = False  # the writer's last velocity frame was not zero
+        self._watch: RestartWatch | None = None
         self.ready = threading.Event()  # set once the port is open and the endpoints serve
 
     def endpoint_names(self) -> set[str]:
@@ -155,6 +158,11 @@ class Tee:
         chassis last.  PortOpenError when the port cannot be opened (nothing was offered
         yet).  KeyboardInterrupt and the exit guards' Terminated pass through, after the zero."""
         self._port = open_port(self.settings)
+        # Did opening it restart the chassis (its boot gate would ignore ROS for ~10 s)?
+        self._watch = RestartWatch(time.monotonic(), "://" in self.settings.url
+                                   or self.settings.holds_lines(),
+                                   getattr(self._port, "clock_scale", 1.0))
+        self._watch_parser = StreamParser()
         # Two threads share the interpreter: a thread woken by the port (or a client) waits
         # for the other to hand over the GIL, up to Python's 5 ms switch interval; the link's
         # reasoning (core.SWITCH_INTERVAL_S) holds here too.
@@ -261,6 +269,9 @@ class Tee:
             if block is not None and len(block):
                 last = block.raw[-1]
                 self._driving = bool(last["vx"] or last["vy"] or last["vz"])
+                watch = self._watch
+                if watch is not None:
+                    watch.sent(time.monotonic(), self._driving)
             return
         client.refused += len(data)
         self.result.refused[client.name] = client.refused
@@ -352,10 +363,24 @@ class Tee:
                 self.result.from_chassis += len(data)
                 if self.recording is not None:
                     self.recording.rx(mono_ns, data)
+                if self._watch is not None:  # after the clients have it: no latency added
+                    self._watch_restart(mono_ns / 1e9, data)
         except (serial.SerialException, OSError, ValueError, TypeError) as e:
             # (a pyserial port read after its close raises TypeError or ValueError)
             if not self._stop.is_set():
                 self._port_lost(e)
+
+    def _watch_restart(self, mono: float, data: bytes) -> None:
+        """The first seconds of the uplink, for the signs that the open restarted the chassis
+        (restart_watch); said on stderr, once each."""
+        watch = self._watch
+        block = self._watch_parser.feed(data).blocks.get(UPLINK.name)
+        if block is not None and len(block):
+            times = np.full(len(block), mono)
+            for text in watch.frames(times, block.si("vx"), block.si("vz")):
+                self.say(text)
+        if watch.done:
+            self._watch = None  # the watch is over: no more parsing
 
     # -- the way out (main thread) -----------------------------------------------------------
 
