@@ -873,6 +873,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         args = parser.parse_args(argv)
         if not getattr(args, "run", None):
             from .app import run_window  # Qt is imported only when the window opens
+            if args.open_without_reset is None:
+                return run_window(args.port, args.ui_lang)
             return run_window(args.port, args.ui_lang,
                               open_without_reset=args.open_without_reset)
         if out.stream is None:  # refused before a port is opened or a wheel turns
