@@ -166,7 +166,7 @@ def quick_and_contained(monkeypatch):
     monkeypatch.setattr(assistant.link, "install_exit_guards", lambda *a, **k: None)
     monkeypatch.setattr(cli, "FIFO_WAIT_S", 0.01)  # a FIFO nobody writes to: refused at once
     from assistant import app  # no command opens the window: its arguments are checked, no window
-    monkeypatch.setattr(app, "run_window", lambda port, lang: 0)
+    monkeypatch.setattr(app, "run_window", lambda port, lang, **options: 0)
 
 
 NUMBER_WORDS = ["nan", "NaN", "-nan", "inf", "-inf", "Infinity", "1e309", "-1e309", "1e-400",
