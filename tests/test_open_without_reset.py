@@ -349,3 +349,21 @@ def test_the_window_says_the_restart_in_its_language(qtbot, qapp, tmp_path):
         window.controller.close()
         window.close()
         translations.install("en")
+
+
+@posix
+def test_a_port_another_program_holds_is_refused_before_its_lines_are_touched(tty):
+    """flock first: the held open never moves the lines of a port in another's hands (only
+    the kernel's own raise inside open() happens, which no program can prevent)."""
+    import fcntl
+    other = os.open(tty.path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    try:
+        fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)  # another copy of the assistant
+        calls_before = len(tty.calls)
+        with pytest.raises(line_module.PortOpenError) as refused:
+            line_module.open_port(LineSettings(tty.path, open_without_reset=True))
+        assert refused.value.reason == "busy"
+        ours = [call for call, _, _ in tty.calls[calls_before:]]
+        assert ours[0] == "open" and not {"TIOCMBIC", "TIOCMBIS", "tcsetattr"} & set(ours), ours
+    finally:
+        os.close(other)
