@@ -13,6 +13,7 @@ Qt-free.
 from __future__ import annotations
 
 import select
+from collections import deque
 import signal
 import socket
 import sys
@@ -37,6 +38,9 @@ PRESENCE_S = 0.02
 IDLE_S = 0.5  # the longest the main thread sleeps with nothing to look at
 UPLINK_TIMEOUT_S = 0.05  # one read of the chassis port at most (the stop is seen this soon)
 REOPEN_EVERY_S = 0.2
+WRITER_TAIL_BYTES = 64  # room for the last whole command frame (11 bytes) and then some
+WATCH_BACKLOG = 4096  # reads the restart watch may fall behind by (it drops the oldest)
+WATCH_IDLE_S = 0.01  # with reads for the watch, a wait this short finds the thread idle
 
 Say = Callable[[str], None]
 
@@ -128,9 +132,16 @@ class Tee:
         self._wake_r, self._wake_w = socket.socketpair()
         self._wake_r.setblocking(False)
         self._wake_w.setblocking(False)
-        self._commands = StreamParser(DOWNLINK_SPECS)
-        self._driving = False  # the writer's last velocity frame was not zero
+        # The writer's last bytes, read when it leaves: was its last command a motion?  Kept
+        # as bytes, parsed only then, so nothing but the write follows a command (see below).
+        self._writer_tail = bytearray()
         self._watch: RestartWatch | None = None
+        # What the restart watch has still to look at, taken in the main thread when it is
+        # idle: work right after a write delays the kernel's delivery of the bytes on that
+        # CPU (measured here: +0.7-1 ms at the median)
+        self._watch_reads: deque[tuple[float, bytes]] = deque(maxlen=WATCH_BACKLOG)
+        self._writer_reads: deque[tuple[float, bytes]] = deque(maxlen=WATCH_BACKLOG)
+        self._commands = StreamParser(DOWNLINK_SPECS)  # the writer's, for the watch
         self.ready = threading.Event()  # set once the port is open and the endpoints serve
 
     def endpoint_names(self) -> set[str]:
@@ -204,11 +215,15 @@ class Tee:
                     self.result.reason = "duration"
                     return
                 wait = min(wait, left)
+            if self._watch is not None and (self._watch_reads or self._writer_reads):
+                wait = min(wait, WATCH_IDLE_S)
             watched = [self._wake_r, *self.listeners, *self._receivers]
             try:
                 readable, _, _ = select.select(watched, [], [], wait)
             except InterruptedError:
                 continue
+            if not readable and self._watch is not None:
+                self._watch_restart()  # idle: nothing waits on this thread now
             for item in readable:
                 if item is self._wake_r:
                     self._drain_wake()
@@ -264,14 +279,11 @@ class Tee:
                        f"other client is read-only")
         if client is self.writer:
             self._to_chassis(data)
-            batch = self._commands.feed(data)
-            block = batch.blocks.get("command")
-            if block is not None and len(block):
-                last = block.raw[-1]
-                self._driving = bool(last["vx"] or last["vy"] or last["vz"])
-                watch = self._watch
-                if watch is not None:
-                    watch.sent(time.monotonic(), self._driving)
+            tail = self._writer_tail
+            tail += data
+            del tail[:-WRITER_TAIL_BYTES]
+            if self._watch is not None:
+                self._writer_reads.append((time.monotonic(), data))
             return
         client.refused += len(data)
         self.result.refused[client.name] = client.refused
@@ -307,11 +319,20 @@ class Tee:
             self.result.dropped[client.name] = client.dropped
         if client is self.writer:
             self.writer = None
-            if self._driving:
+            if self._writer_was_driving():
                 self._zero()
                 self.say(f"the writer {client.name} left while driving: zero sent to the chassis")
+            self._writer_tail.clear()
             self._commands = StreamParser(DOWNLINK_SPECS)  # a half frame of it is no command
-            self._driving = False
+
+    def _writer_was_driving(self) -> bool:
+        """Whether the writer's last whole command frame (since the last zero) asked for
+        motion."""
+        block = StreamParser(DOWNLINK_SPECS).feed(bytes(self._writer_tail)).blocks.get("command")
+        if block is None or not len(block):
+            return False
+        last = block.raw[-1]
+        return bool(last["vx"] or last["vy"] or last["vz"])
 
     def _to_chassis(self, data: bytes) -> bool:
         port = self._port
@@ -328,7 +349,7 @@ class Tee:
     def _zero(self) -> bool:
         """The preamble (it re-aligns a receiver a cut frame left out of phase) and a zero."""
         if self._to_chassis(PREAMBLE + ZERO_FRAME):
-            self._driving = False
+            self._writer_tail.clear()
             try:
                 self._port.flush()
             except (serial.SerialException, OSError):
@@ -356,6 +377,11 @@ class Tee:
                 data = port.read(port.in_waiting or 1)
                 if not data:
                     continue
+                # The read woke on the first byte: what came with it goes out in the same
+                # send (a frame arrives whole, not as its first byte and then the rest).
+                more = port.in_waiting
+                if more:
+                    data += port.read(more)
                 mono_ns = time.monotonic_ns()
                 with self._send_lock:
                     for client in self._receivers:
@@ -363,24 +389,37 @@ class Tee:
                 self.result.from_chassis += len(data)
                 if self.recording is not None:
                     self.recording.rx(mono_ns, data)
-                if self._watch is not None:  # after the clients have it: no latency added
-                    self._watch_restart(mono_ns / 1e9, data)
+                if self._watch is not None:
+                    # Parsed in the main thread: right after a send, the kernel's work that
+                    # hands the bytes to the client waits on this CPU (measured: +0.7-1 ms p50)
+                    self._watch_reads.append((mono_ns / 1e9, data))
         except (serial.SerialException, OSError, ValueError, TypeError) as e:
             # (a pyserial port read after its close raises TypeError or ValueError)
             if not self._stop.is_set():
                 self._port_lost(e)
 
-    def _watch_restart(self, mono: float, data: bytes) -> None:
+    def _watch_restart(self) -> None:
         """The first seconds of the uplink, for the signs that the open restarted the chassis
-        (restart_watch); said on stderr, once each."""
+        (restart_watch); said on stderr, once each.  Main thread, at its next turn (at most
+        IDLE_S after the reads)."""
         watch = self._watch
-        block = self._watch_parser.feed(data).blocks.get(UPLINK.name)
-        if block is not None and len(block):
-            times = np.full(len(block), mono)
-            for text in watch.frames(times, block.si("vx"), block.si("vz")):
-                self.say(text)
+        while self._writer_reads:
+            mono, data = self._writer_reads.popleft()
+            block = self._commands.feed(data).blocks.get("command")
+            if block is not None and len(block):
+                last = block.raw[-1]
+                watch.sent(mono, bool(last["vx"] or last["vy"] or last["vz"]))
+        while self._watch_reads and not watch.done:
+            mono, data = self._watch_reads.popleft()
+            block = self._watch_parser.feed(data).blocks.get(UPLINK.name)
+            if block is not None and len(block):
+                times = np.full(len(block), mono)
+                for text in watch.frames(times, block.si("vx"), block.si("vz")):
+                    self.say(text)
         if watch.done:
             self._watch = None  # the watch is over: no more parsing
+            self._watch_reads.clear()
+            self._writer_reads.clear()
 
     # -- the way out (main thread) -----------------------------------------------------------
 
