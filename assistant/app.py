@@ -136,7 +136,8 @@ def saved_session(name: str):
 
 
 def run_window(port: str | None = None, lang: str | None = None,
-               argv: list[str] | None = None, session: str | None = None) -> int:
+               argv: list[str] | None = None, session: str | None = None,
+               open_without_reset: bool | None = None) -> int:
     from .logfile import start_window_log
 
     # First, before Qt loads its platform plugin and before the exit guards chain onto the
@@ -194,6 +195,8 @@ def run_window(port: str | None = None, lang: str | None = None,
     if session is not None:
         window.sessions.load(session)
     window.show()
+    if open_without_reset is not None:  # --no-reset / --reset-on-open
+        window.port_bar.set_open_without_reset(open_without_reset)
     if port:
         window.port_bar.select_url(port)
         try:

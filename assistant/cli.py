@@ -353,7 +353,9 @@ def _line_settings(args: argparse.Namespace):
     from .link import LineSettings
     _apply_session(args)
     try:
-        return LineSettings(args.port, baud=args.baud, **getattr(args, "session_line", {}))
+        return LineSettings(args.port, baud=args.baud,
+                            open_without_reset=getattr(args, "open_without_reset", None),
+                            **getattr(args, "session_line", {}))
     except ValueError as e:
         raise UsageError(str(e)) from None
 
@@ -820,6 +822,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--session", dest="window_session", metavar="NAME",
                    help="with no command: load this session saved in the window (File → "
                         "Sessions)")
+    from .link.held_lines import add_reset_options
+    add_reset_options(p)  # with no command: the window's line setting
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_ArgParser)
 
     d = sub.add_parser(
@@ -865,6 +869,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--session", metavar="NAME",
                    help="a session saved in the window (File → Sessions): its port, baud rate "
                         "and line settings, where not given here")
+    add_reset_options(m)
     m.add_argument("--json", action="store_true",
                    help="one JSON object per line (as decode --json, plus the host time t)")
     m.add_argument("--duration", type=_bounded(0, MAX_DURATION_S, "s"), metavar="S",
@@ -913,6 +918,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--rate", type=_bounded(0, MAX_RATE_HZ, "Hz"), metavar="HZ",
                    help="frames per second (default 20, at most 1000)")
     s.add_argument("--baud", type=_baud, help="baud rate (default 115200)")
+    add_reset_options(s)
     s.add_argument("--reconnect-for", type=_bounded(0, 3600, "s", low_open=False), default=10.0,
                    metavar="S",
                    help="if the port goes away while driving, keep trying to reopen it for S "
@@ -953,6 +959,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_export_parser(sub, _ArgParser)  # the capture's export
     from .doctor.cli import add_parser as add_doctor_parser  # why is there no port? (issue 25)
     add_doctor_parser(sub, _ArgParser)
+    from .tee.cli import add_parser as add_tee_parser  # watch while ROS drives (issue 25.5)
+    add_tee_parser(sub, _ArgParser)
     return p
 
 
@@ -970,6 +978,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         if not getattr(args, "run", None):
             from .app import run_window  # Qt is imported only when the window opens
             more = {"session": args.window_session} if args.window_session is not None else {}
+            if args.open_without_reset is not None:
+                more["open_without_reset"] = args.open_without_reset
             return run_window(args.port, args.ui_lang, **more)
         if out.stream is None:  # refused before a port is opened or a wheel turns
             raise OutputError(OSError(errno.EBADF, "it is closed (give it somewhere to go: "
