@@ -11,13 +11,13 @@ import pytest
 from PySide6.QtCore import QSettings
 from wire import uplink
 
-import assistant.ui.main_window as main_window
 from assistant.link.core import Received
 from assistant.link.hotplug import PortWatcher
 from assistant.link.worker import _Inbox
 from assistant.protocol import UPLINK_SPECS
 from assistant.protocol.parser import StreamParser
-from assistant.ui.main_window import DRAIN_SLICE, SLICE_BUDGET_S, SLICE_STEP, MainWindow
+from assistant.session.pacing import DRAIN_SLICE, SLICE_BUDGET_S, SLICE_STEP
+from assistant.ui.main_window import MainWindow
 
 FRAMES_PER_READ = 10
 
@@ -42,7 +42,8 @@ def flood(window, reads: int, cost_per_read: float, monkeypatch) -> list[float]:
         clock[0] += 1e-6
         return clock[0]
 
-    monkeypatch.setattr(main_window, "time", SimpleNamespace(monotonic=monotonic))
+    connection = window.connection
+    monkeypatch.setattr(connection.core, "clock", monotonic)
     session = window.session
     real_ingest = session.ingest
 
@@ -53,16 +54,16 @@ def flood(window, reads: int, cost_per_read: float, monkeypatch) -> list[float]:
 
     monkeypatch.setattr(session, "ingest", ingest)
     spent: list[float] = []
-    real_drain = window.drain
+    real_drain = connection.drain
 
     def drain():
         t0 = clock[0]
         real_drain()
         spent.append(clock[0] - t0)
 
-    monkeypatch.setattr(window, "drain", drain)
-    window._slice.timeout.disconnect()
-    window._slice.timeout.connect(window.drain)
+    monkeypatch.setattr(connection, "drain", drain)
+    connection._slice.timeout.disconnect()
+    connection._slice.timeout.connect(connection.drain)
 
     parser = StreamParser(UPLINK_SPECS)
     inbox = _Inbox(SimpleNamespace(traffic=SimpleNamespace(emit=lambda: None)))
@@ -86,7 +87,7 @@ def test_a_slice_of_costly_reads_stops_once_its_time_is_spent_and_the_rest_follo
                         lambda items: (telemetry_calls.append(len(items)), real(items))[1])
     window.drain()
     assert window.controller.backlog == reads - SLICE_STEP  # one step, then the clock said stop
-    assert window._slice.isActive()  # the rest follows after a pause
+    assert window.connection._slice.isActive()  # the rest follows after a pause
     qtbot.waitUntil(lambda: window.controller.backlog == 0, timeout=10000)
     assert window.session.stats.frames == reads * FRAMES_PER_READ  # nothing lost
     assert max(spent) <= SLICE_STEP * cost + 1e-3  # no slice ran on past one step's work

@@ -130,22 +130,22 @@ def test_closing_the_window_leaves_zero_on_the_wire_and_saves_settings(qtbot, wi
 
 
 def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(qtbot, window):
-    from assistant.ui.main_window import FAST_PANE_TICKS, LIVE_TICK_MS, TICK_MS
+    from assistant.session.pacing import FAST_PANE_TICKS, LIVE_TICK_S, TICK_S
     open_on(qtbot, window, "sim://diff?rate=100")
-    qtbot.waitUntil(lambda: window.controller.poll_interval == FAST_PANE_TICKS * TICK_MS / 1000,
+    qtbot.waitUntil(lambda: window.controller.poll_interval == FAST_PANE_TICKS * TICK_S,
                     timeout=5000)
-    assert window.controller.link.poll_interval == pytest.approx(FAST_PANE_TICKS * TICK_MS / 1000)
+    assert window.controller.link.poll_interval == pytest.approx(FAST_PANE_TICKS * TICK_S)
     before = window.session.log.next_seq
     qtbot.wait(1500)
     window.drain()
     shown = [r.entry.seq for r in rows(window)]
     assert shown[-1] >= before + 100 and shown == list(range(shown[0], shown[-1] + 1))
     window.tabs.setCurrentWidget(window.plots)  # live plots: fresh data again
-    assert window.controller.link.poll_interval == pytest.approx(LIVE_TICK_MS / 1000)
+    assert window.controller.link.poll_interval == pytest.approx(LIVE_TICK_S)
     window.tabs.setCurrentWidget(window.splitter)
     open_on(qtbot, window, "sim://diff?rate=20")
     # a second of the slower lines (longer on a loaded machine) sets the pace back
-    qtbot.waitUntil(lambda: window.controller.poll_interval == TICK_MS / 1000, timeout=15000)
+    qtbot.waitUntil(lambda: window.controller.poll_interval == TICK_S, timeout=15000)
 
 
 def _fake_inbox(window, reads: int = 0):
@@ -176,19 +176,20 @@ def test_traffic_after_a_quiet_tick_is_drained_at_once_and_a_burst_waits_for_the
         qtbot, window):
     import time
     calls = []
-    real = window.drain
-    window.drain = lambda: (calls.append(time.monotonic()), real())
+    connection = window.connection
+    real = connection.drain
+    connection.drain = lambda: (calls.append(time.monotonic()), real())
     read, signals = _fake_inbox(window)
-    view = window._drain_view
+    view = connection._drain_view
     assert not view.active  # nothing came: the drain has no turns, the port wakes nothing
     read(1)  # the link's signal after a quiet spell...
     assert signals == [1]
-    window._schedule_drain()
+    connection.schedule_drain()
     assert len(calls) == 1 and window.controller.backlog == 0  # ...is drained at once
     assert view.active  # and the drain has its turns while traffic comes
     read(2)
     assert signals == [1]  # the link hands over without waking the window meanwhile
-    window._schedule_drain()  # (as if it had)
+    connection.schedule_drain()  # (as if it had)
     assert len(calls) == 1  # throttled to the drain's next turn
     # its next turn on its grid: at least half a period after the poked one, at most 1.5
     assert 0.5 * view.period - 0.001 <= view.due() - calls[0] <= 1.5 * view.period + 0.001

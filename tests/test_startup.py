@@ -12,7 +12,8 @@ import pytest
 from PySide6.QtCore import QSettings
 
 from assistant.link.hotplug import PortWatcher
-from assistant.ui.main_window import LIVE_TICK_MS, PATH_TAB, PLOTS_TAB, TICK_MS, MainWindow
+from assistant.session.pacing import LIVE_TICK_S, TICK_S
+from assistant.ui.main_window import PATH_TAB, PLOTS_TAB, MainWindow
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -61,14 +62,14 @@ def test_the_plots_and_the_path_are_built_when_their_tab_is_first_shown(window):
     texts = [window.tabs.tabText(i) for i in range(window.tabs.count())]
     window.tabs.setCurrentIndex(PLOTS_TAB)
     assert window.tabs.currentWidget() is window.plots and window.plots.isVisible()
-    assert window._tick_ms == LIVE_TICK_MS  # fed fresh while shown, as before
+    assert window.connection.core.pacing.tick_s == LIVE_TICK_S  # fed fresh while shown, as before
     window.tabs.setCurrentIndex(PATH_TAB)
     assert window.tabs.currentWidget() is window.odometry_view
     assert window.odometry_view.isVisible()
     assert [window.tabs.tabText(i) for i in range(window.tabs.count())] == texts
     plots = window.plots
     window.tabs.setCurrentIndex(0)
-    assert window._tick_ms == TICK_MS
+    assert window.connection.core.pacing.tick_s == TICK_S
     window.tabs.setCurrentWidget(window.plots)  # built once: the same panel comes back
     assert window.plots is plots and window.tabs.currentIndex() == PLOTS_TAB
 

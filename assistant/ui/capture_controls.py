@@ -364,10 +364,12 @@ class CaptureControls(QObject):
     job_done = Signal(str, object, str)  # what ("export", "black box"), result or None, said
     message = Signal(str)  # everything said about captures (also in the status bar)
 
-    def __init__(self, window) -> None:
+    def __init__(self, window, connection=None) -> None:
         super().__init__(window)
         self.window = window
-        self.controller = window.controller
+        # the port it records and replays into (ui/connection.py; the window's current one)
+        self.connection = connection if connection is not None else window.connection
+        self.controller = self.connection.controller
         self.settings: QSettings = window.settings
         self.interactive = True  # tests turn the message boxes off
         self._capture_module = None
@@ -805,14 +807,15 @@ class CaptureControls(QObject):
         """The views start afresh and a link reads from the player (again: after a seek, the
         old link with its read in flight is gone, so nothing from before the seek shows)."""
         w = self.window
-        w.session.new_link(self._replay_baud)
-        w.session.log.clear()
+        session = self.connection.session
+        session.new_link(self._replay_baud)
+        session.log.clear()
         w.receive_pane.clear()
         w.send_pane.set_baud(self._replay_baud)
         mono0 = float(self._player.header.get("mono_ns", 0)) / 1e9
         player = self._player
         # the age of the last frame and the rates by the replay's clock, not the host's
-        w.session.clock = lambda: mono0 + player.position_s
+        session.clock = lambda: mono0 + player.position_s
         self.controller.recorder = None  # a replay is neither recorded nor in the black box
         self.controller.open(LineSettings(self._player.url(), baud=self._replay_baud),
                              reconnect=False, zero_on_close=False)
@@ -833,7 +836,7 @@ class CaptureControls(QObject):
         if player is not None:
             player.close()
         self.settings.setValue("port/lastUrl", self._saved_last_url or "")
-        self.window.session.clock = None  # the host's clock again
+        self.connection.session.clock = None  # the host's clock again
         self.window.port_bar.show_replay(None)
         self.transport_bar.hide()
         self.controller.recorder = self._tee

@@ -1,17 +1,17 @@
 """The main window: the port bar on top, the receive pane, the send pane, the status bar.
 
-It owns the link controller and the session and moves data one way: the link's inbox is
-drained into the session on the window's display clock, and the views sample the session on
-the same clock (ui/display_clock.py: one timer for all of them, their turns on one grid).
-Nothing here reads per frame, and nothing here touches pyserial.
+It holds the port's connection (ui/connection.py: the link controller, the session, the
+outgoing rules, the drain's pace; ``connections`` is the list, ``connection`` the current one)
+and moves data one way: the link's inbox is drained into the session on the window's display
+clock, and the views sample the session on the same clock (ui/display_clock.py: one timer for
+all of them, their turns on one grid).  Nothing here reads per frame, and nothing here touches
+pyserial.
 """
 from __future__ import annotations
 
 import gc
-import time
-from collections import deque
 
-from PySide6.QtCore import QByteArray, QCoreApplication, QSettings, Qt, QTimer, Slot
+from PySide6.QtCore import QByteArray, QCoreApplication, QSettings, Qt, Slot
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QSplitter,
                                QTabWidget, QVBoxLayout, QWidget)
@@ -19,17 +19,15 @@ from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QS
 from .. import __version__
 from ..link import LineSettings, LinkState, LinkStatus
 from ..link.hotplug import PortWatcher
-from ..link.worker import LinkController
 from ..messages import as_text
 from ..translation import Translations
-from ..protocol.codec import decode
-from ..protocol.fields import UPLINK
 from ..session import Session
-from ..session.drive import Mismatch, ModelCheck, model_from_url
+from ..session.drive import model_from_url
 from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .baud_offer import BaudOffer
 from .capture_controls import CaptureControls
+from .connection import PortConnection
 from .display_clock import DisplayClock
 from .drive_panel import DrivePanel
 from .elided import ElidingStatusBar
@@ -43,46 +41,12 @@ from .steady import make_steady, set_steady_text
 from .send_pane import SendPane
 from .side_dock import DockBody
 
-# The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
-# reads 480 lines a second, every refresh repaints each visible line (they all scroll), and on
-# these machines every wake-up has a price.  A read after a quiet tick is drained at once.
-# Every period of the display clock here is a multiple of the ones before it (50, 100, 300,
-# 600 ms), so the views' turns fall on the same wake-ups.
-TICK_MS = 100
-DRAIN_SLICE = 24  # reads per slice at most
-# A slice also ends once its time is spent: it takes the reads a few at a time and looks at
-# the clock in between.  A flood's reads are ~4 KB (~150 lines each for the log to build and
-# frames for the series to decode), and a fixed 24 of them, with the series catching up on 32
-# reads at once and the pane's pull in the same slice, ran for 30-46 ms.
-SLICE_BUDGET_S = 0.012
-SLICE_STEP = 4  # reads taken between two looks at the clock
-# The next slice of a backlog waits this long, on one timer: slices chained on 1 ms timers
-# (and a tick starting a second chain) were measured to run back to back for 90 ms before
-# any other timer got a turn; a real pause lets input, paints and timers in.
-SLICE_GAP_MS = 4
-# While the plots or the path are shown, data is taken at 20 Hz: fresh enough for their
-# redraw (which waits until the curves have moved two pixels), with two thirds of the
-# wake-ups 30 Hz would cost.
-LIVE_TICK_MS = 50
-# Above this many new lines a second the pane refreshes every third tick only, and the link
-# is asked to read at that pace too: the lines scroll too fast to read either way (pause to
-# read them), each refresh paints a whole screen of new lines, and each read and parse costs
-# about the same whatever its size.
-FAST_LINES_PER_S = 50
-# ...and back to every tick only below this many: a stream near the line between the two
-# paces (the estimate moves by a read's worth of lines) is not flipped from one to the other.
-SLOW_LINES_PER_S = 40
-LINE_RATE_S = 2.0  # the lines a second are counted over about this long
-FAST_PANE_TICKS = 3
 PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
 FIRST_SIZE = (1280, 720)  # the window's size at its first start: a 1366×768 laptop holds it
 TITLE_BAR_ALLOWANCE = 48  # px of a screen's height the window manager's frame may take
 # the status bar and link quality: about twice a second is plenty to read (600 ms: on the
 # pane's fast pace, 300 ms, every other turn; 500 ms made wake-ups of its own)
 STATUS_MS = 600
-# While a guided check runs the link reads every few ms, so each frame is timed to a few ms
-# (the rise times it judges are 50-300 ms), and the drain feeds its evidence at 20 Hz.
-VERIFY_POLL_S = 0.002
 
 
 class MainWindow(Retranslating, QMainWindow):
@@ -96,16 +60,14 @@ class MainWindow(Retranslating, QMainWindow):
         self.lang = lang
         # One timer for every live view of the window (the drain first: it is added first).
         self.clock = DisplayClock(self)
-        self._drain_view = self.clock.add("drain", self._drain_turn, TICK_MS / 1000)
-        self.session = Session()
-        self.controller = LinkController(self)
+        # One connection per port (one today): its link, session, outgoing rules and drain.
+        self.connections = [PortConnection(self.clock, self)]
         self._owns_watcher = watcher is None
         self.watcher = watcher if watcher is not None else PortWatcher(self)
 
         self.port_bar = PortBar(self.watcher, self)
         self.receive_pane = ReceivePane(self, settings=self.settings, clock=self.clock)
-        # What every pane sends, and what Stop ends (the send pane's and the drive panel's).
-        self.outgoing = Outgoing()
+        self.connection.pane = self.receive_pane  # the drain keeps the pane's pace
         self.send_pane = SendPane(self.settings, self, outgoing=self.outgoing)
         self.splitter = QSplitter(Qt.Orientation.Vertical, objectName="mainSplitter")
         self.splitter.addWidget(self.receive_pane)
@@ -128,7 +90,7 @@ class MainWindow(Retranslating, QMainWindow):
         layout.addWidget(self.port_bar)
         # Record and Marker beside the tabs (in sight on every tab, in room the row has
         # spare), the replay's transport under them (assistant.capture is imported later)
-        self.capture = CaptureControls(self)
+        self.capture = CaptureControls(self, self.connection)
         self.tabs.setCornerWidget(self.capture.record_bar, Qt.Corner.TopRightCorner)
         layout.addWidget(self.tabs, 1)
         # under the tabs, as a player's transport: opening a capture does not move the tabs
@@ -143,6 +105,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.readout = LiveReadout(self.session, self, lang=self.lang, clock=self.clock)
         self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
                                    settings=self.settings, clock=self.clock)
+        self.connection.core.on_ingest(self.health.add)  # queued while shown, judged at 2 Hz
         self.health.turned_red.connect(lambda why: self.statusBar().showMessage(why, 15000))
         # STOP fixed at the dock's top, the sections scrolling under it, each folding to its
         # title (remembered): the window fits a 1280×720 screen (see ui/side_dock.py).
@@ -173,17 +136,6 @@ class MainWindow(Retranslating, QMainWindow):
         self._build_menus()
         self.baud_offer = BaudOffer(self)  # bytes but no frame: offer the baud finder
 
-        # Drain on the clock while traffic comes, at once after a quiet spell (see
-        # _schedule_drain), and a flood in slices (see drain).
-        self._tick_ms = TICK_MS  # the drain's period with no pane to pace it
-        self._slice = QTimer(self, singleShot=True, interval=SLICE_GAP_MS)
-        self._slice.timeout.connect(self.drain)
-        self._last_pull = 0.0
-        self._pull_cost = 0.0  # how long the pane's last pull took
-        self._line_marks: deque[tuple[float, int]] = deque()  # (monotonic, log.next_seq)
-        self._fast = False  # lines too fast to read: the pane's pace is FAST_PANE_TICKS
-        self._model_check = ModelCheck()
-        self._model_checked = None
         # Tools → Verify chassis…: the dialog (and assistant.verify) made when first asked for;
         # while it runs, its Evidence is fed every traffic item the drain takes.
         self._verify_dialog = None
@@ -191,7 +143,6 @@ class MainWindow(Retranslating, QMainWindow):
         self._status_view = self.clock.add("status", self.update_status, STATUS_MS / 1000)
         self._status_view.start()
 
-        self.controller.traffic_ready.connect(self._schedule_drain)
         self.controller.status_changed.connect(self._on_link_status)
         self.controller.notice.connect(self._on_notice)
         self.watcher.ports_changed.connect(self.controller.ports_changed)  # hotplug: retry now
@@ -201,7 +152,8 @@ class MainWindow(Retranslating, QMainWindow):
         self.send_pane.send_requested.connect(self.controller.send)
         self.tabs.currentChanged.connect(self._on_tab)
         # Resuming shows what arrived while paused at once, not at the next frame.
-        self.receive_pane.pause_button.toggled.connect(lambda _on: self._schedule_drain())
+        self.receive_pane.pause_button.toggled.connect(
+            lambda _on: self.connection.schedule_drain())
 
         self._restore()
         self.set_language(lang)  # the panes' field labels, and the catalogs if not yet in
@@ -209,6 +161,26 @@ class MainWindow(Retranslating, QMainWindow):
         self.update_status()
         if self._owns_watcher:
             self.watcher.start()
+
+    # -- the connections (one today) -------------------------------------------------------
+
+    @property
+    def connection(self) -> PortConnection:
+        """The current connection: the port the window's panes show and drive."""
+        return self.connections[0]
+
+    @property
+    def session(self) -> Session:
+        return self.connection.session
+
+    @property
+    def controller(self):
+        """The current connection's LinkController."""
+        return self.connection.controller
+
+    @property
+    def outgoing(self) -> Outgoing:
+        return self.connection.outgoing
 
     # -- menus and text --------------------------------------------------------------------
 
@@ -291,18 +263,14 @@ class MainWindow(Retranslating, QMainWindow):
     @Slot(object, bool)
     def open_port(self, settings: LineSettings, reconnect: bool = True) -> None:
         self.capture.before_open(settings)  # the black box (and a waiting recording) listen
-        self.drain()  # what the previous link said stays in the log, before the new one
-        self._line_marks.clear()  # a new line, a new pace: counted afresh
-        self.session.new_link(settings.baud)
         self.send_pane.set_baud(settings.baud)
-        self.controller.open(settings, reconnect=reconnect)
+        self.connection.open(settings, reconnect=reconnect)  # the old link's words drained first
 
     @Slot()
     def close_port(self) -> None:
         # Every repeat and stream ends first; the link sends zero as it closes, last.
         self.drive_panel.stop_everything(StopCause.PORT_CLOSED)
-        self.controller.close()
-        self.drain()
+        self.connection.close()
         self.capture.port_closed()  # a recording of it is complete; a replay is over
         status = self.controller.status
         if status is not None and status.state != LinkState.CLOSED:
@@ -319,119 +287,24 @@ class MainWindow(Retranslating, QMainWindow):
             # a port that names its model (sim://mec, a capture's header) sets the drive panel's
             self.drive_panel.set_port_model(model_from_url(status.url)
                                             or self.capture.port_model(status.url))
-            self._model_check.reset()
+            self.connection.core.link_opened()
 
     @Slot(str)
     def _on_notice(self, text: str) -> None:
         self.statusBar().showMessage(as_text(text, QCoreApplication.translate), 8000)
 
     @Slot()
-    def _schedule_drain(self) -> None:
-        """The link has news after a quiet spell (it signals only then: while the drain has
-        its turns on the clock, the link hands over without waking the window).  A
-        leading-edge throttle: drained at once if the last drain was most of a period ago,
-        else at the drain's next turn."""
-        if self._slice.isActive():
-            return  # a flood's slices take it
-        self._drain_view.poke()
-
-    def _drain_turn(self) -> None:
-        """The drain's turn on the clock: what the link handed over since, and the pane's
-        lines held back.  A turn that finds nothing asks the link to signal its next read
-        and gives up the turns until then: a quiet port wakes nothing."""
-        if self._slice.isActive():
-            return
-        if self.controller.backlog or self.receive_pane.behind(self.session):
-            self.drain()
-            return
-        self.controller.signal_next()
-        if self.controller.backlog:  # a read came in between: no signal for it
-            self.drain()
-            return
-        self._drain_view.stop()
-
-    @Slot()
     def drain(self) -> None:
-        """Move what the link reported into the session and let the visible views sample."""
-        # A flood is taken in slices, the event loop running between them, and a slice stops
-        # taking reads once SLICE_BUDGET_S is spent (the pane's pull, when due, counting as
-        # much as it took last time), so no slice keeps the window from answering for long.
-        start = time.monotonic()
-        pull = self._pane_due(start)
-        deadline = start + SLICE_BUDGET_S - (self._pull_cost if pull else 0.0)
-        taken, now = 0, start
-        # While the drain has its turns, the link need not wake the window for what comes.
-        signal_next = not self._drain_view.active
-        while True:
-            step_start = now
-            items = self.controller.drain(min(SLICE_STEP, DRAIN_SLICE - taken),
-                                          signal_next=signal_next)
-            taken += len(items)
-            if items:
-                self.session.ingest(items)
-                self.health.add(items)  # health badges: queued while shown, judged at 2 Hz
-            more = self.controller.backlog > 0
-            if more:
-                # A flood: each step brings the series its own share, not the 32 reads'
-                # worth the session gathers otherwise (one step doing that took 16 ms).
-                self.session.catch_up()
-            now = time.monotonic()
-            # the next step would take about as long as this one
-            if not more or not items or taken >= DRAIN_SLICE or 2 * now - step_start > deadline:
-                break
-        if self.tabs.currentWidget() is not self.splitter:
-            self.session.catch_up()  # the plots or the path sample the series at this tick
-        if pull:
-            self._last_pull = now
-            self.receive_pane.pull(self.session)
-            self._pull_cost = time.monotonic() - now
-        if self.controller.backlog:
-            # One chain of slices, whoever drained, with the pause counted from the end of
-            # this one's work (counted from its start, it had passed before the work ended).
-            self._slice.start()
-
-    def _pane_due(self, now: float) -> bool:
-        """Whether the hex pane shows what is new at this drain; sets the link's pace and
-        the drain's to the pane's (the lines held back are shown at the drain's next turn)."""
-        if not self.receive_pane.isVisible():
-            return False
-        rate = self._lines_per_s(now)
-        fast = self._fast = rate > (SLOW_LINES_PER_S if self._fast else FAST_LINES_PER_S)
-        # Lines too fast to read: the link may gather them for a whole refresh (as long as
-        # the line is slow enough for that), one read and one parse per refresh.
-        pace = (FAST_PANE_TICKS if fast else 1) * TICK_MS / 1000
-        poll = VERIFY_POLL_S if self.verify_evidence is not None else pace
-        if poll != self.controller.poll_interval:
-            self.controller.set_poll_interval(poll)
-        if self._tick_ms == TICK_MS:  # (the live pace of the plots, the path or a check wins)
-            self._drain_view.set_period(pace)
-        # (the reads come about that far apart, a little less now and then: hence the slack)
-        early = 0.8 * FAST_PANE_TICKS * TICK_MS / 1000 - (now - self._last_pull)
-        return not (fast and early > 0)
-
-    def _lines_per_s(self, now: float) -> float:
-        """New log lines a second, over about the last LINE_RATE_S (from the log alone:
-        reading the statistics would make them catch up at every tick).  The lines come a
-        hand-over at a time, so over one second the estimate moved by a third either way."""
-        marks = self._line_marks
-        marks.append((now, self.session.log.next_seq))
-        while len(marks) > 2 and marks[1][0] < now - LINE_RATE_S:
-            marks.popleft()
-        span = now - marks[0][0]
-        return (marks[-1][1] - marks[0][1]) / span if span >= 0.2 else 0.0
+        """Move what the link reported into the session and let the visible views sample
+        (the current connection's drain: see ui/connection.py)."""
+        self.connection.drain()
 
     def _check_model(self) -> None:
         """Does what the chassis reports fit the drive panel's model?  Each new status frame
         once (the status tick), so a moment's noise is not a verdict."""
-        newest = self.session.newest()
-        if newest is None or newest is self._model_checked:
-            return
-        self._model_checked = newest
-        v = decode(UPLINK, newest.data, validate=False)
-        mismatch = self._model_check.update(self.drive_panel.model.chassis, v["vx"], v["vy"],
-                                            v["vz"])
-        value = v["vy"] if mismatch is Mismatch.SIDEWAYS else v["vz"]
-        self.drive_panel.show_model_mismatch(mismatch, value)
+        checked = self.connection.core.check_model(self.drive_panel.model.chassis)
+        if checked is not None:
+            self.drive_panel.show_model_mismatch(*checked)
 
     def _set_status_text(self, key: str, text: str, style: str = "") -> None:
         label = self._status_labels[key]
@@ -525,12 +398,9 @@ class MainWindow(Retranslating, QMainWindow):
             self.odometry_view  # noqa: B018
         elif index == MODES_TAB:
             self.modes_panel  # noqa: B018
-        live = index in (PLOTS_TAB, PATH_TAB)
-        self._tick_ms = LIVE_TICK_MS if live or self.verify_evidence is not None else TICK_MS
-        self._drain_view.set_period(self._tick_ms / 1000)
-        self._drain_view.poke()  # a page shown again shows what came meanwhile
-        self.controller.set_poll_interval(VERIFY_POLL_S if self.verify_evidence is not None
-                                          else (LIVE_TICK_MS if live else TICK_MS) / 1000)
+        self.connection.series_live = index != 0  # not the Traffic tab: sampled at each drain
+        self.connection.set_pace(live=index in (PLOTS_TAB, PATH_TAB),
+                                 verifying=self.verify_evidence is not None)
 
     # -- the guided check (Tools → Verify chassis…) ---------------------------------------
 
@@ -610,7 +480,8 @@ class MainWindow(Retranslating, QMainWindow):
             self.watcher.stop()
         self.port_bar.shutdown()
         self.clock.stop()
-        self._slice.stop()
+        for connection in self.connections:
+            connection.shutdown()
 
     @qt_override(degrade=lambda self, event: self.shutdown())
     def closeEvent(self, event: QCloseEvent) -> None:

@@ -1,0 +1,159 @@
+"""How fast a connection's link is drained into its session and its hex pane refreshed, free
+of Qt: the pace of the drain's turns, the link's read interval, whether the pane pulls at a
+drain, and how much of the link's backlog one slice of the drain takes.
+
+The window's display clock gives the drain its turns and a timer chains a flood's slices
+(ui/connection.py); this module keeps the rules, and reads no clock itself: every time is
+handed in, so a test drives it with a fake one.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+# The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
+# reads 480 lines a second, every refresh repaints each visible line (they all scroll), and on
+# these machines every wake-up has a price.  A read after a quiet tick is drained at once.
+# Every period of the display clock is a multiple of the ones before it (50, 100, 300,
+# 600 ms), so the views' turns fall on the same wake-ups.
+TICK_S = 0.1
+DRAIN_SLICE = 24  # reads per slice at most
+# A slice also ends once its time is spent: it takes the reads a few at a time and looks at
+# the clock in between.  A flood's reads are ~4 KB (~150 lines each for the log to build and
+# frames for the series to decode), and a fixed 24 of them, with the series catching up on 32
+# reads at once and the pane's pull in the same slice, ran for 30-46 ms.
+SLICE_BUDGET_S = 0.012
+SLICE_STEP = 4  # reads taken between two looks at the clock
+# The next slice of a backlog waits this long, on one timer: slices chained on 1 ms timers
+# (and a tick starting a second chain) were measured to run back to back for 90 ms before
+# any other timer got a turn; a real pause lets input, paints and timers in.
+SLICE_GAP_S = 0.004
+# While the plots or the path are shown, data is taken at 20 Hz: fresh enough for their
+# redraw (which waits until the curves have moved two pixels), with two thirds of the
+# wake-ups 30 Hz would cost.
+LIVE_TICK_S = 0.05
+# Above this many new lines a second the pane refreshes every third tick only, and the link
+# is asked to read at that pace too: the lines scroll too fast to read either way (pause to
+# read them), each refresh paints a whole screen of new lines, and each read and parse costs
+# about the same whatever its size.
+FAST_LINES_PER_S = 50
+# ...and back to every tick only below this many: a stream near the line between the two
+# paces (the estimate moves by a read's worth of lines) is not flipped from one to the other.
+SLOW_LINES_PER_S = 40
+LINE_RATE_S = 2.0  # the lines a second are counted over about this long
+FAST_PANE_TICKS = 3
+# While a guided check runs the link reads every few ms, so each frame is timed to a few ms
+# (the rise times it judges are 50-300 ms), and the drain feeds its evidence at 20 Hz.
+VERIFY_POLL_S = 0.002
+# The reads of a fast stream come about a pane's pace apart, a little less now and then: a
+# pull this share of that pace after the last one is not early.
+PULL_SLACK = 0.8
+
+
+class LineRate:
+    """New log lines a second, over about the last LINE_RATE_S, from the log's sequence
+    numbers alone (reading the statistics would make them catch up at every tick).  The lines
+    come a hand-over at a time, so over one second the estimate moved by a third either way."""
+
+    def __init__(self, span_s: float = LINE_RATE_S) -> None:
+        self.span_s = span_s
+        self._marks: deque[tuple[float, int]] = deque()  # (time, the log's next_seq)
+
+    def add(self, now: float, next_seq: int) -> float:
+        """The log's ``next_seq`` at ``now``; the rate (0 until 0.2 s have been seen)."""
+        marks = self._marks
+        marks.append((now, next_seq))
+        while len(marks) > 2 and marks[1][0] < now - self.span_s:
+            marks.popleft()
+        span = now - marks[0][0]
+        return (marks[-1][1] - marks[0][1]) / span if span >= 0.2 else 0.0
+
+    def clear(self) -> None:
+        self._marks.clear()
+
+
+@dataclass(frozen=True)
+class PanePace:
+    """What one drain with the pane in sight does: ``pull`` (the pane shows what is new),
+    ``poll_s`` (the link's read interval to ask for), ``period_s`` (the drain's period, or
+    None: the live pace of the plots, the path or a check keeps it)."""
+
+    pull: bool
+    poll_s: float
+    period_s: float | None
+
+
+class DrainPacing:
+    """One connection's drain pace.  ``live``: the plots or the path are shown (the data is
+    taken at LIVE_TICK_S); ``verifying``: a guided check runs (the link reads at
+    VERIFY_POLL_S, the drain at the live tick)."""
+
+    def __init__(self) -> None:
+        self.live = False
+        self.verifying = False
+        self.fast = False  # lines too fast to read: the pane's pace is FAST_PANE_TICKS
+        self.last_pull = 0.0  # when the pane last pulled
+        self.pull_cost = 0.0  # how long that pull took
+        self.line_rate = LineRate()
+
+    @property
+    def tick_s(self) -> float:
+        """The drain's period with no pane to pace it."""
+        return LIVE_TICK_S if self.live or self.verifying else TICK_S
+
+    @property
+    def poll_s(self) -> float:
+        """The link's read interval with no pane to pace it."""
+        if self.verifying:
+            return VERIFY_POLL_S
+        return LIVE_TICK_S if self.live else TICK_S
+
+    def new_link(self) -> None:
+        """A new line, a new pace: the lines a second are counted afresh."""
+        self.line_rate.clear()
+
+    def pane(self, now: float, next_seq: int) -> PanePace:
+        """A drain at ``now`` with the hex pane in sight and the log at ``next_seq``."""
+        rate = self.line_rate.add(now, next_seq)
+        fast = self.fast = rate > (SLOW_LINES_PER_S if self.fast else FAST_LINES_PER_S)
+        # Lines too fast to read: the link may gather them for a whole refresh (as long as
+        # the line is slow enough for that), one read and one parse per refresh.
+        pace = (FAST_PANE_TICKS if fast else 1) * TICK_S
+        poll = VERIFY_POLL_S if self.verifying else pace
+        period = None if self.live or self.verifying else pace
+        early = PULL_SLACK * FAST_PANE_TICKS * TICK_S - (now - self.last_pull)
+        return PanePace(not (fast and early > 0), poll, period)
+
+    def pulled(self, at: float, cost: float) -> None:
+        """The pane pulled at ``at`` and took ``cost`` seconds."""
+        self.last_pull, self.pull_cost = at, cost
+
+    def slice(self, start: float, pull: bool) -> "DrainSlice":
+        """The budget of a slice starting at ``start``; a pull due in it counts as much as the
+        last one took."""
+        return DrainSlice(start + SLICE_BUDGET_S - (self.pull_cost if pull else 0.0))
+
+
+class DrainSlice:
+    """One slice of a drain: reads taken SLICE_STEP at a time, at most DRAIN_SLICE, until the
+    next step would end past the deadline (it would take about as long as the last one)."""
+
+    def __init__(self, deadline: float) -> None:
+        self.deadline = deadline
+        self.taken = 0
+
+    def step(self) -> int:
+        """How many reads to take next."""
+        return min(SLICE_STEP, DRAIN_SLICE - self.taken)
+
+    def took(self, got: int, step_start: float, now: float, more: bool) -> bool:
+        """A step that began at ``step_start`` took ``got`` reads and ended at ``now``;
+        ``more``: reads are still waiting.  True to take another step."""
+        self.taken += got
+        return bool(more and got and self.taken < DRAIN_SLICE
+                    and 2 * now - step_start <= self.deadline)
+
+
+__all__ = ["DRAIN_SLICE", "DrainPacing", "DrainSlice", "FAST_LINES_PER_S", "FAST_PANE_TICKS",
+           "LINE_RATE_S", "LIVE_TICK_S", "LineRate", "PanePace", "SLICE_BUDGET_S",
+           "SLICE_GAP_S", "SLICE_STEP", "SLOW_LINES_PER_S", "TICK_S", "VERIFY_POLL_S"]
