@@ -2,7 +2,9 @@
 exact frame on the wire, the Ackermann steering preview, and every way a person stops a robot.
 
 The panel is a view of a Qt-free ``DriveModel`` (``session/drive.py``); the link streams what
-the model settles on.  It runs in the GUI thread only.  Safety rules it keeps:
+the model settles on, as ``DriveStream`` (``session/drive_stream.py``) decides: the panel lays
+out the widgets and forwards what the person does, the stream keeps the rules of what goes on
+the wire and when.  It runs in the GUI thread only.  Safety rules it keeps:
 
 * Nothing moves unless the panel is **Armed**, and it can only be armed while the port is open.
   Arming gates the sliders and spin boxes as well as the keys: one switch says "this panel may
@@ -40,12 +42,12 @@ from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QCombo
 
 from ..link.core import DEFAULT_COMMAND_RATE_HZ, LinkState, LinkStatus
 from ..link.worker import LinkController
-from ..protocol.codec import encode_command
 from ..protocol.compose import describe_command
 from ..protocol.hextext import format_hex
 from ..session.drive import (CHASSIS_MODELS, DEFAULT_CHASSIS, DEFAULT_MAX_ANGULAR,
                              DEFAULT_MAX_LINEAR, MIN_LIMIT, AckermannPreview, DriveKey,
-                             DriveLimits, DriveModel, HeldKeys, Mismatch, Velocity)
+                             DriveLimits, DriveModel, Mismatch, Velocity)
+from ..session.drive_stream import DriveStream
 from ..session.outgoing import Activity, Outgoing, Source, StopCause
 from ..sim.kinematics import VELOCITY_LIMIT
 from ..translation import system_language
@@ -152,17 +154,16 @@ class DrivePanel(Retranslating, QWidget):
         self.controller = controller
         self._settings = settings if settings is not None else QSettings()
         chassis, limits, key_speed = self._load_settings()
-        self.model = DriveModel(chassis, limits)
         # Shared with the send pane in the window: what goes out, and what Stop ends.
         self.outgoing = outgoing if outgoing is not None else Outgoing()
+        # What goes on the wire and when (the panel forwards the person's intents to it).
+        self.drive = DriveStream(controller, self.outgoing, DriveModel(chassis, limits))
+        self.model = self.drive.model
         self._clock = clock
         self._lang = system_language()  # of the decoded values; the window sets it
-        self._held = HeldKeys()
         self._release_timer = QTimer(self, singleShot=True)
         self._release_timer.setTimerType(Qt.TimerType.PreciseTimer)
         self._release_timer.timeout.connect(self._settle_releases)
-        self._last_frame: bytes | None = None  # the frame the link was last given
-        self._link_open = False
         self._flag_stop: int | None = None
         self._hint_shown = 0.0
         self._flag_was_set = False
@@ -175,8 +176,7 @@ class DrivePanel(Retranslating, QWidget):
         self._apply_stream_options()
         self.retranslate()
         self.outgoing.subscribe(self._on_outgoing)
-        self._stopping = False
-        self.outgoing.subscribe_mode(self._on_stream_mode)
+        self.drive.subscribe(self._on_sent)
         controller.status_changed.connect(self._on_link_status)
         self._on_link_status(controller.status)
         self._refresh()
@@ -435,12 +435,13 @@ class DrivePanel(Retranslating, QWidget):
     def _apply_stream_options(self) -> None:
         self.controller.set_stream_options(float(self.command_rate.value()),
                                            self.preamble_check.isChecked())
+        self.drive.rate_hz = float(self.command_rate.value())
 
     def _on_stream_options_changed(self) -> None:
         self._settings.setValue(self._key(COMMAND_RATE_KEY), self.command_rate.value())
         self._settings.setValue(self._key(PREAMBLE_KEY), self.preamble_check.isChecked())
         self._apply_stream_options()
-        self._send_drive_activity()
+        self.drive.show_activity()
         self._refresh()
 
     def _save_settings(self) -> None:
@@ -467,12 +468,16 @@ class DrivePanel(Retranslating, QWidget):
     @property
     def held_keys(self) -> frozenset[DriveKey]:
         """The drive keys held now (one whose release is still being debounced included)."""
-        return self._held.held
+        return self.drive.held.held
 
     @property
     def releasing(self) -> bool:
         """A key release is waiting out the auto-repeat debounce."""
-        return self._held.next_due() is not None
+        return self.drive.next_release() is not None
+
+    @property
+    def _link_open(self) -> bool:
+        return self.drive.link_open
 
     def set_armed(self, armed: bool) -> None:
         """Arm (only while the port is open) or disarm (which sends zero)."""
@@ -492,12 +497,7 @@ class DrivePanel(Retranslating, QWidget):
     def stop_everything(self, cause: StopCause) -> None:
         """End what every pane sends (see ``Outgoing.stop``), then zero the panel's command;
         zero is put on the wire when the cause calls for it."""
-        self._stopping = True  # the stop turns the stream's mode to 0; its zero follows
-        try:
-            outcome = self.outgoing.stop(cause)
-        finally:
-            self._stopping = False
-        self._zero(force_wire=outcome.send_zero)
+        self.drive.stop(cause)  # (zero last: after every other sender has ended)
         self.arm_check.setChecked(False)
 
     def set_locked(self, locked: bool) -> None:
@@ -526,7 +526,7 @@ class DrivePanel(Retranslating, QWidget):
             self.model_combo.setCurrentIndex(CHASSIS_MODELS.index(target))
             self.model_combo.blockSignals(False)
             self.model.set_chassis(target)
-            self._send()
+            self.drive.send()
             self._update_enabled()
             self._refresh()
         self._show_hint()
@@ -544,7 +544,7 @@ class DrivePanel(Retranslating, QWidget):
         """The port has just opened (or come back): remind the person of the boot gate."""
         self._flag_stop = None
         self._flag_was_set = False
-        self._link_open = True
+        self.drive.link_up()
         self._show_hint()
         self._update_enabled()
         self._refresh()
@@ -573,28 +573,17 @@ class DrivePanel(Retranslating, QWidget):
         limits = self.model.limits
         return limits.angular if name == "Z" else limits.linear
 
-    def _with_axis(self, name: str, value: float) -> Velocity:
-        v = self.model.velocity
-        return Velocity(value if name == "X" else v.vx, value if name == "Y" else v.vy,
-                        value if name == "Z" else v.vz)
-
     def _on_slider(self, axis: _Axis, value: int) -> None:
-        if not self.armed or (self.hold_to_drive and not axis.slider.isSliderDown()):
-            # Hold mode: a click on the groove moves the value without a handle to release,
-            # which would latch.  Only a held handle drives.
-            self._show_velocity()
-            return
-        self._drive(self._with_axis(axis.name, value / _SCALE))
+        if not self.drive.axis(axis.name, value / _SCALE, armed=self.armed,
+                               hold=self.hold_to_drive, handle_held=axis.slider.isSliderDown()):
+            self._show_velocity()  # it did not drive: the slider shows what does
 
     def _on_slider_released(self, axis: _Axis) -> None:
-        if self.hold_to_drive:
-            self._drive(self._with_axis(axis.name, 0.0))
+        self.drive.axis_released(axis.name, armed=self.armed, hold=self.hold_to_drive)
 
     def _on_spin(self, axis: _Axis, value: float) -> None:
-        if not self.armed or self.hold_to_drive:
+        if not self.drive.typed(axis.name, value, armed=self.armed, hold=self.hold_to_drive):
             self._show_velocity()
-            return
-        self._drive(self._with_axis(axis.name, value))
 
     def _on_model_picked(self) -> None:
         self._user_chassis = None  # picked by the person: theirs, whatever the port says
@@ -603,7 +592,7 @@ class DrivePanel(Retranslating, QWidget):
             self._show_hint()
         self.model.set_chassis(self.model_combo.currentData())
         self._save_settings()
-        self._send()
+        self.drive.send()
         self._update_enabled()
         self._refresh()
 
@@ -612,15 +601,13 @@ class DrivePanel(Retranslating, QWidget):
         for axis in self.axes.values():
             axis.set_limit(self._axis_limit(axis.name))
         self._save_settings()
-        if self._held:  # held keys drive at the new limit
-            self._drive(self.model.key_velocity(self._held.held, self._key_fraction()))
-        else:
-            self._send()
+        # held keys drive at the new limit; else the clamped request goes out
+        if not self.drive.keys_again(self._key_fraction(), armed=self.armed):
+            self.drive.send()
 
     def _on_key_speed_changed(self) -> None:
         self._save_settings()
-        if self._held:
-            self._drive(self.model.key_velocity(self._held.held, self._key_fraction()))
+        self.drive.keys_again(self._key_fraction(), armed=self.armed)
 
     def _on_arm_toggled(self, armed: bool) -> None:
         if not armed:
@@ -634,9 +621,8 @@ class DrivePanel(Retranslating, QWidget):
         self.armed_changed.emit(armed)
 
     def _on_hold_toggled(self, hold: bool) -> None:
-        if hold and not self._held:
-            # Nothing is being held while the box is clicked: a latched command stops here.
-            self._zero()
+        # Nothing is being held while the box is clicked: a latched command stops here.
+        self.drive.hold_changed(hold)
         self._update_enabled()
 
     def _key_fraction(self) -> float:
@@ -722,11 +708,11 @@ class DrivePanel(Retranslating, QWidget):
         if kind == QEvent.Type.KeyRelease:
             # Releases count wherever they land and armed or not: a key pressed over the
             # panel and let go in a text box must still stop the robot.
-            if drive_key not in self._held:
+            if drive_key not in self.drive.held:
                 return False
             if not event.isAutoRepeat():
                 # It counts once no press of the same key follows it (an unflagged repeat).
-                self._held.release(drive_key, self._clock())
+                self.drive.release(drive_key, self._clock())
                 self._schedule_release()
             return not typing
         if not self.armed or typing:
@@ -734,12 +720,12 @@ class DrivePanel(Retranslating, QWidget):
         if kind == QEvent.Type.ShortcutOverride:
             event.accept()
             return True
-        if not event.isAutoRepeat() and self._held.press(drive_key):
-            self._drive(self.model.key_velocity(self._held.held, self._key_fraction()))
+        if not event.isAutoRepeat():
+            self.drive.press(drive_key, self._key_fraction(), armed=self.armed)
         return True
 
     def _schedule_release(self) -> None:
-        due = self._held.next_due()
+        due = self.drive.next_release()
         if due is None:
             self._release_timer.stop()
             return
@@ -747,18 +733,14 @@ class DrivePanel(Retranslating, QWidget):
 
     @Slot()
     def _settle_releases(self) -> None:
-        if self._held.settle(self._clock()):
-            self._drive(self.model.key_velocity(self._held.held, self._key_fraction()))
+        self.drive.settle(self._clock(), self._key_fraction(), armed=self.armed)
         self._schedule_release()  # one not yet due (the timer may round down)
 
     @Slot()
     def focus_lost(self) -> None:
         """The window lost focus: key releases will not arrive.  Hold mode stops; latch mode
         stops only a key-driven command (see the module's notes)."""
-        keys_were_driving = bool(self._held)
-        self._held.clear()
-        if self.hold_to_drive or keys_were_driving:
-            self._zero()
+        self.drive.focus_lost(hold=self.hold_to_drive)
 
     # -- the link ---------------------------------------------------------------------------
 
@@ -771,11 +753,7 @@ class DrivePanel(Retranslating, QWidget):
             return
         # Lost, closed, reconnecting: the link has dropped its command; so does the panel,
         # and it disarms so that nothing resumes by itself when the port comes back.
-        self._link_open = False
-        self._held.clear()
-        self.model.stop()
-        self.outgoing.end(Source.DRIVE)
-        self._last_frame = None
+        self.drive.link_down()
         self.arm_check.setChecked(False)
         self._flag_stop = None
         self._update_enabled()
@@ -784,56 +762,17 @@ class DrivePanel(Retranslating, QWidget):
         self._refresh()
 
     def _drive(self, velocity: Velocity) -> None:
-        if not self.armed:
-            velocity = Velocity()
-        self.model.request(velocity.vx, velocity.vy, velocity.vz)
-        self._send()
+        self.drive.request(velocity, armed=self.armed)
 
     def _zero(self, force_wire: bool = False) -> None:
-        self._held.clear()
-        self.model.stop()
-        self._send(force_wire=force_wire)
+        self.drive.zero(force_wire=force_wire)
 
-    def _send(self, force_wire: bool = False) -> None:
-        """Hand the model's velocity to the link if it changed (the link re-sends it), in the
-        stream's mode: while auto-recharge is on its zeros keep the mode too."""
-        v = self.model.velocity
-        mode, flag = self.outgoing.stream_mode
-        frame = encode_command(v.vx, v.vy, v.vz, mode, flag)
-        changed = frame != self._last_frame
+    def _on_sent(self, changed: bool) -> None:
+        """The stream handed the link its command (or found it unchanged): show it."""
         if changed:
-            link = self.controller.link
-            link_was_zero = link is None or link.command.is_zero
-            if v.is_zero:
-                # The link would send nothing for a zero it already holds, yet the firmware
-                # may be latched on a frame the hex box sent: a Stop resends the zeros.
-                self.controller.stop_motion(resend=force_wire and link_was_zero, mode=mode,
-                                            flag=flag)
-            else:
-                self.controller.set_command(v.vx, v.vy, v.vz, mode, flag)
-            self._last_frame = frame if self._link_open else None
-            self.command_changed.emit(v)
-        elif force_wire:
-            self.controller.stop_motion(resend=True, mode=mode, flag=flag)
-        if v.is_zero and (changed or force_wire) and self._link_open:
-            self.outgoing.note_zero()
-        self._send_drive_activity()
+            self.command_changed.emit(self.model.velocity)
         self._show_velocity()
         self._refresh()
-
-    def _send_drive_activity(self) -> None:
-        v = self.model.velocity
-        if v.is_zero or not self._link_open:
-            self.outgoing.end(Source.DRIVE)
-        else:
-            self.outgoing.show(Activity(Source.DRIVE, encode_command(
-                v.vx, v.vy, v.vz, *self.outgoing.stream_mode), 1.0 / self.command_rate.value()))
-
-    def _on_stream_mode(self, mode: int, flag: int) -> None:
-        """Auto-recharge was turned on or off (or the flag byte changed): the stream goes on
-        in the new mode at once, a zero in it when nothing drives.  A stop sends its own zero."""
-        if not self._stopping:
-            self._send()
 
     def _on_outgoing(self, activities) -> None:
         # A pane began or stopped sending: a space typed in a text box must stop it too.
@@ -859,9 +798,7 @@ class DrivePanel(Retranslating, QWidget):
             axis.show(value)
 
     def _refresh(self) -> None:
-        v = self.model.velocity
-        frame = encode_command(v.vx, v.vy, v.vz, *self.outgoing.stream_mode)
-        self.frame_label.setText(format_hex(frame))
+        self.frame_label.setText(format_hex(self.drive.frame))
         if not self._link_open:
             state, colour = self.tr("no port open: nothing is sent"), self._muted
         else:
