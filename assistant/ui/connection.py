@@ -46,6 +46,7 @@ class PortConnection(QObject):
         self.pane: Pane | None = None
         # the plots or the path sample the series at every drain (another tab than Traffic)
         self.series_live = False
+        self.verify_evidence = None  # a guided check's Evidence while it runs
         self._drain_view = clock.add(f"drain {name}".strip(), self._drain_turn, TICK_S)
         self._slice = QTimer(self, singleShot=True, interval=round(SLICE_GAP_S * 1000))
         self._slice.timeout.connect(self.drain)
@@ -89,6 +90,14 @@ class PortConnection(QObject):
         self._drain_view.set_period(pacing.tick_s)
         self._drain_view.poke()
         self.controller.set_poll_interval(pacing.poll_s)
+
+    def set_verifying(self, evidence) -> None:
+        """A guided check starts (its Evidence, fed in the link's thread, not by the drain:
+        see LinkController.traffic_tap) or ends (None): the link reads at VERIFY_POLL_S
+        meanwhile, the drain runs at the live tick."""
+        self.verify_evidence = evidence
+        self.controller.traffic_tap = None if evidence is None else evidence.add
+        self.set_pace(verifying=evidence is not None)
 
     # -- the drain --------------------------------------------------------------------------
 

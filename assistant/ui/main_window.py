@@ -139,7 +139,6 @@ class MainWindow(Retranslating, QMainWindow):
         # Tools → Verify chassis…: the dialog (and assistant.verify) made when first asked for;
         # while it runs, its Evidence is fed every traffic item the drain takes.
         self._verify_dialog = None
-        self.verify_evidence = None
         self._status_view = self.clock.add("status", self.update_status, STATUS_MS / 1000)
         self._status_view.start()
 
@@ -399,8 +398,7 @@ class MainWindow(Retranslating, QMainWindow):
         elif index == MODES_TAB:
             self.modes_panel  # noqa: B018
         self.connection.series_live = index != 0  # not the Traffic tab: sampled at each drain
-        self.connection.set_pace(live=index in (PLOTS_TAB, PATH_TAB),
-                                 verifying=self.verify_evidence is not None)
+        self.connection.set_pace(live=index in (PLOTS_TAB, PATH_TAB))
 
     # -- the guided check (Tools → Verify chassis…) ---------------------------------------
 
@@ -409,7 +407,7 @@ class MainWindow(Retranslating, QMainWindow):
         """Show the guided check; it (and assistant.verify) is built the first time."""
         if self._verify_dialog is None:
             from .verify_dialog import VerifyDialog
-            self._verify_dialog = VerifyDialog(self)
+            self._verify_dialog = VerifyDialog(self, self.connection)
         self._verify_dialog.show()
         self._verify_dialog.raise_()
         self._verify_dialog.activateWindow()
@@ -419,13 +417,13 @@ class MainWindow(Retranslating, QMainWindow):
         from .doctor_dialog import show_doctor
         show_doctor(self)
 
+    @property
+    def verify_evidence(self):
+        """The running guided check's Evidence, or None (see PortConnection.set_verifying)."""
+        return self.connection.verify_evidence
+
     def set_verifying(self, evidence) -> None:
-        """A guided check starts (its Evidence, fed in the link's thread, not by the drain:
-        see LinkController.traffic_tap) or ends (None): the link reads at VERIFY_POLL_S
-        meanwhile, the drain runs at the live tick."""
-        self.verify_evidence = evidence
-        self.controller.traffic_tap = None if evidence is None else evidence.add
-        self._on_tab(self.tabs.currentIndex())
+        self.connection.set_verifying(evidence)
 
     # -- settings and closing --------------------------------------------------------------
 

@@ -125,10 +125,12 @@ class VerifyDialog(Retranslating, QDialog):
 
     finished_run = Signal(str, str)
 
-    def __init__(self, window) -> None:
+    def __init__(self, window, connection=None) -> None:
         super().__init__(window)
         self.setObjectName("verifyDialog")
         self.main_window = window
+        # the port it checks (ui/connection.py; the window's current one)
+        self.connection = connection if connection is not None else window.connection
         self.runner: Runner | None = None
         self.report: dict | None = None
         self.saved: tuple[str, str] | None = None  # (json, html) of the last save
@@ -144,14 +146,14 @@ class VerifyDialog(Retranslating, QDialog):
         self._context: dict = {}
         self._saved_rate: float | None = None
         self._link = None
-        self._planned_for = window.controller.link  # the link the table was last set out for
+        self._planned_for = self.connection.controller.link  # the link the table was last set out for
         self._drive_text = self._wait_text = ""  # what the run drives, what it waits for
         self._bridge = _Bridge(self)
         self._bridge.happened.connect(self._on_event, Qt.ConnectionType.QueuedConnection)
         self._bridge.question.connect(self._on_question, Qt.ConnectionType.QueuedConnection)
         self._build()
-        window.outgoing.add_stopper(self._on_outgoing_stop)
-        window.controller.status_changed.connect(self._on_link_status)
+        self.connection.outgoing.add_stopper(self._on_outgoing_stop)
+        self.connection.controller.status_changed.connect(self._on_link_status)
         self.retranslate()
         self._show_plan()
         self._update_buttons()
@@ -388,7 +390,7 @@ class VerifyDialog(Retranslating, QDialog):
 
     def _follow_port_model(self) -> None:
         """The model the port names (sim://mec); else the drive panel's pick."""
-        status = self.main_window.controller.status
+        status = self.connection.controller.status
         url_model = model_from_url(status.url) if status is not None else None
         model = url_model or self.main_window.drive_panel.model.chassis
         blocked = self.model_combo.blockSignals(True)
@@ -433,7 +435,7 @@ class VerifyDialog(Retranslating, QDialog):
 
     @Slot()
     def _update_buttons(self) -> None:
-        status = self.main_window.controller.status
+        status = self.connection.controller.status
         port_open = status is not None and status.state == LinkState.OPEN
         running = self._thread is not None
         confirmed = self.setup == "bench" or self.confirm_check.isChecked()
@@ -525,8 +527,8 @@ class VerifyDialog(Retranslating, QDialog):
         """Begin a run with what the form says (the port must be open; stand and floor must
         be confirmed)."""
         w = self.main_window
-        link = w.controller.link
-        status = w.controller.status
+        link = self.connection.controller.link
+        status = self.connection.controller.status
         if self._thread is not None or link is None or status is None \
                 or status.state != LinkState.OPEN:
             return
@@ -576,7 +578,7 @@ class VerifyDialog(Retranslating, QDialog):
         link.command_rate = min(MAX_COMMAND_RATE_HZ, max(link.command_rate,
                                                          COMMAND_RATE_HZ * scale))
         self._link = link
-        w.set_verifying(evidence)
+        self.connection.set_verifying(evidence)
         w.drive_panel.set_locked(True)
         w.send_pane.setEnabled(False)
         modes = getattr(w, "_modes_panel", None)
@@ -617,7 +619,7 @@ class VerifyDialog(Retranslating, QDialog):
                           StopCause.LINK_LOST: "the port went away",
                           StopCause.WINDOW_CLOSED: "the window was closed",
                           StopCause.SUSPENDED: "the program was suspended"}[cause])
-        self.main_window.outgoing.end(Source.VERIFY)
+        self.connection.outgoing.end(Source.VERIFY)
 
     @Slot(object)
     def _on_link_status(self, status) -> None:
@@ -625,7 +627,7 @@ class VerifyDialog(Retranslating, QDialog):
                 and status.state != LinkState.OPEN and not self.runner.aborted:
             self.runner.abort(port_lost(status.reason or status.state.value))
         self._update_buttons()
-        link = self.main_window.controller.link
+        link = self.connection.controller.link
         # Another port (not the same one back after a reconnect, nor a status said again):
         # a fresh plan, and nothing of the last port's run (see _show_plan).
         if self._thread is None and status is not None and status.state == LinkState.OPEN \
@@ -665,7 +667,7 @@ class VerifyDialog(Retranslating, QDialog):
         if self._link is not None:
             c = self._link.command
             frame = encode_command(c.vx, c.vy, c.vz)
-        self.main_window.outgoing.show(Activity(Source.VERIFY, frame, name=what))
+        self.connection.outgoing.show(Activity(Source.VERIFY, frame, name=what))
         self.now_label.setText(self.tr("Now: {what}").format(what=what))
 
     @Slot(object)
@@ -780,13 +782,13 @@ class VerifyDialog(Retranslating, QDialog):
         if link is not None and self._saved_rate is not None:
             link.command_rate = self._saved_rate
         self._saved_rate = None
-        w.set_verifying(None)
+        self.connection.set_verifying(None)
         w.drive_panel.set_locked(False)
         w.send_pane.setEnabled(True)
         modes = getattr(w, "_modes_panel", None)
         if modes is not None:
             modes.setEnabled(True)
-        w.outgoing.end(Source.VERIFY)
+        self.connection.outgoing.end(Source.VERIFY)
         self.progress.setValue(0)
         self.confirm_check.setChecked(False)  # the next run is confirmed anew
         self._update_buttons()
