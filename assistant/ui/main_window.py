@@ -423,6 +423,7 @@ class MainWindow(Retranslating, QMainWindow):
         return self.connection.verify_evidence
 
     def set_verifying(self, evidence) -> None:
+        """A guided check starts or ends on the current connection (its set_verifying)."""
         self.connection.set_verifying(evidence)
 
     # -- settings and closing --------------------------------------------------------------
