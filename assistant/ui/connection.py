@@ -6,7 +6,7 @@ The link's inbox is drained into the session on the display clock while traffic 
 once after a quiet spell (the link signals only then), and a flood in slices with a pause
 between them (session/pacing.py keeps the rules; this keeps the timers).  Views are handed
 their connection: the hex pane (``pane``) sets the pace, others hear every batch through
-``core.on_ingest``.
+``core.on_ingest``, the drive panel forwards to ``drive``.
 Which thread: the GUI thread.
 """
 from __future__ import annotations
@@ -19,6 +19,7 @@ from ..link import LineSettings
 from ..link.worker import LinkController
 from ..session import Session
 from ..session.connection import Connection
+from ..session.drive_stream import DriveStream
 from ..session.outgoing import Outgoing
 from ..session.pacing import SLICE_GAP_S, TICK_S
 from .display_clock import DisplayClock
@@ -43,6 +44,8 @@ class PortConnection(QObject):
         super().__init__(parent)
         self.core = Connection()
         self.controller = LinkController(self)
+        # What the drive panel puts on this port's wire and when (the panel forwards to it).
+        self.drive = DriveStream(self.controller, self.core.outgoing)
         self.pane: Pane | None = None
         # the plots or the path sample the series at every drain (another tab than Traffic)
         self.series_live = False

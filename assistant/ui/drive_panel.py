@@ -46,7 +46,7 @@ from ..protocol.compose import describe_command
 from ..protocol.hextext import format_hex
 from ..session.drive import (CHASSIS_MODELS, DEFAULT_CHASSIS, DEFAULT_MAX_ANGULAR,
                              DEFAULT_MAX_LINEAR, MIN_LIMIT, AckermannPreview, DriveKey,
-                             DriveLimits, DriveModel, Mismatch, Velocity)
+                             DriveLimits, Mismatch, Velocity)
 from ..session.drive_stream import DriveStream
 from ..session.outgoing import Activity, Outgoing, Source, StopCause
 from ..sim.kinematics import VELOCITY_LIMIT
@@ -149,16 +149,21 @@ class DrivePanel(Retranslating, QWidget):
 
     def __init__(self, controller: LinkController, settings: QSettings | None = None,
                  parent: QWidget | None = None, *, outgoing: Outgoing | None = None,
-                 clock=time.monotonic) -> None:
+                 drive: DriveStream | None = None, clock=time.monotonic) -> None:
         super().__init__(parent)
         self.controller = controller
         self._settings = settings if settings is not None else QSettings()
         chassis, limits, key_speed = self._load_settings()
+        # What goes on the wire and when (the panel forwards the person's intents to it): the
+        # connection's (ui/connection.py), or one of its own on ``controller``.
+        if drive is None:
+            drive = DriveStream(controller, outgoing if outgoing is not None else Outgoing())
+        self.drive = drive
         # Shared with the send pane in the window: what goes out, and what Stop ends.
-        self.outgoing = outgoing if outgoing is not None else Outgoing()
-        # What goes on the wire and when (the panel forwards the person's intents to it).
-        self.drive = DriveStream(controller, self.outgoing, DriveModel(chassis, limits))
-        self.model = self.drive.model
+        self.outgoing = drive.outgoing
+        self.model = drive.model
+        self.model.set_chassis(chassis)
+        self.model.set_limits(limits.linear, limits.angular)
         self._clock = clock
         self._lang = system_language()  # of the decoded values; the window sets it
         self._release_timer = QTimer(self, singleShot=True)

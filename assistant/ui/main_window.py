@@ -100,7 +100,7 @@ class MainWindow(Retranslating, QMainWindow):
         # Drive and link quality sit beside every tab: an engineer drives while watching the
         # plots, and the Stop button must always be in reach.
         self.drive_panel = DrivePanel(self.controller, self.settings, self,
-                                      outgoing=self.outgoing)
+                                      drive=self.connection.drive)
         self.link_quality = LinkQuality(self)
         self.readout = LiveReadout(self.session, self, lang=self.lang, clock=self.clock)
         self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
