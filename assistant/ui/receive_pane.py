@@ -23,15 +23,14 @@ from ..protocol.annotate import clock_text, format_si, printable, read_fields, s
 from ..protocol.codec import bcc
 from ..protocol.fields import SUMMARY_GROUPS
 from ..session import BAD, FRAME, GAP, SENT, STRAY, LogEntry, Session
+from ..session.pacing import LIVE_TABLE_S
 from . import palette
 from .display_clock import DisplayClock
 from .hex_log import VIEW_ROWS, HexLogView, Row, _field_at, row_text
 from .retranslating import Retranslating
 
 TEXT_BLOCKS = 5_000  # plain-text mode scrollback
-# the decoded table's live refresh: a few times a second is readable (a multiple of the
-# window's other display periods: see ui/display_clock.py)
-LIVE_TABLE_MS = 300
+LIVE_TABLE_MS = round(LIVE_TABLE_S * 1000)  # the decoded table's live refresh (session/pacing.py)
 # A field's row of the decoded table is the same for the same bytes: the rows made are kept
 # (up to this many; then made afresh), and a row whose bytes did not change is not touched.
 TABLE_ROWS_KEPT = 4096
