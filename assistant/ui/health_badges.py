@@ -132,6 +132,8 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         self.setToolTip(self.tr("The verify checks that need no motion script, on the last %1 s "
                                 "of telemetry; hover a badge for its value and why.")
                         .replace("%1", f"{self.window_s:g}"))
+        if self.health is not None:
+            self.refresh()  # the badges' words and their "no data" in the new language, now
 
     def _on_shown(self) -> None:
         """In sight (the dock shown, the section unfolded): judge from now on; folded or
