@@ -51,6 +51,10 @@ class PortConnection(QObject):
         self.series_live = False
         # called after each drain's take, before the pane's pull (MainWindow: the text log)
         self.drained: list[Callable[[], None]] = []
+        # told the pane's pace (seconds) at each drain it is in sight: the views that refresh
+        # with it (on a stream too fast to read, at the pane's slower pace: their repaints
+        # then fall in the pane's, one paint of the window instead of two)
+        self.pace_followers: list[Callable[[float], None]] = []
         self.verify_evidence = None  # a guided check's Evidence while it runs
         self._drain_view = clock.add(f"drain {name}".strip(), self._drain_turn, TICK_S)
         self._slice = QTimer(self, singleShot=True, interval=round(SLICE_GAP_S * 1000))
@@ -165,9 +169,8 @@ class PortConnection(QObject):
             self.controller.set_poll_interval(pace.poll_s)
         if pace.period_s is not None:
             self._drain_view.set_period(pace.period_s)
-        set_live_period = getattr(pane, "set_live_period", None)
-        if set_live_period is not None:  # its decoded table keeps the pane's pace
-            set_live_period(pace.pane_s)
+        for follow in self.pace_followers:  # the decoded table, the readout: the pane's pace
+            follow(pace.pane_s)
         return pace.pull
 
 

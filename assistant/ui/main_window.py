@@ -108,6 +108,8 @@ class MainWindow(Retranslating, QMainWindow):
                                       drive=self.connection.drive)
         self.link_quality = LinkQuality(self)
         self.readout = LiveReadout(self.session, self, lang=self.lang, clock=self.clock)
+        self.connection.pace_followers += [self.receive_pane.set_live_period,
+                                           self.readout.set_period]
         self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
                                    settings=self.settings, clock=self.clock)
         self.connection.core.on_ingest(self.health.add)  # queued while shown, judged at 2 Hz

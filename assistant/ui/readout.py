@@ -96,6 +96,12 @@ class LiveReadout(Retranslating, FoldingGroupBox):
         self._turn.start()
         self.refresh()
 
+    def set_period(self, seconds: float) -> None:
+        """Refresh every ``seconds`` (REFRESH_MS at the least): the window slows it to the
+        hex pane's pace on a stream too fast to read, so the two repaint in one paint (a
+        readout repainting on its own cost the window ~3 ms a paint at 100 frames/s)."""
+        self._turn.set_period(max(seconds, REFRESH_MS / 1000))
+
     def refresh(self) -> None:
         newest = self.session.newest(UPLINK.name)
         if newest is None:
