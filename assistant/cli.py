@@ -362,7 +362,7 @@ class _Reporter:
     on stdout.  Runs in the main thread (the link's loop runs there)."""
 
     def __init__(self, out: TextIO, as_json: bool, lang: str = "en", show: bool = True) -> None:
-        from .link.core import ArrivalTimes
+        from .traffic import ArrivalTimes
         self.out, self.as_json, self.lang, self.show = out, as_json, lang, show
         self._arrivals = ArrivalTimes()
         self.first_t: float | None = None  # monotonic time of the first read with frames
@@ -391,7 +391,7 @@ class _Reporter:
         print(f"{PROG}: {text}", file=sys.stderr)
 
     def on_traffic(self, item) -> None:
-        from .link import Gap, Received
+        from .traffic import Gap, Received
         if isinstance(item, Gap):
             self._end_segment()
             self.gaps.append(item.duration)
@@ -542,7 +542,7 @@ class _SendReporter(_Reporter):
             self.back_after = now - self._lost_at  # the link sends zero to it next
 
     def on_traffic(self, item) -> None:
-        from .link import Sent
+        from .traffic import Sent
         if isinstance(item, Sent) and item.kind == "zero" and self.back_after is not None:
             self.zero_after_return = True
             self.link.close()  # which sends one more zero

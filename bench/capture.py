@@ -35,7 +35,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from assistant.capture import RX, TX, CaptureWriter, Recorder, export, make_header  # noqa: E402
 from assistant.capture.format import RECORD  # noqa: E402
-from assistant.link import LineSettings, Link, LinkListener, Received  # noqa: E402
+from assistant.link import LineSettings, Link, LinkListener  # noqa: E402
+from assistant.traffic import Received  # noqa: E402
 from assistant.protocol import UPLINK, encode_command  # noqa: E402
 
 

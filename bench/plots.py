@@ -25,7 +25,7 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 import numpy as np  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
-from assistant.link.core import Received, Sent  # noqa: E402
+from assistant.traffic import Received, Sent  # noqa: E402
 from assistant.protocol import UPLINK, StreamParser, encode_command  # noqa: E402
 from assistant.session.telemetry import Telemetry  # noqa: E402
 from assistant.ui.plots import PLOT_GROUPS, PlotsPanel  # noqa: E402

@@ -37,7 +37,8 @@ import tty
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from assistant.link import Gap, LineSettings, Link, LinkListener, LinkState, Received  # noqa: E402
+from assistant.link import LineSettings, Link, LinkListener, LinkState  # noqa: E402
+from assistant.traffic import Gap, Received  # noqa: E402
 
 STOP = bytes.fromhex("7B 00 00 00 00 00 00 00 00 7B 7D")
 # protocol.md's uplink example (built from the manual, not by the project's encoder)

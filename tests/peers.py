@@ -7,7 +7,8 @@ import select
 import threading
 import time
 
-from assistant.link import Link, LinkListener, LinkState, LinkStatus, Received, Sent
+from assistant.link import Link, LinkListener, LinkState, LinkStatus
+from assistant.traffic import Received, Sent
 
 
 class PtyPeer:

@@ -23,7 +23,8 @@ from assistant.capture import (EVENT, RX, TX, BlackBox, Capture, CaptureWriter,
                                make_header)
 from assistant.capture.format import RECORD, encode_header
 from assistant.cli import main
-from assistant.link import LineSettings, Link, LinkListener, Received
+from assistant.link import LineSettings, Link, LinkListener
+from assistant.traffic import Received
 
 FAULTY_SIM = "sim://diff?rate=200&noise=0.05&bad_bcc=0.05&seed=7"
 
@@ -86,7 +87,7 @@ def test_at_speed_one_the_same_events_come_with_the_same_times_and_never_early(s
     got: list[tuple[float, dict]] = []
 
     from assistant.cli import _event_end, event_json
-    from assistant.link.core import ArrivalTimes
+    from assistant.traffic import ArrivalTimes
     arrivals = ArrivalTimes()
 
     class Listener(LinkListener):

@@ -19,7 +19,7 @@ import assistant.link
 from assistant.capture import CaptureWriter, make_header
 from assistant.capture.format import EVENT, RECORD, RX, TX, Capture, Record, event_payload
 from assistant.cli import _event_end, event_json, main
-from assistant.link.core import ArrivalTimes, Received
+from assistant.traffic import ArrivalTimes, Received
 from assistant.protocol import DOWNLINK_SPECS, UPLINK_SPECS, StreamParser
 from assistant.protocol.annotate import clock_text, render_event, render_summary
 from assistant.protocol.parser import StreamParser as Parser

@@ -19,7 +19,8 @@ from wire import MANUAL_UPLINK, STOP_COMMAND, command
 import assistant.cli as cli
 import assistant.link
 from assistant.cli import main
-from assistant.link import Gap, LineSettings, Received
+from assistant.link import LineSettings
+from assistant.traffic import Gap, Received
 from assistant.link.line import describe_open_error, open_port, PortOpenError
 from assistant.protocol import UPLINK_SPECS, StreamParser
 

@@ -267,7 +267,7 @@ def test_ports_command_lists_and_mentions_the_simulator():
 
 def test_the_monitor_rate_does_not_count_the_first_reads_frames_as_arrived_in_the_span():
     from assistant.cli import _Reporter
-    from assistant.link import Received
+    from assistant.traffic import Received
     from assistant.protocol import StreamParser
     reporter = _Reporter(io.StringIO(), as_json=True, show=False)
     p = StreamParser()

@@ -149,7 +149,7 @@ def test_the_send_box_previews_the_rgb_frame_by_its_mode(qtbot, tmp_path):
 
 
 def test_the_hex_panes_tx_line_of_the_rgb_frame_reads_its_colour(qtbot):
-    from assistant.link.core import Sent
+    from assistant.traffic import Sent
     from assistant.session import Session
     from assistant.ui import palette
     from assistant.ui.receive_pane import ReceivePane, row_text

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from wire import MANUAL_UPLINK, recharge, ultrasonic, uplink, xor_all
 
-from assistant.link.core import Received
+from assistant.traffic import Received
 from assistant.protocol import UPLINK, StreamParser
 from assistant.session.log import BAD, FRAME, STRAY, LogEntry, TrafficLog
 

@@ -12,7 +12,7 @@ from PySide6.QtCore import QSettings
 from wire import uplink
 
 import assistant.ui.main_window as main_window
-from assistant.link.core import Received
+from assistant.traffic import Received
 from assistant.link.hotplug import PortWatcher
 from assistant.link.worker import _Inbox
 from assistant.protocol import UPLINK_SPECS

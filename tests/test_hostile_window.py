@@ -18,7 +18,7 @@ from PySide6.QtCore import QAbstractItemModel, QObject, QSettings
 from wire import MANUAL_UPLINK
 
 import assistant.ui
-from assistant.link.core import Received
+from assistant.traffic import Received
 from assistant.link.hotplug import PortWatcher
 from assistant.protocol import StreamParser
 from assistant.session import BAD

@@ -10,8 +10,8 @@ import pytest
 from peers import LinkRunner, PtyPeer, Recorder, Streaming
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
-from assistant.link import (Gap, LineSettings, Link, LinkState, PortOpenError, Received,
-                            describe_open_error)
+from assistant.link import LineSettings, Link, LinkState, PortOpenError, describe_open_error
+from assistant.traffic import Gap, Received
 from assistant.link.line import open_port
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")

@@ -8,7 +8,8 @@ import pytest
 from peers import PtyPeer
 from wire import MANUAL_UPLINK, STOP_COMMAND, command
 
-from assistant.link import LineSettings, LinkState, Received
+from assistant.link import LineSettings, LinkState
+from assistant.traffic import Received
 from assistant.link.worker import LinkController, running_link_threads
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")

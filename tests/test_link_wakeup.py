@@ -10,7 +10,8 @@ import pytest
 from peers import LinkRunner, Recorder
 from wire import command, uplink
 
-from assistant.link import LineSettings, Link, LinkListener, LinkState, Received
+from assistant.link import LineSettings, Link, LinkListener, LinkState
+from assistant.traffic import Received
 from assistant.link import core
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from wire import command, uplink
 
-from assistant.link.core import Received, Sent
+from assistant.traffic import Received, Sent
 from assistant.protocol import StreamParser
 from assistant.verify import FAIL, NA, PASS, WARN
 from assistant.verify.live import BADGES, LiveHealth

@@ -153,7 +153,7 @@ def _fake_inbox(window, reads: int = 0):
     import time
     from types import SimpleNamespace
 
-    from assistant.link.core import Received
+    from assistant.traffic import Received
     from assistant.link.worker import _Inbox
     from assistant.protocol.parser import StreamParser
 

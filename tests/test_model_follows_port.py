@@ -10,7 +10,7 @@ from PySide6.QtCore import QSettings
 from wire import uplink
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.core import Received
+from assistant.traffic import Received
 from assistant.link.hotplug import PortWatcher
 from assistant.protocol import StreamParser
 from assistant.session.drive import Mismatch, ModelCheck, model_from_url

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from wire import uplink
 
-from assistant.link.core import Gap, Received
+from assistant.traffic import Gap, Received
 from assistant.protocol import StreamParser
 from assistant.session.odometry import Odometry
 

@@ -7,7 +7,7 @@ from PySide6.QtCore import QPointF
 from PySide6.QtGui import QImage
 from wire import command, uplink
 
-from assistant.link.core import Received, Sent
+from assistant.traffic import Received, Sent
 from assistant.protocol import UPLINK, StreamParser
 from assistant.session.telemetry import Telemetry
 from assistant.ui.plots import PLOT_GROUPS, PlotsPanel

@@ -7,7 +7,7 @@ import time
 import pytest
 from wire import MANUAL_UPLINK, uplink
 
-from assistant.link.core import Received
+from assistant.traffic import Received
 from assistant.protocol import UPLINK, StreamParser
 from assistant.session import Session
 from assistant.session.readout import battery_text, readout

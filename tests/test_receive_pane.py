@@ -9,7 +9,7 @@ from PySide6.QtCore import QPoint, QRect, Qt
 from PySide6.QtGui import QColor, QImage, QPainter
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
-from assistant.link.core import Gap, Received, Sent
+from assistant.traffic import Gap, Received, Sent
 from assistant.protocol import UPLINK, StreamParser
 from assistant.session import SENT, Session
 from assistant.ui import palette

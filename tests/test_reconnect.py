@@ -10,7 +10,8 @@ import pytest
 from peers import LinkRunner, PtyPeer, Recorder, Streaming
 from wire import MANUAL_UPLINK, STOP_COMMAND
 
-from assistant.link import Gap, LineSettings, Link, LinkState, Received, Sent
+from assistant.link import LineSettings, Link, LinkState
+from assistant.traffic import Gap, Received, Sent
 from assistant.link import core
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")

@@ -18,7 +18,8 @@ from wire import MANUAL_UPLINK, STOP_COMMAND, VX02_VZ05_COMMAND
 import assistant.link
 from assistant.capture import RX, TX, CaptureWriter, make_header
 from assistant.cli import _Reporter, main
-from assistant.link import Gap, LineSettings, Link, LinkListener, Received, Sent
+from assistant.link import LineSettings, Link, LinkListener
+from assistant.traffic import Gap, Received, Sent
 from assistant.protocol import StreamParser
 
 posix_only = pytest.mark.skipif(os.name != "posix", reason="a pty is the port that is pulled")

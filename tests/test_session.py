@@ -5,7 +5,7 @@ import numpy as np
 
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
-from assistant.link.core import Gap, Received, Sent
+from assistant.traffic import Gap, Received, Sent
 from assistant.protocol import StreamParser
 from assistant.session import (BAD, FRAME, GAP, PENDING_LIMIT, SENT, STRAY, LinkStats, Session,
                                TrafficLog)

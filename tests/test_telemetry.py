@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from wire import command, uplink
 
-from assistant.link.core import PREAMBLE, Gap, Received, Sent
+from assistant.link.core import PREAMBLE
+from assistant.traffic import Gap, Received, Sent
 from assistant.protocol import StreamParser
 from assistant.session.telemetry import BIN_S, CHANNELS, Telemetry
 

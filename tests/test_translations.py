@@ -165,7 +165,7 @@ def test_switching_to_chinese_live_leaves_no_english_and_back(window, qtbot):
 
     from wire import MANUAL_UPLINK
 
-    from assistant.link.core import Received
+    from assistant.traffic import Received
     from assistant.protocol import StreamParser
     p = StreamParser()
     window.session.ingest([Received(time.time(), time.monotonic(), 0, MANUAL_UPLINK * 2,

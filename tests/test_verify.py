@@ -455,7 +455,7 @@ def test_a_failed_self_test_fails_motion_selftest_within_3_s_of_motion_starting(
 def _evidence(*runs: tuple[float, dict]) -> Evidence:
     """20 frames a second from t = 0: each run is (seconds, uplink fields in wire units)."""
     from wire import uplink
-    from assistant.link.core import Received
+    from assistant.traffic import Received
     from assistant.protocol import StreamParser
     ev, parser, t = Evidence(), StreamParser(), 0.0
     for seconds, fields in runs:

@@ -17,8 +17,8 @@ from collections import deque
 
 from PySide6.QtCore import QObject, QThread, Signal, Slot
 
-from .core import (DEFAULT_COMMAND_RATE_HZ, POLL_S, Link, LinkListener, LinkState, LinkStatus,
-                   Traffic)
+from ..traffic import Traffic
+from .core import DEFAULT_COMMAND_RATE_HZ, POLL_S, Link, LinkListener, LinkState, LinkStatus
 from .line import LineSettings
 
 # Past this many reads waiting the link stops reading until the window has caught up (only a

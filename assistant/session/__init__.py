@@ -7,8 +7,8 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from ..link.core import Received, Traffic
 from ..protocol.fields import UPLINK, UPLINK_SPECS
+from ..traffic import Received, Traffic
 from .log import BAD, DEFAULT_CAPACITY, FRAME, GAP, SENT, STRAY, LogEntry, TrafficLog
 from .odometry import Odometry
 from .stats import LinkStats, StatsSnapshot

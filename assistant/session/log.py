@@ -12,10 +12,10 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from ..link.core import ArrivalTimes, Gap, Received, Sent, Traffic
 from ..protocol import COMMAND, ProtocolError, check_frame, command_spec
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import BadChecksum, ParseBatch
+from ..traffic import ArrivalTimes, Gap, Received, Sent, Traffic
 from .telemetry import DEFAULT_BAUD
 
 DEFAULT_CAPACITY = 5_000  # 4 min at 20 Hz, 10 s at the 480 frames/s line rate

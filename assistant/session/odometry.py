@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..link.core import Gap, Traffic
+from ..traffic import Gap, Traffic
 from .telemetry import DEFAULT_BAUD, FrameClock, uplink_runs
 
 # A frame's velocity is integrated over at most this long: frames lost to noise or a host that

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..link.core import Gap, Received, Sent, Traffic
+from ..traffic import Gap, Received, Sent, Traffic
 from .telemetry import BITS_PER_BYTE, line_times
 
 RATE_WINDOW_S = 1.0

@@ -29,10 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..link.core import Gap, Received, Sent, Traffic
 from ..protocol.codec import ProtocolError, check_frame, decode
 from ..protocol.fields import COMMAND, UPLINK, FrameSpec
 from ..protocol.parser import FrameBlock
+from ..traffic import Gap, Received, Sent, Traffic
 
 # Every value field of the status frame is a channel, in table order (flag_stop, vx, ... battery).
 CHANNELS: tuple[str, ...] = tuple(f.name for f in UPLINK.value_fields)

@@ -14,9 +14,9 @@ from typing import Iterable
 
 import numpy as np
 
-from ..link.core import ArrivalTimes, Gap, Received, Sent, Traffic
 from ..protocol.fields import UPLINK
 from ..session.telemetry import command_values
+from ..traffic import ArrivalTimes, Gap, Received, Sent, Traffic
 
 # The status frame's value fields, in table order: flag_stop, vx, vy, vz, ax .. gz, battery.
 CHANNELS: tuple[str, ...] = tuple(f.name for f in UPLINK.value_fields)

@@ -21,8 +21,8 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from ..link.core import Traffic
 from ..protocol.fields import Text
+from ..traffic import Traffic
 from .checks import ALL, FAIL, INFO, NA, PASS, WARN, Check, Measured, Result, Step, T, catalogue
 from .evidence import Evidence
 
