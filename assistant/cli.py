@@ -23,11 +23,11 @@ from . import __version__
 from .exit_status import (BAD_INPUT, INTERRUPTED, OUTPUT_FAILED, PORT, SIGNALLED, OutputFailed,
                           open_failed)
 from .pathcheck import PathError, check_input, refusal
-from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, Frame, HexError, ParseBatch,
+from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, HexError, ParseBatch,
                        ProtocolError, StreamParser, encode_command, format_hex, parse_hex)
 from .protocol.annotate import clock_text, render_event, render_summary
-from .protocol.parser import BadChecksum, Event, Stray
 from .std_streams import utf8_when_redirected
+from .traffic import event_end, event_json
 
 PROG = "wheeltec-assistant"
 EXIT_USAGE = BAD_INPUT
@@ -93,25 +93,6 @@ class _ArgParser(argparse.ArgumentParser):
 
 
 # -- decode ------------------------------------------------------------------------------------
-
-def _event_end(event: Event) -> int:
-    """The stream offset just past an event's last byte."""
-    if isinstance(event, Stray):
-        return event.offset + event.length
-    return event.offset + len(event.data)
-
-
-def event_json(event: Event) -> dict:
-    """The JSON object of one event, as ``decode --json`` and ``monitor --json`` print it."""
-    if isinstance(event, Frame):
-        return {"kind": event.spec.name, "offset": event.offset, **event.values()}
-    if isinstance(event, BadChecksum):
-        return {"kind": "bad_checksum", "offset": event.offset, "frame": event.spec.name,
-                "expected": event.expected, "actual": event.actual}
-    if isinstance(event, Stray):
-        return {"kind": "stray", "offset": event.offset, "length": event.length}
-    raise TypeError(f"not an event: {event!r}")
-
 
 def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
     if args.hex and args.file is not None:
@@ -424,7 +405,7 @@ class _Reporter:
             return
         # each event at the time its last byte arrived (the link stamps every read)
         for event in item.batch.events():
-            t = self._arrivals.wall(_event_end(event), item)
+            t = self._arrivals.wall(event_end(event), item)
             self._emit(dict(event_json(event), t=round(t, 6)),
                        f"{clock_text(t)} {render_event(event, self.lang, explain=False)}")
         self._arrivals.add(item)

@@ -1,13 +1,14 @@
 """The traffic floor: what a link hands on, read by read — the bytes that arrived (``Received``),
 what was written (``Sent``), a lost stretch (``Gap``) — and when each byte arrived
-(``ArrivalTimes``).  Below the link, the capture files, the session and every view, so each of
-them reads traffic without importing the link that makes it.  No Qt, no threads, no ports."""
+(``ArrivalTimes``), and each parser event as the command lines print it (``event_json``).
+Below the link, the capture files, the session and every view, so each of them reads traffic
+without importing the link that makes it.  No Qt, no threads, no ports."""
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
 
-from .protocol.parser import ParseBatch
+from .protocol.parser import BadChecksum, Event, Frame, ParseBatch, Stray
 
 
 @dataclass(frozen=True)
@@ -87,3 +88,23 @@ class Gap:
 
 Traffic = Received | Sent | Gap
 
+
+# -- an event as the command lines print it -----------------------------------------------------
+
+def event_end(event: Event) -> int:
+    """The stream offset just past an event's last byte."""
+    if isinstance(event, Stray):
+        return event.offset + event.length
+    return event.offset + len(event.data)
+
+
+def event_json(event: Event) -> dict:
+    """The JSON object of one event, as ``decode --json`` and ``monitor --json`` print it."""
+    if isinstance(event, Frame):
+        return {"kind": event.spec.name, "offset": event.offset, **event.values()}
+    if isinstance(event, BadChecksum):
+        return {"kind": "bad_checksum", "offset": event.offset, "frame": event.spec.name,
+                "expected": event.expected, "actual": event.actual}
+    if isinstance(event, Stray):
+        return {"kind": "stray", "offset": event.offset, "length": event.length}
+    raise TypeError(f"not an event: {event!r}")

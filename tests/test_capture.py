@@ -86,7 +86,7 @@ def test_at_speed_one_the_same_events_come_with_the_same_times_and_never_early(s
     path, live, _ = session
     got: list[tuple[float, dict]] = []
 
-    from assistant.cli import _event_end, event_json
+    from assistant.traffic import event_end, event_json
     from assistant.traffic import ArrivalTimes
     arrivals = ArrivalTimes()
 
@@ -94,7 +94,7 @@ def test_at_speed_one_the_same_events_come_with_the_same_times_and_never_early(s
         def on_traffic(self, item):
             if isinstance(item, Received):  # as monitor stamps them: when the bytes came
                 for e in item.batch.events():
-                    t = arrivals.wall(_event_end(e), item)
+                    t = arrivals.wall(event_end(e), item)
                     got.append((time.monotonic(), dict(event_json(e), t=round(t, 6))))
                 arrivals.add(item)
 

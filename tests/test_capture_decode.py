@@ -18,7 +18,8 @@ from wire import MANUAL_UPLINK, uplink
 import assistant.link
 from assistant.capture import CaptureWriter, make_header
 from assistant.capture.format import EVENT, RECORD, RX, TX, Capture, Record, event_payload
-from assistant.cli import _event_end, event_json, main
+from assistant.cli import main
+from assistant.traffic import event_end, event_json
 from assistant.traffic import ArrivalTimes, Received
 from assistant.protocol import DOWNLINK_SPECS, UPLINK_SPECS, StreamParser
 from assistant.protocol.annotate import clock_text, render_event, render_summary
@@ -52,7 +53,7 @@ def reference_decode(path: str, *, as_json=False, brief=False, commands=False, l
     def show(rec, t, batch):
         item = Received(t, t, parser.offset - len(rec.data), rec.data, batch)
         for event in batch.events():
-            te = arrivals.wall(_event_end(event), item)
+            te = arrivals.wall(event_end(event), item)
             emit(dict(event_json(event), t=round(te, 6)),
                  f"{clock_text(te)} {render_event(event, lang, explain=not brief)}"
                  + ("" if brief else "\n"))

@@ -113,7 +113,7 @@ def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
     """``decode --file CAPTURE``: the events of the reads as the link fed them, each with the
     time of the read its last byte came in (``--json``: the objects ``monitor --json``
     printed), found in bulk (capture/decode.py)."""
-    from ..cli import event_json
+    from ..traffic import event_json
     from ..protocol.annotate import clock_text, render_summary
     from .decode import EventLines, GapLine, decoded_events
     try:
