@@ -9,11 +9,12 @@ import pytest
 from PySide6.QtCore import QSettings
 from wire import uplink
 
+from assistant.chassis_models import model_from_url
 from assistant.link import LineSettings, LinkState
 from assistant.traffic import Received
 from assistant.link.hotplug import PortWatcher
 from assistant.protocol import StreamParser
-from assistant.session.drive import Mismatch, ModelCheck, model_from_url
+from assistant.session.drive import Mismatch, ModelCheck
 from assistant.ui.main_window import MainWindow
 
 

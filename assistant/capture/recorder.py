@@ -22,6 +22,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
+from ..chassis_models import model_from_url
 from ..pathcheck import PathError, check_output, temporary_beside
 from .format import (EVENT, RECORD, RX, TX, CaptureError, CaptureWriter, clock_pair,
                      encode_record, event_payload, make_header)
@@ -57,13 +58,8 @@ def link_header(link, *, notes: str = "", model: str | None = None, source: str 
 def model_of(url: str) -> str | None:
     """The chassis model when the URL says it (a simulated chassis); else unknown (None):
     a real chassis never reports its model (protocol.md)."""
-    if url.lower().startswith("sim://"):
-        try:
-            from ..sim.url import parse_sim_url
-            return f"sim {parse_sim_url(url).model}"
-        except Exception:  # noqa: BLE001 - the header is a courtesy
-            return None
-    return None
+    model = model_from_url(url)
+    return f"sim {model}" if model is not None else None
 
 
 class _StatusEvents:

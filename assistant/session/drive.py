@@ -11,11 +11,10 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
+from ..chassis_models import CHASSIS_MODELS, model_from_url
 from ..sim.kinematics import (GEOMETRIES, STEER_LIMIT_RAD, VELOCITY_LIMIT, Geometry,
                               ackermann_yaw_rate, steering_angle)
 
-# The chassis models of the C50X firmware, in the order the panel offers them.
-CHASSIS_MODELS: tuple[str, ...] = ("diff", "akm", "mec", "omni", "4wd")
 DEFAULT_CHASSIS = "diff"
 DEFAULT_MAX_LINEAR = 0.3  # m/s: a walking pace on a bench, enough to see every wheel turn
 DEFAULT_MAX_ANGULAR = 1.0  # rad/s
@@ -291,16 +290,6 @@ __all__ = ["AckermannPreview", "AckermannWarning", "CHASSIS_MODELS", "DEFAULT_CH
 
 
 # -- the model the port says, and what the chassis shows ------------------------------------------
-
-def model_from_url(url: str) -> str | None:
-    """The chassis model a port names (``sim://mec?rate=50`` → ``"mec"``), None when it names
-    none (a device, a socket, a capture)."""
-    scheme, sep, rest = url.partition("://")
-    if not sep or scheme.lower() != "sim":
-        return None
-    name = rest.split("?", 1)[0].strip("/").lower() or "diff"  # sim:// alone is the diff
-    return name if name in CHASSIS_MODELS else None
-
 
 def model_from_header(header: dict) -> str | None:
     """The chassis model a capture's header names: its ``model`` ("sim mec" for a simulated

@@ -4,9 +4,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from ..chassis_models import CHASSIS_MODELS
 from .kinematics import GEOMETRIES
 
-MODELS: tuple[str, ...] = ("diff", "akm", "mec", "omni", "4wd")
+MODELS: tuple[str, ...] = CHASSIS_MODELS
 # The firmware the board runs (protocol.md, "flag_stop"): C50X (2025) reports Turn_Off() in
 # byte 1; older C50C-style firmware its software Flag_Stop.
 FIRMWARES: tuple[str, ...] = ("c50x", "c50c")

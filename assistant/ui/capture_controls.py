@@ -23,8 +23,9 @@ from PySide6.QtWidgets import (QComboBox, QDialog, QDialogButtonBox, QFileDialog
                                QPushButton, QSizePolicy, QSlider, QStyle, QStyleOptionSlider,
                                QToolButton, QVBoxLayout, QWidget)
 
+from ..chassis_models import model_from_url
 from ..link import LineSettings, LinkState
-from ..session.drive import model_from_header, model_from_url
+from ..session.drive import model_from_header
 from .boundary import qt_override
 from .display_clock import DisplayClock
 from .retranslating import Retranslating

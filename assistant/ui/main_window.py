@@ -17,6 +17,7 @@ from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QS
                                QTabWidget, QVBoxLayout, QWidget)
 
 from .. import __version__
+from ..chassis_models import model_from_url
 from ..link import LineSettings, LinkState, LinkStatus
 from ..link.hotplug import PortWatcher
 from ..link.worker import LinkController
@@ -25,7 +26,7 @@ from ..translation import Translations
 from ..protocol.codec import decode
 from ..protocol.fields import UPLINK
 from ..session import Session
-from ..session.drive import Mismatch, ModelCheck, model_from_url
+from ..session.drive import Mismatch, ModelCheck
 from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .baud_offer import BaudOffer

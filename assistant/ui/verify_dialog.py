@@ -33,7 +33,7 @@ from .. import __version__
 from ..link import LinkState
 from ..protocol import encode_command
 from ..protocol.fields import Text
-from ..session.drive import model_from_url
+from ..chassis_models import model_from_url
 from ..session.outgoing import Activity, Source, StopCause
 from ..verify import (CheckDone, CheckStarted, Driving, Evidence, Finished, Plan, Runner, Waiting,
                       build_report, to_html, validate)

@@ -18,6 +18,7 @@ import threading
 import time
 from typing import TextIO
 
+from ..chassis_models import model_from_url
 from ..exit_status import (BAD_INPUT, CHECK_FAILED, INTERRUPTED, OUTPUT_FAILED, PORT,
                            SIGNALLED, open_failed)
 from ..protocol.fields import Text
@@ -99,11 +100,10 @@ def _firmware(path: str | None) -> dict | None:
 def _model_and_scale(args: argparse.Namespace) -> tuple[str, str, float]:
     """(model, where it came from, the chassis's clock scale)."""
     scale = 1.0
-    url_model = None
+    url_model = model_from_url(args.port)
     if args.port.lower().startswith("sim://"):
         from ..sim.url import parse_sim_url
-        config = parse_sim_url(args.port)  # a SimUrlError is a ValueError: exit 2
-        url_model, scale = config.model, config.timescale
+        scale = parse_sim_url(args.port).timescale  # a SimUrlError is a ValueError: exit 2
     if args.model:
         return args.model, "--model", scale
     if url_model:

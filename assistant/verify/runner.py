@@ -17,13 +17,14 @@ from typing import Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
+from ..chassis_models import CHASSIS_MODELS
 from ..protocol import encode_command
 from ..protocol.fields import Text
 from .checks import (MOTION_SETUPS, PASS, SETUPS, Check, Measured, Result, Step, T,
                      catalogue, settle_band, settled_at)
 from .evidence import Evidence
 
-MODELS: tuple[str, ...] = ("diff", "akm", "mec", "omni", "4wd")
+MODELS: tuple[str, ...] = CHASSIS_MODELS
 LINEAR = 0.1  # m/s: the small speeds verify.md asks for
 ANGULAR = 0.5  # rad/s
 # Ackermann turns by steering: a yaw rate every wheelbase (0.32-0.59 m) reaches without the
