@@ -137,11 +137,13 @@ def run_window(port: str | None = None, lang: str | None = None,
     from PySide6.QtCore import QSettings, QTimer
     from PySide6.QtWidgets import QApplication
 
+    from . import url_schemes
     from .link import install_exit_guards
     from .translation import LANGUAGES, Translations, system_language
     from .ui import startup_probe
     from .ui.main_window import MainWindow
 
+    url_schemes.register()  # the port bar offers sim:// and opens replay://
     app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])
     app.setOrganizationName(ORGANIZATION)
     app.setApplicationName(APPLICATION)

@@ -848,6 +848,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         if not getattr(args, "run", None):
             from .app import run_window  # Qt is imported only when the window opens
             return run_window(args.port, args.ui_lang)
+        from .url_schemes import register
+        register()  # sim:// and replay:// open wherever a port does
         if out.stream is None:  # refused before a port is opened or a wheel turns
             raise OutputError(OSError(errno.EBADF, "it is closed (give it somewhere to go: "
                                                    "> /dev/null discards it)"))

@@ -32,8 +32,9 @@ if not translations:
 hiddenimports = (
     # pyserial imports a URL scheme's handler by name only when such a URL is opened
     # (serial.serial_for_url -> importlib.import_module("<package>.protocol_<scheme>")), so
-    # the analysis cannot see them: sim:// is ours, socket://, loop://, rfc2217:// pyserial's.
-    ["assistant.sim.protocol_sim"]
+    # the analysis cannot see them: sim:// and replay:// are ours (assistant/url_schemes.py),
+    # socket://, loop://, rfc2217:// pyserial's.
+    ["assistant.sim.protocol_sim", "assistant.capture.protocol_replay"]
     + collect_submodules("serial.urlhandler")
     # pyqtgraph picks its Qt binding at run time and keeps colour maps as data files; the hook
     # in pyinstaller-hooks-contrib (installed with PyInstaller) collects those and the

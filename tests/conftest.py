@@ -9,6 +9,10 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
+from assistant import url_schemes  # noqa: E402
+
+url_schemes.register()  # sim:// and replay:// open, as after the program's entry points
+
 
 @pytest.fixture
 def peer():
@@ -64,3 +68,4 @@ def _running(thread) -> bool:
         return thread.isRunning()
     except RuntimeError:  # the C++ object is already gone: it is not running
         return False
+

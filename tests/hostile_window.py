@@ -23,11 +23,13 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 from PySide6.QtCore import QSettings, QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
+from assistant import url_schemes  # noqa: E402
 from assistant.link import LineSettings  # noqa: E402
 from assistant.link.hotplug import PortWatcher  # noqa: E402
 from assistant.ui import boundary  # noqa: E402
 from assistant.ui.main_window import MainWindow  # noqa: E402
 
+url_schemes.register()  # this script builds the window itself, as app.run_window does
 LINE_BYTES_PER_S = 11520  # 115200 baud, 8N1
 
 

@@ -5,9 +5,12 @@ too) points down the layers, no two floors import each other, and Qt stays in ``
 The floors, top first (README, "Where the code lives"); a floor may import any floor below it,
 never one above, and the floors joined by ``|`` are side by side and import neither each other:
 
-    __main__ > cli > app > ui > verify | doctor > session > link > sim > capture
-      > traffic > protocol > messages | exit_status | pathcheck | std_streams | logfile | resources
-      | (the package's own ``__init__``: the version)
+    __main__ > cli > app > ui | url_schemes > verify | doctor > session > link > sim > capture
+      > traffic > protocol > chassis_models | messages | exit_status | pathcheck | std_streams
+      | logfile | resources | (the package's own ``__init__``: the version)
+
+and the link stands on the traffic floor alone: it imports neither the simulator nor the
+capture files (their URL schemes are registered from the top, ``url_schemes.py``).
 """
 from __future__ import annotations
 
@@ -24,7 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("__main__",),
     ("cli",),
     ("app",),
-    ("ui",),
+    ("ui", "url_schemes"),
     ("verify", "doctor"),
     ("session",),
     ("link",),
@@ -32,11 +35,17 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("capture",),
     ("traffic",),
     ("protocol",),
-    ("messages", "exit_status", "pathcheck", "std_streams", "logfile", "resources", "__init__"),
+    ("chassis_models", "messages", "exit_status", "pathcheck", "std_streams", "logfile",
+     "resources", "__init__"),
 )
 # The bottom floor's helpers are one floor by job, not side by side: they may use each other
 # (the cycle check still holds them to one direction).
 SHARED_FLOOR = LAYERS[-1]
+# Arrows the layers would allow but the house does not want, with the reason.
+FORBIDDEN: dict[tuple[str, str], str] = {
+    ("link", "sim"): "the link opens sim:// through pyserial; cli/app register the scheme",
+    ("link", "capture"): "the link opens replay:// through pyserial; cli/app register it",
+}
 QT_PACKAGES = ("PySide6", "shiboken6", "PyQt5", "PyQt6", "pyqtgraph")
 QT_ALLOWED = ("ui", "app")
 
@@ -119,6 +128,12 @@ def layer_breaks(arrows: list[Arrow]) -> list[str]:
     return broken
 
 
+def forbidden_arrows(arrows: list[Arrow]) -> list[str]:
+    return [f"{a.where()}: {FORBIDDEN[key]}" for a in arrows
+            if a.target.split(".")[0] == "assistant"
+            and (key := (floor_name(a.source), floor_name(a.target))) in FORBIDDEN]
+
+
 def floor_cycles(arrows: list[Arrow]) -> list[list[str]]:
     """The groups of floors that reach each other through imports (Tarjan's strongly connected
     components with more than one floor)."""
@@ -180,6 +195,11 @@ def test_no_import_points_up_the_layers():
     assert not broken, "\n".join(broken)
 
 
+def test_the_link_needs_neither_the_simulator_nor_the_capture_files():
+    found = forbidden_arrows(all_arrows())
+    assert not found, "\n".join(found)
+
+
 def test_no_two_floors_import_each_other():
     cycles = floor_cycles(all_arrows())
     assert not cycles, "floors that reach each other: " + "; ".join(" ".join(c) for c in cycles)
@@ -203,6 +223,9 @@ def test_a_lazy_import_inside_a_function_counts(tmp_path):
         "assistant.capture.cli:7 imports assistant.cli: capture may not import cli, a floor above it"]
     assert floor_cycles(fake) == [["capture", "cli"]]
     assert qt_outside_ui(fake) == ["assistant.session.log:3 imports PySide6.QtCore"]
+    assert forbidden_arrows([Arrow("assistant.link.line", "assistant.sim", 16)]) == [
+        "assistant.link.line:16 imports assistant.sim: the link opens sim:// through pyserial; "
+        "cli/app register the scheme"]
     source = tmp_path / "lazy.py"
     source.write_text("def f():\n    from ..cli import event_json\n    import PySide6.QtCore\n",
                       encoding="utf-8")

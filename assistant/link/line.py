@@ -2,7 +2,8 @@
 
 Everything is opened through pyserial, so a device path, a COM port, ``sim://``,
 ``socket://`` and ``loop://`` go through the same code; a device path on POSIX is opened so
-that no other program shares it (``exclusive.py``).
+that no other program shares it (``exclusive.py``).  ``sim://`` and ``replay://`` open once the
+program's entry point has registered them (``assistant/url_schemes.py``).
 """
 from __future__ import annotations
 
@@ -13,7 +14,6 @@ from dataclasses import dataclass, replace
 
 import serial
 
-from .. import capture, sim  # register the replay:// and sim:// URL schemes with pyserial
 from ..messages import QT_TRANSLATE_NOOP, Message
 from .exclusive import BUSY_ERRNOS, ClaimedSerial, holders_of
 from .urls import url_problem
@@ -26,8 +26,6 @@ FLOW_CONTROLS = ("none", "rtscts", "xonxoff")
 # How long one read may block: short enough that a stop request, a queued write or the next
 # command of the stream is never late by more than this.
 READ_TIMEOUT_S = 0.05  # until the link switches the port to polling
-
-assert sim and capture  # imported for their side effect
 
 
 @dataclass(frozen=True)

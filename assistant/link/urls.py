@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import urllib.parse
 
-from ..sim.url import SimUrlError
 
 KNOWN_PORTS = ("a device path (/dev/ttyUSB0, COM7), sim://MODEL, replay://CAPTURE, "
                "socket://HOST:PORT, rfc2217://HOST:PORT or loop://")
@@ -20,7 +19,7 @@ _OPTIONS = {"rfc2217": "logging, ign_set_control, poll_modem and timeout"}
 def url_problem(url: str, error: BaseException) -> str | None:
     """What is wrong with ``url`` itself, given the error opening it raised; None when the URL
     is well formed and the error is about something else (a refused connection, the line)."""
-    if isinstance(error, SimUrlError) or getattr(error, "url_problem", False):
+    if getattr(error, "url_problem", False):
         return str(error)  # the handler's own words (sim://, replay://) name what is at fault
     if "://" not in url:
         return None

@@ -18,6 +18,8 @@ class SimUrlError(SimConfigError, serial.SerialException):
     """A ``sim://`` URL the simulator cannot honour.  It is a ``serial.SerialException`` (what
     ``serial_for_url`` callers catch) and a ``ValueError`` (what command lines catch)."""
 
+    url_problem = True  # the link says this message as it is (link/urls.py)
+
 
 def parse_sim_url(url: str) -> SimConfig:
     """``sim://MODEL?rate=HZ&battery=V&boot=S&watchdog=S&bad_bcc=P&noise=P&seed=N&recharge=0|1``,
