@@ -240,7 +240,7 @@ def main() -> int:
 
     from assistant.app import settle_memory
     from assistant.link import LineSettings, LinkState
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.ui.main_window import MainWindow
     from streams import clean_uplink
 

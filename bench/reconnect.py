@@ -136,7 +136,7 @@ class WindowSide:
 
     def __init__(self, path: str, watch: Watch) -> None:
         from PySide6.QtCore import QCoreApplication
-        from assistant.link.worker import LinkController
+        from assistant.ui.link_worker import LinkController
         self.app = QCoreApplication.instance() or QCoreApplication([])
         self.watch = watch
         self.controller = LinkController()

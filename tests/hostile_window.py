@@ -25,7 +25,7 @@ from PySide6.QtWidgets import QApplication  # noqa: E402
 
 from assistant import url_schemes  # noqa: E402
 from assistant.link import LineSettings  # noqa: E402
-from assistant.link.hotplug import PortWatcher  # noqa: E402
+from assistant.ui.hotplug import PortWatcher  # noqa: E402
 from assistant.ui import boundary  # noqa: E402
 from assistant.ui.main_window import MainWindow  # noqa: E402
 

@@ -9,7 +9,7 @@ import pytest
 from PySide6.QtCore import QSettings
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.ui.main_window import MainWindow
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")

@@ -10,7 +10,7 @@ from PySide6.QtCore import QSettings
 
 import assistant.ui.doctor_dialog as doctor_dialog
 from assistant.doctor import examine
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.translation import Translations
 from assistant.ui.main_window import MainWindow
 

@@ -13,8 +13,8 @@ from wire import uplink
 
 import assistant.ui.main_window as main_window
 from assistant.traffic import Received
-from assistant.link.hotplug import PortWatcher
-from assistant.link.worker import _Inbox
+from assistant.ui.hotplug import PortWatcher
+from assistant.ui.link_worker import _Inbox
 from assistant.protocol import UPLINK_SPECS
 from assistant.protocol.parser import StreamParser
 from assistant.ui.main_window import DRAIN_SLICE, SLICE_BUDGET_S, SLICE_STEP, MainWindow

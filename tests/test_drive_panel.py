@@ -12,7 +12,7 @@ from PySide6.QtWidgets import QApplication, QLineEdit, QMainWindow, QVBoxLayout,
 from wire import STOP_COMMAND, command
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.worker import LinkController, running_link_threads
+from assistant.ui.link_worker import LinkController, running_link_threads
 from assistant.ui.drive_panel import DrivePanel
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")

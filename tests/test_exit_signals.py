@@ -230,7 +230,7 @@ def test_the_session_ending_stops_the_robot_before_it_returns_and_then_quits(qtb
 
     from assistant.app import end_with_the_session
     from assistant.link import LineSettings, LinkState
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.ui.main_window import MainWindow
 
     settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)

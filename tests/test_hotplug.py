@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import threading
 
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.link.ports import PortInfo, UsbIdentity
 
 
@@ -55,7 +55,7 @@ def test_a_failing_scan_is_reported_not_raised(qtbot):
 def test_the_list_is_scanned_only_when_where_ports_appear_changed(qtbot):
     """A poll looks at the stamp first; a scan (1.4 ms of pyserial's work) runs only when it
     changed, or once FULL_SCAN_S has passed, and a change is still seen at the next poll."""
-    from assistant.link import hotplug
+    from assistant.ui import hotplug
 
     lock = threading.Lock()
     state = {"stamp": 1, "now": 0.0, "scans": 0, "present": [PortInfo("/dev/ttyS0")]}
@@ -97,7 +97,7 @@ def test_the_list_is_scanned_only_when_where_ports_appear_changed(qtbot):
 
 
 def test_pyserials_scan_on_linux_is_stamped_by_dev_any_other_scan_is_not(monkeypatch):
-    from assistant.link import hotplug
+    from assistant.ui import hotplug
     from assistant.link.ports import list_ports
 
     monkeypatch.setattr(hotplug.sys, "platform", "linux")
@@ -113,7 +113,7 @@ def test_dev_stamp_changes_when_a_node_comes_and_goes(tmp_path, monkeypatch):
     (the real /dev is not touched: the same stat on a directory of the test's)."""
     import os
 
-    from assistant.link import hotplug
+    from assistant.ui import hotplug
 
     real_stat = os.stat
     monkeypatch.setattr(hotplug.os, "stat",

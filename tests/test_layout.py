@@ -11,7 +11,7 @@ from PySide6.QtCore import QCoreApplication, QPoint, QSettings
 from PySide6.QtWidgets import QApplication
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.sim import MODELS
 from assistant.translation import Translations
 from assistant.ui.main_window import MainWindow

@@ -10,7 +10,7 @@ from wire import MANUAL_UPLINK, STOP_COMMAND, command
 
 from assistant.link import LineSettings, LinkState
 from assistant.traffic import Received
-from assistant.link.worker import LinkController, running_link_threads
+from assistant.ui.link_worker import LinkController, running_link_threads
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
 

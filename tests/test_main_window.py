@@ -9,7 +9,7 @@ from PySide6.QtCore import QSettings, Qt
 from wire import MANUAL_UPLINK, STOP_COMMAND, uplink
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.session import BAD, FRAME, SENT
 from assistant.ui.main_window import MainWindow
 
@@ -154,7 +154,7 @@ def _fake_inbox(window, reads: int = 0):
     from types import SimpleNamespace
 
     from assistant.traffic import Received
-    from assistant.link.worker import _Inbox
+    from assistant.ui.link_worker import _Inbox
     from assistant.protocol.parser import StreamParser
 
     parser = StreamParser()
@@ -244,7 +244,7 @@ def test_a_flood_from_a_pty_is_counted_whole_with_a_bounded_backlog(qtbot, windo
                                                                    monkeypatch):
     import threading
 
-    import assistant.link.worker as worker
+    import assistant.ui.link_worker as worker
     monkeypatch.setattr(worker, "INBOX_HIGH", 16)  # unchecked, this flood piles up ~350 reads
     open_on(qtbot, window, peer.path)
     frames = 100_000  # 2.4 MB, read 4 KB at a time

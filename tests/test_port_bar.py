@@ -9,7 +9,7 @@ from PySide6.QtCore import QCoreApplication, QSettings, Qt, QTranslator
 from PySide6.QtWidgets import QWidget
 
 from assistant.link.core import LinkState, LinkStatus
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.link.line import LineSettings
 from assistant.link.ports import PortInfo, UsbIdentity
 from assistant.ui.port_bar import PortBar

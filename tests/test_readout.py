@@ -88,7 +88,7 @@ def test_a_stopped_chassis_shows_flag_stop_in_red(panel, monkeypatch):
 def test_the_window_has_the_readout_beside_the_link_quality(qtbot, tmp_path):
     from PySide6.QtCore import QSettings
 
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.ui.main_window import MainWindow
     settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
     w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))

@@ -226,7 +226,7 @@ def test_a_hotplug_in_the_window_makes_its_reconnecting_link_look_at_once(qtbot,
     file to watch): the list changing makes the reconnecting link look at once."""
     from PySide6.QtCore import QSettings
 
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.ui.main_window import MainWindow
     monkeypatch.setattr(core, "RECONNECT_INTERVAL_S", 30.0)
     monkeypatch.setattr(core, "WATCH_S", 30.0)

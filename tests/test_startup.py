@@ -11,7 +11,7 @@ import textwrap
 import pytest
 from PySide6.QtCore import QSettings
 
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.ui.main_window import LIVE_TICK_MS, PATH_TAB, PLOTS_TAB, TICK_MS, MainWindow
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -14,7 +14,7 @@ from PySide6.QtCore import QSettings, Qt
 from wire import MANUAL_COMMAND, MANUAL_UPLINK
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.session import FRAME
 from assistant.ui import health_badges
 from assistant.ui.main_window import MainWindow

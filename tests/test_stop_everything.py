@@ -14,7 +14,7 @@ from PySide6.QtCore import QSettings, Qt
 from wire import MANUAL_COMMAND, STOP_COMMAND, command
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.session.outgoing import Source
 from assistant.ui.main_window import MainWindow
 

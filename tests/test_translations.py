@@ -147,7 +147,7 @@ def _english_words(text: str) -> list[str]:
 
 @pytest.fixture
 def window(qtbot, tmp_path):
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.translation import Translations
     from assistant.ui.main_window import MainWindow
     translations = Translations(QCoreApplication.instance())

@@ -17,7 +17,7 @@ from PySide6.QtGui import QDesktopServices
 
 from assistant.link import LineSettings, LinkState
 from assistant.traffic import Sent
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.session.telemetry import command_values
 from assistant.ui.main_window import MainWindow
 

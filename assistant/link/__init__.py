@@ -1,6 +1,6 @@
-"""Ports, line settings and the serial link.  Qt-free except ``assistant.link.worker``, the
-QThread adapter the window uses (import it explicitly).  What a link hands on (``Received``,
-``Sent``, ``Gap``) is ``assistant.traffic``'s."""
+"""Ports, line settings and the serial link, free of Qt (the window runs a link on a QThread
+through ``assistant.ui.link_worker``).  What a link hands on (``Received``, ``Sent``, ``Gap``)
+is ``assistant.traffic``'s."""
 from .core import (DEFAULT_COMMAND_RATE_HZ, PREAMBLE, Command, Link, LinkListener, LinkState,
                    LinkStatus, live_links, stop_all_links)
 from .line import COMMON_BAUDS, LineSettings, PortOpenError, describe_open_error, open_port

@@ -39,7 +39,7 @@ from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QCombo
                                QSlider, QSpinBox, QTextEdit, QVBoxLayout, QWidget)
 
 from ..link.core import DEFAULT_COMMAND_RATE_HZ, LinkState, LinkStatus
-from ..link.worker import LinkController
+from .link_worker import LinkController
 from ..protocol.codec import encode_command
 from ..protocol.compose import describe_command
 from ..protocol.hextext import format_hex

@@ -19,8 +19,8 @@ from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QS
 from .. import __version__
 from ..chassis_models import model_from_url
 from ..link import LineSettings, LinkState, LinkStatus
-from ..link.hotplug import PortWatcher
-from ..link.worker import LinkController
+from .hotplug import PortWatcher
+from .link_worker import LinkController
 from ..messages import as_text
 from ..translation import Translations
 from ..protocol.codec import decode

@@ -15,7 +15,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QFrame, QHBoxL
                                QPushButton, QSizePolicy, QToolButton, QVBoxLayout, QWidget)
 
 from assistant.link.core import LinkState, LinkStatus
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 from assistant.link.line import COMMON_BAUDS, FLOW_CONTROLS, PARITIES, LineSettings
 from assistant.link.ports import CONTROLLER_LINK, PortInfo
 from assistant.messages import as_text

@@ -18,8 +18,8 @@ from collections import deque
 from PySide6.QtCore import QObject, QThread, Signal, Slot
 
 from ..traffic import Traffic
-from .core import DEFAULT_COMMAND_RATE_HZ, POLL_S, Link, LinkListener, LinkState, LinkStatus
-from .line import LineSettings
+from ..link.core import DEFAULT_COMMAND_RATE_HZ, POLL_S, Link, LinkListener, LinkState, LinkStatus
+from ..link.line import LineSettings
 
 # Past this many reads waiting the link stops reading until the window has caught up (only a
 # pty or a socket can outrun the window; the bytes wait in it, and its writer with them), so a

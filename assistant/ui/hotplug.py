@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 from PySide6.QtCore import QMetaObject, QObject, Qt, QThread, QTimer, Signal, Slot
 
-from .ports import PortInfo, list_ports
+from ..link.ports import PortInfo, list_ports
 
 POLL_INTERVAL_MS = 1000
 # However still the stamp stays, the list is scanned again this often: whatever a stamp
