@@ -127,7 +127,7 @@ def close_down(app, window, timers, on_commit) -> None:
 
 def run_window(port: str | None = None, lang: str | None = None,
                argv: list[str] | None = None) -> int:
-    from .logfile import start_window_log
+    from .ui.window_log import start_window_log
 
     # First, before Qt loads its platform plugin and before the exit guards chain onto the
     # exception hooks: without a console (pythonw, a desktop launcher, a windowed build) the
@@ -139,7 +139,7 @@ def run_window(port: str | None = None, lang: str | None = None,
 
     from . import url_schemes
     from .link import install_exit_guards
-    from .translation import LANGUAGES, Translations, system_language
+    from .ui.translation import LANGUAGES, Translations, system_language
     from .ui import startup_probe
     from .ui.main_window import MainWindow
 

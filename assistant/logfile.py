@@ -3,9 +3,10 @@ exception go, so that a window started without a console (a desktop launcher, ``
 gui-script, a PyInstaller ``--windowed`` build — where ``sys.stdout`` and ``sys.stderr`` are
 None) still leaves a trace a user can attach to a bug report.
 
-Qt-free except ``route_qt_messages``.  The directory is, in this order: the environment
-variable ``WHEELTEC_ASSISTANT_LOG_DIR``; ``%LOCALAPPDATA%\\WHEELTEC Serial Assistant\\logs``
-on Windows; ``~/Library/Logs/WHEELTEC Serial Assistant`` on macOS; otherwise
+Qt-free (Qt's own messages are routed here by ``ui/window_log.py``).  The directory is, in
+this order: the environment variable ``WHEELTEC_ASSISTANT_LOG_DIR``;
+``%LOCALAPPDATA%\\WHEELTEC Serial Assistant\\logs`` on Windows;
+``~/Library/Logs/WHEELTEC Serial Assistant`` on macOS; otherwise
 ``$XDG_STATE_HOME/wheeltec-assistant`` (``~/.local/state/wheeltec-assistant``), the XDG place
 for logs.
 """
@@ -157,49 +158,3 @@ def _chain_exception_hooks(no_console: bool) -> None:
             previous_thread(args)
 
     threading.excepthook = thread_excepthook
-
-
-def start_window_log() -> Path | None:
-    """What the window calls first: the log file, Qt's messages into it, and one line saying
-    which program and versions wrote it.  A log directory that cannot be created (a read-only
-    home) must not keep the window from opening: then there is no log, and None."""
-    try:
-        path = setup_logging()
-    except OSError as e:
-        if sys.stderr is not None:
-            print(f"wheeltec-assistant: no log file: {e}", file=sys.stderr)
-        return None
-    route_qt_messages()
-    import PySide6
-
-    from . import __version__
-    log.info("WHEELTEC Serial Assistant %s, Python %s, PySide6 %s, %s", __version__,
-             sys.version.split()[0], PySide6.__version__, sys.platform)
-    return path
-
-
-def route_qt_messages() -> None:
-    """Send Qt's own warnings (qWarning and friends, printed on the C++ side's stderr, which a
-    windowed program does not have) into the log too.  Callable before the QApplication
-    exists, so a platform plugin that fails to load is recorded."""
-    from PySide6.QtCore import QtMsgType, qInstallMessageHandler
-
-    qt_log = logging.getLogger("qt")
-    levels = {QtMsgType.QtDebugMsg: logging.DEBUG, QtMsgType.QtInfoMsg: logging.INFO,
-              QtMsgType.QtWarningMsg: logging.WARNING, QtMsgType.QtCriticalMsg: logging.ERROR,
-              QtMsgType.QtFatalMsg: logging.CRITICAL}
-    console = sys.__stderr__  # the real one, if this process has it
-
-    def handler(kind, context, message):
-        # Qt's own default format: "qt.qpa.plugin: Could not load the Qt platform plugin ..."
-        category = getattr(context, "category", None)
-        text = f"{category}: {message}" if category and category != "default" else message
-        qt_log.log(levels.get(kind, logging.WARNING), text)
-        if console is not None:  # keep what a terminal user sees today
-            try:
-                console.write(text + "\n")
-                console.flush()
-            except (OSError, ValueError):
-                pass
-
-    qInstallMessageHandler(handler)

@@ -11,7 +11,7 @@ from PySide6.QtCore import QSettings
 import assistant.ui.doctor_dialog as doctor_dialog
 from assistant.doctor import examine
 from assistant.ui.hotplug import PortWatcher
-from assistant.translation import Translations
+from assistant.ui.translation import Translations
 from assistant.ui.main_window import MainWindow
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="the fake machine uses symlinks")

@@ -13,7 +13,7 @@ from PySide6.QtWidgets import QApplication
 from assistant.link import LineSettings, LinkState
 from assistant.ui.hotplug import PortWatcher
 from assistant.sim import MODELS
-from assistant.translation import Translations
+from assistant.ui.translation import Translations
 from assistant.ui.main_window import MainWindow
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="the simulator's pty is POSIX")

@@ -30,6 +30,11 @@ import assistant.protocol, assistant.sim, assistant.cli, assistant.capture
 import assistant.capture.export, assistant.capture.cli, assistant.capture.protocol_replay
 import assistant.verify, assistant.verify.cli
 import assistant.doctor, assistant.doctor.cli, assistant.doctor.render
+import assistant.link, assistant.link.core, assistant.link.line, assistant.link.ports
+import assistant.link.safety, assistant.link.exclusive, assistant.link.lockfile
+import assistant.session, assistant.session.drive, assistant.session.outgoing, assistant.session.modes
+import assistant.traffic, assistant.chassis_models, assistant.url_schemes, assistant.logfile
+import assistant.sim.serve, assistant.sim.cli
 from assistant.cli import main
 assert main(['decode', '--json', '7B0000000064000000001F7D', '--commands']) == 0
 assert not any(m.split('.')[0] in ('PySide6', 'shiboken6') for m in sys.modules)

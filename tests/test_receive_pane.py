@@ -443,7 +443,7 @@ def test_the_decoded_table_and_its_caption_follow_the_language(pane, qtbot):
     from PySide6.QtCore import QCoreApplication
 
     from assistant.link.core import LinkState
-    from assistant.translation import Translations
+    from assistant.ui.translation import Translations
     translations = Translations(QCoreApplication.instance())
     feed = Feed()
     pane.set_link_state(LinkState.OPEN, feed.session.log.link_seq)

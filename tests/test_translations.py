@@ -84,7 +84,7 @@ sys.path.insert(0, {str(site)!r})
 import assistant
 assert assistant.__file__.startswith({str(site)!r}), assistant.__file__
 from PySide6.QtCore import QCoreApplication
-from assistant.translation import Translations
+from assistant.ui.translation import Translations
 app = QCoreApplication([])
 assert Translations(app).install("zh")
 print(QCoreApplication.translate("MainWindow", "WHEELTEC Serial Assistant"))
@@ -148,7 +148,7 @@ def _english_words(text: str) -> list[str]:
 @pytest.fixture
 def window(qtbot, tmp_path):
     from assistant.ui.hotplug import PortWatcher
-    from assistant.translation import Translations
+    from assistant.ui.translation import Translations
     from assistant.ui.main_window import MainWindow
     translations = Translations(QCoreApplication.instance())
     settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)

@@ -247,7 +247,7 @@ def test_the_window_starts_without_the_checks_and_imports_them_for_the_dialog(tm
 
 def test_the_dialog_follows_the_window_into_chinese_and_back(qtbot, tmp_path):
     from PySide6.QtCore import QCoreApplication
-    from assistant.translation import Translations
+    from assistant.ui.translation import Translations
     translations = Translations(QCoreApplication.instance())
     settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
     w = MainWindow(settings, watcher=PortWatcher(scan=lambda: []), translations=translations)

@@ -39,7 +39,6 @@ from PySide6.QtWidgets import (QAbstractSpinBox, QApplication, QCheckBox, QCombo
                                QSlider, QSpinBox, QTextEdit, QVBoxLayout, QWidget)
 
 from ..link.core import DEFAULT_COMMAND_RATE_HZ, LinkState, LinkStatus
-from .link_worker import LinkController
 from ..protocol.codec import encode_command
 from ..protocol.compose import describe_command
 from ..protocol.hextext import format_hex
@@ -48,7 +47,8 @@ from ..session.drive import (CHASSIS_MODELS, DEFAULT_CHASSIS, DEFAULT_MAX_ANGULA
                              DriveLimits, DriveModel, HeldKeys, Mismatch, Velocity)
 from ..session.outgoing import Activity, Outgoing, Source, StopCause
 from ..sim.kinematics import VELOCITY_LIMIT
-from ..translation import system_language
+from .link_worker import LinkController
+from .translation import system_language
 from .boundary import qt_override
 from .fold import FoldingGroupBox
 from .palette import BAD

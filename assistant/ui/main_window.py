@@ -19,10 +19,7 @@ from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QS
 from .. import __version__
 from ..chassis_models import model_from_url
 from ..link import LineSettings, LinkState, LinkStatus
-from .hotplug import PortWatcher
-from .link_worker import LinkController
 from ..messages import as_text
-from ..translation import Translations
 from ..protocol.codec import decode
 from ..protocol.fields import UPLINK
 from ..session import Session
@@ -35,7 +32,9 @@ from .display_clock import DisplayClock
 from .drive_panel import DrivePanel
 from .elided import ElidingStatusBar
 from .health_badges import HealthBadges
+from .hotplug import PortWatcher
 from .link_quality import LinkQuality
+from .link_worker import LinkController
 from .port_bar import PortBar
 from .readout import LiveReadout
 from .receive_pane import ReceivePane
@@ -43,6 +42,7 @@ from .retranslating import Retranslating
 from .steady import make_steady, set_steady_text
 from .send_pane import SendPane
 from .side_dock import DockBody
+from .translation import Translations
 
 # The link is drained into the session, and the hex pane refreshed, at most at 10 Hz: nobody
 # reads 480 lines a second, every refresh repaints each visible line (they all scroll), and on

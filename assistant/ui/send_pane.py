@@ -23,12 +23,12 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QHBoxLayout, Q
 from ..protocol.compose import (ENCODINGS, ComposeError, Composition, LineEnding, SendEntry,
                                 SendMode, compose)
 from ..messages import as_text
-from ..translation import system_language
 from ..protocol.hextext import format_hex
 from ..session.outgoing import (DEFAULT_BAUD, MAX_CHARACTER_DELAY_MS, Activity, Outgoing, Source,
                                 StopCause, Transmission)
 from .palette import BAD, SENT
 from .retranslating import Retranslating
+from .translation import system_language
 
 HISTORY_LIMIT = 50
 MIN_INTERVAL_MS = 10
