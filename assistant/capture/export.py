@@ -560,6 +560,11 @@ MCAP_FRAME_CHANNELS: dict[str, tuple[str, tuple[str, ...] | None]] = {
     **{f"/wheeltec/cmd/{lay.name.removeprefix('command_')}": (lay.name, None)
        for lay in COMMAND_LAYOUTS[1:]},
 }
+# A frame type added to the field tables and not split above gets a channel of its own, named
+# after it, with every exported field: a new frame type is exported without an entry here.
+MCAP_FRAME_CHANNELS.update({
+    f"/wheeltec/{spec.name}": (spec.name, None) for spec in UPLINK_SPECS
+    if spec.name not in {frame for frame, _ in MCAP_FRAME_CHANNELS.values()}})
 # Registered in every file; the other modes' channels only in a file that has such frames.
 MCAP_CHANNELS = tuple(t for t in MCAP_FRAME_CHANNELS if not t.startswith("/wheeltec/cmd/")) \
     + ("/serial/raw", "/events")
