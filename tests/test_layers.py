@@ -18,6 +18,8 @@ import ast
 import pathlib
 from dataclasses import dataclass
 
+import pytest
+
 import assistant
 
 ROOT = pathlib.Path(assistant.__file__).parent
@@ -240,3 +242,33 @@ def test_relative_imports_resolve_to_the_floor_they_name():
     assert floor_name("assistant") == "__init__"
     assert floor_name("assistant.ui.main_window") == "ui"
     assert floor_name("assistant.cli") == "cli"
+
+
+def readme_floors(path: pathlib.Path) -> list[tuple[str, ...]]:
+    """The floors as the README's picture draws them, top first (the code block after the
+    line that starts "The floors, top first" in English, "代码分层" in Chinese)."""
+    text = path.read_text(encoding="utf-8")
+    marker = "The floors, top first" if "zh-CN" not in path.name else "代码分层"
+    block = text[text.index(marker):].split("```", 2)[1]
+    floors: list[list[str]] = []
+    for line in block.splitlines()[1:]:
+        if not line.strip():
+            continue
+        names = line.split("  ")[0] if not line.startswith("  |") else line.split("  ")[1]
+        if "assistant/__init__.py" in line:
+            names += " | __init__"
+        found = [n.strip().removesuffix(".py").removesuffix("/") for n in names.split("|")]
+        found = [n for n in found if n]
+        if line.startswith("  |"):
+            floors[-1] += found
+        else:
+            floors.append(found)
+    return [tuple(sorted(f)) for f in floors]
+
+
+@pytest.mark.parametrize("readme", ["README.md", "README.zh-CN.md"])
+def test_the_readme_draws_the_floors_this_test_enforces(readme):
+    path = ROOT.parent / readme
+    if not path.is_file():
+        pytest.skip("an installed package without its README")
+    assert readme_floors(path) == [tuple(sorted(layer)) for layer in LAYERS]
