@@ -69,3 +69,21 @@ def _running(thread) -> bool:
     except RuntimeError:  # the C++ object is already gone: it is not running
         return False
 
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    """The main window as most window tests want it: its settings in a file of the test's own,
+    a port list that stays empty (the watcher is never started), captures kept in the test's
+    folder and no message boxes.  A test file that needs another window defines its own."""
+    from PySide6.QtCore import QSettings
+
+    from assistant.ui.hotplug import PortWatcher
+    from assistant.ui.main_window import MainWindow
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
+    qtbot.addWidget(w)
+    w.capture.interactive = False  # no message boxes
+    w.capture.set_folder(str(tmp_path / "captures"))
+    w.show()
+    yield w
+    w.close()

@@ -11,31 +11,16 @@ import threading
 import time
 
 import pytest
-from PySide6.QtCore import QSettings
 from wire import MANUAL_UPLINK
 
 from assistant import capture
 from assistant.link import LineSettings, LinkState
 from assistant.link.core import Link, LinkListener
-from assistant.link.hotplug import PortWatcher
 from assistant.protocol import StreamParser
 from assistant.protocol.compose import SendEntry, SendMode
 from assistant.ui.capture_controls import BLACK_BOX_SOURCE, MarkSlider
-from assistant.ui.main_window import MainWindow
 
 NAME = re.compile(r"^wheeltec-\d{8}-\d{6}(-\d+)?\.wtcap$")
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
-    qtbot.addWidget(w)
-    w.capture.interactive = False  # no message boxes
-    w.capture.set_folder(str(tmp_path / "captures"))
-    w.show()
-    yield w
-    w.close()
 
 
 def open_sim(qtbot, window, url="sim://diff?noise=0.1"):

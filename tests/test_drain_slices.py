@@ -7,29 +7,16 @@ from __future__ import annotations
 import time
 from types import SimpleNamespace
 
-import pytest
-from PySide6.QtCore import QSettings
 from wire import uplink
 
 import assistant.ui.main_window as main_window
 from assistant.traffic import Received
-from assistant.ui.hotplug import PortWatcher
 from assistant.ui.link_worker import _Inbox
 from assistant.protocol import UPLINK_SPECS
 from assistant.protocol.parser import StreamParser
-from assistant.ui.main_window import DRAIN_SLICE, SLICE_BUDGET_S, SLICE_STEP, MainWindow
+from assistant.ui.main_window import DRAIN_SLICE, SLICE_BUDGET_S, SLICE_STEP
 
 FRAMES_PER_READ = 10
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.close()
 
 
 def flood(window, reads: int, cost_per_read: float, monkeypatch) -> list[float]:

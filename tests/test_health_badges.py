@@ -6,24 +6,11 @@ from __future__ import annotations
 import os
 
 import pytest
-from PySide6.QtCore import QSettings
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
 from assistant.ui import health_badges
-from assistant.ui.main_window import MainWindow
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="the simulator's pty is POSIX")
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.close()
 
 
 def open_on(qtbot, window, url):

@@ -320,22 +320,6 @@ def test_random_damage_never_gives_a_traceback(tmp_path, seed):
 # -- the window's replay ---------------------------------------------------------------------------
 
 @pytest.fixture
-def window(qtbot, tmp_path):
-    from PySide6.QtCore import QSettings
-
-    from assistant.link.hotplug import PortWatcher
-    from assistant.ui.main_window import MainWindow
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
-    qtbot.addWidget(w)
-    w.capture.interactive = False  # no message boxes
-    w.capture.set_folder(str(tmp_path / "captures"))
-    w.show()
-    yield w
-    w.close()
-
-
-@pytest.fixture
 def thread_errors(monkeypatch):
     """Exceptions that ended a thread (the link's): the window's replay of the nested event
     killed its link thread."""

@@ -14,17 +14,15 @@ import sys
 from pathlib import Path
 
 import pytest
-from PySide6.QtCore import QAbstractItemModel, QObject, QSettings
+from PySide6.QtCore import QAbstractItemModel, QObject
 from wire import MANUAL_UPLINK
 
 import assistant.ui
 from assistant.traffic import Received
-from assistant.link.hotplug import PortWatcher
 from assistant.protocol import StreamParser
 from assistant.session import BAD
 from assistant.ui import boundary
 from assistant.ui.hex_log import RowPainter
-from assistant.ui.main_window import MainWindow
 
 HERE = Path(__file__).resolve().parent
 CHILD = HERE / "hostile_window.py"
@@ -60,16 +58,6 @@ def test_every_qt_override_in_the_window_is_guarded():
                     unguarded.append(f"{cls.__qualname__}.{name}")
     assert checked >= 15
     assert unguarded == [], "decorate these with ui.boundary.qt_override: " + ", ".join(unguarded)
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.close()
 
 
 def test_a_line_that_fails_to_paint_is_shown_unreadable_and_the_window_goes_on(

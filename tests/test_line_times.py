@@ -9,13 +9,10 @@ import subprocess
 import sys
 
 import pytest
-from PySide6.QtCore import QSettings
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
 from assistant.protocol import encode_command
 from assistant.session import FRAME, SENT
-from assistant.ui.main_window import MainWindow
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")
 
@@ -37,16 +34,6 @@ for i in range(count):
     stamps.append(time.time())
 print(json.dumps(stamps))
 """
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.close()
 
 
 @pytest.mark.parametrize("period", [0.05, 0.01])  # 20 Hz (the firmware's) and 100 frames/s

@@ -6,16 +6,13 @@ from __future__ import annotations
 import os
 
 import pytest
-from PySide6.QtCore import QSettings
 from wire import uplink
 
 from assistant.chassis_models import model_from_url
 from assistant.link import LineSettings, LinkState
 from assistant.traffic import Received
-from assistant.link.hotplug import PortWatcher
 from assistant.protocol import StreamParser
 from assistant.session.drive import Mismatch, ModelCheck
-from assistant.ui.main_window import MainWindow
 
 
 def test_the_url_names_the_model_or_none():
@@ -39,16 +36,6 @@ def test_sideways_speed_on_a_diff_is_pointed_out_after_a_few_frames_not_one():
         got = check.update("akm", 0.0, 0.0, 0.5)
     assert got is Mismatch.SPINS
     assert all(check.update("diff", 0.0, 0.0, 0.5) is None for _ in range(10))  # diff spins
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.close()
 
 
 def open_on(qtbot, window, url):

@@ -7,14 +7,11 @@ from __future__ import annotations
 
 import threading
 
-import pytest
-from PySide6.QtCore import QSettings
 from wire import STOP_COMMAND, command
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
 from assistant.session.modes import RechargeState
-from assistant.ui.main_window import MODES_TAB, MainWindow
+from assistant.ui.main_window import MODES_TAB
 
 
 class WireTap:
@@ -38,17 +35,6 @@ class WireTap:
         with self.lock:
             wire = b"".join(self.writes)
         return [wire[i:i + 11] for i in range(0, len(wire), 11)]
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    watcher = PortWatcher(scan=lambda: [], interval_ms=50)
-    w = MainWindow(settings, watcher=watcher)
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.close()
 
 
 def open_sim(qtbot, window, url: str) -> WireTap:

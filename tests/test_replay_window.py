@@ -8,16 +8,13 @@ import os
 import threading
 
 import pytest
-from PySide6.QtCore import QSettings
 from wire import uplink
 
 import assistant.link
 from assistant import capture
 from assistant.cli import main
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
 from assistant.session import SENT
-from assistant.ui.main_window import MainWindow
 from assistant.ui.receive_pane import row_text
 
 
@@ -38,18 +35,6 @@ def drive(tmp_path_factory) -> str:
     finally:
         assistant.link.install_exit_guards = old
     return path
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
-    qtbot.addWidget(w)
-    w.capture.interactive = False
-    w.capture.set_folder(str(tmp_path / "captures"))
-    w.show()
-    yield w
-    w.close()
 
 
 def writes_in(path: str) -> list[bytes]:

@@ -8,7 +8,6 @@ import subprocess
 import sys
 import textwrap
 
-import pytest
 from PySide6.QtCore import QSettings
 
 from assistant.ui.hotplug import PortWatcher
@@ -44,16 +43,6 @@ def test_the_window_is_shown_without_pyqtgraph_and_its_tabs_import_it_when_shown
     assert result.returncode == 0, result.stderr
     assert "shown True False" in result.stdout
     assert "plots True True" in result.stdout
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=50))
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.close()
 
 
 def test_the_plots_and_the_path_are_built_when_their_tab_is_first_shown(window):
