@@ -2,9 +2,9 @@
 last ten minutes, File → Open capture… with its transport bar, and File → Export….
 
 ``assistant.capture`` is imported when first needed (the first port opened, a menu chosen),
-not while the window starts.  Which thread: the GUI thread, except a ``CaptureJob``'s work (an
-export, a black box saved) and a recording's failure callback, which comes from the link's
-thread and is handed over through a queued signal.
+not while the window starts.  Which thread: the GUI thread, except a ``Task``'s work (an
+export, a black box saved; ui/task.py) and a recording's failure callback, which comes from
+the link's thread and is handed over through a queued signal.
 """
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ import shutil
 import tempfile
 import time
 
-from PySide6.QtCore import QObject, QPointF, QRectF, QSettings, QStandardPaths, Qt, QThread, \
-    QTimer, Signal, Slot
+from PySide6.QtCore import QObject, QPointF, QRectF, QSettings, QStandardPaths, Qt, QTimer, \
+    Signal, Slot
 from PySide6.QtGui import QAction, QColor, QCursor, QGuiApplication, QKeySequence, QPainter, \
     QPen, QPolygonF
 from PySide6.QtWidgets import (QComboBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout,
@@ -29,6 +29,7 @@ from ..session.drive import model_from_header
 from .boundary import qt_override
 from .display_clock import DisplayClock
 from .retranslating import Retranslating
+from .task import Task
 
 log = logging.getLogger("wheeltec.ui")
 
@@ -244,25 +245,6 @@ class TransportBar(Retranslating, QWidget):
                 else QStyle.StandardPixmap.SP_MediaPause))
 
 
-class CaptureJob(QThread):
-    """One piece of capture work off the GUI thread (an export, a black box saved): ``done``
-    (result, error) arrives in the GUI thread when it has finished."""
-    done = Signal(object, object)
-
-    def __init__(self, work, what: str, parent: QObject | None = None) -> None:
-        super().__init__(parent)
-        self.setObjectName(f"capture {what}")
-        self.what = what
-        self._work = work
-
-    def run(self) -> None:
-        try:
-            result, error = self._work(), None
-        except Exception as e:  # noqa: BLE001 - said in the window, never lost in a thread
-            result, error = None, e
-        self.done.emit(result, error)
-
-
 class ExportDialog(QDialog):
     """What to export (the open capture, the last recording, the black box or another file),
     to which format, and where."""
@@ -382,7 +364,7 @@ class CaptureControls(QObject):
         self._saved_last_url = None
         self._generation = 0
         self._marker_count = 0
-        self._jobs: list[CaptureJob] = []
+        self._jobs: list[Task] = []
         self._busy: QProgressBar | None = None
 
         self.record_bar = RecordBar(window)
@@ -692,7 +674,7 @@ class CaptureControls(QObject):
 
     # -- the black box ---------------------------------------------------------------------
 
-    def save_black_box(self, path: str | None = None) -> CaptureJob | None:
+    def save_black_box(self, path: str | None = None) -> Task | None:
         """Write the last 10 minutes as a capture (off the GUI thread); asks where when no
         ``path`` is given."""
         box = self._box
@@ -963,7 +945,7 @@ class CaptureControls(QObject):
             return
         self.start_export(dialog.source, dialog.fmt, dialog.out)
 
-    def start_export(self, source: str, fmt: str, out: str) -> CaptureJob | None:
+    def start_export(self, source: str, fmt: str, out: str) -> Task | None:
         """Export ``source`` (a capture's path, or BLACK_BOX_SOURCE: saved to a temporary
         capture first) to ``fmt`` at ``out``, off the GUI thread."""
         capture = self._capture()
@@ -1002,14 +984,13 @@ class CaptureControls(QObject):
             return text
         return self._run("export", work, said)
 
-    def _run(self, what: str, work, said) -> CaptureJob:
-        job = CaptureJob(work, what, self)
+    def _run(self, what: str, work, said) -> Task:
+        job = Task(lambda report: work(), f"capture {what}", self)
         self._jobs.append(job)
 
         def finished(result, error):
             if job in self._jobs:
                 self._jobs.remove(job)
-            job.wait()
             job.deleteLater()
             self._show_busy()
             self._update_actions()
