@@ -122,6 +122,9 @@ def test_the_guided_stand_check_passes_every_row_and_saves_a_report_that_validat
     assert report["verdict"] == "pass" and report["setup"] == "stand"
     assert report["model"] == {"name": "diff", "source": "url", "axes": ["vx", "vz"]}
     assert report["motion"]["confirmed_by"] == "window" and report["port"]["url"] == GOOD
+    # the remarks the command line writes for the same run (verify/report.py, run_remarks)
+    assert any("mirrored harness" in r for r in report["remarks"])  # a stand run's blind spot
+    assert any("real time" in r for r in report["remarks"])  # the sim's time scale
     page = open(html_path, encoding="utf-8").read()
     assert page.lstrip().lower().startswith("<!doctype html") and "motion.vz.sign" in page
     # (Qt's local file names use / on Windows too)

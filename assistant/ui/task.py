@@ -63,7 +63,7 @@ class Task(QObject):
 
     def _run(self) -> None:  # the work's thread
         try:
-            result, error = self._work(self._report), None
+            result, error = self._work(self.report), None
         except Exception as e:  # noqa: BLE001 - said in the window, never lost in a thread
             result, error = None, e
         try:
@@ -71,7 +71,9 @@ class Task(QObject):
         except RuntimeError:  # the Task was deleted meanwhile (the window closed)
             pass
 
-    def _report(self, event: Any) -> None:  # the work's thread
+    def report(self, event: Any) -> None:
+        """Hand ``event`` to ``progress`` in the GUI thread; any thread may call it (the work
+        is given it as its argument, and whatever the work drives may be given it too)."""
         try:
             self._reported.emit(event)
         except RuntimeError:  # deleted meanwhile: nobody is listening any more

@@ -21,7 +21,7 @@ import pathlib
 import threading
 import time
 
-from PySide6.QtCore import QObject, QStandardPaths, Qt, QTimer, QUrl, Signal, Slot
+from PySide6.QtCore import QStandardPaths, Qt, QTimer, QUrl, Signal, Slot
 from PySide6.QtGui import QBrush, QCloseEvent, QColor, QDesktopServices, QKeySequence, QShortcut
 from PySide6.QtWidgets import (QAbstractItemView, QButtonGroup, QCheckBox, QComboBox, QDialog,
                                QFileDialog, QFormLayout, QGroupBox, QHBoxLayout, QHeaderView,
@@ -38,8 +38,10 @@ from ..session.outgoing import Activity, Source, StopCause
 from ..verify import (CheckDone, CheckStarted, Driving, Evidence, Finished, Plan, Runner, Waiting,
                       build_report, to_html, validate)
 from ..verify.runner import INCOMPLETE, MODELS, port_lost
+from ..verify.report import port_and_line, run_remarks
 from .boundary import qt_override
 from .retranslating import Retranslating
+from .task import Task
 
 SETUPS = ("bench", "stand", "floor")
 # The verdicts' colours: green, amber, red, grey (n/a and info), and a check not judged yet.
@@ -88,23 +90,16 @@ class _Question:
         self.answered = threading.Event()
 
 
-class _Bridge(QObject):
-    """Hands the runner's events and questions to the GUI thread (queued connections)."""
-
-    happened = Signal(object)
-    question = Signal(object)
-
-
 class _Operator:
     """The runner's operator (imu.tilt, floor.distance): each question is a dialog in the GUI
     thread; the runner's thread waits for it, and an aborted run stops waiting (no answer)."""
 
-    def __init__(self, bridge: _Bridge, aborted) -> None:
-        self._bridge, self._aborted = bridge, aborted
+    def __init__(self, report, aborted) -> None:
+        self._report, self._aborted = report, aborted
 
     def _ask(self, kind: str, text: Text):
         q = _Question(kind, text)
-        self._bridge.question.emit(q)
+        self._report(q)  # to the GUI thread (Task.report), where _on_progress asks it
         while not q.answered.wait(0.05):
             if self._aborted():
                 return None
@@ -133,7 +128,7 @@ class VerifyDialog(Retranslating, QDialog):
         self.report: dict | None = None
         self.saved: tuple[str, str] | None = None  # (json, html) of the last save
         self.open_after_save = True
-        self._thread: threading.Thread | None = None
+        self._task: Task | None = None  # the run's, from start() until _end_run()
         self._plan: Plan | None = None
         self._rows: dict[str, int] = {}
         self._results: dict[str, object] = {}
@@ -146,9 +141,6 @@ class VerifyDialog(Retranslating, QDialog):
         self._link = None
         self._planned_for = window.controller.link  # the link the table was last set out for
         self._drive_text = self._wait_text = ""  # what the run drives, what it waits for
-        self._bridge = _Bridge(self)
-        self._bridge.happened.connect(self._on_event, Qt.ConnectionType.QueuedConnection)
-        self._bridge.question.connect(self._on_question, Qt.ConnectionType.QueuedConnection)
         self._build()
         window.outgoing.add_stopper(self._on_outgoing_stop)
         window.controller.status_changed.connect(self._on_link_status)
@@ -382,7 +374,7 @@ class VerifyDialog(Retranslating, QDialog):
     def _on_setup(self) -> None:
         self._setup_texts()
         self.confirm_check.setChecked(False)  # a new setup is confirmed anew
-        if self._thread is None:
+        if self._task is None:
             self._show_plan()
         self._update_buttons()
 
@@ -429,13 +421,13 @@ class VerifyDialog(Retranslating, QDialog):
 
     @property
     def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
+        return self._task is not None and not self._task.wait(0)
 
     @Slot()
     def _update_buttons(self) -> None:
         status = self.main_window.controller.status
         port_open = status is not None and status.state == LinkState.OPEN
-        running = self._thread is not None
+        running = self._task is not None
         confirmed = self.setup == "bench" or self.confirm_check.isChecked()
         self.start_button.setEnabled(port_open and not running and confirmed)
         self.start_button.setToolTip("" if port_open else self.tr("Open a port first."))
@@ -527,7 +519,7 @@ class VerifyDialog(Retranslating, QDialog):
         w = self.main_window
         link = w.controller.link
         status = w.controller.status
-        if self._thread is not None or link is None or status is None \
+        if self._task is not None or link is None or status is None \
                 or status.state != LinkState.OPEN:
             return
         setup = self.setup
@@ -545,13 +537,7 @@ class VerifyDialog(Retranslating, QDialog):
                 scale = 1.0
         model = self.model
         self._plan = plan = Plan(setup, model, motion=motion, boot=self.boot_check.isChecked())
-        remarks = []
-        if model == "unknown":
-            remarks.append("The model is unknown: motion checks vx and vz only; pick the model "
-                           "for mecanum/omni (vy) and Ackermann (a turn with vx).")
-        if scale != 1.0:
-            remarks.append(f"Simulated chassis at {scale:g}× real time; every time in this "
-                           "report is the chassis's.")
+        remarks = run_remarks(model, scale, setup, self.lang, front="window")
         self._context = {"url": status.url, "device": status.device or status.url,
                          "settings": link.settings, "identity": link.identity, "scale": scale,
                          "remarks": remarks, "model_source": self._model_source,
@@ -560,9 +546,11 @@ class VerifyDialog(Retranslating, QDialog):
                          "firmware": dict(self._firmware) if self._firmware else None,
                          "confirmed_by": "window" if motion else ""}
         evidence = Evidence(scale)
-        operator = _Operator(self._bridge, lambda: self.runner is not None
+        task = Task(self._run, "verify run", self)
+        task.progress.connect(self._on_progress)
+        operator = _Operator(task.report, lambda: self.runner is not None
                              and self.runner.aborted) if self.ask_check.isChecked() else None
-        self.runner = Runner(link, evidence, plan, on_event=self._bridge.happened.emit,
+        self.runner = Runner(link, evidence, plan, on_event=task.report,
                              operator=operator)
         self.report, self.saved = None, None
         self._results, self._running_id = {}, None
@@ -585,12 +573,13 @@ class VerifyDialog(Retranslating, QDialog):
         self._drive_text = self._wait_text = ""
         self._show_activity()
         self._started_at, self._t0 = time.time(), time.monotonic()
-        self._thread = threading.Thread(target=self._run, name="verify run", daemon=True)
+        self._task = task
         self._update_buttons()
-        self._thread.start()
+        task.start()
 
-    def _run(self) -> None:
-        """The runner's thread: run() always ends by sending zero, then Finished."""
+    def _run(self, report) -> None:
+        """The runner's thread (a Task's work): run() always ends by sending zero, then
+        Finished."""
         runner = self.runner
         try:
             runner.run()
@@ -599,7 +588,7 @@ class VerifyDialog(Retranslating, QDialog):
             try:
                 runner.commander.stop_motion(resend=True)
             finally:
-                self._bridge.happened.emit(Finished((), runner.abort_reason))
+                report(Finished((), runner.abort_reason))
 
     @Slot()
     def stop(self) -> None:
@@ -611,7 +600,7 @@ class VerifyDialog(Retranslating, QDialog):
         """Outgoing.stop: any stop of the window (STOP, Space, Esc, closing the port or the
         window, the port lost) ends the run; the runner sends zero on its way out."""
         runner = self.runner
-        if runner is not None and self._thread is not None and not runner.aborted:
+        if runner is not None and self._task is not None and not runner.aborted:
             runner.abort({StopCause.STOP: "Stop", StopCause.TYPED_SPACE: "Stop (Space)",
                           StopCause.PORT_CLOSED: "the port was closed",
                           StopCause.LINK_LOST: "the port went away",
@@ -621,14 +610,14 @@ class VerifyDialog(Retranslating, QDialog):
 
     @Slot(object)
     def _on_link_status(self, status) -> None:
-        if self.runner is not None and self._thread is not None and status is not None \
+        if self.runner is not None and self._task is not None and status is not None \
                 and status.state != LinkState.OPEN and not self.runner.aborted:
             self.runner.abort(port_lost(status.reason or status.state.value))
         self._update_buttons()
         link = self.main_window.controller.link
         # Another port (not the same one back after a reconnect, nor a status said again):
         # a fresh plan, and nothing of the last port's run (see _show_plan).
-        if self._thread is None and status is not None and status.state == LinkState.OPEN \
+        if self._task is None and status is not None and status.state == LinkState.OPEN \
                 and link is not self._planned_for:
             self._planned_for = link
             self._follow_port_model()
@@ -637,21 +626,21 @@ class VerifyDialog(Retranslating, QDialog):
     def abort_and_wait(self, reason: str, timeout_s: float = 3.0) -> None:
         """End a run now (zero from the window's Stop path and from the runner) and join its
         thread; what it judged stays in the table."""
-        if self._thread is None:
+        if self._task is None:
             return
         if self.runner is not None:
             self.runner.abort(reason)
         self.main_window.drive_panel.stop_everything(StopCause.STOP)
-        self._thread.join(timeout_s)
+        self._task.wait(timeout_s)
 
     def shutdown(self) -> None:
         """The window closes: the run ends and its thread is joined (before the port closes,
         which sends zero once more)."""
-        thread = self._thread
-        if thread is not None:
+        task = self._task
+        if task is not None:
             if self.runner is not None:
                 self.runner.abort("the window was closed")
-            thread.join(3.0)
+            task.wait(3.0)
         self._end_run()
 
     def _show_activity(self) -> None:
@@ -669,6 +658,14 @@ class VerifyDialog(Retranslating, QDialog):
         self.now_label.setText(self.tr("Now: {what}").format(what=what))
 
     @Slot(object)
+    def _on_progress(self, event) -> None:
+        """What the run's thread handed over: a question for the operator, or the runner's
+        event (GUI thread)."""
+        if isinstance(event, _Question):
+            self._on_question(event)
+        else:
+            self._on_event(event)
+
     def _on_event(self, event) -> None:
         if isinstance(event, CheckStarted):
             self._running_id = event.id
@@ -681,7 +678,7 @@ class VerifyDialog(Retranslating, QDialog):
                 self._running_id = None
             self._paint_row(r.id)
         elif isinstance(event, Waiting):
-            if self._thread is None:
+            if self._task is None:
                 return
             what = event.what.get(self.lang)
             total = event.total_s or 1.0
@@ -692,7 +689,7 @@ class VerifyDialog(Retranslating, QDialog):
                                                                total=event.total_s)
             self._show_activity()
         elif isinstance(event, Driving):
-            if self._thread is None:
+            if self._task is None:
                 return
             i = ("vx", "vy", "vz").index(event.axis)
             value = event.command[i]
@@ -704,9 +701,9 @@ class VerifyDialog(Retranslating, QDialog):
             self._finished(event)
 
     def _finished(self, event: Finished) -> None:
-        runner, thread = self.runner, self._thread
-        if thread is not None:
-            thread.join(1.0)  # Finished is the runner's last word: it ends at once
+        runner, task = self.runner, self._task
+        if task is not None:
+            task.wait(1.0)  # Finished is the runner's last word: it ends at once
         results = list(event.results)
         for r in results:
             self._results[r.id] = r
@@ -719,19 +716,9 @@ class VerifyDialog(Retranslating, QDialog):
             self.finished_run.emit(INCOMPLETE, event.aborted)
             return
         c = self._context
-        settings = c["settings"]
-        identity = c["identity"]
-        usb = ({"vid": f"{identity.vid:04x}", "pid": f"{identity.pid:04x}",
-                "serial_number": identity.serial_number, "location": identity.location}
-               if identity else None)
-        parity = {"none": "N", "even": "E", "odd": "O", "mark": "M", "space": "S"}.get(
-            settings.parity, "?")
+        port, line = port_and_line(c["url"], c["device"], c["settings"], c["identity"])
         self.report = build_report(
-            runner.checks, results, runner.measured, runner.plan,
-            port={"url": c["url"], "device": c["device"], "usb": usb},
-            line={"baud": settings.baud,
-                  "framing": f"{settings.data_bits}{parity}{settings.stop_bits:g}",
-                  "flow": settings.flow, "dtr": settings.dtr, "rts": settings.rts},
+            runner.checks, results, runner.measured, runner.plan, port=port, line=line,
             model_source=c["model_source"], firmware=c["firmware"], operator=c["operator"],
             notes=c["notes"], remarks=c["remarks"], motion_confirmed_by=c["confirmed_by"],
             started=self._started_at, duration_s=time.monotonic() - self._t0,
@@ -772,9 +759,10 @@ class VerifyDialog(Retranslating, QDialog):
 
     def _end_run(self) -> None:
         """Everything the run changed in the window goes back (GUI thread)."""
-        if self._thread is None:
+        if self._task is None:
             return
-        self._thread = None
+        self._task.deleteLater()  # its thread has ended (or, cut short, says no more)
+        self._task = None
         w = self.main_window
         link = getattr(self, "_link", None)
         if link is not None and self._saved_rate is not None:
@@ -853,7 +841,7 @@ class VerifyDialog(Retranslating, QDialog):
     @qt_override(degrade=lambda self, event: self.abort_and_wait("the dialog was closed"))
     def closeEvent(self, event: QCloseEvent) -> None:
         # Closed during a run: it ends, zero is sent, and the table keeps what it judged.
-        if self._thread is not None:
+        if self._task is not None:
             self.abort_and_wait("the dialog was closed")
         super().closeEvent(event)
 
