@@ -185,7 +185,7 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     from ..capture.cli import finish_recording, start_recording
     from ..link import LineSettings, Link, LinkListener, LinkState, install_exit_guards
     from .evidence import Evidence
-    from .report import build_report, to_html, to_junit
+    from .report import build_report, port_and_line, run_remarks, to_html, to_junit
     from .runner import Plan, Runner, port_lost
 
     firmware = _firmware(args.firmware)
@@ -197,16 +197,7 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         settings = LineSettings(args.port, baud=args.baud)
     except ValueError as e:
         raise VerifyUsageError(str(e)) from None
-    remarks = []
-    if model == "unknown":
-        remarks.append("The model is unknown (no --model): motion checks vx and vz only; give "
-                       "--model for mecanum/omni (vy) and Ackermann (a turn with vx).")
-    if scale != 1.0:
-        remarks.append(f"Simulated chassis at {scale:g}× real time; every time in this report is "
-                       "the chassis's.")
-    if args.setup == "stand":
-        from .checks import STAND_REMARK
-        remarks.append(STAND_REMARK.get(args.lang))
+    remarks = run_remarks(model, scale, args.setup, args.lang, front="command line")
 
     interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
     confirmed_by = ""
@@ -306,18 +297,10 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         thread.join(5.0)
         record_failed = finish_recording(recorder)  # said when it happened
     duration = time.monotonic() - t0
-    identity = link.identity
-    usb = ({"vid": f"{identity.vid:04x}", "pid": f"{identity.pid:04x}",
-            "serial_number": identity.serial_number, "location": identity.location}
-           if identity else None)
-    parity = {"none": "N", "even": "E", "odd": "O", "mark": "M", "space": "S"}.get(
-        settings.parity, "?")
+    port, line = port_and_line(args.port, (statuses[-1].device if statuses else "") or args.port,
+                               settings, link.identity)
     report = build_report(
-        runner.checks, results, runner.measured, plan,
-        port={"url": args.port, "device": (statuses[-1].device if statuses else "") or args.port,
-              "usb": usb},
-        line={"baud": settings.baud, "framing": f"{settings.data_bits}{parity}{settings.stop_bits:g}",
-              "flow": settings.flow, "dtr": settings.dtr, "rts": settings.rts},
+        runner.checks, results, runner.measured, plan, port=port, line=line,
         model_source=model_source, firmware=firmware, operator=args.operator, notes=args.notes,
         remarks=remarks, motion_confirmed_by=confirmed_by, started=started, duration_s=duration,
         tool_version=__version__, capture=args.capture, aborted=runner.abort_reason if runner.aborted else "",

@@ -20,7 +20,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .checks import Check, Measured, Result
+from .checks import STAND_REMARK, Check, Measured, Result
 from .runner import Plan, axes_for, overall
 
 SCHEMA_VERSION = 1
@@ -74,6 +74,40 @@ def result_json(check: Check, result: Result) -> dict:
         "why": {"en": result.why.en, "zh": result.why.zh},
         "detail": {k: v for k, v in result.detail.items()},
     }
+
+
+# How a person names the model, where the report says it is unknown.
+_NAME_THE_MODEL = {"command line": (" (no --model)", "give --model"),
+                   "window": ("", "pick the model")}
+_PARITY_LETTERS = {"none": "N", "even": "E", "odd": "O", "mark": "M", "space": "S"}
+
+
+def run_remarks(model: str, scale: float, setup: str, lang: str, *, front: str) -> list[str]:
+    """What a report remarks about its run, the same from the command line and the window
+    (``front``: "command line" or "window" says how the person names the model)."""
+    why, fix = _NAME_THE_MODEL[front]
+    remarks = []
+    if model == "unknown":
+        remarks.append(f"The model is unknown{why}: motion checks vx and vz only; {fix} for "
+                       "mecanum/omni (vy) and Ackermann (a turn with vx).")
+    if scale != 1.0:
+        remarks.append(f"Simulated chassis at {scale:g}× real time; every time in this report is "
+                       "the chassis's.")
+    if setup == "stand":
+        remarks.append(STAND_REMARK.get(lang))
+    return remarks
+
+
+def port_and_line(url: str, device: str, settings, identity) -> tuple[dict, dict]:
+    """The report's ``port`` and ``line`` for a link opened at ``url`` (now ``device``) with
+    ``settings`` (a LineSettings), through the USB adapter ``identity`` (None: not USB)."""
+    usb = ({"vid": f"{identity.vid:04x}", "pid": f"{identity.pid:04x}",
+            "serial_number": identity.serial_number, "location": identity.location}
+           if identity else None)
+    parity = _PARITY_LETTERS.get(settings.parity, "?")
+    return ({"url": url, "device": device, "usb": usb},
+            {"baud": settings.baud, "framing": f"{settings.data_bits}{parity}{settings.stop_bits:g}",
+             "flow": settings.flow, "dtr": settings.dtr, "rts": settings.rts})
 
 
 def build_report(checks: Sequence[Check], results: Sequence[Result], measured: Measured,
