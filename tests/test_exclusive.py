@@ -57,6 +57,7 @@ class Holder:
         if self.proc.poll() is None:
             self.proc.stdin.close()
             self.proc.wait(10)
+        self.proc.stdout.close()
 
     def __enter__(self):
         return self
