@@ -138,7 +138,7 @@ def saved_session(name: str):
 def run_window(port: str | None = None, lang: str | None = None,
                argv: list[str] | None = None, session: str | None = None,
                open_without_reset: bool | None = None) -> int:
-    from .logfile import start_window_log
+    from .ui.window_log import start_window_log
 
     # First, before Qt loads its platform plugin and before the exit guards chain onto the
     # exception hooks: without a console (pythonw, a desktop launcher, a windowed build) the
@@ -148,11 +148,13 @@ def run_window(port: str | None = None, lang: str | None = None,
     from PySide6.QtCore import QSettings, QTimer
     from PySide6.QtWidgets import QApplication
 
+    from . import url_schemes
     from .link import install_exit_guards
-    from .translation import LANGUAGES, Translations, system_language
+    from .ui.translation import LANGUAGES, Translations, system_language
     from .ui import startup_probe
     from .ui.main_window import MainWindow
 
+    url_schemes.register()  # the port bar offers sim:// and opens replay://
     app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])
     app.setOrganizationName(ORGANIZATION)
     app.setApplicationName(APPLICATION)

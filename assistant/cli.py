@@ -23,11 +23,11 @@ from . import __version__
 from .exit_status import (BAD_INPUT, INTERRUPTED, OUTPUT_FAILED, PORT, SIGNALLED, OutputFailed,
                           open_failed)
 from .pathcheck import PathError, check_input, refusal
-from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, Frame, HexError, ParseBatch,
+from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, HexError, ParseBatch,
                        ProtocolError, StreamParser, encode_command, format_hex, parse_hex)
 from .protocol.annotate import clock_text, render_event, render_summary
-from .protocol.parser import BadChecksum, Event, Stray
 from .std_streams import utf8_when_redirected
+from .traffic import event_end, event_json
 
 PROG = "wheeltec-assistant"
 EXIT_USAGE = BAD_INPUT
@@ -93,25 +93,6 @@ class _ArgParser(argparse.ArgumentParser):
 
 
 # -- decode ------------------------------------------------------------------------------------
-
-def _event_end(event: Event) -> int:
-    """The stream offset just past an event's last byte."""
-    if isinstance(event, Stray):
-        return event.offset + event.length
-    return event.offset + len(event.data)
-
-
-def event_json(event: Event) -> dict:
-    """The JSON object of one event, as ``decode --json`` and ``monitor --json`` print it."""
-    if isinstance(event, Frame):
-        return {"kind": event.spec.name, "offset": event.offset, **event.values()}
-    if isinstance(event, BadChecksum):
-        return {"kind": "bad_checksum", "offset": event.offset, "frame": event.spec.name,
-                "expected": event.expected, "actual": event.actual}
-    if isinstance(event, Stray):
-        return {"kind": "stray", "offset": event.offset, "length": event.length}
-    raise TypeError(f"not an event: {event!r}")
-
 
 def _read_sources(args: argparse.Namespace, stdin: TextIO) -> Iterator[bytes]:
     if args.hex and args.file is not None:
@@ -414,7 +395,7 @@ class _Reporter:
     on stdout.  Runs in the main thread (the link's loop runs there)."""
 
     def __init__(self, out: TextIO, as_json: bool, lang: str = "en", show: bool = True) -> None:
-        from .link.core import ArrivalTimes
+        from .traffic import ArrivalTimes
         self.out, self.as_json, self.lang, self.show = out, as_json, lang, show
         self._arrivals = ArrivalTimes()
         self.first_t: float | None = None  # monotonic time of the first read with frames
@@ -446,7 +427,7 @@ class _Reporter:
         print(f"{PROG}: {text}", file=sys.stderr)
 
     def on_traffic(self, item) -> None:
-        from .link import Gap, Received
+        from .traffic import Gap, Received
         if self.text_log is not None:
             self.text_log.on_traffic(item)
         if isinstance(item, Gap):
@@ -481,7 +462,7 @@ class _Reporter:
             return
         # each event at the time its last byte arrived (the link stamps every read)
         for event in item.batch.events():
-            t = self._arrivals.wall(_event_end(event), item)
+            t = self._arrivals.wall(event_end(event), item)
             self._emit(dict(event_json(event), t=round(t, 6)),
                        f"{clock_text(t)} {render_event(event, self.lang, explain=False)}")
         self._arrivals.add(item)
@@ -625,7 +606,7 @@ class _SendReporter(_Reporter):
             self.back_after = now - self._lost_at  # the link sends zero to it next
 
     def on_traffic(self, item) -> None:
-        from .link import Sent
+        from .traffic import Sent
         if isinstance(item, Sent) and item.kind == "zero" and self.back_after is not None:
             self.zero_after_return = True
             self.link.close()  # which sends one more zero
@@ -981,6 +962,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
             if args.open_without_reset is not None:
                 more["open_without_reset"] = args.open_without_reset
             return run_window(args.port, args.ui_lang, **more)
+        from .url_schemes import register
+        register()  # sim:// and replay:// open wherever a port does
         if out.stream is None:  # refused before a port is opened or a wheel turns
             raise OutputError(OSError(errno.EBADF, "it is closed (give it somewhere to go: "
                                                    "> /dev/null discards it)"))

@@ -135,7 +135,7 @@ def test_an_edit_to_a_name_another_macro_has_is_refused_in_the_dialog(qtbot, set
 
 @pytest.fixture
 def window(qtbot, settings):
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.ui.main_window import MainWindow
     watcher = PortWatcher(scan=lambda: [], interval_ms=1000)
     w = MainWindow(settings, watcher=watcher)

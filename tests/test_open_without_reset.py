@@ -301,7 +301,7 @@ def test_a_chassis_that_kept_running_across_the_open_says_nothing():
 
 def test_the_port_bar_offers_the_choice_and_keeps_it(qtbot, tmp_path):
     from PySide6.QtCore import QSettings
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.ui.port_bar import PortBar
 
     def bar() -> PortBar:
@@ -330,8 +330,8 @@ def test_the_port_bar_offers_the_choice_and_keeps_it(qtbot, tmp_path):
 def test_the_window_says_the_restart_in_its_language(qtbot, qapp, tmp_path):
     """The restart watch's words reach the status bar, in Chinese when the window speaks it."""
     from PySide6.QtCore import QSettings
-    from assistant.link.hotplug import PortWatcher
-    from assistant.translation import Translations
+    from assistant.ui.hotplug import PortWatcher
+    from assistant.ui.translation import Translations
     from assistant.ui.main_window import MainWindow
     settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
     translations = Translations(qapp)

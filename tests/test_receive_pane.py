@@ -9,7 +9,7 @@ from PySide6.QtCore import QPoint, QRect, Qt
 from PySide6.QtGui import QColor, QImage, QPainter
 from wire import MANUAL_UPLINK, STOP_COMMAND, command, uplink
 
-from assistant.link.core import Gap, Received, Sent
+from assistant.traffic import Gap, Received, Sent
 from assistant.protocol import UPLINK, StreamParser
 from assistant.session import SENT, Session
 from assistant.ui import palette
@@ -443,7 +443,7 @@ def test_the_decoded_table_and_its_caption_follow_the_language(pane, qtbot):
     from PySide6.QtCore import QCoreApplication
 
     from assistant.link.core import LinkState
-    from assistant.translation import Translations
+    from assistant.ui.translation import Translations
     translations = Translations(QCoreApplication.instance())
     feed = Feed()
     pane.set_link_state(LinkState.OPEN, feed.session.log.link_seq)

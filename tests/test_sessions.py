@@ -70,7 +70,7 @@ def settings(tmp_path):
 
 
 def make_window(qtbot, settings):
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.ui.main_window import MainWindow
     w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
     qtbot.addWidget(w)
@@ -142,7 +142,7 @@ def test_a_change_made_in_the_current_session_is_kept_in_it_at_close(qtbot, sett
 
 def test_the_sessions_menu_fits_in_both_languages(qtbot, settings):
     """The submenu adds no width to the window (its minimum stays within 1280×720)."""
-    from assistant.translation import Translations
+    from assistant.ui.translation import Translations
     from PySide6.QtWidgets import QApplication
     w = make_window(qtbot, settings)
     w.sessions.save("a very long session name for the bench robot")

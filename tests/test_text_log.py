@@ -128,7 +128,7 @@ def test_options_out_of_range_are_refused_in_one_line():
 def window(qtbot, tmp_path):
     from PySide6.QtCore import QSettings
 
-    from assistant.link.hotplug import PortWatcher
+    from assistant.ui.hotplug import PortWatcher
     from assistant.ui.main_window import MainWindow
     settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
     w = MainWindow(settings, watcher=PortWatcher(scan=lambda: [], interval_ms=1000))
@@ -296,8 +296,8 @@ def test_the_text_log_speaks_the_windows_language_as_the_pane_does(qtbot, tmp_pa
     from PySide6.QtCore import QSettings
 
     from assistant.link import LineSettings, LinkState
-    from assistant.link.hotplug import PortWatcher
-    from assistant.translation import Translations
+    from assistant.ui.hotplug import PortWatcher
+    from assistant.ui.translation import Translations
     from assistant.ui.main_window import MainWindow
     translations = Translations(qapp)
     w = MainWindow(QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat),

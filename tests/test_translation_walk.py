@@ -15,12 +15,12 @@ import re
 
 import pytest
 from PySide6.QtCore import QCoreApplication, QSettings, Qt, QTimer
-from PySide6.QtWidgets import QApplication, QFileDialog, QMessageBox, QWidget
+from PySide6.QtWidgets import QApplication, QFileDialog, QWidget
 
 from untranslated import leftovers, widget_texts
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.hotplug import PortWatcher
+from assistant.ui.hotplug import PortWatcher
 
 # A chassis on a stand whose line garbles a frame now and then: bad frames in the log, and a
 # health badge that turns red.
@@ -30,7 +30,7 @@ SIM = (f"sim://diff?timescale={4 if os.name == 'posix' else 2}&stand=1&bad_bcc=0
 
 @pytest.fixture
 def walk(qtbot, tmp_path, monkeypatch):
-    from assistant.translation import Translations
+    from assistant.ui.translation import Translations
     from assistant.ui.main_window import MainWindow
     translations = Translations(QCoreApplication.instance())
     translations.install("en")

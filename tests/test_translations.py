@@ -84,7 +84,7 @@ sys.path.insert(0, {str(site)!r})
 import assistant
 assert assistant.__file__.startswith({str(site)!r}), assistant.__file__
 from PySide6.QtCore import QCoreApplication
-from assistant.translation import Translations
+from assistant.ui.translation import Translations
 app = QCoreApplication([])
 assert Translations(app).install("zh")
 print(QCoreApplication.translate("MainWindow", "WHEELTEC Serial Assistant"))
@@ -147,8 +147,8 @@ def _english_words(text: str) -> list[str]:
 
 @pytest.fixture
 def window(qtbot, tmp_path):
-    from assistant.link.hotplug import PortWatcher
-    from assistant.translation import Translations
+    from assistant.ui.hotplug import PortWatcher
+    from assistant.ui.translation import Translations
     from assistant.ui.main_window import MainWindow
     translations = Translations(QCoreApplication.instance())
     settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
@@ -165,7 +165,7 @@ def test_switching_to_chinese_live_leaves_no_english_and_back(window, qtbot):
 
     from wire import MANUAL_UPLINK
 
-    from assistant.link.core import Received
+    from assistant.traffic import Received
     from assistant.protocol import StreamParser
     p = StreamParser()
     window.session.ingest([Received(time.time(), time.monotonic(), 0, MANUAL_UPLINK * 2,

@@ -16,8 +16,8 @@ from PySide6.QtCore import QSettings, Qt
 from PySide6.QtGui import QDesktopServices
 
 from assistant.link import LineSettings, LinkState
-from assistant.link.core import Sent
-from assistant.link.hotplug import PortWatcher
+from assistant.traffic import Sent
+from assistant.ui.hotplug import PortWatcher
 from assistant.session.telemetry import command_values
 from assistant.ui.main_window import MainWindow
 
@@ -122,6 +122,9 @@ def test_the_guided_stand_check_passes_every_row_and_saves_a_report_that_validat
     assert report["verdict"] == "pass" and report["setup"] == "stand"
     assert report["model"] == {"name": "diff", "source": "url", "axes": ["vx", "vz"]}
     assert report["motion"]["confirmed_by"] == "window" and report["port"]["url"] == GOOD
+    # the remarks the command line writes for the same run (verify/report.py, run_remarks)
+    assert any("mirrored harness" in r for r in report["remarks"])  # a stand run's blind spot
+    assert any("real time" in r for r in report["remarks"])  # the sim's time scale
     page = open(html_path, encoding="utf-8").read()
     assert page.lstrip().lower().startswith("<!doctype html") and "motion.vz.sign" in page
     # (Qt's local file names use / on Windows too)
@@ -247,7 +250,7 @@ def test_the_window_starts_without_the_checks_and_imports_them_for_the_dialog(tm
 
 def test_the_dialog_follows_the_window_into_chinese_and_back(qtbot, tmp_path):
     from PySide6.QtCore import QCoreApplication
-    from assistant.translation import Translations
+    from assistant.ui.translation import Translations
     translations = Translations(QCoreApplication.instance())
     settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
     w = MainWindow(settings, watcher=PortWatcher(scan=lambda: []), translations=translations)

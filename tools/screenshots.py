@@ -38,8 +38,8 @@ def shoot(app, lang: str, size: tuple[int, int], out: Path) -> list[Path]:
     from PySide6.QtCore import QSettings
 
     from assistant.link import LineSettings
-    from assistant.link.hotplug import PortWatcher
-    from assistant.translation import Translations
+    from assistant.ui.hotplug import PortWatcher
+    from assistant.ui.translation import Translations
     from assistant.ui.main_window import MainWindow
 
     tmp = tempfile.mkdtemp(prefix="wheeltec-shots-")

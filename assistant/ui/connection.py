@@ -16,7 +16,7 @@ from typing import Callable, Protocol
 from PySide6.QtCore import QObject, QTimer, Slot
 
 from ..link import LineSettings
-from ..link.worker import LinkController
+from .link_worker import LinkController
 from ..session import Session
 from ..session.connection import Connection
 from ..session.drive_stream import DriveStream

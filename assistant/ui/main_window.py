@@ -17,12 +17,10 @@ from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QS
                                QTabWidget, QVBoxLayout, QWidget)
 
 from .. import __version__
+from ..chassis_models import model_from_url
 from ..link import LineSettings, LinkState, LinkStatus
-from ..link.hotplug import PortWatcher
 from ..messages import as_text
-from ..translation import Translations
 from ..session import Session
-from ..session.drive import model_from_url
 from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .baud_offer import BaudOffer
@@ -32,6 +30,7 @@ from .display_clock import DisplayClock
 from .drive_panel import DrivePanel
 from .elided import ElidingStatusBar
 from .health_badges import HealthBadges
+from .hotplug import PortWatcher
 from .link_quality import LinkQuality
 from .port_bar import PortBar
 from .readout import LiveReadout
@@ -42,6 +41,7 @@ from .send_pane import SendPane
 from .session_menu import SessionMenu
 from .text_log_controls import TextLogControls
 from .side_dock import DockBody
+from .translation import Translations
 
 PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
 FIRST_SIZE = (1280, 720)  # the window's size at its first start: a 1366×768 laptop holds it

@@ -17,9 +17,9 @@ from collections import deque
 
 from PySide6.QtCore import QObject, QThread, Signal, Slot
 
-from .core import (DEFAULT_COMMAND_RATE_HZ, POLL_S, Link, LinkListener, LinkState, LinkStatus,
-                   Traffic)
-from .line import LineSettings
+from ..traffic import Traffic
+from ..link.core import DEFAULT_COMMAND_RATE_HZ, POLL_S, Link, LinkListener, LinkState, LinkStatus
+from ..link.line import LineSettings
 
 # Past this many reads waiting the link stops reading until the window has caught up (only a
 # pty or a socket can outrun the window; the bytes wait in it, and its writer with them), so a
