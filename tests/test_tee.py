@@ -403,6 +403,8 @@ def test_without_the_posix_only_modules_tcp_still_tees():
         from assistant.link import LineSettings
         from assistant.protocol import StreamParser
         from assistant.tee import EndpointError, PtyEndpoint, TcpListener, Tee
+        from assistant import url_schemes
+        url_schemes.register()  # sim:// (the command line registers it before a tee opens)
         os.name = "nt"
         try:
             PtyEndpoint()

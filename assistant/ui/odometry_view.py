@@ -16,6 +16,7 @@ from PySide6.QtWidgets import (QGraphicsPolygonItem, QHBoxLayout, QLabel, QPushB
 from ..session.odometry import Odometry, Pose
 from . import palette
 from .boundary import qt_override
+from .graphics import PlotWidget
 from .display_clock import DisplayClock
 from .retranslating import Retranslating
 
@@ -51,7 +52,7 @@ class OdometryView(Retranslating, QWidget):
         self.redraws = 0
         self._drawn: int | None = None
 
-        self.graphics = pg.PlotWidget(background="w", enableMenu=False)  # no menu: see plots
+        self.graphics = PlotWidget(background="w", enableMenu=False)  # no menu: see plots
         self.plot = self.graphics.getPlotItem()
         self.plot.setAspectLocked(True, ratio=1.0)
         self.plot.showGrid(x=True, y=True, alpha=0.3)

@@ -26,6 +26,7 @@ from ..protocol.fields import UPLINK, Field
 from ..session.telemetry import COMMAND_CHANNELS, Telemetry
 from . import palette
 from .boundary import qt_override
+from .graphics import GraphicsLayoutWidget
 from .display_clock import DisplayClock
 from .retranslating import Retranslating
 
@@ -126,7 +127,7 @@ class PlotsPanel(Retranslating, QWidget):
         bar.addStretch(1)
         bar.addWidget(self.cursor_label)
 
-        self.graphics = pg.GraphicsLayoutWidget()
+        self.graphics = GraphicsLayoutWidget()
         self.graphics.setBackground("w")
         self.graphics.ci.setSpacing(0)
         self.plots: dict[str, pg.PlotItem] = {}
