@@ -366,6 +366,20 @@ cli_case() {  # cli_case NAME STATUS[,STATUS] EGREP_PATTERN ARGS...: one command
     fi
 }
 
+end_process() {  # end_process PID SIGNAL SECONDS: signal a background job, wait for it (its
+    # status), and kill it if it has not ended in SECONDS: a CI run must never hang here.
+    local pid=$1 watchdog code
+    kill -"$2" "$pid" 2>/dev/null
+    (trap 'kill "$nap" 2>/dev/null; exit' TERM; sleep "$3" & nap=$!; wait "$nap"
+     kill -KILL "$pid" 2>/dev/null && echo "== ($pid did not end on SIG$2 in $3 s: killed)") &
+    watchdog=$!
+    wait "$pid"
+    code=$?
+    kill "$watchdog" 2>/dev/null
+    wait "$watchdog" 2>/dev/null
+    return $code
+}
+
 free_port() {
     "$LINUX_PY" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
 }
@@ -405,8 +419,7 @@ step_cli() {
     # suite at the lowest priority, so the count is not held to the 80 an idle machine gets)
     cli_case monitor-socket 0 '"uplink": ([2-9][0-9]|[1-9][0-9][0-9])' monitor \
         "socket://127.0.0.1:$port" --duration 4 --json --no-reconnect
-    kill "$sim" 2>/dev/null
-    wait "$sim" 2>/dev/null
+    end_process "$sim" TERM 20 2>/dev/null
     if [ ${#CLI_FAIL[@]} = 0 ]; then
         result cli pass "${#CLI_PASS[@]} cases: ${CLI_PASS[*]}"
     else
@@ -452,13 +465,14 @@ step_com() {
     local sender=$!
     for _ in $(seq 100); do grep -q "sending" "$ctrlc" 2>/dev/null && break; sleep 0.2; done
     sleep 1
-    kill -INT "$sender" 2>/dev/null
-    wait "$sender"
+    # (Wine's own SIGINT handler makes the event, even where SIGINT came in ignored)
+    end_process "$sender" INT 40
     local ctrlc_code=$?
     [ "$ctrlc_code" = 130 ] && grep -q "the last one zero" "$ctrlc" \
         || problems+=("Ctrl-C of send: exit $ctrlc_code (see $ctrlc)")
-    kill -INT "$sim" 2>/dev/null
-    wait "$sim"
+    # SIGTERM, not SIGINT: a job that .ci/run starts in the background has SIGINT ignored,
+    # and Python keeps it so (the simulator then served on for ever); it ends on SIGTERM alike
+    end_process "$sim" TERM 20
     # What the far end was sent, from the simulator's recording: vx 0.1, then zero last.
     "$LINUX_PY" -m assistant export --to csv -o "$OUT/com" "$capture" >/dev/null 2>&1
     local csv=$OUT/com.command.csv driving last
