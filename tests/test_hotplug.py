@@ -1,7 +1,10 @@
 """The port picker's list refreshes on hotplug, from a thread of its own."""
 from __future__ import annotations
 
+import os
 import threading
+
+import pytest
 
 from assistant.link.hotplug import PortWatcher
 from assistant.link.ports import PortInfo, UsbIdentity
@@ -108,6 +111,7 @@ def test_pyserials_scan_on_linux_is_stamped_by_dev_any_other_scan_is_not(monkeyp
     assert PortWatcher()._poller._stamp is None
 
 
+@pytest.mark.skipif(os.name != "posix", reason="/dev and its symbolic links are POSIX (Windows has no dev_stamp)")
 def test_dev_stamp_changes_when_a_node_comes_and_goes(tmp_path, monkeypatch):
     """What dev_stamp relies on: a directory's mtime moves when an entry is added or removed
     (the real /dev is not touched: the same stat on a directory of the test's)."""
@@ -116,8 +120,9 @@ def test_dev_stamp_changes_when_a_node_comes_and_goes(tmp_path, monkeypatch):
     from assistant.link import hotplug
 
     real_stat = os.stat
-    monkeypatch.setattr(hotplug.os, "stat",
-                        lambda path: real_stat(str(tmp_path) if path == "/dev" else path))
+    # (os.stat itself is patched, which pathlib and pytest call too: pass their arguments on)
+    monkeypatch.setattr(hotplug.os, "stat", lambda path, *args, **kwargs: real_stat(
+        str(tmp_path) if path == "/dev" else path, *args, **kwargs))
     node = tmp_path / "ttyUSB0"
     os.utime(tmp_path, ns=(0, 0))  # an old mtime, so the change shows at any clock resolution
     before = hotplug.dev_stamp()
