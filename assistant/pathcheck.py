@@ -280,3 +280,36 @@ class StagedFiles:
             self.commit()
         else:
             self.discard()
+
+
+# -- a symlink that stands for a port (sim --pty --link, tee --link) -------------------------
+
+def make_symlink(path: str, link: str, error: type[Exception] = PathError) -> None:
+    """``link`` -> ``path``, made atomically (an old symlink there is replaced, never missing);
+    ``error`` (one line) if ``link`` is something other than a symlink or cannot be made."""
+    if os.path.lexists(link) and not os.path.islink(link):
+        raise error(f"--link {link} exists and is not a symlink; refusing to replace it")
+    temp = f"{link}.{os.getpid()}.tmp"
+    try:
+        os.symlink(path, temp)
+        os.replace(temp, link)  # atomic: an old symlink is replaced, never missing
+    except OSError as e:
+        if os.path.islink(temp):
+            os.unlink(temp)
+        raise error(f"cannot create --link {link}: {e.strerror or e}") from None
+
+
+def remove_symlink(path: str, link: str, previous: str | None = None) -> None:
+    """Undo ``make_symlink``: ``link`` is removed (or made to lead to ``previous`` again, the
+    target it had before), unless it leads elsewhere by now: someone else's, left alone."""
+    try:
+        if os.readlink(link) != path:
+            return
+        if previous is None:
+            os.unlink(link)
+            return
+        temp = f"{link}.{os.getpid()}.tmp"
+        os.symlink(previous, temp)
+        os.replace(temp, link)  # the link it replaced, back as it was
+    except OSError:
+        pass

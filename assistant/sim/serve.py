@@ -14,6 +14,7 @@ import threading
 import time
 from typing import Callable
 
+from ..pathcheck import make_symlink, remove_symlink
 from .chassis import Chassis
 from .config import SimConfig
 
@@ -81,7 +82,7 @@ def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | No
         os.set_blocking(master, False)
         path = os.ttyname(slave)
         if link:
-            _make_link(path, link)
+            make_symlink(path, link, ServeError)
             linked = True
         powered = _Powered(config)
         powered.tap = tap
@@ -92,7 +93,7 @@ def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | No
         pass
     finally:
         if linked:
-            _remove_link(path, link)  # type: ignore[arg-type]
+            remove_symlink(path, link)  # type: ignore[arg-type]
         os.close(master)
         os.close(slave)
 
@@ -129,27 +130,6 @@ def _pump_pty(powered: _Powered, master: int, slave: int, stop: threading.Event)
             if sent and powered.tap is not None:
                 powered.tap("rx", bytes(powered.pending[:sent]))
             del powered.pending[:sent]
-
-
-def _make_link(path: str, link: str) -> None:
-    if os.path.lexists(link) and not os.path.islink(link):
-        raise ServeError(f"--link {link} exists and is not a symlink; refusing to replace it")
-    temp = f"{link}.{os.getpid()}.tmp"
-    try:
-        os.symlink(path, temp)
-        os.replace(temp, link)  # atomic: an old symlink is replaced, never missing
-    except OSError as e:
-        if os.path.islink(temp):
-            os.unlink(temp)
-        raise ServeError(f"cannot create --link {link}: {e.strerror or e}") from None
-
-
-def _remove_link(path: str, link: str) -> None:
-    try:
-        if os.readlink(link) == path:  # someone else's link by now: leave it alone
-            os.unlink(link)
-    except OSError:
-        pass
 
 
 # -- TCP --------------------------------------------------------------------------------------

@@ -12,6 +12,8 @@ import errno
 import os
 import socket
 
+from ..pathcheck import make_symlink, remove_symlink
+
 
 class EndpointError(ValueError):
     """An endpoint that cannot be offered: one plain line (a --link path that is a file, a
@@ -79,7 +81,7 @@ class PtyEndpoint(Client):
         self.previous = os.readlink(link) if link and os.path.islink(link) else None
         try:
             if link:
-                _make_link(self.path, link)
+                make_symlink(self.path, link, EndpointError)
                 self.link = link
         except BaseException:
             os.close(master)
@@ -124,38 +126,11 @@ class PtyEndpoint(Client):
 
     def close(self) -> None:
         if self.link:
-            _remove_link(self.path, self.link, self.previous)
+            remove_symlink(self.path, self.link, self.previous)
             self.link = None
         if self.master >= 0:
             os.close(self.master)
             self.master = -1
-
-
-def _make_link(path: str, link: str) -> None:
-    if os.path.lexists(link) and not os.path.islink(link):
-        raise EndpointError(f"--link {link} exists and is not a symlink; refusing to replace it")
-    temp = f"{link}.{os.getpid()}.tmp"
-    try:
-        os.symlink(path, temp)
-        os.replace(temp, link)  # atomic: an old symlink is replaced, never missing
-    except OSError as e:
-        if os.path.islink(temp):
-            os.unlink(temp)
-        raise EndpointError(f"cannot create --link {link}: {e.strerror or e}") from None
-
-
-def _remove_link(path: str, link: str, previous: str | None = None) -> None:
-    try:
-        if os.readlink(link) != path:  # someone else's link by now: leave it alone
-            return
-        if previous is None:
-            os.unlink(link)
-            return
-        temp = f"{link}.{os.getpid()}.tmp"
-        os.symlink(previous, temp)
-        os.replace(temp, link)  # the link it replaced, back as it was
-    except OSError:
-        pass
 
 
 # -- TCP --------------------------------------------------------------------------------------
