@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import errno
 import hashlib
-import io
 import json
 import os
 import signal
@@ -22,23 +21,11 @@ from assistant.capture import (EVENT, RX, TX, BlackBox, Capture, CaptureWriter,
                                NewerCapture, NotACapture, Player, Recorder, ReplayWriteRefused,
                                make_header)
 from assistant.capture.format import RECORD, encode_header
-from assistant.cli import main
 from assistant.link import LineSettings, Link, LinkListener
 from assistant.traffic import Received
+from cli_run import run_cli
 
 FAULTY_SIM = "sim://diff?rate=200&noise=0.05&bad_bcc=0.05&seed=7"
-
-
-def run_cli(*argv: str) -> tuple[int, str, str]:
-    out = io.StringIO()
-    err = io.StringIO()
-    old = sys.stderr
-    sys.stderr = err
-    try:
-        code = main(list(argv), out=out)
-    finally:
-        sys.stderr = old
-    return code, out.getvalue(), err.getvalue()
 
 
 # How far a replayed or decoded event's time may be from the live one: the times are the

@@ -6,7 +6,6 @@ that waits for ever."""
 from __future__ import annotations
 
 import errno
-import io
 import os
 import socket
 import stat
@@ -22,8 +21,8 @@ from assistant import pathcheck
 from assistant.capture import RX, TX, BlackBox, CaptureError, CaptureWriter, Player, export, \
     make_header
 from assistant.capture.format import EVENT, event_payload
-from assistant.cli import main
 from assistant.pathcheck import AtomicFile, PathError, StagedFiles, check_input, check_output
+from cli_run import run_cli
 
 posix_only = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="FIFOs are POSIX")
 ASSISTANT = [sys.executable, "-m", "assistant"]
@@ -32,16 +31,6 @@ ASSISTANT = [sys.executable, "-m", "assistant"]
 @pytest.fixture(autouse=True)
 def no_process_wide_guards(monkeypatch):
     monkeypatch.setattr(assistant.link, "install_exit_guards", lambda *a, **k: None)
-
-
-def run_cli(*argv: str) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    old, sys.stderr = sys.stderr, err
-    try:
-        code = main(list(argv), out=out)
-    finally:
-        sys.stderr = old
-    return code, out.getvalue(), err.getvalue()
 
 
 def run_program(*args: str, timeout: float = 20) -> subprocess.CompletedProcess:

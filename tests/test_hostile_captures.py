@@ -7,11 +7,9 @@ traceback, and the frames recorded after the bad record are still decoded."""
 from __future__ import annotations
 
 import csv
-import io
 import json
 import random
 import struct
-import sys
 import threading
 
 import pytest
@@ -19,7 +17,7 @@ from wire import MANUAL_UPLINK, uplink
 
 import assistant.link
 from assistant.capture import Capture, Player
-from assistant.cli import main
+from cli_run import run_cli
 
 RX, TX, EVENT = 1, 2, 3
 RECORD = struct.Struct("<BQI")
@@ -159,16 +157,6 @@ def hostile_file(tmp_path, name: str) -> str:
 
 
 # -- the readers -----------------------------------------------------------------------------------
-
-def run_cli(*argv: str) -> tuple[int, str, str]:
-    """main() in this process: an exception that escapes it fails the test (a traceback)."""
-    out, err = io.StringIO(), io.StringIO()
-    old, sys.stderr = sys.stderr, err
-    try:
-        code = main(list(argv), out=out)
-    finally:
-        sys.stderr = old
-    return code, out.getvalue(), err.getvalue()
 
 
 def one_line_or_none(err: str, *, notices: bool = False) -> str:

@@ -17,10 +17,11 @@ from wire import MANUAL_UPLINK, STOP_COMMAND, VX02_VZ05_COMMAND
 
 import assistant.link
 from assistant.capture import RX, TX, CaptureWriter, make_header
-from assistant.cli import _Reporter, main
+from assistant.cli import _Reporter
 from assistant.link import LineSettings, Link, LinkListener
 from assistant.traffic import Gap, Received, Sent
 from assistant.protocol import StreamParser
+from cli_run import run_cli
 
 posix_only = pytest.mark.skipif(os.name != "posix", reason="a pty is the port that is pulled")
 
@@ -28,16 +29,6 @@ posix_only = pytest.mark.skipif(os.name != "posix", reason="a pty is the port th
 @pytest.fixture(autouse=True)
 def no_process_wide_guards(monkeypatch):
     monkeypatch.setattr(assistant.link, "install_exit_guards", lambda *a, **k: None)
-
-
-def run_cli(*argv: str) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    old, sys.stderr = sys.stderr, err
-    try:
-        code = main(list(argv), out=out)
-    finally:
-        sys.stderr = old
-    return code, out.getvalue(), err.getvalue()
 
 
 class Chassis(threading.Thread):
