@@ -509,6 +509,56 @@ def test_the_gain_is_the_settled_value_not_the_value_at_a_fixed_time():
     assert result.verdict == "warn" and "never held" in result.why.en
 
 
+# A slow motor's + half as a run recorded it (motor_speed=1 at timescale 4, vx 0.1 m/s): chassis
+# seconds from the + step and vx in mm/s.  The runner judged it settled at 2.125 s (43 frames) and
+# sent the − step, on the wire at 2.179 s; the 44th frame (97, at 2.176 s) came between, and over
+# all 44 "flat to the end" fails by a hair (the criterion sits on its edge during the last creep).
+SLOW_CREEP_T = [0.029, 0.077, 0.127, 0.186, 0.231, 0.275, 0.328, 0.375, 0.429, 0.478, 0.524, 0.577,
+                0.625, 0.678, 0.726, 0.778, 0.825, 0.878, 0.925, 0.978, 1.027, 1.076, 1.126, 1.177,
+                1.226, 1.275, 1.328, 1.379, 1.424, 1.476, 1.527, 1.575, 1.625, 1.678, 1.725, 1.776,
+                1.827, 1.881, 1.926, 1.975, 2.034, 2.076, 2.125, 2.176]
+SLOW_CREEP_VX = [2, 9, 16, 23, 30, 36, 41, 46, 51, 55, 59, 63, 66, 69, 71, 73, 76, 78, 80, 81, 83,
+                 84, 85, 86, 87, 89, 89, 90, 90, 92, 92, 92, 93, 94, 94, 94, 95, 95, 95, 96, 96, 96,
+                 96, 97]
+
+
+def _evidence_at(frames) -> Evidence:
+    """(chassis second, uplink fields in wire units) per frame."""
+    from wire import uplink
+    from assistant.traffic import Received
+    from assistant.protocol import StreamParser
+    ev, parser = Evidence(), StreamParser()
+    for t, fields in frames:
+        data = uplink(**fields)
+        ev.add(Received(0.0, t, parser.offset, data, parser.feed(data)))
+    return ev
+
+
+def test_the_gain_judges_the_frames_the_runner_judged_settled():
+    from assistant.verify.checks import settle_band, settled_at
+    half, judged = 2.179, 2.125
+    plus = list(zip(SLOW_CREEP_T, SLOW_CREEP_VX))
+    ev = _evidence_at([(t, {"vx": v}) for t, v in plus] + [(half + t, {"vx": -v}) for t, v in plus]
+                      + [(2 * half + 0.05 * (i + 1), {}) for i in range(20)])
+    step = Step("vx", (0.1, 0, 0), (-0.1, 0, 0), t_plus=0.0, t_minus=half, t_zero=2 * half,
+                t_end=2 * half + 1.0)
+    band = settle_band(_judge_limits("motion.vx.gain"), 0.1)
+    assert settled_at(ev.window(0.0, judged + 1e-6), "vx", band, 0.5) is not None  # its judgement
+    assert settled_at(ev.window(0.0, half), "vx", band, 0.5) is None  # with the 44th frame
+    step.judged_plus, step.judged_minus = judged, half + judged
+    result = _judge("motion.vx.gain", ev, step)
+    assert result.verdict == "pass", result.why.en
+    assert result.value == pytest.approx(0.96, abs=0.01)  # the steady value takes in the 44th
+    # no judgement (the runner held the half to max_hold_s): the whole half decides, as before
+    step.judged_plus = step.judged_minus = None
+    assert _judge("motion.vx.gain", ev, step).verdict == "warn"
+
+
+def _judge_limits(check_id: str) -> dict:
+    from assistant.verify.checks import catalogue
+    return next(c for c in catalogue(("vx", "vz")) if c.id == check_id).limits
+
+
 # -- Ctrl-C in a real process, against a simulated chassis on a pty --------------------------------
 
 @pytest.mark.skipif(os.name != "posix", reason="pty pairs are POSIX")

@@ -71,6 +71,11 @@ class Step:
     t_minus: float = math.nan
     t_zero: float = math.nan
     t_end: float = math.nan
+    # when the runner judged each half settled, ending it (None: it held to max_hold_s without):
+    # motion.*.gain judges the frames the runner judged, so the two cannot disagree when a slow
+    # motor's last creep lands a frame after the decision (the criterion sits on its edge there)
+    judged_plus: float | None = None
+    judged_minus: float | None = None
 
     @property
     def target(self) -> float:
@@ -521,9 +526,14 @@ def _settled(m: Measured, step: Step, axis: str, limits: Mapping[str, float]
     time; the mean of its last flat_s when it never settled (and None)."""
     band, flat_s = settle_band(limits, step.target), limits["flat_s"]
     out = []
-    for t0, t1 in ((step.t_plus, step.t_minus), (step.t_minus, step.t_zero)):
+    for t0, t1, judged in ((step.t_plus, step.t_minus, step.judged_plus),
+                           (step.t_minus, step.t_zero, step.judged_minus)):
         w = m.evidence.window(t0, t1)
-        at = settled_at(w, axis, band, flat_s)
+        # settled by the runner's own judgement where it made one (the frames up to and at
+        # it), else over the whole half: the frames the next command's write lags behind add
+        # nothing to "did it settle" (the steady value below still takes them in)
+        at = settled_at(m.evidence.window(t0, math.nextafter(judged, math.inf))
+                        if judged is not None and t0 <= judged < t1 else w, axis, band, flat_s)
         tail = w[axis][w.t >= (at if at is not None else t1 - flat_s)]
         out.append((float(np.mean(tail)) if tail.size else math.nan, at))
     return out

@@ -416,11 +416,13 @@ class Runner:
                 m.answer_s = float(w.t[w.speed() > moving][0] - step.t_plus)
                 m.motion = "done"
                 self._judge("motion.selftest")
-            self._hold(axis, step.t_plus, step.target, gain, T("{a} step +", "{a} 阶跃 +", a=axis))
+            step.judged_plus = self._hold(axis, step.t_plus, step.target, gain,
+                                          T("{a} step +", "{a} 阶跃 +", a=axis))
             t = self.now()
             self._drive(axis, minus)
             step.t_minus = self._on_wire(minus, t)
-            self._hold(axis, step.t_minus, step.target, gain, T("{a} step −", "{a} 阶跃 −", a=axis))
+            step.judged_minus = self._hold(axis, step.t_minus, step.target, gain,
+                                           T("{a} step −", "{a} 阶跃 −", a=axis))
             t = self.now()
             self.commander.stop_motion()
             step.t_zero = self._on_wire((0.0, 0.0, 0.0), t)
@@ -452,16 +454,24 @@ class Runner:
         return found[0] if found else since
 
     def _hold(self, axis: str, t0: float, target: float, limits: Mapping[str, float],
-              what: Text) -> None:
+              what: Text) -> float | None:
         """One half of a step: at least plan.hold_s, then until ``axis`` has settled (as
-        motion.*.gain judges it) or limits["max_hold_s"] have passed."""
+        motion.*.gain judges it) or limits["max_hold_s"] have passed.  The newest frame's time
+        when it judged the half settled (for the gain check to judge the same frames), or None."""
         band, flat_s = settle_band(limits, target), limits["flat_s"]
+        judged: list[float] = []
 
         def settled() -> bool:
             now = self.now()
-            return now - t0 >= self.plan.hold_s and settled_at(
-                self.evidence.window(t0, now), axis, band, flat_s) is not None
+            if now - t0 < self.plan.hold_s:
+                return False
+            w = self.evidence.window(t0, now)
+            if settled_at(w, axis, band, flat_s) is None:
+                return False
+            judged.append(float(w.t[-1]))
+            return True
         self._wait_until(settled, max(self.plan.hold_s, limits["max_hold_s"]), what)
+        return judged[0] if judged else None
 
     def _wait_stopped(self, t_zero: float, what: Text) -> None:
         """After a zero: at least plan.settle_s, then until |v| has been at most motion.stop's
