@@ -57,3 +57,20 @@ def test_garble_at_the_wrong_rate_offers_the_finder_which_reopens_at_the_right_o
         assert any("57600" in m for m in shown), shown
         window.close_port()
 
+
+
+def test_a_finder_that_breaks_is_said_and_the_offer_can_be_pressed_again(qtbot, window,
+                                                                          monkeypatch):
+    def broken(url, **kwargs):
+        raise ValueError("no rate table")  # a bug in the finder, not a port that won't open
+    monkeypatch.setattr("assistant.doctor.baud.find_baud", broken)
+    offer = window.baud_offer
+    with UartChassis(57600) as chassis:
+        window.open_port(LineSettings(chassis.path, baud=115200), False)
+        qtbot.waitUntil(lambda: offer.button.isVisible(), timeout=10000)
+        shown: list[str] = []
+        window.statusBar().messageChanged.connect(shown.append)
+        with qtbot.waitSignal(offer.scanned, timeout=15000) as done:
+            offer.button.click()
+        assert done.args[0] is None and not offer.running and offer.button.isEnabled()
+        assert any("could not be looked for: ValueError: no rate table" in m for m in shown), shown

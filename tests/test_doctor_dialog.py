@@ -82,8 +82,8 @@ def test_a_check_that_fails_says_so_in_one_line(qtbot):
 
     dialog = doctor_dialog.DoctorDialog(doctor=broken)
     qtbot.addWidget(dialog)
-    with qtbot.waitSignal(dialog._found, timeout=5000):
-        dialog.run()
+    dialog.run()
+    assert dialog.running and not dialog.again.isEnabled()
     qtbot.waitUntil(lambda: not dialog.running, timeout=5000)
     assert dialog.summary.text() == "The check failed: sysfs is not mounted"
     assert dialog.again.isEnabled()

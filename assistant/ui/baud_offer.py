@@ -1,32 +1,29 @@
 """The window's offer of the baud finder: when the open port gives bytes but no valid frame
 for a few seconds (``doctor/garble.py`` decides), a button in the status bar offers to find
 the rate.  Pressed, it closes the port (the link sends its zero as it always does), listens
-at each standard rate without sending (``doctor/baud.py``, on a thread of its own), and
-reopens the port at the rate that fits, saying so in the status bar.
-
-Which thread: everything here runs in the GUI thread except ``_scan``, which hands its
-result back through the ``_found`` signal (queued to the GUI thread).
+at each standard rate without sending (``doctor/baud.py``, a ``Task`` off the GUI thread:
+``task.py``), and reopens the port at the rate that fits, saying so in the status bar.
+Everything here but the scan runs in the GUI thread.
 """
 from __future__ import annotations
 
-import threading
 import time
 from dataclasses import replace
 
-from PySide6.QtCore import QEvent, QObject, Signal, Slot
+from PySide6.QtCore import QEvent, QObject, Signal
 from PySide6.QtWidgets import QPushButton
 
 from ..doctor import baud
 from ..doctor.garble import GarbleWatch
 from ..link import LineSettings, PortOpenError
 from .boundary import qt_override
+from .task import Task
 
 
 class BaudOffer(QObject):
     """Signals (GUI thread): ``scanned(BaudScan | None)`` when a scan ends (None: the port
     could not be opened for it)."""
     scanned = Signal(object)
-    _found = Signal(object, object)  # from the scan's thread: (LineSettings, BaudScan | error)
 
     def __init__(self, window) -> None:
         super().__init__(window)
@@ -39,12 +36,11 @@ class BaudOffer(QObject):
         self.button.clicked.connect(self.scan)
         self.button.installEventFilter(self)  # its LanguageChange retranslates it
         window.statusBar().addWidget(self.button)
-        self._thread: threading.Thread | None = None
-        self._found.connect(self._on_found)
+        self._task: Task | None = None
         self.retranslate()
 
     def retranslate(self) -> None:
-        if self._thread is not None:
+        if self._task is not None:
             self.button.setText(self.tr("Finding the baud rate (listening, sending nothing)…"))
         else:
             self.button.setText(self.tr("Bytes but no valid frame: find the baud rate"))
@@ -57,7 +53,7 @@ class BaudOffer(QObject):
 
     @property
     def running(self) -> bool:
-        return self._thread is not None
+        return self._task is not None
 
     def observe(self, snapshot, live: bool) -> None:
         """The status tick: offer the scan once the port has given garble long enough."""
@@ -66,12 +62,12 @@ class BaudOffer(QObject):
         if self.watch.observe(time.monotonic(), snapshot.bytes_in, snapshot.frames,
                               bool(device)):
             self.button.show()
-        elif snapshot.frames and self._thread is None:
+        elif snapshot.frames and self._task is None:
             self.button.hide()
 
     def scan(self) -> None:
         status = self.window.controller.status
-        if self._thread is not None or status is None or "://" in status.url:
+        if self._task is not None or status is None or "://" in status.url:
             return
         try:
             settings = self.window.port_bar.line_settings().with_url(status.url)
@@ -79,23 +75,15 @@ class BaudOffer(QObject):
             settings = LineSettings(status.url)
         self.window.close_port()  # the finder needs the port to itself
         self.button.setEnabled(False)
-        self._thread = threading.Thread(target=self._scan, args=(settings,),
-                                        name="baud finder", daemon=True)
+        self._task = Task(lambda report: baud.find_baud(settings.url), "baud finder", self)
+        self._task.done.connect(lambda result, error: self._on_found(settings, result, error))
         self.retranslate()
-        self._thread.start()
+        self._task.start()
 
-    def _scan(self, settings: LineSettings) -> None:  # the finder's thread
-        try:
-            result = baud.find_baud(settings.url)
-        except (PortOpenError, OSError) as e:
-            result = e
-        try:
-            self._found.emit(settings, result)
-        except RuntimeError:  # the window was deleted meanwhile
-            pass
-
-    @Slot(object, object)
-    def _on_found(self, settings: LineSettings, result) -> None:
+    def _on_found(self, settings: LineSettings, result, error) -> None:
+        if error is not None:  # the port would not open for it, or the finder broke: said
+            result = error if isinstance(error, (PortOpenError, OSError)) else \
+                f"{type(error).__name__}: {error}"
         self.finish()
         self.button.setEnabled(True)
         self.button.hide()
@@ -120,6 +108,6 @@ class BaudOffer(QObject):
 
     def finish(self) -> None:
         """Wait for a scan still running (at most the eight rates' listening)."""
-        if self._thread is not None:
-            self._thread.join()
-            self._thread = None
+        if self._task is not None:
+            self._task.wait()
+            self._task = None

@@ -1,17 +1,13 @@
 """Help → Why is there no port?: the port doctor's report (``assistant.doctor``) in the
 window's language, with a button to check again after a fix.  The doctor reads sysfs, /proc
 and the kernel log (Windows: SetupAPI, which can take seconds), so it runs on a thread of its
-own; this dialog only renders what it found.
-
-Which thread: everything here runs in the GUI thread except ``_run``, which hands its report
-back through the ``_found`` signal (queued to the GUI thread).
+own (a ``Task``, ``task.py``); this dialog only renders what it found, in the GUI thread.
 """
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable
 
-from PySide6.QtCore import Signal, Slot
+from PySide6.QtCore import Signal
 from PySide6.QtGui import QFontDatabase, QGuiApplication
 from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QLabel, QPlainTextEdit, QPushButton,
                                QVBoxLayout, QWidget)
@@ -19,12 +15,12 @@ from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QLabel, QPlainTextEdit
 from ..doctor import Report, examine
 from ..doctor.render import render_text
 from .retranslating import Retranslating
+from .task import Task
 
 
 class DoctorDialog(Retranslating, QDialog):
     """Signals (GUI thread): ``checked(Report)`` after each run."""
     checked = Signal(object)
-    _found = Signal(object)  # from the doctor's thread: a Report, or the exception it raised
 
     def __init__(self, parent: QWidget | None = None, *, language: Callable[[], str] = lambda: "en",
                  doctor: Callable[[], Report] | None = None) -> None:
@@ -32,7 +28,7 @@ class DoctorDialog(Retranslating, QDialog):
         self._language, self._doctor = language, doctor
         self.report: Report | None = None
         self._error: str | None = None
-        self._thread: threading.Thread | None = None
+        self._task: Task | None = None
         self.summary = QLabel(wordWrap=True)
         self.text = QPlainTextEdit(readOnly=True, objectName="doctorReport")
         self.text.setFont(QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont))
@@ -49,7 +45,6 @@ class DoctorDialog(Retranslating, QDialog):
         layout.addWidget(self.summary)
         layout.addWidget(self.text, 1)
         layout.addWidget(buttons)
-        self._found.connect(self._on_found)
         self.resize(860, 480)
         self.retranslate()
 
@@ -61,43 +56,33 @@ class DoctorDialog(Retranslating, QDialog):
 
     @property
     def running(self) -> bool:
-        return self._thread is not None
+        return self._task is not None
 
     def run(self) -> None:
-        """Check again (in the doctor's thread); ignored while a check is going."""
-        if self._thread is not None:
+        """Check again (off the GUI thread); ignored while a check is going."""
+        if self._task is not None:
             return
         self.again.setEnabled(False)
-        self._thread = threading.Thread(target=self._run, name="port doctor", daemon=True)
+        doctor = self._doctor or examine
+        self._task = Task(lambda report: doctor(), "port doctor", self)
+        self._task.done.connect(self._on_found)
         self._show()
-        self._thread.start()
+        self._task.start()
 
-    def _run(self) -> None:  # the doctor's thread
-        try:
-            result = (self._doctor or examine)()
-        except Exception as e:  # noqa: BLE001 - a broken probe is said, not a crash
-            result = e
-        try:
-            self._found.emit(result)
-        except RuntimeError:  # the dialog was deleted meanwhile (the window closed)
-            pass
-
-    @Slot(object)
-    def _on_found(self, result) -> None:
-        if self._thread is not None:
-            self._thread.join()
-            self._thread = None
+    def _on_found(self, result, error) -> None:
+        self._task = None
         self.again.setEnabled(True)
-        if isinstance(result, Report):
+        if error is None and isinstance(result, Report):
             self.report, self._error = result, None
-        else:
-            self.report, self._error = None, str(result) or type(result).__name__
+        else:  # a broken probe is said, not a crash
+            error = error or TypeError(f"the doctor returned {type(result).__name__}")
+            self.report, self._error = None, str(error) or type(error).__name__
         self._show()
         if self.report is not None:
             self.checked.emit(self.report)
 
     def _show(self) -> None:
-        if self._thread is not None:
+        if self._task is not None:
             self.summary.setText(self.tr("Checking the USB devices, drivers and ports…"))
             return
         if self._error is not None:
@@ -120,10 +105,12 @@ class DoctorDialog(Retranslating, QDialog):
         QGuiApplication.clipboard().setText(self.text.toPlainText())
 
     def finish(self) -> None:
-        """Wait for a check still running (it ends by itself within seconds)."""
-        if self._thread is not None:
-            self._thread.join()
-            self._thread = None
+        """Wait for a check still running (it ends by itself within seconds); its result is
+        not shown (the window is closing)."""
+        if self._task is not None:
+            self._task.done.disconnect(self._on_found)
+            self._task.wait()
+            self._task = None
 
 
 def show_doctor(window) -> DoctorDialog:
