@@ -187,7 +187,8 @@ def test_an_empty_black_box_is_said_and_writes_nothing(qtbot, window, tmp_path):
 
 def test_opening_a_capture_replays_it_with_the_transport(qtbot, window):
     path = record_with_marker(qtbot, window)
-    marker_t = capture.Player(path).markers[0].t_s
+    with capture.Player(path) as player:
+        marker_t = player.markers[0].t_s
     c = window.capture
     assert not c.transport_bar.isVisible()
     assert c.open_capture(path)

@@ -259,3 +259,23 @@ def test_a_capture_of_writes_alone_is_replayed_write_by_write(tmp_path):
     sent = [t for t in got.traffic if isinstance(t, Sent)]
     assert len(sent) == 5000 and [round(s.mono, 6) for s in sent[:3]] == [0.0, 0.001, 0.002]
     assert all(a.mono < b.mono for a, b in zip(sent, sent[1:]))
+
+
+def test_a_player_that_cannot_be_made_leaves_no_file_open(tmp_path, monkeypatch):
+    # the scan's Capture is open when a later step of the Player's making fails: it is closed
+    from assistant.capture import replay
+    from assistant.capture.format import Capture
+    opened: list = []
+    real = Capture.__init__
+
+    def track(self, *a, **k):
+        real(self, *a, **k)
+        opened.append(self)
+    monkeypatch.setattr(Capture, "__init__", track)
+    monkeypatch.setattr(replay.Player, "_seek_locked",
+                        lambda self, t: (_ for _ in ()).throw(ValueError("seek broke")))
+    path = str(tmp_path / "s.wtcap")
+    _session(path)
+    with pytest.raises(ValueError, match="seek broke"):
+        replay.Player(path)
+    assert opened and all(c._f.closed for c in opened)

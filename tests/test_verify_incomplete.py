@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import json
+from pathlib import Path
 import os
 import subprocess
 import sys
@@ -80,7 +81,7 @@ def test_a_run_whose_port_is_lost_is_incomplete_in_every_report(tmp_path, capsys
     assert summary.startswith("INCOMPLETE: ") and "PASS" not in text, text
     assert "the run did not finish: the port went away (" in summary
 
-    report = json.loads(open(paths["json"], encoding="utf-8").read())
+    report = json.loads(Path(paths["json"]).read_text(encoding="utf-8"))
     assert report["verdict"] == "incomplete" and validate(report) == []
     assert report["aborted"].startswith("the port went away (")
     assert report["aborted"].count("the port went away") == 1, report["aborted"]
@@ -88,7 +89,7 @@ def test_a_run_whose_port_is_lost_is_incomplete_in_every_report(tmp_path, capsys
     motion = [c for c in report["checks"] if c["id"].startswith("motion.vx")]
     assert all(c["verdict"] == "n/a" and "aborted" in c["why"]["en"] for c in motion), motion
 
-    page = open(paths["html"], encoding="utf-8").read()
+    page = Path(paths["html"]).read_text(encoding="utf-8")
     assert ">INCOMPLETE</div>" in page and ">PASS</div>" not in page
     assert "The run did not finish: the port went away (" in page
 

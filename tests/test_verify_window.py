@@ -6,6 +6,7 @@ the check sends and cannot be armed, and the send pane is disabled."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import os
 import subprocess
 import sys
@@ -117,7 +118,7 @@ def test_the_guided_stand_check_passes_every_row_and_saves_a_report_that_validat
     assert dialog.save_button.isEnabled()
     json_path, html_path = dialog.save()
     assert os.path.dirname(json_path) == str(tmp_path / "reports")
-    report = json.loads(open(json_path, encoding="utf-8").read())
+    report = json.loads(Path(json_path).read_text(encoding="utf-8"))
     assert validate(report) == []
     assert report["verdict"] == "pass" and report["setup"] == "stand"
     assert report["model"] == {"name": "diff", "source": "url", "axes": ["vx", "vz"]}
@@ -125,7 +126,7 @@ def test_the_guided_stand_check_passes_every_row_and_saves_a_report_that_validat
     # the remarks the command line writes for the same run (verify/report.py, run_remarks)
     assert any("mirrored harness" in r for r in report["remarks"])  # a stand run's blind spot
     assert any("real time" in r for r in report["remarks"])  # the sim's time scale
-    page = open(html_path, encoding="utf-8").read()
+    page = Path(html_path).read_text(encoding="utf-8")
     assert page.lstrip().lower().startswith("<!doctype html") and "motion.vz.sign" in page
     # (Qt's local file names use / on Windows too)
     assert [os.path.normpath(u.toLocalFile()) for u in opened] == [os.path.normpath(html_path)]

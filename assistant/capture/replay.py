@@ -113,6 +113,13 @@ class Player:
         _check_speed(speed)
         self.path = os.fspath(path)
         self._scan = Capture(self.path)  # raises CaptureError in one line
+        try:
+            self._open(speed, loop, start_s, hold_at_end)
+        except BaseException:
+            self._scan.close()  # no Player: nobody else would close it
+            raise
+
+    def _open(self, speed: float, loop: bool, start_s: float, hold_at_end: bool) -> None:
         self.header = self._scan.header
         self._mono0 = self._scan.mono0
         self._wall0 = self._scan.wall0
@@ -301,9 +308,23 @@ class Player:
 
     def close(self) -> None:
         with self._cond:
-            self._records = None
+            self._replace_records(None)
             self._cond.notify_all()
         self._scan.close()
+
+    def __enter__(self) -> "Player":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _replace_records(self, records: Iterator | None) -> None:
+        """The condition held.  The iteration it replaces is closed now, not when collected:
+        its file would otherwise stay open until a collection of the cycle it sits in, which
+        may finalize the file before the iteration's own ``finally`` (a ResourceWarning)."""
+        old, self._records = self._records, records
+        if old is not None:
+            old.close()
 
     # -- inside (the condition held) -------------------------------------------------------
 
@@ -358,7 +379,8 @@ class Player:
         t_s = min(max(0.0, float(t_s)), self.duration_s)
         target = self._mono0 + round(t_s * 1e9)
         i = max(0, bisect.bisect_right(self._chunk_mono, target) - 1)
-        self._records = self._iterate(self._chunk_pos[i] if self._chunk_pos else None, target)
+        self._replace_records(self._iterate(self._chunk_pos[i] if self._chunk_pos else None,
+                                            target))
         self._ahead.clear()
         self._exhausted = not self._chunk_pos
         self._loop_ns = 0
@@ -402,7 +424,7 @@ class Player:
             if rec is None:
                 if self.loop and self.rx_records:
                     self._loop_ns += self._last_ns - self._first_ns + 1
-                    self._records = self._iterate(self._chunk_pos[0], self._first_ns)
+                    self._replace_records(self._iterate(self._chunk_pos[0], self._first_ns))
                     continue
                 self._exhausted = True
                 break
