@@ -495,6 +495,11 @@ class _Reporter:
 
 
 def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    ports = list(getattr(args, "ports", None) or [])
+    if len(ports) > 1:  # several chassis: each port its own link and thread (monitor_many.py)
+        return _monitor_ports(args, ports, out)
+    if hasattr(args, "ports"):
+        args.port = ports[0] if ports else None
     from .link import Link, LinkState, install_exit_guards
     from .link.safety import Terminated, raise_if_terminated
     install_exit_guards()
@@ -547,6 +552,107 @@ def cmd_monitor(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
         print(f"{PROG}: error: {cut} (replayed)", file=sys.stderr)
         return EXIT_USAGE
     return 0
+
+
+# -- monitor of several ports ------------------------------------------------------------------
+
+class _PortReporter(_Reporter):
+    """One port's listener when ``monitor`` watches several: each line tagged with the port
+    (JSON: a ``port`` field with the port as given; text: ``[NAME]``, its short name), written
+    whole under the lock all the ports' reporters share (each link runs in its own thread)."""
+
+    def __init__(self, out: TextIO, as_json: bool, lang: str, port: str, name: str,
+                 lock: threading.Lock) -> None:
+        super().__init__(out, as_json, lang)
+        self.port, self.tag, self._lock = port, f"[{name}]", lock
+
+    def _emit(self, obj: dict, text: str) -> None:
+        line = json.dumps({"port": self.port, **obj}) if self.as_json else f"{self.tag} {text}"
+        with self._lock:
+            self.out.write(line + "\n")
+            self.out.flush()
+
+
+# Which port's trouble the exit status says when several ports had some: a port that could
+# not be opened or went away first, then a recording that failed, then bad input.
+_WORST = {0: 0, EXIT_USAGE: 1, OUTPUT_FAILED: 2, EXIT_LINK: 3}
+
+
+def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> int:
+    """``monitor PORT PORT ...``: each port its own link in its own thread (a lost one is
+    said and waited for, or with --no-reconnect left ended, while the others go on); Ctrl-C
+    or a termination signal closes them all, each with its stop frame.  Then one summary per
+    port; the exit status is the worst of the ports' (_WORST)."""
+    from .capture.format import stream_names
+    from .link import Link, LinkState, install_exit_guards
+    from .link.safety import Terminated
+    if args.log is not None:
+        raise UsageError("--log takes one port; give each port its own monitor for a text log")
+    install_exit_guards()
+    lock = threading.Lock()
+    links, reporters = [], []
+    for port, name in zip(ports, stream_names(ports)):
+        args.port = port
+        settings = _line_settings(args)
+        reporter = _PortReporter(out, args.json, args.lang, port, name, lock)
+        replay = port.lower().startswith("replay://")  # a capture takes no stop frame
+        links.append(Link(settings, reporter, reconnect=not args.no_reconnect,
+                          zero_on_close=not (args.no_stop_frame or replay)))
+        reporters.append(reporter)
+    from .capture.cli import finish_recording, start_streams_recording
+    recorder = start_streams_recording(args.record, links)
+    statuses: list = [None] * len(links)
+
+    def serve(i: int) -> None:
+        statuses[i] = links[i].run(args.duration)
+
+    threads = [threading.Thread(target=serve, args=(i,), name=f"monitor {ports[i]}", daemon=True)
+               for i in range(len(links))]
+    terminated = None
+    try:
+        for t in threads:
+            t.start()
+        while any(t.is_alive() for t in threads):
+            for t in threads:
+                t.join(0.2)  # short waits: Ctrl-C is taken in this thread
+    except KeyboardInterrupt:
+        pass
+    except Terminated as e:  # the exit guard has closed the links already (zero sent)
+        terminated = e.signum
+    finally:
+        for link in links:
+            link.close()
+        for t in threads:
+            t.join(5.0)
+        record_failed = finish_recording(recorder)  # said when it happened
+    codes = []
+    for link, reporter, status, port in zip(links, reporters, statuses, ports):
+        status = status or link.status
+        if status.failure:
+            codes.append(open_failed(status.failure))
+            continue
+        summary = link.parser.summary()
+        rate = reporter.rate_hz()
+        summary["rate_hz"] = round(rate, 3) if rate is not None else None
+        summary["gaps"] = len(reporter.gaps)
+        try:
+            reporter._emit(summary, render_summary(summary, args.lang)
+                           + (f"; {rate:.2f} frames/s" if rate is not None else "")
+                           + (f"; {len(reporter.gaps)} gap(s)" if reporter.gaps else ""))
+        except OutputError:
+            if terminated is None:
+                raise
+            _silence_stdout()
+        lost = status.state == LinkState.CLOSED and status.reason.startswith("the port went away")
+        cut = getattr(link.end_of_stream, "truncation", "")
+        if cut:
+            print(f"{PROG}: error: {port}: {cut} (replayed)", file=sys.stderr)
+        codes.append(EXIT_LINK if lost else EXIT_USAGE if cut else 0)
+    if terminated is not None:
+        return SIGNALLED + terminated
+    if record_failed:
+        codes.append(OUTPUT_FAILED)
+    return max(codes, key=_WORST.__getitem__)
 
 
 def _start_text_log(args: argparse.Namespace):
@@ -844,8 +950,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "socket://host:port) and decode everything the chassis says, one line per "
                     "frame, until Ctrl-C or --duration; then a summary with the measured rate. "
                     "A stop frame is sent when the port closes.")
-    m.add_argument("port", metavar="PORT", nargs="?",
-                   help="the port (may be left out with --session)")
+    m.add_argument("ports", metavar="PORT", nargs="*",
+                   help="the port (may be left out with --session); several ports are watched "
+                        "at once, each line tagged with its port")
     m.add_argument("--baud", type=_baud, help="baud rate (default 115200)")
     m.add_argument("--session", metavar="NAME",
                    help="a session saved in the window (File → Sessions): its port, baud rate "

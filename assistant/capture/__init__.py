@@ -34,6 +34,13 @@ Replay (``Player``, with the transport the window shows)::
     player.problems, player.damage          # what the reader skipped (checks.py), per line / in one
     player.close()      # after the link has closed
 
+Several ports in one capture (format 2.0: ``monitor --record`` of several, ``StreamsRecorder``)::
+
+    streams(path) -> [ReplayStream(id, name, port, model, line, url)]   # one for a 1.x capture
+    Player(path, stream=s.id)   # one port of it; a Player of such a file without stream= is
+                                # refused (ReplayError naming the streams); replay://PATH?stream=N
+    StreamsRecorder(path, [link, link, ...], on_error=callback)   # .taps[i] on link i; .close()
+
 Writing to a replay raises ``ReplayWriteRefused`` (a SerialException); the link reports its
 message as a notice and carries on.  The end of a capture (not held, not looping) raises
 ``ReplayEnded`` in the port, and the link closes as if asked to.  A replayed read is stamped
@@ -58,9 +65,9 @@ from .export import FORMATS, MCAP_CHANNELS, ExportResult, MissingDependency, exp
 from .format import (EVENT, FORMAT_NAME, FORMAT_VERSION, RX, SUFFIX, TX, Capture, CaptureError,
                      CaptureWriter, NewerCapture, NotACapture, Record, is_capture_head,
                      make_header, open_capture, sniff)
-from .recorder import BlackBox, Recorder, Tee, link_header
-from .replay import (GapSpan, Marker, Player, ReplayEnded, ReplayError, ReplayWriteRefused,
-                     parse_replay_url)
+from .recorder import BlackBox, Recorder, StreamsRecorder, Tee, link_header
+from .replay import (GapSpan, Marker, Player, ReplayEnded, ReplayError, ReplayStream,
+                     ReplayWriteRefused, parse_replay_url, streams)
 
 
 def default_name(when: float | None = None) -> str:
@@ -80,7 +87,8 @@ __all__ = [
     "EVENT", "FORMATS", "FORMAT_NAME", "FORMAT_VERSION", "MCAP_CHANNELS", "RX", "SUFFIX", "TX",
     "BlackBox", "Capture", "CaptureError", "CaptureWriter", "ExportResult", "GapSpan", "Marker",
     "MissingDependency", "NewerCapture", "NotACapture", "Player", "Record", "Recorder",
-    "ReplayEnded", "ReplayError", "ReplayWriteRefused", "Tee", "default_name", "export",
+    "ReplayEnded", "ReplayError", "ReplayStream", "ReplayWriteRefused", "StreamsRecorder", "Tee",
+    "default_name", "export", "streams",
     "is_capture_head", "link_header", "make_header", "open_capture", "parse_replay_url",
     "register", "sniff",
 ]

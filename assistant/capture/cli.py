@@ -143,3 +143,20 @@ def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
 
 def _emit(out: TextIO, args: argparse.Namespace, obj: dict, text: str) -> None:
     out.write((json.dumps(obj) if args.json else text) + "\n")
+
+
+def start_streams_recording(path: str | None, links: list,
+                            report: Callable[[str], None] | None = None):
+    """``--record FILE`` of several links: one capture with a stream per link (format 2.0);
+    CaptureInputError when the file cannot be made (or is a capture one of them replays)."""
+    if path is None:
+        return None
+    if path == "":
+        raise CaptureInputError("--record needs a file name")
+    from .recorder import StreamsRecorder
+    say = report or (lambda text: print(f"{PROG}: error: {text}", file=sys.stderr))
+    sources = [s for s in (replay_source(link.settings.url) for link in links) if s]
+    try:
+        return StreamsRecorder(path, links, on_error=say, inputs=sources)
+    except CaptureError as e:
+        raise CaptureInputError(str(e)) from None

@@ -903,6 +903,9 @@ def export(path: str, to: str, out: str | None = None, *, inputs=()) -> ExportRe
     with Capture(path) as cap:
         cap.protected = [os.fspath(p) for p in inputs]
         try:
+            if cap.multi:  # several ports: each exported as a capture of its own (split.py)
+                from .split import export_streams
+                return export_streams(cap, to, out, EXPORTERS[to])
             return EXPORTERS[to](cap, out)
         except OSError as e:  # closing a file on a full disk, say
             where = e.filename or out or "the export"

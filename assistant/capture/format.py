@@ -9,7 +9,15 @@ Kinds: 1 = RX (bytes read from the port), 2 = TX (bytes written to it), 3 = EVEN
 JSON object: ``{"event": "open" | "close" | "lost" | "reconnected" | "settings" | "modem" |
 "marker" | ..., ...}``).  The wall-clock time of a record is ``header["wall_time"] +
 (mono_ns - header["mono_ns"]) / 1e9``.  A reader of version 1.x reads any 1.y (unknown header
-keys and event names are skipped); a 2.0 file is refused.
+keys and event names are skipped).
+
+Several ports in one file (``monitor --record`` of two chassis) are version 2.0: the header's
+``"streams"`` lists each port (``id``, ``name``, ``port``, ``device``, ``usb``, ``line``,
+``dtr``, ``rts``, ``model``) where a 1.0 header has them at the top, and a record's kind byte
+carries its stream: ``stream << 2 | kind``.  One clock pair serves every stream.  A capture
+of one port is written as 1.0, byte for byte as before (readers of 1.x keep reading it); a
+1.x reader refuses a 2.0 file as newer instead of misreading it.  ``Capture(path, stream=N)``
+reads one stream of either as if it were a file of its own (its header that stream's).
 
 ``CaptureWriter`` never raises once the file is open: a failed write (a full disk, a pulled
 USB stick) sets ``error``, calls ``on_error`` once, keeps what was written and ignores the
@@ -37,6 +45,12 @@ from . import checks
 
 FORMAT_NAME = "wheeltec-capture"
 FORMAT_VERSION = (1, 0)
+MULTI_VERSION = (2, 0)  # several streams (ports) in one file
+READ_MAJOR = MULTI_VERSION[0]  # the newest major version this reader reads
+MAX_STREAMS = 63  # the stream id takes the kind byte's upper six bits
+STREAM_SHIFT, KIND_MASK = 2, 0b11
+# what a header says about a port: at its top in 1.0, in each of "streams" in 2.0
+STREAM_KEYS = ("port", "device", "usb", "line", "dtr", "rts", "model")
 SUFFIX = ".wtcap"
 RX, TX, EVENT = 1, 2, 3
 KIND_NAMES = {RX: "RX", TX: "TX", EVENT: "EVENT"}
@@ -136,8 +150,63 @@ def encode_header(header: dict) -> bytes:
     return line + b"\n"
 
 
-def encode_record(kind: int, mono_ns: int, data: bytes) -> bytes:
-    return RECORD.pack(kind, mono_ns, len(data)) + data
+def encode_record(kind: int, mono_ns: int, data: bytes, stream: int = 0) -> bytes:
+    """One record; ``stream`` (a 2.0 file's) goes into the kind byte's upper bits."""
+    return RECORD.pack(kind | stream << STREAM_SHIFT, mono_ns, len(data)) + data
+
+
+def make_streams_header(streams: list[dict], *, notes: str = "", source: str = "link",
+                        wall_time: float | None = None, mono_ns: int | None = None) -> dict:
+    """The header of a capture of several ports (version 2.0): each of ``streams`` a dict of
+    STREAM_KEYS (``make_header``'s port fields); ``id`` and ``name`` are added here."""
+    if not 1 <= len(streams) <= MAX_STREAMS:
+        raise CaptureError(f"a capture holds 1 to {MAX_STREAMS} streams, not {len(streams)}")
+    header = make_header(notes=notes, source=source, wall_time=wall_time, mono_ns=mono_ns)
+    for key in STREAM_KEYS:
+        header.pop(key, None)
+    header["version"] = f"{MULTI_VERSION[0]}.{MULTI_VERSION[1]}"
+    names = stream_names([str(s.get("port") or "") for s in streams])
+    header["streams"] = [{"id": i, "name": names[i], **{k: s.get(k) for k in STREAM_KEYS}}
+                         for i, s in enumerate(streams)]
+    return header
+
+
+def port_name(port: str) -> str:
+    """A short name for a port, safe in a file name and an MCAP topic: ``/dev/ttyUSB0`` ->
+    ``ttyUSB0``, ``/dev/pts/5`` -> ``pts5``, ``COM7`` -> ``COM7``, ``sim://diff?rate=50`` ->
+    ``sim_diff``."""
+    text = port.strip()
+    scheme, sep, rest = text.partition("://")
+    if sep and scheme.isalpha():
+        base, _, query = rest.partition("?")
+        base = base.strip("/").rsplit("/", 1)[-1]
+        if scheme.lower() == "replay":  # a capture's file name says more than "replay"
+            base = os.path.splitext(base)[0]
+            stream = [p[7:] for p in query.split("&") if p.startswith("stream=")]
+            text = base + (f"_{stream[0]}" if stream else "")
+        else:
+            text = f"{scheme}_{base}" if base else scheme
+    else:
+        parts = [p for p in text.replace("\\", "/").split("/") if p]
+        text = parts[-1] if parts else ""
+        if text.isdigit() and len(parts) > 1:  # /dev/pts/5: the number alone says little
+            text = parts[-2] + text
+    clean = "".join(c if c.isascii() and (c.isalnum() or c == "_") else "_" for c in text)
+    clean = "_".join(p for p in clean.split("_") if p)
+    return clean or "port"
+
+
+def stream_names(ports: list[str]) -> list[str]:
+    """``port_name`` of each port, made unique (``_2``, ``_3`` after a repeated one)."""
+    names: list[str] = []
+    for port in ports:
+        base = name = port_name(port)
+        n = 1
+        while name in names:
+            n += 1
+            name = f"{base}_{n}"
+        names.append(name)
+    return names
 
 
 def event_payload(name: str, **fields) -> bytes:
@@ -271,6 +340,7 @@ class Record:
     kind: int  # RX, TX or EVENT
     mono_ns: int
     data: bytes
+    stream: int = 0  # which port of a 2.0 file (0 in a 1.x file)
 
     @property
     def event(self) -> dict:
@@ -293,6 +363,7 @@ class RecordIndex:
     base: int = 0  # the file offset of data[0]
     # the JSON object of each EVENT record, by its place in the arrays (checked already)
     events: dict[int, dict] = field(default_factory=dict)
+    streams: np.ndarray | None = None  # uint8: each record's stream (a 2.0 file), else None
 
     def __len__(self) -> int:
         return int(self.kinds.size)
@@ -314,9 +385,14 @@ class Capture:
     record), a record whose time is impossible or whose event is not a sane JSON object is
     skipped, and a place where no record starts ends the reading there; each is one line in
     ``problems`` (with its byte offset), ``damage`` says them in one line, ``skipped``
-    counts the records left out."""
+    counts the records left out.
 
-    def __init__(self, path: str | os.PathLike) -> None:
+    ``streams`` lists the ports the file holds (one for a 1.x file, from its header).
+    ``stream``: read that stream alone (its id), as if it were a file of its own: ``header``
+    is the file's with that stream's port fields, the records are that stream's; None reads
+    every record (each ``Record.stream`` / ``RecordIndex.streams`` says whose)."""
+
+    def __init__(self, path: str | os.PathLike, stream: int | None = None) -> None:
         self.path = os.fspath(path)
         name = f"'{self.path}'"
         try:  # a FIFO would never open, a device never end, a folder is no capture
@@ -341,11 +417,27 @@ class Capture:
             self._f.close()
             raise
         self.data_start = head.index(b"\n") + 1
+        self.multi = _major(header) >= MULTI_VERSION[0]
+        try:
+            self.streams = _streams(header, name) if self.multi else [_single_stream(header)]
+        except CaptureError:
+            self._f.close()
+            raise
+        if stream is not None and not (isinstance(stream, int) and 0 <= stream < len(self.streams)):
+            self._f.close()
+            raise CaptureError(f"{name} has no stream {stream}: it holds "
+                               f"{len(self.streams)} ({_stream_list(self.streams)})")
+        self.stream = stream
         self.size = os.fstat(self._f.fileno()).st_size
         self.truncated = False
         self.truncation = ""
         self._header_problems: list[tuple[int, str]] = []
-        self.header = self._checked_header(header, head, _first_mono(head, self.data_start))
+        self.header = self._checked_header(header, head,
+                                           _first_mono(head, self.data_start, self.multi))
+        if self.multi and stream is not None:  # the view of one port: its header as 1.0's
+            self.header = {**{k: v for k, v in self.header.items() if k != "streams"},
+                           **{k: self.streams[stream].get(k) for k in STREAM_KEYS},
+                           "stream": stream, "stream_name": self.streams[stream]["name"]}
         self.problems: list[str] = [text for _, text in self._header_problems]
         self.skipped = 0
         self._problem_offsets = [at for at, _ in self._header_problems]
@@ -437,10 +529,15 @@ class Capture:
             buf = carry + more if carry else more
             if not buf:
                 return
-            index, used, stop = _scan(buf, pos)
+            index, used, stop = _scan(buf, pos, len(self.streams) if self.multi else 0)
             if index is not None:
                 index.base = pos
+                if self.multi:  # the kind byte: stream << 2 | kind
+                    index.streams = index.kinds >> STREAM_SHIFT
+                    index.kinds = index.kinds & KIND_MASK
                 index = self._checked(index, pos)
+                if index is not None and self.multi and self.stream is not None:
+                    index = _select(index, index.streams == self.stream)
                 if index is not None:
                     yield index
             if stop is not None:
@@ -486,10 +583,8 @@ class Capture:
         self.skipped += int((~keep).sum())
         if not keep.any():
             return None
-        place = np.cumsum(keep) - 1
-        return RecordIndex(index.kinds[keep], index.mono_ns[keep], index.starts[keep],
-                           index.lengths[keep], data, index.base,
-                           {int(place[i]): ev for i, ev in events.items()})
+        index.events = events
+        return _select(index, keep)
 
     def _problem(self, at: int, text: str) -> None:
         if len(self.problems) < MAX_PROBLEMS:
@@ -502,15 +597,63 @@ class Capture:
         """Every record in file order."""
         for index in self.chunks(start):
             data = index.data
-            for k, m, s, n in zip(index.kinds.tolist(), index.mono_ns.tolist(),
-                                  index.starts.tolist(), index.lengths.tolist()):
-                yield Record(k, m, data[s:s + n])
+            streams = index.streams.tolist() if index.streams is not None \
+                else [self.stream or 0] * len(index)
+            for k, m, s, n, st in zip(index.kinds.tolist(), index.mono_ns.tolist(),
+                                      index.starts.tolist(), index.lengths.tolist(), streams):
+                yield Record(k, m, data[s:s + n], st)
 
     def _cut(self, leftover: int) -> None:
         self.truncated = True
         self.truncation = (f"'{self.path}' ends inside a record ({leftover} bytes of it "
                            f"are there): the recording was cut off; everything before it "
                            f"is read")
+
+
+def _select(index: RecordIndex, keep: np.ndarray) -> RecordIndex | None:
+    """The records of ``index`` where ``keep`` is true (None when none is)."""
+    if keep.all():
+        return index
+    if not keep.any():
+        return None
+    place = np.cumsum(keep) - 1
+    return RecordIndex(index.kinds[keep], index.mono_ns[keep], index.starts[keep],
+                       index.lengths[keep], index.data, index.base,
+                       {int(place[i]): ev for i, ev in index.events.items() if keep[i]},
+                       None if index.streams is None else index.streams[keep])
+
+
+def _major(header: dict) -> int:
+    return int(str(header.get("version", "1")).split(".")[0])  # checked by _parse_header
+
+
+def _single_stream(header: dict) -> dict:
+    """The one stream of a 1.x file, described as a 2.0 header lists its streams."""
+    port = header.get("port") if isinstance(header.get("port"), str) else ""
+    return {"id": 0, "name": port_name(port), **{k: header.get(k) for k in STREAM_KEYS}}
+
+
+def _streams(header: dict, name: str) -> list[dict]:
+    """A 2.0 header's streams, checked: 1 to MAX_STREAMS objects, each with a unique name."""
+    streams = header.get("streams")
+    if not isinstance(streams, list) or not 1 <= len(streams) <= MAX_STREAMS \
+            or not all(isinstance(s, dict) for s in streams):
+        raise NotACapture(f"{name} is damaged: its header's streams are not a list of 1 to "
+                          f"{MAX_STREAMS} ports")
+    ports = [s.get("port") if isinstance(s.get("port"), str) else "" for s in streams]
+    names = stream_names(ports)
+    out = []
+    for i, s in enumerate(streams):
+        given = s.get("name")
+        own = given if isinstance(given, str) and given and port_name(given) == given \
+            and given not in [o["name"] for o in out] else names[i]
+        out.append({**{k: s.get(k) for k in STREAM_KEYS}, "port": ports[i], "id": i,
+                    "name": own})
+    return out
+
+
+def _stream_list(streams: list[dict]) -> str:
+    return ", ".join(f"{s['id']}: {s['port'] or s['name']}" for s in streams)
 
 
 def _say(template: str, **args: object) -> Message:
@@ -555,11 +698,11 @@ def _parse_header(head: bytes, name: str) -> dict:
         raise NotACapture(_say(QT_TRANSLATE_NOOP(
             "capture", "{name} has no readable format version ({version})"), name=name,
             version=repr(version))) from None
-    if major > FORMAT_VERSION[0]:
+    if major > READ_MAJOR:
         raise NewerCapture(_say(QT_TRANSLATE_NOOP(
             "capture", "{name} is a capture of format {version}, newer than this program "
             "reads ({major}.x): update wheeltec-assistant"), name=name, version=version,
-            major=FORMAT_VERSION[0]))
+            major=READ_MAJOR))
     if major < 1:
         raise NotACapture(_say(QT_TRANSLATE_NOOP(
             "capture", "{name} has an unknown format version ({version})"), name=name,
@@ -567,12 +710,14 @@ def _parse_header(head: bytes, name: str) -> dict:
     return header
 
 
-def _first_mono(head: bytes, data_start: int) -> int | None:
+def _first_mono(head: bytes, data_start: int, multi: bool = False) -> int | None:
     """The time of the first record when it is in ``head`` and sane (the stand-in clock of
     a header whose own is damaged)."""
     if len(head) < data_start + RECORD_SIZE:
         return None
     kind, mono, _ = RECORD.unpack_from(head, data_start)
+    if multi:
+        kind &= KIND_MASK
     return mono if kind in KIND_NAMES and mono <= checks.MONO_MAX_NS else None
 
 
@@ -580,9 +725,11 @@ _LENGTH = struct.Struct("<I")  # a record's length, at byte 9 of its head
 _RUN_PROBE = 8  # records of one length in a row before the rest of the run is looked for
 
 
-def _scan(buf: bytes, base: int) -> tuple[RecordIndex | None, int, tuple[int, int, int] | None]:
+def _scan(buf: bytes, base: int, streams: int = 0
+          ) -> tuple[RecordIndex | None, int, tuple[int, int, int] | None]:
     """The whole records at the start of ``buf``, how many bytes they take, and where no
-    record starts (file offset, kind, length) when the chain of lengths hit damage.  The loop
+    record starts (file offset, kind, length) when the chain of lengths hit damage.
+    ``streams``: how many a 2.0 file holds (its kind bytes carry a stream id); 0 for 1.x.  The loop
     only hops from length to length (the one thing that must be sequential), and over a run
     of records of one length (many empty or one-byte reads) with numpy; kinds and times are
     read with numpy afterwards, a run's as a strided view of the buffer."""
@@ -623,7 +770,7 @@ def _scan(buf: bytes, base: int) -> tuple[RecordIndex | None, int, tuple[int, in
     heads = np.concatenate([h for h, _ in pieces])
     kinds = np.concatenate([_bytes_at(u8, h, stride, 1, "u1") for h, stride in pieces])
     stop = None
-    bad = ((kinds < RX) | (kinds > EVENT)).nonzero()[0]
+    bad = _bad_kinds(kinds, streams).nonzero()[0]
     if bad.size:
         cut = int(bad[0])
         pos = int(heads[cut])
@@ -632,7 +779,7 @@ def _scan(buf: bytes, base: int) -> tuple[RecordIndex | None, int, tuple[int, in
         stop = (base + pos, kind, length)
     elif pos <= last:
         kind, _, length = RECORD.unpack_from(buf, pos)
-        if kind not in KIND_NAMES or length > MAX_RECORD:
+        if _bad_kinds(np.array([kind], np.uint8), streams)[0] or length > MAX_RECORD:
             stop = (base + pos, kind, length)
     if not heads.size:
         return None, pos, stop
@@ -642,6 +789,14 @@ def _scan(buf: bytes, base: int) -> tuple[RecordIndex | None, int, tuple[int, in
     lengths[:-1] = np.diff(heads) - RECORD_SIZE
     lengths[-1] = pos - heads[-1] - RECORD_SIZE
     return RecordIndex(kinds, monos, heads + RECORD_SIZE, lengths, buf), pos, stop
+
+
+def _bad_kinds(kinds: np.ndarray, streams: int) -> np.ndarray:
+    """Kind bytes no record has: not RX, TX or EVENT (in a 2.0 file: or of no stream it
+    lists)."""
+    if not streams:
+        return (kinds < RX) | (kinds > EVENT)
+    return ((kinds & KIND_MASK) == 0) | ((kinds >> STREAM_SHIFT) >= streams)
 
 
 def _bytes_at(u8: np.ndarray, offsets: np.ndarray, stride: int, size: int, dtype: str
@@ -684,9 +839,10 @@ def _uniform_run(u8: np.ndarray, pos: int, length: int) -> np.ndarray:
     return np.concatenate(found) if found else np.empty(0, dtype=np.int64)
 
 
-def open_capture(path: str | os.PathLike) -> Capture:
-    """Open a capture for reading, or raise CaptureError with one plain line."""
-    return Capture(path)
+def open_capture(path: str | os.PathLike, stream: int | None = None) -> Capture:
+    """Open a capture for reading (``stream``: one port of it alone), or raise CaptureError
+    with one plain line."""
+    return Capture(path, stream)
 
 
 def sniff(path: str) -> bool:

@@ -24,8 +24,9 @@ from typing import Callable, Iterable
 
 from ..chassis_models import model_from_url
 from ..pathcheck import PathError, check_output, temporary_beside
-from .format import (EVENT, RECORD, RX, TX, CaptureError, CaptureWriter, clock_pair,
-                     encode_record, event_payload, make_header)
+from .format import (EVENT, RECORD, RX, STREAM_KEYS, TX, CaptureError, CaptureWriter,
+                     clock_pair, encode_record, event_payload, make_header,
+                     make_streams_header)
 
 BLACK_BOX_SECONDS = 600.0
 BLACK_BOX_BYTES = 16 << 20  # bound on what it holds (compressed chunks + the open one)
@@ -261,6 +262,148 @@ class Recorder:
                 writer.write_raw(encode_record(EVENT, time.monotonic_ns(), event_payload(
                     "recording", state="open", device=link.status.device)))
         return writer.error is None
+
+
+class StreamsRecorder:
+    """Records several links into one capture (format 2.0, a stream per link, in the order
+    given), for ``monitor --record`` of several ports.  The file is made at once
+    (CaptureError); the header, listing every link as it is then, is written when the first
+    of them reports, on a clock pair read here (before any link runs: no stream's first read
+    is stamped before it).  Each link gets its own tap (``taps[i]``, set as its
+    ``link.recorder``); they share the writer, whose writes are each one system call under
+    its lock, so records of two links never interleave inside one another."""
+
+    def __init__(self, path: str | os.PathLike, links: list, *, notes: str = "",
+                 on_error: Callable[[str], None] | None = None,
+                 inputs: Iterable[str | os.PathLike] = ()) -> None:
+        self.path = os.fspath(path)
+        self.notes = notes
+        self._links = list(links)
+        self._writer = CaptureWriter(self.path, on_error=on_error, inputs=inputs)
+        self._lock = threading.Lock()
+        self._clock = clock_pair()
+        self.started_mono: float | None = None
+        self.taps = [_StreamTap(self, i) for i in range(len(self._links))]
+        for link, tap in zip(self._links, self.taps):
+            link.recorder = tap
+
+    @property
+    def error(self) -> str | None:
+        return self._writer.error
+
+    @property
+    def bytes_written(self) -> int:
+        return self._writer.bytes_written
+
+    @property
+    def closed(self) -> bool:
+        return self._writer.closed
+
+    def close(self) -> None:
+        """Stop recording every link; a file that never got its header is removed."""
+        for link, tap in zip(self._links, self.taps):
+            if getattr(link, "recorder", None) is tap:
+                link.recorder = None
+        with self._lock:
+            started = self._writer.started
+            self._writer.close()
+        if not started:
+            try:
+                os.remove(self.path)
+            except OSError:
+                pass
+
+    def __enter__(self) -> "StreamsRecorder":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _write(self, encoded: bytes) -> bool:
+        return self._writer.write_raw(encoded)
+
+    def _begin(self) -> bool:
+        writer = self._writer
+        if writer.started:
+            return writer.error is None
+        with self._lock:
+            if writer.started or writer.closed:
+                return writer.started and writer.error is None
+            streams = []
+            for link in self._links:
+                try:
+                    h = link_header(link)
+                    streams.append({k: h.get(k) for k in STREAM_KEYS})
+                except Exception:  # noqa: BLE001 - never into the link
+                    streams.append({"port": str(getattr(link.settings, "url", ""))})
+            wall, mono = self._clock
+            header = make_streams_header(streams, notes=self.notes, wall_time=wall,
+                                         mono_ns=mono)
+            self.started_mono = time.monotonic()
+            writer.start(header)
+        return writer.error is None
+
+
+class _StreamTap:
+    """One link's tap of a StreamsRecorder: its records carry its stream id."""
+
+    def __init__(self, owner: StreamsRecorder, stream: int) -> None:
+        self._owner = owner
+        self.stream = stream
+        self._events = _StatusEvents()
+        self._joined = False  # the "recording" event of a link already open, once
+
+    def _record(self, kind: int, mono_ns: int, data: bytes) -> bool:
+        return self._owner._write(encode_record(kind, mono_ns, data, self.stream))
+
+    def _ready(self, link, joined: bool = True) -> bool:
+        if not self._owner._begin():
+            return False
+        if joined and not self._joined:
+            self._joined = True
+            state = getattr(getattr(link, "status", None), "state", None)
+            if getattr(state, "value", None) == "open":  # a link open before it was recorded
+                self._record(EVENT, time.monotonic_ns(), event_payload(
+                    "recording", state="open", device=link.status.device))
+        return True
+
+    def rx(self, link, mono_s: float, data: bytes) -> None:
+        if self._ready(link):
+            self._record(RX, _ns(mono_s), data)
+
+    def rx_reads(self, link, reads: list[tuple[bytes, float]]) -> None:
+        if reads and self._ready(link):
+            self._owner._write(b"".join(encode_record(RX, _ns(mono), data, self.stream)
+                                        for data, mono in reads))
+
+    def tx(self, link, mono_s: float, data: bytes) -> None:
+        if self._ready(link):
+            self._record(TX, _ns(mono_s), data)
+
+    def status(self, link, status) -> None:
+        mono_ns = self._events.stamp(status, time.monotonic_ns())
+        payload = self._events.event(link, status, mono_ns)
+        if payload is None:
+            return
+        opened = getattr(status.state, "value", "") == "open"
+        if not opened and not self._owner._writer.started:
+            return  # ports that never opened leave no capture behind
+        if opened:
+            self._joined = True  # opened while recorded: its "open" says it
+        if self._ready(link, joined=False):
+            self._record(EVENT, mono_ns, payload)
+
+    def gap(self, link, gap) -> None:
+        self._events.gap(gap, time.monotonic_ns())
+
+    def modem(self, link, line: str, on: bool) -> None:
+        if self._ready(link):
+            self._record(EVENT, time.monotonic_ns(),
+                         event_payload("modem", line=line, on=bool(on)))
+
+    def marker(self, text: str = "") -> bool:
+        return self._owner._begin() and self._record(
+            EVENT, time.monotonic_ns(), event_payload("marker", text=str(text)))
 
 
 @dataclass

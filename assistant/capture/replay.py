@@ -109,10 +109,19 @@ class Player:
     """
 
     def __init__(self, path: str | os.PathLike, *, speed: float = 1.0, loop: bool = False,
-                 start_s: float = 0.0, hold_at_end: bool = False) -> None:
+                 start_s: float = 0.0, hold_at_end: bool = False,
+                 stream: int | None = None) -> None:
         _check_speed(speed)
         self.path = os.fspath(path)
-        self._scan = Capture(self.path)  # raises CaptureError in one line
+        # ``stream``: which port of a capture of several (``streams(path)``); one is played
+        self._scan = Capture(self.path, stream)  # raises CaptureError in one line
+        if self._scan.multi and stream is None:
+            listed = ", ".join(f"?stream={s['id']} ({s['port'] or s['name']})"
+                               for s in self._scan.streams)
+            self._scan.close()
+            raise ReplayError(f"'{self.path}' holds {len(self._scan.streams)} ports; replay "
+                              f"one at a time: {listed}")
+        self.stream = stream
         self.header = self._scan.header
         self._mono0 = self._scan.mono0
         self._wall0 = self._scan.wall0
@@ -374,7 +383,7 @@ class Player:
         (EVENT, the event)) for the port lost or back."""
         if pos is None:
             return
-        reader = Capture(self.path)
+        reader = Capture(self.path, self.stream)
         try:
             for index in reader.chunks(pos):
                 data = index.data
@@ -479,7 +488,7 @@ def _check_speed(speed: float) -> None:
 # -- the URL ----------------------------------------------------------------------------------
 
 SCHEME = "replay"
-PARAMETERS = ("speed", "loop", "start", "player", "hold")
+PARAMETERS = ("speed", "loop", "start", "player", "hold", "stream")
 
 
 @dataclass(frozen=True)
@@ -490,6 +499,7 @@ class ReplayUrl:
     start: float = 0.0
     player: int | None = None
     hold: bool = False
+    stream: int | None = None  # which port of a capture of several
 
 
 def parse_replay_url(url: str) -> ReplayUrl:
@@ -512,18 +522,22 @@ def parse_replay_url(url: str) -> ReplayUrl:
     for name, text in pairs:
         key = name.lower()
         if key not in PARAMETERS:
-            raise ReplayError(f"replay:// has no parameter {name!r}; parameters: speed, loop, start")
+            raise ReplayError(f"replay:// has no parameter {name!r}; parameters: speed, loop, "
+                              f"start, stream")
         if key in values:
             raise ReplayError(f"replay:// parameter {key} is given twice")
         if key in ("loop", "hold"):
             if text.lower() not in ("0", "1", "true", "false", "yes", "no", "on", "off"):
                 raise ReplayError(f"replay:// parameter {key} must be 0 or 1, got {text!r}")
             values[key] = text.lower() in ("1", "true", "yes", "on")
-        elif key == "player":
+        elif key in ("player", "stream"):
             try:
                 values[key] = int(text)
             except ValueError:
-                raise ReplayError(f"replay:// parameter player must be a number, got {text!r}") from None
+                values[key] = -1
+            if values[key] < 0:
+                raise ReplayError(f"replay:// parameter {key} must be a whole number from 0, "
+                                  f"got {text!r}") from None
         else:
             try:
                 value = float(text)
@@ -558,13 +572,41 @@ def open_player(url: str) -> Player:
         return player
     try:
         return Player(spec.path, speed=spec.speed, loop=spec.loop, start_s=spec.start,
-                      hold_at_end=spec.hold)
+                      hold_at_end=spec.hold, stream=spec.stream)
     except ReplayError:
         raise
     except CaptureError as e:
         raise ReplayError(f"cannot replay: {e}") from None
 
 
-__all__ = ["GapSpan", "Marker", "Player", "ReplayEnded", "ReplayError", "ReplayUrl",
+@dataclass(frozen=True)
+class ReplayStream:
+    """One port of a capture: ``id`` (Player's ``stream``), ``name`` (short, unique in the
+    file), the port it was, its model and line settings, and the ``replay://`` URL that
+    plays it alone."""
+
+    id: int
+    name: str
+    port: str
+    model: str | None
+    line: dict | None
+    url: str
+
+
+def streams(path: str | os.PathLike) -> list[ReplayStream]:
+    """The ports a capture holds, each replayed on its own (``Player(path, stream=s.id)``, or
+    a link on ``s.url``): one for a capture of one port, whose URL is the plain one.  Raises
+    CaptureError in one line."""
+    path = os.fspath(path)
+    with Capture(path) as cap:
+        quoted = urllib.parse.quote(path)
+        return [ReplayStream(s["id"], s["name"], s.get("port") or "",
+                             s.get("model") if isinstance(s.get("model"), str) else None,
+                             s.get("line") if isinstance(s.get("line"), dict) else None,
+                             f"{SCHEME}://{quoted}" + (f"?stream={s['id']}" if cap.multi else ""))
+                for s in cap.streams]
+
+
+__all__ = ["GapSpan", "Marker", "Player", "ReplayStream", "streams", "ReplayEnded", "ReplayError", "ReplayUrl",
            "ReplayWriteRefused", "Replayed", "open_player", "parse_replay_url", "replay_source",
            "sent_kind"]
