@@ -77,6 +77,10 @@ def add_parser(subparsers: argparse._SubParsersAction,
     where.add_argument("--tcp", type=_port, metavar="PORT",
                        help="serve on a TCP port (0 = any free port); open it as "
                             "socket://127.0.0.1:PORT")
+    p.add_argument("--count", type=_count, default=1, metavar="N",
+                   help=f"serve N chassis at once (1 to {MAX_COUNT}), one per line printed: N "
+                        "ptys, or N TCP ports (from PORT on, or N free ones for 0); each its "
+                        "own chassis, seeds SEED, SEED+1, ...; --link PATH makes PATH1, PATH2, ...")
     p.add_argument("--link", metavar="PATH",
                    help="with --pty: also make PATH a symlink to the pty (removed on exit)")
     p.add_argument("--host", default="127.0.0.1",
@@ -115,6 +119,19 @@ def _option_message(e: SimConfigError) -> str:
     return str(e).replace(e.setting, "--" + e.setting.replace("_", "-"), 1)
 
 
+MAX_COUNT = 32
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"takes a whole number, got {text!r}") from None
+    if not 1 <= n <= MAX_COUNT:
+        raise argparse.ArgumentTypeError(f"serves 1 to {MAX_COUNT} chassis, got {n}")
+    return n
+
+
 def _port(text: str) -> int:
     try:
         port = int(text)
@@ -148,6 +165,9 @@ def run_sim(args: argparse.Namespace, out: TextIO, stdin: TextIO | None = None, 
         raise ValueError("--pty needs a POSIX system (Linux, macOS); on Windows use --tcp PORT "
                          "and open socket://127.0.0.1:PORT")
     stop = stop if stop is not None else threading.Event()
+    count = getattr(args, "count", 1) or 1
+    if count > 1:
+        return _run_several(args, config, count, out, stop)
     recording = _SimRecording(getattr(args, "record", None), config)
 
     def announce(where: str) -> None:
@@ -168,6 +188,69 @@ def run_sim(args: argparse.Namespace, out: TextIO, stdin: TextIO | None = None, 
         recording.close()
     from ..exit_status import OUTPUT_FAILED
     return 0 if recording.error is None else OUTPUT_FAILED  # a full disk, said when it happened
+
+
+def _run_several(args: argparse.Namespace, config: SimConfig, count: int, out: TextIO,
+                 stop: threading.Event) -> int:
+    """``sim --count N``: N chassis, each served in its own thread as ``sim`` serves one;
+    the N places to connect are printed one per line, in order, once all of them are ready.
+    A server that cannot start stops the others and is said in one line (ValueError)."""
+    if getattr(args, "record", None) is not None:
+        raise ValueError("--record records one chassis; with --count, record on the host side "
+                         "(monitor PORT PORT ... --record FILE holds every port)")
+    import dataclasses
+    configs = [dataclasses.replace(config, seed=config.seed + i) for i in range(count)]
+    ready: list[str | None] = [None] * count
+    failed: list[BaseException] = []
+    changed = threading.Condition()
+
+    def serve(i: int) -> None:
+        def on_ready(where: str) -> None:
+            with changed:
+                ready[i] = where
+                changed.notify_all()
+        try:
+            if args.pty:
+                serve_pty(configs[i], link=f"{args.link}{i + 1}" if args.link else None,
+                          on_ready=on_ready, stop=stop)
+            else:
+                serve_tcp(configs[i], args.tcp + i if args.tcp else 0, host=args.host,
+                          on_ready=on_ready, stop=stop)
+        except Exception as e:  # noqa: BLE001 - said by the main thread, in one line
+            with changed:
+                failed.append(e)
+                changed.notify_all()
+
+    threads = [threading.Thread(target=serve, args=(i,), name=f"sim {i + 1}", daemon=True)
+               for i in range(count)]
+    try:
+        with _stop_on_termination(stop):
+            for t in threads:
+                t.start()
+            with changed:
+                while not failed and not all(ready) and not stop.is_set():
+                    changed.wait(0.2)
+            if failed:
+                stop.set()
+                raise ValueError(str(failed[0]))
+            if not stop.is_set():
+                for where in ready:
+                    print(where, file=out, flush=True)
+                for i, where in enumerate(ready):
+                    print(f"simulated chassis {i + 1} {format_sim_url(configs[i])} on {where}"
+                          + ("; Ctrl+C stops them all" if i == count - 1 else ""),
+                          file=sys.stderr, flush=True)
+            while not stop.is_set() and all(t.is_alive() for t in threads):
+                stop.wait(0.2)
+            if failed:
+                raise ValueError(str(failed[0]))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        stop.set()
+        for t in threads:
+            t.join(5.0)
+    return 0
 
 
 class _SimRecording:

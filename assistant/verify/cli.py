@@ -55,7 +55,11 @@ def add_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:
                     "status 0 all pass (warnings allowed), 1 a check failed, 2 bad input, 3 the "
                     "port could not be opened or went away (the run is incomplete), 4 a report "
                     "could not be written.  Zero is sent on every way out.")
-    p.add_argument("port", metavar="PORT", help="a device path, COM port or URL (sim://diff)")
+    p.add_argument("ports", metavar="PORT", nargs="+",
+                   help="a device path, COM port or URL (sim://diff); several ports are "
+                        "verified at once, each on its own (one report per port: the --json, "
+                        "--html, --junit and --capture files get the port's name before their "
+                        "suffix), then a summary; the exit status is the worst of them")
     p.add_argument("--setup", choices=("bench", "stand", "floor"), required=True,
                    help="bench: no motion; stand: wheels off the ground; floor: room to move")
     p.add_argument("--model", choices=MODELS,
@@ -116,9 +120,10 @@ def _model_and_scale(args: argparse.Namespace) -> tuple[str, str, float]:
 class _Progress:
     """Check lines on stdout, waits as a bar on stderr (a terminal) or one line (otherwise)."""
 
-    def __init__(self, out: TextIO, lang: str) -> None:
+    def __init__(self, out: TextIO, lang: str, tag: str = "") -> None:
         self.out, self.lang = out, lang
-        self.tty = sys.stderr.isatty()
+        self.tag = f"{tag}: " if tag else ""
+        self.tty = sys.stderr.isatty() and not tag  # several runs: no bar for each
         self._bar_open = False
 
     def __call__(self, event) -> None:
@@ -139,7 +144,7 @@ class _Progress:
         what = event.what.get(self.lang)
         if not self.tty:
             if event.done_s == 0 and not event.finished:
-                print(f"{PROG}: {what} (up to {event.total_s:.0f} s)", file=sys.stderr)
+                print(f"{PROG}: {self.tag}{what} (up to {event.total_s:.0f} s)", file=sys.stderr)
             return
         if event.finished:
             self._clear()
@@ -183,6 +188,116 @@ def _ask(prompt: str) -> str:
 
 
 def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
+    ports = list(getattr(args, "ports", None) or [args.port])
+    if len(ports) > 1:
+        return _verify_ports(args, ports, out, stdin)
+    args.port = ports[0]
+    return _verify_one(args, out, stdin)
+
+
+# The exit status of several runs: the worst of theirs, in this order (the README's table):
+# a signal, Ctrl-C, a port that failed, a report not written, a check that failed.
+def _severity(code: int) -> int:
+    if code > SIGNALLED and code != EXIT_INTERRUPTED:
+        return 7
+    return {0: 0, EXIT_FAILED: 1, EXIT_USAGE: 2, OUTPUT_FAILED: 3, EXIT_PORT: 4,
+            EXIT_INTERRUPTED: 6}.get(code, 5)
+
+
+def _per_port(path: str | None, name: str) -> str | None:
+    """``report.json`` -> ``report.NAME.json``: each port's own file."""
+    if path is None:
+        return None
+    stem, ext = os.path.splitext(path)
+    return f"{stem}.{name}{ext}"
+
+
+def _verify_ports(args: argparse.Namespace, ports: list[str], out: TextIO,
+                  stdin: TextIO) -> int:
+    """``verify PORT PORT ...``: each port verified in its own thread, with its own link,
+    evidence and runner (nothing is shared but the motion confirmation, asked once); each
+    port's check lines are printed together when its run ends, then one summary line per
+    port.  Ctrl-C ends every run (zero sent on each)."""
+    import copy
+    import io
+    from ..capture.format import stream_names
+    from ..link import install_exit_guards
+    from ..messages import Both
+    names = stream_names(ports)
+    runs = []
+    for port, name in zip(ports, names):
+        one = copy.copy(args)
+        one.port = port
+        for key in ("json", "html", "junit", "capture"):
+            setattr(one, key, _per_port(getattr(args, key), name))
+        runs.append(one)
+    # every report path is checked before any port is opened
+    check_outputs([(f"--{key} ({one.port})", getattr(one, key)) for one in runs
+                   for key in ("json", "html", "junit", "capture")],
+                  inputs=(("--firmware", args.firmware),))
+    if args.setup in ("stand", "floor") and not args.yes:
+        interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
+        if interactive:
+            answer = _ask(PROMPTS[args.setup].get(args.lang)).strip().lower()
+            if answer in ("y", "yes", "是"):
+                for one in runs:
+                    one.yes, one.confirmed_by = True, "prompt"
+            else:
+                print(f"{PROG}: not confirmed: motion checks are n/a", file=sys.stderr)
+        else:
+            print(f"{PROG}: no --yes and no terminal to ask: motion checks are n/a",
+                  file=sys.stderr)
+    install_exit_guards()
+    cancel = threading.Event()
+    runners: list = []
+    codes: list[int | None] = [None] * len(runs)
+    texts = [io.StringIO() for _ in runs]
+    lock = threading.Lock()
+
+    def verify(i: int) -> None:
+        try:
+            codes[i] = _verify_one(runs[i], texts[i], None, cancel=cancel, on_runner=runners.append,
+                                   tag=names[i])
+        except VerifyUsageError as e:
+            print(f"{PROG}: error: {runs[i].port}: {e}", file=sys.stderr)
+            codes[i] = EXIT_USAGE
+        with lock:  # the port's report as one block, as soon as it is done
+            out.write(f"== {runs[i].port} ==\n{texts[i].getvalue()}")
+            out.flush()
+
+    threads = [threading.Thread(target=verify, args=(i,), name=f"verify {p}", daemon=True)
+               for i, p in enumerate(ports)]
+    try:
+        for t in threads:
+            t.start()
+        while any(t.is_alive() for t in threads):
+            for t in threads:
+                t.join(0.2)  # short waits: Ctrl-C is taken in this thread
+    except KeyboardInterrupt:
+        cancel.set()
+        for runner in list(runners):
+            runner.interrupted = True
+            runner.abort(Both("interrupted (Ctrl-C)", "被中断（Ctrl-C）"))
+        for t in threads:
+            t.join(30.0)
+    done = [EXIT_INTERRUPTED if c is None else c for c in codes]
+    for one, text, code in zip(runs, texts, done):
+        last = text.getvalue().rstrip("\n").rsplit("\n", 1)[-1]
+        verdict = last.split(":", 1)[0] if last.split(":", 1)[0] in VERDICT_HEADS.values() \
+            else "NO REPORT"
+        out.write(f"{one.port}: {verdict} (exit status {code})\n")
+    worst = max(done, key=_severity)
+    out.write(f"{len(ports)} ports: {sum(c == 0 for c in done)} passed; exit status {worst}, "
+              f"the worst of them\n")
+    out.flush()
+    return worst
+
+
+def _verify_one(args: argparse.Namespace, out: TextIO, stdin: TextIO | None, *,
+                cancel: threading.Event | None = None, on_runner=None, tag: str = "") -> int:
+    """One port's run.  ``cancel``/``on_runner``/``tag``: a run beside others (its thread
+    not the main one): Ctrl-C reaches it through ``cancel`` and the runner ``on_runner`` got;
+    its waits are said on stderr with ``tag``, never as a bar."""
     from .. import __version__
     from ..capture.cli import finish_recording, start_recording
     from ..link import LineSettings, Link, LinkListener, LinkState, install_exit_guards
@@ -205,7 +320,9 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
     interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
     confirmed_by = ""
     if args.setup in ("stand", "floor"):
-        if args.yes:
+        if getattr(args, "confirmed_by", ""):  # several ports: asked once for all of them
+            confirmed_by = args.confirmed_by
+        elif args.yes:
             confirmed_by = "--yes"
         elif interactive:
             answer = _ask(PROMPTS[args.setup].get(args.lang)).strip().lower()
@@ -278,9 +395,15 @@ def cmd_verify(args: argparse.Namespace, out: TextIO, stdin: TextIO) -> int:
               f"{'' if model_source != 'unknown' else ': unknown'})", file=sys.stderr)
         if args.boot:
             print(f"{PROG}: switch the chassis on now", file=sys.stderr)
-        runner = Runner(link, evidence, plan, on_event=_Progress(out, args.lang),
+        runner = Runner(link, evidence, plan, on_event=_Progress(out, args.lang, tag),
                         operator=_Operator(args.lang) if interactive else None)
         runner_box[0] = runner
+        if on_runner is not None:
+            on_runner(runner)
+        if cancel is not None and cancel.is_set():
+            from ..messages import Both
+            runner.interrupted = True
+            runner.abort(Both("interrupted (Ctrl-C)", "被中断（Ctrl-C）"))
         if lost.is_set():
             runner.abort("the port went away")
         if suspended:
