@@ -565,12 +565,26 @@ class _PortReporter(_Reporter):
                  lock: threading.Lock) -> None:
         super().__init__(out, as_json, lang)
         self.port, self.tag, self._lock = port, f"[{name}]", lock
+        self.away = False  # lost and not back (yet): the port's trouble at the end
 
     def _emit(self, obj: dict, text: str) -> None:
         line = json.dumps({"port": self.port, **obj}) if self.as_json else f"{self.tag} {text}"
         with self._lock:
             self.out.write(line + "\n")
             self.out.flush()
+
+    # the states and notices on stderr, a whole line at a time too (print writes the text
+    # and its newline apart: two ports' lines ran into one another)
+    def on_status(self, status) -> None:
+        from .link import LinkState
+        if status.state in (LinkState.LOST, LinkState.OPEN):
+            self.away = status.state == LinkState.LOST
+        with self._lock:
+            super().on_status(status)
+
+    def on_notice(self, text: str) -> None:
+        with self._lock:
+            super().on_notice(text)
 
 
 # Which port's trouble the exit status says when several ports had some: a port that could
@@ -584,7 +598,7 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
     or a termination signal closes them all, each with its stop frame.  Then one summary per
     port; the exit status is the worst of the ports' (_WORST)."""
     from .capture.format import stream_names
-    from .link import Link, LinkState, install_exit_guards
+    from .link import Link, install_exit_guards
     from .link.safety import Terminated
     if args.log is not None:
         raise UsageError("--log takes one port; give each port its own monitor for a text log")
@@ -601,13 +615,8 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
         reporters.append(reporter)
     from .capture.cli import finish_recording, start_streams_recording
     recorder = start_streams_recording(args.record, links)
-    statuses: list = [None] * len(links)
-
-    def serve(i: int) -> None:
-        statuses[i] = links[i].run(args.duration)
-
-    threads = [threading.Thread(target=serve, args=(i,), name=f"monitor {ports[i]}", daemon=True)
-               for i in range(len(links))]
+    threads = [threading.Thread(target=link.run, args=(args.duration,), daemon=True,
+                                name=f"monitor {port}") for link, port in zip(links, ports)]
     terminated = None
     try:
         for t in threads:
@@ -626,8 +635,8 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
             t.join(5.0)
         record_failed = finish_recording(recorder)  # said when it happened
     codes = []
-    for link, reporter, status, port in zip(links, reporters, statuses, ports):
-        status = status or link.status
+    for link, reporter, port in zip(links, reporters, ports):
+        status = link.status  # as the loop left it (closed)
         if status.failure:
             codes.append(open_failed(status.failure))
             continue
@@ -643,11 +652,10 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
             if terminated is None:
                 raise
             _silence_stdout()
-        lost = status.state == LinkState.CLOSED and status.reason.startswith("the port went away")
         cut = getattr(link.end_of_stream, "truncation", "")
         if cut:
             print(f"{PROG}: error: {port}: {cut} (replayed)", file=sys.stderr)
-        codes.append(EXIT_LINK if lost else EXIT_USAGE if cut else 0)
+        codes.append(EXIT_LINK if reporter.away else EXIT_USAGE if cut else 0)
     if terminated is not None:
         return SIGNALLED + terminated
     if record_failed:

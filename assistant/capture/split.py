@@ -112,8 +112,7 @@ def _merge(writer, parts: list[tuple[str, str, dict]], header: dict, version: st
             channels = {cid: writer.register_channel(f"/{name}{c.topic}", c.message_encoding,
                                                      schemas.get(c.schema_id, 0), c.metadata)
                         for cid, c in summary.channels.items()}
-            streams.append(((m.log_time, i, channels[m.channel_id], m) for i, (_, _, m)
-                            in enumerate(reader.iter_messages(log_time_order=True))))
+            streams.append(_renumbered(reader, channels))
         seq = 0
         for _, _, channel, m in heapq.merge(*streams, key=lambda x: (x[0], x[1])):
             writer.add_message(channel, m.log_time, m.data, m.publish_time, seq & 0xFFFFFFFF)
@@ -125,6 +124,12 @@ def _merge(writer, parts: list[tuple[str, str, dict]], header: dict, version: st
     finally:
         for f in files:
             f.close()
+
+
+def _renumbered(reader, channels: dict[int, int]):
+    """A one-port file's messages in log-time order, each with its channel in the output."""
+    for i, (_, _, m) in enumerate(reader.iter_messages(log_time_order=True)):
+        yield m.log_time, i, channels[m.channel_id], m
 
 
 def _text_values(header: dict) -> dict[str, str]:
