@@ -333,7 +333,9 @@ def test_a_cut_off_last_record_is_tolerated_and_said(tmp_path):
 @pytest.mark.parametrize("content, words", [
     (b"\x7b\x00\x00 just bytes", "is not a wheeltec capture"),
     (b"", "is empty"),
-    (b'{"format": "wheeltec-capture", "version": "2.0"}\n', "newer than this program reads"),
+    (b'{"format": "wheeltec-capture", "version": "3.0"}\n', "newer than this program reads"),
+    # 2.0 is several ports (capture/format.py): its header must list them
+    (b'{"format": "wheeltec-capture", "version": "2.0"}\n', "streams are not a list"),
     (b'{"format": "wheeltec-capture", "version": "1.0"', "header line never ends"),
     (b'{"format": "wheeltec-capture", "version": "1.0", oops}\n', "not valid JSON"),
 ])

@@ -8,6 +8,7 @@ import csv
 import hashlib
 import json
 import os
+import pathlib
 import shutil
 import struct
 
@@ -93,7 +94,7 @@ def test_one_stream_reads_as_a_capture_of_its_own(two):
 
 def test_a_record_of_a_stream_the_header_does_not_list_is_damage(two, tmp_path):
     bad = tmp_path / "bad.wtcap"
-    data = bytearray(open(two, "rb").read())
+    data = bytearray(pathlib.Path(two).read_bytes())
     at = data.index(b"\n") + 1
     data[at] = EVENT | 5 << 2  # stream 5 of 2
     bad.write_bytes(bytes(data))
@@ -154,7 +155,7 @@ def test_pcap_export_writes_a_file_per_port(two, tmp_path):
     result = export(two, "pcap", str(tmp_path / "out.pcap"))
     assert result.paths == [str(tmp_path / "out.ttyUSB0.pcap"), str(tmp_path / "out.ttyUSB1.pcap")]
     for s, path in enumerate(result.paths):
-        data = open(path, "rb").read()
+        data = pathlib.Path(path).read_bytes()
         pos, rx = 24, bytearray()
         while pos < len(data):
             _, _, incl, _ = struct.unpack_from("<IIII", data, pos)
@@ -221,7 +222,7 @@ def test_a_one_port_capture_exports_byte_for_byte_as_the_writers_do(to, tmp_path
         [os.path.basename(p) for p in direct.paths] and through.paths
 
     def digest(paths):
-        return [hashlib.sha256(open(p, "rb").read()).hexdigest() for p in paths]
+        return [hashlib.sha256(pathlib.Path(p).read_bytes()).hexdigest() for p in paths]
     assert digest(through.paths) == digest(direct.paths)
     assert through.frames == direct.frames and through.reads == direct.reads
 
@@ -233,7 +234,7 @@ def test_one_port_is_still_written_as_format_1(tmp_path):
     code, _, err = run_cli("monitor", "sim://diff?rate=50", "--duration", "0.3",
                            "--record", str(path))
     assert code == 0, err
-    head = open(path, "rb").readline()
+    head = path.read_bytes().split(b"\n", 1)[0]
     assert json.loads(head)["version"] == "1.0" and b"streams" not in head
     with open(path, "rb") as f:
         f.readline()

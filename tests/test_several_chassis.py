@@ -94,6 +94,8 @@ class Monitor:
                 self.proc.wait()
         for t in self._readers:
             t.join(5)
+        self.proc.stdout.close()
+        self.proc.stderr.close()
         return code
 
 
