@@ -933,6 +933,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--file", metavar="PATH",
                    help="a binary capture to decode ('-' for binary bytes on standard input)")
     d.add_argument("--json", action="store_true", help="one JSON object per line")
+    d.add_argument("--stream", type=int, metavar="N",
+                   help="of a capture of several ports: decode port N (0, 1, ...)")
     d.add_argument("--commands", action="store_true",
                    help="decode PC-to-chassis command frames instead of chassis traffic")
     d.add_argument("--brief", action="store_true", help="one line per event, no explanations")

@@ -250,3 +250,14 @@ def test_port_names_are_short_unique_and_safe():
     assert port_name("replay:///tmp/run.wtcap?stream=1") == "run_1"
     assert stream_names(["sim://diff", "sim://diff?rate=5", "/dev/ttyS0"]) == \
         ["sim_diff", "sim_diff_2", "ttyS0"]
+
+
+def test_decode_of_a_capture_of_several_ports_takes_one(two):
+    from cli_run import run_cli
+    code, _, err = run_cli("decode", "--file", two, "--json")
+    assert code == 2 and "holds 2 ports; decode one at a time: --stream 0" in err
+    code, out, err = run_cli("decode", "--file", two, "--json", "--stream", "1")
+    assert code == 0, err
+    vx = [round(json.loads(line)["vx"] * 1000) for line in out.splitlines()
+          if json.loads(line).get("kind") == "uplink"]
+    assert vx == [1000 + k + 1 for k in range(N)]

@@ -116,10 +116,16 @@ def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
     from ..traffic import event_json
     from ..protocol.annotate import clock_text, render_summary
     from .decode import EventLines, GapLine, decoded_events
+    stream = getattr(args, "stream", None)
     try:
-        cap = Capture(args.file)
+        cap = Capture(args.file, stream)
     except CaptureError as e:
         raise CaptureInputError(str(e)) from None
+    if cap.multi and stream is None:  # two ports' bytes are not one stream to parse
+        listed = ", ".join(f"--stream {s['id']} ({s['port'] or s['name']})" for s in cap.streams)
+        cap.close()
+        raise CaptureInputError(f"'{args.file}' holds {len(cap.streams)} ports; decode one at "
+                                f"a time: {listed}")
     parser = StreamParser(DOWNLINK_SPECS if args.commands else UPLINK_SPECS)
     lines = EventLines(args.json, args.lang, not args.brief, clock_text, event_json)
     with cap:
