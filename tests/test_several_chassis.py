@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import queue
 import signal
 import subprocess
 import sys
@@ -155,7 +154,7 @@ def test_monitor_counts_every_frame_on_every_port(peers, tmp_path):
     with open_capture(record) as cap:
         assert cap.header["version"] == "2.0"
         assert [s["port"] for s in cap.streams] == ports
-    for i, peer in enumerate(peers):
+    for i in range(len(peers)):
         with open_capture(record, i) as one:
             rx = b"".join(r.data for r in one.records() if r.kind == 1)
         assert rx == b"".join(uplink(vx=k + 1) for k in range(FRAMES))
@@ -190,6 +189,32 @@ def test_a_pulled_port_leaves_the_others_counting(peers):
         assert mon.summary(port)["frames"]["uplink"] >= before[ports.index(port)] + 50
     # the pulled one: what it got before the cable went, nothing after
     assert mon.summary(ports[0])["frames"]["uplink"] == len(mon.frames(ports[0])) < before[0] + 5
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGINT, 0), (signal.SIGTERM, 128 + 15)],
+                         ids=["ctrl-c", "sigterm"])
+@pytest.mark.parametrize("peers", [2], indirect=True)
+def test_ctrl_c_closes_every_port_with_its_stop_frame(peers, sig, status):
+    from peers import Streaming
+    from wire import STOP_COMMAND
+    ports = [p.device for p in peers]
+    mon = Monitor(*ports, "--json")
+    streams = [Streaming(p, uplink(vx=3), period=0.01) for p in peers]
+    try:
+        mon.wait(lambda: all(mon.opened(d) for d in ports), what="every port open")
+        for s in streams:
+            s.start()
+        mon.wait(lambda: all(len(mon.frames(d)) >= 10 for d in ports), what="frames on all")
+        mon.proc.send_signal(sig)
+        code = mon.finish()
+    finally:
+        for s in streams:
+            s.stop()
+        mon.finish()
+    assert code == status, mon.errors
+    for peer in peers:  # the last bytes on each wire: the stop frame
+        assert peer.read_for(0.3).endswith(STOP_COMMAND)
+    assert all(mon.summary(d)["frames"]["uplink"] >= 10 for d in ports)
 
 
 def test_text_lines_carry_a_short_port_tag():

@@ -607,6 +607,6 @@ def streams(path: str | os.PathLike) -> list[ReplayStream]:
                 for s in cap.streams]
 
 
-__all__ = ["GapSpan", "Marker", "Player", "ReplayStream", "streams", "ReplayEnded", "ReplayError", "ReplayUrl",
-           "ReplayWriteRefused", "Replayed", "open_player", "parse_replay_url", "replay_source",
-           "sent_kind"]
+__all__ = ["GapSpan", "Marker", "Player", "ReplayEnded", "ReplayError", "ReplayStream",
+           "ReplayUrl", "ReplayWriteRefused", "Replayed", "open_player", "parse_replay_url",
+           "replay_source", "sent_kind", "streams"]
