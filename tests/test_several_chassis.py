@@ -311,3 +311,11 @@ def test_verify_of_two_ports_takes_the_port_failure_as_worst(tmp_path):
                              "--setup", "bench")
     assert code == 3, (out, err)
     assert "exit status 3, the worst of them" in out
+
+
+def test_verify_of_two_ports_with_a_bad_url_says_it_in_one_line():
+    from cli_run import run_cli
+    code, out, err = run_cli("verify", "sim://diff", "sim://diff?nonsense=1", "--setup", "bench")
+    assert code == 2, (out, err)
+    assert "Traceback" not in err and "sim://diff?nonsense=1" in err
+    assert "sim://diff: PASS (exit status 0)" in out

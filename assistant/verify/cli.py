@@ -237,16 +237,17 @@ def _verify_ports(args: argparse.Namespace, ports: list[str], out: TextIO,
                   inputs=(("--firmware", args.firmware),))
     if args.setup in ("stand", "floor") and not args.yes:
         interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
+        confirmed = ""
         if interactive:
             answer = _ask(PROMPTS[args.setup].get(args.lang)).strip().lower()
-            if answer in ("y", "yes", "是"):
-                for one in runs:
-                    one.yes, one.confirmed_by = True, "prompt"
-            else:
+            confirmed = "prompt" if answer in ("y", "yes", "是") else ""
+            if not confirmed:
                 print(f"{PROG}: not confirmed: motion checks are n/a", file=sys.stderr)
         else:
             print(f"{PROG}: no --yes and no terminal to ask: motion checks are n/a",
                   file=sys.stderr)
+        for one in runs:  # decided once for every port: each run does not ask again
+            one.confirmed_by = confirmed
     install_exit_guards()
     cancel = threading.Event()
     runners: list = []
@@ -258,7 +259,7 @@ def _verify_ports(args: argparse.Namespace, ports: list[str], out: TextIO,
         try:
             codes[i] = _verify_one(runs[i], texts[i], None, cancel=cancel, on_runner=runners.append,
                                    tag=names[i])
-        except VerifyUsageError as e:
+        except ValueError as e:  # a VerifyUsageError, a sim:// URL's: bad input, one line
             print(f"{PROG}: error: {runs[i].port}: {e}", file=sys.stderr)
             codes[i] = EXIT_USAGE
         with lock:  # the port's report as one block, as soon as it is done
@@ -320,7 +321,7 @@ def _verify_one(args: argparse.Namespace, out: TextIO, stdin: TextIO | None, *,
     interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
     confirmed_by = ""
     if args.setup in ("stand", "floor"):
-        if getattr(args, "confirmed_by", ""):  # several ports: asked once for all of them
+        if getattr(args, "confirmed_by", None) is not None:  # several ports: asked once
             confirmed_by = args.confirmed_by
         elif args.yes:
             confirmed_by = "--yes"
