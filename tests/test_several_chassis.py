@@ -319,3 +319,30 @@ def test_verify_of_two_ports_with_a_bad_url_says_it_in_one_line():
     assert code == 2, (out, err)
     assert "Traceback" not in err and "sim://diff?nonsense=1" in err
     assert "sim://diff: PASS (exit status 0)" in out
+
+
+def test_ctrl_c_ends_every_verify_run_with_zero_on_each_wire():
+    from pty_chassis import Chassis
+    from wire import STOP_COMMAND
+    with Chassis() as a, Chassis() as b:
+        proc = subprocess.Popen([sys.executable, "-m", "assistant", "verify", a.path, b.path,
+                                 "--setup", "stand", "--yes", "--model", "diff"], cwd=ROOT,
+                                env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
+        try:
+            # both are driving (a velocity frame that is not zero reached each) when Ctrl-C comes
+            for c in (a, b):
+                c.wait_sent(lambda sent: any(sent[i:i + 11] != STOP_COMMAND and sent[i] == 0x7B
+                                             and any(sent[i + 3:i + 9])
+                                             for i in range(0, max(0, len(sent) - 10))))
+            proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+        for c in (a, b):
+            c.wait_sent(lambda sent: sent.endswith(STOP_COMMAND), timeout=5)
+    assert proc.returncode == 130, (out, err)
+    assert out.count(": INCOMPLETE (exit status 130)") == 2
+    assert "exit status 130, the worst of them" in out
