@@ -116,10 +116,16 @@ def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
     from ..traffic import event_json
     from ..protocol.annotate import clock_text, render_summary
     from .decode import EventLines, GapLine, decoded_events
+    stream = getattr(args, "stream", None)
     try:
-        cap = Capture(args.file)
+        cap = Capture(args.file, stream)
     except CaptureError as e:
         raise CaptureInputError(str(e)) from None
+    if cap.multi and stream is None:  # two ports' bytes are not one stream to parse
+        listed = ", ".join(f"--stream {s['id']} ({s['port'] or s['name']})" for s in cap.streams)
+        cap.close()
+        raise CaptureInputError(f"'{args.file}' holds {len(cap.streams)} ports; decode one at "
+                                f"a time: {listed}")
     parser = StreamParser(DOWNLINK_SPECS if args.commands else UPLINK_SPECS)
     lines = EventLines(args.json, args.lang, not args.brief, clock_text, event_json)
     with cap:
@@ -143,3 +149,20 @@ def decode_capture(args: argparse.Namespace, out: TextIO) -> int:
 
 def _emit(out: TextIO, args: argparse.Namespace, obj: dict, text: str) -> None:
     out.write((json.dumps(obj) if args.json else text) + "\n")
+
+
+def start_streams_recording(path: str | None, links: list,
+                            report: Callable[[str], None] | None = None):
+    """``--record FILE`` of several links: one capture with a stream per link (format 2.0);
+    CaptureInputError when the file cannot be made (or is a capture one of them replays)."""
+    if path is None:
+        return None
+    if path == "":
+        raise CaptureInputError("--record needs a file name")
+    from .recorder import StreamsRecorder
+    say = report or (lambda text: print(f"{PROG}: error: {text}", file=sys.stderr))
+    sources = [s for s in (replay_source(link.settings.url) for link in links) if s]
+    try:
+        return StreamsRecorder(path, links, on_error=say, inputs=sources)
+    except CaptureError as e:
+        raise CaptureInputError(str(e)) from None
