@@ -78,6 +78,11 @@ class Session:
         live readout shows, known without the series catching up."""
         return self._newest.get(name)
 
+    def adopt(self, name: str, frame: NewestFrame) -> None:
+        """``frame`` is this chassis's newest of type ``name`` though another port brought it
+        (the same board's second port: USART1's 0x7C frames beside USART3's status)."""
+        self._newest[name] = frame
+
     def new_link(self, baud: int) -> None:
         """A port is being opened: counts, plots and the path start again; the log goes on
         (what the last port said stays readable above)."""

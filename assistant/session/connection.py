@@ -14,7 +14,7 @@ from typing import Protocol
 
 from ..link.core import Traffic
 from ..protocol.codec import decode
-from ..protocol.fields import UPLINK
+from ..protocol.fields import RECHARGE, UPLINK
 from . import NewestFrame, Session
 from .drive import Mismatch, ModelCheck
 from .outgoing import Outgoing
@@ -43,10 +43,32 @@ class Connection:
         self._model_check = ModelCheck()
         self._model_checked: NewestFrame | None = None
         self._ingest_listeners: list[Callable[[list[Traffic]], object]] = []
+        # The chassis this port is the second port of (None: its own): see ``pair``.
+        self.primary: Connection | None = None
+        self._handed: NewestFrame | None = None
 
     def on_ingest(self, listener: Callable[[list[Traffic]], object]) -> None:
         """``listener(items)`` hears every batch the session takes (the health badges)."""
         self._ingest_listeners.append(listener)
+
+    def pair(self, primary: "Connection | None") -> None:
+        """This port is ``primary``'s chassis's second port (one C50X board talks on USART3 and
+        on USART1, the charger's 0x7C frames on the second): every 0x7C frame it brings is
+        also that chassis's newest (its Modes page shows it).  None: its own chassis again."""
+        if primary is self:
+            raise ValueError("a port cannot be its own second port")
+        self.primary = primary
+        self._handed = None
+        self._hand_over()
+
+    def _hand_over(self) -> None:
+        primary = self.primary
+        if primary is None:
+            return
+        frame = self.session.newest(RECHARGE.name)
+        if frame is not None and frame is not self._handed:
+            self._handed = frame
+            primary.session.adopt(RECHARGE.name, frame)
 
     def new_link(self, baud: int) -> None:
         """A port is being opened at ``baud``: counts start again, the pace is counted afresh."""
@@ -75,6 +97,8 @@ class Connection:
                 session.ingest(items)
                 for listener in listeners:
                     listener(items)
+                if self.primary is not None:
+                    self._hand_over()
             more = inbox.backlog > 0
             if more:
                 # A flood: each step brings the series its own share, not the 32 reads'

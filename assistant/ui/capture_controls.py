@@ -376,6 +376,9 @@ class CaptureControls(QObject):
         self._marker_count = 0
         self._jobs: list[Task] = []
         self._busy: QProgressBar | None = None
+        # A window of several ports names each port's files after it ("-ttyUSB0"): each
+        # port records a capture of its own (see with_port_tag); '' with one port.
+        self.port_tag: Callable[[], str] = lambda: ""
 
         self.record_bar = RecordBar(window)
         self.transport_bar = TransportBar(window)
@@ -569,6 +572,14 @@ class CaptureControls(QObject):
             self._say(lambda: self.tr("Recordings go to %1").replace("%1", folder))
 
     @Slot()
+    def with_port_tag(self, name: str) -> str:
+        """``name`` with the port's tag before its extension, when the window has several."""
+        tag = self.port_tag()
+        if not tag:
+            return name
+        base, ext = os.path.splitext(name)
+        return f"{base}-{tag}{ext}"
+
     def toggle_recording(self) -> None:
         if self._recorder is not None:
             self.stop_recording()
@@ -589,7 +600,7 @@ class CaptureControls(QObject):
         folder = self.folder()
         try:
             os.makedirs(folder, exist_ok=True)
-            path = unique_path(folder, capture.default_name())
+            path = unique_path(folder, self.with_port_tag(capture.default_name()))
             recorder = capture.Recorder(path, on_error=self._record_failed.emit,
                                         model=self._recorded_model)
         except (OSError, capture.CaptureError) as e:
@@ -701,7 +712,8 @@ class CaptureControls(QObject):
             return None
         if path is None:
             suggested = os.path.join(self.folder(),
-                                     time.strftime("wheeltec-blackbox-%Y%m%d-%H%M%S.wtcap"))
+                                     self.with_port_tag(time.strftime(
+                                         "wheeltec-blackbox-%Y%m%d-%H%M%S.wtcap")))
             path, _ = QFileDialog.getSaveFileName(self.window, self.tr("Save the last 10 minutes"),
                                                   suggested, self.tr("Captures (*.wtcap)"))
             if not path:

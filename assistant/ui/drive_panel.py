@@ -32,6 +32,7 @@ from __future__ import annotations
 import time
 
 import math
+from typing import Callable
 
 from PySide6.QtCore import QEvent, QObject, QSettings, QSignalBlocker, Qt, QTimer, Signal, Slot
 from PySide6.QtGui import QColor, QFontDatabase, QKeyEvent, QKeySequence, QPalette, QShortcut
@@ -177,6 +178,9 @@ class DrivePanel(Retranslating, QWidget):
         self._filtering = False
         self._locked = False  # a guided check drives: see set_locked
         self._shortcuts: list[QShortcut] = []
+        # A window of several ports sets this: STOP, Space and Esc stop every port (it calls
+        # each panel's stop_everything), and the window owns the Space and Esc shortcuts.
+        self.stop_hook: Callable[[StopCause], None] | None = None
         self._build(key_speed)
         self._apply_stream_options()
         self.retranslate()
@@ -496,8 +500,12 @@ class DrivePanel(Retranslating, QWidget):
     @Slot()
     def stop(self) -> None:
         """Stop now: every pane's repeat and stream ends, zero goes on the wire even when the
-        panel was not driving, and the panel disarms."""
-        self.stop_everything(StopCause.STOP)
+        panel was not driving, and the panel disarms (on every port of the window: see
+        ``stop_hook``)."""
+        self._stop_all(StopCause.STOP)
+
+    def _stop_all(self, cause: StopCause) -> None:
+        (self.stop_hook or self.stop_everything)(cause)
 
     def stop_everything(self, cause: StopCause) -> None:
         """End what every pane sends (see ``Outgoing.stop``), then zero the panel's command;
@@ -648,7 +656,7 @@ class DrivePanel(Retranslating, QWidget):
 
     @qt_override()
     def showEvent(self, event) -> None:
-        if not self._shortcuts and self.window() is not self:
+        if not self._shortcuts and self.window() is not self and self.stop_hook is None:
             for key in (Qt.Key.Key_Space, Qt.Key.Key_Escape):
                 shortcut = QShortcut(QKeySequence(key), self.window())
                 shortcut.setContext(Qt.ShortcutContext.WindowShortcut)
@@ -703,7 +711,7 @@ class DrivePanel(Retranslating, QWidget):
                 if typing and key == Qt.Key.Key_Space:
                     # Stop everything and disarm, but a space typed in the hex box must not
                     # put a raw zero frame on the wire each time (see zero_needed).
-                    self.stop_everything(StopCause.TYPED_SPACE)
+                    self._stop_all(StopCause.TYPED_SPACE)
                 else:
                     self.stop()  # Esc types nothing: in a text box too it is STOP
             return not typing  # in a text box the space is typed too

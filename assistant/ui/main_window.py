@@ -1,54 +1,53 @@
-"""The main window: the port bar on top, the receive pane, the send pane, the status bar.
+"""The main window: a page per port (ui/port_page.py: its port bar, traffic pane, send pane,
+plots, path, modes and its side dock's drive panel, readout and badges, over one
+``PortConnection``), the menus and the status bar.
 
-It holds the port's connection (ui/connection.py: the link controller, the session, the
-outgoing rules, the drain's pace; ``connections`` is the list, ``connection`` the current one)
-and moves data one way: the link's inbox is drained into the session on the window's display
-clock, and the views sample the session on the same clock (ui/display_clock.py: one timer for
-all of them, their turns on one grid).  Nothing here reads per frame, and nothing here touches
-pyserial.
+One port is the window as it always was.  File → Open another port… adds a connection tab per
+port above the pages (hidden while there is one); the tab chosen is the port the window shows
+and the keyboard drives (its tab title marked, the status bar says "Driving: PORT"), and only
+a click on a tab changes it.  STOP, Space and Esc stop every port; closing the window zeroes
+every port; a port lost is said on its own tab while the others run on.
+
+Data moves one way: each link's inbox is drained into its session on the window's display
+clock, and the visible views sample the session on the same clock (ui/display_clock.py: one
+timer for all of them, their turns on one grid).  Nothing here reads per frame, and nothing
+here touches pyserial.
 """
 from __future__ import annotations
 
-import gc
+import re
 
-from PySide6.QtCore import QByteArray, QCoreApplication, QSettings, Qt, Slot
-from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
-from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QSplitter,
-                               QTabWidget, QVBoxLayout, QWidget)
+from PySide6.QtCore import QByteArray, QSettings, Qt, Slot
+from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence, QShortcut
+from PySide6.QtWidgets import (QDockWidget, QHBoxLayout, QLabel, QMainWindow, QMenu,
+                               QMessageBox, QStackedWidget, QTabBar, QToolButton, QVBoxLayout,
+                               QWidget)
 
 from .. import __version__
-from ..chassis_models import model_from_url
-from ..link import LineSettings, LinkState, LinkStatus
-from ..messages import as_text
+from ..link import LinkState
 from ..session import Session
 from ..session.outgoing import Outgoing, StopCause
 from .boundary import qt_override
 from .baud_offer import BaudOffer
-from .capture_controls import CaptureControls
 from .connection import PortConnection
 from .display_clock import DisplayClock
-from .drive_panel import DrivePanel
 from .elided import ElidingStatusBar
-from .health_badges import HealthBadges
 from .hotplug import PortWatcher
-from .link_quality import LinkQuality
-from .port_bar import PortBar
-from .readout import LiveReadout
-from .receive_pane import ReceivePane
+from .port_page import MODES_TAB, PATH_TAB, PLOTS_TAB, PortPage
 from .retranslating import Retranslating
 from .steady import make_steady, set_steady_text
-from .send_pane import SendPane
 from .session_menu import SessionMenu
 from .text_log_controls import TextLogControls
-from .side_dock import DockBody
 from .translation import Translations
 
-PLOTS_TAB, PATH_TAB, MODES_TAB = 1, 2, 3  # the tabs after Traffic, built when first shown
+__all__ = ["MODES_TAB", "PATH_TAB", "PLOTS_TAB", "MainWindow"]
+
 FIRST_SIZE = (1280, 720)  # the window's size at its first start: a 1366×768 laptop holds it
 TITLE_BAR_ALLOWANCE = 48  # px of a screen's height the window manager's frame may take
 # the status bar and link quality: about twice a second is plenty to read (600 ms: on the
 # pane's fast pace, 300 ms, every other turn; 500 ms made wake-ups of its own)
 STATUS_MS = 600
+DRIVEN_MARK = "▶ "  # before the driven port's tab title (the tab bar is shown from 2 ports)
 
 
 class MainWindow(Retranslating, QMainWindow):
@@ -60,80 +59,52 @@ class MainWindow(Retranslating, QMainWindow):
         self.setObjectName("mainWindow")
         self.settings = settings if settings is not None else QSettings()
         self.lang = lang
-        # One timer for every live view of the window (the drain first: it is added first).
+        # One timer for every live view of the window (the first port's drain first).
         self.clock = DisplayClock(self)
-        # One connection per port (one today): its link, session, outgoing rules and drain.
-        self.connections = [PortConnection(self.clock, self)]
         self._owns_watcher = watcher is None
         self.watcher = watcher if watcher is not None else PortWatcher(self)
+        self.pages: list[PortPage] = []
+        self._current = 0  # the page shown and driven
+        self._shut = False
 
-        self.port_bar = PortBar(self.watcher, self)
-        self.receive_pane = ReceivePane(self, settings=self.settings, clock=self.clock)
-        self.connection.pane = self.receive_pane  # the drain keeps the pane's pace
-        self.send_pane = SendPane(self.settings, self, outgoing=self.outgoing)
-        self.splitter = QSplitter(Qt.Orientation.Vertical, objectName="mainSplitter")
-        self.splitter.addWidget(self.receive_pane)
-        self.splitter.addWidget(self.send_pane)
-        self.splitter.setStretchFactor(0, 4)
-        self.splitter.setStretchFactor(1, 1)
-        # The plots and the path are built the first time their tab is shown (or asked for):
-        # pyqtgraph and four plots were a third of the start-up, and a session that only
-        # talks to a chassis never looks at them.  See the plots and odometry_view properties.
-        self._plots = self._odometry_view = None
-        self.tabs = QTabWidget(objectName="mainTabs")
-        self.tabs.addTab(self.splitter, "")
-        self.tabs.addTab(QWidget(objectName="plotsPlaceholder"), "")
-        self.tabs.addTab(QWidget(objectName="pathPlaceholder"), "")
-        self._modes_panel = None  # auto-recharge, docking, lights: see modes_panel
-        self.tabs.addTab(QWidget(objectName="modesPlaceholder"), "")
+        # The connection tabs over the pages, shown once a second port is opened: the tab
+        # chosen is the port shown and driven.
+        self.connection_tabs = QTabBar(objectName="connectionTabs", expanding=False,
+                                       tabsClosable=True)
+        self.connection_tabs.setStyleSheet("QTabBar::tab:selected { font-weight: bold; }")
+        self.add_port_button = QToolButton(objectName="addPortButton", text="+",
+                                           autoRaise=True)
+        self.add_port_button.clicked.connect(lambda: self.add_port())
+        self.tab_row = QWidget(objectName="connectionRow")
+        row = QHBoxLayout(self.tab_row)
+        row.setContentsMargins(0, 0, 0, 0)
+        row.addWidget(self.connection_tabs)
+        row.addWidget(self.add_port_button)
+        row.addStretch(1)
+        self.tab_row.hide()
+        self.stack = QStackedWidget(objectName="portPages")
         central = QWidget(self)
         layout = QVBoxLayout(central)
         layout.setContentsMargins(6, 6, 6, 6)
-        layout.addWidget(self.port_bar)
-        # Record and Marker beside the tabs (in sight on every tab, in room the row has
-        # spare), the replay's transport under them (assistant.capture is imported later)
-        self.capture = CaptureControls(self, self.connection)
-        self.text_log = TextLogControls(self)  # File → Log to text file…
-        # the pane's lines, paused or not, go to the text log (if one runs) at every drain
-        self.connection.drained.append(self.text_log.follow)
-        self.tabs.setCornerWidget(self.capture.record_bar, Qt.Corner.TopRightCorner)
-        layout.addWidget(self.tabs, 1)
-        # under the tabs, as a player's transport: opening a capture does not move the tabs
-        layout.addWidget(self.capture.transport_bar)
+        layout.addWidget(self.tab_row)
+        layout.addWidget(self.stack, 1)
         self.setCentralWidget(central)
 
-        # Drive and link quality sit beside every tab: an engineer drives while watching the
-        # plots, and the Stop button must always be in reach.
-        self.drive_panel = DrivePanel(self.controller, self.settings, self,
-                                      drive=self.connection.drive)
-        self.link_quality = LinkQuality(self)
-        self.readout = LiveReadout(self.session, self, lang=self.lang, clock=self.clock)
-        self.connection.pace_followers += [self.receive_pane.set_live_period,
-                                           self.readout.set_period]
-        self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
-                                   settings=self.settings, clock=self.clock)
-        self.connection.core.on_ingest(self.health.add)  # queued while shown, judged at 2 Hz
-        self.health.turned_red.connect(  # said again in the new language after a switch
-            lambda _why, said=self.health.red_said: self.statusBar().say(said(), 15000))
-        # STOP fixed at the dock's top, the sections scrolling under it, each folding to its
-        # title (remembered): the window fits a 1280×720 screen (see ui/side_dock.py).
-        # (health badges: the verify checks on live telemetry)
-        self.dock_body = DockBody(self.drive_panel.stop_area, (
-            self.drive_panel, self.readout, self.health, self.link_quality), self)
-        for box, key, folded in ((self.drive_panel.axes_box, "velocity", False),
-                                 (self.drive_panel.limits_box, "limits", True),
-                                 (self.readout, "readout", False),
-                                 (self.health, "health", False),
-                                 (self.link_quality, "linkQuality", False)):
-            box.remember(self.settings, key, folded)
+        # The dock beside every tab shows the driven page's STOP, drive panel, readout,
+        # badges and link quality (a port's at a time: a panel hidden is a panel disarmed).
+        self.dock_stack = QStackedWidget(objectName="dockPages")
         self.drive_dock = QDockWidget(self, objectName="driveDock")
-        self.drive_dock.setWidget(self.dock_body)
+        self.drive_dock.setWidget(self.dock_stack)
         self.drive_dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
                                     | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
         self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.drive_dock)
 
         # messages cut in the middle to the room the counters leave (ui/elided.py)
         self.setStatusBar(ElidingStatusBar(self))
+        self.driving_label = QLabel(objectName="status_driving")
+        self.driving_label.setStyleSheet("font-weight: bold;")
+        self.statusBar().addPermanentWidget(self.driving_label)
+        self.driving_label.hide()  # one port: nothing to choose
         self._status_labels = {k: QLabel(objectName=f"status_{k}") for k in
                                ("rate", "bytes", "bad", "stray", "age", "sent")}
         for label in self._status_labels.values():
@@ -141,26 +112,28 @@ class MainWindow(Retranslating, QMainWindow):
             # out at every tick (see ui/steady.py).
             make_steady(label, "0" * 14)
             self.statusBar().addPermanentWidget(label)
+
+        # STOP, Space and Esc stop every port: the window's shortcuts (the panels' own would
+        # be ambiguous with two), an armed panel's key filter calls the same stop_all.
+        self._stop_shortcuts = []
+        for key in (Qt.Key.Key_Space, Qt.Key.Key_Escape):
+            shortcut = QShortcut(QKeySequence(key), self)
+            shortcut.setContext(Qt.ShortcutContext.WindowShortcut)
+            shortcut.activated.connect(lambda: self.stop_all(StopCause.STOP))
+            self._stop_shortcuts.append(shortcut)
+
+        first = self._add_page()
+        # File → Log to text file…: the first port's pane (that port's tab cannot be closed)
+        self.text_log = TextLogControls(first)
+        first.connection.drained.append(self.text_log.follow)
+        first.link_status.connect(self.text_log.link_status)
         self._build_menus()
         self.baud_offer = BaudOffer(self)  # bytes but no frame: offer the baud finder
 
-        # Tools → Verify chassis…: the dialog (and assistant.verify) made when first asked for;
-        # while it runs, its Evidence is fed every traffic item the drain takes.
-        self._verify_dialog = None
         self._status_view = self.clock.add("status", self.update_status, STATUS_MS / 1000)
         self._status_view.start()
-
-        self.controller.status_changed.connect(self._on_link_status)
-        self.controller.notice.connect(self._on_notice)
-        self.watcher.ports_changed.connect(self.controller.ports_changed)  # hotplug: retry now
-        self.port_bar.open_requested.connect(self.open_port)
-        self.port_bar.close_requested.connect(self.close_port)
-        self.port_bar.modem_line_changed.connect(self.controller.set_modem_line)
-        self.send_pane.send_requested.connect(self.controller.send)
-        self.tabs.currentChanged.connect(self._on_tab)
-        # Resuming shows what arrived while paused at once, not at the next frame.
-        self.receive_pane.pause_button.toggled.connect(
-            lambda _on: self.connection.schedule_drain())
+        self.connection_tabs.currentChanged.connect(self._on_connection_tab)
+        self.connection_tabs.tabCloseRequested.connect(self.close_page)
 
         self._restore()
         self.sessions.restore_last()  # the last session used, as it was at the last close
@@ -170,37 +143,260 @@ class MainWindow(Retranslating, QMainWindow):
         if self._owns_watcher:
             self.watcher.start()
 
-    # -- the connections (one today) -------------------------------------------------------
+    # -- the pages, one per port -------------------------------------------------------------
+
+    def _add_page(self) -> PortPage:
+        page = PortPage(self, self.watcher, name=str(len(self.pages)) if self.pages else "")
+        self.pages.append(page)
+        self.stack.addWidget(page)
+        self.dock_stack.addWidget(page.dock_body)
+        index = self.connection_tabs.addTab("")
+        if index == 0:  # the first port's tab stays: the text log and the sessions are its
+            for side in (QTabBar.ButtonPosition.RightSide, QTabBar.ButtonPosition.LeftSide):
+                self.connection_tabs.setTabButton(0, side, None)
+        page.title_changed.connect(self._show_titles)
+        page.link_status.connect(lambda _s, p=page: self._on_page_status(p))
+        scratch = QMenu(page)  # its capture actions, moved into File while it is driven
+        page.capture.add_to_menu(scratch)
+        page.file_actions = scratch.actions()
+        return page
+
+    def add_port(self, url: str | None = None) -> PortPage:
+        """File → Open another port… (or +): a page of its own with its own port bar; shown
+        and driven from now on (the person asked for it).  ``url``: the port bar names it
+        (the person still opens it)."""
+        page = self._add_page()
+        page.restore(self.settings)
+        if url:
+            page.port_bar.select_url(url)
+        page.set_language(self.lang)
+        page.retranslate()
+        self.tab_row.show()
+        self.driving_label.show()
+        self.select_page(len(self.pages) - 1)
+        return page
+
+    @Slot(int)
+    def close_page(self, index: int) -> None:
+        """Close a port's tab: zero first (its link sends zero as it closes), its threads
+        joined, its views off the clock.  The first port's tab stays (close its port with
+        the port bar's Close)."""
+        if index <= 0 or index >= len(self.pages):
+            return
+        page = self.pages.pop(index)
+        for other in self.pages:
+            if other.connection.core.primary is page.connection.core:
+                other.connection.core.pair(None)
+        page.connection.core.pair(None)
+        page.shutdown(StopCause.PORT_CLOSED)
+        blocked = self.connection_tabs.blockSignals(True)
+        self.connection_tabs.removeTab(index)
+        self.connection_tabs.blockSignals(blocked)
+        self.stack.removeWidget(page)
+        self.dock_stack.removeWidget(page.dock_body)
+        page.dock_body.deleteLater()
+        page.deleteLater()
+        if len(self.pages) == 1:
+            self.tab_row.hide()
+            self.driving_label.hide()
+        self.select_page(min(self._current if self._current < index else self._current - 1,
+                             len(self.pages) - 1), force=True)
+
+    def select_page(self, index: int, force: bool = False) -> None:
+        """Show and drive page ``index`` (a click on its tab: the one way it changes).  The
+        page left goes out of sight, its drive panel with it: that stops what its keys drove
+        and disarms it (what its panes stream goes on, and Space still stops it)."""
+        if not 0 <= index < len(self.pages) or (index == self._current and not force):
+            return
+        old = self.page if self._current < len(self.pages) else None
+        if old is not None and old is not self.pages[index]:
+            self._menu_actions(old, False)
+        self._current = index
+        page = self.pages[index]
+        blocked = self.connection_tabs.blockSignals(True)
+        self.connection_tabs.setCurrentIndex(index)
+        self.connection_tabs.blockSignals(blocked)
+        self.stack.setCurrentWidget(page)
+        self.dock_stack.setCurrentWidget(page.dock_body)
+        if hasattr(self, "file_menu"):
+            self._menu_actions(page, True)
+            self._fill_pair_menu()
+        page.connection.schedule_drain()  # the pane shows what came while it was hidden
+        self._show_titles()
+        self.update_status()
+
+    @Slot(int)
+    def _on_connection_tab(self, index: int) -> None:
+        self.select_page(index)
+
+    def _menu_actions(self, page: PortPage, on: bool) -> None:
+        """The driven page's capture actions are File's first (their shortcuts with them)."""
+        for action in page.file_actions:
+            self.file_menu.removeAction(action)
+        if on:
+            self.file_menu.insertActions(self.text_log.action, page.file_actions)
+
+    @property
+    def page(self) -> PortPage:
+        """The page shown and driven."""
+        return self.pages[self._current]
+
+    @property
+    def connections(self) -> list[PortConnection]:
+        return [page.connection for page in self.pages]
+
+    def notice_prefix(self, page: PortPage) -> str:
+        """'PORT: ' before what a port says in the status bar, when there are several."""
+        if len(self.pages) < 2:
+            return ""
+        return (page.port_name() or self.tr("No port")) + ": "
+
+    def port_tag(self, page: PortPage) -> str:
+        """What a port's capture files are named after when there are several ports ('' with
+        one: the names as they always were): its name, safe in a file name."""
+        if len(self.pages) < 2:
+            return ""
+        name = page.port_name() or page.port_bar.current_url() or str(self.pages.index(page))
+        return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_.")
+
+    @Slot()
+    def _show_titles(self) -> None:
+        tabs = self.connection_tabs
+        for i, page in enumerate(self.pages):
+            text = page.title()
+            if i == self._current:
+                text = DRIVEN_MARK + text
+            if tabs.tabText(i) != text:
+                tabs.setTabText(i, text)
+            lost = page.link_state in (LinkState.LOST, LinkState.RECONNECTING)
+            tabs.setTabTextColor(i, Qt.GlobalColor.red if lost else self.palette().windowText()
+                                 .color())
+            tabs.setTabToolTip(i, page.controller.status.url
+                               if page.controller.status is not None else "")
+        name = self.page.port_name() or self.tr("No port")
+        self.driving_label.setText(self.tr("Driving: %1").replace("%1", name))
+
+    def _on_page_status(self, page: PortPage) -> None:
+        if page is self.page:
+            self.update_status()
+
+    # -- the window's names for the driven page (the one page of a one-port window) --------
 
     @property
     def connection(self) -> PortConnection:
-        """The current connection: the port the window's panes show and drive."""
-        return self.connections[0]
+        """The driven connection: the port the window shows and the keyboard drives."""
+        return self.page.connection
 
     @property
     def session(self) -> Session:
-        return self.connection.session
+        return self.page.session
 
     @property
     def controller(self):
-        """The current connection's LinkController."""
-        return self.connection.controller
+        """The driven connection's LinkController."""
+        return self.page.controller
 
     @property
     def outgoing(self) -> Outgoing:
-        return self.connection.outgoing
+        return self.page.outgoing
+
+    port_bar = property(lambda self: self.page.port_bar)
+    receive_pane = property(lambda self: self.page.receive_pane)
+    send_pane = property(lambda self: self.page.send_pane)
+    splitter = property(lambda self: self.page.splitter)
+    tabs = property(lambda self: self.page.tabs)
+    capture = property(lambda self: self.page.capture)
+    drive_panel = property(lambda self: self.page.drive_panel)
+    readout = property(lambda self: self.page.readout)
+    health = property(lambda self: self.page.health)
+    link_quality = property(lambda self: self.page.link_quality)
+    dock_body = property(lambda self: self.page.dock_body)
+    plots = property(lambda self: self.page.plots)
+    odometry_view = property(lambda self: self.page.odometry_view)
+    modes_panel = property(lambda self: self.page.modes_panel)
+    _plots = property(lambda self: self.page._plots)
+    _modes_panel = property(lambda self: self.page._modes_panel)
+    _verify_dialog = property(lambda self: self.page._verify_dialog)
+    verify_evidence = property(lambda self: self.page.verify_evidence)
+
+    def open_port(self, settings, reconnect: bool = True) -> None:
+        self.page.open_port(settings, reconnect)
+
+    def close_port(self) -> None:
+        self.page.close_port()
+
+    def drain(self) -> None:
+        """Move what the driven port's link reported into its session (ui/connection.py)."""
+        self.page.drain()
+
+    def set_verifying(self, evidence) -> None:
+        self.page.set_verifying(evidence)
+
+    # -- one Stop for every port -----------------------------------------------------------
+
+    def stop_all(self, cause: StopCause = StopCause.STOP) -> None:
+        """STOP, Space, Esc: every port's senders end and zero goes last on each wire (the
+        driven port's first: the one a person watches)."""
+        pages = [self.page] + [p for p in self.pages if p is not self.page]
+        errors = []
+        for page in pages:
+            try:
+                page.drive_panel.stop_everything(cause)
+            except Exception as e:  # noqa: BLE001 - one port's failure must not spare the rest
+                errors.append(e)
+        if errors:
+            raise errors[0]
+
+    # -- two ports of one board -------------------------------------------------------------
+
+    def _fill_pair_menu(self) -> None:
+        """File → Second port of: the driven port marked as another tab's chassis's second
+        port (USART1 beside USART3): its 0x7C frames show with that chassis."""
+        menu = self.pair_menu
+        menu.clear()
+        page = self.page
+        core = page.connection.core
+        group = QActionGroup(menu)
+        none = QAction(self.tr("No other port"), menu, checkable=True,
+                       checked=core.primary is None)
+        none.triggered.connect(lambda: self.pair(page, None))
+        group.addAction(none)
+        menu.addAction(none)
+        for other in self.pages:
+            if other is page or other.connection.core.primary is not None:
+                continue
+            action = QAction(other.title(), menu, checkable=True,
+                             checked=core.primary is other.connection.core)
+            action.triggered.connect(lambda _=False, o=other: self.pair(page, o))
+            group.addAction(action)
+            menu.addAction(action)
+        menu.setEnabled(len(self.pages) > 1)
+
+    def pair(self, page: PortPage, primary: PortPage | None) -> None:
+        """``page``'s port is ``primary``'s chassis's second port (None: its own chassis)."""
+        page.connection.core.pair(None if primary is None else primary.connection.core)
+        self._fill_pair_menu()
 
     # -- menus and text --------------------------------------------------------------------
 
     def _build_menus(self) -> None:
         self.file_menu = self.menuBar().addMenu("")
-        self.capture.add_to_menu(self.file_menu)
+        self.file_menu.aboutToShow.connect(self._fill_pair_menu)
         self.text_log.add_to_menu(self.file_menu)
         self.sessions = SessionMenu(self)  # File → Sessions (session/profiles.py)
         self.sessions.add_to_menu(self.file_menu)
+        self.file_menu.addSeparator()
+        self.add_port_action = QAction(self, objectName="addPortAction",
+                                       shortcut=QKeySequence("Ctrl+Shift+O"))
+        self.add_port_action.triggered.connect(lambda: self.add_port())
+        self.file_menu.addAction(self.add_port_action)
+        self.pair_menu = self.file_menu.addMenu("")
+        self.pair_menu.setObjectName("pairMenu")
+        self.file_menu.addSeparator()
         self.quit_action = QAction(self, shortcut=QKeySequence.StandardKey.Quit)
         self.quit_action.triggered.connect(self.close)
         self.file_menu.addAction(self.quit_action)
+        self._menu_actions(self.page, True)
         self.view_menu = self.menuBar().addMenu("")
         self.language_menu = self.view_menu.addMenu("")
         group = QActionGroup(self)
@@ -222,16 +418,22 @@ class MainWindow(Retranslating, QMainWindow):
         self.doctor_action.triggered.connect(self.open_doctor)
         self.help_menu.addAction(self.doctor_action)
         self.help_menu.addAction(self.about_action)
+        self._fill_pair_menu()
 
     def retranslate(self) -> None:
         self.setWindowTitle(self.tr("WHEELTEC Serial Assistant"))
-        self.tabs.setTabText(0, self.tr("Traffic"))
-        self.tabs.setTabText(1, self.tr("Plots"))
-        self.tabs.setTabText(2, self.tr("Path"))
-        self.tabs.setTabText(MODES_TAB, self.tr("Modes"))
         self.drive_dock.setWindowTitle(self.tr("Drive"))
         self.file_menu.setTitle(self.tr("&File"))
         self.quit_action.setText(self.tr("&Quit"))
+        self.add_port_action.setText(self.tr("Open &another port…"))
+        self.add_port_action.setToolTip(self.tr(
+            "Open another port beside this one, in a tab of its own; STOP, Space and Esc stop "
+            "every port"))
+        self.add_port_button.setToolTip(self.add_port_action.toolTip())
+        self.pair_menu.setTitle(self.tr("Second &port of"))
+        self.pair_menu.setToolTip(self.tr(
+            "This port is another tab's chassis's second port (USART1 beside USART3): its "
+            "0x7C frames show with that chassis"))
         self.view_menu.setTitle(self.tr("&View"))
         self.language_menu.setTitle(self.tr("&Language"))
         self.tools_menu.setTitle(self.tr("&Tools"))
@@ -239,10 +441,11 @@ class MainWindow(Retranslating, QMainWindow):
         self.help_menu.setTitle(self.tr("&Help"))
         self.about_action.setText(self.tr("&About"))
         self.doctor_action.setText(self.tr("Why is there no &port?"))
-        self.receive_pane.retranslate()
-        self.capture.retranslate()
+        for page in self.pages:
+            page.retranslate()
         self.text_log.retranslate()
         self.sessions.retranslate()
+        self._fill_pair_menu()
         if hasattr(self, "_status_view"):
             self.update_status()
 
@@ -252,15 +455,8 @@ class MainWindow(Retranslating, QMainWindow):
         if self.translations is not None:
             self.translations.install(lang)
         self.lang = lang
-        self.receive_pane.set_language(lang)
-        self.send_pane.set_language(lang)
-        self.drive_panel.set_language(lang)
-        if self._plots is not None:  # one built later takes the language then
-            self._plots.set_language(lang)
-        self.readout.set_language(lang)
-        self.health.set_language(lang)  # health badges
-        if self._modes_panel is not None:
-            self._modes_panel.set_language(lang)
+        for page in self.pages:
+            page.set_language(lang)
         action = self.language_actions.get(lang)
         if action is not None:
             action.setChecked(True)
@@ -271,54 +467,7 @@ class MainWindow(Retranslating, QMainWindow):
             "<b>WHEELTEC Serial Assistant</b> {version}<br>Decodes, drives and plots WHEELTEC "
             "robot chassis over their serial port.").format(version=__version__))
 
-    # -- the link --------------------------------------------------------------------------
-
-    @Slot(object, bool)
-    def open_port(self, settings: LineSettings, reconnect: bool = True) -> None:
-        self.capture.before_open(settings)  # the black box (and a waiting recording) listen
-        self.send_pane.set_baud(settings.baud)
-        self.connection.open(settings, reconnect=reconnect)  # the old link's words drained first
-
-    @Slot()
-    def close_port(self) -> None:
-        # Every repeat and stream ends first; the link sends zero as it closes, last.
-        self.drive_panel.stop_everything(StopCause.PORT_CLOSED)
-        self.connection.close()
-        self.capture.port_closed()  # a recording of it is complete; a replay is over
-        status = self.controller.status
-        if status is not None and status.state != LinkState.CLOSED:
-            self._on_link_status(LinkStatus(LinkState.CLOSED, status.url, status.device, ""))
-
-    @Slot(object)
-    def _on_link_status(self, status: LinkStatus) -> None:
-        self.port_bar.show_status(status)
-        self.receive_pane.set_link_state(status.state, self.session.log.link_seq)
-        self.send_pane.set_link_open(status.state == LinkState.OPEN)
-        self.health.set_link_open(status.state == LinkState.OPEN)  # else no data: grey
-        self.text_log.link_status(status)  # a lost port is an event line; the log goes on
-        if status.state == LinkState.OPEN:
-            self.settings.setValue("port/lastUrl", status.url)
-            # a port that names its model (sim://mec, a capture's header) sets the drive panel's
-            self.drive_panel.set_port_model(model_from_url(status.url)
-                                            or self.capture.port_model(status.url))
-            self.connection.core.link_opened()
-
-    @Slot(object)
-    def _on_notice(self, text: str) -> None:
-        self.statusBar().say(lambda: as_text(text, QCoreApplication.translate), 8000)
-
-    @Slot()
-    def drain(self) -> None:
-        """Move what the link reported into the session and let the visible views sample
-        (the current connection's drain: see ui/connection.py)."""
-        self.connection.drain()
-
-    def _check_model(self) -> None:
-        """Does what the chassis reports fit the drive panel's model?  Each new status frame
-        once (the status tick), so a moment's noise is not a verdict."""
-        checked = self.connection.core.check_model(self.drive_panel.model.chassis)
-        if checked is not None:
-            self.drive_panel.show_model_mismatch(*checked)
+    # -- the status bar (the driven port's) --------------------------------------------------
 
     def _set_status_text(self, key: str, text: str, style: str = "") -> None:
         label = self._status_labels[key]
@@ -327,12 +476,13 @@ class MainWindow(Retranslating, QMainWindow):
             label.setStyleSheet(style)
 
     def update_status(self) -> None:
-        s = self.session.stats.snapshot()
-        self.drive_panel.set_flag_stop(self.session.flag_stop)
-        self._check_model()
+        page = self.page
+        s = page.session.stats.snapshot()
+        page.drive_panel.set_flag_stop(page.session.flag_stop)
+        page.check_model()
         put = self._set_status_text
         # A closed or lost port has no rate, and the age of its last frame is no warning.
-        status = self.controller.status
+        status = page.controller.status
         live = status is not None and status.state == LinkState.OPEN
         put("rate", self.tr("%1 frames/s").replace("%1", f"{s.frames_per_s:.0f}"
                                                     if live else "–"))
@@ -347,99 +497,22 @@ class MainWindow(Retranslating, QMainWindow):
         stale = live and s.last_frame_age_s is not None and s.last_frame_age_s > 1.0
         put("age", age, "color: #b35900;" if stale else "")
         put("sent", self.tr("sent: %1").replace("%1", str(s.writes)))
-        if self.link_quality.body.isVisible():  # shown and not folded
-            self.link_quality.show_stats(s, live)
+        if page.link_quality.body.isVisible():  # shown and not folded
+            page.link_quality.show_stats(s, live)
         self.baud_offer.observe(s, live)
-
-    # -- the pages built when first shown -------------------------------------------------
-
-    @property
-    def plots(self):
-        """The Plots tab's PlotsPanel; built (and pyqtgraph imported) on first use."""
-        if self._plots is None:
-            from .plots import PlotsPanel
-            self._plots = self._put_page(PLOTS_TAB, PlotsPanel(self.session.telemetry, self,
-                                                               lang=self.lang,
-                                                               clock=self.clock))
-        return self._plots
-
-    @property
-    def odometry_view(self):
-        """The Path tab's OdometryView; built (and pyqtgraph imported) on first use."""
-        if self._odometry_view is None:
-            from .odometry_view import OdometryView
-            self._odometry_view = self._put_page(PATH_TAB,
-                                                 OdometryView(self.session.odometry, self,
-                                                                              clock=self.clock))
-        return self._odometry_view
-
-    @property
-    def modes_panel(self):
-        """The Modes tab (auto-recharge, docking speeds, S-series lights); built on first use."""
-        if self._modes_panel is None:
-            from .modes_panel import ModesPanel
-            self._modes_panel = self._put_page(MODES_TAB, ModesPanel(
-                self.session, self.controller, self.outgoing, self.settings, self,
-                lang=self.lang, clock=self.clock))
-        return self._modes_panel
-
-    def _put_page(self, index: int, page: QWidget) -> QWidget:
-        """Put a built page where its placeholder was, with its tab's text; the current tab
-        stays what it was, and nobody hears of the swap."""
-        placeholder, text = self.tabs.widget(index), self.tabs.tabText(index)
-        current = self.tabs.currentIndex()
-        blocked = self.tabs.blockSignals(True)
-        try:
-            self.tabs.removeTab(index)
-            self.tabs.insertTab(index, page, text)
-            self.tabs.setCurrentIndex(current)
-        finally:
-            self.tabs.blockSignals(blocked)
-        placeholder.deleteLater()
-        # As settle_memory did for the rest of the window: what the page and pyqtgraph made is
-        # put out of the collector's sight, so a full collection does not scan it every time.
-        # (Without a collection first: one over pyqtgraph's new objects would be most of the
-        # stall of the tab's first look; building a page makes little garbage.)
-        gc.freeze()
-        return page
-
-    @Slot(int)
-    def _on_tab(self, index: int) -> None:
-        """Plots and the path redraw at ~30 Hz: feed them that fresh, and only then."""
-        if index == PLOTS_TAB:
-            self.plots  # noqa: B018 (built on first sight)
-        elif index == PATH_TAB:
-            self.odometry_view  # noqa: B018
-        elif index == MODES_TAB:
-            self.modes_panel  # noqa: B018
-        self.connection.series_live = index != 0  # not the Traffic tab: sampled at each drain
-        self.connection.set_pace(live=index in (PLOTS_TAB, PATH_TAB))
 
     # -- the guided check (Tools → Verify chassis…) ---------------------------------------
 
     @Slot()
     def open_verify(self) -> None:
-        """Show the guided check; it (and assistant.verify) is built the first time."""
-        if self._verify_dialog is None:
-            from .verify_dialog import VerifyDialog
-            self._verify_dialog = VerifyDialog(self, self.connection)
-        self._verify_dialog.show()
-        self._verify_dialog.raise_()
-        self._verify_dialog.activateWindow()
+        """Show the driven port's guided check; it (and assistant.verify) is built the first
+        time (one per port: a run on each port at once, one at a time on a port)."""
+        self.page.open_verify()
 
     def open_doctor(self) -> None:
         """Help → Why is there no port?: the port doctor's report (ui/doctor_dialog.py)."""
         from .doctor_dialog import show_doctor
         show_doctor(self)
-
-    @property
-    def verify_evidence(self):
-        """The running guided check's Evidence, or None (see PortConnection.set_verifying)."""
-        return self.connection.verify_evidence
-
-    def set_verifying(self, evidence) -> None:
-        """A guided check starts or ends on the current connection (its set_verifying)."""
-        self.connection.set_verifying(evidence)
 
     # -- settings and closing --------------------------------------------------------------
 
@@ -456,48 +529,38 @@ class MainWindow(Retranslating, QMainWindow):
         dock_state = s.value("window/state")
         if isinstance(dock_state, QByteArray):
             self.restoreState(dock_state)
-        tab = s.value("window/tab")
-        try:
-            self.tabs.setCurrentIndex(int(tab))
-        except (TypeError, ValueError):
-            pass
-        state = s.value("window/splitter")
-        if isinstance(state, QByteArray):
-            self.splitter.restoreState(state)
-        pane_state = s.value("window/receiveSplitter")
-        if isinstance(pane_state, QByteArray):
-            self.receive_pane.splitter.restoreState(pane_state)
-        self.port_bar.restore_state(s)
+        self.pages[0].restore(s)
 
     def save_settings(self) -> None:
         s = self.settings
         s.setValue("window/geometry", self.saveGeometry())
-        s.setValue("window/splitter", self.splitter.saveState())
         s.setValue("window/state", self.saveState())
-        s.setValue("window/tab", self.tabs.currentIndex())
-        s.setValue("window/receiveSplitter", self.receive_pane.splitter.saveState())
         s.setValue("ui/language", self.lang)
-        self.port_bar.save_state(s)
+        self.pages[0].save(s)  # the first port's set-up is the one the next start opens with
         self.sessions.save_on_close()
         s.sync()
 
     def shutdown(self) -> None:
-        """Zero on the wire, threads joined, settings saved.  Safe to call twice."""
-        try:
-            # (a guided check is ended by it too, and its thread joined before the port closes)
-            self.drive_panel.stop_everything(StopCause.WINDOW_CLOSED)  # nothing sends after zero
-            if self._verify_dialog is not None:
-                self._verify_dialog.shutdown()
-        finally:
-            self.controller.close()
-        self.capture.shutdown()  # the recording's file closed, an export finished
+        """Zero on every wire, threads joined, settings saved.  Safe to call twice."""
+        errors = []
+        # zero on every port first (a guided check ended, its thread joined), then each
+        # link closed (it sends zero as it closes)
+        for page in self.pages:
+            try:
+                page.stop_sending(StopCause.WINDOW_CLOSED)
+            except Exception as e:  # noqa: BLE001 - every port is zeroed, whatever one does
+                errors.append(e)
+        for page in self.pages:
+            try:
+                page.shutdown()
+            except Exception as e:  # noqa: BLE001
+                errors.append(e)
         self.text_log.shutdown()
         if self._owns_watcher:
             self.watcher.stop()
-        self.port_bar.shutdown()
         self.clock.stop()
-        for connection in self.connections:
-            connection.shutdown()
+        if errors:
+            raise errors[0]
 
     @qt_override(degrade=lambda self, event: self.shutdown())
     def closeEvent(self, event: QCloseEvent) -> None:
@@ -506,4 +569,3 @@ class MainWindow(Retranslating, QMainWindow):
         finally:
             self.shutdown()  # zero on the wire, whatever saving the settings did
         super().closeEvent(event)
-
