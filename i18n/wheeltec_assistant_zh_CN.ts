@@ -924,20 +924,20 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
         <translation>WHEELTEC 底盘调试助手</translation>
     </message>
     <message>
-        <source>Traffic</source>
-        <translation>数据收发</translation>
+        <source>No port</source>
+        <translation>未打开端口</translation>
     </message>
     <message>
-        <source>Plots</source>
-        <translation>波形</translation>
+        <source>Close this port (zero is sent first)</source>
+        <translation>关闭此端口（先发送零速）</translation>
     </message>
     <message>
-        <source>Path</source>
-        <translation>轨迹</translation>
+        <source>Driving: %1</source>
+        <translation>遥控中：%1</translation>
     </message>
     <message>
-        <source>Modes</source>
-        <translation>模式</translation>
+        <source>No other port</source>
+        <translation>不属于其他端口（独立底盘）</translation>
     </message>
     <message>
         <source>Drive</source>
@@ -950,6 +950,22 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
+    </message>
+    <message>
+        <source>Open &amp;another port…</source>
+        <translation>再打开一个端口(&amp;A)…</translation>
+    </message>
+    <message>
+        <source>Open another port beside this one, in a tab of its own; STOP, Space and Esc stop every port</source>
+        <translation>在独立的标签页中再打开一个端口；STOP、空格和 Esc 会停止所有端口</translation>
+    </message>
+    <message>
+        <source>Second &amp;port of</source>
+        <translation>作为第二端口属于(&amp;P)</translation>
+    </message>
+    <message>
+        <source>This port is another tab&apos;s chassis&apos;s second port (USART1 beside USART3): its 0x7C frames show with that chassis</source>
+        <translation>此端口是另一个标签页中底盘的第二个串口（USART3 旁的 USART1）：它的 0x7C 帧显示在那台底盘上</translation>
     </message>
     <message>
         <source>&amp;View</source>
@@ -1431,6 +1447,33 @@ Off: the sliders and boxes keep their value and the command is re-sent until you
     <message>
         <source>Fix the baud rate first</source>
         <translation>请先修正波特率</translation>
+    </message>
+</context>
+<context>
+    <name>PortPage</name>
+    <message>
+        <source>No port</source>
+        <translation>未打开端口</translation>
+    </message>
+    <message>
+        <source>lost</source>
+        <translation>已断开</translation>
+    </message>
+    <message>
+        <source>Traffic</source>
+        <translation>数据收发</translation>
+    </message>
+    <message>
+        <source>Plots</source>
+        <translation>波形</translation>
+    </message>
+    <message>
+        <source>Path</source>
+        <translation>轨迹</translation>
+    </message>
+    <message>
+        <source>Modes</source>
+        <translation>模式</translation>
     </message>
 </context>
 <context>

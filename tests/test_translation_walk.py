@@ -287,6 +287,30 @@ def test_a_live_switch_to_chinese_leaves_no_english_anywhere(walk, qtbot):
     assert not walk.found, walk.report()
 
 
+def test_with_a_second_port_open_the_chinese_window_has_no_english_either(walk, qtbot):
+    """Issue 23: the connection tabs, 'Driving: …', File → Open another port… and Second
+    port of (filled with the other tab), both pages walked, a notice said on the second."""
+    w = walk.window
+    walk.open_sim()
+    second = w.add_port()
+    second.open_port(LineSettings("sim://mec?timescale=4&recharge=1"), False)
+    qtbot.waitUntil(lambda: second.controller.status is not None
+                    and second.controller.status.state == LinkState.OPEN, timeout=10000)
+    qtbot.waitUntil(lambda: second.session.stats.snapshot().frames >= 20, timeout=10000)
+    walk.repeat_stopped_by(Qt.Key.Key_Space)  # on the second: both ports stopped
+    w.set_language("zh")
+    qtbot.wait(50)  # LanguageChange is posted
+    assert w.driving_label.text().startswith("遥控中：")
+    w.file_menu.aboutToShow.emit()  # Second port of: the other tab listed
+    assert len(w.pair_menu.actions()) == 2
+    walk.look_everywhere("two ports, the second")
+    w.select_page(0)
+    walk.look_everywhere("two ports, the first")
+    w.add_port()  # a third, not yet open: its tab says so in Chinese
+    walk.look(w, "a port not yet open")
+    assert not walk.found, walk.report()
+
+
 def test_every_check_says_its_limit_in_both_languages_and_the_report_keeps_the_english():
     import json
 

@@ -273,6 +273,9 @@ class MainWindow(Retranslating, QMainWindow):
                                  .color())
             tabs.setTabToolTip(i, page.controller.status.url
                                if page.controller.status is not None else "")
+            close = tabs.tabButton(i, QTabBar.ButtonPosition.RightSide)
+            if close is not None:  # (Qt's own 'Close Tab' is not in our catalogue)
+                close.setToolTip(self.tr("Close this port (zero is sent first)"))
         name = self.page.port_name() or self.tr("No port")
         self.driving_label.setText(self.tr("Driving: %1").replace("%1", name))
 
