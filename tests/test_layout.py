@@ -186,3 +186,21 @@ def test_the_verify_dialog_fits_the_screen(qtbot, window):
     assert dialog.height() <= max(room.height() - 48, least.height()), (dialog.size(), room)
     assert dialog.width() <= max(room.width(), least.width()), (dialog.size(), room)
     dialog.close()
+
+
+def test_with_four_ports_the_window_still_fits_1280_by_720(qtbot, window):
+    """Issue 23: the connection tabs and 'Driving: …' take their room; the window does not
+    grow, in either language, with every port open on a chassis of its own."""
+    seen: dict = {}
+    open_sim(qtbot, window, "diff")
+    for model in ("mec", "akm", "omni"):
+        window.add_port()
+        open_sim(qtbot, window, model)
+        assert_fits(window, f"{len(window.pages)} ports, the last {model}", seen)
+    assert window.tab_row.isVisible() and window.driving_label.isVisible()
+    for tab in range(window.tabs.count()):
+        window.tabs.setCurrentIndex(tab)
+        settle(qtbot, 200)
+        assert_fits(window, f"4 ports, tab {tab}", seen)
+    window.select_page(0)
+    assert_fits(window, "4 ports, the first driven", seen)

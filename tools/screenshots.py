@@ -1,5 +1,6 @@
 """The README's screenshots: the window on the simulated chassis, each tab and the Verify
-dialog, at 1280×720 and 1366×768, in English and Chinese, into resources/screenshots/.
+dialog, and the window with a second simulated chassis in a connection tab of its own, at
+1280×720 and 1366×768, in English and Chinese, into resources/screenshots/.
 
     python tools/screenshots.py [--out resources/screenshots] [--sizes 1280x720,1366x768]
 
@@ -25,6 +26,7 @@ sys.path.insert(0, str(ROOT))
 # (tab index, file name part); the Verify dialog is shot after the tabs
 TABS = ((0, "traffic"), (1, "plots"), (2, "path"), (3, "modes"))
 URL = "sim://diff?rate=20"
+SECOND_URL = "sim://mec?rate=20"  # the second port (File → Open another port…)
 
 
 def wait(app, seconds: float) -> None:
@@ -71,6 +73,14 @@ def shoot(app, lang: str, size: tuple[int, int], out: Path) -> list[Path]:
             raise OSError(f"could not write {path}")
         saved.append(path)
         dialog.close()
+        # two chassis: the second port opened beside the first, shown and driven
+        second = window.add_port()
+        second.open_port(LineSettings(SECOND_URL), False)
+        wait(app, 2.5)
+        path = out / f"{name}-two-ports.png"
+        if not window.grab().save(str(path)):
+            raise OSError(f"could not write {path}")
+        saved.append(path)
     finally:
         window.close_port()
         window.close()

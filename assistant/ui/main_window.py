@@ -174,6 +174,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.tab_row.show()
         self.driving_label.show()
         self.select_page(len(self.pages) - 1)
+        page.port_bar.port_combo.setFocus()  # the port picker: choose or type, then Open
         return page
 
     @Slot(int)
