@@ -28,7 +28,6 @@ import select
 import struct
 import subprocess
 import sys
-import threading
 import time
 import tty
 from functools import reduce
@@ -53,6 +52,30 @@ while (now := time.monotonic()) < start + seconds:
         sent += due
     time.sleep(0.005)  # a burst every 5 ms, as a USB bridge delivers them
 print(sent)
+"""
+
+
+READER = r"""
+import json, os, select, sys, time
+fds = [int(v) for v in sys.argv[1].split(",")]
+end = time.monotonic() + float(sys.argv[2])
+zero = bytes.fromhex(sys.argv[3])
+data = {fd: bytearray() for fd in fds}
+seen = {fd: [] for fd in fds}
+while time.monotonic() < end:
+    for fd in select.select(fds, [], [], 0.005)[0]:
+        try:
+            chunk = os.read(fd, 65536)
+        except OSError:
+            continue
+        now = time.monotonic()
+        buf = data[fd]
+        start = max(0, len(buf) - len(zero) + 1)
+        buf += chunk
+        if zero in buf[start:]:
+            seen[fd].append(now)
+        del buf[:max(0, len(buf) - len(zero))]
+print(json.dumps({str(fd): t for fd, t in seen.items()}))
 """
 
 
@@ -202,7 +225,7 @@ def main() -> int:
                               "counted": [p.session.stats.snapshot().frames for p in w.pages]}
 
     # a Stop reaching every wire: every port streaming a command, Space, a zero on each
-    stops = []
+    stops, gui_ms = [], []
     for _ in range(args.stops):
         for i, page in enumerate(w.pages):
             if i == 0:
@@ -219,43 +242,30 @@ def main() -> int:
         panel.axes["X"].spin.setValue(0.2)
         pump(0.4)
         ptys.drain()
-        chunks: dict[int, list[tuple[float, bytes]]] = {m: [] for m in ptys.masters}
-
-        def read(master: int, until: float) -> None:
-            while time.monotonic() < until:
-                if select.select([master], [], [], 0.002)[0]:
-                    try:
-                        chunks[master].append((time.monotonic(), os.read(master, 4096)))
-                    except OSError:
-                        return
-        until = time.monotonic() + 1.2
-        readers = [threading.Thread(target=read, args=(m, until)) for m in ptys.masters]
-        for r in readers:
-            r.start()
-        pump(0.1)
+        # the wires read by a process of its own (threads here would wait for the GIL the
+        # window's threads hold): when each zero frame was complete, by CLOCK_MONOTONIC
+        masters = ptys.masters
+        reader = subprocess.Popen([sys.executable, "-c", READER, ",".join(map(str, masters)),
+                                   "1.5", STOP_COMMAND.hex()], pass_fds=masters,
+                                  stdout=subprocess.PIPE, text=True)
+        pump(0.3)
         t0 = time.monotonic()
         QTest.keyClick(w, Qt.Key.Key_Space)
-        while any(r.is_alive() for r in readers):
-            pump(0.002)
-        for r in readers:
-            r.join()
+        gui_ms.append(1000 * (time.monotonic() - t0))
+        while reader.poll() is None:
+            pump(0.01)
+        zeros = json.loads(reader.stdout.read())
         worst_wire = 0.0
-        for master in ptys.masters:
-            after = bytearray()
-            at = None
-            for t, data in chunks[master]:
-                if t < t0:
-                    continue
-                after += data
-                if STOP_COMMAND in after:
-                    at = t
-                    break
+        for master in masters:
+            at = next((t for t in zeros[str(master)] if t >= t0), None)
             worst_wire = max(worst_wire, float("inf") if at is None else 1000 * (at - t0))
         stops.append(worst_wire)
         pump(0.3)
     stops.sort()
     result["stop_ms"] = {"p50": round(stops[len(stops) // 2], 1), "max": round(stops[-1], 1),
-                         "all": [round(s, 1) for s in stops]}
+                         "all": [round(s, 1) for s in stops],
+                         # of which the window's own work: the key to every port stopped
+                         "gui_max": round(max(gui_ms), 1)}
     w.close()
     ptys.close()
     print(json.dumps(result))

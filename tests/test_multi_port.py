@@ -171,6 +171,26 @@ def test_space_with_two_ports_driving_leaves_zero_last_on_both_wires(qtbot, wind
     assert not first.send_pane.repeat_check.isChecked()
 
 
+def test_a_stop_zeroes_every_link_before_any_ports_panes_are_told(qtbot, window):
+    """The zero goes to every wire first: the panes' work (ending repeats, disarming, the
+    state lines) is a few ms a port, and the last port's zero must not wait for it."""
+    pages = [window.pages[0], window.add_port(), window.add_port()]
+    for page, model in zip(pages, ("diff", "mec", "akm")):
+        open_on(qtbot, page, f"sim://{model}?rate=20")
+        page.controller.set_command(vx=0.2)
+    assert not any(p.controller.link.command.is_zero for p in pages)
+    seen = []
+    for page in pages:
+        told = page.drive_panel.stop_everything
+
+        def record(cause, told=told):
+            seen.append([p.controller.link.command.is_zero for p in pages])
+            told(cause)
+        page.drive_panel.stop_everything = record
+    window.stop_all()
+    assert seen == [[True, True, True]] * 3
+
+
 @posix_only
 def test_the_stop_button_stops_every_port(qtbot, window, peers):
     from test_stop_everything import settled_at_zero, start_repeat

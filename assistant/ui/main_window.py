@@ -342,6 +342,12 @@ class MainWindow(Retranslating, QMainWindow):
         """STOP, Space, Esc: every port's senders end and zero goes last on each wire (the
         driven port's first: the one a person watches)."""
         pages = [self.page] + [p for p in self.pages if p is not self.page]
+        if cause is StopCause.STOP:
+            # Zero on every wire first, before any port's panes are told (their work is
+            # ~3 ms a port here, and the fourth port's zero waited for the other three's);
+            # each port's full stop below ends its senders and puts zero last again.
+            for page in pages:
+                page.controller.stop_motion(resend=True, mode=0)
         errors = []
         for page in pages:
             try:
