@@ -68,7 +68,7 @@ def stop_everything_when_suspended(window):
         @Slot()
         def stop(self) -> None:
             try:
-                window.drive_panel.stop_everything(StopCause.SUSPENDED)
+                window.stop_all(StopCause.SUSPENDED)  # every port's senders end
             finally:
                 self.done.set()
 

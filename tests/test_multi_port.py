@@ -351,3 +351,29 @@ def test_the_second_port_of_one_board_shows_its_charger_on_the_first_chassis(
     modes.refresh()
     shown = modes.charger_values["charge_current"].text()
     assert "1.5" in shown or "1500" in shown, shown
+
+
+@posix_only
+def test_ctrl_z_ends_every_ports_senders_not_the_driven_ones_only(qtbot, window, peers):
+    """The suspension's hook (app.stop_everything_when_suspended) ends what every port sends,
+    so that nothing drives again on any port once the program is continued."""
+    import signal
+    import threading
+
+    from test_stop_everything import start_repeat
+
+    from assistant.app import stop_everything_when_suspended
+    from assistant.link import safety
+    (first, second), (wire1, wire2) = pages_on_ptys(qtbot, window, peers, 2)
+    window.select_page(0)
+    start_repeat(qtbot, window, wire1)  # the first port repeats forward, out of sight
+    window.select_page(1)
+    remove = stop_everything_when_suspended(window)
+    try:
+        hook = threading.Thread(target=safety._run_hooks, args=(0, signal.SIGTSTP))
+        hook.start()
+        qtbot.waitUntil(lambda: not hook.is_alive(), timeout=5000)
+        hook.join()
+    finally:
+        remove()
+    assert not first.send_pane.repeat_check.isChecked() and not first.outgoing.busy
