@@ -377,3 +377,15 @@ def test_ctrl_z_ends_every_ports_senders_not_the_driven_ones_only(qtbot, window,
     finally:
         remove()
     assert not first.send_pane.repeat_check.isChecked() and not first.outgoing.busy
+
+
+def test_what_a_port_says_in_the_status_bar_names_it_when_there_are_several(qtbot, window):
+    first = window.pages[0]
+    open_on(qtbot, first, "sim://diff?rate=20")
+    first.controller.notice.emit("DTR on")
+    assert window.statusBar()._full == "DTR on"  # one port: as it always was
+    second = window.add_port()
+    open_on(qtbot, second, "sim://mec?rate=20")
+    window.select_page(0)
+    second.controller.notice.emit("DTR on")  # said by the port out of sight
+    assert window.statusBar()._full == "sim://mec?rate=20: DTR on"

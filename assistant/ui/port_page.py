@@ -129,8 +129,7 @@ class PortPage(QWidget):
         self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
                                    settings=self.settings, clock=self.clock)
         self.connection.core.on_ingest(self.health.add)  # queued while shown, judged at 2 Hz
-        self.health.turned_red.connect(  # said again in the new language after a switch
-            lambda _why, said=self.health.red_said: self.statusBar().say(said(), 15000))
+        self.health.turned_red.connect(self._say_red)
         # STOP fixed at the dock's top, the sections scrolling under it, each folding to its
         # title (remembered): the window fits a 1280×720 screen (see ui/side_dock.py).
         self.dock_body = DockBody(self.drive_panel.stop_area, (
@@ -261,6 +260,12 @@ class PortPage(QWidget):
     def _on_notice(self, text: str) -> None:
         prefix = self.main_window.notice_prefix(self)
         self.statusBar().say(lambda: prefix + as_text(text, QCoreApplication.translate), 8000)
+
+    def _say_red(self, _why) -> None:
+        """A badge turned red: said in the status bar (again in the new language after a
+        switch), with the port's name when there are several."""
+        said, prefix = self.health.red_said(), self.main_window.notice_prefix(self)
+        self.statusBar().say(lambda: prefix + said(), 15000)
 
     @Slot()
     def drain(self) -> None:
