@@ -74,7 +74,7 @@ def shoot(app, lang: str, size: tuple[int, int], out: Path) -> list[Path]:
         saved.append(path)
         dialog.close()
         # two chassis: the second port opened beside the first, shown and driven
-        second = window.add_port()
+        second = window.add_port(SECOND_URL)  # the port picker names it, as a person would
         second.open_port(LineSettings(SECOND_URL), False)
         wait(app, 2.5)
         path = out / f"{name}-two-ports.png"

@@ -319,6 +319,7 @@ class MainWindow(Retranslating, QMainWindow):
     odometry_view = property(lambda self: self.page.odometry_view)
     modes_panel = property(lambda self: self.page.modes_panel)
     _plots = property(lambda self: self.page._plots)
+    _odometry_view = property(lambda self: self.page._odometry_view)
     _modes_panel = property(lambda self: self.page._modes_panel)
     _verify_dialog = property(lambda self: self.page._verify_dialog)
     verify_evidence = property(lambda self: self.page.verify_evidence)
