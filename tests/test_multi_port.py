@@ -389,3 +389,40 @@ def test_what_a_port_says_in_the_status_bar_names_it_when_there_are_several(qtbo
     window.select_page(0)
     second.controller.notice.emit("DTR on")  # said by the port out of sight
     assert window.statusBar()._full == "sim://mec?rate=20: DTR on"
+
+
+def test_a_capture_of_one_port_replays_in_another_while_the_first_runs_on(qtbot, window,
+                                                                         tmp_path):
+    """Record, replay and the guided check are each port's: the second port's tab replays
+    what the first recorded, the first's port stays open and counting meanwhile."""
+    first = window.pages[0]
+    first.capture.interactive = False
+    first.capture.set_folder(str(tmp_path / "captures"))
+    open_on(qtbot, first, "sim://diff?rate=50")
+    assert first.capture.start_recording()
+    recorder = first.capture.recorder
+    qtbot.waitUntil(lambda: recorder.rx_bytes >= 24 * 30, timeout=10000)
+    first.capture.stop_recording()
+    path = first.capture.last_recording
+    assert path and os.path.exists(path)
+    second = window.add_port()
+    second.capture.interactive = False
+    assert window.capture is second.capture
+    assert second.capture.open_capture(path)
+    qtbot.waitUntil(lambda: frames(second) >= 10, timeout=10000)
+    assert second.controller.status.url.startswith("replay://")
+    assert second.capture.transport_bar.isVisible()
+    assert first.controller.status.state == LinkState.OPEN  # not closed for the replay
+    before = frames(first)
+    qtbot.waitUntil(lambda: frames(first) > before + 10, timeout=10000)
+    # the guided check: one dialog a port, on that port
+    window.open_verify()
+    dialog2 = window._verify_dialog
+    assert dialog2.connection is second.connection
+    qtbot.mouseClick(window.connection_tabs, Qt.MouseButton.LeftButton,
+                     pos=window.connection_tabs.tabRect(0).center())
+    window.open_verify()
+    assert window._verify_dialog is not dialog2
+    assert window._verify_dialog.connection is first.connection
+    for dialog in (dialog2, window._verify_dialog):
+        dialog.close()
