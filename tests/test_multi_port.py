@@ -95,6 +95,11 @@ def test_one_port_shows_no_connection_tabs_and_no_driving_label(window):
     assert not window.tab_row.isVisible()
     assert not window.driving_label.isVisible()
     assert window.add_port_action.text() == "Open &another port…"
+    assert not window.pair_menu.menuAction().isVisible()  # nothing to pair with
+    window.add_port()
+    assert window.pair_menu.menuAction().isVisible()
+    window.close_page(1)
+    assert not window.pair_menu.menuAction().isVisible()
 
 
 # -- several ports --------------------------------------------------------------------------

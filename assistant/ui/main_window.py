@@ -381,7 +381,7 @@ class MainWindow(Retranslating, QMainWindow):
             action.triggered.connect(lambda _=False, o=other: self.pair(page, o))
             group.addAction(action)
             menu.addAction(action)
-        menu.setEnabled(len(self.pages) > 1)
+        menu.menuAction().setVisible(len(self.pages) > 1)  # one port: File as it always was
 
     def pair(self, page: PortPage, primary: PortPage | None) -> None:
         """``page``'s port is ``primary``'s chassis's second port (None: its own chassis)."""
