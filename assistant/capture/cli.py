@@ -12,7 +12,7 @@ from typing import Callable, TextIO
 
 from ..exit_status import OutputFailed
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, StreamParser
-from .export import FORMATS, ExportWriteFailed, export
+from .export import FORMATS, ExportWriteFailed, PcapResult, export
 from .format import Capture, CaptureError, sniff
 from .recorder import Recorder
 from .replay import replay_source
@@ -60,8 +60,11 @@ def run_export(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
         raise CaptureInputError(str(e)) from None
     for path in result.paths:
         out.write(f"wrote {path}\n")
-    what = ", ".join(f"{n} {name}" for name, n in result.frames.items()) or "no frames"
-    out.write(f"{result.reads} reads; {what}\n")
+    if isinstance(result, PcapResult):  # packets, not decoded frames
+        out.write(result.report() + "\n")
+    else:
+        what = ", ".join(f"{n} {name}" for name, n in result.frames.items()) or "no frames"
+        out.write(f"{result.reads} reads; {what}\n")
     trouble = "; ".join(t for t in (result.damage, result.truncated) if t)
     if trouble:  # what could be read was exported; the file is not whole, and that is said
         out.flush()

@@ -478,12 +478,40 @@ _PACKET = np.dtype([("ts_sec", "<u4"), ("ts_usec", "<u4"), ("incl", "<u4"), ("or
                     ("footer", ">u2")])  # the pcap record header, then RTAC's 12 bytes
 
 
-def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
+@dataclass
+class PcapResult(ExportResult):
+    """What a pcap export wrote: a packet per read (RX), per write (TX) and per event."""
+
+    rx: int = 0
+    tx: int = 0
+    events: int = 0
+
+    @property
+    def packets(self) -> int:
+        return self.rx + self.tx + self.events
+
+    def report(self) -> str:
+        return (f"{self.packets} packets: {self.rx} reads, {self.tx} writes, "
+                f"{self.events} events")
+
+
+def pcap_event_payload(event: dict) -> bytes:
+    """The payload of an event's packet: its JSON object, one line of UTF-8 (a marker's
+    Chinese as it is, readable in Wireshark's byte pane)."""
+    return json.dumps(event, ensure_ascii=False, separators=(",", ":")).encode("utf-8")
+
+
+def export_pcap(cap: Capture, out: str | None = None) -> PcapResult:
     """One pcap packet per read and per write (LINKTYPE_RTAC_SERIAL: Wireshark shows each as
-    serial TX or RX with its time and the DTR/RTS lines), plus a data-lost packet where the
-    link was lost and a status-change packet for each DTR/RTS change."""
+    serial TX or RX with its time and the DTR/RTS lines), and one per event of the capture,
+    whose payload is the event's JSON object (``pcap_event_payload``): a DATA_LOST packet
+    where the link was lost, a STATUS_CHANGE packet for every other event (open, close,
+    reconnected, marker, settings, and a DTR/RTS change, whose control-line bits it
+    carries).  The dissector (assistant/wireshark/wheeltec.lua) reads those payloads; other
+    tools see the events as status changes with bytes, apart from the reads and writes
+    (event types 0x02 and 0x01)."""
     path = out or os.path.splitext(cap.path)[0] + ".pcap"
-    result = ExportResult([path])
+    result = PcapResult([path])
     lines = (RTAC_DTR if cap.header.get("dtr") else 0) | (RTAC_RTS if cap.header.get("rts") else 0)
     wall0_us = round(cap.wall0 * 1e6)
     with StagedFiles() as stage:
@@ -495,19 +523,20 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
             keep = kinds != EVENT
             lengths = index.lengths.copy()
             line_bits = np.full(kinds.size, lines, dtype=np.uint8)
+            payloads: dict[int, bytes] = {}  # record -> its event's JSON
             for i in (kinds == EVENT).nonzero()[0].tolist():
                 ev = index.event(i)
+                if not ev:  # damaged: the reader has said so (Capture.damage)
+                    continue
                 name = ev.get("event")
                 if name == "modem" and ev.get("line") in ("dtr", "rts"):
                     bit = RTAC_DTR if ev["line"] == "dtr" else RTAC_RTS
                     lines = (lines | bit) if ev.get("on") else (lines & ~bit)
                     line_bits[i:] = lines
-                    event_type[i], keep[i] = RTAC_STATUS_CHANGE, True
-                elif name == "lost":
-                    event_type[i], keep[i] = RTAC_DATA_LOST, True
-                else:
-                    continue
-                lengths[i] = 0
+                event_type[i] = RTAC_DATA_LOST if name == "lost" else RTAC_STATUS_CHANGE
+                keep[i] = True
+                payloads[i] = pcap_event_payload(ev)
+                lengths[i] = len(payloads[i])
             sel = keep.nonzero()[0]
             n = sel.size
             if n == 0:
@@ -520,12 +549,32 @@ def export_pcap(cap: Capture, out: str | None = None) -> ExportResult:
             hdr["incl"] = hdr["orig"] = lens + 12
             hdr["event"] = event_type[sel]
             hdr["lines"] = line_bits[sel]
-            _write(f, _interleave(hdr, np.frombuffer(index.data, dtype=np.uint8),
-                                  index.starts[sel], lens), path)
-            result.reads += int(((kinds == RX) | (kinds == TX)).sum())
-            result.messages += n
+            _write(f, _packets(hdr, index, sel, lens, payloads), path)
+            result.rx += int((kinds == RX).sum())
+            result.tx += int((kinds == TX).sum())
+            result.events += len(payloads)
+    result.reads = result.rx + result.tx
+    result.messages = result.packets
     result.truncated, result.damage = cap.truncation, cap.damage
     return result
+
+
+def _packets(hdr: np.ndarray, index: RecordIndex, sel: np.ndarray, lens: np.ndarray,
+             payloads: dict[int, bytes]) -> bytes:
+    """The packets of records ``sel``: the reads' and writes' bytes from the chunk, moved by
+    ``_interleave`` a run of them at a time; each event's packet with its JSON between runs."""
+    src = np.frombuffer(index.data, dtype=np.uint8)
+    if not payloads:
+        return _interleave(hdr, src, index.starts[sel], lens)
+    pieces, run = [], 0
+    for j in np.flatnonzero(index.kinds[sel] == EVENT).tolist():
+        if j > run:
+            pieces.append(_interleave(hdr[run:j], src, index.starts[sel[run:j]], lens[run:j]))
+        pieces.append(hdr[j:j + 1].tobytes() + payloads[int(sel[j])])
+        run = j + 1
+    if run < sel.size:
+        pieces.append(_interleave(hdr[run:], src, index.starts[sel[run:]], lens[run:]))
+    return b"".join(pieces)
 
 
 def _interleave(heads: np.ndarray, src: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> bytes:
