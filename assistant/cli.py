@@ -942,6 +942,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_doctor_parser(sub, _ArgParser)
     from .tee.cli import add_parser as add_tee_parser  # watch while ROS drives (issue 25.5)
     add_tee_parser(sub, _ArgParser)
+    from .wireshark.cli import add_parser as add_wireshark_parser  # the dissector (issue 24)
+    add_wireshark_parser(sub, _ArgParser)
     return p
 
 

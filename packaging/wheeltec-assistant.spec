@@ -23,7 +23,8 @@ def files(pattern, dest):
 
 resources = (files("resources/*.rules", "assistant/resources")
              + files("resources/*.desktop", "assistant/resources")
-             + files("resources/icons/*", "assistant/resources/icons"))
+             + files("resources/icons/*", "assistant/resources/icons")
+             + files("wireshark/*.lua", "assistant/wireshark"))  # wireshark-plugin prints it
 translations = files("translations/*.qm", "assistant/translations")
 if not translations:
     print(f"WARNING: no assistant/translations/*.qm: '{NAME}' will only speak English "

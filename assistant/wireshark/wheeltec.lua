@@ -289,6 +289,8 @@ end
 local f_frame = own(ProtoField.string("wheeltec.frame", "Frame",
     base.ASCII, "The field table the frame is read with: uplink, recharge, ultrasonic, command, "
     .. "command_recharge, command_docking, command_lights, command_buzzer, command_raw"))
+local f_direction = own(ProtoField.string("wheeltec.direction", "Direction", base.ASCII,
+    "rx: what the chassis sent (read by the host); tx: what it was sent (written by the host)"))
 local f_offset = own(ProtoField.uint64("wheeltec.offset", "Stream offset", base.DEC, nil, nil,
     "Offset of the first byte in its direction's byte stream (as decode --json and the "
     .. "exports give it)"))
@@ -584,7 +586,7 @@ local function scan(st, out, final)
         if stray_from then
             local data = buf:sub(stray_from, upto - 1)
             local off = base + stray_from - 1
-            out[#out + 1] = {kind = "stray", offset = off, data = data,
+            out[#out + 1] = {kind = "stray", side = st.side, offset = off, data = data,
                              parts = parts_of(st, off, #data)}
             stray_from = nil
         end
@@ -616,7 +618,7 @@ local function scan(st, out, final)
                         x = bxor(x, buf:byte(i))
                     end
                     local actual = buf:byte(p + len - 2)
-                    local frame = {kind = "frame", framing = t, offset = abs,
+                    local frame = {kind = "frame", side = st.side, framing = t, offset = abs,
                                    data = buf:sub(p, p + len - 1), bcc_ok = x == actual,
                                    expected = x, actual = actual, stop = abs + len,
                                    parts = parts_of(st, abs, len)}
@@ -867,6 +869,7 @@ local function add_frame(root, tvb, frame, pkt)
         title = title .. " [" .. tr(W.bad) .. "]"
     end
     local node = root:add(f_frame, range, t.name, title)
+    node:add(f_direction, range, frame.side)
     node:add(f_offset, range, UInt64.new(frame.offset))
     add_from(node, frame, pkt)
     for _, f in ipairs(t.fields) do
@@ -890,6 +893,7 @@ local function add_stray(root, tvb, stray, pkt)
     local text = say("stray", #stray.data, stray.offset)
     local node = root:add(f_stray, range)
     node:set_text(text)
+    node:add(f_direction, range, stray.side)
     node:add(f_offset, range, UInt64.new(stray.offset))
     node:add(f_stray_len, range, #stray.data)
     add_from(node, stray, pkt)
