@@ -88,6 +88,11 @@ def every_frame_and_fault(path: str) -> None:
     w.write(TX, at(130), _command(7, bytes([1, 2, 3, 4, 5, 6, 7])))  # a mode nobody knows
     w.write(TX, at(140), _bad(stop) + b"\x55\xaa" + stop)
     w.write(RX, at(150), _bad(up))
+    # a bad status frame with a bad recharge candidate inside it: one bad frame, not two
+    nested = bytearray(up)
+    nested[2:10] = bytes([0x7C, 1, 2, 3, 4, 5, 0x00, 0x7F])
+    nested[22] = bcc(nested[:22])
+    w.write(RX, at(160), _bad(bytes(nested)))
     w.write(RX, at(200), b"\x00\x7c" + _bad(charge) + b"\xfa\xfc" + up)
     w.event(at(210), "marker", text="wheel slipped 打滑")
     w.write(RX, at(250), up[:12])  # half a frame, then the link is lost: it is stray
@@ -426,6 +431,9 @@ def test_tshark_shows_every_frame_bad_frame_and_stray_byte_our_decoder_finds(eve
     assert {name for name, _, _ in want.bad["rx"].values()} == {"uplink", "recharge",
                                                                   "ultrasonic"}
     assert want.bad["tx"] and want.stray["rx"] and want.stray["tx"]
+    nested = [off for off, (name, _, _) in want.bad["rx"].items() if name == "uplink"
+              and any(o == off + 2 for o in want.bad["rx"])]
+    assert not nested  # the recharge candidate inside the bad frame is part of it
     assert_same(dissected(pdml, _kinds(path)), want)
 
 
