@@ -137,6 +137,83 @@ def test_a_client_that_never_reads_does_not_block_the_server(tmp_path):
     assert vx_of_frames(data)[-1] == pytest.approx(150, abs=5)  # the server kept serving
 
 
+linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="only Linux tells who holds a pty (inotify)")
+
+
+@linux_only
+def test_while_no_client_holds_the_pty_nothing_is_sent_nor_tapped(tmp_path):
+    taps: list[tuple[str, int]] = []
+    said: list[bool] = []
+    changed = threading.Condition()
+
+    def tap(direction: str, data: bytes) -> None:
+        taps.append((direction, len(data)))
+
+    def on_clients(present: bool) -> None:
+        with changed:
+            said.append(present)
+            changed.notify_all()
+
+    with serving(serve_pty, SimConfig(rate=500), tap=tap, on_clients=on_clients) as path:
+        with serial.Serial(path, timeout=1) as port:
+            assert len(vx_of_frames(port.read(48))) == 2
+        with changed:
+            assert changed.wait_for(lambda: said == [True, False], 5.0), said
+            heard = len(taps)  # no write follows the notice in the server's loop
+        time.sleep(0.5)  # 6 kB came due meanwhile, with nobody to hear them
+        assert len(taps) == heard
+        with serial.Serial(path, timeout=1) as port:  # a new client hears fresh frames
+            data = port.read(24 * 3)
+            assert len(vx_of_frames(data)) == 3
+        with changed:
+            assert changed.wait_for(lambda: said == [True, False, True, False], 5.0), said
+    assert len(taps) > heard
+
+
+@linux_only
+def test_sim_record_stops_recording_rx_when_its_client_closes_the_pty(tmp_path):
+    from assistant.capture import EVENT, RX, Capture
+
+    def monitor(pty: str) -> None:  # a process of its own: the exit guards start a thread
+        r = subprocess.run([sys.executable, "-m", "assistant", "monitor", pty, "--duration", "0.3"],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+
+    path = str(tmp_path / "sim.wtcap")
+    proc = subprocess.Popen([sys.executable, "-m", "assistant", "sim", "--pty", "--rate", "200",
+                             "--record", path], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
+
+    def events() -> list[dict]:
+        with Capture(path) as cap:
+            return [r.event for r in cap.records() if r.kind == EVENT]
+
+    try:
+        pty = proc.stdout.readline().strip()
+        monitor(pty)
+        deadline = time.monotonic() + 10
+        while sum(e["event"] == "close" for e in events()) < 1:  # the client's close, said
+            assert time.monotonic() < deadline, events()
+            time.sleep(0.05)
+        time.sleep(0.5)  # 2.4 kB came due with nobody to hear them
+        monitor(pty)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(10)
+        proc.stdout.close()
+    with Capture(path) as cap:
+        records = list(cap.records())
+    marks = [(i, r.event) for i, r in enumerate(records) if r.kind == EVENT]
+    assert [e["event"] for _, e in marks] == ["open", "open", "close", "open", "close", "close"]
+    assert "no client holds the pty" in marks[2][1]["reason"]
+    rx_at = [i for i, r in enumerate(records) if r.kind == RX]
+    # RX only while a client held the pty: between each client's open and its close
+    held = [(marks[1][0], marks[2][0]), (marks[3][0], marks[4][0])]
+    assert rx_at and all(any(lo < i < hi for lo, hi in held) for i in rx_at)
+    assert any(held[1][0] < i < held[1][1] for i in rx_at)  # the second client was heard
+
+
 # -- TCP ----------------------------------------------------------------------------------------
 
 def test_tcp_serves_socket_clients_one_at_a_time_each_on_a_fresh_power_on():

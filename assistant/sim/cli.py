@@ -160,7 +160,7 @@ def run_sim(args: argparse.Namespace, out: TextIO, stdin: TextIO | None = None, 
         with _stop_on_termination(stop):
             if args.pty:
                 serve_pty(config, link=args.link, on_ready=announce, stop=stop,
-                          tap=recording.tap)
+                          tap=recording.tap, on_clients=recording.clients)
             else:
                 serve_tcp(config, args.tcp, host=args.host, on_ready=announce, stop=stop,
                           tap=recording.tap)
@@ -180,6 +180,7 @@ class _SimRecording:
         self.error: str | None = None
         self.tap = None
         self._config = config
+        self._where = ""
         if path is None:
             return
         from ..capture import CaptureError, CaptureWriter  # only when recording
@@ -200,7 +201,23 @@ class _SimRecording:
         from ..capture import make_header
         self.writer.start(make_header(port=where, model=f"sim {self._config.model}",
                                       source="sim", notes=f"served by {format_sim_url(self._config)}"))
+        self._where = where
         self.writer.event(time.monotonic_ns(), "open", url=where)
+
+    def clients(self, present: bool) -> None:
+        """A pty's first client came, or its last went: while none holds it, the server
+        sends nothing, so nothing is recorded; the capture says where (an "open" and a
+        "close", which readers flush their parser at, as at a port's)."""
+        if self.writer is None:
+            return
+        import time
+        if present:
+            self.writer.event(time.monotonic_ns(), "open", url=self._where,
+                              reason="a client opened the pty")
+        else:
+            self.writer.event(time.monotonic_ns(), "close",
+                              reason="no client holds the pty: what the chassis sends is not "
+                                     "recorded until one opens it")
 
     def _tap(self, direction: str, data: bytes) -> None:
         import time

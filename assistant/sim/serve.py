@@ -17,6 +17,7 @@ from typing import Callable
 from ..pathcheck import make_symlink, remove_symlink
 from .chassis import Chassis
 from .config import SimConfig
+from .pty_clients import PtyClients, watch
 
 # The longest a server sleeps between looks at ``stop`` (seconds).
 STOP_POLL = 0.1
@@ -25,6 +26,7 @@ READ_CHUNK = 4096
 
 OnReady = Callable[[str], None]
 Tap = Callable[[str, bytes], None]
+OnClients = Callable[[bool], None]
 
 
 class ServeError(ValueError):
@@ -63,13 +65,18 @@ class _Powered:
 # -- pty --------------------------------------------------------------------------------------
 
 def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | None = None,
-              stop: threading.Event | None = None, tap: Tap | None = None) -> None:
+              stop: threading.Event | None = None, tap: Tap | None = None,
+              on_clients: OnClients | None = None) -> None:
     """Serve the chassis on a new pseudo-terminal; ``on_ready(slave_path)`` is called once it
     can be opened (and ``link``, if given, is a symlink to it).
 
     The chassis is powered on when the server starts and keeps running while clients come and
     go, as a real chassis does when a serial port is closed and reopened.  The server holds the
     slave open itself, so a client closing it causes no EIO storm and its raw settings stay.
+    While no other program holds the slave (Linux: pty_clients), what the chassis sends goes
+    nowhere, as a closed port's driver drops what arrives: it is neither queued for the next
+    client nor tapped; ``on_clients(True/False)`` is told when the first client comes and the
+    last one goes.  Where that cannot be known (not Linux) every byte is written, as before.
     """
     import termios
     import tty
@@ -81,6 +88,7 @@ def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | No
         tty.setraw(slave, termios.TCSANOW)  # no echo, no CR/LF translation, no signals
         os.set_blocking(master, False)
         path = os.ttyname(slave)
+        clients = watch(path)  # before anyone can know the path: no open goes uncounted
         if link:
             make_symlink(path, link, ServeError)
             linked = True
@@ -88,24 +96,39 @@ def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | No
         powered.tap = tap
         if on_ready is not None:
             on_ready(path)
-        _pump_pty(powered, master, slave, stop)
+        _pump_pty(powered, master, slave, stop, clients, on_clients)
     except KeyboardInterrupt:
         pass
     finally:
         if linked:
             remove_symlink(path, link)  # type: ignore[arg-type]
+        if clients is not None:
+            clients.close()
         os.close(master)
         os.close(slave)
 
 
-def _pump_pty(powered: _Powered, master: int, slave: int, stop: threading.Event) -> None:
+def _pump_pty(powered: _Powered, master: int, slave: int, stop: threading.Event,
+              clients: PtyClients | None = None, on_clients: OnClients | None = None) -> None:
     import termios
 
+    held = clients.present if clients is not None else None  # None: cannot tell
+    watched = [master] + ([clients.fd] if clients is not None else [])
     while not stop.is_set():
-        writable = [master] if powered.pending else []
-        readable, _, _ = select.select([master], writable, [], powered.wait_time())
+        writable = [master] if powered.pending and held is not False else []
+        readable, _, _ = select.select(watched, writable, [], powered.wait_time())
+        if clients is not None and clients.fd in readable:
+            clients.update()
+            if clients.present != held:
+                held = clients.present
+                if held is False:  # what the last client left unread, no one will read
+                    termios.tcflush(slave, termios.TCIFLUSH)
+                if held is not None and on_clients is not None:
+                    on_clients(held)
         powered.catch_up()  # what came due is sent after the client's bytes are taken
-        if readable:
+        if held is False:
+            powered.pending.clear()  # nobody holds the pty: the chassis talks to no one
+        if master in readable:
             try:
                 data = os.read(master, READ_CHUNK)
             except BlockingIOError:
