@@ -199,6 +199,10 @@
         <translation>导出失败：%1</translation>
     </message>
     <message>
+        <source>Exported %1 packets to %2</source>
+        <translation>已导出 %1 个数据包到 %2</translation>
+    </message>
+    <message>
         <source>Exported %1 frames to %2</source>
         <translation>已导出 %1 帧到 %2</translation>
     </message>

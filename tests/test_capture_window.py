@@ -312,6 +312,9 @@ def test_the_black_box_exports_to_pcap_through_a_temporary_capture(qtbot, window
     assert done.args[1] is not None, done.args[2]
     with open(out, "rb") as f:
         assert f.read(4) == bytes.fromhex("d4c3b2a1")  # a little-endian pcap
+    # what it wrote: packets (it said "Exported 0 frames", a pcap decoding none)
+    assert done.args[2].startswith(f"Exported {done.args[1].messages} packets to {out}")
+    assert done.args[1].messages >= 5
 
 
 def test_an_export_that_cannot_write_is_said(qtbot, window, tmp_path):

@@ -1001,8 +1001,12 @@ class CaptureControls(QObject):
                 return self.tr("Not exported: %1").replace("%1", _reason(error))
             if error is not None:
                 return self.tr("Export failed: %1").replace("%1", _reason(error))
-            text = self.tr("Exported %1 frames to %2").replace(
-                "%1", str(result.frame_count)).replace("%2", ", ".join(result.paths))
+            if fmt == "pcap":  # a packet per read, write and event: no frames decoded
+                text = self.tr("Exported %1 packets to %2").replace(
+                    "%1", str(result.messages)).replace("%2", ", ".join(result.paths))
+            else:
+                text = self.tr("Exported %1 frames to %2").replace(
+                    "%1", str(result.frame_count)).replace("%2", ", ".join(result.paths))
             if result.damage:
                 text += " — " + self.tr("the file is damaged: %1").replace("%1", result.damage)
             if result.truncated:
