@@ -35,7 +35,8 @@ import assistant.link, assistant.link.core, assistant.link.line, assistant.link.
 import assistant.link.safety, assistant.link.exclusive, assistant.link.lockfile
 import assistant.session, assistant.session.drive, assistant.session.outgoing, assistant.session.modes
 import assistant.traffic, assistant.chassis_models, assistant.url_schemes, assistant.logfile
-import assistant.sim.serve, assistant.sim.cli
+import assistant.sim.serve, assistant.sim.cli, assistant.sim.pty_clients
+import assistant.wireshark, assistant.wireshark.cli, assistant.wireshark.generate
 from assistant.cli import main
 assert main(['decode', '--json', '7B0000000064000000001F7D', '--commands']) == 0
 assert not any(m.split('.')[0] in ('PySide6', 'shiboken6') for m in sys.modules)
@@ -49,7 +50,8 @@ def test_no_module_of_the_protocol_package_names_qt():
     root = pathlib.Path(assistant.__file__).parent
     files = sorted((root / "protocol").glob("*.py")) + sorted((root / "capture").glob("*.py")) \
         + sorted((root / "verify").glob("*.py")) + sorted((root / "doctor").glob("*.py")) \
-        + sorted((root / "tee").glob("*.py")) + [root / "cli.py"]
+        + sorted((root / "tee").glob("*.py")) + sorted((root / "wireshark").glob("*.py")) \
+        + [root / "cli.py"]
     assert len(files) > 3
     for path in files:
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):

@@ -392,7 +392,7 @@ def test_every_event_is_a_packet_whose_payload_is_its_json(every):
     with Capture(path) as cap:
         records = list(cap.records())
     assert len(packets) == len(records)
-    for (ev, lines, payload), rec in zip(packets, records):
+    for (ev, _, payload), rec in zip(packets, records):
         if rec.kind == EVENT:
             assert json.loads(payload.decode("utf-8")) == rec.event
             assert ev == (0x05 if rec.event["event"] == "lost" else 0x00)

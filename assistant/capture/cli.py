@@ -39,7 +39,9 @@ def add_export_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:
                     ".recharge.csv, .ultrasonic.csv, .command.csv), a row per frame, units in "
                     "the column names (pandas, PlotJuggler); mcap = JSON channels /wheeltec/* "
                     "and /serial/raw (Foxglove, PlotJuggler; needs the mcap package); pcap = "
-                    "one packet per read, link type 250 (Wireshark shows RTAC Serial TX/RX).")
+                    "one packet per read, write and event, link type 250 (Wireshark shows RTAC "
+                    "Serial TX/RX; with the dissector of 'wireshark-plugin', every WHEELTEC "
+                    "frame and field).")
     if parser_class is not None and not isinstance(p, parser_class):
         raise TypeError(f"subparsers make {type(p).__name__}, not {parser_class.__name__}")
     p.add_argument("capture", metavar="CAPTURE")

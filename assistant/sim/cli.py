@@ -83,7 +83,8 @@ def add_parser(subparsers: argparse._SubParsersAction,
                    help="with --tcp: the address to listen on (default 127.0.0.1)")
     p.add_argument("--record", metavar="FILE",
                    help="record the traffic to FILE (a .wtcap capture, as the host sees it: "
-                        "what the chassis sent is RX, what it was sent is TX)")
+                        "what the chassis sent is RX, what it was sent is TX; on a pty only "
+                        "while a client holds it open, where the system can tell: Linux)")
     p.set_defaults(run=run_sim)
     return p
 

@@ -339,15 +339,13 @@ wheeltec.experts = {ef_bad_bcc, ef_stray, ef_lost, ef_gap, ef_marker, ef_port, e
 
 -- -- words -------------------------------------------------------------------------------------
 
-local function zh()
-    return wheeltec.prefs.lang == 2
-end
+local use_zh = false -- the language preference, read once per packet (a read costs)
 
 local function tr(t)
     if t == nil then
         return ""
     end
-    return (zh() and t.zh) or t.en
+    return (use_zh and t.zh) or t.en
 end
 
 local W = {
@@ -779,8 +777,8 @@ local function first_pass(tvb, pinfo)
             end
         end
         local name = event.obj and event.obj.event
-        if name == nil and kind == RTAC_LOST then
-            name = "lost" -- an export from before the events had payloads
+        if name == nil and not event.json then -- an export from before events had payloads
+            name = (kind == RTAC_LOST) and "lost" or "modem"
         end
         event.name = name
         if name == "lost" or name == "close" then
@@ -975,11 +973,15 @@ local function add_later(root, tvb, parts)
     end
 end
 
+local rtacser -- Wireshark's dissector of the RTAC header, found on first use
+
 function wheeltec.dissector(tvb, pinfo, tree)
     if tvb:len() < RTAC_HEADER then
         return 0
     end
-    Dissector.get("rtacser"):call(tvb(0, RTAC_HEADER):tvb(), pinfo, tree)
+    rtacser = rtacser or Dissector.get("rtacser")
+    rtacser:call(tvb(0, RTAC_HEADER):tvb(), pinfo, tree)
+    use_zh = wheeltec.prefs.lang == 2
     if not streams then
         wheeltec.init()
     end
