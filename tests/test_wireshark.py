@@ -533,6 +533,11 @@ def test_the_trees_words_in_chinese_with_the_preference(every):
     _, pcap, _, home = every
     out = run_tshark(pcap, home, "-o", "wheeltec.lang:2", "-V", "-Y", "frame.number == 4")
     assert "上行状态帧" in out and "X 轴速度: 0.155 m/s" in out
+    # every word of every packet, the second pass's pointers to split frames included: no
+    # Lua error (run_tshark fails on one), and no English word left where Chinese is said
+    out = run_tshark(pcap, home, "-o", "wheeltec.lang:2", "-2", "-V")
+    assert "属于上行状态帧（偏移 15），见第 4 个分组" in out
+    assert "uplink status frame" not in out and "stray bytes at" not in out
 
 
 @needs_tshark

@@ -359,7 +359,7 @@ local W = {
     reassembled = {en = "WHEELTEC %s (reassembled)", zh = "WHEELTEC %s（重组）"},
     stray_tvb = {en = "WHEELTEC stray bytes", zh = "WHEELTEC 游离字节"},
     part_of = {en = "%d bytes of the %s at offset %d, shown in packet %d",
-               zh = "%d 字节属于偏移 %d 的%s，见第 %d 个分组"},
+               zh = "%d 字节属于%s（偏移 %d），见第 %d 个分组"},
     waiting = {en = "%d bytes wait for the rest of a frame", zh = "%d 字节等待帧的其余部分"},
     quiet = {en = "the line was quiet for more than 0.25 s", zh = "线路静默超过 0.25 s"},
     flush_event = {en = "the link was lost or the port closed", zh = "连接丢失或端口关闭"},
