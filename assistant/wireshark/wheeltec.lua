@@ -354,6 +354,7 @@ local W = {
     bcc_good = {en = "BCC good", zh = "BCC 正确"},
     bcc_bad = {en = "BCC 0x%02X is wrong: the XOR of the bytes before it is 0x%02X",
                zh = "BCC 0x%02X 错误：其前各字节的异或值为 0x%02X"},
+    stray_short = {en = "%d stray", zh = "%d 游离"},
     stray = {en = "%d stray bytes at offset %d (of no frame)",
              zh = "%d 个游离字节，偏移 %d（不属于任何帧）"},
     reassembled = {en = "WHEELTEC %s (reassembled)", zh = "WHEELTEC %s（重组）"},
@@ -896,7 +897,7 @@ local function add_stray(root, tvb, stray, pkt)
     node:add(f_stray_len, range, #stray.data)
     add_from(node, stray, pkt)
     node:add_proto_expert_info(ef_stray, text)
-    return string.format("%d stray", #stray.data)
+    return say("stray_short", #stray.data)
 end
 
 local function event_text(event)
