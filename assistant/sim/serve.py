@@ -84,6 +84,7 @@ def serve_pty(config: SimConfig, link: str | None = None, on_ready: OnReady | No
     stop = stop if stop is not None else threading.Event()
     master, slave = os.openpty()
     linked = False
+    clients: PtyClients | None = None
     try:
         tty.setraw(slave, termios.TCSANOW)  # no echo, no CR/LF translation, no signals
         os.set_blocking(master, False)
