@@ -331,8 +331,11 @@ def test_a_changed_field_table_makes_the_shipped_file_stale(monkeypatch, capsys)
 
 
 def test_the_package_data_ships_the_dissector():
-    text = Path(__file__).resolve().parent.parent.joinpath("pyproject.toml").read_text("utf-8")
-    assert '"assistant.wireshark" = ["wheeltec.lua"]' in text
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+    root = Path(__file__).resolve().parent.parent
+    config = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))
+    assert generate.PLUGIN.name in config["tool"]["setuptools"]["package-data"]["assistant.wireshark"]
+    assert "wireshark/*.lua" in (root / "packaging" / "wheeltec-assistant.spec").read_text("utf-8")
 
 
 # -- wireshark-plugin --------------------------------------------------------------------------
