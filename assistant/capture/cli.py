@@ -12,7 +12,7 @@ from typing import Callable, TextIO
 
 from ..exit_status import OutputFailed
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, StreamParser
-from .export import FORMATS, ExportWriteFailed, export
+from .export import FORMATS, ExportWriteFailed, PcapResult, export
 from .format import Capture, CaptureError, sniff
 from .recorder import Recorder
 from .replay import replay_source
@@ -39,7 +39,9 @@ def add_export_parser(subparsers, parser_class=None) -> argparse.ArgumentParser:
                     ".recharge.csv, .ultrasonic.csv, .command.csv), a row per frame, units in "
                     "the column names (pandas, PlotJuggler); mcap = JSON channels /wheeltec/* "
                     "and /serial/raw (Foxglove, PlotJuggler; needs the mcap package); pcap = "
-                    "one packet per read, link type 250 (Wireshark shows RTAC Serial TX/RX).")
+                    "one packet per read, write and event, link type 250 (Wireshark shows RTAC "
+                    "Serial TX/RX; with the dissector of 'wireshark-plugin', every WHEELTEC "
+                    "frame and field).")
     if parser_class is not None and not isinstance(p, parser_class):
         raise TypeError(f"subparsers make {type(p).__name__}, not {parser_class.__name__}")
     p.add_argument("capture", metavar="CAPTURE")
@@ -60,8 +62,11 @@ def run_export(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
         raise CaptureInputError(str(e)) from None
     for path in result.paths:
         out.write(f"wrote {path}\n")
-    what = ", ".join(f"{n} {name}" for name, n in result.frames.items()) or "no frames"
-    out.write(f"{result.reads} reads; {what}\n")
+    if isinstance(result, PcapResult):  # packets, not decoded frames
+        out.write(result.report() + "\n")
+    else:
+        what = ", ".join(f"{n} {name}" for name, n in result.frames.items()) or "no frames"
+        out.write(f"{result.reads} reads; {what}\n")
     trouble = "; ".join(t for t in (result.damage, result.truncated) if t)
     if trouble:  # what could be read was exported; the file is not whole, and that is said
         out.flush()

@@ -87,7 +87,8 @@ def add_parser(subparsers: argparse._SubParsersAction,
                    help="with --tcp: the address to listen on (default 127.0.0.1)")
     p.add_argument("--record", metavar="FILE",
                    help="record the traffic to FILE (a .wtcap capture, as the host sees it: "
-                        "what the chassis sent is RX, what it was sent is TX)")
+                        "what the chassis sent is RX, what it was sent is TX; on a pty only "
+                        "while a client holds it open, where the system can tell: Linux)")
     p.set_defaults(run=run_sim)
     return p
 
@@ -180,7 +181,7 @@ def run_sim(args: argparse.Namespace, out: TextIO, stdin: TextIO | None = None, 
         with _stop_on_termination(stop):
             if args.pty:
                 serve_pty(config, link=args.link, on_ready=announce, stop=stop,
-                          tap=recording.tap)
+                          tap=recording.tap, on_clients=recording.clients)
             else:
                 serve_tcp(config, args.tcp, host=args.host, on_ready=announce, stop=stop,
                           tap=recording.tap)
@@ -263,6 +264,7 @@ class _SimRecording:
         self.error: str | None = None
         self.tap = None
         self._config = config
+        self._where = ""
         if path is None:
             return
         from ..capture import CaptureError, CaptureWriter  # only when recording
@@ -283,7 +285,23 @@ class _SimRecording:
         from ..capture import make_header
         self.writer.start(make_header(port=where, model=f"sim {self._config.model}",
                                       source="sim", notes=f"served by {format_sim_url(self._config)}"))
+        self._where = where
         self.writer.event(time.monotonic_ns(), "open", url=where)
+
+    def clients(self, present: bool) -> None:
+        """A pty's first client came, or its last went: while none holds it, the server
+        sends nothing, so nothing is recorded; the capture says where (an "open" and a
+        "close", which readers flush their parser at, as at a port's)."""
+        if self.writer is None:
+            return
+        import time
+        if present:
+            self.writer.event(time.monotonic_ns(), "open", url=self._where,
+                              reason="a client opened the pty")
+        else:
+            self.writer.event(time.monotonic_ns(), "close",
+                              reason="no client holds the pty: what the chassis sends is not "
+                                     "recorded until one opens it")
 
     def _tap(self, direction: str, data: bytes) -> None:
         import time
