@@ -30,7 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cli",),
     ("app",),
     ("ui", "url_schemes"),
-    ("verify", "doctor", "tee"),
+    ("verify", "doctor", "tee", "wireshark"),
     ("session",),
     ("link",),
     ("sim",),
