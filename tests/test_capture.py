@@ -183,7 +183,7 @@ def test_the_mcap_read_back_has_every_channel_and_message(session, tmp_path):
     assert counts["/events"] == sum(r.kind == EVENT for r in records) + faults
     assert stats.message_count == sum(counts.values())
     assert json.loads(meta["capture"]["line"])["baud"] == 115200
-    assert set(last_log["/wheeltec/odom"]) == {"t", "offset", "vx", "vy", "vz"}
+    assert set(last_log["/wheeltec/odom"]) == {"vx_m_s", "vy_m_s", "vz_rad_s"}
 
 
 def test_the_pcap_headers_parse_with_struct_alone(session, tmp_path):

@@ -211,7 +211,8 @@ def test_the_csv_export_has_a_file_per_command_layout_and_no_filled_cells(tmp_pa
     assert [(r["offset"], r["mode"], r["vx_m_s"]) for r in velocity] == [
         ("0", "0", "0.1"), ("11", "1", "0.2"), ("77", "0", "0.0")]
     lights = _rows(tmp_path / "c.command_lights.csv")
-    assert list(lights[0]) == ["time_s", "t_rel_s", "offset", "mode", "flag", "r", "g", "b"]
+    assert list(lights[0]) == ["time_s", "t_rel_s", "offset", "mode", "flag", "r", "g", "b",
+                               "bcc"]
     assert [(r["offset"], r["flag"], r["r"], r["g"], r["b"]) for r in lights] == [
         ("22", "1", "255", "0", "0"), ("66", "0", "0", "0", "0")]
     assert lights[0]["time_s"] == "5000.200000"
@@ -226,15 +227,15 @@ def test_the_csv_export_has_a_file_per_command_layout_and_no_filled_cells(tmp_pa
             assert all(v != "" for v in row.values()) and "vx_m_s" not in row
 
 
-def test_a_plain_session_exports_exactly_as_before(tmp_path):
+def test_a_plain_session_exports_as_before_with_the_bcc_beside(tmp_path):
     cap = str(tmp_path / "p.wtcap")
     _capture(cap, [MANUAL_COMMAND, command()])
     _export(cap, "--to", "csv", "-o", str(tmp_path / "p"))
     assert sorted(p.name for p in tmp_path.glob("p.*.csv")) == ["p.command.csv"]
     assert (tmp_path / "p.command.csv").read_text() == (
-        "time_s,t_rel_s,offset,mode,flag,vx_m_s,vy_m_s,vz_rad_s\n"
-        "5000.000000,0.000000,0,0,0,0.1,0.0,0.0\n"
-        "5000.100000,0.100000,11,0,0,0.0,0.0,0.0\n")
+        "time_s,t_rel_s,offset,mode,flag,vx_m_s,vy_m_s,vz_rad_s,bcc\n"  # bcc: issue 24
+        "5000.000000,0.000000,0,0,0,0.1,0.0,0.0,31\n"
+        "5000.100000,0.100000,11,0,0,0.0,0.0,0.0,123\n")
 
 
 def test_the_mcap_export_puts_each_mode_on_its_channel(tmp_path):
@@ -250,16 +251,17 @@ def test_the_mcap_export_puts_each_mode_on_its_channel(tmp_path):
         for schema, channel, message in make_reader(f).iter_messages():
             got.setdefault(channel.topic, []).append(json.loads(message.data))
             schemas[channel.topic] = json.loads(schema.data)
-    strip = [{k: v for k, v in o.items() if k != "t"} for o in got["/wheeltec/cmd"]]
-    assert strip == [{"offset": 0, "mode": 0, "flag": 0, "vx": 0.1, "vy": 0.0, "vz": 0.0},
-                     {"offset": 11, "mode": 1, "flag": 0, "vx": 0.2, "vy": 0.0, "vz": 0.0},
-                     {"offset": 77, "mode": 0, "flag": 0, "vx": 0.0, "vy": 0.0, "vz": 0.0}]
+    velocity = {"vx_m_s": 0.0, "vy_m_s": 0.0, "vz_rad_s": 0.0}
+    assert got["/wheeltec/cmd"] == [{"mode": 0, "flag": 0, **velocity, "vx_m_s": 0.1},
+                                    {"mode": 1, "flag": 0, **velocity, "vx_m_s": 0.2},
+                                    {"mode": 0, "flag": 0, **velocity}]
     lights = got["/wheeltec/cmd/lights"]
     assert [(o["flag"], o["r"], o["g"], o["b"]) for o in lights] == [(1, 255, 0, 0), (0, 0, 0, 0)]
     assert set(lights[0]) == set(schemas["/wheeltec/cmd/lights"]["properties"])
-    assert [(o["dock_vx"], o["dock_vz"]) for o in got["/wheeltec/cmd/docking"]] == [(0.1, 0.2)]
+    assert [(o["dock_vx_m_s"], o["dock_vz_rad_s"]) for o in got["/wheeltec/cmd/docking"]] == [
+        (0.1, 0.2)]
     assert got["/wheeltec/cmd/buzzer"][0]["buzzer"] == 240
-    assert got["/wheeltec/cmd/raw"][0]["byte8"] == 7 and "vx" not in got["/wheeltec/cmd/raw"][0]
+    assert got["/wheeltec/cmd/raw"][0]["byte8"] == 7 and "vx_m_s" not in got["/wheeltec/cmd/raw"][0]
 
 
 def test_a_plain_session_has_no_channels_for_the_other_modes(tmp_path):

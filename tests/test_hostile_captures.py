@@ -226,7 +226,7 @@ def test_mcap_export_of_a_hostile_capture_writes_valid_json(tmp_path, name):
                 if c.topic == "/wheeltec/odom"]
         for _, _channel, m in reader.iter_messages():
             json.loads(m.data)  # every message is JSON (NaN would not be)
-    assert [o["vx"] for o in odom][-3:] == [0.1, 0.2, 0.3]
+    assert [o["vx_m_s"] for o in odom][-3:] == [0.1, 0.2, 0.3]
 
 
 @pytest.mark.parametrize("name", ISSUE_CASES + ["event gap_s as text", "record at mono 2^63",

@@ -54,7 +54,8 @@ import time
 
 import serial
 
-from .export import FORMATS, MCAP_CHANNELS, ExportResult, MissingDependency, export
+from .export import FORMATS, ExportResult, MissingDependency, export
+from .export_mcap import MCAP_CHANNELS
 from .format import (EVENT, FORMAT_NAME, FORMAT_VERSION, RX, SUFFIX, TX, Capture, CaptureError,
                      CaptureWriter, NewerCapture, NotACapture, Record, is_capture_head,
                      make_header, open_capture, sniff)

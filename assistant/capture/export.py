@@ -9,8 +9,8 @@ numpy from per-field tables of each raw value's decimal text (``repr`` of the sa
 """
 from __future__ import annotations
 
-import binascii
-import json
+import csv
+import io
 import os
 import struct
 import threading
@@ -23,6 +23,7 @@ from ..messages import QT_TRANSLATE_NOOP, Message
 from ..protocol import DOWNLINK_SPECS, UPLINK_SPECS, FrameBlock, ParseBatch, StreamParser
 from ..protocol.fields import COMMAND, COMMAND_VARIANTS, Field, FrameSpec, command_mode_spec
 from ..pathcheck import PathError, StagedFiles, check_output
+from .events import EventRow, rows as event_rows
 from .format import EVENT, RX, TX, Capture, CaptureError, Record, RecordIndex
 
 FORMATS = ("csv", "mcap", "pcap")
@@ -66,8 +67,23 @@ def column_name(f: Field) -> str:
     return f"{f.name}_{suffix}"
 
 
+def csv_fields(spec: FrameSpec) -> tuple[Field, ...]:
+    """The fields of a frame type's CSV file: the exported ones, and the BCC where the table
+    does not export it (a command's is derived from its values), so that every frame file
+    has the ``bcc`` column the uplink's has."""
+    fields = spec.exported_fields
+    if any(f.kind == "bcc" for f in fields):
+        return fields
+    return fields + tuple(f for f in spec.fields if f.kind == "bcc")
+
+
 def csv_columns(spec: FrameSpec) -> list[str]:
-    return ["time_s", "t_rel_s", "offset"] + [column_name(f) for f in spec.exported_fields]
+    return ["time_s", "t_rel_s", "offset"] + [column_name(f) for f in csv_fields(spec)]
+
+
+# events.csv: one row per event of the link and the parser (events.py), in time order, with
+# the frame files' time columns so that pandas joins them on time_s (merge_asof)
+EVENT_COLUMNS = ("time_s", "t_rel_s", "kind", "dir", "offset", "bytes", "text")
 
 
 _TABLE_KINDS = {"u8": (0, 256), "i16": (-32768, 65536), "u16": (0, 65536)}
@@ -261,7 +277,14 @@ class Stretch:
     blocks: dict[str, FrameBlock]
     times: dict[str, np.ndarray]  # mono_ns of each frame (the read that completed it)
     batches: list[ParseBatch]  # bad checksums and strays, RX and TX
-    bad_times: list[tuple[int, object]]  # (mono_ns, BadChecksum|Stray), in stream order
+    # (mono_ns, "rx" | "tx", BadChecksum | Stray), by time
+    bad_times: list[tuple[int, str, object]]
+    rx0: int = 0  # the RX stream offset of the stretch's first received byte
+    tx0: int = 0  # and the TX one of its first written byte
+
+    def events(self) -> list[EventRow]:
+        """The link's and the parser's events of the stretch, in time order (events.py)."""
+        return event_rows(self.index, self.rx0, self.bad_times)
 
 
 class _Decoder:
@@ -278,8 +301,9 @@ class _Decoder:
     def stretch(self, index: RecordIndex, final: bool = False) -> Stretch:
         blocks: dict[str, FrameBlock] = {}
         times: dict[str, np.ndarray] = {}
-        others: list[tuple[int, object]] = []
+        others: list[tuple[int, str, object]] = []
         batches = []
+        rx0, tx0 = self.up.offset, self.down.offset
         for side, kind, parser in (("up", RX, self.up), ("down", TX, self.down)):
             sel = index.kinds == kind
             starts, lengths, monos = index.starts[sel], index.lengths[sel], index.mono_ns[sel]
@@ -304,14 +328,17 @@ class _Decoder:
                 for block in split_commands(whole) if len(whole) else ():
                     blocks[block.spec.name] = block
                     times[block.spec.name] = when(block.offsets + block.spec.length - 1)
+            stream = "rx" if kind == RX else "tx"
             for ev in batch.bad + batch.stray:
                 end = ev.offset + len(ev.data) - 1
-                others.append((int(when(np.array([end]))[0]), ev))
+                others.append((int(when(np.array([end]))[0]), stream, ev))
             # keep only the reads that may still hold the start of an undecided frame
             keep = max(0, int(np.searchsorted(read_offs, parser._base, side="right")) - 1)
             self._reads[side] = (read_offs[keep:], read_monos[keep:])
-        others.sort(key=lambda p: (p[0], p[1].offset))
-        return Stretch(index, blocks, times, batches, others)
+        # by time, then as ParseBatch.events orders them (a stray run before the bad frame
+        # it starts with)
+        others.sort(key=lambda p: (p[0], p[1], p[2].offset, p[2].kind != "stray"))
+        return Stretch(index, blocks, times, batches, others, rx0, tx0)
 
 
 def _merge(a: ParseBatch, b: ParseBatch, specs) -> ParseBatch:
@@ -392,17 +419,18 @@ def _csv_prefix(capture_path: str, out: str | None) -> str:
 
 
 def csv_paths(prefix: str) -> list[str]:
-    """Every file a CSV export to ``prefix`` may write, one per frame table."""
+    """Every file a CSV export to ``prefix`` may write: one per frame table, and the events."""
     names = [spec.name for spec in UPLINK_SPECS] + [lay.name for lay in COMMAND_LAYOUTS]
-    return [f"{prefix}.{name}.csv" for name in dict.fromkeys(names)]
+    return [f"{prefix}.{name}.csv" for name in dict.fromkeys(names)] + [f"{prefix}.events.csv"]
 
 
 def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
     """One CSV per frame type that occurs: ``PREFIX.uplink.csv``, ``.recharge.csv``,
     ``.ultrasonic.csv``, ``.command.csv`` (TX, modes 0-2), and for command frames of other
     modes one per layout that occurs: ``.command_docking.csv``, ``.command_lights.csv``,
-    ``.command_buzzer.csv``, ``.command_raw.csv`` (unknown modes; see COMMAND_LAYOUTS).
-    ``out``: a prefix, or a folder."""
+    ``.command_buzzer.csv``, ``.command_raw.csv`` (unknown modes; see COMMAND_LAYOUTS); and
+    ``.events.csv`` (EVENT_COLUMNS) when anything happened: the port's events, markers, bad
+    checksums and stray bytes.  ``out``: a prefix, or a folder."""
     prefix = _csv_prefix(cap.path, out)
     for path in csv_paths(prefix):  # refused before anything is read or written
         _checked_output(path, cap)
@@ -423,12 +451,38 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
                 rel_us = (st.times[name] - cap.mono0) // 1000
                 cells = [_fixed_cells(wall0_us + rel_us), _fixed_cells(rel_us),
                          _int_cells(block.offsets)]
-                cells += [_field_cells(block, fl) for fl in spec.exported_fields]
+                cells += [_field_cells(block, fl) for fl in csv_fields(spec)]
                 text, _ = _join(cells, [b""] + [b","] * (len(cells) - 1) + [b"\n"])
                 _write(f, text, path=f"{prefix}.{name}.csv")
                 result.frames[name] = result.frames.get(name, 0) + len(block)
+            events = st.events()
+            if events:
+                path = f"{prefix}.events.csv"
+                f = files.get("events")
+                if f is None:
+                    f = files["events"] = _open_out(stage, path, cap)
+                    result.paths.append(path)
+                    _write(f, (",".join(EVENT_COLUMNS) + "\n").encode("ascii"), path)
+                _write(f, _event_csv(events, wall0_us, cap.mono0), path)
     result.truncated, result.damage = cap.truncation, cap.damage
     return result
+
+
+def _event_csv(events: Sequence[EventRow], wall0_us: int, mono0: int) -> bytes:
+    """The rows of events.csv, the times made as the frame files' are (to the microsecond,
+    so an event and the frames of its read have the same time_s)."""
+    rel_us = (np.array([e.mono_ns for e in events], dtype=np.int64) - mono0) // 1000
+    times = [_cell_texts(_fixed_cells(wall0_us + rel_us)), _cell_texts(_fixed_cells(rel_us))]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    for e, t, rel in zip(events, *times):
+        w.writerow((t, rel, e.kind, e.stream, e.offset, e.length, e.text))
+    return buf.getvalue().encode("utf-8")
+
+
+def _cell_texts(cells: tuple[np.ndarray, np.ndarray]) -> list[str]:
+    matrix, _ = cells
+    return [row.tobytes().replace(b"\0", b"").decode("ascii") for row in matrix]
 
 
 def _checked_output(path: str, cap: Capture) -> str:
@@ -554,338 +608,10 @@ def _interleave(heads: np.ndarray, src: np.ndarray, starts: np.ndarray, lengths:
 
 # -- MCAP ----------------------------------------------------------------------------------------
 
-# Channel -> (frame type, fields): the uplink is split the way robot tools expect it.
-MCAP_FRAME_CHANNELS: dict[str, tuple[str, tuple[str, ...] | None]] = {
-    "/wheeltec/status": ("uplink", ("flag_stop", "battery")),
-    "/wheeltec/imu": ("uplink", ("ax", "ay", "az", "gx", "gy", "gz")),
-    "/wheeltec/odom": ("uplink", ("vx", "vy", "vz")),
-    "/wheeltec/cmd": ("command", None),  # None: every exported field; modes 0-2
-    "/wheeltec/charge": ("recharge", None),
-    "/wheeltec/ultrasonic": ("ultrasonic", None),
-    # the command frames of the other modes, a channel per layout (see COMMAND_LAYOUTS)
-    **{f"/wheeltec/cmd/{lay.name.removeprefix('command_')}": (lay.name, None)
-       for lay in COMMAND_LAYOUTS[1:]},
-}
-# A frame type added to the field tables and not split above gets a channel of its own, named
-# after it, with every exported field: a new frame type is exported without an entry here.
-MCAP_FRAME_CHANNELS.update({
-    f"/wheeltec/{spec.name}": (spec.name, None) for spec in UPLINK_SPECS
-    if spec.name not in {frame for frame, _ in MCAP_FRAME_CHANNELS.values()}})
-# Registered in every file; the other modes' channels only in a file that has such frames.
-MCAP_CHANNELS = tuple(t for t in MCAP_FRAME_CHANNELS if not t.startswith("/wheeltec/cmd/")) \
-    + ("/serial/raw", "/events")
-
-
-def _spec(name: str) -> FrameSpec:
-    from ..protocol import spec_by_name
-    return spec_by_name(name)
-
-
-def _channel_fields(topic: str) -> tuple[FrameSpec, tuple[Field, ...]]:
-    frame, names = MCAP_FRAME_CHANNELS[topic]
-    spec = _spec(frame)
-    fields = spec.exported_fields if names is None else tuple(spec.field(n) for n in names)
-    return spec, fields
-
-
-def _schema(topic: str) -> dict:
-    if topic == "/serial/raw":
-        props = {"t": {"type": "number", "description": "wall-clock time, s"},
-                 "dir": {"type": "string", "enum": ["rx", "tx"]},
-                 "offset": {"type": "integer", "description": "stream offset of the first byte"},
-                 "data": {"type": "string", "contentEncoding": "base64"}}
-        return {"title": "wheeltec.SerialRaw", "type": "object", "properties": props}
-    if topic == "/events":
-        return {"title": "wheeltec.Event", "type": "object",
-                "properties": {"t": {"type": "number"}, "event": {"type": "string"}},
-                "additionalProperties": True}
-    spec, fields = _channel_fields(topic)
-    props = {"t": {"type": "number", "description": "wall-clock time, s"},
-             "offset": {"type": "integer", "description": "stream offset of the frame"}}
-    for f in fields:
-        props[f.name] = {"type": "number" if f.scaled else "integer",
-                         "description": f.label.en + (f" ({f.unit})" if f.unit else "")}
-    title = topic.removeprefix("/wheeltec/").replace("/", ".")  # cmd, cmd.lights, imu, ...
-    return {"title": f"wheeltec.{title}", "type": "object",
-            "properties": props}
-
-
-def _mcap_writer_class() -> Callable:
-    """What makes an mcap Writer on a file; MissingDependency when the package is missing."""
-    try:
-        from mcap.writer import CompressionType, Writer
-    except ImportError:
-        raise MissingDependency(Message("capture", QT_TRANSLATE_NOOP(
-            "capture", "MCAP export needs the mcap package: pip install "
-            "'wheeltec-assistant[mcap]' (or pip install mcap)"))) from None
-    try:
-        import zstandard  # noqa: F401
-        compression = CompressionType.ZSTD
-    except ImportError:
-        compression = CompressionType.NONE
-    return lambda f: Writer(f, compression=compression)
-
-
-_LITERALS: dict[str, list[bytes]] = {}
-
-
-def _json_literals(topic: str, fields: Sequence[Field]) -> list[bytes]:
-    """The text between the cells of a channel's JSON message, made once per channel."""
-    lits = _LITERALS.get(topic)
-    if lits is None:
-        lits = _LITERALS[topic] = [b'{"t":', b',"offset":'] + \
-            [f',"{fl.name}":'.encode() for fl in fields] + [b"}"]
-    return lits
-
-
-_MESSAGE_HEAD = np.dtype([("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"),
-                          ("log", "<u8"), ("pub", "<u8")])  # an MCAP message record's head
-
-
-def _message_index_class():
-    """A MessageIndex whose entries are kept as arrays and written in one piece (mcap's own
-    writes each entry with two struct packs: 2.3 M calls an hour of capture)."""
-    from mcap.records import MessageIndex
-
-    class _ArrayMessageIndex(MessageIndex):
-        def __init__(self, channel_id: int) -> None:
-            super().__init__(channel_id=channel_id, records=[])
-            self.arrays: list[np.ndarray] = []
-
-        def add(self, times: np.ndarray, offsets: np.ndarray) -> None:
-            pairs = np.empty((times.size, 2), dtype="<u8")
-            pairs[:, 0] = times
-            pairs[:, 1] = offsets
-            self.arrays.append(pairs)
-
-        def write(self, stream) -> None:
-            from mcap.opcode import Opcode
-            if self.records:  # entries add_message put here (none in an export)
-                self.add(np.array([t for t, _ in self.records], np.int64),
-                         np.array([o for _, o in self.records], np.int64))
-                self.records = []
-            data = b"".join(a.tobytes() for a in self.arrays)
-            stream.start_record(Opcode.MESSAGE_INDEX)
-            stream.write2(self.channel_id)
-            stream.write4(len(data))
-            stream.write(data)
-            stream.finish_record()
-
-    return _ArrayMessageIndex
-
-
-class _BulkMessages:
-    """Adds many messages to an mcap Writer.  The writer's ``add_message`` costs a few µs a
-    message (a dataclass, struct packs, a seek per record); three channels per uplink frame
-    made it the whole export.  Here the bodies of a batch are put in time order with one
-    slice per run of messages already adjacent, the record heads are a numpy structured
-    array, heads and bodies are interleaved by numpy (``_interleave``), and the records go to
-    the writer's chunk builder in one piece, with the index entries (kept as arrays) and
-    statistics ``add_message`` would have made; where the installed mcap is not shaped as
-    expected, it falls back to ``add_message``."""
-
-    def __init__(self, writer) -> None:
-        self.writer = writer
-        self._builder = getattr(writer, "_Writer__chunk_builder", None)
-        self._stats = getattr(writer, "_Writer__statistics", None)
-        self._finalize = getattr(writer, "_Writer__maybe_finalize_chunk", None)
-        self.fast = all(x is not None for x in (self._builder, self._stats, self._finalize)) \
-            and hasattr(self._builder, "record_writer") and hasattr(self._builder, "message_indices")
-        if self.fast:
-            try:
-                self._index_class = _message_index_class()
-                import mcap.opcode  # noqa: F401
-            except (ImportError, TypeError):
-                self.fast = False
-        self.count = 0
-
-    def add(self, channels: np.ndarray, times: np.ndarray, body: bytes, starts: np.ndarray,
-            lengths: np.ndarray, sequences: np.ndarray) -> None:
-        """Messages in time order: channel id, log time (= publish time), and their data,
-        ``body[starts[i]:starts[i] + lengths[i]]``."""
-        n = int(channels.size)
-        if n == 0:
-            return
-        self.count += n
-        if not self.fast:
-            for ch, t, s, ln, seq in zip(channels.tolist(), times.tolist(), starts.tolist(),
-                                         lengths.tolist(), sequences.tolist()):
-                self.writer.add_message(ch, t, body[s:s + ln], t, seq)
-            return
-        # the bodies in time order: one slice per run of messages already back to back in
-        # ``body`` (the frames of a read on one channel), not one per message
-        ends = starts + lengths
-        cut = np.flatnonzero(starts[1:] != ends[:-1]) + 1
-        first = np.concatenate(([0], cut))
-        last = np.concatenate((cut, [n])) - 1
-        view = memoryview(body)
-        body = np.frombuffer(b"".join([view[s:e] for s, e in zip(starts[first].tolist(),
-                                                                 ends[last].tolist())]), np.uint8)
-        starts = np.zeros(n, dtype=np.int64)
-        np.cumsum(lengths[:-1], out=starts[1:])
-        # split so a chunk is finalised about as often as add_message would
-        step = max(1, n // max(1, int(lengths.sum() + 31 * n) // (1 << 20) + 1))
-        for lo in range(0, n, step):
-            hi = min(n, lo + step)
-            s0, s1 = int(starts[lo]), int(starts[hi - 1] + lengths[hi - 1])
-            self._add_slice(channels[lo:hi], times[lo:hi], body[s0:s1], starts[lo:hi] - s0,
-                            lengths[lo:hi], sequences[lo:hi])
-
-    def _add_slice(self, channels, times, body, starts, lengths, sequences) -> None:
-        n = channels.size
-        head = np.empty(n, dtype=_MESSAGE_HEAD)
-        head["op"] = 0x05
-        head["len"] = lengths + 22
-        head["ch"] = channels
-        head["seq"] = sequences
-        head["log"] = head["pub"] = times
-        size = _MESSAGE_HEAD.itemsize  # 31
-        records = _interleave(head, body, starts, lengths)
-        out_pos = np.arange(n, dtype=np.int64) * size
-        out_pos[1:] += np.cumsum(lengths[:-1])
-        builder = self._builder
-        record_offsets = builder.record_writer.count + out_pos
-        t_lo, t_hi = int(times.min()), int(times.max())
-        if builder.num_messages == 0:
-            builder.message_start_time = t_lo
-        else:
-            builder.message_start_time = min(builder.message_start_time, t_lo)
-        builder.message_end_time = max(builder.message_end_time, t_hi)
-        for ch in np.unique(channels).tolist():
-            sel = channels == ch
-            index = builder.message_indices.get(ch)
-            if not isinstance(index, self._index_class):
-                old = index
-                index = builder.message_indices[ch] = self._index_class(ch)
-                if old is not None:
-                    index.records = list(old.records)
-            index.add(times[sel], record_offsets[sel])
-            self._stats.channel_message_counts[ch] += int(sel.sum())
-        builder.num_messages += n
-        builder.record_writer.write(records)
-        st = self._stats
-        if st.message_count == 0:
-            st.message_start_time = t_lo
-        else:
-            st.message_start_time = min(st.message_start_time, t_lo)
-        st.message_end_time = max(st.message_end_time, t_hi)
-        st.message_count += n
-        self._finalize()
-
-
 def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
-    """An MCAP file with JSON-schema channels (MCAP_CHANNELS), log time = publish time = the
-    wall-clock time in ns, and the capture's header as the metadata record "capture"."""
-    path = out or os.path.splitext(cap.path)[0] + ".mcap"
-    result = ExportResult([path])
-    from .. import __version__
-    make_writer = _mcap_writer_class()  # a missing package is said before any file is made
-    with StagedFiles() as stage:
-        f = _open_out(stage, path, cap)
-        writer = make_writer(f)
-        writer.start(profile="", library=f"wheeltec-assistant {__version__}")
-        ids: dict[str, int] = {}
-
-        def register(topic: str) -> None:
-            schema = writer.register_schema(_schema(topic)["title"], "jsonschema",
-                                            json.dumps(_schema(topic)).encode())
-            ids[topic] = writer.register_channel(topic, "json", schema)
-
-        for topic in MCAP_CHANNELS:
-            register(topic)
-        bulk = _BulkMessages(writer)
-        wall0_us = round(cap.wall0 * 1e6)
-        to_ns = cap.wall0 * 1e9 - cap.mono0  # wall ns = mono ns + this (as float, then int)
-        seq = 0
-        try:
-            for st in stretches(cap):
-                parts = []  # (channel ids, log times, body, lengths)
-                shared: dict[str, tuple] = {}  # frame type -> its "t" and "offset" cells, times
-                for topic in MCAP_FRAME_CHANNELS:
-                    frame = MCAP_FRAME_CHANNELS[topic][0]
-                    block = st.blocks.get(frame)
-                    if block is None:
-                        continue
-                    _, fields = _channel_fields(topic)
-                    if topic not in ids:  # the first frame of a mode the file had none of
-                        register(topic)
-                    if frame not in shared:
-                        mono = st.times[frame]
-                        shared[frame] = (_fixed_cells(wall0_us + (mono - cap.mono0) // 1000),
-                                         _int_cells(block.offsets), _wall_ns(mono, to_ns))
-                    t_cells, offset_cells, wall_ns = shared[frame]
-                    cells = [t_cells, offset_cells] + [_field_cells(block, fl) for fl in fields]
-                    body, lens = _join(cells, _json_literals(topic, fields))
-                    parts.append((np.full(len(block), ids[topic], np.int64), wall_ns, body, lens))
-                    result.frames[topic] = result.frames.get(topic, 0) + len(block)
-                parts.append(_raw_messages(st.index, cap, ids["/serial/raw"], to_ns, st))
-                parts.append(_event_messages(st, cap, ids["/events"], to_ns))
-                parts = [p for p in parts if p[0].size]
-                if not parts:
-                    continue
-                channels = np.concatenate([p[0] for p in parts])
-                times = np.concatenate([p[1] for p in parts])
-                lens = np.concatenate([p[3] for p in parts])
-                body = b"".join(p[2] for p in parts)
-                order = np.argsort(times, kind="stable")
-                starts = np.concatenate(([0], np.cumsum(lens)[:-1]))
-                sequences = np.arange(seq, seq + order.size, dtype=np.int64) & 0xFFFFFFFF
-                seq += order.size
-                # the body stays in channel order: the records are laid out in time order
-                # from its slices
-                bulk.add(channels[order], times[order], body, starts[order], lens[order], sequences)
-                result.reads += int((st.index.kinds != EVENT).sum())
-            writer.add_metadata("capture", {k: (v if isinstance(v, str) else json.dumps(v))
-                                            for k, v in cap.header.items()})
-            writer.finish()
-        except OSError as e:
-            raise ExportWriteFailed(_cannot_write(path, e)) from None
-    result.messages = bulk.count
-    result.truncated, result.damage = cap.truncation, cap.damage
-    return result
-
-
-def _wall_ns(mono_ns: np.ndarray, to_ns: float) -> np.ndarray:
-    return (mono_ns.astype(np.float64) + to_ns).astype(np.int64)
-
-
-_RAW_JSON = {RX: b'{"t":%.6f,"dir":"rx","data":"%s"}', TX: b'{"t":%.6f,"dir":"tx","data":"%s"}'}
-
-
-def _raw_messages(index: RecordIndex, cap: Capture, channel: int, to_ns: float, st: Stretch):
-    sel = (index.kinds != EVENT).nonzero()[0]
-    if sel.size == 0:
-        return np.empty(0, np.int64), np.empty(0, np.int64), b"", np.empty(0, np.int64)
-    monos = index.mono_ns[sel]
-    walls = (cap.wall0 + (monos - cap.mono0) / 1e9).tolist()  # cap.wall(), the same floats
-    starts = index.starts[sel]
-    view = memoryview(index.data)
-    b64 = binascii.b2a_base64
-    fmt = [_RAW_JSON[k] for k in index.kinds[sel].tolist()]
-    pieces = [f % (w, b64(view[s:e], newline=False)) for f, w, s, e in
-              zip(fmt, walls, starts.tolist(), (starts + index.lengths[sel]).tolist())]
-    lens = np.fromiter(map(len, pieces), dtype=np.int64, count=len(pieces))
-    return (np.full(sel.size, channel, np.int64), _wall_ns(monos, to_ns), b"".join(pieces), lens)
-
-
-def _event_messages(st: Stretch, cap: Capture, channel: int, to_ns: float):
-    index = st.index
-    items: list[tuple[int, bytes]] = []
-    for i in (index.kinds == EVENT).nonzero()[0].tolist():
-        ev = index.event(i)
-        mono = int(index.mono_ns[i])
-        items.append((mono, json.dumps({"t": round(cap.wall(mono), 6), **ev}).encode()))
-    for mono, ev in st.bad_times:
-        obj = {"t": round(cap.wall(mono), 6), "event": ev.kind, "offset": ev.offset,
-               "length": len(ev.data)}
-        if ev.kind == "bad_checksum":
-            obj.update(frame=ev.spec.name, expected=ev.expected, actual=ev.actual)
-        items.append((mono, json.dumps(obj).encode()))
-    if not items:
-        return np.empty(0, np.int64), np.empty(0, np.int64), b"", np.empty(0, np.int64)
-    monos = np.array([m for m, _ in items], dtype=np.int64)
-    return (np.full(len(items), channel, np.int64), _wall_ns(monos, to_ns),
-            b"".join(b for _, b in items), np.array([len(b) for _, b in items], np.int64))
+    """An MCAP file (capture/export_mcap.py, which reads this module's decoded stretches)."""
+    from .export_mcap import export_mcap as write
+    return write(cap, out)
 
 
 # -- one entry point -------------------------------------------------------------------------------

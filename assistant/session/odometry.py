@@ -102,12 +102,15 @@ class Odometry:
         """The link was lost: the next frame starts a fresh step (nothing is integrated across)."""
         self._last_t = None
 
-    def integrate(self, t: np.ndarray, vx: np.ndarray, vy: np.ndarray, vz: np.ndarray) -> None:
+    def integrate(self, t: np.ndarray, vx: np.ndarray, vy: np.ndarray, vz: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Frames at times ``t`` (s, non-decreasing) reporting body velocities (m/s, rad/s).
-        Each frame's velocity holds over the interval before it, capped at ``max_dt``."""
+        Each frame's velocity holds over the interval before it, capped at ``max_dt``.
+        Returns the pose after each frame, x and y (m) and θ (rad, not wrapped): the whole
+        path, for a caller that keeps it frame by frame (the MCAP export's /wheeltec/pose)."""
         t = np.asarray(t, dtype=np.float64)
         if t.size == 0:
-            return
+            return np.empty(0), np.empty(0), np.empty(0)
         prev = t[0] if self._last_t is None else self._last_t
         dt = np.empty_like(t)
         dt[0] = t[0] - prev
@@ -141,6 +144,7 @@ class Odometry:
         self._turned = float(turned[-1])
         if moved:
             self.version += 1
+        return x, y, theta
 
     def _append_path(self, x: np.ndarray, y: np.ndarray) -> None:
         cap = self.capacity
