@@ -160,17 +160,39 @@ def _schema(topic: str) -> dict:
 
 # -- messages ----------------------------------------------------------------------------------
 
-_LITERALS: dict[str, list[bytes]] = {}
+# frame type -> its channels (the status frame's three), in MCAP_FRAME_CHANNELS order
+_TOPICS_OF_FRAME: dict[str, tuple[str, ...]] = {}
+for _topic, (_frame, _) in MCAP_FRAME_CHANNELS.items():
+    _TOPICS_OF_FRAME[_frame] = _TOPICS_OF_FRAME.get(_frame, ()) + (_topic,)
 
 
 def _json_literals(topic: str, fields: Sequence[Field]) -> list[bytes]:
-    """The text between the cells of a frame channel's JSON message, made once per channel."""
-    lits = _LITERALS.get(topic)
-    if lits is None:
-        names = [column_name(fl) for fl in fields]
-        lits = _LITERALS[topic] = [f'{{"{names[0]}":'.encode()] + \
-            [f',"{name}":'.encode() for name in names[1:]] + [b"}"]
-    return lits
+    """The text around the cells of a frame channel's JSON message: '{"vx_m_s":', ...'}'."""
+    names = [column_name(fl) for fl in fields]
+    return [f'{{"{names[0]}":'.encode()] + [f',"{name}":'.encode() for name in names[1:]] + [b"}"]
+
+
+def _frame_messages(block, topics: Sequence[str], wall_ns: np.ndarray,
+                    channel: Callable[[str], int]) -> tuple:
+    """The messages of a block of frames on each of its frame type's channels, made as one
+    row of text per frame holding its message on each channel, one after the other: the
+    messages of a read then lie in time order already, and are moved as one slice
+    (_BulkMessages), not one per channel (a third of the export's time for the status
+    frame's three)."""
+    cells: list[tuple[np.ndarray, np.ndarray]] = []
+    literals: list[bytes] = []
+    lengths = []  # each channel's message lengths
+    for topic in topics:
+        _, fields = _channel_fields(topic)
+        mine = [_field_cells(block, fl) for fl in fields]
+        lits = _json_literals(topic, fields)
+        lengths.append(sum(len(x) for x in lits) + sum(n for _, n in mine))
+        literals = literals[:-1] + [literals[-1] + lits[0]] + lits[1:] if literals else lits
+        cells += mine
+    body, _ = _join(cells, literals)
+    k, n = len(topics), len(block)
+    ids = np.array([channel(topic) for topic in topics], np.int64)
+    return (np.tile(ids, n), np.repeat(wall_ns, k), body, np.stack(lengths, axis=1).ravel())
 
 
 def _decimal_cells(values: np.ndarray, decimals: int) -> tuple[np.ndarray, np.ndarray]:
@@ -256,11 +278,14 @@ class _Path:
         cells = _timestamps(wall_ns) + [_decimal_cells(x, 6), _decimal_cells(y, 6),
                                         _decimal_cells(np.sin(theta / 2), 9),
                                         _decimal_cells(np.cos(theta / 2), 9)]
-        out = []
-        for topic, literals in ((POSE, _POSE_LITERALS), (TF, _TF_LITERALS)):
-            body, lens = _join(cells, literals)
-            out.append((np.full(monos.size, ids(topic), np.int64), wall_ns, body, lens))
-        return out
+        # one row per pose with both messages (as _frame_messages does: one slice a read)
+        body, _ = _join(cells + cells, _POSE_LITERALS[:-1] + [_POSE_LITERALS[-1] + _TF_LITERALS[0]]
+                        + _TF_LITERALS[1:])
+        values = sum(n for _, n in cells)
+        lengths = np.stack([values + sum(map(len, _POSE_LITERALS)),
+                            values + sum(map(len, _TF_LITERALS))], axis=1).ravel()
+        return [(np.tile(np.array([ids(POSE), ids(TF)], np.int64), monos.size),
+                 np.repeat(wall_ns, 2), body, lengths)]
 
 
 def _mcap_writer_class() -> Callable:
@@ -446,17 +471,14 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
         try:
             for st in stretches(cap):
                 parts = []  # (channel ids, log times, body, lengths)
-                for topic in MCAP_FRAME_CHANNELS:
-                    frame = MCAP_FRAME_CHANNELS[topic][0]
+                for frame, topics in _TOPICS_OF_FRAME.items():
                     block = st.blocks.get(frame)
                     if block is None:
                         continue
-                    _, fields = _channel_fields(topic)
-                    cells = [_field_cells(block, fl) for fl in fields]
-                    body, lens = _join(cells, _json_literals(topic, fields))
-                    parts.append((np.full(len(block), channel(topic), np.int64),
-                                  _wall_ns(st.times[frame], to_ns), body, lens))
-                    result.frames[topic] = result.frames.get(topic, 0) + len(block)
+                    parts.append(_frame_messages(block, topics, _wall_ns(st.times[frame], to_ns),
+                                                 channel))
+                    for topic in topics:
+                        result.frames[topic] = result.frames.get(topic, 0) + len(block)
                 parts += path_of.messages(st, to_ns, channel)
                 parts.append(_raw_messages(st.index, offsets, channel, to_ns))
                 parts.append(_event_messages(st.events(), channel, to_ns))
