@@ -310,9 +310,9 @@ def test_the_pose_and_transform_are_the_odometry_modules_path(built, mcap_file):
         vx, vy, vz = drive(k)
         k += 1
         t = (mono - MONO0) / 1e9
-        x, y, theta = odometry.integrate([t] * 3, [vx / 1000] * 3, [vy / 1000] * 3,
-                                         [vz / 1000] * 3)
-        want.append((mono, x[-1], y[-1], theta[-1]))
+        odometry.integrate([t] * 3, [vx / 1000] * 3, [vy / 1000] * 3, [vz / 1000] * 3)
+        pose = odometry.pose  # the window's odometry view after this read
+        want.append((mono, pose.x, pose.y, pose.theta))
     assert len(poses) == len(tfs) == len(want) == 30
     for (obj, m), tf, (mono, x, y, theta) in zip(poses, tfs, want):
         assert m.log_time == round(WALL0 * 1e9) + mono - MONO0
@@ -321,8 +321,9 @@ def test_the_pose_and_transform_are_the_odometry_modules_path(built, mcap_file):
         p, q = obj["pose"]["position"], obj["pose"]["orientation"]
         assert p["x"] == pytest.approx(x, abs=1e-6) and p["y"] == pytest.approx(y, abs=1e-6)
         assert p["z"] == 0 and q["x"] == q["y"] == 0
-        assert (q["z"], q["w"]) == pytest.approx((math.sin(theta / 2), math.cos(theta / 2)),
-                                                 abs=1e-8)
+        assert q["z"] ** 2 + q["w"] ** 2 == pytest.approx(1, abs=1e-8)
+        heading = math.remainder(2 * math.atan2(q["z"], q["w"]), math.tau)
+        assert heading == pytest.approx(theta, abs=1e-8)
         assert (tf["parent_frame_id"], tf["child_frame_id"]) == ("odom", "base_link")
         assert tf["translation"] == p and tf["rotation"] == q and tf["timestamp"] == obj["timestamp"]
     assert want[-1][1] > 0.05 and want[-1][3] > 0.05  # it drove somewhere, and turned

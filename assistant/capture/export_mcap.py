@@ -12,7 +12,7 @@ a file has no empty channel; every schema says which of its fields are ``require
   ``/serial/raw`` message of its read (same log time), ``decode`` and the CSV files.
 - ``/wheeltec/pose`` (foxglove.PoseInFrame in frame "odom") and ``/tf`` (foxglove.
   FrameTransform odom → base_link): the path dead-reckoned from the status frames' vx, vy, vz
-  by the window's own integration (session/odometry.py), so Foxglove's 3D panel draws it.
+  by the odometry view's own integration (protocol/motion.py), so Foxglove's 3D panel draws it.
 - ``/serial/raw``: each read and write, ``{"dir": "rx"|"tx", "offset", "data": base64}``, its
   offset where its first byte sits in that direction's stream.
 - ``/events``: foxglove.Log (the Log panel): the port's events, markers, bad checksums and
@@ -31,7 +31,7 @@ from ..messages import QT_TRANSLATE_NOOP, Message
 from ..pathcheck import StagedFiles
 from ..protocol import UPLINK_SPECS
 from ..protocol.fields import UPLINK, Field, FrameSpec
-from ..session.odometry import Odometry
+from ..protocol.motion import DeadReckoning
 from .events import EventRow
 from .export import (COMMAND_LAYOUTS, ExportResult, ExportWriteFailed, MissingDependency,
                      Stretch, _cannot_write, _digits, _field_cells, _int_cells, _interleave,
@@ -233,12 +233,13 @@ _TF_LITERALS = [b'{"timestamp":{"sec":', b',"nsec":',
 
 
 class _Path:
-    """The robot's path, dead-reckoned stretch by stretch with the window's Odometry: the
-    status frames' vx, vy, vz at their frames' times (the read that completed each), the
-    link's gaps (a "reconnected" event) breaking the integration as a replayed Gap does."""
+    """The robot's path, dead-reckoned stretch by stretch with the odometry view's own
+    integration (protocol/motion.py): the status frames' vx, vy, vz at their frames' times
+    (the read that completed each), the link's gaps (a "reconnected" event) breaking it as
+    a replayed Gap breaks the view's."""
 
     def __init__(self, cap: Capture) -> None:
-        self.odometry = Odometry()
+        self.motion = DeadReckoning()
         self.mono0 = cap.mono0
 
     def poses(self, st: Stretch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -251,7 +252,7 @@ class _Path:
         block = st.blocks.get(UPLINK.name)
         if block is None or not len(block):
             if gaps.size:
-                self.odometry.mark_gap()
+                self.motion.mark_gap()
             empty = np.empty(0)
             return np.empty(0, np.int64), empty, empty, empty
         monos = st.times[UPLINK.name]
@@ -261,9 +262,10 @@ class _Path:
         cuts = np.searchsorted(monos, gaps, side="left").tolist()  # the frames after each gap
         for k, (lo, hi) in enumerate(zip([0] + cuts, cuts + [monos.size])):
             if k:
-                self.odometry.mark_gap()
+                self.motion.mark_gap()
             if hi > lo:
-                pieces.append(self.odometry.integrate(t[lo:hi], *velocity[:, lo:hi]))
+                steps = self.motion.integrate(t[lo:hi], *velocity[:, lo:hi])
+                pieces.append((steps.x, steps.y, steps.theta))
         x, y, theta = (np.concatenate(p) for p in zip(*pieces))
         last = np.ones(monos.size, dtype=bool)  # the last frame of each read
         last[:-1] = monos[1:] != monos[:-1]
