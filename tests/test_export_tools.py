@@ -213,9 +213,15 @@ def test_the_readme_pandas_line_joins_each_event_with_the_frame_before_it(csv_fi
     folder, _ = csv_files
     line = 'pd.merge_asof(pd.read_csv("run.events.csv"), pd.read_csv("run.uplink.csv"), ' \
         'on="time_s", suffixes=("", "_frame"))'
+    gaps_line = 'pd.read_csv("run.events.csv").query("kind == \'gap\'")'
     for readme in ("README.md", "README.zh-CN.md"):
-        assert line in (REPO / readme).read_text(encoding="utf-8"), readme
-    joined = eval(line.replace('"run.', f'"{folder}/run.'), {"pd": pd})
+        text = (REPO / readme).read_text(encoding="utf-8")
+        assert line in text and gaps_line in text, readme
+    here = {"pd": pd}
+    joined = eval(line.replace('"run.', f'"{folder}/run.'), here)
+    gap_rows = eval(gaps_line.replace('"run.', f'"{folder}/run.'), here)
+    # the RX bytes before it: 20 reads of 3 status frames, a bad one, 3 stray, 0x7C and 0xFA
+    assert len(gap_rows) == 1 and gap_rows.iloc[0]["offset"] == 20 * 3 * 24 + 24 + 3 + 8 + 19
     frames = rows(folder / "run.uplink.csv")
     for _, event in joined.iterrows():
         before = [f for f in frames if float(f["time_s"]) <= event["time_s"]]
