@@ -1,5 +1,6 @@
-"""Exports of a capture: CSV (pandas, PlotJuggler), MCAP (Foxglove, PlotJuggler) and pcap
-(Wireshark), and the decoded reads behind ``decode --file CAPTURE``.
+"""Exports of a capture: CSV (pandas, PlotJuggler), MCAP (Foxglove, PlotJuggler; written by
+export_mcap.py from the stretches decoded here) and pcap (Wireshark), and the decoded reads
+behind ``decode --file CAPTURE``.
 
 Every value comes from the field tables and the one StreamParser: the RX bytes of a stretch of
 records are fed as one chunk (the parser's result does not depend on chunking), and each frame
