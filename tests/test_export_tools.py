@@ -13,11 +13,13 @@ import json
 import math
 import pathlib
 
+import numpy as np
 import pytest
 from wire import (COMMAND_TYPES, MANUAL_COMMAND, command, recharge, reference_scan, ultrasonic,
                   uplink, xor_all)
 
 from assistant.capture import EVENT, RX, TX, CaptureWriter, export, make_header
+from assistant.capture.export_mcap import _decimal_cells
 from assistant.capture.format import event_payload
 from assistant.session.odometry import Odometry
 
@@ -46,7 +48,10 @@ def drive(k: int) -> tuple[int, int, int]:
 def build(path) -> list[tuple[int, int, bytes | dict]]:
     """Writes the capture; returns its records as (kind, mono_ns, bytes or event)."""
     records: list[tuple[int, int, bytes | dict]] = []
-    ev = lambda t, name, **f: records.append((EVENT, ms(t), {"event": name, **f}))  # noqa: E731
+
+    def ev(t: float, name: str, **fields) -> None:
+        records.append((EVENT, ms(t), {"event": name, **fields}))
+
     ev(0, "open", url="sim://diff", device="/dev/ttyX", baud=115200, dtr=True, rts=False)
     for k in range(30):
         t = 10 * (k + 1) + (500 if k >= 20 else 0)  # a gap before read 20
@@ -59,7 +64,8 @@ def build(path) -> list[tuple[int, int, bytes | dict]]:
         if k == 8:
             frames.insert(2, STRAY)
         if k == 10:
-            frames += [recharge(current_ma=1500, ir=1, charging=1), ultrasonic((100, 200, 0, 0, 0, 0))]
+            frames += [recharge(current_ma=1500, ir=1, charging=1),
+                       ultrasonic((100, 200, 0, 0, 0, 0))]
         records.append((RX, ms(t), b"".join(frames)))
         tx = {1: MANUAL_COMMAND, 4: command(vx=200, mode=1), 5: RGB, 6: DOCKING, 7: BUZZER,
               9: UNKNOWN, 11: command(vx=50, bcc_delta=1), 12: command()}.get(k)
@@ -369,3 +375,17 @@ def test_serial_raw_messages_carry_the_offset_their_schema_declares(built, mcap_
         assert (obj["dir"], obj["offset"], base64.b64decode(obj["data"])) == (d, at[d], data)
         assert m.log_time == round(WALL0 * 1e9) + mono - MONO0
         at[d] += len(data)
+
+
+def test_the_pose_numbers_are_written_as_format_writes_them():
+    """The pose's text is made with numpy (no float formatting per message): it must read as
+    the value, sign and all (a path left or behind the start is negative)."""
+    rng = np.random.default_rng(24)
+    micro = rng.integers(-5_000_000_000, 5_000_000_000, 2000)
+    values = (micro + rng.choice([0.25, -0.25], micro.size)) / 1e6  # never half-way
+    values = values[np.abs(values) >= 1e-6]
+    for decimals in (6, 9):
+        matrix, lengths = _decimal_cells(values, decimals)
+        texts = [row.tobytes().replace(b"\0", b"").decode() for row in matrix]
+        assert texts == [f"{v:.{decimals}f}" for v in values.tolist()]
+        assert lengths.tolist() == [len(t) for t in texts]

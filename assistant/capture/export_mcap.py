@@ -156,14 +156,12 @@ def _schema(topic: str) -> dict:
     return _object(f"wheeltec.{title}", props, spec.label.en)
 
 
-
-
 # -- messages ----------------------------------------------------------------------------------
 
 # frame type -> its channels (the status frame's three), in MCAP_FRAME_CHANNELS order
-_TOPICS_OF_FRAME: dict[str, tuple[str, ...]] = {}
-for _topic, (_frame, _) in MCAP_FRAME_CHANNELS.items():
-    _TOPICS_OF_FRAME[_frame] = _TOPICS_OF_FRAME.get(_frame, ()) + (_topic,)
+_TOPICS_OF_FRAME: dict[str, tuple[str, ...]] = {
+    frame: tuple(t for t, (f, _) in MCAP_FRAME_CHANNELS.items() if f == frame)
+    for frame, _ in MCAP_FRAME_CHANNELS.values()}
 
 
 def _json_literals(topic: str, fields: Sequence[Field]) -> list[bytes]:
