@@ -178,7 +178,7 @@ def test_mcap_export_puts_each_port_under_its_topic(two, tmp_path):
         for _, channel, message in reader.iter_messages(log_time_order=False):
             times.append(message.log_time)
             if channel.topic.endswith("/wheeltec/odom"):
-                odom.setdefault(channel.topic, []).append(round(json.loads(message.data)["vx"] * 1000))
+                odom.setdefault(channel.topic, []).append(round(json.loads(message.data)["vx_m_s"] * 1000))
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
     assert odom == {f"/{name}/wheeltec/odom": [1000 * s + k + 1 for k in range(N)]
                     for s, name in enumerate(("ttyUSB0", "ttyUSB1"))}

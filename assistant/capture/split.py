@@ -65,8 +65,8 @@ def _add(result, part, name: str) -> None:
 
 
 def _merged_mcap(cap: Capture, out: str | None, writer: Writer):
-    from .export import ExportResult, ExportWriteFailed, _cannot_write, _mcap_writer_class, \
-        _open_out
+    from .export import ExportResult, ExportWriteFailed, _cannot_write, _open_out
+    from .export_mcap import _mcap_writer_class
     from .. import __version__
     path = out or os.path.splitext(cap.path)[0] + ".mcap"
     make_writer = _mcap_writer_class()  # a missing package is said before any file is made
