@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import os
 import sys
-import termios
 import threading
 import time
 
@@ -26,6 +25,11 @@ from assistant.link.ports import is_chassis_port
 from assistant.link.restart_watch import RestartWatch
 from assistant.sim import SimConfig
 from assistant.sim.serve import serve_pty
+
+try:
+    import termios
+except ImportError:  # Windows: every test that uses it is @posix
+    termios = None
 
 posix = pytest.mark.skipif(os.name != "posix", reason="ptys and termios are POSIX")
 
