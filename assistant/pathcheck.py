@@ -47,9 +47,10 @@ class PathError(ValueError):
     """A path that cannot be used as asked; ``str()`` is one plain line naming it."""
 
 
-def describe(st: os.stat_result) -> str:
+def describe(st: os.stat_result, path: str | None = None) -> str:
     """What kind of thing a stat result is, in words: "a file", "a directory", "a FIFO (a
-    named pipe)", "a socket", "a disk", "the null device", "a device"."""
+    named pipe)", "a socket", "a disk", "the null device", "a device".  ``path``: the name
+    it was stat'ed by (Windows tells the null device by its name, see is_null_device)."""
     mode = st.st_mode
     if stat.S_ISREG(mode):
         return "a file"
@@ -62,17 +63,22 @@ def describe(st: os.stat_result) -> str:
     if stat.S_ISBLK(mode):
         return "a disk"
     if stat.S_ISCHR(mode):
-        return "the null device" if is_null_device(st) else "a device"
+        return "the null device" if is_null_device(st, path) else "a device"
     return "not a regular file"
 
 
-def is_null_device(st: os.stat_result) -> bool:
-    """True for the null device (/dev/null; Windows' NUL has no stat worth comparing)."""
+def is_null_device(st: os.stat_result, path: str | None = None) -> bool:
+    """True for the null device: /dev/null by its device number where a stat has one
+    (POSIX).  Windows' stat has no st_rdev, and of a character device it gives the mode
+    alone (NUL and COM5 alike), so there ``path``, the name ``st`` came from, decides: the
+    null device when Windows resolves it to the same full name as os.devnull (its
+    GetFullPathName makes \\\\.\\nul of "nul", "NUL", "nul:"), never a serial port such as
+    COM5.  No path (a standard stream's fstat): False there."""
     if not stat.S_ISCHR(st.st_mode):
         return False
     rdev = getattr(st, "st_rdev", None)  # not on Windows
     if rdev is None:
-        return False
+        return path is not None and _names_the_null_device(path)
     try:
         null = os.stat(os.devnull)
     except OSError:
@@ -80,11 +86,30 @@ def is_null_device(st: os.stat_result) -> bool:
     return stat.S_ISCHR(null.st_mode) and getattr(null, "st_rdev", None) == rdev
 
 
+def _names_the_null_device(path: str) -> bool:
+    """``path`` is os.devnull by the system's own full-path resolution (on Windows
+    GetFullPathName, which knows the reserved device names; elsewhere a plain join)."""
+    try:
+        return (os.path.normcase(os.path.abspath(path))
+                == os.path.normcase(os.path.abspath(os.devnull)))
+    except (OSError, ValueError):  # a NUL character in it, a drive that is gone
+        return False
+
+
+def _reason(e: OSError) -> str:
+    """The OS's words for ``e``, except for a missing file, said the same everywhere: Windows
+    words it "The system cannot find the file specified" (or in the language of the
+    system; "File not found" under Wine), Linux "No such file or directory"."""
+    if isinstance(e, FileNotFoundError):
+        return "No such file or directory"
+    return e.strerror or str(e)
+
+
 def _stat(path: str, verb: str) -> os.stat_result:
     try:
         return os.stat(path)
     except OSError as e:
-        raise PathError(f"cannot {verb} '{path}': {e.strerror or e}") from None
+        raise PathError(f"cannot {verb} '{path}': {_reason(e)}") from None
     except ValueError as e:  # a NUL in the path
         raise PathError(f"cannot {verb} '{path}': {e}") from None
 
@@ -95,26 +120,29 @@ def check_input(path: str | os.PathLike, what: str = "file", *, fifo: bool = Fal
     ``what`` names what was expected in the message ("capture file")."""
     name = os.fspath(path)
     st = _stat(name, "read")
-    problem = refusal(st, f"'{name}'", what, fifo=fifo, null=null)
+    problem = refusal(st, f"'{name}'", what, fifo=fifo, null=null, path=name)
     if problem:
         raise PathError(problem)
     return st
 
 
 def refusal(st: os.stat_result, name: str, what: str = "file", *, fifo: bool = False,
-            null: bool = False, socket: bool = False, terminal: bool = False) -> str | None:
+            null: bool = False, socket: bool = False, terminal: bool = False,
+            path: str | None = None) -> str | None:
     """Why what ``st`` describes cannot be read as ``what`` (one line naming it as ``name``,
     quoted already when it is a path), or None when it can: a regular file always; a FIFO,
-    the null device, a socket, a terminal (a person typing) when allowed."""
+    the null device, a socket, a terminal (a person typing) when allowed.  ``path``: the
+    name ``st`` came from, when it came from one (see is_null_device)."""
     mode = st.st_mode
-    if stat.S_ISREG(mode) or (fifo and stat.S_ISFIFO(mode)) or (null and is_null_device(st)) \
+    null_device = is_null_device(st, path)
+    if stat.S_ISREG(mode) or (fifo and stat.S_ISFIFO(mode)) or (null and null_device) \
             or (socket and stat.S_ISSOCK(mode)) or (terminal and stat.S_ISCHR(mode)):
         return None
-    kind, expected = describe(st), _article(what)
+    kind, expected = describe(st, path), _article(what)
     if stat.S_ISFIFO(mode):
         return (f"cannot read {name}: it is {kind}, not {expected}; opening it would wait "
                 f"for a program to write to it (copy what it carries to a file first)")
-    if stat.S_ISCHR(mode) and not is_null_device(st):
+    if stat.S_ISCHR(mode) and not null_device:
         return (f"cannot read {name}: it is {kind}, not {expected}, and its bytes would "
                 f"never end (a serial port is decoded live: wheeltec-assistant monitor PORT)")
     return f"cannot read {name}: it is {kind}, not {expected}"
@@ -140,13 +168,13 @@ def check_output(path: str | os.PathLike, what: str = "file", *,
     except FileNotFoundError:
         st = None
     except OSError as e:
-        raise PathError(f"cannot write '{name}': {e.strerror or e}") from None
+        raise PathError(f"cannot write '{name}': {_reason(e)}") from None
     except ValueError as e:
         raise PathError(f"cannot write '{name}': {e}") from None
     if st is not None and not stat.S_ISREG(st.st_mode):
-        if stat.S_ISCHR(st.st_mode) and (devices or (null and is_null_device(st))):
+        if stat.S_ISCHR(st.st_mode) and (devices or (null and is_null_device(st, name))):
             return name
-        raise PathError(f"cannot write '{name}': it is {describe(st)}, not a file; give the "
+        raise PathError(f"cannot write '{name}': it is {describe(st, name)}, not a file; give the "
                         f"name of a file for the {what}")
     target = os.path.realpath(name)
     folder = os.path.dirname(target) or "."
@@ -156,7 +184,7 @@ def check_output(path: str | os.PathLike, what: str = "file", *,
         raise PathError(f"cannot write '{name}': No such file or directory (the folder "
                         f"'{folder}' does not exist)") from None
     except OSError as e:
-        raise PathError(f"cannot write '{name}': {e.strerror or e}") from None
+        raise PathError(f"cannot write '{name}': {_reason(e)}") from None
     if not stat.S_ISDIR(fst.st_mode):
         raise PathError(f"cannot write '{name}': '{folder}' is not a folder")
     if not os.access(folder, os.W_OK):

@@ -23,6 +23,7 @@ from assistant.capture import RX, TX, BlackBox, CaptureError, CaptureWriter, Pla
 from assistant.capture.format import EVENT, event_payload
 from assistant.pathcheck import AtomicFile, PathError, StagedFiles, check_input, check_output
 from cli_run import run_cli
+from symlinks import needs_symlinks
 
 posix_only = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="FIFOs are POSIX")
 ASSISTANT = [sys.executable, "-m", "assistant"]
@@ -81,14 +82,12 @@ def test_an_export_over_its_own_capture_is_refused_and_the_capture_kept(tmp_path
     assert leftovers(tmp_path) == []
 
 
-@pytest.mark.parametrize("link", ["symlink", "hardlink"])
+@pytest.mark.parametrize("link", [pytest.param("symlink", marks=needs_symlinks), "hardlink"])
 def test_an_export_over_its_capture_through_a_link_is_refused(tmp_path, link):
     cap = tmp_path / "x.wtcap"
     blob = make_capture(cap)
     other = tmp_path / "other.pcap"
     if link == "symlink":
-        if not hasattr(os, "symlink"):
-            pytest.skip("no symbolic links")
         os.symlink(cap, other)
     else:
         os.link(cap, other)
@@ -165,14 +164,21 @@ def test_an_export_replaces_its_output_whole_with_the_usual_mode(tmp_path):
         os.umask(umask)
         assert stat.S_IMODE(fresh.stat().st_mode) == 0o666 & ~umask  # not mkstemp's 0600
     assert fresh.read_bytes() == out.read_bytes()
-    # a symbolic link as the output: the file it points at is replaced, the link stays
-    if hasattr(os, "symlink"):
-        real = tmp_path / "real.pcap"
-        real.write_bytes(b"old")
-        link = tmp_path / "link.pcap"
-        os.symlink(real, link)
-        export(str(cap), "pcap", str(link))
-        assert link.is_symlink() and real.read_bytes() == out.read_bytes()
+    assert leftovers(tmp_path) == []
+
+
+@needs_symlinks
+def test_an_export_through_a_symbolic_link_replaces_the_file_it_points_at(tmp_path):
+    cap = tmp_path / "x.wtcap"
+    make_capture(cap)
+    out = tmp_path / "x.pcap"
+    export(str(cap), "pcap", str(out))
+    real = tmp_path / "real.pcap"
+    real.write_bytes(b"old")
+    link = tmp_path / "link.pcap"
+    os.symlink(real, link)
+    export(str(cap), "pcap", str(link))
+    assert link.is_symlink() and real.read_bytes() == out.read_bytes()  # the link stays
     assert leftovers(tmp_path) == []
 
 
@@ -339,9 +345,6 @@ def test_check_input_names_each_kind(tmp_path):
 def test_check_output_returns_the_real_target(tmp_path):
     out = tmp_path / "out.bin"
     assert check_output(out) == os.path.realpath(out)
-    if hasattr(os, "symlink"):
-        os.symlink(out, tmp_path / "link")
-        assert check_output(tmp_path / "link") == os.path.realpath(out)
     with pytest.raises(PathError, match="no file name"):
         check_output("")
     if os.path.exists("/dev/zero"):
@@ -349,6 +352,13 @@ def test_check_output_returns_the_real_target(tmp_path):
             check_output("/dev/zero", null=True)
         assert check_output("/dev/zero", devices=True) == "/dev/zero"
         assert check_output(os.devnull, null=True) == os.devnull
+
+
+@needs_symlinks
+def test_check_output_of_a_symbolic_link_is_the_file_it_points_at(tmp_path):
+    out = tmp_path / "out.bin"
+    os.symlink(out, tmp_path / "link")
+    assert check_output(tmp_path / "link") == os.path.realpath(out)
 
 
 def test_staged_files_are_all_kept_or_none(tmp_path):
@@ -371,7 +381,8 @@ def test_staged_files_are_all_kept_or_none(tmp_path):
 
 
 def test_the_checks_need_no_posix_only_names(tmp_path, monkeypatch):
-    """Windows' os.stat_result has no st_rdev: the null-device test says False, not
+    """Windows' os.stat_result has no st_rdev: the null device is told by the name it was
+    stat'ed by (a stat alone, standard input's, is not the null device there), never
     AttributeError, and a regular file and a folder are told apart as anywhere."""
 
     class NoRdev:
@@ -392,6 +403,27 @@ def test_the_checks_need_no_posix_only_names(tmp_path, monkeypatch):
         check_input(tmp_path)
     if os.path.exists(os.devnull):
         assert pathcheck.is_null_device(NoRdev(real_stat(os.devnull))) is False
+        assert pathcheck.is_null_device(NoRdev(real_stat(os.devnull)), os.devnull) is True
+        # decode --file NUL and export -o NUL on Windows: read as empty, written in place
+        assert check_input(os.devnull, null=True)
+        assert check_output(os.devnull, null=True) == os.devnull
+    if os.path.exists("/dev/zero"):  # any other device (COM5 there) is still refused
+        assert pathcheck.is_null_device(NoRdev(real_stat("/dev/zero")), "/dev/zero") is False
+        with pytest.raises(PathError, match="it is a device, not a file, and its bytes"):
+            check_input("/dev/zero", null=True)
+        with pytest.raises(PathError, match="it is a device, not a file"):
+            check_output("/dev/zero", null=True)
+
+
+def test_a_missing_file_is_said_in_the_same_words_on_every_system(tmp_path, monkeypatch):
+    """The words for a missing file are the system's own elsewhere ("The system cannot find
+    the file specified" on Windows, "File not found" under Wine): said as on Linux."""
+    def missing(path, *args, **kwargs):
+        raise FileNotFoundError(2, "File not found", str(path))
+
+    monkeypatch.setattr(os, "stat", missing)
+    with pytest.raises(PathError, match="No such file or directory$"):
+        check_input(tmp_path / "missing")
 
 
 def test_an_export_or_a_black_box_never_overwrites_the_capture_being_replayed(tmp_path):
