@@ -416,12 +416,13 @@ class _Reporter:
         self.last_status = status
         if self.text_log is not None:
             self.text_log.on_status(status)
+        # _printable: the port as typed is in the reason (sim://<ESC>), which must stay one line
         if status.failure:
-            print(f"{PROG}: error: {status.reason}", file=sys.stderr)
+            print(f"{PROG}: error: {_printable(status.reason)}", file=sys.stderr)
         elif status.state != LinkState.OPENING and status.reason != "closed":
-            text = f"{status.state.value}: {status.device or status.url}"
-            print(f"{PROG}: {text} ({status.reason})" if status.reason else f"{PROG}: {text}",
-                  file=sys.stderr)
+            text = _printable(f"{status.state.value}: {status.device or status.url}")
+            print(f"{PROG}: {text} ({_printable(status.reason)})" if status.reason
+                  else f"{PROG}: {text}", file=sys.stderr)
 
     def on_notice(self, text: str) -> None:
         print(f"{PROG}: {text}", file=sys.stderr)

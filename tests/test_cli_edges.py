@@ -386,6 +386,18 @@ def test_a_control_character_in_a_bad_value_is_spelled_out_in_the_one_line(argv,
     assert "\\r" in line or "\\n" in line or "U+001B" in line
 
 
+@pytest.mark.parametrize("command", ["monitor", "send"])
+@pytest.mark.parametrize("port", ["sim://\x1e", "/dev/tty\x1bUSB9"])
+def test_a_control_character_in_the_port_is_spelled_out_in_the_one_line(command, port, capsys):
+    """Found by tests/test_fuzz.py under Windows (its paths differ there, so it drew another
+    port): the port as typed went into the error line raw, and str.splitlines() cuts a line
+    at the record separator U+001E; an escape would reach the terminal."""
+    assert main([command, port, "--duration", "0.02"], out=io.StringIO()) in (2, 3)
+    line = one_error_line(capsys.readouterr().err)
+    assert "\x1e" not in line and "\x1b" not in line
+    assert "\\x1e" in line or "\\x1b" in line
+
+
 def test_decode_files_without_the_posix_only_names(tmp_path, monkeypatch, capsys):
     """Windows has no O_NONBLOCK (nor FIFOs): a capture and a directory are still told apart."""
     monkeypatch.delattr(os, "O_NONBLOCK", raising=False)
