@@ -327,8 +327,9 @@ def test_the_doctor_imports_and_runs_where_the_posix_only_modules_are_missing():
         assert report.usable == ("COM4",), report
         print(render_text(report, "zh").splitlines()[-1])
     """)
+    # PYTHONIOENCODING: it prints Chinese, which Windows would write into the pipe in cp1252
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             timeout=60, cwd=os.path.dirname(os.path.dirname(__file__)),
-                            encoding="utf-8")
+                            encoding="utf-8", env=dict(os.environ, PYTHONIOENCODING="utf-8"))
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "结论：COM4 可以打开。"

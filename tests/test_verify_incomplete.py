@@ -20,6 +20,7 @@ import assistant.link
 from assistant.cli import main
 from assistant.verify import validate
 from pty_chassis import Chassis
+from symlinks import WHY_NOT as WHY_NO_SYMLINKS
 
 posix_only = pytest.mark.skipif(os.name != "posix", reason="pty pairs and FIFOs are POSIX")
 MOVING = bytes.fromhex("7B 00 00 00 64 00 00 00 00 1F 7D")  # vx 0.1 m/s: the first step
@@ -141,7 +142,10 @@ def _bad_outputs(tmp_path) -> dict[str, tuple[str, str]]:
         "the firmware file": (str(firmware), "is the --firmware file"),
         "a link to the firmware file": (str(tmp_path / "fw-link"), "is the --firmware file"),
     }
-    os.symlink(firmware, tmp_path / "fw-link")
+    if WHY_NO_SYMLINKS is None:
+        os.symlink(firmware, tmp_path / "fw-link")
+    else:  # (Windows, Wine): a hard link is the same file to the check, by (st_dev, st_ino)
+        os.link(firmware, tmp_path / "fw-link")
     if os.name == "posix":
         os.mkfifo(tmp_path / "fifo")
         cases["a FIFO"] = (str(tmp_path / "fifo"), "is a FIFO, not a file")
