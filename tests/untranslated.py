@@ -102,8 +102,19 @@ def model_texts(view):
     yield from cells(QModelIndex(), 0)
 
 
-def menu_texts(menu, where: str):
-    """A menu's title and, for every action in it and its submenus: text, tooltip, status tip."""
+def submenus(root) -> dict:
+    """Every menu under ``root`` by the action that opens it (QMenu.menuAction()).  Not
+    QAction.menu(): PySide6 6.9's binding of it hands the menu to Python, which deletes it
+    once the wrapper is let go (seen with 6.9.3, the version the Windows check pins: every
+    menu of the menu bar was gone after one walk; 6.12 keeps them)."""
+    from PySide6.QtWidgets import QMenu
+    return {menu.menuAction(): menu for menu in root.findChildren(QMenu)}
+
+
+def menu_texts(menu, where: str, opens: dict | None = None):
+    """A menu's title and, for every action in it and its submenus: text, tooltip, status tip.
+    ``opens``: submenus() of a widget holding them all (by default the menu's own)."""
+    opens = submenus(menu) if opens is None else opens
     yield where, menu.title()
     for action in menu.actions():
         if action.isSeparator():
@@ -112,8 +123,8 @@ def menu_texts(menu, where: str):
         for text in (action.text(), action.toolTip(), action.statusTip(), action.whatsThis(),
                      action.iconText()):
             yield name, text
-        if action.menu() is not None:
-            yield from menu_texts(action.menu(), name)
+        if action in opens:
+            yield from menu_texts(opens[action], name, opens)
 
 
 def widget_texts(root):
@@ -172,9 +183,10 @@ def widget_texts(root):
             yield where, w.windowTitle()
         if isinstance(w, QMainWindow):
             yield where + " status", w.statusBar().currentMessage()
+            opens = submenus(w.menuBar())
             for action in w.menuBar().actions():
-                if action.menu() is not None:
-                    yield from menu_texts(action.menu(), "menu")
+                if action in opens:
+                    yield from menu_texts(opens[action], "menu", opens)
         if hasattr(w, "rows") and hasattr(getattr(w, "painter", None), "runs"):
             for row in w.rows[-200:]:  # the hex log's painted lines (ui/hex_log.py)
                 yield where + " line", "".join(text for text, _ in w.painter.runs(row))
