@@ -64,8 +64,9 @@ def house(tmp_path_factory) -> pathlib.Path:
 def run(house: pathlib.Path, *args: str, code: str | None = None) -> str:
     env = dict(os.environ, PYTHONPATH=str(house))
     argv = [sys.executable, "-c", code] if code else [sys.executable, "-m", "assistant", *args]
+    # encoding: the program writes UTF-8 into a pipe everywhere; Windows would read it as cp1252
     result = subprocess.run(argv, cwd=house, env=env, capture_output=True, text=True,
-                            timeout=120)
+                            encoding="utf-8", timeout=120)
     assert result.returncode == 0, result.stderr
     return result.stdout
 
