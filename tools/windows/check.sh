@@ -108,9 +108,10 @@ winpath() {  # a Linux path as Wine's Z: drive sees it
 # (PIP_FIND_LINKS, PIP_CERT: Linux paths) would mislead the Windows pip, and a display would
 # let Wine open windows on it.  Every pip inside the prefix installs from our wheels only.
 # PYTHONDONTWRITEBYTECODE (set on these machines) would have every Windows Python compile all
-# it imports again: 15-25 s a command-line case here instead of a few.
+# it imports again: 15-25 s a command-line case here instead of a few.  PYTHONPATH and
+# PYTHONIOENCODING, which sitecustomize.py honours, are Linux's: not the Windows side's.
 WIN_ENV=(-u DISPLAY -u WAYLAND_DISPLAY -u PYTHONPATH -u PYTHONHOME -u VIRTUAL_ENV
-         -u PYTHONDONTWRITEBYTECODE)
+         -u PYTHONDONTWRITEBYTECODE -u PYTHONIOENCODING)
 for name in $(compgen -e | grep '^PIP_'); do WIN_ENV+=(-u "$name"); done
 WIN_ENV+=(PIP_NO_INDEX=1 "PIP_FIND_LINKS=$(winpath "$W/wheels")" PIP_DISABLE_PIP_VERSION_CHECK=1
           # the venv's Scripts on PATH, as an activated venv has it (pyside6-lupdate, pytest)
@@ -394,9 +395,9 @@ step_cli() {
     # B2: into a pipe Windows would write the ANSI code page, which has no ≈ and no Chinese
     cli_case decode-en 0 "raw ≈ 16384" decode $MANUAL_HEX
     cli_case decode-zh 0 "上行状态帧" decode --lang zh $MANUAL_HEX
-    # B1: Windows' os.stat has no st_rdev (it was a traceback); NUL is refused as a device
-    # there, one line, since without st_rdev it cannot be told from a serial port
-    cli_case decode-nul-B1 2 "it is a device" decode --json --file NUL
+    # B1: Windows' os.stat has no st_rdev (it was a traceback); NUL is read as empty input,
+    # as /dev/null is on Linux (told from a serial port by its name: pathcheck.is_null_device)
+    cli_case decode-nul-B1 0 '"bytes": 0' decode --json --file NUL
     cli_case bad-hex 2 "odd number of hex digits" decode 7B 0
     # (real time: a time-scaled run measures the rate of a loaded machine as well).  Its rate
     # check still measures this machine too: beside the Linux suite, at the lowest priority,
@@ -455,6 +456,13 @@ step_com() {
     # 5 s of 20 frames/s: 100 on an idle machine; at least 40 beside a busy one
     [ "${frames:-0}" -ge 40 ] && [ "${bad:-1}" = 0 ] \
         || problems+=("monitor COM5: ${frames:-no} frames, ${bad:-?} bad (see $log)")
+    # A COM port is not the null device (Windows' stat cannot tell them apart, their names
+    # do): decode --file COM5 is refused in one line, as /dev/ttyUSB0 is on Linux
+    log=$OUT/com-decode-file.log
+    win 60 "$PY" -m assistant decode --file COM5 >"$log"
+    local decode_code=$?
+    [ "$decode_code" = 2 ] && grep -q "it is a device" "$log" && ! grep -q Traceback "$log" \
+        || problems+=("decode --file COM5: exit $decode_code (see $log)")
     log=$OUT/com-send.log
     win 60 "$PY" -m assistant send COM5 --vx 0.1 --duration 2 >"$log" \
         || problems+=("send COM5 failed (see $log)")
@@ -485,7 +493,7 @@ step_com() {
     [ "${driving:-0}" -ge 30 ] && awk "BEGIN { exit !(${last:-1} == 0) }" \
         || problems+=("the simulator got ${driving:-no} vx 0.1 frames, the last vx ${last:-?} (see $csv)")
     if [ ${#problems[@]} = 0 ]; then
-        result com pass "monitor COM5 $frames frames at $rate/s, 0 bad; send and Ctrl-C: $driving frames of vx 0.1 arrived, zero last, exit 130"
+        result com pass "monitor COM5 $frames frames at $rate/s, 0 bad; decode --file COM5 refused; send and Ctrl-C: $driving frames of vx 0.1 arrived, zero last, exit 130"
     else
         result com FAIL "${problems[*]}"
     fi

@@ -2,6 +2,24 @@
 Wine prefix's site-packages only, never part of the program.  Each one names the gap; on a
 real Windows machine none of them is needed (and this file is not there)."""
 import os
+import sys
+
+# The embeddable CPython starts isolated (as -I) because of the python312._pth that check.sh
+# gives it (the only way it has to put site-packages on its path): PYTHON* variables are
+# ignored.  A Windows Python from python.org honours them, and the suite's child processes
+# rely on two: PYTHONPATH (a copy of the package to import instead, tests/test_new_frame_type)
+# and PYTHONIOENCODING (UTF-8 into a pipe).  Both are put back here, as Python itself reads
+# them.  (check.sh passes neither in from Linux: a Windows program sets them for its child.)
+if sys.flags.ignore_environment:
+    _paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    sys.path[0:0] = [p for p in _paths if p not in sys.path]
+    _encoding, _, _errors = os.environ.get("PYTHONIOENCODING", "").partition(":")
+    if _encoding or _errors:
+        for _stream in (sys.stdin, sys.stdout, sys.stderr):
+            if hasattr(_stream, "reconfigure"):
+                # stderr keeps its own errors handler (backslashreplace), as in Python's startup
+                _stream.reconfigure(encoding=_encoding or None,
+                                    errors=(_errors or None) if _stream is not sys.stderr else None)
 
 # Wine drops every variable named QT_* on its way from Linux into a Windows program, so
 # check.sh passes them as WINEQT_* (WINEQT_QPA_PLATFORM=offscreen) and they are put back here.
