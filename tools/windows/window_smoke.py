@@ -27,13 +27,19 @@ def main() -> int:
         window = next((w for w in app.topLevelWidgets() if w.objectName() == "mainWindow"), None)
         if window is not None and "opened_s" not in found and window.isVisible():
             found["opened_s"] = round(time.monotonic() - T0, 2)
-        if window is None or (window.session.stats.frames < FRAMES
-                              and time.monotonic() - T0 < DEADLINE_S):
+        in_time = time.monotonic() - T0 < DEADLINE_S
+        if window is None or (window.session.stats.frames < FRAMES and in_time):
             QTimer.singleShot(100, check)
             return
         window.health.refresh()  # the badges' verdicts as of now, not of their last 2 Hz turn
+        if not window.health.results and in_time:
+            # "No data" for the moment: on a loaded machine the frames reach the window in
+            # bursts, and the newest can be a second old when the 60th is counted; look again
+            QTimer.singleShot(100, check)
+            return
         found.update(lang=lang, title=window.windowTitle(), frames=window.session.stats.frames,
                      verdicts={bid: r.verdict for bid, r in (window.health.results or {}).items()},
+                     no_data=window.health.no_data,  # why there are no verdicts, if none
                      saved=window.grab().save(out_png))
         window.close()
         app.quit()
