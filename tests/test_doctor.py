@@ -237,6 +237,14 @@ def test_windows_with_nothing_plugged_in_suspects_a_charge_only_cable():
     assert "charge-only cable" in finding.fix.en and "COM1" in finding.said.en
 
 
+def test_windows_with_no_com_port_at_all_says_so_in_each_language():
+    """Found by the translation walk under Wine (no COM ports there): the Chinese finding
+    said "COM 口：none"."""
+    finding = _only(examine(Environment(platform="win32", comports=lambda: [])), "usb", PROBLEM)
+    assert "COM ports: none." in finding.said.en
+    assert "COM 口：无。" in finding.said.zh and "none" not in finding.said.zh
+
+
 def test_windows_asked_about_a_com_port_that_is_not_there():
     env = Environment(platform="win32", comports=lambda: [
         _com("COM7", 0x1A86, 0x7523, "USB-SERIAL CH340 (COM7)", "wch.cn")])

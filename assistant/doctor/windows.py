@@ -68,13 +68,14 @@ def check(scene: Scene) -> list[Finding]:
                      "选择一个存在的串口：wheeltec-assistant ports"),
                 port=scene.port))
     if not chassis_ids:
-        others = ", ".join(f"{p.device} ({p.description})" for p in ports) or "none"
+        listing = ", ".join(f"{p.device} ({p.description})" for p in ports)
+        others, others_zh = listing or "none", listing or "无"
         found.append(Finding(
             "usb", PROBLEM,
             Text(f"Nothing plugged in looks like a chassis: no COM port or USB device has the ID "
                  f"of a bridge WHEELTEC boards use ({KNOWN}). COM ports: {others}.",
                  f"没有任何接入的设备像底盘：没有 COM 口或 USB 设备的 ID 属于 WHEELTEC 主板所用的芯片"
-                 f"（{KNOWN}）。COM 口：{others}。"),
+                 f"（{KNOWN}）。COM 口：{others_zh}。"),
             Text("Switch the chassis on and connect it with a data cable: a charge-only cable "
                  "carries no data (use the cable that came with the robot, or another USB "
                  "socket). Device Manager then shows it under Ports (COM & LPT), or with a "
