@@ -47,11 +47,17 @@ def without_t(objs: list[dict]) -> list[dict]:
 def session(tmp_path_factory):
     """A simulated session with noise and bad BCCs, monitored live and recorded."""
     path = str(tmp_path_factory.mktemp("cap") / "session.wtcap")
-    code, out, err = run_cli("monitor", FAULTY_SIM, "--json", "--duration", "1.2",
-                             "--record", path)
-    assert code == 0, err
-    live = jsonl(out)
-    assert live[-1]["kind"] == "summary"
+    # --duration counts the open too: on a loaded machine (seen under Wine at load 8) 1.2 s
+    # went by before the first byte, and the session held nothing to compare; then once more,
+    # longer (the tests compare what was seen live with its replay, whatever its length)
+    for duration in ("1.2", "6"):
+        code, out, err = run_cli("monitor", FAULTY_SIM, "--json", "--duration", duration,
+                                 "--record", path)
+        assert code == 0, err
+        live = jsonl(out)
+        assert live[-1]["kind"] == "summary"
+        if {"uplink", "bad_checksum", "stray"} <= {o["kind"] for o in live[:-1]}:
+            break
     return path, live[:-1], live[-1]
 
 
