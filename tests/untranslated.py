@@ -24,7 +24,7 @@ NAMES = {"CuteCom", "Linux", "Windows", "macOS", "Wine", "Python", "PySide6", "Q
          "C50X", "C50C", "C63A", "S100", "S200", "S300", "CH340", "CH341", "CP2102", "CP210x",
          "FTDI", "PL2303", "brltty", "udev", "dialout", "uucp", "sudo", "usermod", "ModemManager",
          "JSON", "HTML", "CSV", "MCAP", "PCAP", "pcap", "mcap", "csv", "json", "html",
-         "mecanum", "omni", "Ackermann", "BCC", "TX", "RX", "COM", "tty", "ttyUSB", "ttyACM",
+         "mecanum", "omni", "Ackermann", "BCC", "TX", "RX", "COM", "LPT", "tty", "ttyUSB", "ttyACM",
          "ttyS", "pty", "OK", "FAIL", "PASS", "dmesg", "lsusb", "pip", "Mbit", "kbit", "bit",
          "RATE_xx_HZ", "RATE_20_HZ", "Ctrl", "PgUp", "PgDn", "Home", "End", "Tab", "Backspace",
          "Del", "Ins", "Alt", "Meta", "Up", "Down", "Left", "Right", "Return", "mAh", "mA", "dB",
