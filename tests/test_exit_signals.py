@@ -22,7 +22,11 @@ linux_only = pytest.mark.skipif(not os.path.exists("/proc/self/stat"),
 
 
 def _params(*names: str) -> list:
-    return [pytest.param(getattr(signal, name), id=name) for name in names if hasattr(signal, name)]
+    found = [pytest.param(getattr(signal, name), id=name) for name in names
+             if hasattr(signal, name)]
+    # none of them (Windows): one skipped case that says so, not pytest's "empty parameter set"
+    return found or [pytest.param(None, id="none", marks=pytest.mark.skip(
+        reason=f"this system has no {', '.join(names)} (POSIX signals)"))]
 
 
 # Every signal whose default action ends the process (signal(7)), written out here rather than
