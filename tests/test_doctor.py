@@ -237,6 +237,14 @@ def test_windows_with_nothing_plugged_in_suspects_a_charge_only_cable():
     assert "charge-only cable" in finding.fix.en and "COM1" in finding.said.en
 
 
+def test_windows_with_no_com_port_at_all_says_so_in_each_language():
+    """Found by the translation walk under Wine (no COM ports there): the Chinese finding
+    said "COM 口：none"."""
+    finding = _only(examine(Environment(platform="win32", comports=lambda: [])), "usb", PROBLEM)
+    assert "COM ports: none." in finding.said.en
+    assert "COM 口：无。" in finding.said.zh and "none" not in finding.said.zh
+
+
 def test_windows_asked_about_a_com_port_that_is_not_there():
     env = Environment(platform="win32", comports=lambda: [
         _com("COM7", 0x1A86, 0x7523, "USB-SERIAL CH340 (COM7)", "wch.cn")])
@@ -327,8 +335,9 @@ def test_the_doctor_imports_and_runs_where_the_posix_only_modules_are_missing():
         assert report.usable == ("COM4",), report
         print(render_text(report, "zh").splitlines()[-1])
     """)
+    # PYTHONIOENCODING: it prints Chinese, which Windows would write into the pipe in cp1252
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             timeout=60, cwd=os.path.dirname(os.path.dirname(__file__)),
-                            encoding="utf-8")
+                            encoding="utf-8", env=dict(os.environ, PYTHONIOENCODING="utf-8"))
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "结论：COM4 可以打开。"
