@@ -207,7 +207,7 @@ def test_command_line_choices():
                        (["send", "X", "--reset-on-open"], False),
                        (["verify", "X", "--setup", "stand", "--no-reset"], True), (["--no-reset"], True)):
         assert parser.parse_args(argv).open_without_reset is want, argv
-    assert _line_settings(parser.parse_args(["monitor", "X", "--no-reset"])).open_without_reset
+    assert _line_settings(parser.parse_args(["send", "X", "--no-reset"])).open_without_reset
     with pytest.raises(UsageError, match="not allowed with"):
         parser.parse_args(["monitor", "X", "--no-reset", "--reset-on-open"])
 
