@@ -191,6 +191,31 @@ def test_a_pulled_port_leaves_the_others_counting(peers):
     assert mon.summary(ports[0])["frames"]["uplink"] == len(mon.frames(ports[0])) < before[0] + 5
 
 
+def test_one_pulled_port_without_reconnecting_ends_with_status_3():
+    """``monitor PORT --no-reconnect``: the port went away and was not waited for, so the
+    exit status is 3 (it was 0: Link.run handed back the LOST status its shutdown then made
+    CLOSED, and the lost check looked for CLOSED)."""
+    from peers import PtyPeer, Streaming
+    peer = PtyPeer()
+    mon = Monitor(peer.device, "--json", "--no-reconnect", "--no-stop-frame")
+    stream = Streaming(peer, uplink(vx=5), period=0.01)
+    try:
+        mon.wait(lambda: mon.opened(peer.device), what="the port open")
+        stream.start()
+        mon.wait(lambda: sum(o.get("kind") == "uplink" for o in mon.lines) >= 10,
+                 what="frames")
+        stream.stop()
+        peer.close_master()  # the cable is pulled
+        code = mon.proc.wait(30)  # it ends by itself: nothing to wait for
+    finally:
+        stream.stop()
+        mon.finish()
+        peer.close()
+    assert code == 3, mon.errors
+    assert any(f"lost: {peer.device}" in e for e in mon.errors), mon.errors
+    assert [o for o in mon.lines if o.get("kind") == "summary"]  # the summary still printed
+
+
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 0), (signal.SIGTERM, 128 + 15)],
                          ids=["ctrl-c", "sigterm"])
 @pytest.mark.parametrize("peers", [2], indirect=True)

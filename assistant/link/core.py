@@ -407,7 +407,12 @@ class Link:
     def run(self, duration: float | None = None) -> LinkStatus:
         """Open and serve until close(), ``duration`` seconds, or a failure that reconnecting
         cannot fix.  Whatever ends it, zero is sent (when the port is open) before the port
-        closes — KeyboardInterrupt and exceptions included."""
+        closes — KeyboardInterrupt and exceptions included.  The status handed back is the
+        one the shutdown left (CLOSED, a lost port's reason kept), not the one before it."""
+        self._serve(duration)
+        return self._status
+
+    def _serve(self, duration: float | None) -> None:
         deadline = None if duration is None else time.monotonic() + duration
         self._running = True
         self.loop_thread = threading.get_ident()
@@ -416,7 +421,7 @@ class Link:
         try:
             self.serving = True
             if not self._open_first():
-                return self._status
+                return
             while not self._closing.is_set():
                 if deadline is not None and time.monotonic() >= deadline:
                     break
@@ -432,7 +437,6 @@ class Link:
                         self.end_of_stream = e
                         break  # a replayed capture played to its end: close as if asked to
                     self._lost(e)
-            return self._status
         finally:
             self.serving = False  # first: nothing may interrupt what follows
             self._shutdown()
