@@ -275,17 +275,26 @@ class StreamsRecorder:
 
     def __init__(self, path: str | os.PathLike, links: list, *, notes: str = "",
                  on_error: Callable[[str], None] | None = None,
-                 inputs: Iterable[str | os.PathLike] = ()) -> None:
+                 inputs: Iterable[str | os.PathLike] = (), attach: bool = True,
+                 model: Callable[[object], str | None] | None = None) -> None:
         self.path = os.fspath(path)
         self.notes = notes
         self._links = list(links)
+        # ``model(link)``: the model a stream's header names when its URL names none (the
+        # window's drive panel's); called in a link's thread, once, with the header
+        self._model = model
         self._writer = CaptureWriter(self.path, on_error=on_error, inputs=inputs)
         self._lock = threading.Lock()
         self._clock = clock_pair()
         self.started_mono: float | None = None
         self.taps = [_StreamTap(self, i) for i in range(len(self._links))]
-        for link, tap in zip(self._links, self.taps):
-            link.recorder = tap
+        if attach:  # (the window puts each tap in its port's Tee beside the black box)
+            for link, tap in zip(self._links, self.taps):
+                link.recorder = tap
+
+    @property
+    def elapsed_s(self) -> float:
+        return 0.0 if self.started_mono is None else time.monotonic() - self.started_mono
 
     @property
     def error(self) -> str | None:
@@ -332,7 +341,8 @@ class StreamsRecorder:
             streams = []
             for link in self._links:
                 try:
-                    h = link_header(link)
+                    model = self._model(link) if self._model is not None else None
+                    h = link_header(link, model=model)
                     streams.append({k: h.get(k) for k in STREAM_KEYS})
                 except Exception:  # noqa: BLE001 - never into the link
                     streams.append({"port": str(getattr(link.settings, "url", ""))})
@@ -404,6 +414,13 @@ class _StreamTap:
     def marker(self, text: str = "") -> bool:
         return self._owner._begin() and self._record(
             EVENT, time.monotonic_ns(), event_payload("marker", text=str(text)))
+
+    # what the window shows of a recording, the whole capture's (every stream's)
+    owner = property(lambda self: self._owner)
+    path = property(lambda self: self._owner.path)
+    error = property(lambda self: self._owner.error)
+    bytes_written = property(lambda self: self._owner.bytes_written)
+    elapsed_s = property(lambda self: self._owner.elapsed_s)
 
 
 @dataclass

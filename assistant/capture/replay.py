@@ -247,6 +247,15 @@ class Player:
                 at = self._rec_now()
             return min(self.duration_s, max(0.0, (at - self._loop_ns - self._mono0) / 1e9))
 
+    def follow(self, leader: "Player") -> None:
+        """Play on ``leader``'s clock: the same recorded time now, the same pace (the streams
+        of one capture, each on a player of its own, kept together by one transport)."""
+        with leader._cond:
+            origin_ns, origin_real = leader._origin_ns, leader._origin_real
+        with self._cond:
+            self._origin_ns, self._origin_real = origin_ns, origin_real
+            self._cond.notify_all()
+
     @property
     def finished(self) -> bool:
         """Every RX byte has been delivered and the capture does not loop."""

@@ -36,6 +36,7 @@ from .task import Task
 log = logging.getLogger("wheeltec.ui")
 
 FOLDER_KEY = "capture/folder"
+TOGETHER_KEY = "capture/oneForAllPorts"  # several ports open: one capture for all (default)
 DEFAULT_FOLDER_NAME = "WHEELTEC captures"
 # The Record button's clock and size, and the replay's position: on the window's display clock,
 # 300 ms (a multiple of its other periods, so they take no wake-ups of their own).
@@ -379,6 +380,15 @@ class CaptureControls(QObject):
         # A window of several ports names each port's files after it ("-ttyUSB0"): each
         # port records a capture of its own (see with_port_tag); '' with one port.
         self.port_tag: Callable[[], str] = lambda: ""
+        # The window's other ports' controls (ui/port_page.py sets it): Record with several
+        # ports open records them all into one capture, a stream each (format 2.0), unless
+        # File → "Record every port into one capture" is off; then one capture per port.
+        self.all_ports: Callable[[], list[CaptureControls]] = lambda: [self]
+        # Opening a capture of several ports: the window opens a replay page per stream
+        # (MainWindow.open_capture_streams); None: this port plays one stream at a time.
+        self.open_streams: Callable[[str, list], bool] | None = None
+        self._record_group: list[CaptureControls] = []  # who records into the same capture
+        self._replay_group: list[CaptureControls] = []  # the streams one transport plays
 
         self.record_bar = RecordBar(window)
         self.transport_bar = TransportBar(window)
@@ -425,10 +435,14 @@ class CaptureControls(QObject):
         self.close_action.triggered.connect(self.close_capture)
         self.export_action = QAction(w, shortcut=QKeySequence("Ctrl+E"))
         self.export_action.triggered.connect(self.export_dialog)
+        self.together_action = QAction(w, checkable=True)
+        self.together_action.toggled.connect(
+            lambda on: self.settings.setValue(TOGETHER_KEY, bool(on)))
 
     def add_to_menu(self, menu: QMenu) -> None:
         """The capture actions, at the top of the File menu."""
-        for action in (self.record_action, self.marker_action, self.folder_action):
+        for action in (self.record_action, self.together_action, self.marker_action,
+                       self.folder_action):
             menu.addAction(action)
         menu.addSeparator()
         menu.addAction(self.save_box_action)
@@ -441,6 +455,10 @@ class CaptureControls(QObject):
         self.record_action.setText(self.tr("&Record"))
         self.marker_action.setText(self.tr("&Marker"))
         self.folder_action.setText(self.tr("Recording &folder…"))
+        self.together_action.setText(self.tr("Record every port into one capture"))
+        self.together_action.setToolTip(self.tr(
+            "On: Record with several ports open writes one capture holding a stream per port, "
+            "on one clock. Off: each port records a capture of its own, named after it."))
         self.save_box_action.setText(self.tr("Save the last 10 minutes…"))
         self.save_box_action.setToolTip(self.tr(
             "The window always keeps the last 10 minutes of traffic in memory; save them as "
@@ -472,6 +490,11 @@ class CaptureControls(QObject):
         self.record_action.blockSignals(blocked)
         self.export_action.setEnabled(not self._jobs)
         self.save_box_action.setEnabled(not replaying)
+        blocked = self.together_action.blockSignals(True)
+        self.together_action.setChecked(self.together())
+        self.together_action.blockSignals(blocked)
+        self.together_action.setVisible(len(self.all_ports()) > 1)
+        self.together_action.setEnabled(not recording)
 
     def _say(self, text: str | Callable[[], str], *, problem: bool = False) -> None:
         """In the status bar and the window's log; a problem also in a message box when a
@@ -529,8 +552,9 @@ class CaptureControls(QObject):
         QTimer.singleShot(0, self._update_actions)
 
     def port_closed(self) -> None:
-        """The user closed the port: a recording of it is complete; a replay is over."""
-        if self._recorder is not None:
+        """The user closed the port: a recording of it is complete (one of every port goes
+        on: this stream records its close, and its next open if any); a replay is over."""
+        if self._recorder is not None and len(self._record_group) < 2:
             self.stop_recording()
         if self._player is not None:
             self._end_replay()
@@ -598,11 +622,21 @@ class CaptureControls(QObject):
         capture = self._capture()
         self._ensure_black_box()
         folder = self.folder()
+        group = self._recording_together()
         try:
             os.makedirs(folder, exist_ok=True)
-            path = unique_path(folder, self.with_port_tag(capture.default_name()))
-            recorder = capture.Recorder(path, on_error=self._record_failed.emit,
-                                        model=self._recorded_model)
+            if group:  # one capture, a stream per open port (this one first)
+                path = unique_path(folder, capture.default_name())
+                links = [c.controller.link for c in group]
+                models = {id(c.controller.link): c for c in group}
+                recorder = capture.StreamsRecorder(
+                    path, links, attach=False, on_error=self._record_failed.emit,
+                    model=lambda link: models[id(link)]._recorded_model(link)
+                    if id(link) in models else None)
+            else:
+                path = unique_path(folder, self.with_port_tag(capture.default_name()))
+                recorder = capture.Recorder(path, on_error=self._record_failed.emit,
+                                            model=self._recorded_model)
         except (OSError, capture.CaptureError) as e:
             reason = getattr(e, "strerror", None) or reason_of(e)
 
@@ -615,23 +649,58 @@ class CaptureControls(QObject):
             self._update_actions()
             self._problem_box(self.tr("Record"), text())
             return False
+        if group:
+            for c, tap in zip(group, recorder.taps):
+                c._join_recording(tap, group)
+            ports = str(len(group))
+            self._say(lambda: self.tr("Recording %1 ports into one capture: %2").replace(
+                "%1", ports).replace("%2", path))
+            return True
+        self._join_recording(recorder, [])
+        self._say(lambda: self.tr("Recording to %1").replace("%1", path))
+        return True
+
+    def together(self) -> bool:
+        """Record every open port into one capture (the default) or one capture per port."""
+        value = self.settings.value(TOGETHER_KEY, True)
+        return value not in (False, "false", "0", 0)
+
+    def _recording_together(self) -> list:
+        """The controls to record into one capture with this one first, or [] (one port
+        open, the choice is one capture per port, or this port is not open)."""
+        if not self.together() or not self.controller.active:
+            return []
+        group = [self] + [c for c in self.all_ports() if c is not self and c._player is None
+                          and c._recorder is None and c.controller.active
+                          and c.controller.link is not None]
+        return group if len(group) > 1 else []
+
+    def _join_recording(self, recorder, group: list) -> None:
+        self._ensure_black_box()
         self._recorder = recorder
+        self._record_group = group
         self._tee.add(recorder)
         self._record_timer.start()
         self._show_recording()
         self._update_actions()
-        self._say(lambda: self.tr("Recording to %1").replace("%1", path))
-        return True
+
+    def _leave_recording(self) -> None:
+        recorder, self._recorder = self._recorder, None
+        self._record_group = []
+        self._record_timer.stop()
+        if self._tee is not None and recorder is not None:
+            self._tee.remove(recorder)
+        self._show_recording()
+        self._update_actions()
 
     def stop_recording(self) -> str | None:
         """Stop and close the file; the path when something was recorded."""
         recorder = self._recorder
         if recorder is None:
             return None
-        self._recorder = None
-        self._record_timer.stop()
-        if self._tee is not None:
-            self._tee.remove(recorder)
+        for c in self._record_group or [self]:  # one capture of every port: all stop
+            c._leave_recording()
+        recorder = getattr(recorder, "owner", recorder)  # (a stream's tap: its capture)
         recorder.close()
         kept = recorder.bytes_written > 0 and os.path.exists(recorder.path)
         if kept:
@@ -737,8 +806,10 @@ class CaptureControls(QObject):
 
     # -- replay ----------------------------------------------------------------------------
 
-    def open_capture(self, path: str | None = None) -> bool:
-        """Open a capture as the port (a replay); asks which when no ``path`` is given."""
+    def open_capture(self, path: str | None = None, stream: int | None = None) -> bool:
+        """Open a capture as the port (a replay); asks which when no ``path`` is given.  A
+        capture of several ports opens a replay page per stream (the window's
+        ``open_streams``), one transport playing them all; ``stream``: play that one here."""
         if path is None:
             path, _ = QFileDialog.getOpenFileName(self.window, self.tr("Open capture"),
                                                   self.folder(),
@@ -747,7 +818,11 @@ class CaptureControls(QObject):
                 return False
         capture = self._capture()
         try:
-            player = capture.Player(path, hold_at_end=True)
+            if stream is None and self.open_streams is not None:
+                listed = capture.streams(path)
+                if len(listed) > 1:
+                    return self.open_streams(path, listed)
+            player = capture.Player(path, hold_at_end=True, stream=stream)
         except (capture.CaptureError, OSError, ValueError) as e:
             reason = reason_of(e)
 
@@ -815,11 +890,21 @@ class CaptureControls(QObject):
             return None
         return model_from_header(player.header)
 
+    def replayed_port(self) -> str | None:
+        """The port a stream of a capture of several was (what its page is named by)."""
+        player = self._player
+        if player is None or player.stream is None:
+            return None
+        return str(player.header.get("port") or player.header.get("stream_name") or "")
+
     def _show_title(self) -> None:
         if self._player is not None:
             path = self._player.path
-            self.transport_bar.title.setText(self.tr("Replay: %1").replace(
-                "%1", os.path.basename(path)))
+            name = os.path.basename(path)
+            port = self.replayed_port()
+            if port:
+                name += " · " + os.path.basename(port)
+            self.transport_bar.title.setText(self.tr("Replay: %1").replace("%1", name))
             self.transport_bar.title.setToolTip(path)
 
     def _start_replay_link(self) -> None:
@@ -843,10 +928,30 @@ class CaptureControls(QObject):
     @Slot()
     def close_capture(self) -> None:
         """Back to normal: the replay's link closed, the transport bar gone."""
-        if self._player is not None:
-            self.window.close_port()  # (port_closed ends the replay)
+        for c in self._replay_group or [self]:  # one transport: every stream closes
+            if c._player is not None:
+                c.window.close_port()  # (port_closed ends the replay)
+
+    def join_replay(self, group: list) -> None:
+        """Play in step with ``group`` (the streams of one capture, this among them): its
+        transport plays, pauses, seeks and changes speed for all of them, on one clock."""
+        self._replay_group = group
+        self._align_replay()
+
+    def _leave_replay_group(self) -> None:
+        group, self._replay_group = self._replay_group, []
+        others = [c for c in group if c is not self]
+        for c in others:
+            c._replay_group = others if len(others) > 1 else []
+
+    def _align_replay(self) -> None:
+        """Every stream on the first one's clock (each seek or play anchors its own)."""
+        players = [c._player for c in self._replay_group if c._player is not None]
+        for player in players[1:]:
+            player.follow(players[0])
 
     def _end_replay(self, close_link: bool = False) -> None:
+        self._leave_replay_group()
         player, self._player = self._player, None
         self._transport_timer.stop()
         self._seek_timer.stop()
@@ -862,7 +967,16 @@ class CaptureControls(QObject):
         self._update_actions()
 
     def seek(self, t_s: float) -> None:
-        """Go to ``t_s`` recorded seconds; the log, the plots and the readout start afresh."""
+        """Go to ``t_s`` recorded seconds; the log, the plots and the readout start afresh
+        (on every stream of the capture, when it holds several)."""
+        if self._replay_group:
+            for c in self._replay_group:
+                c._seek_one(t_s)
+            self._align_replay()
+            return
+        self._seek_one(t_s)
+
+    def _seek_one(self, t_s: float) -> None:
         player = self._player
         if player is None:
             return
@@ -884,13 +998,20 @@ class CaptureControls(QObject):
         player = self._player
         if player is None:
             return
+        group = [c for c in self._replay_group if c._player is not None] or [self]
+        players = [c._player for c in group]
         if player.paused or player.finished:
-            if player.finished:
+            if all(p.finished for p in players):
                 self.seek(0.0)  # play after the end starts again, with fresh views
-            player.play()
+            for p in players:
+                if not p.finished:  # (a shorter stream held at its end stays there)
+                    p.play()
         else:
-            player.pause()
-        self._show_position()
+            for p in players:
+                p.pause()
+        self._align_replay()
+        for c in group:
+            c._show_position()
 
     def set_speed(self, speed: float) -> None:
         combo = self.transport_bar.speed_combo
@@ -898,8 +1019,15 @@ class CaptureControls(QObject):
 
     @Slot(int)
     def _on_speed(self, _index: int) -> None:
-        if self._player is not None:
-            self._player.set_speed(self.transport_bar.speed_combo.currentData())
+        combo = self.transport_bar.speed_combo
+        for c in self._replay_group or [self]:
+            if c is not self:
+                blocked = c.transport_bar.speed_combo.blockSignals(True)
+                c.transport_bar.speed_combo.setCurrentIndex(combo.currentIndex())
+                c.transport_bar.speed_combo.blockSignals(blocked)
+            if c._player is not None:
+                c._player.set_speed(combo.currentData())
+        self._align_replay()
 
     @Slot(int)
     def _on_slider_value(self, value: int) -> None:
@@ -927,7 +1055,8 @@ class CaptureControls(QObject):
             self._say(lambda: self.tr("The replay has ended."))
             return
         if player.generation != self._generation:  # the player jumped on its own
-            self.seek(player.position_s)
+            self._seek_one(player.position_s)
+            self._align_replay()
             return
         self._show_position()
 
@@ -1076,9 +1205,15 @@ class CaptureControls(QObject):
         self._seek_timer.stop()
         if self._recorder is not None:
             recorder, self._recorder = self._recorder, None
+            group, self._record_group = self._record_group, []
             if self._tee is not None:
                 self._tee.remove(recorder)
-            recorder.close()
+            others = [c for c in group if c is not self and c._recorder is not None]
+            for c in others:  # the other ports record on into the capture; its stream ends
+                c._record_group = others
+            if not others:
+                getattr(recorder, "owner", recorder).close()
+        self._leave_replay_group()
         if self._player is not None:
             player, self._player = self._player, None
             player.close()

@@ -177,6 +177,24 @@ class MainWindow(Retranslating, QMainWindow):
         page.port_bar.port_combo.setFocus()  # the port picker: choose or type, then Open
         return page
 
+    def open_capture_streams(self, page: PortPage, path: str, streams: list) -> bool:
+        """A capture of several ports opened on ``page``: it replays the first stream, a page
+        added per other stream replays that one (each named by its port and model), and one
+        transport, any page's, plays, pauses, seeks them all on one clock."""
+        pages = [page] + [self.add_port() for _ in streams[1:]]
+        speed = page.capture.transport_bar.speed_combo.currentIndex()
+        for p in pages[1:]:  # every stream at the speed the first page shows
+            p.capture.interactive = page.capture.interactive
+            p.capture.transport_bar.speed_combo.setCurrentIndex(speed)
+        opened = []
+        for p, stream in zip(pages, streams):
+            if p.capture.open_capture(path, stream=stream.id):
+                opened.append(p.capture)
+        for c in opened:
+            c.join_replay(opened)
+        self.select_page(self.pages.index(page))
+        return bool(opened) and opened[0] is page.capture
+
     @Slot(int)
     def close_page(self, index: int) -> None:
         """Close a port's tab: zero first (its link sends zero as it closes), its threads

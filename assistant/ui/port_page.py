@@ -111,6 +111,10 @@ class PortPage(QWidget):
         # spare), the replay's transport under them (assistant.capture is imported later)
         self.capture = CaptureControls(self, self.connection)
         self.capture.port_tag = lambda: main_window.port_tag(self)  # one capture per port
+        # several ports: one capture of all of them, and a replay page per stream of one
+        self.capture.all_ports = lambda: [page.capture for page in main_window.pages]
+        self.capture.open_streams = lambda path, streams: main_window.open_capture_streams(
+            self, path, streams)
         self.tabs.setCornerWidget(self.capture.record_bar, Qt.Corner.TopRightCorner)
         layout.addWidget(self.tabs, 1)
         # under the tabs, as a player's transport: opening a capture does not move the tabs
@@ -186,7 +190,7 @@ class PortPage(QWidget):
         status = self.controller.status
         if status is None or status.state == LinkState.CLOSED:
             return ""
-        where = status.device or status.url
+        where = self.capture.replayed_port() or status.device or status.url
         return os.path.basename(where) if where.startswith(("/dev/", "\\\\.\\")) else where
 
     def title(self) -> str:
