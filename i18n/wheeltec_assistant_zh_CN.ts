@@ -35,6 +35,14 @@
         <translation>录制文件夹(&amp;F)…</translation>
     </message>
     <message>
+        <source>Record every port into one capture</source>
+        <translation>将所有端口录制到同一个捕获文件</translation>
+    </message>
+    <message>
+        <source>On: Record with several ports open writes one capture holding a stream per port, on one clock. Off: each port records a capture of its own, named after it.</source>
+        <translation>开：打开多个端口时，录制写入同一个捕获文件，每个端口一路数据流，共用一个时钟。关：每个端口各自录制一个以端口命名的捕获文件。</translation>
+    </message>
+    <message>
         <source>Save the last 10 minutes…</source>
         <translation>保存最近 10 分钟…</translation>
     </message>
@@ -77,6 +85,10 @@
     <message>
         <source>Record</source>
         <translation>录制</translation>
+    </message>
+    <message>
+        <source>Recording %1 ports into one capture: %2</source>
+        <translation>正在将 %1 个端口录制到同一个捕获文件：%2</translation>
     </message>
     <message>
         <source>Recording to %1</source>
