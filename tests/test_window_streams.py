@@ -166,3 +166,24 @@ def test_one_transport_seeks_and_pauses_every_stream_on_one_clock(qtbot, window,
     assert second.transport_bar.speed_combo.currentData() == 2.0
     first.close_capture()
     qtbot.waitUntil(lambda: all(p.capture.player is None for p in window.pages), timeout=10000)
+
+
+def test_a_port_closed_while_recording_leaves_the_other_recording(qtbot, window, peers,
+                                                                   tmp_path):
+    pages, wires = pages_on_ptys(qtbot, window, peers, 2)
+    c = pages[0].capture
+    c.set_folder(str(tmp_path / "rec"))
+    assert c.start_recording()
+    wires[0].peer.write(sent_by(0)[0])
+    qtbot.waitUntil(lambda: frames(pages[0]) == 1, timeout=10000)
+    pages[0].close_port()  # this stream records its close; the capture goes on
+    assert pages[1].capture.recorder is not None
+    wires[1].peer.write(b"".join(sent_by(1)))
+    qtbot.waitUntil(lambda: frames(pages[1]) == COUNTS[1], timeout=15000)
+    path = pages[1].capture.stop_recording()
+    for stream, want in ((0, sent_by(0)[:1]), (1, sent_by(1))):
+        with capture.open_capture(path, stream) as one:
+            records = list(one.records())
+        assert b"".join(r.data for r in records if r.kind == capture.RX) == b"".join(want)
+    with capture.open_capture(path, 0) as one:
+        assert any(r.kind == capture.EVENT and b'"close"' in r.data for r in one.records())

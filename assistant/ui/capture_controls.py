@@ -377,8 +377,9 @@ class CaptureControls(QObject):
         self._marker_count = 0
         self._jobs: list[Task] = []
         self._busy: QProgressBar | None = None
-        # A window of several ports names each port's files after it ("-ttyUSB0"): each
-        # port records a capture of its own (see with_port_tag); '' with one port.
+        # A window of several ports names each port's files after it ("-ttyUSB0"): its
+        # black box, and its recording when each port records a capture of its own (see
+        # with_port_tag and together); '' with one port.
         self.port_tag: Callable[[], str] = lambda: ""
         # The window's other ports' controls (ui/port_page.py sets it): Record with several
         # ports open records them all into one capture, a stream each (format 2.0), unless
