@@ -187,3 +187,26 @@ def test_a_port_closed_while_recording_leaves_the_other_recording(qtbot, window,
         assert b"".join(r.data for r in records if r.kind == capture.RX) == b"".join(want)
     with capture.open_capture(path, 0) as one:
         assert any(r.kind == capture.EVENT and b'"close"' in r.data for r in one.records())
+
+
+def test_a_full_disk_stops_the_one_capture_though_the_tab_that_began_it_is_closed(
+        qtbot, window, peers, tmp_path):
+    from peers import Streaming
+    pages, wires = pages_on_ptys(qtbot, window, peers, 2)
+    c = pages[1].capture  # the second tab begins it, then is closed
+    c.set_folder(str(tmp_path / "rec"))
+    assert c.start_recording()
+    owner = pages[0].capture.recorder.owner
+    window.close_page(1)
+    assert pages[0].capture.recorder is not None  # the first port records on
+    with Streaming(wires[0].peer, uplink(vx=9), period=0.01):
+        qtbot.waitUntil(lambda: owner.bytes_written > 24 * 5, timeout=5000)
+        full = os.open("/dev/full", os.O_WRONLY)
+        try:
+            with qtbot.waitSignal(pages[0].capture.message, timeout=5000,
+                                  check_params_cb=lambda t: t.startswith("Recording stopped")):
+                os.dup2(full, owner._writer._fd)  # the disk is full from the next write on
+        finally:
+            os.close(full)
+    assert pages[0].capture.recorder is None
+    assert os.path.getsize(owner.path) > 0  # what was written stays

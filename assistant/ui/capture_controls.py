@@ -349,6 +349,17 @@ class ExportDialog(QDialog):
             self.out_edit.setText(path)
 
 
+def _tell_group(group: list, error: str) -> None:
+    """A failed write of one capture of every port (from a link's thread): told to each port
+    still recording it (the first to hear stops them all; a tab closed meanwhile is gone)."""
+    for c in group:
+        try:
+            if c._recorder is not None:
+                c._record_failed.emit(error)
+        except RuntimeError:  # its page was closed and deleted
+            pass
+
+
 class CaptureControls(QObject):
     """Recording, the black box, replay and export for one window.  The window calls
     ``before_open`` and ``port_closed`` around its link, ``retranslate`` and ``shutdown``."""
@@ -631,7 +642,7 @@ class CaptureControls(QObject):
                 links = [c.controller.link for c in group]
                 models = {id(c.controller.link): c for c in group}
                 recorder = capture.StreamsRecorder(
-                    path, links, attach=False, on_error=self._record_failed.emit,
+                    path, links, attach=False, on_error=lambda error: _tell_group(group, error),
                     model=lambda link: models[id(link)]._recorded_model(link)
                     if id(link) in models else None)
             else:
