@@ -210,3 +210,16 @@ def test_a_full_disk_stops_the_one_capture_though_the_tab_that_began_it_is_close
             os.close(full)
     assert pages[0].capture.recorder is None
     assert os.path.getsize(owner.path) > 0  # what was written stays
+
+
+def test_the_one_capture_choice_is_in_file_once_there_are_two_ports(qtbot, window, peers):
+    first = window.pages[0].capture
+    assert not first.together_action.isVisible()  # one port: File as it always was
+    window.add_port()
+    assert window.pages[1].capture.together_action.isVisible()
+    assert window.pages[1].capture.together_action.isChecked()  # the default
+    window.select_page(0)  # back to the first port (no port opened meanwhile)
+    assert first.together_action.isVisible() and first.together_action in \
+        window.file_menu.actions()
+    window.close_page(1)
+    assert not first.together_action.isVisible()

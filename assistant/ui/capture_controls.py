@@ -486,6 +486,11 @@ class CaptureControls(QObject):
         self._show_title()
         self._fill_markers_menu()
 
+    def update_actions(self) -> None:
+        """What File offers now (the window calls it when this port's items come into File:
+        with several ports it offers one capture for all)."""
+        self._update_actions()
+
     def _update_actions(self) -> None:
         replaying = self._player is not None
         recording = self._recorder is not None

@@ -254,6 +254,7 @@ class MainWindow(Retranslating, QMainWindow):
             self.file_menu.removeAction(action)
         if on:
             self.file_menu.insertActions(self.text_log.action, page.file_actions)
+            page.capture.update_actions()  # (what it offers depends on how many ports)
 
     @property
     def page(self) -> PortPage:
