@@ -285,15 +285,16 @@ def test_ctrl_r_records_the_driven_port_into_a_capture_of_its_own(qtbot, window,
     assert window.capture is second.capture
     assert second.capture.record_action in window.file_menu.actions()
     assert first.capture.record_action not in window.file_menu.actions()
+    # one capture per port chosen (the default is one capture of every port: test_window_streams)
+    second.capture.together_action.setChecked(False)
     second.capture.toggle_recording()
     wire2.peer.write(uplink() * 10)
     qtbot.waitUntil(lambda: frames(second) == 10, timeout=5000)
     path = second.capture.stop_recording()
     assert path and not first.capture._recorder
     # the port's name in the file's: two ports recording in the same second do not clash
-    tag = os.path.basename(wire2.peer.path).replace("-", "_")
-    assert os.path.basename(path).endswith(f"-{os.path.basename(wire2.peer.path)}.wtcap") \
-        or tag in os.path.basename(path), path
+    assert os.path.basename(path).endswith(f"-{window.port_tag(second)}.wtcap"), path
+    assert window.port_tag(second) == os.path.basename(wire2.peer.path)
 
 
 # -- two ports of one board -----------------------------------------------------------------
