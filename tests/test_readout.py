@@ -99,3 +99,29 @@ def test_the_window_has_the_readout_beside_the_link_quality(qtbot, tmp_path):
     w.readout.refresh()
     assert w.readout.values["battery"].text().startswith("23.43 V")
     w.close()
+
+
+def test_a_new_value_repaints_its_label_alone_not_the_group_box_behind_it(panel, qtbot):
+    # Each value label paints its own background: the box's frame (a pixmap Fusion draws for
+    # every dirty region) is not painted again for every new reading.
+    from PySide6.QtCore import QEvent, QObject
+    _session, widget = panel
+    qtbot.waitExposed(widget)
+    qtbot.wait(50)
+
+    class Paints(QObject):
+        count = 0
+
+        def eventFilter(self, obj, event):  # noqa: N802
+            if event.type() == QEvent.Type.Paint:
+                Paints.count += 1
+            return False
+
+    counter = Paints(widget)
+    widget.installEventFilter(counter)
+    label = widget.values["vx"]
+    for i in range(5):
+        label.setText(f"{i}.000 m/s")
+        qtbot.wait(20)
+    assert label.text() == "4.000 m/s"
+    assert Paints.count == 0

@@ -141,6 +141,9 @@ def _fixed(label: QLabel, width: int) -> QLabel:
     """A label of fixed size: a new text then repaints it alone.  A label that may change
     size makes every setText lay the whole dock out again (~0.3 % of a core at 4 Hz here)."""
     label.setFixedSize(width, label.sizeHint().height())
+    # Opaque (its own background): a new text then repaints the label alone, not the group
+    # box's frame behind it too (Fusion draws the frame's pixmap for every dirty label).
+    label.setAutoFillBackground(True)
     return label
 
 

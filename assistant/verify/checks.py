@@ -233,7 +233,12 @@ def _rate(check: Check, m: Measured) -> Result:
     # The period the chassis keeps: the slope of a line through (frame number, time).  A late
     # read's frames are noise to the fit, not a change of rate; a frame lost to a bad BCC
     # (link.bcc's to judge) shifts the numbers by one, ~1 % at a 1 % loss.
-    slope = float(np.polyfit(np.arange(len(w), dtype=float), w.t, 1)[0])
+    # (In closed form about the means: polyfit's general solver cost half the live health
+    # badges' judging, twice a second.)
+    n = np.arange(len(w), dtype=float)
+    dn, dt = n - n.mean(), w.t - w.t.mean()
+    spread = float(dn @ dn)
+    slope = float(dn @ dt) / spread if spread else 0.0
     rate = 1.0 / slope if slope > 0 else math.inf
     nearest = min(FIRMWARE_RATES_HZ, key=lambda r: abs(rate - r) / r)
     off = (rate - nearest) / nearest
