@@ -47,16 +47,19 @@ def test_a_slow_stream_is_shown_at_every_drain_and_read_at_the_tick():
     assert not pacing.fast
 
 
-def test_lines_too_fast_to_read_are_shown_every_third_tick_and_read_at_that_pace():
+def test_lines_too_fast_to_read_are_drained_at_the_fast_pace_and_shown_at_every_other():
     pacing = DrainPacing()
     pace, t, seq = feed(pacing, 200, 3.0)
     assert pacing.fast
     assert pace.poll_s == pace.period_s == pytest.approx(FAST_PANE_TICKS * TICK_S)
+    assert pace.pane_s == pytest.approx(FAST_PANE_TICKS * TICK_S)  # the table, the readout
     pacing.pulled(t, 0.0)
     early = pacing.pane(t + TICK_S, seq + 20)
     assert not early.pull  # a drain a tick after the last pull holds the lines back
-    late = pacing.pane(t + 0.85 * FAST_PANE_TICKS * TICK_S, seq + 50)
-    assert late.pull  # most of a fast pace later they are shown
+    next_drain = pacing.pane(t + FAST_PANE_TICKS * TICK_S, seq + 120)
+    assert not next_drain.pull  # and so does the next drain at the fast pace
+    late = pacing.pane(t + 2 * FAST_PANE_TICKS * TICK_S, seq + 240)
+    assert late.pull  # the one after it shows them
 
 
 def test_a_stream_near_the_line_between_the_paces_is_not_flipped_back_and_forth():

@@ -49,6 +49,11 @@ FAST_LINES_PER_S = 50
 SLOW_LINES_PER_S = 40
 LINE_RATE_S = 2.0  # the lines a second are counted over about this long
 FAST_PANE_TICKS = 6
+# ...and the pane itself (its painting, and the window's flush of it, still most of the
+# window's work at 100 frames/s) shows what is new at every other one of those drains: the
+# data, the decoded table and the readout keep the drain's pace, only the screenful of hex
+# lines stays 1.2 s.
+FAST_PULL_TICKS = 2 * FAST_PANE_TICKS
 # While a guided check runs the link reads every few ms, so each frame is timed to a few ms
 # (the rise times it judges are 50-300 ms), and the drain feeds its evidence at 20 Hz.
 VERIFY_POLL_S = 0.002
@@ -129,7 +134,7 @@ class DrainPacing:
         pace = (FAST_PANE_TICKS if fast else 1) * TICK_S
         poll = VERIFY_POLL_S if self.verifying else pace
         period = None if self.live or self.verifying else pace
-        early = PULL_SLACK * FAST_PANE_TICKS * TICK_S - (now - self.last_pull)
+        early = PULL_SLACK * FAST_PULL_TICKS * TICK_S - (now - self.last_pull)
         return PanePace(not (fast and early > 0), poll, period, max(pace, LIVE_TABLE_S))
 
     def pulled(self, at: float, cost: float) -> None:
@@ -163,5 +168,6 @@ class DrainSlice:
 
 
 __all__ = ["DRAIN_SLICE", "DrainPacing", "DrainSlice", "FAST_LINES_PER_S", "FAST_PANE_TICKS",
+           "FAST_PULL_TICKS",
            "LINE_RATE_S", "LIVE_TICK_S", "LineRate", "PanePace", "SLICE_BUDGET_S",
            "SLICE_GAP_S", "SLICE_STEP", "SLOW_LINES_PER_S", "TICK_S", "VERIFY_POLL_S"]
