@@ -52,7 +52,7 @@ def test_lines_too_fast_to_read_are_drained_at_the_fast_pace_and_shown_at_every_
     pace, t, seq = feed(pacing, 200, 3.0)
     assert pacing.fast
     assert pace.poll_s == pace.period_s == pytest.approx(FAST_PANE_TICKS * TICK_S)
-    assert pace.pane_s == pytest.approx(FAST_PANE_TICKS * TICK_S)  # the table, the readout
+    assert pace.pane_s == pytest.approx(FAST_PANE_TICKS * TICK_S)  # the readout's period
     pacing.pulled(t, 0.0)
     early = pacing.pane(t + TICK_S, seq + 20)
     assert not early.pull  # a drain a tick after the last pull holds the lines back

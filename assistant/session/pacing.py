@@ -51,8 +51,8 @@ LINE_RATE_S = 2.0  # the lines a second are counted over about this long
 FAST_PANE_TICKS = 6
 # ...and the pane itself (its painting, and the window's flush of it, still most of the
 # window's work at 100 frames/s) shows what is new at every other one of those drains: the
-# data, the decoded table and the readout keep the drain's pace, only the screenful of hex
-# lines stays 1.2 s.
+# data and the readout keep the drain's pace; the screenful of hex lines and the decoded
+# table (the newest frame among them) stay 1.2 s.
 FAST_PULL_TICKS = 2 * FAST_PANE_TICKS
 # While a guided check runs the link reads every few ms, so each frame is timed to a few ms
 # (the rise times it judges are 50-300 ms), and the drain feeds its evidence at 20 Hz.
