@@ -3,9 +3,10 @@ send them once, every N ms, from history or from a quick-send button, with a del
 characters if asked (CuteCom's "char delay"), or send a file's raw bytes in chunks.
 
 The pane never touches a port: it emits ``send_requested(bytes)`` and the window hands the
-bytes to the link.  What it sends while it sends it is shown in the window's ``Outgoing``
-(``session/outgoing.py``), whose ``stop()`` ends the repeat, the file and a paced entry before
-the zero goes out.  Everything here runs in the GUI thread.
+bytes to the link.  What goes out and when (the entry composed once, the repeat and what ends
+it, a file's pieces, Stop before the zero) is ``session/send_stream.py``'s: the pane lays out
+the widgets, runs the two timers the stream asks for, forwards intents and says what the
+stream reports.  Everything here runs in the GUI thread.
 """
 from __future__ import annotations
 
@@ -26,14 +27,13 @@ from ..protocol.compose import (ENCODINGS, ComposeError, Composition, LineEnding
 from ..messages import as_text
 from ..protocol.hextext import format_hex
 from ..session.macros import Macro, MacroError, load_macros, moved, put, removed, renamed
-from ..session.outgoing import (DEFAULT_BAUD, MAX_CHARACTER_DELAY_MS, Activity, Outgoing, Source,
-                                StopCause, Transmission)
+from ..session.outgoing import MAX_CHARACTER_DELAY_MS, Outgoing, StopCause, Transmission
+from ..session.send_stream import MIN_INTERVAL_MS, Ended, Note, Report, SendStream
 from .palette import BAD, SENT
 from .retranslating import Retranslating
 from .translation import system_language
 
 HISTORY_LIMIT = 50
-MIN_INTERVAL_MS = 10
 PREVIEW_BYTES = 48  # more than this is elided in the preview: the line must stay one line
 
 SETTINGS_GROUP = "sendPane"
@@ -57,30 +57,26 @@ class SendPane(Retranslating, QWidget):
         self._settings = settings if settings is not None else QSettings()
         # Shared with the drive panel in the window: what goes out, and what Stop ends.
         self.outgoing = outgoing if outgoing is not None else Outgoing()
-        self.outgoing.add_stopper(self._on_stop)
-        self._transmission: Transmission | None = None  # a file or a paced entry going out
-        self._transmission_source: Source | None = None
+        # What goes out and when; it ends its streams on Outgoing.stop, before the zero.
+        self.stream = SendStream(self.outgoing, self.send_requested.emit, self._remember)
+        self.stream.subscribe(self._on_report)
+        self._synced: tuple | None = None  # the stream's state the widgets last showed
+        self._repeat_serial = 0  # the repeat the timer runs for
         self._stop_said = False  # the status line says what a stop just ended
-        self._baud = DEFAULT_BAUD
         self._pieces = QTimer(self)
         self._pieces.setTimerType(Qt.TimerType.PreciseTimer)
         self._pieces.timeout.connect(self._piece_tick)
         self._lang = system_language()  # until the window says which language it shows
-        self._link_open = False
-        self._composition: Composition | None = None
-        self._error: ComposeError | None = None
         self._history: list[tuple[SendEntry, bytes]] = []  # most recent first, distinct bytes
         self._quick_sends: list[Macro] = []  # the user's macros, in their order
-        # A repeating macro being sent (on the repeat's timer, in place of the box's entry)
-        self._repeat_macro: Macro | None = None
-        self._repeat_macro_data = b""
         self.macro_dialog = None  # the open "Save as macro…" or "Edit…" dialog
-        self._repeat_count = 0
         self._showing_port_hint = False
         self._repeat = QTimer(self)
         self._repeat.setTimerType(Qt.TimerType.PreciseTimer)  # 10 ms must mean about 10 ms
         self._repeat.timeout.connect(self._repeat_tick)
         self._build()
+        self.stream.set_interval(self.repeat_interval.value())
+        self.stream.character_delay_ms = self.character_delay.value()
         self._history = self._load_history()
         self._quick_sends = self._load_quick_sends()
         self._rebuild_history()
@@ -273,13 +269,12 @@ class SendPane(Retranslating, QWidget):
         self.input.returnPressed.connect(self.send)
         self.send_button.clicked.connect(self.send)
         self.repeat_check.toggled.connect(self._on_repeat_toggled)
-        self.repeat_interval.valueChanged.connect(self._repeat.setInterval)
+        self.repeat_interval.valueChanged.connect(self._on_interval_changed)
         self.history_combo.activated.connect(self._on_history_picked)
         self.save_button.clicked.connect(self._ask_macro)
         self.character_delay.valueChanged.connect(self._on_character_delay_changed)
         self.file_button.clicked.connect(self._ask_file)
-        self.cancel_button.clicked.connect(lambda: self._cancel_transmission(
-            lambda: self.tr("Cancelled.")))
+        self.cancel_button.clicked.connect(self._cancel)
 
     # -- the public face --------------------------------------------------------------------
 
@@ -287,15 +282,11 @@ class SendPane(Retranslating, QWidget):
     def set_link_open(self, is_open: bool) -> None:
         """Sending needs an open link; closing it also stops the repeat.  Calling it again
         with the same state changes nothing (the window calls it on every status change)."""
-        if is_open == self._link_open:
+        if is_open == self.stream.link_open:
             return
-        self._link_open = is_open
         stop_said, self._stop_said = self._stop_said, False
-        if not is_open and self._transmission is not None:
-            self._stop_repeat(lambda: self.tr("Stopped: the link closed."))
-            self._cancel_transmission(lambda: self.tr("Stopped: the link closed."))
-        elif not is_open and (self._repeat.isActive() or self.repeat_check.isChecked()):
-            self._stop_repeat(lambda: self.tr("Repeat stopped: the link closed."))
+        if self.stream.set_link_open(is_open):
+            pass  # what ended is said
         elif not is_open and stop_said:
             pass  # what the stop ended stays said; the buttons' tips say to open a port
         elif not is_open:
@@ -303,7 +294,7 @@ class SendPane(Retranslating, QWidget):
             self._showing_port_hint = True
         elif self._showing_port_hint:
             self._say("")
-        self._update_controls()
+        self._sync()
 
     def show_refused(self, text: str) -> None:
         """What the port refused to take (a replayed capture takes no bytes): said in red on
@@ -339,31 +330,22 @@ class SendPane(Retranslating, QWidget):
 
     def composition(self) -> Composition | None:
         """The bytes the box would send, or None while the entry is invalid."""
-        return self._composition
+        return self.stream.composition
 
     def error(self) -> ComposeError | None:
-        return self._error
+        return self.stream.error
 
     @Slot()
     def send(self) -> bool:
         """Send the entry once, if it is valid, the link is open and no file is going out; with
         "Send every" ticked, start sending it at that interval (the first one now)."""
-        comp = self._sendable()
-        if comp is None or self._transmission is not None:
-            return False
-        if self.repeat_check.isChecked():
-            self._start_repeat(comp)
-            return True
-        self._remember(self.entry(), comp.data)
-        if self._paced(comp.data, Source.PACED):
-            return True
-        self._emit(comp.data, Source.PACED)
-        self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
-        return True
+        sent = self.stream.send()
+        self._sync()
+        return sent
 
     def set_baud(self, baud: int) -> None:
         """The line's baud rate: a file is paced to what it carries."""
-        self._baud = max(1, int(baud))
+        self.stream.baud = max(1, int(baud))
 
     def character_delay_ms(self) -> int:
         return self.character_delay.value()
@@ -372,38 +354,34 @@ class SendPane(Retranslating, QWidget):
         """Send the raw bytes of the file at ``path`` in chunks (progress below the box,
         Cancel or Stop ends it).  A file that cannot be read is said so, and nothing is sent."""
         name = os.path.basename(path) or path
-        if not self._link_open:
-            self._say(lambda: self.tr("Open a port first: nothing was sent."))
-            return False
-        if self._transmission is not None:
-            self._say(lambda: self.tr("Something is still being sent: cancel it first."), bad=True)
-            return False
+        sent = self.stream.send_file(name, lambda: self._read_file(path, name))
+        self._sync()
+        return sent
+
+    def _read_file(self, path: str, name: str) -> bytes | None:
+        """The file's bytes, or None with the reason said."""
         try:
             size = os.path.getsize(path)
             if size > MAX_FILE_BYTES:
                 self._say(lambda: self.tr("{name} is {size} MB: files up to {limit} MB can be sent.")
                           .format(name=name, size=round(size / 2**20, 1),
                                   limit=MAX_FILE_BYTES // 2**20), bad=True)
-                return False
+                return None
             with open(path, "rb") as f:
                 data = f.read(MAX_FILE_BYTES + 1)
         except OSError as e:
             reason = e.strerror or str(e)  # (e is gone once the except block ends)
             self._say(lambda: self.tr("Cannot read {name}: {reason}").format(
                 name=name, reason=reason), bad=True)
-            return False
+            return None
         if not data:
             self._say(lambda: self.tr("{name} is empty: nothing was sent.").format(name=name), bad=True)
-            return False
-        if self._repeat.isActive():  # one stream at a time: their bytes must not interleave
-            self._stop_repeat(lambda: self.tr("Repeat stopped: a file is being sent."))
-        self._start(Transmission(data, character_delay_ms=self.character_delay.value(),
-                                 baud=self._baud, name=name), Source.FILE)
-        return True
+            return None
+        return data
 
     def transmission(self) -> Transmission | None:
         """The file or paced entry going out now, or None."""
-        return self._transmission
+        return self.stream.transmission
 
     def history(self) -> list[SendEntry]:
         """The entries sent, most recent first, one per distinct payload."""
@@ -419,8 +397,7 @@ class SendPane(Retranslating, QWidget):
 
     def set_macros(self, macros: list[Macro]) -> None:
         """Replace every macro (a session loaded); a repeating one that runs is stopped."""
-        if self._repeat_macro is not None:
-            self._stop_repeat(lambda: self.tr("Repeat stopped."))
+        self.stream.end_macro(Ended.REPLACED)
         self._quick_sends = list(macros)
         self._store_quick_sends()
         self._rebuild_quick_bar()
@@ -440,15 +417,13 @@ class SendPane(Retranslating, QWidget):
         """Keep ``macro`` (in the place of ``replacing``, or of one of its name, else last);
         MacroError when its name is another macro's."""
         self._quick_sends = put(self._quick_sends, macro, replacing)
-        if self._repeat_macro is not None and self._repeat_macro.name in (macro.name, replacing):
-            self._stop_repeat(lambda: self.tr("Repeat stopped: the macro was changed."))
+        self.stream.end_macro(Ended.MACRO_CHANGED, (macro.name, replacing))
         self._store_quick_sends()
         self._rebuild_quick_bar()
 
     def rename_macro(self, old: str, new: str) -> None:
         self._quick_sends = renamed(self._quick_sends, old, new)
-        if self._repeat_macro is not None and self._repeat_macro.name == old:
-            self._repeat_macro = next(m for m in self._quick_sends if m.name == new.strip())
+        self.stream.rename_macro(old, next(m for m in self._quick_sends if m.name == new.strip()))
         self._store_quick_sends()
         self._rebuild_quick_bar()
 
@@ -463,39 +438,14 @@ class SendPane(Retranslating, QWidget):
         macro = next((m for m in self._quick_sends if m.name == name), None)
         if macro is None:
             raise KeyError(name)
-        if not macro.repeats:
-            return self._send_entry(macro.entry)
-        if self._repeat_macro is not None and self._repeat_macro.name == name:
-            self._stop_repeat(lambda name=name: self.tr("Repeat of “{name}” stopped.")
-                              .format(name=name))
-            return True
-        if not self._link_open:
-            self._say(lambda: self.tr("Open a port first: nothing was sent."))
-            self._rebuild_macro_checks()
-            return False
-        try:
-            data = macro.composition().data
-        except ComposeError as e:
-            self._say(as_text(e.message, QCoreApplication.translate), bad=True)
-            return False
-        if self._transmission is not None and self._transmission_source is Source.FILE:
-            self._say(lambda: self.tr("Something is still being sent: cancel it first."), bad=True)
-            self._rebuild_macro_checks()
-            return False
-        if self._repeat.isActive() or self.repeat_check.isChecked():
-            # one stream at a time: their bytes must not interleave
-            self._stop_repeat(lambda: self.tr("Repeat stopped."))
-        self._repeat_macro, self._repeat_macro_data = macro, data
-        self._repeat_count = 0
-        self._remember(macro.entry, data)
-        self._repeat.start(macro.period_ms)
-        self._rebuild_macro_checks()
-        self._repeat_tick()  # the first one now
-        return True
+        sent = self.stream.click_macro(macro)
+        self._sync()
+        self._rebuild_macro_checks()  # a click toggles a refused macro's button by itself
+        return sent
 
     def repeating_macro(self) -> str | None:
         """The name of the macro whose repeat runs, or None."""
-        return self._repeat_macro.name if self._repeat_macro is not None else None
+        return self.stream.macro_name
 
     def quick_send(self, name: str) -> bool:
         """Send the quick-send called ``name`` at once, if the link is open."""
@@ -507,7 +457,7 @@ class SendPane(Retranslating, QWidget):
     def save_quick_send(self, name: str, period_ms: int = 0) -> bool:
         """Keep the entry in the box as a macro (sent once, or every ``period_ms``); a saved
         one of the same name is replaced.  Only a valid, non-empty entry can be saved."""
-        if self._composition is None or self._composition.empty:
+        if self.stream.composition is None or self.stream.composition.empty:
             return False
         try:
             self.save_macro(Macro(name, self.entry(), period_ms))
@@ -517,8 +467,7 @@ class SendPane(Retranslating, QWidget):
 
     def remove_quick_send(self, name: str) -> None:
         """Forget a saved macro (presets cannot be removed)."""
-        if self._repeat_macro is not None and self._repeat_macro.name == name:
-            self._stop_repeat(lambda: self.tr("Repeat stopped."))
+        self.stream.end_macro(Ended.REPLACED, (name,))
         self._quick_sends = removed(self._quick_sends, name)
         self._store_quick_sends()
         self._rebuild_quick_bar()
@@ -547,14 +496,11 @@ class SendPane(Retranslating, QWidget):
     def _refresh(self) -> None:
         """Re-read the box: preview, meaning or error, and what may be sent."""
         entry = self.entry()
-        try:
-            self._composition, self._error = compose(entry), None
-        except ComposeError as e:
-            self._composition, self._error = None, e
-        comp = self._composition
+        self.stream.set_entry(entry)  # composed if it changed; a repeat of it ends if invalid
+        comp, error = self.stream.composition, self.stream.error
         if comp is None:
-            self.preview.setText(self._marked_entry(entry.text, self._error))
-            message = as_text(self._error.message, QCoreApplication.translate)
+            self.preview.setText(self._marked_entry(entry.text, error))
+            message = as_text(error.message, QCoreApplication.translate)
             self.error_label.setText(message)
             self.error_label.setToolTip(message)  # the line may be cut short
             self.detail.setCurrentWidget(self.error_label)
@@ -568,21 +514,14 @@ class SendPane(Retranslating, QWidget):
             self.meaning.setText(comp.describe(self._lang) or self._plain_meaning(entry, comp))
             self.detail.setCurrentWidget(self.meaning)
         self.preview.setToolTip(format_hex(comp.data) if comp is not None else "")
-        if self._repeat.isActive() and self._repeat_macro is None and (comp is None or comp.empty):
-            self._stop_repeat(lambda: self.tr("Repeat stopped: the entry is not valid."))
-        self._update_controls()
-
-    def _sendable(self) -> Composition | None:
-        comp = self._composition
-        if not self._link_open or comp is None or comp.empty:
-            return None
-        return comp
+        self._sync(force=True)
 
     def _update_controls(self) -> None:
-        comp = self._composition
+        comp = self.stream.composition
+        link_open = self.stream.link_open
         valid = comp is not None and not comp.empty
-        can_send = valid and self._link_open
-        if not self._link_open:
+        can_send = valid and link_open
+        if not link_open:
             why = self.tr("Open a port first.")
         elif comp is None:
             why = self.tr("The entry is not valid: nothing can be sent.")
@@ -598,11 +537,11 @@ class SendPane(Retranslating, QWidget):
             "Ticked, Send sends the entry again and again at this interval; it stops when you "
             "untick it, on Stop, when the entry becomes invalid or the link closes"))
         self.save_button.setEnabled(valid)
-        sending_file = self._transmission_source is Source.FILE and self._transmission is not None
+        sending_file = self.stream.sending_file
         if sending_file:
             self.send_button.setEnabled(False)
             self.repeat_check.setEnabled(False)
-        self.file_button.setEnabled(self._link_open and not sending_file)
+        self.file_button.setEnabled(link_open and not sending_file)
 
     def _say(self, text: str | Callable[[], str], bad: bool = False) -> None:
         """The status line: what just happened (sent, repeat stopped, why nothing was sent).
@@ -661,85 +600,115 @@ class SendPane(Retranslating, QWidget):
                 f'<span style="color:{BAD}; text-decoration:underline; font-weight:bold">'
                 f"{culprit}</span>{html.escape(text[end:])}")
 
-    # -- sending ----------------------------------------------------------------------------
+    # -- sending: the stream decides, the pane shows -----------------------------------------
 
-    def _emit(self, data: bytes, source: Source) -> None:
-        self.send_requested.emit(bytes(data))
-        self.outgoing.note_sent(source, data)
-
-    def _paced(self, data: bytes, source: Source) -> bool:
-        """With a character delay, start sending ``data`` byte by byte; False without one."""
-        if self.character_delay.value() <= 0:
-            return False
-        self._start(Transmission(data, character_delay_ms=self.character_delay.value()), source)
-        return True
-
-    def _start(self, transmission: Transmission, source: Source) -> None:
-        self._transmission, self._transmission_source = transmission, source
-        self._pieces.start(max(1, round(transmission.gap_s * 1000)))
-        self.progress.setEnabled(True)
-        self.cancel_button.setEnabled(True)
+    def _sync(self, force: bool = False) -> None:
+        """The timers, the tick box, the macro buttons, the progress and the controls as the
+        stream says (after every intent, tick and report).  A tick that changed nothing but
+        the progress costs one comparison."""
+        s = self.stream
+        t = s.last_transmission
+        if t is not None:
+            self.progress.setValue(round(1000 * t.fraction))
+            self.progress.setFormat(f"{t.sent} / {t.total}")
+        state = (s.armed, s.repeat_period_ms, s.repeat_serial, s.macro_name, s.transmission,
+                 s.link_open, s.composition)
+        if state == self._synced and not force:
+            return
+        self._synced = state
+        period = s.repeat_period_ms
+        if period is None:
+            self._repeat.stop()
+        elif not self._repeat.isActive() or self._repeat_serial != s.repeat_serial:
+            self._repeat_serial = s.repeat_serial
+            self._repeat.start(period)  # a repeat's next one an interval after its first
+        elif self._repeat.interval() != period:
+            self._repeat.setInterval(period)
+        gap = s.piece_gap_ms
+        if gap is None:
+            self._pieces.stop()
+        elif not self._pieces.isActive() or self._pieces.interval() != gap:
+            self._pieces.start(gap)
+        going = s.transmission is not None
+        self.progress.setEnabled(going)
+        self.cancel_button.setEnabled(going)
+        if self.repeat_check.isChecked() != s.armed:
+            with QSignalBlocker(self.repeat_check):
+                self.repeat_check.setChecked(s.armed)
+        self._rebuild_macro_checks()
         self._update_controls()
-        self._piece_tick()  # the first piece now, not a gap later
+
+    @Slot()
+    def _repeat_tick(self) -> None:
+        self.stream.repeat_tick()
+        self._sync()
 
     @Slot()
     def _piece_tick(self) -> None:
-        t = self._transmission
-        if t is None:
-            self._pieces.stop()
-            return
-        piece = t.next_piece()
-        if piece:
-            self._emit(piece, self._transmission_source)
-        self.progress.setValue(round(1000 * t.fraction))
-        self.progress.setFormat(f"{t.sent} / {t.total}")
-        if t.finished:
-            self._end_transmission()
-            if self._transmission_source is Source.FILE:
-                self._say(lambda: self.tr("Sent the file {name}: {bytes}.").format(
-                    name=t.name, bytes=self._bytes(t.total)))
-            elif not self._repeat.isActive():
-                self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(t.total)))
-        elif self._transmission_source is not Source.REPEAT:
-            self.outgoing.show(Activity(self._transmission_source, t.data[:11], None, t.sent,
-                                        t.total, t.name))
+        self.stream.piece_tick()
+        self._sync()
 
-    def _end_transmission(self) -> None:
-        self._pieces.stop()
-        source = getattr(self, "_transmission_source", None)
-        self._transmission = None
-        self.progress.setEnabled(False)
-        self.cancel_button.setEnabled(False)
-        if source in (Source.FILE, Source.PACED):
-            self.outgoing.end(source)
-        self._update_controls()
+    @Slot()
+    def _cancel(self) -> None:
+        self.stream.cancel()
+        self._sync()
 
-    def _cancel_transmission(self, reason: Callable[[], str]) -> None:
-        """``reason()`` says why (again after a switch of language)."""
-        t = self._transmission
-        if t is None:
-            return
-        self._end_transmission()
-        self._say(lambda: reason() + " " + self.tr("{sent} of {total} sent.").format(
-            sent=self._bytes(t.sent), total=self._bytes(t.total)))
+    @Slot(int)
+    def _on_interval_changed(self, ms: int) -> None:
+        self.stream.set_interval(ms)
+        self._sync(force=True)
 
-    def _on_stop(self, cause: StopCause) -> None:
-        """Outgoing.stop: the repeat, the file and a paced entry end here and now, before the
-        window puts zero on the wire."""
-        def reason() -> str:  # (a function: the status line says it again after a switch)
-            return {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),
-                    StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
-                    StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
-                    StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
-                    StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed."),
-                    StopCause.SUSPENDED: self.tr("Stopped: the program was suspended (Ctrl-Z).")
-                    }[cause]
-        if self._repeat.isActive() or self.repeat_check.isChecked():
-            self._stop_repeat(reason)
-            self._stop_said = True
-        if self._transmission is not None:
-            self._cancel_transmission(reason)
-            self._stop_said = True
+    def _on_report(self, r: Report) -> None:
+        """What the stream did, said on the status line (again after a switch of language)."""
+        note = r.note
+        if note is Note.SENT:
+            self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(r.total)))
+        elif note is Note.SENT_AGAIN:
+            self._say(lambda: self.tr("Sent {count} times.").format(count=r.count))
+        elif note is Note.FILE_SENT:
+            self._say(lambda: self.tr("Sent the file {name}: {bytes}.").format(
+                name=r.name, bytes=self._bytes(r.total)))
+        elif note is Note.ARMED:
+            self._say(lambda: self.tr("Send starts it: every {ms} ms until you untick it or "
+                                      "stop.").format(ms=r.count))
+        elif note is Note.REPEAT_ENDED:
+            self._say(self._reason(r))
+        elif note is Note.CANCELLED:
+            reason = self._reason(r)
+            self._say(lambda: reason() + " " + self.tr("{sent} of {total} sent.").format(
+                sent=self._bytes(r.sent), total=self._bytes(r.total)))
+        elif note is Note.NOT_OPEN:
+            self._say(lambda: self.tr("Open a port first: nothing was sent."))
+        elif note is Note.BUSY:
+            self._say(lambda: self.tr("Something is still being sent: cancel it first."), bad=True)
+        elif note is Note.BAD_ENTRY and r.error is not None:
+            self._say(as_text(r.error.message, QCoreApplication.translate), bad=True)
+        if r.stopped:
+            self._stop_said = True  # what the stop ended stays said when the port closes
+        self._sync()
+
+    def _reason(self, r: Report) -> Callable[[], str]:
+        """Why a repeat or a transmission ended (a function: said again after a switch)."""
+        why = r.why
+
+        def text() -> str:
+            if isinstance(why, StopCause):
+                return {StopCause.STOP: self.tr("Stopped: STOP, Space or Esc."),
+                        StopCause.TYPED_SPACE: self.tr("Stopped by the space key."),
+                        StopCause.PORT_CLOSED: self.tr("Stopped: the port closed."),
+                        StopCause.LINK_LOST: self.tr("Stopped: the link closed."),
+                        StopCause.WINDOW_CLOSED: self.tr("Stopped: the window closed."),
+                        StopCause.SUSPENDED: self.tr("Stopped: the program was suspended "
+                                                     "(Ctrl-Z).")}[why]
+            return {Ended.REPLACED: self.tr("Repeat stopped."),
+                    Ended.LINK_CLOSED: self.tr("Repeat stopped: the link closed."),
+                    Ended.FILE: self.tr("Repeat stopped: a file is being sent."),
+                    Ended.MACRO_CHANGED: self.tr("Repeat stopped: the macro was changed."),
+                    Ended.CLICKED_AGAIN: self.tr("Repeat of “{name}” stopped.").format(
+                        name=r.name),
+                    Ended.INVALID: self.tr("Repeat stopped: the entry is not valid."),
+                    Ended.CANCELLED: self.tr("Cancelled.")}.get(why, "")
+        return text
 
     @Slot()
     def _ask_file(self) -> None:
@@ -749,6 +718,7 @@ class SendPane(Retranslating, QWidget):
 
     @Slot(int)
     def _on_character_delay_changed(self, ms: int) -> None:
+        self.stream.character_delay_ms = ms
         self._settings.setValue(f"{SETTINGS_GROUP}/{CHARACTER_DELAY_KEY}", ms)
 
     def _load_character_delay(self) -> int:
@@ -759,83 +729,15 @@ class SendPane(Retranslating, QWidget):
         return max(0, min(MAX_CHARACTER_DELAY_MS, ms))
 
     def _send_entry(self, entry: SendEntry) -> bool:
-        if not self._link_open:
-            self._say(lambda: self.tr("Open a port first: nothing was sent."))
-            return False
-        try:
-            comp = compose(entry)
-        except ComposeError as e:  # a hand-edited settings file
-            self._say(as_text(e.message, QCoreApplication.translate))
-            return False
-        if comp.empty or self._transmission is not None:
-            return False
-        self._remember(entry, comp.data)
-        if self._paced(comp.data, Source.PACED):
-            return True
-        self._emit(comp.data, Source.PACED)
-        self._say(lambda: self.tr("Sent {bytes}.").format(bytes=self._bytes(len(comp.data))))
-        return True
+        sent = self.stream.send_entry(entry)
+        self._sync()
+        return sent
 
     @Slot(bool)
     def _on_repeat_toggled(self, checked: bool) -> None:
-        if not checked:
-            self._repeat.stop()
-            self.outgoing.end(Source.REPEAT)
-            if self._transmission is not None and self._transmission_source is Source.REPEAT:
-                self._end_transmission()
-            self._update_controls()
-            return
-        comp = self._sendable()
-        if comp is None or (self._transmission is not None
-                            and self._transmission_source is Source.FILE):
-            self.repeat_check.setChecked(False)
-            return
-        # Ticked, the repeat is armed only: nothing moves until Send is pressed.
-        ms = self.repeat_interval.value()
-        self._say(lambda: self.tr("Send starts it: every {ms} ms until you untick it or stop.")
-                  .format(ms=ms))
-
-    def _start_repeat(self, comp: Composition) -> None:
-        if self._repeat_macro is not None:  # the box's repeat takes the timer over
-            self._stop_repeat(lambda: self.tr("Repeat stopped."))
-        self._repeat_count = 0
-        self._remember(self.entry(), comp.data)  # once, not on every tick
-        self._repeat.start(self.repeat_interval.value())
-        self._repeat_tick()  # the first one now, not an interval later
-
-    @Slot()
-    def _repeat_tick(self) -> None:
-        macro = self._repeat_macro
-        if macro is not None:
-            data = self._repeat_macro_data if self._link_open else None
-            period_s = macro.period_ms / 1000.0
-        else:
-            comp = self._sendable()
-            data = comp.data if comp is not None else None
-            period_s = self.repeat_interval.value() / 1000.0
-        if data is None:
-            self._stop_repeat(lambda: self.tr("Repeat stopped."))
-            return
-        self.outgoing.show(Activity(Source.REPEAT, data, period_s, name=macro.name if macro
-                                    else ""))
-        if self._transmission is not None:
-            return  # the last one is still going out byte by byte: this tick is skipped
-        if not self._paced(data, Source.REPEAT):
-            self._emit(data, Source.REPEAT)
-        self._repeat_count += 1
-        count = self._repeat_count
-        self._say(lambda: self.tr("Sent {count} times.").format(count=count))
-
-    def _stop_repeat(self, reason: Callable[[], str]) -> None:
-        self._repeat.stop()
-        self.repeat_check.setChecked(False)  # (ends the repeat's activity, and its pacing)
-        if self._repeat_macro is not None:
-            self._repeat_macro = None
-            if self._transmission is not None and self._transmission_source is Source.REPEAT:
-                self._end_transmission()
-            self._rebuild_macro_checks()
-        self.outgoing.end(Source.REPEAT)
-        self._say(reason)
+        """Ticked, the repeat is armed only: nothing moves until Send is pressed."""
+        self.stream.arm(checked)
+        self._sync(force=True)
 
     # -- history ----------------------------------------------------------------------------
 
@@ -963,7 +865,7 @@ class SendPane(Retranslating, QWidget):
     @Slot()
     def _ask_macro(self) -> None:
         """Save as macro…: the dialog, with the box's entry and its repeat interval if ticked."""
-        if self._composition is None or self._composition.empty:
+        if self.stream.composition is None or self.stream.composition.empty:
             return
         period = self.repeat_interval.value() if self.repeat_check.isChecked() else 0
         self._open_macro_dialog(Macro(self.input.text().strip()[:24] or "macro", self.entry(),
