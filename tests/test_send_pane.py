@@ -334,3 +334,37 @@ def test_a_mangled_settings_file_is_skipped_not_fatal(qtbot, tmp_path):
     p = SendPane(s)
     qtbot.addWidget(p)
     assert [n for n, _ in p.quick_sends()][2:] == ["ok"]
+
+
+# -- the box's repeat and a macro's share one timer -------------------------------------------
+
+def test_unticking_send_every_leaves_a_running_macros_repeat_alone(qtbot, pane, sent):
+    from assistant.session.macros import Macro
+    pane.save_macro(Macro("turn", SendEntry(SendMode.FRAME, "7B 00 00 00 C8 00 00 01 F4"), 30))
+    type_into(qtbot, pane, MANUAL_BODY)
+    pane.send_macro("turn")
+    pane.repeat_check.setChecked(True)  # armed while the macro runs
+    pane.repeat_interval.setValue(500)  # the box's interval, not the macro's
+    pane.repeat_check.setChecked(False)
+    # it was: the timer stopped while the macro's button stayed pressed in, "repeating"
+    assert pane.repeating_macro() == "turn" and pane._repeat.isActive()
+    assert pane._repeat.interval() == 30
+    assert quick_action(pane, "quickSend:turn").isChecked()
+    qtbot.waitUntil(lambda: len(sent) >= 3, timeout=5000)
+    assert {data for _, data in sent} == {VX02_VZ05_COMMAND}
+    pane.send_macro("turn")  # its second click ends it
+    assert not pane._repeat.isActive() and not quick_action(pane, "quickSend:turn").isChecked()
+
+
+def test_the_boxs_repeat_taking_over_from_a_macro_stays_ticked_so_unticking_ends_it(qtbot,
+                                                                                    pane):
+    from assistant.session.macros import Macro
+    pane.save_macro(Macro("turn", SendEntry(SendMode.FRAME, "7B 00 00 00 C8 00 00 01 F4"), 30))
+    type_into(qtbot, pane, MANUAL_BODY)
+    pane.send_macro("turn")
+    pane.repeat_check.setChecked(True)
+    pane.send()  # the box's repeat takes the timer over
+    assert pane.repeating_macro() is None and pane._repeat.isActive()
+    assert pane.repeat_check.isChecked()  # it was unticked: unticking could not end the repeat
+    pane.repeat_check.setChecked(False)
+    assert not pane._repeat.isActive() and not pane.outgoing.busy
