@@ -607,13 +607,14 @@ class SendPane(Retranslating, QWidget):
         stream says (after every intent, tick and report).  A tick that changed nothing but
         the progress costs one comparison."""
         s = self.stream
-        t = s.last_transmission
-        if t is not None:
-            self.progress.setValue(round(1000 * t.fraction))
-            self.progress.setFormat(f"{t.sent} / {t.total}")
         state = (s.armed, s.repeat_period_ms, s.repeat_serial, s.macro_name, s.transmission,
                  s.link_open, s.composition)
-        if state == self._synced and not force:
+        changed = force or state != self._synced
+        t = s.last_transmission  # (one just finished keeps its full bar)
+        if t is not None and (s.transmission is not None or changed):
+            self.progress.setValue(round(1000 * t.fraction))
+            self.progress.setFormat(f"{t.sent} / {t.total}")
+        if not changed:
             return
         self._synced = state
         period = s.repeat_period_ms
