@@ -199,8 +199,11 @@ def test_an_old_capture_still_reads():
     assert (kinds.count(RX), kinds.count(TX), kinds.count(EVENT)) == (60, 25, 2)
     assert not cap.damage and not cap.truncated
     (only,) = streams(OLD)
-    assert only.url == "replay://" + OLD.replace(os.sep, "/") if os.sep != "/" else \
-        only.url == "replay://" + OLD
+    # the plain URL (no stream), which opens this very file on every system (a Windows path's
+    # drive colon and backslashes are quoted in it)
+    from assistant.capture.replay import parse_replay_url
+    assert only.url.startswith("replay://") and "stream=" not in only.url
+    assert parse_replay_url(only.url).path == OLD
     assert len(_replayed(OLD, None)) == len(_replayed(OLD, 0)) == 60 * 24
 
 

@@ -27,6 +27,10 @@ posix_only = pytest.mark.skipif(os.name != "posix", reason="pty pairs and FIFOs 
 MOVING = bytes.fromhex("7B 00 00 00 64 00 00 00 00 1F 7D")  # vx 0.1 m/s: the first step
 
 
+# Windows wakes a waiting thread on its timer's tick (15.6 ms, later under Wine): at 8 times real
+# time the bench's rate check sees that jitter as a wrong frame rate (a "fail" under Wine)
+BENCH_SCALE = 8 if os.name == "posix" else 2
+
 @pytest.fixture(autouse=True)
 def no_process_wide_guards(monkeypatch):
     monkeypatch.setattr(assistant.link, "install_exit_guards", lambda *a, **k: None)
@@ -105,7 +109,7 @@ def test_a_run_whose_port_is_lost_is_incomplete_in_every_report(tmp_path, capsys
 
 def test_the_schema_allows_incomplete_only_for_an_aborted_run(tmp_path):
     """The JSON's verdict and its aborted field agree, or the report does not validate."""
-    code = main(["verify", "sim://diff?timescale=8", "--setup", "bench",
+    code = main(["verify", f"sim://diff?timescale={BENCH_SCALE}", "--setup", "bench",
                  "--json", str(tmp_path / "r.json")], out=io.StringIO(), stdin=io.StringIO(""))
     report = json.loads((tmp_path / "r.json").read_text(encoding="utf-8"))
     assert code == 0 and report["verdict"] == "pass" and validate(report) == []
@@ -198,7 +202,7 @@ def test_a_full_disk_is_said_before_the_run(tmp_path, capsys, monkeypatch):
 def test_the_null_device_and_an_existing_report_are_fine(tmp_path):
     old = tmp_path / "r.json"
     old.write_text("yesterday's\n", encoding="utf-8")
-    code = main(["verify", "sim://diff?timescale=8", "--setup", "bench", "--json", str(old),
+    code = main(["verify", f"sim://diff?timescale={BENCH_SCALE}", "--setup", "bench", "--json", str(old),
                  "--html", os.devnull], out=io.StringIO(), stdin=io.StringIO(""))
     assert code == 0 and json.loads(old.read_text(encoding="utf-8"))["verdict"] == "pass"
 
@@ -215,7 +219,7 @@ def test_a_report_the_disk_fails_after_the_run_is_exit_4(tmp_path, capsys, monke
             raise OSError(28, "No space left on device")
         return real_open(path, mode, *args, **kwargs)
     monkeypatch.setattr(builtins, "open", full_disk_for_html)
-    code = main(["verify", "sim://diff?timescale=8", "--setup", "bench", "--html", html,
+    code = main(["verify", f"sim://diff?timescale={BENCH_SCALE}", "--setup", "bench", "--html", html,
                  "--json", str(tmp_path / "r.json")], out=io.StringIO(), stdin=io.StringIO(""))
     err = capsys.readouterr().err
     assert code == 4 and f"cannot write {html}: No space left on device" in err
