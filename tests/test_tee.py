@@ -313,8 +313,18 @@ def test_bad_input_is_one_line(tmp_path, capsys, monkeypatch):
     from assistant.cli import main
     assert main(["tee", "sim://diff"]) == 2
     assert "nothing to offer" in capsys.readouterr().err
+    import assistant.tee.hub as hub
+    made = []
+    real_init = hub.Tee.__init__
+
+    def keep(self, *a, **k):
+        real_init(self, *a, **k)
+        made.append(self)
+    monkeypatch.setattr(hub.Tee, "__init__", keep)
     assert main(["tee", "sim://diff", "--tcp", "0", "--writer", "/tmp/nope"]) == 2
     assert "--writer '/tmp/nope' is none of the endpoints" in capsys.readouterr().err
+    (tee,) = made  # made, then refused: nothing of it is left open
+    assert tee._wake_r.fileno() == -1 and tee._wake_w.fileno() == -1
     # a port that does not open, in a program of its own (the exit guards start a thread):
     # the URL itself is bad input, a missing device the port's
     for port, status, words in (("sim://nope", 2, "sim://"),

@@ -90,6 +90,7 @@ def run_tee(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
     settings = LineSettings(port, baud=args.baud, open_without_reset=args.open_without_reset)
     endpoints: list = []
     recording = None
+    tee = None
     try:
         owner = _sudo_user()
         try:
@@ -116,6 +117,8 @@ def run_tee(args: argparse.Namespace, out: TextIO, stdin=None) -> int:
     except BaseException:
         for endpoint in endpoints:
             endpoint.close()
+        if tee is not None:
+            tee.discard()
         if recording is not None:
             recording.close("not started")
         raise

@@ -144,6 +144,13 @@ class Tee:
         self._commands = StreamParser(DOWNLINK_SPECS)  # the writer's, for the watch
         self.ready = threading.Event()  # set once the port is open and the endpoints serve
 
+
+    def discard(self) -> None:
+        """A tee made but never run (bad input found after it was made): its wake-up pair is
+        closed (the endpoints are still the caller's to close)."""
+        self._wake_r.close()
+        self._wake_w.close()
+
     def endpoint_names(self) -> set[str]:
         names = {n for p in self.ptys for n in (p.path, p.address)}
         for listener in self.listeners:
