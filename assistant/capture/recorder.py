@@ -106,6 +106,19 @@ class _StatusEvents:
         return None
 
 
+
+def _close_writer(lock, writer, path: str) -> None:
+    """Close a recording's writer (under its lock: a tap may be writing); a file that never
+    got its header (the port never opened) is removed: it holds nothing."""
+    with lock:
+        started = writer.started
+        writer.close()
+    if not started:
+        try:
+            os.remove(path)
+        except OSError:
+            pass
+
 class Recorder:
     """Records a link into a capture file.
 
@@ -167,14 +180,7 @@ class Recorder:
         link = self._link
         if link is not None and getattr(link, "recorder", None) is self:
             link.recorder = None
-        with self._lock:
-            started = self._writer.started
-            self._writer.close()
-        if not started:
-            try:
-                os.remove(self.path)
-            except OSError:
-                pass
+        _close_writer(self._lock, self._writer, self.path)
 
     def __enter__(self) -> "Recorder":
         return self
@@ -313,14 +319,7 @@ class StreamsRecorder:
         for link, tap in zip(self._links, self.taps):
             if getattr(link, "recorder", None) is tap:
                 link.recorder = None
-        with self._lock:
-            started = self._writer.started
-            self._writer.close()
-        if not started:
-            try:
-                os.remove(self.path)
-            except OSError:
-                pass
+        _close_writer(self._lock, self._writer, self.path)
 
     def __enter__(self) -> "StreamsRecorder":
         return self
