@@ -25,6 +25,23 @@ def peer():
     p.close()
 
 
+@pytest.fixture
+def peers():
+    """``peers()`` makes another far end of a pty pair (several ports in one test); all are
+    closed after the test."""
+    if os.name != "posix":
+        pytest.skip("pty pairs are POSIX (the test plays the chassis on a pty master)")
+    from peers import PtyPeer
+    made = []
+
+    def make():
+        made.append(PtyPeer())
+        return made[-1]
+    yield make
+    for p in made:
+        p.close()
+
+
 @pytest.fixture(autouse=True)
 def no_thread_left_behind(request):
     """Fail any test that leaves a QThread or a Python thread running (napari's habit): a

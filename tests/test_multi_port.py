@@ -41,20 +41,6 @@ def window(qtbot, settings, tmp_path):
     w.close()
 
 
-@pytest.fixture
-def peers():
-    if os.name != "posix":
-        pytest.skip("pty pairs are POSIX")
-    from peers import PtyPeer
-    made = []
-
-    def make():
-        made.append(PtyPeer())
-        return made[-1]
-    yield make
-    for p in made:
-        p.close()
-
 
 def open_on(qtbot, page, url: str, reconnect: bool = False) -> None:
     page.open_port(LineSettings(url), reconnect)

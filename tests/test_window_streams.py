@@ -36,18 +36,6 @@ def window(qtbot, settings, tmp_path):
     w.close()
 
 
-@pytest.fixture
-def peers():
-    from peers import PtyPeer
-    made = []
-
-    def make():
-        made.append(PtyPeer())
-        return made[-1]
-    yield make
-    for p in made:
-        p.close()
-
 
 def sent_by(port: int) -> list[bytes]:
     """Port ``port``'s chassis: frame k has vx = 1000 * port + k mm/s (distinct everywhere)."""
