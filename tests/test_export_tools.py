@@ -389,3 +389,20 @@ def test_the_pose_numbers_are_written_as_format_writes_them():
         texts = [row.tobytes().replace(b"\0", b"").decode() for row in matrix]
         assert texts == [f"{v:.{decimals}f}" for v in values.tolist()]
         assert lengths.tolist() == [len(t) for t in texts]
+
+
+@pytest.mark.parametrize("fmt", ["csv", "mcap"])
+def test_the_frame_count_counts_each_frame_once_however_many_channels_it_feeds(tmp_path, fmt):
+    """What the window says after an export ("Exported N frames"): an uplink frame is three
+    MCAP channels (/wheeltec/status, /imu, /odom) but one frame, as in the CSV."""
+    if fmt == "mcap":
+        pytest.importorskip("mcap")
+    path = str(tmp_path / "plain.wtcap")
+    with CaptureWriter(path, make_header(port="x", mono_ns=MONO0, wall_time=WALL0)) as w:
+        w.write(RX, ms(10), uplink(vx=100) * 4)
+        w.write(RX, ms(20), recharge() * 2)
+        w.write(TX, ms(30), command(0, 0, 0))
+    result = export(path, fmt, str(tmp_path / ("run" if fmt == "csv" else "run.mcap")))
+    assert result.frame_count == 7
+    if fmt == "mcap":  # what the command line lists: the messages of each channel
+        assert result.frames["/wheeltec/imu"] == result.frames["/wheeltec/odom"] == 4

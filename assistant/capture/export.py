@@ -37,7 +37,10 @@ IDLE_FLUSH_NS = 250_000_000
 @dataclass
 class ExportResult:
     paths: list[str]
+    # what the files hold, per file or channel: a CSV file per frame type, but an MCAP channel
+    # per part of a frame (one uplink frame is /wheeltec/odom, /wheeltec/imu and /wheeltec/power)
     frames: dict[str, int] = field(default_factory=dict)
+    decoded: int = 0  # frames decoded from the capture, each counted once
     reads: int = 0
     messages: int = 0
     truncated: str = ""  # the reader's words when the capture was cut off
@@ -45,7 +48,8 @@ class ExportResult:
 
     @property
     def frame_count(self) -> int:
-        return sum(self.frames.values())
+        """The frames exported (not the messages: see ``frames``)."""
+        return self.decoded
 
 
 class MissingDependency(CaptureError):
@@ -457,6 +461,7 @@ def export_csv(cap: Capture, out: str | None = None) -> ExportResult:
                 text, _ = _join(cells, [b""] + [b","] * (len(cells) - 1) + [b"\n"])
                 _write(f, text, path=f"{prefix}.{name}.csv")
                 result.frames[name] = result.frames.get(name, 0) + len(block)
+                result.decoded += len(block)
             events = st.events()
             if events:
                 path = f"{prefix}.events.csv"

@@ -479,6 +479,7 @@ def export_mcap(cap: Capture, out: str | None = None) -> ExportResult:
                                                  channel))
                     for topic in topics:
                         result.frames[topic] = result.frames.get(topic, 0) + len(block)
+                    result.decoded += len(block)
                 parts += path_of.messages(st, to_ns, channel)
                 parts.append(_raw_messages(st.index, offsets, channel, to_ns))
                 parts.append(_event_messages(st.events(), channel, to_ns))

@@ -61,6 +61,7 @@ def _add(result, part, name: str) -> None:
     for key, n in part.frames.items():
         result.frames[f"{name} {key}"] = result.frames.get(f"{name} {key}", 0) + n
     result.reads += part.reads
+    result.decoded += part.decoded
     result.messages += part.messages
 
 
