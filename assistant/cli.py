@@ -20,6 +20,7 @@ import time
 from typing import Iterator, NoReturn, Sequence, TextIO
 
 from . import __version__
+from .threads import join_all, start_and_wait
 from .exit_status import (BAD_INPUT, INTERRUPTED, OUTPUT_FAILED, PORT, SIGNALLED, OutputFailed,
                           open_failed)
 from .pathcheck import PathError, check_input, refusal
@@ -620,11 +621,7 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
                                 name=f"monitor {port}") for link, port in zip(links, ports)]
     terminated = None
     try:
-        for t in threads:
-            t.start()
-        while any(t.is_alive() for t in threads):
-            for t in threads:
-                t.join(0.2)  # short waits: Ctrl-C is taken in this thread
+        start_and_wait(threads)  # short waits: Ctrl-C is taken in this thread
     except KeyboardInterrupt:
         pass
     except Terminated as e:  # the exit guard has closed the links already (zero sent)
@@ -632,8 +629,7 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
     finally:
         for link in links:
             link.close()
-        for t in threads:
-            t.join(5.0)
+        join_all(threads, 5.0)
         record_failed = finish_recording(recorder)  # said when it happened
     codes = []
     for link, reporter, port in zip(links, reporters, ports):

@@ -7,7 +7,7 @@ never one above, and the floors joined by ``|`` are side by side and import neit
 
     __main__ > cli > app > ui | url_schemes > verify | doctor > session > link > sim > capture
       > traffic > protocol > chassis_models | messages | exit_status | pathcheck | std_streams
-      | logfile | resources | (the package's own ``__init__``: the version)
+      | logfile | threads | resources | (the package's own ``__init__``: the version)
 
 and the link stands on the traffic floor alone: it imports neither the simulator nor the
 capture files (their URL schemes are registered from the top, ``url_schemes.py``).
@@ -38,7 +38,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("traffic",),
     ("protocol",),
     ("chassis_models", "messages", "exit_status", "pathcheck", "std_streams", "logfile",
-     "resources", "__init__"),
+     "threads", "resources", "__init__"),
 )
 # The bottom floor's helpers are one floor by job, not side by side: they may use each other
 # (the cycle check still holds them to one direction).

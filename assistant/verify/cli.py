@@ -22,6 +22,7 @@ from ..chassis_models import model_from_url
 from ..exit_status import (BAD_INPUT, CHECK_FAILED, INTERRUPTED, OUTPUT_FAILED, PORT,
                            SIGNALLED, open_failed)
 from ..protocol.fields import Text
+from ..threads import join_all, start_and_wait
 from .outputs import check_outputs
 
 PROG = "wheeltec-assistant"
@@ -269,18 +270,13 @@ def _verify_ports(args: argparse.Namespace, ports: list[str], out: TextIO,
     threads = [threading.Thread(target=verify, args=(i,), name=f"verify {p}", daemon=True)
                for i, p in enumerate(ports)]
     try:
-        for t in threads:
-            t.start()
-        while any(t.is_alive() for t in threads):
-            for t in threads:
-                t.join(0.2)  # short waits: Ctrl-C is taken in this thread
+        start_and_wait(threads)  # short waits: Ctrl-C is taken in this thread
     except KeyboardInterrupt:
         cancel.set()
         for runner in list(runners):
             runner.interrupted = True
             runner.abort(Both("interrupted (Ctrl-C)", "被中断（Ctrl-C）"))
-        for t in threads:
-            t.join(30.0)
+        join_all(threads, 30.0)
     done = [EXIT_INTERRUPTED if c is None else c for c in codes]
     for one, text, code in zip(runs, texts, done):
         last = text.getvalue().rstrip("\n").rsplit("\n", 1)[-1]
