@@ -107,52 +107,18 @@ class _StatusEvents:
 
 
 
-def _close_writer(lock, writer, path: str) -> None:
-    """Close a recording's writer (under its lock: a tap may be writing); a file that never
-    got its header (the port never opened) is removed: it holds nothing."""
-    with lock:
-        started = writer.started
-        writer.close()
-    if not started:
-        try:
-            os.remove(path)
-        except OSError:
-            pass
+class _Recording:
+    """What a recording into one capture file is, whatever it records (one link or several):
+    its file's writer and lock, its start, and its end.  Subclasses set ``started_mono`` when
+    the header is written and detach from their links in ``close`` before ``_close_file``."""
 
-class Recorder:
-    """Records a link into a capture file.
-
-    The file is created at once (so a folder without write permission is refused here, with
-    a CaptureError); the header is written when the link first reports (its USB identity is
-    known by then).  ``error`` is set (and ``on_error(text)`` called once, from the link's
-    thread) when a write fails; the link runs on and what was written stays readable.
-    """
-
-    def __init__(self, path: str | os.PathLike, *, notes: str = "",
-                 model: str | Callable[[object], str | None] | None = None,
-                 on_error: Callable[[str], None] | None = None, link=None,
-                 inputs: Iterable[str | os.PathLike] = ()) -> None:
+    def __init__(self, path: str | os.PathLike, on_error: Callable[[str], None] | None,
+                 inputs: Iterable[str | os.PathLike]) -> None:
         self.path = os.fspath(path)
-        self.notes = notes
-        self.model = model
         # ``inputs``: files being read (the capture a replay plays), never written over
         self._writer = CaptureWriter(self.path, on_error=on_error, inputs=inputs)
-        self._events = _StatusEvents()
         self._lock = threading.Lock()
-        self._link = None
         self.started_mono: float | None = None
-        self.rx_bytes = 0
-        self.tx_bytes = 0
-        if link is not None:
-            self.attach(link)
-
-    # -- for the window and the command line (any thread) ------------------------------------
-
-    def attach(self, link) -> "Recorder":
-        """Start recording ``link`` (sets ``link.recorder``; running or not)."""
-        self._link = link
-        link.recorder = self
-        return self
 
     @property
     def error(self) -> str | None:
@@ -170,6 +136,59 @@ class Recorder:
     def closed(self) -> bool:
         return self._writer.closed
 
+    def close(self) -> None:
+        self._close_file()
+
+    def _close_file(self) -> None:
+        """Close the writer (under the lock: a tap may be writing); a file that never got its
+        header (the port never opened) is removed: it holds nothing."""
+        with self._lock:
+            started = self._writer.started
+            self._writer.close()
+        if not started:
+            try:
+                os.remove(self.path)
+            except OSError:
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class Recorder(_Recording):
+    """Records a link into a capture file.
+
+    The file is created at once (so a folder without write permission is refused here, with
+    a CaptureError); the header is written when the link first reports (its USB identity is
+    known by then).  ``error`` is set (and ``on_error(text)`` called once, from the link's
+    thread) when a write fails; the link runs on and what was written stays readable.
+    """
+
+    def __init__(self, path: str | os.PathLike, *, notes: str = "",
+                 model: str | Callable[[object], str | None] | None = None,
+                 on_error: Callable[[str], None] | None = None, link=None,
+                 inputs: Iterable[str | os.PathLike] = ()) -> None:
+        super().__init__(path, on_error, inputs)
+        self.notes = notes
+        self.model = model
+        self._events = _StatusEvents()
+        self._link = None
+        self.rx_bytes = 0
+        self.tx_bytes = 0
+        if link is not None:
+            self.attach(link)
+
+    # -- for the window and the command line (any thread) ------------------------------------
+
+    def attach(self, link) -> "Recorder":
+        """Start recording ``link`` (sets ``link.recorder``; running or not)."""
+        self._link = link
+        link.recorder = self
+        return self
+
     def marker(self, text: str = "") -> bool:
         """A user's marker (a note at this moment); False when nothing could be written."""
         return self._event(time.monotonic_ns(), event_payload("marker", text=str(text)))
@@ -180,13 +199,7 @@ class Recorder:
         link = self._link
         if link is not None and getattr(link, "recorder", None) is self:
             link.recorder = None
-        _close_writer(self._lock, self._writer, self.path)
-
-    def __enter__(self) -> "Recorder":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
+        self._close_file()
 
     # -- the tap (the link's thread) ----------------------------------------------------------
 
@@ -270,7 +283,7 @@ class Recorder:
         return writer.error is None
 
 
-class StreamsRecorder:
+class StreamsRecorder(_Recording):
     """Records several links into one capture (format 2.0, a stream per link, in the order
     given), for ``monitor --record`` of several ports.  The file is made at once
     (CaptureError); the header, listing every link as it is then, is written when the first
@@ -283,49 +296,24 @@ class StreamsRecorder:
                  on_error: Callable[[str], None] | None = None,
                  inputs: Iterable[str | os.PathLike] = (), attach: bool = True,
                  model: Callable[[object], str | None] | None = None) -> None:
-        self.path = os.fspath(path)
+        super().__init__(path, on_error, inputs)
         self.notes = notes
         self._links = list(links)
         # ``model(link)``: the model a stream's header names when its URL names none (the
         # window's drive panel's); called in a link's thread, once, with the header
         self._model = model
-        self._writer = CaptureWriter(self.path, on_error=on_error, inputs=inputs)
-        self._lock = threading.Lock()
         self._clock = clock_pair()
-        self.started_mono: float | None = None
         self.taps = [_StreamTap(self, i) for i in range(len(self._links))]
         if attach:  # (the window puts each tap in its port's Tee beside the black box)
             for link, tap in zip(self._links, self.taps):
                 link.recorder = tap
-
-    @property
-    def elapsed_s(self) -> float:
-        return 0.0 if self.started_mono is None else time.monotonic() - self.started_mono
-
-    @property
-    def error(self) -> str | None:
-        return self._writer.error
-
-    @property
-    def bytes_written(self) -> int:
-        return self._writer.bytes_written
-
-    @property
-    def closed(self) -> bool:
-        return self._writer.closed
 
     def close(self) -> None:
         """Stop recording every link; a file that never got its header is removed."""
         for link, tap in zip(self._links, self.taps):
             if getattr(link, "recorder", None) is tap:
                 link.recorder = None
-        _close_writer(self._lock, self._writer, self.path)
-
-    def __enter__(self) -> "StreamsRecorder":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
+        self._close_file()
 
     def _write(self, encoded: bytes) -> bool:
         return self._writer.write_raw(encoded)

@@ -237,16 +237,7 @@ def _verify_ports(args: argparse.Namespace, ports: list[str], out: TextIO,
                    for key in ("json", "html", "junit", "capture")],
                   inputs=(("--firmware", args.firmware),))
     if args.setup in ("stand", "floor") and not args.yes:
-        interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
-        confirmed = ""
-        if interactive:
-            answer = _ask(PROMPTS[args.setup].get(args.lang)).strip().lower()
-            confirmed = "prompt" if answer in ("y", "yes", "是") else ""
-            if not confirmed:
-                print(f"{PROG}: not confirmed: motion checks are n/a", file=sys.stderr)
-        else:
-            print(f"{PROG}: no --yes and no terminal to ask: motion checks are n/a",
-                  file=sys.stderr)
+        confirmed = _asked_to_move(args, _is_terminal(stdin))
         for one in runs:  # decided once for every port: each run does not ask again
             one.confirmed_by = confirmed
     install_exit_guards()
@@ -290,6 +281,24 @@ def _verify_ports(args: argparse.Namespace, ports: list[str], out: TextIO,
     return worst
 
 
+def _is_terminal(stdin: TextIO | None) -> bool:
+    return stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
+
+
+def _asked_to_move(args: argparse.Namespace, interactive: bool) -> str:
+    """Whether the person at the terminal lets a stand or floor run move the wheels: "prompt"
+    when they said yes, "" (the motion checks are n/a, and that is said) otherwise or when
+    there is no terminal to ask."""
+    if not interactive:
+        print(f"{PROG}: no --yes and no terminal to ask: motion checks are n/a", file=sys.stderr)
+        return ""
+    answer = _ask(PROMPTS[args.setup].get(args.lang)).strip().lower()
+    if answer in ("y", "yes", "是"):
+        return "prompt"
+    print(f"{PROG}: not confirmed: motion checks are n/a", file=sys.stderr)
+    return ""
+
+
 def _verify_one(args: argparse.Namespace, out: TextIO, stdin: TextIO | None, *,
                 cancel: threading.Event | None = None, on_runner=None, tag: str = "") -> int:
     """One port's run.  ``cancel``/``on_runner``/``tag``: a run beside others (its thread
@@ -314,21 +323,15 @@ def _verify_one(args: argparse.Namespace, out: TextIO, stdin: TextIO | None, *,
         raise VerifyUsageError(str(e)) from None
     remarks = run_remarks(model, scale, args.setup, args.lang, front="command line")
 
-    interactive = stdin is not None and hasattr(stdin, "isatty") and stdin.isatty()
+    interactive = _is_terminal(stdin)
     confirmed_by = ""
     if args.setup in ("stand", "floor"):
         if getattr(args, "confirmed_by", None) is not None:  # several ports: asked once
             confirmed_by = args.confirmed_by
         elif args.yes:
             confirmed_by = "--yes"
-        elif interactive:
-            answer = _ask(PROMPTS[args.setup].get(args.lang)).strip().lower()
-            confirmed_by = "prompt" if answer in ("y", "yes", "是") else ""
-            if not confirmed_by:
-                print(f"{PROG}: not confirmed: motion checks are n/a", file=sys.stderr)
         else:
-            print(f"{PROG}: no --yes and no terminal to ask: motion checks are n/a",
-                  file=sys.stderr)
+            confirmed_by = _asked_to_move(args, interactive)
     plan = Plan(args.setup, model, motion=bool(confirmed_by), boot=args.boot)
 
     install_exit_guards()
