@@ -20,7 +20,7 @@ import time
 from typing import Iterator, NoReturn, Sequence, TextIO
 
 from . import __version__
-from .threads import join_all, start_and_wait
+from .threads import Workers
 from .exit_status import (BAD_INPUT, INTERRUPTED, OUTPUT_FAILED, PORT, SIGNALLED, OutputFailed,
                           open_failed)
 from .pathcheck import PathError, check_input, refusal
@@ -617,11 +617,12 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
         reporters.append(reporter)
     from .capture.cli import finish_recording, start_streams_recording
     recorder = start_streams_recording(args.record, links)
-    threads = [threading.Thread(target=link.run, args=(args.duration,), daemon=True,
-                                name=f"monitor {port}") for link, port in zip(links, ports)]
+    workers = Workers()
+    for link, port in zip(links, ports):
+        workers.add(link.run, args.duration, name=f"monitor {port}")
     terminated = None
     try:
-        start_and_wait(threads)  # short waits: Ctrl-C is taken in this thread
+        workers.start_and_wait()  # short waits: Ctrl-C is taken in this thread
     except KeyboardInterrupt:
         pass
     except Terminated as e:  # the exit guard has closed the links already (zero sent)
@@ -629,7 +630,7 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
     finally:
         for link in links:
             link.close()
-        join_all(threads, 5.0)
+        workers.wait(5.0)
         record_failed = finish_recording(recorder)  # said when it happened
     codes = []
     for link, reporter, port in zip(links, reporters, ports):

@@ -22,7 +22,7 @@ from ..chassis_models import model_from_url
 from ..exit_status import (BAD_INPUT, CHECK_FAILED, INTERRUPTED, OUTPUT_FAILED, PORT,
                            SIGNALLED, open_failed)
 from ..protocol.fields import Text
-from ..threads import join_all, start_and_wait
+from ..threads import Workers
 from .outputs import check_outputs
 
 PROG = "wheeltec-assistant"
@@ -258,16 +258,17 @@ def _verify_ports(args: argparse.Namespace, ports: list[str], out: TextIO,
             out.write(f"== {runs[i].port} ==\n{texts[i].getvalue()}")
             out.flush()
 
-    threads = [threading.Thread(target=verify, args=(i,), name=f"verify {p}", daemon=True)
-               for i, p in enumerate(ports)]
+    workers = Workers()
+    for i, p in enumerate(ports):
+        workers.add(verify, i, name=f"verify {p}")
     try:
-        start_and_wait(threads)  # short waits: Ctrl-C is taken in this thread
+        workers.start_and_wait()  # short waits: Ctrl-C is taken in this thread
     except KeyboardInterrupt:
         cancel.set()
         for runner in list(runners):
             runner.interrupted = True
             runner.abort(Both("interrupted (Ctrl-C)", "被中断（Ctrl-C）"))
-        join_all(threads, 30.0)
+        workers.wait(30.0)
     done = [EXIT_INTERRUPTED if c is None else c for c in codes]
     for one, text, code in zip(runs, texts, done):
         last = text.getvalue().rstrip("\n").rsplit("\n", 1)[-1]
