@@ -4,15 +4,17 @@
 # with the win_amd64 wheels from PyPI and this project installed into it.
 #
 #   tools/windows/check.sh                      setup, then: imports cli com window suite
-#   tools/windows/check.sh --ci                 the fast subset CI runs: imports cli com, with
-#                                               only the program's own wheels, unpacked by the
-#                                               Linux pip (a Windows pip under Wine takes minutes)
+#   tools/windows/check.sh --ci                 the fast subset CI runs: imports cli com
+#                                               collect, with the wheels unpacked by the Linux
+#                                               pip (a Windows pip under Wine takes minutes)
 #   tools/windows/check.sh --steps cli,com      setup, then only those steps
 #   tools/windows/check.sh --exe                the default steps and the PyInstaller .exe
 #   tools/windows/check.sh --tests 'tests/test_cli.py -k decode'   the suite on a subset
 #
 # Steps: imports (every module imports), cli (the command-line smoke cases), com (monitor and
-# send on a Wine COM port linked to a pty that a Linux `sim --pty` serves), window (offscreen
+# send on a Wine COM port linked to a pty that a Linux `sim --pty` serves), collect (every
+# test file imports and its tests are collected: a POSIX-only name at a test module's top
+# level fails it, where the CI subset would not otherwise run that file), window (offscreen
 # on sim://diff, English and Chinese, grab() images saved), suite (pytest), exe (PyInstaller
 # builds the spec; the .exe runs a sub-command and opens the window).
 #
@@ -46,18 +48,18 @@ TESTS=()
 INSTALL=pip  # or unpack (--ci): how the wheels get into the Windows Python
 while [ $# -gt 0 ]; do
     case $1 in
-        --ci) STEPS=(imports cli com) INSTALL=unpack ;;
+        --ci) STEPS=(imports cli com collect) INSTALL=unpack ;;
         --steps) IFS=, read -r -a STEPS <<<"${2:?--steps needs a list, e.g. cli,com}"; shift ;;
         --exe) STEPS+=(exe) ;;
         --tests) read -r -a TESTS <<<"${2:?--tests needs pytest arguments}"; shift ;;
-        -h|--help) sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "check.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
     esac
     shift
 done
 for step in "${STEPS[@]}"; do
-    case $step in imports|cli|com|window|suite|exe) ;;
-        *) echo "check.sh: unknown step '$step' (imports cli com window suite exe)" >&2; exit 2 ;;
+    case $step in imports|cli|com|collect|window|suite|exe) ;;
+        *) echo "check.sh: unknown step '$step' (imports cli com collect window suite exe)" >&2; exit 2 ;;
     esac
 done
 
@@ -311,8 +313,14 @@ setup() {
     timed prefix ensure_prefix
     timed cpython ensure_python
     if [ "$INSTALL" = unpack ]; then
-        timed wheel-download ensure_wheels run "${RUN_DEPS[@]}"
-        timed unpack unpack_wheels run "${RUN_DEPS[@]}"
+        case " ${STEPS[*]} " in
+            *" collect "*|*" suite "*)  # the test extra too: pytest and its plugins
+                timed wheel-download ensure_wheels test "${DEPS[@]}"
+                timed unpack unpack_wheels test "${DEPS[@]}" ;;
+            *)
+                timed wheel-download ensure_wheels run "${RUN_DEPS[@]}"
+                timed unpack unpack_wheels run "${RUN_DEPS[@]}" ;;
+        esac
     else
         timed wheel-download ensure_wheels base "${BUILD[@]}" "${DEPS[@]}"
         if [ ! -d "$PYDIR/Lib/site-packages/pip" ]; then
@@ -496,6 +504,18 @@ step_com() {
         result com pass "monitor COM5 $frames frames at $rate/s, 0 bad; decode --file COM5 refused; send and Ctrl-C: $driving frames of vx 0.1 arrived, zero last, exit 130"
     else
         result com FAIL "${problems[*]}"
+    fi
+}
+
+step_collect() {
+    local log=$OUT/collect.log code last
+    (cd "$W/src" && win 600 "$PY" -m pytest --collect-only -q -p no:cacheprovider) >"$log"
+    code=$?
+    last=$(tr -d '\r' <"$log" | grep -E '[0-9]+ (tests? collected|errors?)' | tail -1 | tr -d '=')
+    if [ "$code" = 0 ]; then
+        result collect pass "${last:-?}"
+    else
+        result collect FAIL "${last:-exit $code}: $(tr -d '\r' <"$log" | grep -E '^ERROR ' | head -3 | tr '\n' ' ')(see $log)"
     fi
 }
 
