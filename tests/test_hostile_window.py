@@ -27,6 +27,8 @@ from assistant.ui.hex_log import RowPainter
 HERE = Path(__file__).resolve().parent
 CHILD = HERE / "hostile_window.py"
 SOAK_S = float(os.environ.get("HOSTILE_SECONDS", "60"))
+PORTS_CHILD = HERE / "hostile_ports.py"
+PORTS_SOAK_S = float(os.environ.get("HOSTILE_PORTS_SECONDS", "20"))
 
 # What Qt calls from C++ on a QObject subclass: an exception escaping one of these is fatal.
 VIRTUAL = re.compile(r"^(\w+Event|event|eventFilter|sizeHint|minimumSizeHint|scrollContentsBy|"
@@ -109,9 +111,9 @@ def test_an_exception_in_the_drive_panels_key_filter_stops_driving(qtbot, window
     assert zeroed
 
 
-def run_children(*argvs: list[str], seconds: float) -> list[dict]:
+def run_children(*argvs: list[str], seconds: float, child: Path = CHILD) -> list[dict]:
     env = dict(os.environ, QT_QPA_PLATFORM="offscreen", PYTHONPATH=str(HERE.parent))
-    procs = [subprocess.Popen([sys.executable, str(CHILD), *argv[:1], str(seconds), *argv[1:]],
+    procs = [subprocess.Popen([sys.executable, str(child), *argv[:1], str(seconds), *argv[1:]],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
                               text=True) for argv in argvs]
     out = []
@@ -137,3 +139,23 @@ def test_the_window_stays_up_on_a_wrong_baud_rate_and_a_noisy_chassis_every_byte
     assert noisy["frames"] > 100 * SOAK_S and noisy["bad"] > 0 and noisy["stray"] > 0
     assert noisy["bytes_in"] == noisy["accounted"]
     assert noisy["caught"] == 0
+
+
+@pytest.mark.skipif(os.name != "posix", reason="the hostile lines are pty pairs (POSIX)")
+def test_four_ports_three_of_them_hostile_and_one_pulled_again_and_again():
+    """tests/hostile_ports.py: random bytes, damaged frames on a cable pulled every 3 s, a good
+    chassis and a noisy simulator, each on its own page, while the tabs and views flip."""
+    (run,) = run_children([], seconds=PORTS_SOAK_S, child=PORTS_CHILD)
+    noise, damaged, good, sim = run["pages"]
+    assert run["caught"] == 0  # nothing even had to be caught
+    # the good chassis beside them: every frame counted, once, and nothing else
+    assert good["frames"] == run["good_sent"] > 50 * PORTS_SOAK_S and good["bad"] == 0
+    assert good["bytes_in"] == good["fed"] and good["gaps"] == 0
+    # random bytes: all read, none taken for a frame's worth of anything but stray bytes
+    assert noise["bytes_in"] == noise["fed"] > 0 and noise["frames"] == 0
+    # the pulled cable: each pull a gap, each time taken back (the bytes in the pty's buffer
+    # when it was pulled are gone with it), and open at the end
+    assert run["pulls"] >= 2 and damaged["gaps"] == run["pulls"] and damaged["state"] == "OPEN"
+    assert damaged["frames"] > 0 and damaged["bad"] > 0 and 0 < damaged["bytes_in"] <= damaged["fed"]
+    assert sim["frames"] > 0 and sim["bad"] > 0 and sim["stray"] > 0
+    assert all(p["state"] == "OPEN" for p in run["pages"])
