@@ -541,6 +541,11 @@ def test_the_trees_words_in_chinese_with_the_preference(every):
     out = run_tshark(pcap, home, "-o", "wheeltec.lang:2", "-2", "-V")
     assert "属于上行状态帧（偏移 15），见第 4 个分组" in out
     assert "uplink status frame" not in out and "stray bytes at" not in out
+    # the dissector's own fields too (a ProtoField's name is registered in English once)
+    for english in ("Direction:", "Stream offset:", "Stray byte count:", "BCC expected:",
+                    "Bytes from packet:", "Event JSON:", "Marker text:", "Reason:"):
+        assert english not in out, english
+    assert "方向：rx（主机接收）" in out and "数据流偏移：" in out and "事件 JSON：" in out
 
 
 @needs_tshark

@@ -365,12 +365,33 @@ local W = {
     quiet = {en = "the line was quiet for more than 0.25 s", zh = "线路静默超过 0.25 s"},
     flush_event = {en = "the link was lost or the port closed", zh = "连接丢失或端口关闭"},
     raw = {en = "raw", zh = "原始值"},
+    -- the labels of the dissector's own fields (a ProtoField's name is fixed when registered:
+    -- each item is given its text in the language asked for)
+    direction = {en = "Direction: %s (%s)", zh = "方向：%s（%s）"},
+    by_host_rx = {en = "read by the host", zh = "主机接收"},
+    by_host_tx = {en = "written by the host", zh = "主机发送"},
+    offset = {en = "Stream offset: %d", zh = "数据流偏移：%d"},
+    bcc_expected = {en = "BCC expected: 0x%02X", zh = "应为 BCC：0x%02X"},
+    stray_len = {en = "Stray byte count: %d", zh = "游离字节数：%d"},
+    from_packet = {en = "Bytes from packet: %d", zh = "字节来自第 %d 个分组"},
+    event_text = {en = "Marker text: %s", zh = "标记文字：%s"},
+    event_reason = {en = "Reason: %s", zh = "原因：%s"},
+    event_port = {en = "Port: %s", zh = "端口：%s"},
+    event_gap = {en = "Gap: %.3f s", zh = "断开时长：%.3f s"},
+    event_line = {en = "Control line: %s", zh = "控制线：%s"},
+    event_on = {en = "Line on: %s", zh = "线路接通：%s"},
+    event_json = {en = "Event JSON: %s", zh = "事件 JSON：%s"},
     rx = {en = "RX", zh = "接收"},
     tx = {en = "TX", zh = "发送"},
 }
 
 local function say(key, ...)
     return string.format(tr(W[key]), ...)
+end
+
+local function add_side(node, range, item)
+    node:add(f_direction, range, item.side, say("direction", item.side, tr(W["by_host_" .. item.side])))
+    node:add(f_offset, range, UInt64.new(item.offset), say("offset", item.offset))
 end
 
 -- What an event of the capture means, in words.
@@ -815,7 +836,7 @@ local function add_from(tree, item, pkt)
     for _, part in ipairs(item.parts) do
         if not seen[part.pkt] then
             seen[part.pkt] = true
-            tree:add(f_from, part.pkt)
+            tree:add(f_from, part.pkt, say("from_packet", part.pkt))
         end
     end
 end
@@ -868,8 +889,7 @@ local function add_frame(root, tvb, frame, pkt)
         title = title .. " [" .. tr(W.bad) .. "]"
     end
     local node = root:add(f_frame, range, t.name, title)
-    node:add(f_direction, range, frame.side)
-    node:add(f_offset, range, UInt64.new(frame.offset))
+    add_side(node, range, frame)
     add_from(node, frame, pkt)
     for _, f in ipairs(t.fields) do
         local raw = raw_value(frame.data, f)
@@ -879,7 +899,7 @@ local function add_frame(root, tvb, frame, pkt)
             item:add(f_bcc_ok, r, frame.bcc_ok, frame.bcc_ok and tr(W.bcc_good)
                 or say("bcc_bad", frame.actual, frame.expected))
             if not frame.bcc_ok then
-                item:add(f_bcc_expected, r, frame.expected)
+                item:add(f_bcc_expected, r, frame.expected, say("bcc_expected", frame.expected))
                 item:add_proto_expert_info(ef_bad_bcc, say("bcc_bad", frame.actual, frame.expected))
             end
         end
@@ -892,9 +912,8 @@ local function add_stray(root, tvb, stray, pkt)
     local text = say("stray", #stray.data, stray.offset)
     local node = root:add(f_stray, range)
     node:set_text(text)
-    node:add(f_direction, range, stray.side)
-    node:add(f_offset, range, UInt64.new(stray.offset))
-    node:add(f_stray_len, range, #stray.data)
+    add_side(node, range, stray)
+    node:add(f_stray_len, range, #stray.data, say("stray_len", #stray.data))
     add_from(node, stray, pkt)
     node:add_proto_expert_info(ef_stray, text)
     return say("stray_short", #stray.data)
@@ -929,26 +948,26 @@ local function add_event(root, tvb, event)
     local node = root:add(f_event, range, event.name or "", text)
     local obj = event.obj or {}
     if type(obj.text) == "string" then
-        node:add(f_event_text, range, obj.text)
+        node:add(f_event_text, range, obj.text, say("event_text", obj.text))
     end
     if type(obj.reason) == "string" then
-        node:add(f_event_reason, range, obj.reason)
+        node:add(f_event_reason, range, obj.reason, say("event_reason", obj.reason))
     end
     local where = obj.device or obj.url
     if type(where) == "string" then
-        node:add(f_event_where, range, where)
+        node:add(f_event_where, range, where, say("event_port", where))
     end
     if type(obj.gap_s) == "number" then
-        node:add(f_event_gap, range, obj.gap_s)
+        node:add(f_event_gap, range, obj.gap_s, say("event_gap", obj.gap_s))
     end
     if type(obj.line) == "string" then
-        node:add(f_event_line, range, obj.line)
+        node:add(f_event_line, range, obj.line, say("event_line", obj.line))
     end
     if type(obj.on) == "boolean" then
-        node:add(f_event_on, range, obj.on)
+        node:add(f_event_on, range, obj.on, say("event_on", tr(ON_OFF[obj.on])))
     end
     if event.json then
-        node:add(f_event_json, range, event.json)
+        node:add(f_event_json, range, event.json, say("event_json", event.json))
     end
     if event.error then
         node:add_proto_expert_info(ef_bad_event, tostring(event.error))
@@ -970,7 +989,7 @@ local function add_later(root, tvb, parts)
         local what = item.kind == "stray" and tr(W.stray_tvb) or tr(decoding_table(item).label)
         local node = root:add(f_shown_in, tvb(part.pos, part.len), part.shown_in,
             say("part_of", part.len, what, item.offset, part.shown_in))
-        node:add(f_offset, tvb(part.pos, part.len), UInt64.new(item.offset))
+        node:add(f_offset, tvb(part.pos, part.len), UInt64.new(item.offset), say("offset", item.offset))
     end
 end
 
