@@ -2073,6 +2073,14 @@ Text: characters with a line ending.</source>
         <translation>把收发窗格的每一行连同时间写入文本文件</translation>
     </message>
     <message>
+        <source>another port</source>
+        <translation>另一个串口</translation>
+    </message>
+    <message>
+        <source>{path} is the text log of {port}: pick another file</source>
+        <translation>{path} 是 {port} 的文本日志：请另选一个文件</translation>
+    </message>
+    <message>
         <source>Cannot write the text log {path}: {reason}</source>
         <translation>无法写入文本日志 {path}：{reason}</translation>
     </message>
@@ -2162,6 +2170,10 @@ Text: characters with a line ending.</source>
     <message>
         <source>Text files (*.txt *.log);;All files (*)</source>
         <translation>文本文件 (*.txt *.log);;所有文件 (*)</translation>
+    </message>
+    <message>
+        <source>{path} is the text log of {port}: pick another file</source>
+        <translation>{path} 是 {port} 的文本日志：请另选一个文件</translation>
     </message>
 </context>
 <context>

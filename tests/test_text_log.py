@@ -323,3 +323,55 @@ def test_the_text_log_speaks_the_windows_language_as_the_pane_does(qtbot, tmp_pa
         w.close_port()
         w.close()
         translations.install("en")
+
+
+@posix_only
+def test_each_port_logs_its_own_pane_and_two_never_share_a_file(qtbot, window, peers, tmp_path):
+    from assistant.link import LineSettings, LinkState
+    pages = [window.pages[0], window.add_port()]
+    far = [peers(), peers()]
+    paths = [str(tmp_path / "a.txt"), str(tmp_path / "b.txt")]
+    try:
+        for page, peer, path in zip(pages, far, paths):
+            assert page.text_log.start(TextLogOptions(path))
+            page.open_port(LineSettings(peer.path), False)
+            qtbot.waitUntil(lambda p=page: state(p) == LinkState.OPEN, timeout=5000)
+        for k, (page, peer) in enumerate(zip(pages, far)):
+            feed(qtbot, page, peer, [uplink(vx=100 * (k + 1) + i) for i in range(40)])
+        for page in pages:
+            def arrived(p=page) -> bool:
+                p.drain()
+                return p.session.stats.frames >= 40
+            qtbot.waitUntil(arrived, timeout=5000)
+            settle(qtbot, page)
+            page.text_log.follow()
+        for i, (page, path) in enumerate(zip(pages, paths)):  # each file: its page's lines
+            window.select_page(i)  # (a page out of sight makes its pane's rows when shown)
+            settle(qtbot, page)
+            page.text_log.follow()
+            logged = [line for line in lines_of(path) if f" {EVENT_TAG} " not in line]
+            assert logged == pane_lines(page) and sum(" RX 7B " in line for line in logged) == 40
+        assert lines_of(paths[0]) != lines_of(paths[1])
+        # File → Log to text file… is the driven page's
+        window.select_page(1)
+        actions = window.file_menu.actions()
+        assert pages[1].text_log.action in actions and pages[0].text_log.action not in actions
+        assert window.text_log is pages[1].text_log
+        # the second page asked to log into the first page's file: refused, the first goes on
+        pages[1].text_log.stop()
+        assert not pages[1].text_log.start(TextLogOptions(paths[0]))
+        assert pages[1].text_log.log is None and pages[0].text_log.log is not None
+        assert "is the text log of" in pages[1].text_log.failure_box.text()
+        # and its dialog offers a file of its own beside the one in use
+        window.settings.setValue("textLog/path", paths[0])
+        pages[1].text_log.action.trigger()
+        dialog = pages[1].text_log.dialog
+        offered = dialog.path_edit.text()
+        assert offered != paths[0] and offered.startswith(str(tmp_path / "a."))
+        dialog.path_edit.setText(paths[0])
+        dialog.accept()  # typed back in by hand: said in the dialog, nothing starts
+        assert "is the text log of" in dialog.error.text() and pages[1].text_log.log is None
+        dialog.reject()
+    finally:
+        for page in pages:
+            page.close_port()

@@ -122,11 +122,7 @@ class MainWindow(Retranslating, QMainWindow):
             shortcut.activated.connect(lambda: self.stop_all(StopCause.STOP))
             self._stop_shortcuts.append(shortcut)
 
-        first = self._add_page()
-        # File → Log to text file…: the first port's pane (that port's tab cannot be closed)
-        self.text_log = TextLogControls(first)
-        first.connection.drained.append(self.text_log.follow)
-        first.link_status.connect(self.text_log.link_status)
+        self._add_page()
         self._build_menus()
         self.baud_offer = BaudOffer(self)  # bytes but no frame: offer the baud finder
 
@@ -151,13 +147,20 @@ class MainWindow(Retranslating, QMainWindow):
         self.stack.addWidget(page)
         self.dock_stack.addWidget(page.dock_body)
         index = self.connection_tabs.addTab("")
-        if index == 0:  # the first port's tab stays: the text log and the sessions are its
+        if index == 0:  # the first port's tab stays: the sessions are its
             for side in (QTabBar.ButtonPosition.RightSide, QTabBar.ButtonPosition.LeftSide):
                 self.connection_tabs.setTabButton(0, side, None)
         page.title_changed.connect(self._show_titles)
         page.link_status.connect(lambda _s, p=page: self._on_page_status(p))
         scratch = QMenu(page)  # its capture actions, moved into File while it is driven
         page.capture.add_to_menu(scratch)
+        # File → Log to text file…: each port's pane has its own log (two never share a file)
+        page.text_log = TextLogControls(
+            page, peers=lambda: [p.text_log for p in self.pages if hasattr(p, "text_log")])
+        page.connection.drained.append(page.text_log.follow)
+        page.link_status.connect(page.text_log.link_status)
+        page.text_log.retranslate()
+        page.text_log.add_to_menu(scratch)
         page.file_actions = scratch.actions()
         return page
 
@@ -208,6 +211,7 @@ class MainWindow(Retranslating, QMainWindow):
                 other.connection.core.pair(None)
         page.connection.core.pair(None)
         page.shutdown(StopCause.PORT_CLOSED)
+        page.text_log.shutdown()  # its last lines written and "log stopped"
         blocked = self.connection_tabs.blockSignals(True)
         self.connection_tabs.removeTab(index)
         self.connection_tabs.blockSignals(blocked)
@@ -253,13 +257,18 @@ class MainWindow(Retranslating, QMainWindow):
         for action in page.file_actions:
             self.file_menu.removeAction(action)
         if on:
-            self.file_menu.insertActions(self.text_log.action, page.file_actions)
+            self.file_menu.insertActions(self.sessions.menu.menuAction(), page.file_actions)
             page.capture.update_actions()  # (what it offers depends on how many ports)
 
     @property
     def page(self) -> PortPage:
         """The page shown and driven."""
         return self.pages[self._current]
+
+    @property
+    def text_log(self) -> TextLogControls:
+        """The driven page's text log (File → Log to text file… acts on it)."""
+        return self.page.text_log
 
     @property
     def connections(self) -> list[PortConnection]:
@@ -412,7 +421,6 @@ class MainWindow(Retranslating, QMainWindow):
     def _build_menus(self) -> None:
         self.file_menu = self.menuBar().addMenu("")
         self.file_menu.aboutToShow.connect(self._fill_pair_menu)
-        self.text_log.add_to_menu(self.file_menu)
         self.sessions = SessionMenu(self)  # File → Sessions (session/profiles.py)
         self.sessions.add_to_menu(self.file_menu)
         self.file_menu.addSeparator()
@@ -473,7 +481,7 @@ class MainWindow(Retranslating, QMainWindow):
         self.doctor_action.setText(self.tr("Why is there no &port?"))
         for page in self.pages:
             page.retranslate()
-        self.text_log.retranslate()
+            page.text_log.retranslate()
         self.sessions.retranslate()
         self._fill_pair_menu()
         if hasattr(self, "_status_view"):
@@ -585,7 +593,8 @@ class MainWindow(Retranslating, QMainWindow):
                 page.shutdown()
             except Exception as e:  # noqa: BLE001
                 errors.append(e)
-        self.text_log.shutdown()
+        for page in self.pages:
+            page.text_log.shutdown()
         if self._owns_watcher:
             self.watcher.stop()
         self.clock.stop()

@@ -2,13 +2,17 @@
 decoded, rotation) and the thin shell that feeds ``session/text_log.py`` the window's log on
 every drain, in the pane's language and with the fields its lines show.
 
-The log belongs to the window, not to the link: a reconnect is more lines, a lost port an
-event line.  A write that fails ends the log, says why, and leaves the port alone.
+The log belongs to a port's page (each port its own, File's entry acting on the page driven),
+not to the link: a reconnect is more lines, a lost port an event line.  Two pages never write
+one file: its lines would interleave with no port to tell them apart.  A write that fails
+ends the log, says why, and leaves the port alone.
 """
 from __future__ import annotations
 
 import os
+import re
 import time
+from collections.abc import Callable
 
 from PySide6.QtCore import QCoreApplication, QObject, QSettings, QStandardPaths, Slot
 from PySide6.QtGui import QAction
@@ -31,17 +35,33 @@ def default_path() -> str:
     return os.path.join(folder or os.path.expanduser("~"), "wheeltec-log.txt")
 
 
+def same_file(a: str, b: str) -> bool:
+    return os.path.normcase(os.path.abspath(a)) == os.path.normcase(os.path.abspath(b))
+
+
+def beside(path: str, tag: str) -> str:
+    """``path`` with ``tag`` before its extension (``wheeltec-log.ttyUSB1.txt``)."""
+    stem, ext = os.path.splitext(path)
+    return f"{stem}.{tag or 'port'}{ext or '.txt'}"
+
+
 class TextLogDialog(QDialog):
     """Where to log and how: the file (appended to), hex only or hex + decoded, and a size
     past which a new file is begun with K older ones kept."""
 
-    def __init__(self, parent: QWidget | None, settings: QSettings) -> None:
+    def __init__(self, parent: QWidget | None, settings: QSettings,
+                 in_use: Callable[[str], str | None] = lambda path: None, tag: str = "") -> None:
+        """``in_use(path)``: the port another page logs to ``path``, or None; the file offered
+        is then one named after this port (``tag``) beside it."""
         super().__init__(parent)
         self.setObjectName("textLogDialog")
         self.setWindowTitle(self.tr("Log to text file"))
         s = settings
-        self.path_edit = QLineEdit(str(s.value(f"{SETTINGS_GROUP}/path", "") or default_path()),
-                                   objectName="textLogPath")
+        self._in_use = in_use
+        offer = str(s.value(f"{SETTINGS_GROUP}/path", "") or default_path())
+        if in_use(offer) is not None:
+            offer = beside(offer, tag)
+        self.path_edit = QLineEdit(offer, objectName="textLogPath")
         self.path_edit.setMinimumWidth(320)
         self.browse_button = QPushButton(self.tr("Browse…"), objectName="textLogBrowse")
         self.browse_button.clicked.connect(self._browse)
@@ -119,6 +139,10 @@ class TextLogDialog(QDialog):
         try:
             options = self.options()
             check_output(options.path, "text log")
+            other = self._in_use(options.path)
+            if other is not None:
+                raise ValueError(self.tr("{path} is the text log of {port}: pick another file")
+                                 .format(path=options.path, port=other))
         except (ValueError, PathError) as e:
             self.error.setText(str(e))
             self.error.setToolTip(str(e))
@@ -132,11 +156,15 @@ class TextLogDialog(QDialog):
 
 
 class TextLogControls(QObject):
-    """The menu's toggle and the running log of one window (``window.text_log``)."""
+    """The menu's toggle and the running log of one port's page (``page.text_log``; ``window``
+    is that page: its pane, its session, its link).  ``peers()``: every page's controls,
+    this one's too (the files they write)."""
 
-    def __init__(self, window) -> None:
+    def __init__(self, window, peers: Callable[[], list["TextLogControls"]] = lambda: []
+                 ) -> None:
         super().__init__(window)
         self.window = window
+        self._peers = peers
         self.log: TextLog | None = None
         self._lost = False  # the port was lost: its return is an event line
         self._open = False  # the port is open (as the log last heard)
@@ -158,12 +186,33 @@ class TextLogControls(QObject):
             self.stop()
             return
         self.action.setChecked(False)  # ticked once the log has started
-        self.dialog = TextLogDialog(self.window, self.window.settings)
+        self.dialog = TextLogDialog(self.window, self.window.settings, in_use=self.logged_by,
+                                    tag=self._port_tag())
         self.dialog.accepted.connect(lambda: self.start(self.dialog.options()))
         self.dialog.open()
 
+    def logged_by(self, path: str) -> str | None:
+        """The port another page logs to ``path`` ('' for a page with no port open), or None."""
+        for other in self._peers():
+            if other is not self and other.log is not None and same_file(other.log.options.path,
+                                                                         path):
+                return other.port_label()
+        return None
+
+    def port_label(self) -> str:
+        name = getattr(self.window, "port_name", None)
+        return (name() if callable(name) else "") or self.tr("another port")
+
+    def _port_tag(self) -> str:
+        return re.sub(r"[^A-Za-z0-9._-]+", "_", self.port_label()).strip("_.")
+
     def start(self, options: TextLogOptions) -> bool:
         """Begin (append to) the log; from the pane's newest line on."""
+        other = self.logged_by(options.path)
+        if other is not None:  # (the dialog says so first; a session's log is checked here)
+            self._say_failure(self.tr("{path} is the text log of {port}: pick another file")
+                              .format(path=options.path, port=other))
+            return False
         self.stop(quiet=True)
         self.window.drain()  # what came before is not this log's
         try:
