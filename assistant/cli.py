@@ -20,14 +20,14 @@ import time
 from typing import Iterator, NoReturn, Sequence, TextIO
 
 from . import __version__
-from .threads import Workers
 from .exit_status import (BAD_INPUT, INTERRUPTED, OUTPUT_FAILED, PORT, SIGNALLED, OutputFailed,
                           open_failed)
-from .pathcheck import PathError, check_input, refusal
+from .pathcheck import PathError, check_input, per_port, refusal
 from .protocol import (COMMAND, DOWNLINK_SPECS, UPLINK_SPECS, HexError, ParseBatch,
                        ProtocolError, StreamParser, encode_command, format_hex, parse_hex)
 from .protocol.annotate import clock_text, render_event, render_summary
 from .std_streams import utf8_when_redirected
+from .threads import Workers
 from .traffic import event_end, event_json
 
 PROG = "wheeltec-assistant"
@@ -602,15 +602,27 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
     from .capture.format import stream_names
     from .link import Link, install_exit_guards
     from .link.safety import Terminated
-    if args.log is not None:
-        raise UsageError("--log takes one port; give each port its own monitor for a text log")
+    names = stream_names(ports)
+    # --log FILE: each port its own, FILE.NAME.txt (two ports' lines in one file could not be
+    # told apart); every file is checked before any port opens
+    text_logs = []
+    try:
+        for name in names:
+            text_logs.append(_start_text_log(args, None if args.log is None
+                                             else per_port(args.log, name)))
+    except UsageError:
+        for log in text_logs:
+            if log is not None:
+                log.close()
+        raise
     install_exit_guards()
     lock = threading.Lock()
     links, reporters = [], []
-    for port, name in zip(ports, stream_names(ports)):
+    for port, name, text_log in zip(ports, names, text_logs):
         args.port = port
         settings = _line_settings(args)
         reporter = _PortReporter(out, args.json, args.lang, port, name, lock)
+        reporter.text_log = text_log
         replay = port.lower().startswith("replay://")  # a capture takes no stop frame
         links.append(Link(settings, reporter, reconnect=not args.no_reconnect,
                           zero_on_close=not (args.no_stop_frame or replay)))
@@ -632,6 +644,10 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
             link.close()
         workers.wait(5.0)
         record_failed = finish_recording(recorder)  # said when it happened
+        for reporter in reporters:
+            if reporter.text_log is not None:
+                reporter.text_log.close()
+                record_failed = record_failed or reporter.text_log.failed
     codes = []
     for link, reporter, port in zip(links, reporters, ports):
         status = link.status  # as the loop left it (closed)
@@ -661,9 +677,10 @@ def _monitor_ports(args: argparse.Namespace, ports: list[str], out: TextIO) -> i
     return max(codes, key=_WORST.__getitem__)
 
 
-def _start_text_log(args: argparse.Namespace):
+def _start_text_log(args: argparse.Namespace, path: str | None = None):
     """``--log FILE``: the window's text log from the command line (appended to, flushed per
-    line); a path that cannot be written is refused before the port opens."""
+    line), into ``path`` when given (a port's own, with several); a path that cannot be
+    written is refused before the port opens."""
     if args.log is None:
         if args.log_decoded or args.log_rotate_mb is not None:
             raise UsageError("--log-decoded and --log-rotate-mb need --log FILE")
@@ -671,7 +688,7 @@ def _start_text_log(args: argparse.Namespace):
     from .pathcheck import check_output
     from .session.text_log import LinkTextLog, TextLogOptions
     try:
-        options = TextLogOptions(args.log, decoded=args.log_decoded,
+        options = TextLogOptions(path or args.log, decoded=args.log_decoded,
                                  rotate_mb=args.log_rotate_mb or 0.0, keep=args.log_keep)
         check_output(options.path, "text log")
         return LinkTextLog(options, on_failure=lambda text: print(f"{PROG}: error: {text}",
@@ -679,7 +696,7 @@ def _start_text_log(args: argparse.Namespace):
     except (ValueError, PathError) as e:
         raise UsageError(str(e)) from None
     except OSError as e:
-        raise UsageError(f"cannot write '{args.log}': {e.strerror or e}") from None
+        raise UsageError(f"cannot write '{path or args.log}': {e.strerror or e}") from None
 
 
 class _SendReporter(_Reporter):
@@ -980,7 +997,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_record_option(m)
     m.add_argument("--log", metavar="FILE",
                    help="also write the traffic pane's lines to the text file FILE, each with "
-                        "its time (appended to, flushed per line, UTF-8)")
+                        "its time (appended to, flushed per line, UTF-8); with several ports, "
+                        "each its own FILE.PORT (log.ttyUSB1.txt)")
     m.add_argument("--log-decoded", action="store_true",
                    help="with --log: each frame's reading after its hex, as the pane shows it "
                         "(default: hex only)")

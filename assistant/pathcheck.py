@@ -202,6 +202,21 @@ def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
         return False
 
 
+def names_one_file(a: str, b: str) -> bool:
+    """Both paths are one file: the same name once made absolute (a file not made yet too), or
+    the same (st_dev, st_ino)."""
+    return (os.path.normcase(os.path.abspath(a)) == os.path.normcase(os.path.abspath(b))
+            or same_file(a, b))
+
+
+def per_port(path: str, name: str, default_ext: str = "") -> str:
+    """``report.json`` -> ``report.NAME.json``: the file of port ``name`` (a stream's name:
+    ``ttyUSB1``) where one path was given for several ports.  Every command and the window
+    name a port's own files so."""
+    stem, ext = os.path.splitext(path)
+    return f"{stem}.{name}{ext or default_ext}"
+
+
 def _article(what: str) -> str:
     return what if what.split(" ", 1)[0] in ("a", "an", "the") else f"a {what}"
 

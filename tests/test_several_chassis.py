@@ -272,10 +272,27 @@ def test_a_port_that_cannot_open_leaves_the_other_running():
     assert "/dev/nonexistent-chassis" in err
 
 
-def test_monitor_of_several_ports_refuses_a_text_log(tmp_path):
+def test_monitor_of_several_ports_writes_each_ports_text_log_beside_the_one_named(tmp_path):
     from cli_run import run_cli
-    code, _, err = run_cli("monitor", "sim://diff", "sim://mec", "--log", str(tmp_path / "x"))
-    assert code == 2 and "--log takes one port" in err and "Traceback" not in err
+    log = tmp_path / "log.txt"
+    code, out, err = run_cli("monitor", "sim://diff", "sim://mec?rate=50", "--log", str(log),
+                             "--duration", "1.0", "--json", "--no-stop-frame")
+    assert code == 0, err
+    frames = {json.loads(line)["port"]: json.loads(line)["frames"]["uplink"]
+              for line in out.splitlines() if json.loads(line)["kind"] == "summary"}
+    assert not log.exists()  # the name given is the pattern of each port's own file
+    for port, name in (("sim://diff", "sim_diff"), ("sim://mec?rate=50", "sim_mec")):
+        lines = (tmp_path / f"log.{name}.txt").read_text(encoding="utf-8").splitlines()
+        assert sum(" RX 7B " in line for line in lines) == frames[port] > 0, (port, lines[:3])
+
+
+def test_monitor_of_several_ports_refuses_a_text_log_it_cannot_write_before_any_port_opens(
+        tmp_path):
+    from cli_run import run_cli
+    code, _, err = run_cli("monitor", "sim://diff", "sim://mec",
+                           "--log", str(tmp_path / "gone" / "log.txt"))
+    assert code == 2 and "Traceback" not in err and "gone" in err
+    assert "open" not in err.split("error:", 1)[0]  # refused before a link ran
 
 
 def test_sim_count_serves_n_chassis_one_line_each():

@@ -21,7 +21,7 @@ import shutil
 import tempfile
 from typing import Callable
 
-from ..pathcheck import StagedFiles
+from ..pathcheck import StagedFiles, per_port
 from .format import Capture
 
 Writer = Callable[[Capture, "str | None"], object]
@@ -39,8 +39,7 @@ def export_streams(cap: Capture, to: str, out: str | None, writer: Writer):
         targets = [f"{prefix}.{s['name']}" for s in cap.streams]
     else:
         base = out or os.path.splitext(cap.path)[0] + "." + to
-        stem, ext = os.path.splitext(base)
-        targets = [f"{stem}.{s['name']}{ext or '.' + to}" for s in cap.streams]
+        targets = [per_port(base, s["name"], "." + to) for s in cap.streams]
     for stream, target in zip(cap.streams, targets):
         with _view(cap, stream["id"]) as view:
             part = writer(view, target)

@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (QCheckBox, QDialog, QDialogButtonBox, QDoubleSpin
 
 from ..link.core import LinkState, LinkStatus
 from ..messages import as_text
-from ..pathcheck import PathError, check_output
+from ..pathcheck import PathError, check_output, names_one_file, per_port
 from ..session.text_log import (DEFAULT_KEEP, DEFAULT_ROTATE_MB, MAX_KEEP, LineWords, TextLog,
                                 TextLogOptions)
 
@@ -35,14 +35,6 @@ def default_path() -> str:
     return os.path.join(folder or os.path.expanduser("~"), "wheeltec-log.txt")
 
 
-def same_file(a: str, b: str) -> bool:
-    return os.path.normcase(os.path.abspath(a)) == os.path.normcase(os.path.abspath(b))
-
-
-def beside(path: str, tag: str) -> str:
-    """``path`` with ``tag`` before its extension (``wheeltec-log.ttyUSB1.txt``)."""
-    stem, ext = os.path.splitext(path)
-    return f"{stem}.{tag or 'port'}{ext or '.txt'}"
 
 
 class TextLogDialog(QDialog):
@@ -60,7 +52,7 @@ class TextLogDialog(QDialog):
         self._in_use = in_use
         offer = str(s.value(f"{SETTINGS_GROUP}/path", "") or default_path())
         if in_use(offer) is not None:
-            offer = beside(offer, tag)
+            offer = per_port(offer, tag or "port", ".txt")
         self.path_edit = QLineEdit(offer, objectName="textLogPath")
         self.path_edit.setMinimumWidth(320)
         self.browse_button = QPushButton(self.tr("Browse…"), objectName="textLogBrowse")
@@ -194,8 +186,8 @@ class TextLogControls(QObject):
     def logged_by(self, path: str) -> str | None:
         """The port another page logs to ``path`` ('' for a page with no port open), or None."""
         for other in self._peers():
-            if other is not self and other.log is not None and same_file(other.log.options.path,
-                                                                         path):
+            if other is not self and other.log is not None \
+                    and names_one_file(other.log.options.path, path):
                 return other.port_label()
         return None
 

@@ -21,6 +21,7 @@ from typing import TextIO
 from ..chassis_models import model_from_url
 from ..exit_status import (BAD_INPUT, CHECK_FAILED, INTERRUPTED, OUTPUT_FAILED, PORT,
                            SIGNALLED, open_failed)
+from ..pathcheck import per_port
 from ..protocol.fields import Text
 from ..threads import Workers
 from .outputs import check_outputs
@@ -207,10 +208,7 @@ def _severity(code: int) -> int:
 
 def _per_port(path: str | None, name: str) -> str | None:
     """``report.json`` -> ``report.NAME.json``: each port's own file."""
-    if path is None:
-        return None
-    stem, ext = os.path.splitext(path)
-    return f"{stem}.{name}{ext}"
+    return None if path is None else per_port(path, name)
 
 
 def _verify_ports(args: argparse.Namespace, ports: list[str], out: TextIO,
