@@ -126,6 +126,20 @@ def test_a_capture_of_two_ports_replays_as_two_pages(qtbot, window, peers, tmp_p
     qtbot.waitUntil(lambda: all(p.capture.player is None for p in window.pages), timeout=10000)
 
 
+def test_a_capture_of_two_ports_reopened_takes_the_idle_tab_rather_than_adding_one(
+        qtbot, window, peers, tmp_path):
+    path, _ = record_two_ports(qtbot, window, peers, tmp_path)
+    for page in window.pages:  # both ports closed: the second tab stays, idle
+        page.close_port()
+    qtbot.waitUntil(lambda: all(not p.port_name() for p in window.pages), timeout=5000)
+    second = window.pages[1]
+    assert window.pages[0].capture.open_capture(path)
+    assert len(window.pages) == 2 and window.pages[1] is second
+    assert [p.capture.player.stream for p in window.pages] == [0, 1]
+    window.pages[0].capture.close_capture()
+    qtbot.waitUntil(lambda: all(p.capture.player is None for p in window.pages), timeout=10000)
+
+
 def test_one_transport_seeks_and_pauses_every_stream_on_one_clock(qtbot, window, peers,
                                                                    tmp_path):
     path, _ports = record_two_ports(qtbot, window, peers, tmp_path)

@@ -182,9 +182,12 @@ class MainWindow(Retranslating, QMainWindow):
 
     def open_capture_streams(self, page: PortPage, path: str, streams: list) -> bool:
         """A capture of several ports opened on ``page``: it replays the first stream, a page
-        added per other stream replays that one (each named by its port and model), and one
-        transport, any page's, plays, pauses, seeks them all on one clock."""
-        pages = [page] + [self.add_port() for _ in streams[1:]]
+        per other stream replays that one (each named by its port and model; a page with no
+        port open is taken first, then pages are added), and one transport, any page's,
+        plays, pauses, seeks them all on one clock."""
+        idle = [p for p in self.pages if p is not page and not p.port_name()]
+        others = idle[:len(streams) - 1]
+        pages = [page] + others + [self.add_port() for _ in streams[1 + len(others):]]
         speed = page.capture.transport_bar.speed_combo.currentIndex()
         for p in pages[1:]:  # every stream at the speed the first page shows
             p.capture.interactive = page.capture.interactive
