@@ -11,6 +11,7 @@ import json
 import math
 import os
 import random
+import re
 import shutil
 import struct
 import subprocess
@@ -536,6 +537,8 @@ def test_the_trees_words_in_chinese_with_the_preference(every):
     _, pcap, _, home = every
     out = run_tshark(pcap, home, "-o", "wheeltec.lang:2", "-V", "-Y", "frame.number == 4")
     assert "上行状态帧" in out and "X 轴速度: 0.155 m/s" in out
+    # the tree shows as many decimals as the pane (one step of the field), not %.10g
+    assert re.search(r"Z 轴加速度: -?\d+\.\d{4} m/s² \(原始值 -?\d+ LSB\)", out), out
     # every word of every packet, the second pass's pointers to split frames included: no
     # Lua error (run_tshark fails on one), and no English word left where Chinese is said
     out = run_tshark(pcap, home, "-o", "wheeltec.lang:2", "-2", "-V")

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Iterable
 
 from ..capture.export import IDLE_FLUSH_NS
+from ..protocol.annotate import decimals
 from ..protocol.fields import (COMMAND_RAW, COMMAND_VARIANTS, DOWNLINK_SPECS, UPLINK_SPECS, Field,
                                FrameSpec, Text, command_mode_spec)
 
@@ -116,8 +117,9 @@ def _lua_field(spec: FrameSpec, f: Field) -> str:
              f"offset = {f.offset}", f"size = {f.size}", f"kind = {_lua_str(f.kind)}",
              f"label = {_lua_text(f.label)}"]
     if f.scaled:
-        parts += [f"divisor = {_lua_num(f.divisor)}", f"unit = {_lua_str(f.unit)}",
-                  f"raw_unit = {_lua_str(f.raw_unit)}"]
+        # decimals: as many as the pane shows (annotate.decimals: one step of the field)
+        parts += [f"divisor = {_lua_num(f.divisor)}", f"decimals = {decimals(f)}",
+                  f"unit = {_lua_str(f.unit)}", f"raw_unit = {_lua_str(f.raw_unit)}"]
     if f.value is not None:
         parts.append(f"value = 0x{f.value:02X}")
     parts += _meanings(f)
