@@ -142,6 +142,8 @@ class StallTracer:
         self._depth = 0
         self._gc_start = 0.0
         self._names: dict[int, str] = {}
+        self.parts: list[tuple[float, float, str]] = []  # see wrap
+        self.event_sched: dict[tuple[float, float], tuple[float, float]] = {}
 
     def name_timer(self, timer, name: str) -> None:
         self._names[id(timer)] = name
@@ -158,6 +160,7 @@ class StallTracer:
         if self._depth:
             return base_notify(receiver, event)
         self._depth += 1
+        s0 = self._sched_now()
         t0 = time.perf_counter()
         try:
             return base_notify(receiver, event)
@@ -165,7 +168,29 @@ class StallTracer:
             t1 = time.perf_counter()
             self._depth -= 1
             if t1 - t0 >= self.MIN_S:
-                self.spans.append((t0, t1, self._label(receiver, event)))
+                s1 = self._sched_now()
+                label = self._label(receiver, event)
+                self.spans.append((t0, t1, label))
+                # how much of the event the GUI thread ran, and how long it waited for a CPU
+                self.event_sched[(t0, t1)] = (s1[0] - s0[0], s1[1] - s0[1])
+
+    _sched_fd: int | None = None
+
+    def _sched_now(self) -> tuple[float, float]:
+        """The GUI thread's (run, wait) seconds so far, from a schedstat file kept open (the
+        first call is made on the GUI thread); zeros where there is none."""
+        if self._sched_fd is None:
+            try:
+                self._sched_fd = os.open("/proc/thread-self/schedstat", os.O_RDONLY)
+            except OSError:
+                self._sched_fd = -1
+        if self._sched_fd < 0:
+            return 0.0, 0.0
+        try:
+            run, wait, _ = os.pread(self._sched_fd, 128, 0).split()
+            return int(run) / 1e9, int(wait) / 1e9
+        except (OSError, ValueError):
+            return 0.0, 0.0
 
     def _label(self, receiver, event) -> str:
         try:
@@ -215,6 +240,72 @@ class StallTracer:
 
     def forget_before(self, t: float) -> None:
         self.spans = [s for s in self.spans if s[1] >= t]
+        self.parts[:] = [s for s in self.parts if s[1] >= t]  # (the wrappers hold it)
+        self.event_sched = {k: v for k, v in self.event_sched.items() if k[1] >= t}
+
+    # -- what ran inside an event: the drain's pieces, each view's turn on the clock --------
+
+    def wrap(self, obj, attr: str, label: str) -> None:
+        """Time every call of ``obj.attr`` (an instance attribute shadows the method) as a
+        part of the event it runs in.  Once per object and name."""
+        fn = getattr(obj, attr)
+        if getattr(fn, "_traced", False):
+            return
+        parts = self.parts
+
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                t1 = time.perf_counter()
+                if t1 - t0 >= 0.0005:
+                    parts.append((t0, t1, label))
+        timed._traced = True
+        setattr(obj, attr, timed)
+
+    def wrap_clock(self, clock) -> None:
+        """Each view's turns on the display clock (views added later are wrapped when this
+        is called again)."""
+        for view in clock.views:
+            self.wrap(view, "callback", f"turn {view.name}")
+
+    def event_parts(self, a: float, b: float) -> list[dict]:
+        """The parts that ran in the event [a, b], summed by label, longest first."""
+        totals: dict[str, list] = {}
+        for pa, pb, label in self.parts:
+            if pa >= a and pb <= b:
+                t = totals.setdefault(label, [0.0, 0, 0.0])
+                t[0] += pb - pa
+                t[1] += 1
+                t[2] = max(t[2], pb - pa)
+        return [{"what": k, "ms": round(v[0] * 1000, 1), "calls": v[1],
+                 "longest_ms": round(v[2] * 1000, 1)}
+                for k, v in sorted(totals.items(), key=lambda kv: -kv[1][0])[:8]]
+
+    def events(self, t0: float, t1: float, limit: int = 6) -> list[dict]:
+        """The longest single events that overlap [t0, t1] (the whole phase, or a stall),
+        each with what ran inside it."""
+        inside = [s for s in self.spans if s[1] > t0 and s[0] < t1]
+        inside.sort(key=lambda s: s[0] - s[1])
+        out = []
+        for a, b, label in inside[:limit]:
+            run, wait = self.event_sched.get((a, b), (0.0, 0.0))
+            out.append({"what": label, "ms": round((b - a) * 1000, 1), "at_s": round(a - t0, 3),
+                        "on_cpu_ms": round(run * 1000, 1),
+                        "waiting_for_a_cpu_ms": round(wait * 1000, 1),
+                        "parts": self.event_parts(a, b)})
+        return out
+
+    def longest_on_cpu(self, t0: float, t1: float, limit: int = 4) -> list[dict]:
+        """The events of [t0, t1] that ran longest on a CPU (the window's own long work, what
+        other processes' load cannot lengthen), each with what ran inside it."""
+        inside = [(self.event_sched.get((a, b), (0.0, 0.0))[0], a, b, label)
+                  for a, b, label in self.spans if b > t0 and a < t1 and (a, b) in self.event_sched]
+        inside.sort(reverse=True)
+        return [{"what": label, "on_cpu_ms": round(run * 1000, 1), "ms": round((b - a) * 1000, 1),
+                 "at_s": round(a - t0, 3), "parts": self.event_parts(a, b)[:4]}
+                for run, a, b, label in inside[:limit]]
 
 
 def cpu_s() -> float:
@@ -269,12 +360,43 @@ def main() -> int:
     window.show()
     settle_memory()  # as the program does once its window is up
     watcher.start()
-    if tracer is not None:
+    def trace_pieces() -> None:
+        """Name the timers and time the pieces of the drain and each view's turn (again
+        before each phase: a page built since has views of its own)."""
+        if tracer is None:
+            return
         for name in ("_slice",):
             if hasattr(window, name):
                 tracer.name_timer(getattr(window, name), f"window.{name}")
         if hasattr(window, "clock"):  # the display clock: every live view's turns
             tracer.name_timer(window.clock._timer, "window.clock")
+            tracer.wrap_clock(window.clock)
+        connection = getattr(window, "connection", None)
+        if connection is None:
+            return
+        tracer.name_timer(connection._slice, "connection._slice")
+        core, session = connection.core, connection.session
+        tracer.wrap(core, "take", "take (the slice's reads)")
+        tracer.wrap(session, "ingest", "session.ingest")
+        tracer.wrap(session.log, "ingest", "log.ingest")
+        tracer.wrap(session, "catch_up", "session.catch_up")
+        if connection.pane is not None:
+            tracer.wrap(connection.pane, "pull", "pane.pull")
+        connection.drained[:] = [f for f in connection.drained]
+        for i, follow in enumerate(connection.drained):
+            holder = type("Holder", (), {})()
+            holder.f = follow
+            tracer.wrap(holder, "f", f"drained[{i}]")
+            connection.drained[i] = holder.f
+        for name in ("_listeners", "_ingest_listeners"):
+            listeners = getattr(core, name, None)
+            for i, listener in enumerate(listeners or ()):
+                holder = type("Holder", (), {})()
+                holder.f = listener
+                tracer.wrap(holder, "f", f"on_ingest[{i}]")
+                listeners[i] = holder.f
+
+    trace_pieces()
 
     master, slave = os.openpty()
     tty.setraw(slave)
@@ -326,6 +448,7 @@ def main() -> int:
         window.tabs.setCurrentWidget(window.plots if name in ("plots", "flood_plots")
                                      else window.splitter)
         run_for(0.5)
+        trace_pieces()
         worst_gap["ms"] = 0.0
         if tracer is not None:
             tracer.forget_before(time.perf_counter())
@@ -402,8 +525,13 @@ def main() -> int:
                 "ms": round(worst_gap["ms"], 1),
                 "at_s": round(worst_gap["span"][1] - t0_pc, 2),
                 "during": tracer.explain(*worst_gap["span"]),
+                "events": tracer.events(*worst_gap["span"], limit=4),
                 "gui_thread": tracer.where(worst_gap["span"][1] - worst_gap["span"][0],
                                            *worst_gap["sched"])}
+            # the longest single events of the phase, whether or not the probe saw them
+            t1_pc = time.perf_counter()
+            results[name]["longest_events"] = tracer.events(t0_pc, t1_pc)
+            results[name]["longest_on_cpu"] = tracer.longest_on_cpu(t0_pc, t1_pc)
     results["bad_checksum"] = window.session.stats.bad_checksum
     window.close()
     watcher.stop()
