@@ -6,7 +6,10 @@ without importing the link that makes it.  No Qt, no threads, no ports."""
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from .protocol.parser import BadChecksum, Event, Frame, ParseBatch, Stray
 
@@ -59,6 +62,34 @@ class ArrivalTimes:
                 break
             found = mono
         return found
+
+    def monos(self, ends: Sequence[int] | np.ndarray, item: "Received") -> np.ndarray:
+        """``mono`` of each of ``ends`` at once (a read's lines, in stream order): what the
+        log and the badges ask for every line of a read, which one call at a time was a
+        third of the GUI thread's work in a flood (~170 lines a 4 KB read)."""
+        ends = np.asarray(ends, dtype=np.int64)
+        out = np.full(ends.size, item.mono)
+        if not ends.size:
+            return out
+        inside = ends > item.offset
+        for stamps, which in ((item.arrival_stamps(), inside),
+                              (self._recent, ~inside)):
+            if not stamps or not which.any():
+                continue
+            read_ends = np.fromiter((e for e, _ in stamps), np.int64, len(stamps))
+            if read_ends.size > 1 and (np.diff(read_ends) < 0).any():
+                # not in stream order (never made so): one at a time, as ``mono`` walks them
+                out[which] = [self.mono(int(end), item) for end in ends[which]]
+                continue
+            # the first stamp at or past each end: for the read's own stamps the first
+            # that reaches it, for the reads before it the oldest of the ones that do
+            at = np.searchsorted(read_ends, ends[which], "left")
+            found = at < read_ends.size
+            monos = np.fromiter((m for _, m in stamps), np.float64, len(stamps))
+            picked = out[which]
+            picked[found] = monos[at[found]]
+            out[which] = picked
+        return out
 
     def wall(self, end: int, item: "Received") -> float:
         """The same on the wall clock, from the read's own pair of clocks."""

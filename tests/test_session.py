@@ -222,3 +222,32 @@ def test_a_write_between_two_reads_sits_between_them_in_time_whatever_came_betwe
     # a wall clock set back by more than a moment's jitter still shows (see above)
     log.ingest([received(p, uplink(), t=990.0, mono=10.02)])
     assert log.entries_since(0)[-1].t == 990.0
+
+
+def test_a_reads_lines_are_timed_at_once_exactly_as_one_at_a_time():
+    # The log and the health badges time every line of a read in one call (ArrivalTimes.monos);
+    # each time is the one ``mono`` gives that line: the read's own stamps for bytes it
+    # brought, the reads before it for a line that ended in them, in or out of stream order.
+    import random
+    from assistant.traffic import ArrivalTimes
+    rng = random.Random(7)
+    for _ in range(200):
+        arrivals = ArrivalTimes(keep=rng.choice((4, 64)))
+        offset, mono = 0, 10.0
+        for _ in range(rng.randrange(0, 12)):  # the reads before, remembered
+            offset += rng.randrange(0, 60)
+            mono += rng.random() / 100
+            size = rng.randrange(1, 60)
+            arrivals.add(Received(0.0, mono, offset, b"x" * size, None))
+            offset += size
+        if rng.random() < 0.1:  # stamps out of stream order (never made so): still the same
+            arrivals._recent.rotate(1)
+        stamps, end = [], offset
+        for _ in range(rng.randrange(0, 4)):
+            end += rng.randrange(1, 200)
+            mono += rng.random() / 100
+            stamps.append((end, mono))
+        item = Received(0.0, mono + 0.001, offset, b"x" * (end - offset), None, tuple(stamps))
+        ends = sorted(rng.randrange(max(0, offset - 400), end + 2) for _ in range(30))
+        assert list(arrivals.monos(ends, item)) == [arrivals.mono(e, item) for e in ends]
+    assert arrivals.monos([], item).size == 0

@@ -12,6 +12,8 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..protocol import COMMAND, ProtocolError, check_frame, command_spec
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import BadChecksum, ParseBatch
@@ -135,17 +137,22 @@ class TrafficLog:
                 continue
             if pieces is not None:
                 self._next_seq += skip
+                lines = pieces.last(size - skip)
                 # Never before the line above; kept in monotonic time, so that a wall clock
-                # set back does not freeze the stamps until it has caught up.
-                last = self._last_mono
-                for kind, offset, data, spec, expected in pieces.last(size - skip):
-                    mono = max(last, self._arrivals.mono(offset + len(data), item))
-                    self._entries.append(LogEntry(self._next_seq, kind,
-                                                  self._in_order(item.t + (mono - item.mono)),
-                                                  offset, data, spec, expected))
-                    self._next_seq += 1
-                    last = mono
-                self._last_mono = last
+                # set back does not freeze the stamps until it has caught up.  (A read's
+                # lines at once: one at a time they were most of the log's cost in a flood.)
+                monos = np.maximum.accumulate(np.maximum(self._arrivals.monos(
+                    [offset + len(data) for _, offset, data, _, _ in lines], item),
+                    self._last_mono))
+                times = self._in_order_all(item.t + (monos - item.mono))
+                seq = self._next_seq
+                self._entries.extend(
+                    LogEntry(seq + i, kind, t, offset, data, spec, expected)
+                    for i, ((kind, offset, data, spec, expected), t)
+                    in enumerate(zip(lines, times)))
+                self._next_seq += len(lines)
+                if lines:
+                    self._last_mono = float(monos[-1])
                 self._arrivals.add(item)
             else:
                 self._entries.append(self._entry(item))
@@ -161,6 +168,18 @@ class TrafficLog:
             return entry
         return LogEntry(self._next_seq, GAP, self._in_order(item.t_back), item.offset, b"",
                         note=f"{item.duration:.1f}")
+
+    def _in_order_all(self, times: np.ndarray) -> list[float]:
+        """``_in_order`` of each of a read's line times (never decreasing: one read's pair of
+        clocks and its lines' monotonic times): only the lines the first would be raised
+        to the time above move, and to that time."""
+        if not times.size:
+            return []
+        last = self._last_t
+        if last - WALL_JITTER_S < times[0] < last:
+            times = np.maximum(times, last)
+        self._last_t = float(times[-1])
+        return times.tolist()
 
     def _in_order(self, t: float) -> float:
         """``t``, or the time of the line above when it is behind that by a clock read's
