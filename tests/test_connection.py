@@ -67,14 +67,17 @@ def test_a_slice_takes_what_its_budget_allows_and_the_next_slices_the_rest():
     clock = costly(connection, 0.003)  # four reads are 12 ms: the whole budget
     inbox = FakeInbox(reads(100))
     end = connection.take(inbox, clock[0], pull=False, signal_next=True, series=False)
-    assert inbox.backlog == 100 - SLICE_STEP and end == clock[0]
+    # one read (what reads cost is not known yet), then the three that still fit
+    assert inbox.backlog == 100 - 4 and end == clock[0]
+    first = len(inbox.signal_next_asked)
     slices = 1
     while inbox.backlog:
         connection.take(inbox, clock[0], pull=False, signal_next=False, series=False)
         slices += 1
-    assert slices == 100 // SLICE_STEP
+    assert slices == 100 // 4
     assert connection.session.stats.frames == 100 * FRAMES_PER_READ  # nothing lost
-    assert inbox.signal_next_asked[0] and not any(inbox.signal_next_asked[1:])
+    asked = inbox.signal_next_asked
+    assert all(asked[:first]) and not any(asked[first:])
 
 
 def test_cheap_reads_are_taken_a_whole_slice_at_a_time_and_every_batch_is_heard():
@@ -90,6 +93,7 @@ def test_cheap_reads_are_taken_a_whole_slice_at_a_time_and_every_batch_is_heard(
 
 def test_the_series_catch_up_after_a_slice_only_when_the_plots_sample_them():
     connection = Connection()
+    connection.pacing.read_cost = 1e-5  # cheap reads: the three in one step, none waiting
     session = connection.session
     connection.take(FakeInbox(reads(3)), 0.0, pull=False, signal_next=True, series=False)
     assert session._series_pending  # behind the hex pane, they wait for a reader
@@ -138,3 +142,17 @@ print('qt-free')
 """)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().endswith("qt-free")
+
+
+def test_a_costly_pull_in_a_flood_has_a_slice_of_its_own_and_the_reads_follow():
+    from assistant.session.pacing import SLICE_BUDGET_S
+    connection = Connection()
+    clock = costly(connection, SLICE_BUDGET_S / 10)
+    inbox = FakeInbox(reads(40))
+    connection.take(inbox, clock[0], pull=False, signal_next=False, series=False)
+    left = inbox.backlog
+    connection.pacing.pulled(clock[0], 0.8 * SLICE_BUDGET_S)  # the pane's last pull: 80 %
+    end = connection.take(inbox, clock[0], pull=True, signal_next=False, series=False)
+    assert inbox.backlog == left and end == clock[0]  # no read beside the pull
+    connection.take(inbox, clock[0], pull=False, signal_next=False, series=False)
+    assert inbox.backlog < left  # the next slice takes them

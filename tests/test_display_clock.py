@@ -148,3 +148,41 @@ def test_a_view_stopped_and_forgotten_takes_its_next_poke_at_once(rig):
     view.stop(forget=True)  # something new begins (a new link)
     view.poke()
     assert len(turns) == 2
+
+
+def test_a_wake_up_whose_turns_ran_past_their_budget_leaves_the_rest_for_the_next(rig):
+    # In a flood the badges, the status bar and the readout at one wake-up were one event of
+    # 100-180 ms: once the budget is spent the views still due wait a few ms for their turns.
+    from assistant.session.pacing import CLOCK_PASS_BUDGET_S, SLICE_GAP_S
+    clock, display = rig
+    turns = []
+
+    def costly(name: str, cost: float):
+        def turn():
+            turns.append((name, round(clock.t - 100.0, 4)))
+            clock.t += cost  # the turn's work moves the fake clock
+        return turn
+
+    for name, cost in (("badges", 2 * CLOCK_PASS_BUDGET_S), ("status", 0.001),
+                       ("readout", 0.001)):
+        display.add(name, costly(name, cost), 0.6).start()
+    clock.t = display.next_wake()
+    display._wake()
+    assert [n for n, _ in turns] == ["badges"]  # past the budget: the others wait
+    assert display._timer.isActive()
+    assert display._timer.remainingTime() <= round(SLICE_GAP_S * 1000)  # a few ms, not 0.6 s
+    display._wake()
+    assert [n for n, _ in turns] == ["badges", "status", "readout"]  # cheap: both at once
+    # each had one turn of its period; the next wake-up is the grid's again
+    assert display.next_wake() == pytest.approx(100.0 + 1.2)
+
+
+def test_cheap_turns_share_one_wake_up_whatever_the_budget(rig):
+    clock, display = rig
+    turns = []
+    for name in ("drain", "table", "readout", "status"):
+        display.add(name, lambda n=name: (turns.append(n), setattr(clock, "t", clock.t + 0.002)),
+                    0.3).start()
+    clock.t = display.next_wake()
+    display._wake()
+    assert turns == ["drain", "table", "readout", "status"]  # 8 ms in all: one wake-up

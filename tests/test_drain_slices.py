@@ -72,11 +72,12 @@ def test_a_slice_of_costly_reads_stops_once_its_time_is_spent_and_the_rest_follo
     monkeypatch.setattr(window.session._telemetry, "ingest",
                         lambda items: (telemetry_calls.append(len(items)), real(items))[1])
     window.drain()
-    assert window.controller.backlog == reads - SLICE_STEP  # one step, then the clock said stop
+    # one read (what reads cost is not known yet), then the 2-3 that still fit the budget
+    assert reads - 4 <= window.controller.backlog <= reads - 3
     assert window.connection._slice.isActive()  # the rest follows after a pause
     qtbot.waitUntil(lambda: window.controller.backlog == 0, timeout=10000)
     assert window.session.stats.frames == reads * FRAMES_PER_READ  # nothing lost
-    assert max(spent) <= SLICE_STEP * cost + 1e-3  # no slice ran on past one step's work
+    assert max(spent) <= SLICE_BUDGET_S + 1e-3  # no slice ran on past its budget
     # the series took each step's share as it came, never the session's 32 reads at once
     assert max(telemetry_calls) <= SLICE_STEP
 
@@ -91,10 +92,9 @@ def test_cheap_reads_are_taken_a_whole_slice_at_a_time(qtbot, window, monkeypatc
 
 
 def test_a_slice_takes_reads_until_its_budget_would_be_passed(qtbot, window, monkeypatch):
-    cost = SLICE_BUDGET_S / 22  # a step of 4 reads is 2/11 of the budget
+    cost = SLICE_BUDGET_S / 21.5  # 21 reads fit, a 22nd would end past the budget
     flood(window, 100, cost, monkeypatch)
     window.drain()
     taken = 100 - window.controller.backlog
-    # steps of 4 while the next one still fits: 5 steps (a 6th would end past the budget)
-    assert taken == 5 * SLICE_STEP
+    assert taken == 21  # as many as fit, a few between two looks at the clock
     assert taken * cost <= SLICE_BUDGET_S

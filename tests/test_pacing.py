@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from assistant.session.pacing import (DRAIN_SLICE, FAST_PANE_TICKS, LIVE_TICK_S, SLICE_BUDGET_S,
-                                      SLICE_STEP, TICK_S, VERIFY_POLL_S, DrainPacing, LineRate)
+from assistant.session.pacing import (CLOCK_PASS_BUDGET_S, DRAIN_SLICE, FAST_PANE_TICKS,
+                                      LIVE_TICK_S, PULL_ALONE, SLICE_BUDGET_S, SLICE_STEP, TICK_S,
+                                      VERIFY_POLL_S, ClockPass, DrainPacing, LineRate)
 
 
 def feed(pacing: DrainPacing, lines_per_s: float, seconds: float, start: float = 100.0,
@@ -94,13 +95,20 @@ def test_a_new_link_counts_its_lines_afresh():
     assert pacing.line_rate.add(t + 0.1, seq) == 0.0
 
 
-def run_slice(pacing: DrainPacing, backlog: int, cost_per_read: float, *, pull: bool = False):
-    """One slice over a backlog of reads costing ``cost_per_read`` each: the reads it took."""
+def run_slice(pacing: DrainPacing, backlog: int, cost_per_read: float, *, pull: bool = False,
+              steps: list[int] | None = None):
+    """One slice over a backlog of reads costing ``cost_per_read`` each: the reads it took
+    (``steps``: each step's size is appended)."""
     now = 50.0
-    budget = pacing.slice(now, pull)
+    budget = pacing.slice(now, pull, backlog)
     while True:
         step_start = now
-        got = min(budget.step(), backlog)
+        step = budget.step()
+        if not step:
+            return budget.taken
+        if steps is not None:
+            steps.append(step)
+        got = min(step, backlog)
         backlog -= got
         now += got * cost_per_read
         if not budget.took(got, step_start, now, backlog > 0):
@@ -111,22 +119,63 @@ def test_cheap_reads_are_taken_a_whole_slice_at_a_time():
     assert run_slice(DrainPacing(), 100, 1e-5) == DRAIN_SLICE
 
 
-def test_a_slice_stops_before_a_step_that_would_end_past_its_budget():
-    cost = SLICE_BUDGET_S / 22  # a step of 4 reads is 2/11 of the budget
-    taken = run_slice(DrainPacing(), 100, cost)
-    assert taken == 5 * SLICE_STEP  # a 6th step would end past the budget
-    assert run_slice(DrainPacing(), 100, 0.003) == SLICE_STEP  # one costly step is all
+def test_a_slice_takes_reads_while_one_more_fits_its_budget():
+    cost = SLICE_BUDGET_S / 21.5  # 21 reads fit, a 22nd would end past the budget
+    steps: list[int] = []
+    assert run_slice(DrainPacing(), 100, cost, steps=steps) == 21
+    assert steps[0] == 1  # nothing known of what reads cost: one read says
+    assert max(steps) == SLICE_STEP  # then as many as fit, a few between looks at the clock
+    assert run_slice(DrainPacing(), 100, 0.003) == 4  # 1 read, then the 3 that still fit
+    assert run_slice(DrainPacing(), 100, 2 * SLICE_BUDGET_S) == 1  # one read past it is all
+
+
+def test_what_reads_cost_in_one_slice_sizes_the_next_slices_steps():
+    pacing = DrainPacing()
+    run_slice(pacing, 100, 0.003)
+    assert pacing.read_cost == pytest.approx(0.003)
+    steps: list[int] = []
+    assert run_slice(pacing, 100, 0.003, steps=steps) == 4
+    assert steps == [4]  # four fit the budget: one step, no look at the clock between
+    steps.clear()
+    run_slice(pacing, 100, 0.006, steps=steps)  # reads got dearer: the first step is too big
+    assert steps == [4] and pacing.read_cost == pytest.approx(0.006)
+    steps.clear()
+    assert run_slice(pacing, 100, 0.006, steps=steps) == 2 and steps == [2]
 
 
 def test_a_pull_due_counts_as_much_as_the_last_one_took():
     pacing = DrainPacing()
     pacing.pulled(0.0, SLICE_BUDGET_S / 2)
-    cost = SLICE_BUDGET_S / 22
-    assert run_slice(pacing, 100, cost, pull=False) == 5 * SLICE_STEP
-    assert run_slice(pacing, 100, cost, pull=True) == 2 * SLICE_STEP
+    cost = SLICE_BUDGET_S / 21.5
+    assert run_slice(pacing, 21, cost, pull=False) == 21
+    assert run_slice(pacing, 10, cost, pull=True) == 10  # 10 fit beside the pull
+    assert run_slice(pacing, 0, cost, pull=True) == 0
+
+
+def test_a_costly_pull_with_a_backlog_has_a_slice_to_itself():
+    pacing = DrainPacing()
+    run_slice(pacing, 100, SLICE_BUDGET_S / 10)  # what reads cost is known
+    pacing.pulled(0.0, PULL_ALONE * SLICE_BUDGET_S)
+    budget = pacing.slice(50.0, True, 100)  # the pull and 100 reads: far past the budget
+    assert budget.step() == 0  # no reads in this slice: they follow in the next
+    assert pacing.slice(50.0, False, 100).step() > 0  # no pull due: reads
+    assert pacing.slice(50.0, True, 2).step() > 0  # the pull and 2 reads fit together
+    pacing.pulled(0.0, PULL_ALONE * SLICE_BUDGET_S / 2)  # a cheap pull shares its slice
+    assert pacing.slice(50.0, True, 100).step() > 0
 
 
 def test_a_slice_ends_when_the_backlog_is_empty_or_a_step_brings_nothing():
     assert run_slice(DrainPacing(), 6, 1e-5) == 6
     budget = DrainPacing().slice(0.0, False)
     assert not budget.took(0, 0.0, 0.0, True)  # nothing came though some was said to wait
+
+
+def test_a_clock_wake_up_takes_turns_until_its_budget_is_spent_and_the_first_always():
+    turns = ClockPass(10.0, budget_s=0.012)
+    assert turns.more(10.050)  # the first turn is taken, however late the wake-up
+    assert not turns.more(10.050) and turns.cut  # ...and nothing after it then
+    turns = ClockPass(10.0, budget_s=0.012)
+    assert turns.more(10.0) and turns.more(10.005) and turns.more(10.0119)
+    assert not turns.cut and turns.turns == 3
+    assert not turns.more(10.012) and turns.cut  # spent: the rest wait for the next wake-up
+    assert ClockPass(0.0).budget_s == CLOCK_PASS_BUDGET_S

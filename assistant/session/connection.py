@@ -88,11 +88,14 @@ class Connection:
         ``series``: the plots or the path sample the series after this slice.  Returns when
         the slice's work ended (this connection's clock)."""
         session, listeners = self.session, self._ingest_listeners
-        budget = self.pacing.slice(start, pull)
+        budget = self.pacing.slice(start, pull, inbox.backlog)
         now = start
         while True:
             step_start = now
-            items = inbox.drain(budget.step(), signal_next=signal_next)
+            step = budget.step()
+            if not step:  # the pull has this slice; the reads wait for the next
+                break
+            items = inbox.drain(step, signal_next=signal_next)
             if items:
                 session.ingest(items)
                 for listener in listeners:

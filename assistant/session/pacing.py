@@ -1,9 +1,10 @@
 """How fast a connection's link is drained into its session and its hex pane refreshed, free
 of Qt: the pace of the drain's turns, the link's read interval, whether the pane pulls at a
-drain, and how much of the link's backlog one slice of the drain takes.
+drain, how much of the link's backlog one slice of the drain takes, and how long one wake-up
+of the window's display clock runs.
 
 The window's display clock gives the drain its turns and a timer chains a flood's slices
-(ui/connection.py); this module keeps the rules, and reads no clock itself: every time is
+(ui/connection.py, ui/display_clock.py); this module keeps the rules, and reads no clock itself: every time is
 handed in, so a test drives it with a fake one.
 """
 from __future__ import annotations
@@ -26,7 +27,17 @@ DRAIN_SLICE = 24  # reads per slice at most
 # frames for the series to decode), and a fixed 24 of them, with the series catching up on 32
 # reads at once and the pane's pull in the same slice, ran for 30-46 ms.
 SLICE_BUDGET_S = 0.012
-SLICE_STEP = 4  # reads taken between two looks at the clock
+# Reads taken between two looks at the clock at the most.  How many is from what the last
+# reads cost: as many as still fit the budget, one while nothing is known yet (a fixed 4
+# reads of a flood were one step of 15-55 ms, past the budget before the first look).
+SLICE_STEP = 4
+# A pull due that took at least this share of the budget last time has a slice of its own:
+# it and a step of reads together ran past the budget, whatever the step was.
+PULL_ALONE = 0.5
+# The display clock's turns at one wake-up: once this much of the wake-up is spent, the views
+# still due have their turns at the next one, SLICE_GAP_S later (the health badges, the
+# status bar, the readout and the plots at one wake-up ran for 100-180 ms in a flood).
+CLOCK_PASS_BUDGET_S = 0.012
 # The next slice of a backlog waits this long, on one timer: slices chained on 1 ms timers
 # (and a tick starting a second chain) were measured to run back to back for 90 ms before
 # any other timer got a turn; a real pause lets input, paints and timers in.
@@ -107,6 +118,7 @@ class DrainPacing:
         self.fast = False  # lines too fast to read: the pane's pace is FAST_PANE_TICKS
         self.last_pull = 0.0  # when the pane last pulled
         self.pull_cost = 0.0  # how long that pull took
+        self.read_cost: float | None = None  # what a read cost the drain (None: not known)
         self.line_rate = LineRate()
 
     @property
@@ -141,33 +153,82 @@ class DrainPacing:
         """The pane pulled at ``at`` and took ``cost`` seconds."""
         self.last_pull, self.pull_cost = at, cost
 
-    def slice(self, start: float, pull: bool) -> "DrainSlice":
+    def slice(self, start: float, pull: bool, waiting: int = 0) -> "DrainSlice":
         """The budget of a slice starting at ``start``; a pull due in it counts as much as the
-        last one took."""
-        return DrainSlice(start + SLICE_BUDGET_S - (self.pull_cost if pull else 0.0))
+        last one took.  ``waiting``: the reads in the link's inbox.  A pull that took half
+        the budget, with more reads waiting than the rest of it takes, has the slice to
+        itself (no reads: they follow in the next)."""
+        alone = (pull and self.pull_cost >= PULL_ALONE * SLICE_BUDGET_S
+                 and self.pull_cost + waiting * (self.read_cost or 0.0) > SLICE_BUDGET_S)
+        return DrainSlice(start + SLICE_BUDGET_S - (self.pull_cost if pull else 0.0), start,
+                          self, reads=not alone)
+
+
+_ROUNDING_S = 1e-9  # a read that fits exactly fits, whatever the sums of times round to
 
 
 class DrainSlice:
-    """One slice of a drain: reads taken SLICE_STEP at a time, at most DRAIN_SLICE, until the
-    next step would end past the deadline (it would take about as long as the last one)."""
+    """One slice of a drain: reads taken a step at a time, at most DRAIN_SLICE, while one more
+    read still fits before the deadline; a step is as many reads as fit, from what the last
+    reads cost (``DrainPacing.read_cost``: one slice tells the next), at most SLICE_STEP.
+    ``reads=False``: a slice that takes none (the pull has it)."""
 
-    def __init__(self, deadline: float) -> None:
+    def __init__(self, deadline: float, start: float, pacing: DrainPacing | None = None, *,
+                 reads: bool = True) -> None:
         self.deadline = deadline
         self.taken = 0
+        self.reads = reads
+        self._now = start
+        self._pacing = pacing if pacing is not None else DrainPacing()
+
+    @property
+    def read_cost(self) -> float | None:
+        return self._pacing.read_cost
 
     def step(self) -> int:
-        """How many reads to take next."""
-        return min(SLICE_STEP, DRAIN_SLICE - self.taken)
+        """How many reads to take next (0: none in this slice)."""
+        left = DRAIN_SLICE - self.taken
+        if not self.reads or left <= 0:
+            return 0
+        cost = self._pacing.read_cost
+        if cost is None:
+            return 1  # the first read says what reads cost
+        fits = int((self.deadline - self._now + _ROUNDING_S) / cost) if cost > 0 else SLICE_STEP
+        return max(1, min(SLICE_STEP, left, fits))
 
     def took(self, got: int, step_start: float, now: float, more: bool) -> bool:
         """A step that began at ``step_start`` took ``got`` reads and ended at ``now``;
         ``more``: reads are still waiting.  True to take another step."""
         self.taken += got
+        self._now = now
+        if got:
+            self._pacing.read_cost = cost = (now - step_start) / got
+        else:
+            cost = self._pacing.read_cost or 0.0
         return bool(more and got and self.taken < DRAIN_SLICE
-                    and 2 * now - step_start <= self.deadline)
+                    and now + cost <= self.deadline + _ROUNDING_S)
 
 
-__all__ = ["DRAIN_SLICE", "DrainPacing", "DrainSlice", "FAST_LINES_PER_S", "FAST_PANE_TICKS",
-           "FAST_PULL_TICKS",
-           "LINE_RATE_S", "LIVE_TICK_S", "LineRate", "PanePace", "SLICE_BUDGET_S",
-           "SLICE_GAP_S", "SLICE_STEP", "SLOW_LINES_PER_S", "TICK_S", "VERIFY_POLL_S"]
+class ClockPass:
+    """One wake-up of the display clock: the views due take their turns in order while
+    ``more(now)`` says the pass's budget is not spent (the first turn is always taken)."""
+
+    def __init__(self, start: float, budget_s: float = CLOCK_PASS_BUDGET_S) -> None:
+        self.start = start
+        self.budget_s = budget_s
+        self.turns = 0
+        self.cut = False  # a view due was left for the next wake-up
+
+    def more(self, now: float) -> bool:
+        """Whether the next view due has its turn in this pass (then it is counted)."""
+        if self.turns and now - self.start >= self.budget_s:
+            self.cut = True
+            return False
+        self.turns += 1
+        return True
+
+
+__all__ = ["CLOCK_PASS_BUDGET_S", "ClockPass", "DRAIN_SLICE", "DrainPacing", "DrainSlice",
+           "FAST_LINES_PER_S", "FAST_PANE_TICKS", "FAST_PULL_TICKS", "LINE_RATE_S", "LIVE_TICK_S",
+           "LineRate", "PULL_ALONE", "PanePace", "SLICE_BUDGET_S", "SLICE_GAP_S", "SLICE_STEP",
+           "SLOW_LINES_PER_S", "TICK_S", "VERIFY_POLL_S"]

@@ -17,6 +17,9 @@ A view may be ``poke``d instead of started (the drain, when the link has news af
 spell): it then has a turn at once if its last was most of a period ago, else at its next
 one — the leading-edge throttle every view used to build for itself.  A view with nothing new
 to show should cost no more than the check that says so, and may stop itself until poked.
+One wake-up's turns stop once its budget is spent (session/pacing.py's ClockPass); the views
+still due have theirs a few ms later, so that in a flood the badges, the status bar, the
+readout and the plots are not one long event of the window.
 
 Which thread: the GUI thread.
 """
@@ -28,6 +31,8 @@ import time
 from typing import Callable
 
 from PySide6.QtCore import QObject, Qt, QTimer
+
+from ..session.pacing import SLICE_GAP_S, ClockPass
 
 # A turn due this soon after the clock wakes is taken at that wake-up (timers fire a little
 # early or late, and a millisecond's wait is another wake-up for nothing).
@@ -161,18 +166,26 @@ class DisplayClock(QObject):
     def _wake(self) -> None:
         self.wakeups += 1
         self._in_pass = True
+        # The turns of one wake-up stop once its budget is spent (session/pacing.py): the
+        # views still due have theirs at the next wake-up, after a pause for input and paints.
+        turns = ClockPass(self.now())
         try:
-            now = self.now()
+            now = turns.start
             for view in list(self.views):
                 if not view.active:
                     continue
                 due = view.due()
                 if due <= now + EARLY_S:
+                    if not turns.more(self.now()):
+                        break
                     # on the grid, unless it fell a whole period behind (a long stall)
                     self.turn(view, due if due > now - view.period else now)
         finally:
             self._in_pass = False
-            self.rearm()
+            if turns.cut:
+                self._timer.start(round(SLICE_GAP_S * 1000))
+            else:
+                self.rearm()
 
 
 __all__ = ["ClockView", "DisplayClock"]
