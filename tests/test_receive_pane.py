@@ -679,3 +679,18 @@ def test_a_live_refresh_touches_only_the_cells_of_the_fields_that_changed(pane, 
     asked.clear()
     pane._show_table(after)  # the same bytes again: nothing to do
     assert asked == []
+
+
+def test_a_floods_pull_measures_one_line_of_each_kind_and_keeps_the_widest(pane, monkeypatch):
+    # A flood's pull is the log's 5000 lines at once: one row each, but only one row of each
+    # kind of line is measured (a frame type's full lines all paint as wide), and the widest
+    # of them (a long stray run's, here) still sets how far the view scrolls sideways.
+    feed = Feed()
+    feed.rx(uplink() * 2000 + b"boot banner, a long one " * 4 + uplink() * 2000)
+    measured = []
+    real = pane.delegate.width
+    monkeypatch.setattr(pane.delegate, "width", lambda row: (measured.append(row), real(row))[1])
+    pane.pull(feed.session)
+    assert len(pane.view.rows) > 4000
+    assert len(measured) <= 4  # frames, the stray run's full rows and its last
+    assert pane.delegate.row_width == max(real(r) for r in pane.view.rows)

@@ -9,7 +9,6 @@ QTextLayouts), so a refresh costs about what its new rows cost.
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
 
 from PySide6.QtCore import QEvent, QPoint, QPointF, QRect, Qt, Signal
 from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QGlyphRun, QImage, QKeySequence,
@@ -29,12 +28,20 @@ VIEW_ROWS = 5_000  # the view's scrollback (capture to a file for long sessions)
 LAYOUT_CACHE = 400  # laid-out rows kept: a few screens' worth
 
 
-@dataclass(frozen=True, slots=True)
 class Row:
-    """One painted line: an entry, or a slice of a long stray run."""
-    entry: LogEntry
-    lo: int
-    hi: int
+    """One painted line: an entry, or a slice of a long stray run.  Not changed once made.
+    (A plain class: a flood's pull makes 5000 at once, and a frozen dataclass's were a third
+    of its time.)"""
+
+    __slots__ = ("entry", "lo", "hi")
+
+    def __init__(self, entry: LogEntry, lo: int, hi: int) -> None:
+        self.entry = entry
+        self.lo = lo
+        self.hi = hi
+
+    def __repr__(self) -> str:
+        return f"Row(seq={self.entry.seq}, lo={self.lo}, hi={self.hi})"
 
     @property
     def data(self) -> bytes:
@@ -515,19 +522,30 @@ class HexLogView(Retranslating, QAbstractScrollArea):
     # -- rows ------------------------------------------------------------------------------
 
     def append(self, entries: list[LogEntry]) -> None:
-        rows = []
+        # A flood's pull is 5000 entries: a row each, and the width of one row per kind of
+        # line (a frame type's full lines all paint as wide) rather than of every row.
+        rows: list[Row] = []
+        add = rows.append
+        measure: dict = {}  # one row of each (kind, frame type's id, length, note's length)
         for e in entries:
-            if e.kind == STRAY and len(e.data) > STRAY_ROW_BYTES:
-                rows += [Row(e, i, min(i + STRAY_ROW_BYTES, len(e.data)))
-                         for i in range(0, len(e.data), STRAY_ROW_BYTES)]
+            n = len(e.data)
+            if e.kind == STRAY and n > STRAY_ROW_BYTES:
+                for i in range(0, n, STRAY_ROW_BYTES):
+                    row = Row(e, i, min(i + STRAY_ROW_BYTES, n))
+                    add(row)
+                    measure[(STRAY, 0, row.hi - i, 0)] = row
             else:
-                rows.append(Row(e, 0, len(e.data)))
+                row = Row(e, 0, n)
+                add(row)
+                key = (e.kind, id(e.spec), n, len(e.note))
+                if key not in measure:
+                    measure[key] = row
         if not rows:
             return
         bar = self.verticalScrollBar()
         top = bar.value()
         width = self.painter.width
-        widest = max(map(width, rows))
+        widest = max(map(width, measure.values()))
         if widest > self.painter.row_width:
             self.painter.row_width = widest  # (the scroll bars are set below)
         self.rows.extend(rows)
