@@ -111,3 +111,31 @@ def test_a_flood_is_judged_on_its_newest_reads_with_bounded_memory():
     frames, _ = health.evidence._all()
     assert frames.size <= live.MAX_FRAMES
     assert not health._pending
+
+
+def test_traffic_taken_at_once_is_judged_as_queued_traffic_is_with_bounded_memory():
+    # The window's drain hands each slice's reads to ``take`` (the refresh then only judges):
+    # the verdicts are those of the same traffic queued, and a flood between two judgements
+    # is held to the newest MAX_FRAMES frames beyond what was judged.
+    from assistant.verify import live
+    queued, taken = LiveHealth(setup="stand"), LiveHealth(setup="stand")
+    for health, feed in ((queued, queued.add), (taken, taken.take)):
+        c = Chassis(health)
+        c.health = type("Feed", (), {"add": staticmethod(feed)})()
+        c.run(3.0)
+        c.send(vz=500)
+        c.run(2.5, vz=-500, gyro=(0, 0, TURN_GZ))  # a reversed z: something to judge
+    assert len(taken.evidence.window()) == 110  # in the evidence before any judgement
+    verdicts = {k: r.verdict for k, r in taken.evaluate(c.mono).items()}
+    assert verdicts == {k: r.verdict for k, r in queued.evaluate(c.mono).items()}
+    assert verdicts["motion.sign"] == FAIL
+    parser = StreamParser()
+    block = uplink(vx=0) * 1000
+    t = c.mono
+    for _ in range(3 * live.MAX_FRAMES // 1000):
+        taken.take([Received(t, t, parser.offset, block, parser.feed(block))])
+        t += 0.001
+        frames, _ = taken.evidence._all()
+        assert frames.size <= 2 * live.MAX_FRAMES + 1000
+    taken.evaluate(t)
+    assert taken.evidence._all()[0].size <= live.MAX_FRAMES

@@ -88,9 +88,11 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         self.retranslate()
 
     def add(self, items: Iterable) -> None:
-        """The window's drain hands over what it ingested; queued only, and only while shown."""
+        """The window's drain hands over what it ingested, a slice at a time, only while
+        shown: taken in at once, so that a refresh only judges (a refresh that took 0.6 s of a
+        flood in one go was the window's longest event)."""
         if self.health is not None and self._turn.isActive():
-            self.health.add(items)
+            self.health.take(items)
 
     def set_language(self, lang: str) -> None:
         self.lang = lang

@@ -4,6 +4,7 @@ has gone.  The window's health badges use it; so can anything else that watches 
 
     health = LiveHealth()              # window_s=8
     health.add(items)                  # the link's traffic, as it is drained (cheap: queued)
+    health.take(items)                 # ...or taken in at once (the cost where it comes)
     results = health.evaluate(now)     # {badge id: Result}, in BADGES order
 
 The checks are the verify catalogue's own objects (``checks.catalogue``), judging a
@@ -16,6 +17,7 @@ own: the ``Sent`` items in the traffic.  Only ``flag_stop`` is a check of its ow
 from __future__ import annotations
 
 import bisect
+import math
 from collections import deque
 from typing import Iterable, Mapping
 
@@ -140,12 +142,25 @@ class LiveHealth:
     def reset(self) -> None:
         """A new link: forget what the last one said."""
         self.evidence = RecentEvidence(self.scale)
+        self._trimmed_at = 0  # the evidence's frame count at its last trim
         self._pending.clear()
         self._held.clear()
 
     def add(self, items: Iterable[Traffic]) -> None:
         """Queue traffic; it is read at the next ``evaluate`` (so feeding costs next to nothing)."""
         self._pending.extend(items)
+
+    def take(self, items: Iterable[Traffic]) -> None:
+        """Take traffic into the evidence now, so that ``evaluate`` only judges: the window's
+        drain hands each slice's reads over as it goes (about 0.2 ms a 4 KB read), where a
+        refresh taking 0.6 s of a flood's reads at once ran for 50-160 ms.  What has not been
+        judged is held to MAX_FRAMES frames beyond what was (a refresh held up by a stall)."""
+        ev = self.evidence
+        for item in items:
+            ev.add(item)
+        if ev.frames - self._trimmed_at > MAX_FRAMES:
+            ev.trim(-math.inf)  # the newest MAX_FRAMES frames only
+            self._trimmed_at = ev.frames
 
     def _rest(self, runs, t0: float, now: float) -> tuple[float, float] | None:
         """The newest stretch in [t0, now] with no motion commanded (after settle_s)."""
@@ -180,6 +195,7 @@ class LiveHealth:
         now *= self.scale
         t0 = now - self.window_s * self.scale
         ev.trim(t0)
+        self._trimmed_at = ev.frames
         if not ev.counts()["bytes"] and not len(ev.window()):
             quiet = T("No traffic in the last {w:g} s.", "最近 {w:g} 秒没有数据。", w=self.window_s)
             return {bid: self._badge_check(bid).na(quiet) for bid in BADGES}
