@@ -273,7 +273,8 @@ class StallTracer:
     def event_parts(self, a: float, b: float) -> list[dict]:
         """The parts that ran in the event [a, b], summed by label, longest first."""
         totals: dict[str, list] = {}
-        for pa, pb, label in self.parts:
+        collections = [s for s in self.spans if s[2].startswith("gc ")]
+        for pa, pb, label in self.parts + collections:
             if pa >= a and pb <= b:
                 t = totals.setdefault(label, [0.0, 0, 0.0])
                 t[0] += pb - pa
@@ -382,6 +383,7 @@ def main() -> int:
         tracer.wrap(session, "catch_up", "session.catch_up")
         if connection.pane is not None:
             tracer.wrap(connection.pane, "pull", "pane.pull")
+            tracer.wrap(connection.pane.view, "append", "pane: rows appended")
         connection.drained[:] = [f for f in connection.drained]
         for i, follow in enumerate(connection.drained):
             holder = type("Holder", (), {})()
