@@ -694,3 +694,8 @@ def test_a_floods_pull_measures_one_line_of_each_kind_and_keeps_the_widest(pane,
     assert len(pane.view.rows) > 4000
     assert len(measured) <= 4  # frames, the stray run's full rows and its last
     assert pane.delegate.row_width == max(real(r) for r in pane.view.rows)
+    # a whole line is its log entry, no object made for it; a long stray run is in pieces
+    entries = feed.session.log.entries_since(0)
+    assert pane.view.rows[0] is entries[0] and pane.view.rows[-1] is entries[-1]
+    pieces = [r for r in pane.view.rows if r.entry.kind == "stray"]
+    assert len(pieces) > 1 and b"".join(r.data for r in pieces) == pieces[0].entry.data

@@ -30,7 +30,10 @@ WALL_JITTER_S = 1.0
 FRAME, BAD, STRAY, SENT, GAP = "frame", "bad", "stray", "sent", "gap"
 
 
-@dataclass(frozen=True, slots=True)
+# Not changed once made, though not frozen: a frozen dataclass's __init__ (object.__setattr__
+# a field) made one four times dearer, and a flood makes 30,000 a second.  Hashed by its
+# fields, as a frozen one is.
+@dataclass(slots=True, unsafe_hash=True)
 class LogEntry:
     seq: int  # 0, 1, 2 ... over the whole session
     kind: str  # FRAME, BAD, STRAY, SENT or GAP
@@ -42,6 +45,18 @@ class LogEntry:
     spec: FrameSpec | None = None  # frame; bad (the type it failed as); sent (a valid command)
     expected: int = -1  # bad: the BCC that would have been right
     note: str = ""  # sent: "command", "zero" or "raw"; gap: how long, in seconds
+
+    # A whole line is its own row of the hex view (ui/hex_log.py's Row is for the pieces of a
+    # long stray run): a flood's pull is 5000 lines, and an object made for each was most of it.
+    lo = 0
+
+    @property
+    def entry(self) -> "LogEntry":
+        return self
+
+    @property
+    def hi(self) -> int:
+        return len(self.data)
 
     @property
     def actual(self) -> int:

@@ -29,9 +29,8 @@ LAYOUT_CACHE = 400  # laid-out rows kept: a few screens' worth
 
 
 class Row:
-    """One painted line: an entry, or a slice of a long stray run.  Not changed once made.
-    (A plain class: a flood's pull makes 5000 at once, and a frozen dataclass's were a third
-    of its time.)"""
+    """One painted line that is a slice of a long stray run (a whole line is its LogEntry,
+    which has the same ``entry``, ``lo``, ``hi`` and ``data``).  Not changed once made."""
 
     __slots__ = ("entry", "lo", "hi")
 
@@ -522,24 +521,23 @@ class HexLogView(Retranslating, QAbstractScrollArea):
     # -- rows ------------------------------------------------------------------------------
 
     def append(self, entries: list[LogEntry]) -> None:
-        # A flood's pull is 5000 entries: a row each, and the width of one row per kind of
-        # line (a frame type's full lines all paint as wide) rather than of every row.
-        rows: list[Row] = []
-        add = rows.append
-        measure: dict = {}  # one row of each (kind, frame type's id, length, note's length)
-        for e in entries:
-            n = len(e.data)
-            if e.kind == STRAY and n > STRAY_ROW_BYTES:
-                for i in range(0, n, STRAY_ROW_BYTES):
-                    row = Row(e, i, min(i + STRAY_ROW_BYTES, n))
-                    add(row)
-                    measure[(STRAY, 0, row.hi - i, 0)] = row
-            else:
-                row = Row(e, 0, n)
-                add(row)
-                key = (e.kind, id(e.spec), n, len(e.note))
-                if key not in measure:
-                    measure[key] = row
+        # A flood's pull is 5000 entries: a whole line is its own row (no object made for it),
+        # and one row of each kind of line is measured (a frame type's full lines all paint
+        # as wide), not every row.
+        measure = {(e.kind, id(e.spec), len(e.data), len(e.note)): e for e in entries}
+        if any(k[0] == STRAY and k[2] > STRAY_ROW_BYTES for k in measure):
+            rows: list = []
+            for e in entries:  # long stray runs wrap: a Row a piece
+                n = len(e.data)
+                if e.kind == STRAY and n > STRAY_ROW_BYTES:
+                    rows += [Row(e, i, min(i + STRAY_ROW_BYTES, n))
+                             for i in range(0, n, STRAY_ROW_BYTES)]
+                else:
+                    rows.append(e)
+            measure = {(r.entry.kind, id(r.entry.spec), r.hi - r.lo, len(r.entry.note)): r
+                       for r in rows}
+        else:
+            rows = entries
         if not rows:
             return
         bar = self.verticalScrollBar()
