@@ -251,3 +251,27 @@ def test_a_reads_lines_are_timed_at_once_exactly_as_one_at_a_time():
         ends = sorted(rng.randrange(max(0, offset - 400), end + 2) for _ in range(30))
         assert list(arrivals.monos(ends, item)) == [arrivals.mono(e, item) for e in ends]
     assert arrivals.monos([], item).size == 0
+
+
+def test_a_big_reads_lines_are_logged_as_a_small_reads_are(monkeypatch):
+    # More than FEW_LINES lines in a read are timed at once; they must be the entries the
+    # one-at-a-time path makes: the same times, in order, never behind the line above, a wall
+    # clock set back by less than WALL_JITTER_S held at the line above.
+    from assistant.session import log as log_module
+
+    def logged() -> list[tuple]:
+        log, p = TrafficLog(), StreamParser()
+        offset, mono = 0, 10.0
+        for i, (n, wall) in enumerate(((40, 1000.0), (3, 1000.1), (60, 1000.05), (40, 999.0))):
+            data = b"".join(uplink(vx=i * 100 + k) for k in range(n))
+            half = len(data) // 2
+            # two reads in one hand-over, the second a little later
+            stamps = ((offset + half, mono), (offset + len(data), mono + 0.004))
+            log.ingest([Received(wall, mono + 0.004, offset, data, p.feed(data), stamps)])
+            offset, mono = offset + len(data), mono + 0.1
+        return [(e.seq, e.kind, e.t, e.offset, e.data) for e in log.entries_since(0)]
+
+    many = logged()
+    monkeypatch.setattr(log_module, "FEW_LINES", 10 ** 9)
+    assert many == logged()
+    assert len(many) == 143

@@ -28,6 +28,9 @@ DEFAULT_CAPACITY = 5_000  # 4 min at 20 Hz, 10 s at the 480 frames/s line rate
 WALL_JITTER_S = 1.0
 
 FRAME, BAD, STRAY, SENT, GAP = "frame", "bad", "stray", "sent", "gap"
+# A read of more lines than this has them timed at once (numpy); fewer, one at a time (the
+# arrays' own cost is more than a few lines').
+FEW_LINES = 16
 
 
 # Not changed once made, though not frozen: a frozen dataclass's __init__ (object.__setattr__
@@ -153,27 +156,44 @@ class TrafficLog:
             if pieces is not None:
                 self._next_seq += skip
                 lines = pieces.last(size - skip)
-                # Never before the line above; kept in monotonic time, so that a wall clock
-                # set back does not freeze the stamps until it has caught up.  (A read's
-                # lines at once: one at a time they were most of the log's cost in a flood.)
-                monos = np.maximum.accumulate(np.maximum(self._arrivals.monos(
-                    [offset + len(data) for _, offset, data, _, _ in lines], item),
-                    self._last_mono))
-                times = self._in_order_all(item.t + (monos - item.mono))
-                seq = self._next_seq
-                self._entries.extend(
-                    LogEntry(seq + i, kind, t, offset, data, spec, expected)
-                    for i, ((kind, offset, data, spec, expected), t)
-                    in enumerate(zip(lines, times)))
-                self._next_seq += len(lines)
-                if lines:
-                    self._last_mono = float(monos[-1])
+                if len(lines) > FEW_LINES:
+                    self._add_many(item, lines)
+                else:
+                    self._add_few(item, lines)
                 self._arrivals.add(item)
             else:
                 self._entries.append(self._entry(item))
                 self._next_seq += 1
             skip = 0
         return self._next_seq - first
+
+    # Never before the line above; kept in monotonic time, so that a wall clock set back does
+    # not freeze the stamps until it has caught up.
+
+    def _add_few(self, item: Received, lines: list[tuple]) -> None:
+        """A read's lines, one at a time."""
+        last = self._last_mono
+        for kind, offset, data, spec, expected in lines:
+            mono = max(last, self._arrivals.mono(offset + len(data), item))
+            self._entries.append(LogEntry(self._next_seq, kind,
+                                          self._in_order(item.t + (mono - item.mono)),
+                                          offset, data, spec, expected))
+            self._next_seq += 1
+            last = mono
+        self._last_mono = last
+
+    def _add_many(self, item: Received, lines: list[tuple]) -> None:
+        """A read's lines timed at once, as ``_add_few`` times them (one at a time they were
+        most of the log's cost in a flood: ~170 lines a 4 KB read)."""
+        monos = np.maximum.accumulate(np.maximum(self._arrivals.monos(
+            [offset + len(data) for _, offset, data, _, _ in lines], item), self._last_mono))
+        times = self._in_order_all(item.t + (monos - item.mono))
+        seq = self._next_seq
+        self._entries.extend(LogEntry(seq + i, kind, t, offset, data, spec, expected)
+                             for i, ((kind, offset, data, spec, expected), t)
+                             in enumerate(zip(lines, times)))
+        self._next_seq += len(lines)
+        self._last_mono = float(monos[-1])
 
     def _entry(self, item: Sent | Gap) -> LogEntry:
         if isinstance(item, Sent):
