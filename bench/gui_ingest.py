@@ -113,6 +113,24 @@ def rss_kib() -> int:
     return -1
 
 
+def thread_wait_s() -> dict[str, float]:
+    """Seconds each thread of this process has been runnable but waiting for a CPU, by the
+    same names as thread_cpu_s (Linux schedstat): a pane line's time is the link thread's
+    stamp, late by as long as that thread waited for a CPU."""
+    out: dict[str, float] = {}
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            with open(f"/proc/self/task/{tid}/comm") as f:
+                name = f.read().strip()
+            with open(f"/proc/self/task/{tid}/schedstat") as f:
+                wait = int(f.read().split()[1]) / 1e9
+        except (OSError, ValueError, IndexError):
+            continue
+        key = "gui" if int(tid) == os.getpid() else ("link" if name.startswith("link") else "other")
+        out[key] = out.get(key, 0.0) + wait
+    return out
+
+
 def thread_cpu_s() -> dict[str, float]:
     """CPU seconds of each thread of this process, by thread name (Linux /proc)."""
     tick = os.sysconf("SC_CLK_TCK")
@@ -461,6 +479,7 @@ def main() -> int:
         rss0, cpu0, t0 = rss_kib(), cpu_s(), time.monotonic()
         t0_pc = time.perf_counter()
         threads0 = thread_cpu_s()
+        waits0 = thread_wait_s()
         stamps_path = os.path.join(tmp, f"stamps-{name}.txt")
         # the pane's lines of this phase, read off the log as the window goes (the log keeps
         # the last 5000: read it twice a second)
@@ -493,6 +512,8 @@ def main() -> int:
         cpu = cpu_s() - cpu0
         threads = {k: round(100 * (v - threads0.get(k, 0.0)) / wall, 2)
                    for k, v in thread_cpu_s().items()}
+        waits = {k: round(1000 * (v - waits0.get(k, 0.0)) / wall, 1)
+                 for k, v in thread_wait_s().items()}
         feeder.wait()
         frames = window.session.stats.frames - frames0
         collector.stop()
@@ -507,6 +528,8 @@ def main() -> int:
             "seconds": round(wall, 2),
             "cpu_percent": round(100 * cpu / wall, 2),
             "cpu_percent_by_thread": threads,
+            # ms a second each thread was runnable but had no CPU (the machine's load)
+            "waiting_for_a_cpu_ms_per_s": waits,
             "frames_sent": sent,
             "frames_decoded": frames,
             "all_counted": frames == sent,
