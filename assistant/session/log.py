@@ -12,6 +12,8 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..protocol import COMMAND, ProtocolError, check_frame, command_spec
 from ..protocol.fields import FrameSpec
 from ..protocol.parser import BadChecksum, ParseBatch
@@ -26,9 +28,15 @@ DEFAULT_CAPACITY = 5_000  # 4 min at 20 Hz, 10 s at the 480 frames/s line rate
 WALL_JITTER_S = 1.0
 
 FRAME, BAD, STRAY, SENT, GAP = "frame", "bad", "stray", "sent", "gap"
+# A read of more lines than this has them timed at once (numpy); fewer, one at a time (the
+# arrays' own cost is more than a few lines').
+FEW_LINES = 16
 
 
-@dataclass(frozen=True, slots=True)
+# Not changed once made, though not frozen: a frozen dataclass's __init__ (object.__setattr__
+# a field) made one four times dearer, and a flood makes 30,000 a second.  Hashed by its
+# fields, as a frozen one is.
+@dataclass(slots=True, unsafe_hash=True)
 class LogEntry:
     seq: int  # 0, 1, 2 ... over the whole session
     kind: str  # FRAME, BAD, STRAY, SENT or GAP
@@ -40,6 +48,18 @@ class LogEntry:
     spec: FrameSpec | None = None  # frame; bad (the type it failed as); sent (a valid command)
     expected: int = -1  # bad: the BCC that would have been right
     note: str = ""  # sent: "command", "zero" or "raw"; gap: how long, in seconds
+
+    # A whole line is its own row of the hex view (ui/hex_log.py's Row is for the pieces of a
+    # long stray run): a flood's pull is 5000 lines, and an object made for each was most of it.
+    lo = 0
+
+    @property
+    def entry(self) -> "LogEntry":
+        return self
+
+    @property
+    def hi(self) -> int:
+        return len(self.data)
 
     @property
     def actual(self) -> int:
@@ -135,23 +155,45 @@ class TrafficLog:
                 continue
             if pieces is not None:
                 self._next_seq += skip
-                # Never before the line above; kept in monotonic time, so that a wall clock
-                # set back does not freeze the stamps until it has caught up.
-                last = self._last_mono
-                for kind, offset, data, spec, expected in pieces.last(size - skip):
-                    mono = max(last, self._arrivals.mono(offset + len(data), item))
-                    self._entries.append(LogEntry(self._next_seq, kind,
-                                                  self._in_order(item.t + (mono - item.mono)),
-                                                  offset, data, spec, expected))
-                    self._next_seq += 1
-                    last = mono
-                self._last_mono = last
+                lines = pieces.last(size - skip)
+                if len(lines) > FEW_LINES:
+                    self._add_many(item, lines)
+                else:
+                    self._add_few(item, lines)
                 self._arrivals.add(item)
             else:
                 self._entries.append(self._entry(item))
                 self._next_seq += 1
             skip = 0
         return self._next_seq - first
+
+    # Never before the line above; kept in monotonic time, so that a wall clock set back does
+    # not freeze the stamps until it has caught up.
+
+    def _add_few(self, item: Received, lines: list[tuple]) -> None:
+        """A read's lines, one at a time."""
+        last = self._last_mono
+        for kind, offset, data, spec, expected in lines:
+            mono = max(last, self._arrivals.mono(offset + len(data), item))
+            self._entries.append(LogEntry(self._next_seq, kind,
+                                          self._in_order(item.t + (mono - item.mono)),
+                                          offset, data, spec, expected))
+            self._next_seq += 1
+            last = mono
+        self._last_mono = last
+
+    def _add_many(self, item: Received, lines: list[tuple]) -> None:
+        """A read's lines timed at once, as ``_add_few`` times them (one at a time they were
+        most of the log's cost in a flood: ~170 lines a 4 KB read)."""
+        monos = np.maximum.accumulate(np.maximum(self._arrivals.monos(
+            [offset + len(data) for _, offset, data, _, _ in lines], item), self._last_mono))
+        times = self._in_order_all(item.t + (monos - item.mono))
+        seq = self._next_seq
+        self._entries.extend(LogEntry(seq + i, kind, t, offset, data, spec, expected)
+                             for i, ((kind, offset, data, spec, expected), t)
+                             in enumerate(zip(lines, times)))
+        self._next_seq += len(lines)
+        self._last_mono = float(monos[-1])
 
     def _entry(self, item: Sent | Gap) -> LogEntry:
         if isinstance(item, Sent):
@@ -161,6 +203,18 @@ class TrafficLog:
             return entry
         return LogEntry(self._next_seq, GAP, self._in_order(item.t_back), item.offset, b"",
                         note=f"{item.duration:.1f}")
+
+    def _in_order_all(self, times: np.ndarray) -> list[float]:
+        """``_in_order`` of each of a read's line times (never decreasing: one read's pair of
+        clocks and its lines' monotonic times): only the lines the first would be raised
+        to the time above move, and to that time."""
+        if not times.size:
+            return []
+        last = self._last_t
+        if last - WALL_JITTER_S < times[0] < last:
+            times = np.maximum(times, last)
+        self._last_t = float(times[-1])
+        return times.tolist()
 
     def _in_order(self, t: float) -> float:
         """``t``, or the time of the line above when it is behind that by a clock read's

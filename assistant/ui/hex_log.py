@@ -9,7 +9,6 @@ QTextLayouts), so a refresh costs about what its new rows cost.
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
 
 from PySide6.QtCore import QEvent, QPoint, QPointF, QRect, Qt, Signal
 from PySide6.QtGui import (QColor, QFont, QFontMetricsF, QGlyphRun, QImage, QKeySequence,
@@ -29,12 +28,19 @@ VIEW_ROWS = 5_000  # the view's scrollback (capture to a file for long sessions)
 LAYOUT_CACHE = 400  # laid-out rows kept: a few screens' worth
 
 
-@dataclass(frozen=True, slots=True)
 class Row:
-    """One painted line: an entry, or a slice of a long stray run."""
-    entry: LogEntry
-    lo: int
-    hi: int
+    """One painted line that is a slice of a long stray run (a whole line is its LogEntry,
+    which has the same ``entry``, ``lo``, ``hi`` and ``data``).  Not changed once made."""
+
+    __slots__ = ("entry", "lo", "hi")
+
+    def __init__(self, entry: LogEntry, lo: int, hi: int) -> None:
+        self.entry = entry
+        self.lo = lo
+        self.hi = hi
+
+    def __repr__(self) -> str:
+        return f"Row(seq={self.entry.seq}, lo={self.lo}, hi={self.hi})"
 
     @property
     def data(self) -> bytes:
@@ -515,19 +521,29 @@ class HexLogView(Retranslating, QAbstractScrollArea):
     # -- rows ------------------------------------------------------------------------------
 
     def append(self, entries: list[LogEntry]) -> None:
-        rows = []
-        for e in entries:
-            if e.kind == STRAY and len(e.data) > STRAY_ROW_BYTES:
-                rows += [Row(e, i, min(i + STRAY_ROW_BYTES, len(e.data)))
-                         for i in range(0, len(e.data), STRAY_ROW_BYTES)]
-            else:
-                rows.append(Row(e, 0, len(e.data)))
+        # A flood's pull is 5000 entries: a whole line is its own row (no object made for it),
+        # and one row of each kind of line is measured (a frame type's full lines all paint
+        # as wide), not every row.
+        measure = {(e.kind, id(e.spec), len(e.data), len(e.note)): e for e in entries}
+        if any(k[0] == STRAY and k[2] > STRAY_ROW_BYTES for k in measure):
+            rows: list = []
+            for e in entries:  # long stray runs wrap: a Row a piece
+                n = len(e.data)
+                if e.kind == STRAY and n > STRAY_ROW_BYTES:
+                    rows += [Row(e, i, min(i + STRAY_ROW_BYTES, n))
+                             for i in range(0, n, STRAY_ROW_BYTES)]
+                else:
+                    rows.append(e)
+            measure = {(r.entry.kind, id(r.entry.spec), r.hi - r.lo, len(r.entry.note)): r
+                       for r in rows}
+        else:
+            rows = entries
         if not rows:
             return
         bar = self.verticalScrollBar()
         top = bar.value()
         width = self.painter.width
-        widest = max(map(width, rows))
+        widest = max(map(width, measure.values()))
         if widest > self.painter.row_width:
             self.painter.row_width = widest  # (the scroll bars are set below)
         self.rows.extend(rows)
