@@ -25,10 +25,12 @@ def window_icon():
 def settle_memory() -> None:
     """Once the window is built: what exists now (Qt wrappers, modules, field tables) is
     moved out of the garbage collector's sight, so a full collection — triggered by the log's
-    churn during a flood — scans only newer objects and does not stall the window."""
+    churn during a flood — scans only newer objects and does not stall the window.  The
+    collector, held off while the window was built (run_window), runs again from here."""
     import gc
     gc.collect()
     gc.freeze()
+    gc.enable()
 
 
 def end_with_the_session(app, window) -> None:
@@ -138,6 +140,21 @@ def saved_session(name: str):
 def run_window(port: str | None = None, lang: str | None = None,
                argv: list[str] | None = None, session: str | None = None,
                open_without_reset: bool | None = None) -> int:
+    import gc
+
+    # No collection while the window is built: everything made until it shows lives as long
+    # as the window, and each automatic full collection scanned all of it again (~0.1 s of
+    # the start).  settle_memory collects once, and turns the collector back on, just after
+    # the window is first on screen; the finally below, if the window never got that far.
+    gc.disable()
+    try:
+        return _run_window(port, lang, argv, session, open_without_reset)
+    finally:
+        gc.enable()
+
+
+def _run_window(port: str | None, lang: str | None, argv: list[str] | None,
+                session: str | None, open_without_reset: bool | None) -> int:
     from .ui.window_log import start_window_log
 
     # First, before Qt loads its platform plugin and before the exit guards chain onto the
@@ -152,6 +169,7 @@ def run_window(port: str | None = None, lang: str | None = None,
     from .link import install_exit_guards
     from .ui.translation import LANGUAGES, Translations, system_language
     from .ui import startup_probe
+    from .ui.first_show import after_first_show
     from .ui.main_window import MainWindow
 
     url_schemes.register()  # the port bar offers sim:// and opens replay://
@@ -192,11 +210,13 @@ def run_window(port: str | None = None, lang: str | None = None,
 
     app.commitDataRequest.connect(on_commit)
     forget_suspension = stop_everything_when_suspended(window)
-    settle_memory()
     startup_probe.install(window)  # bench/startup.py's, only when asked for
     if session is not None:
         window.sessions.load(session)
     window.show()
+    # Settled once the window is on screen (its ~30 ms no longer before it), and before the
+    # port's traffic piles up: the first drain waits for the display clock's next tick.
+    after_first_show(window, settle_memory)
     if open_without_reset is not None:  # --no-reset / --reset-on-open
         window.port_bar.set_open_without_reset(open_without_reset)
     if port:

@@ -902,13 +902,8 @@ def _baud(text: str) -> int:
 
 # -- the parser --------------------------------------------------------------------------------
 
-def build_parser() -> argparse.ArgumentParser:
-    p = _ArgParser(
-        prog=PROG,
-        description="Debug and verify WHEELTEC robot chassis over their serial port. "
-                    "With no command, open the window.",
-    )
-    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+def _add_window_options(p: argparse.ArgumentParser) -> None:
+    """The options of the command line with no command: the window's."""
     p.add_argument("--port", metavar="URL",
                    help="with no command: open the window on this port (e.g. sim://diff, "
                         "/dev/ttyUSB0, COM7)")
@@ -920,6 +915,32 @@ def build_parser() -> argparse.ArgumentParser:
                         "Sessions)")
     from .link.held_lines import add_reset_options
     add_reset_options(p)  # with no command: the window's line setting
+
+
+def _window_args(argv: Sequence[str] | None) -> argparse.Namespace | None:
+    """The arguments, when they name no command (the window), parsed without building every
+    command's parser: that imports the modules of verify, doctor, tee, wireshark and the
+    simulator's command line, a tenth of a second of the window's start.  None when anything
+    is left over or wrong (a command, --help, --version, a typo): the full parser parses them
+    then, and says what is wrong as it always has."""
+    p = _ArgParser(prog=PROG, add_help=False)
+    _add_window_options(p)
+    try:
+        args, rest = p.parse_known_args(argv)
+    except UsageError:
+        return None
+    return None if rest else args
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _ArgParser(
+        prog=PROG,
+        description="Debug and verify WHEELTEC robot chassis over their serial port. "
+                    "With no command, open the window.",
+    )
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    _add_window_options(p)
+    from .link.held_lines import add_reset_options
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_ArgParser)
 
     d = sub.add_parser(
@@ -1073,9 +1094,10 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         utf8_when_redirected()  # decode > x on Windows: else the ANSI code page, no ≈ nor Chinese
     out = _Output(out if out is not None else sys.stdout)
     stdin = stdin if stdin is not None else sys.stdin
-    parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = _window_args(argv)
+        if args is None:
+            args = build_parser().parse_args(argv)
         if not getattr(args, "run", None):
             from .app import run_window  # Qt is imported only when the window opens
             more = {"session": args.window_session} if args.window_session is not None else {}

@@ -8,6 +8,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 from PySide6.QtCore import QSettings
 
 from assistant.ui.hotplug import PortWatcher
@@ -153,3 +155,82 @@ def test_pyqtgraph_is_imported_once_the_window_is_up_and_only_on_the_gui_thread(
     assert "shown without it True imported True off the GUI thread [] exit 0" in result.stdout, \
         result.stdout
     assert "pyqtgraph" not in result.stderr  # no warning from the import
+
+
+# The modules of the commands, which the window's command line does not need: building every
+# command's parser imported them all before the window (a tenth of a second of its start).
+COMMAND_MODULES = ("assistant.verify", "assistant.doctor", "assistant.tee",
+                   "assistant.wireshark", "assistant.sim.cli", "assistant.capture.cli")
+
+
+def test_the_windows_command_line_builds_no_commands_parser(tmp_path):
+    result = run_python(f"""
+        import sys
+        import assistant.app
+        assistant.app.run_window = lambda *args, **more: print("window", args, more) or 0
+        from assistant.cli import main
+        code = main(["--port", "sim://mec", "--lang", "zh", "--no-reset"])
+        print("loaded", sorted(m for m in sys.modules if m.startswith({COMMAND_MODULES!r})))
+        raise SystemExit(code)
+    """, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "window ('sim://mec', 'zh') {'open_without_reset': True}" in result.stdout
+    assert "loaded []" in result.stdout, result.stdout
+
+
+@pytest.mark.parametrize("argv", [
+    [], ["--port", "sim://diff"], ["--port=COM7", "--lang", "zh"], ["--po", "sim://mec"],
+    ["--session", "bench", "--reset-on-open"], ["--no-reset"], ["--port", "decode"]])
+def test_the_windows_arguments_read_as_the_full_command_line_reads_them(argv):
+    from assistant.cli import _window_args, build_parser
+    assert vars(_window_args(argv)) == {k: v for k, v in vars(build_parser().parse_args(argv))
+                                        .items() if k != "command"}
+
+
+@pytest.mark.parametrize("argv", [
+    ["decode", "7B"], ["-h"], ["--help"], ["--version"], ["--lang", "fr"], ["--port"],
+    ["--no-reset", "--reset-on-open"], ["--bogus"], ["sim://diff"], ["--port", "x", "ports"]])
+def test_anything_but_the_windows_arguments_goes_to_the_full_command_line(argv):
+    from assistant.cli import _window_args
+    assert _window_args(argv) is None
+
+
+def test_the_window_is_built_without_the_collector_and_settled_once_on_screen(tmp_path):
+    # No automatic collection while the window is built (each scanned everything made so
+    # far again); one collection and the freeze once it has been exposed; the collector on.
+    result = run_python("""
+        import gc, sys
+        from PySide6.QtCore import QTimer
+        from PySide6.QtWidgets import QApplication
+        from assistant.ui.main_window import MainWindow
+        app = QApplication([])
+        collections = []
+        gc.callbacks.append(lambda phase, info: phase == "stop" and collections.append(1))
+        seen = {}
+        show = MainWindow.show
+
+        def shown(window):
+            seen["at show"] = (gc.isenabled(), len(collections), gc.get_freeze_count())
+            show(window)
+
+        MainWindow.show = shown
+
+        def look():
+            w = next((w for w in QApplication.topLevelWidgets() if isinstance(w, MainWindow)),
+                     None)
+            if w is not None and w.isVisible() and gc.get_freeze_count() > 0:
+                seen["settled"] = (gc.isenabled(), w.windowHandle().isExposed())
+                app.quit()
+
+        timer = QTimer(interval=10)
+        timer.timeout.connect(look)
+        timer.start()
+        QTimer.singleShot(20000, app.quit)
+        from assistant.app import run_window
+        code = run_window()
+        print("at show", seen["at show"], "settled", seen.get("settled"), "after", gc.isenabled())
+        raise SystemExit(code)
+    """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
+    assert result.returncode == 0, result.stderr
+    assert "at show (False, 0, 0) settled (True, True) after True" in result.stdout, \
+        result.stdout
