@@ -234,3 +234,48 @@ def test_the_window_is_built_without_the_collector_and_settled_once_on_screen(tm
     assert result.returncode == 0, result.stderr
     assert "at show (False, 0, 0) settled (True, True) after True" in result.stdout, \
         result.stdout
+
+
+def test_a_window_started_in_chinese_sets_its_texts_once_and_in_chinese(tmp_path):
+    # The language is installed before the window is built; the window installing it again
+    # sent every widget a LanguageChange, and the whole window set its texts a second time in
+    # the first turn of the event loop.  Its texts come from its own construction now, in
+    # Chinese, the link quality's counters included.
+    result = run_python(f"""
+        import sys
+        sys.path.insert(0, {os.path.join(ROOT, "tests")!r})
+        from PySide6.QtCore import QEvent, QObject, QSettings
+        from PySide6.QtWidgets import QApplication
+        from untranslated import leftovers, widget_texts
+        from assistant.ui.hotplug import PortWatcher
+        from assistant.ui.main_window import MainWindow
+        from assistant.ui.translation import Translations
+        app = QApplication([])
+        translations = Translations(app)
+        translations.install("zh")
+
+        class Count(QObject):
+            changes = 0
+
+            def eventFilter(self, watched, event):
+                if event.type() == QEvent.Type.LanguageChange and watched.isWidgetType():
+                    Count.changes += 1
+                return False
+
+        count = Count()
+        settings = QSettings({str(tmp_path / "s.ini")!r}, QSettings.Format.IniFormat)
+        settings.setValue("capture/folder", {str(tmp_path / "captures")!r})  # no English in it
+        window = MainWindow(settings, lang="zh", translations=translations,
+                            watcher=PortWatcher(scan=lambda: []))
+        app.installEventFilter(count)
+        window.show()
+        for _ in range(5):
+            app.processEvents()
+        print("changes", Count.changes, "title", window.windowTitle())
+        print("age", window.link_quality.values["age"].text())
+        print("english", leftovers(widget_texts(window)))
+        window.shutdown()
+    """, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "changes 0 title WHEELTEC 底盘调试助手" in result.stdout, result.stdout
+    assert "age 尚无" in result.stdout and "english []" in result.stdout, result.stdout

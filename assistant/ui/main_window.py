@@ -527,7 +527,7 @@ class MainWindow(Retranslating, QMainWindow):
         stale = live and s.last_frame_age_s is not None and s.last_frame_age_s > 1.0
         put("age", age, "color: #b35900;" if stale else "")
         put("sent", self.tr("sent: %1").replace("%1", str(s.writes)))
-        if page.link_quality.body.isVisible():  # shown and not folded
+        if page.link_quality.body.isVisibleTo(self):  # shown (or about to be) and not folded
             page.link_quality.show_stats(s, live)
         self.baud_offer.observe(s, live)
 

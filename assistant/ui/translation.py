@@ -35,9 +35,14 @@ class Translations:
         self._installed: list[QTranslator] = []
 
     def install(self, lang: str) -> bool:
-        """Switch to ``lang``; False (and English) when its catalog cannot be loaded."""
+        """Switch to ``lang``; False (and English) when its catalog cannot be loaded.  The
+        language already in is left as it is: installing it again would send every widget a
+        LanguageChange for nothing (at start-up the whole window set its texts a second time,
+        in the first turn of the event loop, before its first paint)."""
         if lang not in LANGUAGES:
             raise ValueError(f"no such language {lang!r}; choose from {', '.join(LANGUAGES)}")
+        if lang == self.lang and self._installed:
+            return True
         for t in self._installed:
             self.app.removeTranslator(t)
         self._installed.clear()
