@@ -279,3 +279,31 @@ def test_a_window_started_in_chinese_sets_its_texts_once_and_in_chinese(tmp_path
     assert result.returncode == 0, result.stderr
     assert "changes 0 title WHEELTEC 底盘调试助手" in result.stdout, result.stdout
     assert "age 尚无" in result.stdout and "english []" in result.stdout, result.stdout
+
+
+def test_the_window_starts_on_the_simulator_without_the_port_doctor(tmp_path):
+    # The baud finder's offer needs the doctor's garble watch only at a device port; the
+    # package imports every check it has (~20-40 ms of the start).
+    result = run_python("""
+        import sys
+        from PySide6.QtCore import QTimer
+        from PySide6.QtWidgets import QApplication
+        from assistant.ui.main_window import MainWindow
+        app = QApplication([])
+
+        def look():
+            w = next((w for w in QApplication.topLevelWidgets() if isinstance(w, MainWindow)),
+                     None)
+            if w is not None and w.session.stats.frames >= 3:
+                print("frames doctor", "assistant.doctor" in sys.modules)
+                app.quit()
+
+        timer = QTimer(interval=20)
+        timer.timeout.connect(look)
+        timer.start()
+        QTimer.singleShot(20000, app.quit)
+        from assistant.app import run_window
+        raise SystemExit(run_window("sim://diff"))
+    """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
+    assert result.returncode == 0, result.stderr
+    assert "frames doctor False" in result.stdout, result.stdout

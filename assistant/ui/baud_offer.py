@@ -4,6 +4,10 @@ the rate.  Pressed, it closes the port (the link sends its zero as it always doe
 at each standard rate without sending (``doctor/baud.py``, a ``Task`` off the GUI thread:
 ``task.py``), and reopens the port at the rate that fits, saying so in the status bar.
 Everything here but the scan runs in the GUI thread.
+
+``assistant.doctor`` (whose package imports every check it has) is imported the first time a
+device port is open, not while the window starts: a simulator, a capture or no port never
+needs it.
 """
 from __future__ import annotations
 
@@ -13,8 +17,6 @@ from dataclasses import replace
 from PySide6.QtCore import QEvent, QObject, Signal
 from PySide6.QtWidgets import QPushButton
 
-from ..doctor import baud
-from ..doctor.garble import GarbleWatch
 from ..link import LineSettings, PortOpenError
 from .boundary import qt_override
 from .task import Task
@@ -28,7 +30,8 @@ class BaudOffer(QObject):
     def __init__(self, window) -> None:
         super().__init__(window)
         self.window = window
-        self.watch = GarbleWatch()
+        self.watch = None  # doctor.garble's GarbleWatch, made at the first device port
+        self._counted: tuple[int, int] | None = None  # bytes, frames at the last look without
         self.button = QPushButton(objectName="baudOfferButton")
         self.button.setFlat(True)
         self.button.setStyleSheet("color: #b35900; font-weight: bold;")
@@ -59,8 +62,16 @@ class BaudOffer(QObject):
         """The status tick: offer the scan once the port has given garble long enough."""
         status = self.window.controller.status
         device = live and status is not None and "://" not in status.url
-        if self.watch.observe(time.monotonic(), snapshot.bytes_in, snapshot.frames,
-                              bool(device)):
+        now = time.monotonic()
+        if self.watch is None:
+            if not device:  # what the watch would do: start again from these counters
+                self._counted = (snapshot.bytes_in, snapshot.frames)
+                return
+            from ..doctor.garble import GarbleWatch
+            self.watch = GarbleWatch()
+            if self._counted is not None:  # as if it had watched until now
+                self.watch.observe(now, *self._counted, False)
+        if self.watch.observe(now, snapshot.bytes_in, snapshot.frames, bool(device)):
             self.button.show()
         elif snapshot.frames and self._task is None:
             self.button.hide()
@@ -73,6 +84,7 @@ class BaudOffer(QObject):
             settings = self.window.port_bar.line_settings().with_url(status.url)
         except ValueError:
             settings = LineSettings(status.url)
+        from ..doctor import baud
         self.window.close_port()  # the finder needs the port to itself
         self.button.setEnabled(False)
         self._task = Task(lambda report: baud.find_baud(settings.url), "baud finder", self)
@@ -81,6 +93,7 @@ class BaudOffer(QObject):
         self._task.start()
 
     def _on_found(self, settings: LineSettings, result, error) -> None:
+        from ..doctor import baud
         if error is not None:  # the port would not open for it, or the finder broke: said
             result = error if isinstance(error, (PortOpenError, OSError)) else \
                 f"{type(error).__name__}: {error}"
