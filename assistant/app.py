@@ -22,13 +22,17 @@ def window_icon():
     return icon
 
 
-def settle_memory() -> None:
+def settle_memory(collect: bool = True) -> None:
     """Once the window is built: what exists now (Qt wrappers, modules, field tables) is
     moved out of the garbage collector's sight, so a full collection — triggered by the log's
-    churn during a flood — scans only newer objects and does not stall the window.  The
-    collector, held off while the window was built (run_window), runs again from here."""
+    churn during a flood — scans only newer objects and does not stall the window; the
+    collector is on from here.  ``collect``: free what is garbage already first.  run_window
+    builds the window with the collector off and does not: what that leaves unreachable is
+    next to nothing (42 objects, 17 kB), and finding it was a full scan of the ~70,000
+    objects just made (~30-40 ms), while the freeze alone moves a list."""
     import gc
-    gc.collect()
+    if collect:
+        gc.collect()
     gc.freeze()
     gc.enable()
 
@@ -143,9 +147,9 @@ def run_window(port: str | None = None, lang: str | None = None,
     import gc
 
     # No collection while the window is built: everything made until it shows lives as long
-    # as the window, and each automatic full collection scanned all of it again (~0.1 s of
-    # the start).  settle_memory collects once, and turns the collector back on, just after
-    # the window is first on screen; the finally below, if the window never got that far.
+    # as the window, and each automatic collection scanned it again (~0.1 s of the start, to
+    # free almost nothing).  settle_memory freezes it and turns the collector back on before
+    # the window shows; the finally below, if the window never got that far.
     gc.disable()
     try:
         return _run_window(port, lang, argv, session, open_without_reset)
@@ -169,7 +173,6 @@ def _run_window(port: str | None, lang: str | None, argv: list[str] | None,
     from .link import install_exit_guards
     from .ui.translation import LANGUAGES, Translations, system_language
     from .ui import startup_probe
-    from .ui.first_show import after_first_show
     from .ui.main_window import MainWindow
 
     url_schemes.register()  # the port bar offers sim:// and opens replay://
@@ -210,13 +213,11 @@ def _run_window(port: str | None, lang: str | None, argv: list[str] | None,
 
     app.commitDataRequest.connect(on_commit)
     forget_suspension = stop_everything_when_suspended(window)
+    settle_memory(collect=False)
     startup_probe.install(window)  # bench/startup.py's, only when asked for
     if session is not None:
         window.sessions.load(session)
     window.show()
-    # Settled once the window is on screen (its ~30 ms no longer before it), and before the
-    # port's traffic piles up: the first drain waits for the display clock's next tick.
-    after_first_show(window, settle_memory)
     if open_without_reset is not None:  # --no-reset / --reset-on-open
         window.port_bar.set_open_without_reset(open_without_reset)
     if port:

@@ -195,11 +195,12 @@ def test_anything_but_the_windows_arguments_goes_to_the_full_command_line(argv):
     assert _window_args(argv) is None
 
 
-def test_the_window_is_built_without_the_collector_and_settled_once_on_screen(tmp_path):
-    # No automatic collection while the window is built (each scanned everything made so
-    # far again); one collection and the freeze once it has been exposed; the collector on.
+def test_the_window_is_built_without_the_collector_and_frozen_before_it_shows(tmp_path):
+    # No collection at all while the window is built (each automatic one scanned everything
+    # made so far again, to free almost nothing); what was made is frozen, the collector on,
+    # before the window shows.
     result = run_python("""
-        import gc, sys
+        import gc
         from PySide6.QtCore import QTimer
         from PySide6.QtWidgets import QApplication
         from assistant.ui.main_window import MainWindow
@@ -210,30 +211,18 @@ def test_the_window_is_built_without_the_collector_and_settled_once_on_screen(tm
         show = MainWindow.show
 
         def shown(window):
-            seen["at show"] = (gc.isenabled(), len(collections), gc.get_freeze_count())
+            seen["at show"] = (gc.isenabled(), len(collections), gc.get_freeze_count() > 10000)
             show(window)
+            QTimer.singleShot(0, app.quit)
 
         MainWindow.show = shown
-
-        def look():
-            w = next((w for w in QApplication.topLevelWidgets() if isinstance(w, MainWindow)),
-                     None)
-            if w is not None and w.isVisible() and gc.get_freeze_count() > 0:
-                seen["settled"] = (gc.isenabled(), w.windowHandle().isExposed())
-                app.quit()
-
-        timer = QTimer(interval=10)
-        timer.timeout.connect(look)
-        timer.start()
-        QTimer.singleShot(20000, app.quit)
         from assistant.app import run_window
         code = run_window()
-        print("at show", seen["at show"], "settled", seen.get("settled"), "after", gc.isenabled())
+        print("at show", seen["at show"], "after", gc.isenabled())
         raise SystemExit(code)
     """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
     assert result.returncode == 0, result.stderr
-    assert "at show (False, 0, 0) settled (True, True) after True" in result.stdout, \
-        result.stdout
+    assert "at show (True, 0, True) after True" in result.stdout, result.stdout
 
 
 def test_a_window_started_in_chinese_sets_its_texts_once_and_in_chinese(tmp_path):
