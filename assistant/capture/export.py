@@ -139,7 +139,9 @@ def _texts(f: Field) -> _Texts:
 _POW10 = 10 ** np.arange(19, dtype=np.int64)
 
 
-_QUADS = np.array([list(b"%04d" % i) for i in range(10000)], dtype=np.uint8)  # "0000".."9999"
+# "0000".."9999" as ASCII rows, by arithmetic (a list of 10,000 lists took ~15 ms at import)
+_QUADS = (np.arange(10000)[:, None] // np.array([1000, 100, 10, 1]) % 10
+          + ord("0")).astype(np.uint8)
 
 
 def _digits(a: np.ndarray, ndig: np.ndarray, width: int) -> np.ndarray:
@@ -241,14 +243,26 @@ def _columns_key(spec: FrameSpec) -> tuple:
     return tuple((f.name, f.kind, f.divisor, f.unit) for f in spec.exported_fields)
 
 
-# the first table of each layout, in COMMAND_VARIANTS order (COMMAND first)
-COMMAND_LAYOUTS: tuple[FrameSpec, ...] = tuple(
-    v for i, v in enumerate(COMMAND_VARIANTS)
-    if all(_columns_key(u) != _columns_key(v) for u in COMMAND_VARIANTS[:i]))
-# byte 1 (the mode) -> index into COMMAND_LAYOUTS
-_MODE_LAYOUT = np.array([next(i for i, lay in enumerate(COMMAND_LAYOUTS)
-                              if _columns_key(lay) == _columns_key(command_mode_spec(m)))
-                         for m in range(256)], dtype=np.int64)
+def _layouts() -> tuple[tuple[FrameSpec, ...], np.ndarray]:
+    """The first table of each layout, in COMMAND_VARIANTS order (COMMAND first), and for
+    byte 1 (the mode) the index of its layout among them.  Each table's key is made once (a
+    key per mode and layout compared was ~20 ms of every start of the window)."""
+    first: dict[tuple, int] = {}
+    layouts: list[FrameSpec] = []
+    for v in COMMAND_VARIANTS:
+        if first.setdefault(_columns_key(v), len(layouts)) == len(layouts):
+            layouts.append(v)
+    keys: dict[int, int] = {}  # id of a mode's table -> its layout
+    modes = []
+    for m in range(256):
+        spec = command_mode_spec(m)
+        if id(spec) not in keys:
+            keys[id(spec)] = first[_columns_key(spec)]
+        modes.append(keys[id(spec)])
+    return tuple(layouts), np.array(modes, dtype=np.int64)
+
+
+COMMAND_LAYOUTS, _MODE_LAYOUT = _layouts()
 
 
 def split_commands(block: FrameBlock) -> list[FrameBlock]:
