@@ -296,3 +296,22 @@ def test_the_window_starts_on_the_simulator_without_the_port_doctor(tmp_path):
     """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
     assert result.returncode == 0, result.stderr
     assert "frames doctor False" in result.stdout, result.stdout
+
+
+def test_the_health_badges_import_the_checks_without_the_report_and_the_runner(tmp_path):
+    # verify.live is imported a moment after the window shows, often before the first frame;
+    # the guided check's runner and report come with the dialog, and by name as before.
+    result = run_python("""
+        import sys
+        import assistant.verify.live
+        print("with the badges", sorted(m for m in sys.modules
+                                        if m in ("assistant.verify.report", "assistant.verify.runner")))
+        import assistant.verify as verify
+        from assistant.verify import Runner, build_report
+        from assistant.verify.runner import Runner as runner_class
+        print("by name", Runner is runner_class and build_report is verify.build_report,
+              set(verify.__all__) <= set(dir(verify)))
+    """, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "with the badges []" in result.stdout and "by name True True" in result.stdout, \
+        result.stdout

@@ -21,11 +21,32 @@ languages), so a view can show them all grey first.
 """
 from __future__ import annotations
 
+import importlib
+
 from .checks import FAIL, INFO, NA, PASS, VERDICTS, WARN, Check, Measured, Result, catalogue
 from .evidence import Evidence
-from .report import build_report, load_schema, to_html, to_junit, validate
-from .runner import (CheckDone, CheckStarted, Driving, Finished, Plan, Runner, Waiting, axes_for,
-                     overall)
+
+# The report's and the runner's names are imported the first time one is asked for: the
+# window's health badges import ``verify.live`` (the checks and the evidence) a moment after
+# the window shows, often before the first frame is on screen, and need neither (~30 ms).
+_LATER = {name: ".report" for name in ("build_report", "load_schema", "to_html", "to_junit",
+                                       "validate")}
+_LATER.update({name: ".runner" for name in ("CheckDone", "CheckStarted", "Driving", "Finished",
+                                            "Plan", "Runner", "Waiting", "axes_for", "overall")})
+
+
+def __getattr__(name: str):
+    module = _LATER.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LATER))
+
 
 __all__ = [
     "FAIL", "INFO", "NA", "PASS", "VERDICTS", "WARN", "Check", "CheckDone", "CheckStarted",
