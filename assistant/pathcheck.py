@@ -35,7 +35,6 @@ which must keep every read it got when the program is killed) uses ``check_outpu
 from __future__ import annotations
 
 import os
-import secrets
 import stat
 from typing import BinaryIO, Iterable
 
@@ -209,6 +208,8 @@ def _article(what: str) -> str:
 def temporary_beside(target: str) -> str:
     """A name for a temporary file in the folder of ``target`` (so that a rename over it
     stays on one file system), unlikely to be taken: ``.NAME.1a2b3c4d.tmp``."""
+    import secrets  # here: it imports hashlib (OpenSSL), ~10 ms of every start of the window
+
     folder, base = os.path.split(target)
     return os.path.join(folder, f".{base}.{secrets.token_hex(4)}.tmp")
 

@@ -270,9 +270,10 @@ def test_a_window_started_in_chinese_sets_its_texts_once_and_in_chinese(tmp_path
     assert "age 尚无" in result.stdout and "english []" in result.stdout, result.stdout
 
 
-def test_the_window_starts_on_the_simulator_without_the_port_doctor(tmp_path):
+def test_the_window_starts_on_the_simulator_without_the_port_doctor_or_hashlib(tmp_path):
     # The baud finder's offer needs the doctor's garble watch only at a device port; the
-    # package imports every check it has (~20-40 ms of the start).
+    # package imports every check it has (~20-40 ms of the start).  hashlib (OpenSSL, through
+    # secrets) only names a temporary file when one is written.
     result = run_python("""
         import sys
         from PySide6.QtCore import QTimer
@@ -284,7 +285,8 @@ def test_the_window_starts_on_the_simulator_without_the_port_doctor(tmp_path):
             w = next((w for w in QApplication.topLevelWidgets() if isinstance(w, MainWindow)),
                      None)
             if w is not None and w.session.stats.frames >= 3:
-                print("frames doctor", "assistant.doctor" in sys.modules)
+                print("frames doctor", "assistant.doctor" in sys.modules,
+                      "hashlib", "hashlib" in sys.modules)
                 app.quit()
 
         timer = QTimer(interval=20)
@@ -295,7 +297,7 @@ def test_the_window_starts_on_the_simulator_without_the_port_doctor(tmp_path):
         raise SystemExit(run_window("sim://diff"))
     """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
     assert result.returncode == 0, result.stderr
-    assert "frames doctor False" in result.stdout, result.stdout
+    assert "frames doctor False hashlib False" in result.stdout, result.stdout
 
 
 def test_the_health_badges_import_the_checks_without_the_report_and_the_runner(tmp_path):
