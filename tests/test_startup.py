@@ -273,7 +273,8 @@ def test_a_window_started_in_chinese_sets_its_texts_once_and_in_chinese(tmp_path
 def test_the_window_starts_on_the_simulator_without_the_port_doctor_or_hashlib(tmp_path):
     # The baud finder's offer needs the doctor's garble watch only at a device port; the
     # package imports every check it has (~20-40 ms of the start).  hashlib (OpenSSL, through
-    # secrets) only names a temporary file when one is written.
+    # secrets) only names a temporary file when one is written; html (and its entities) only
+    # marks up what is typed in the send pane.
     result = run_python("""
         import sys
         from PySide6.QtCore import QTimer
@@ -286,7 +287,7 @@ def test_the_window_starts_on_the_simulator_without_the_port_doctor_or_hashlib(t
                      None)
             if w is not None and w.session.stats.frames >= 3:
                 print("frames doctor", "assistant.doctor" in sys.modules,
-                      "hashlib", "hashlib" in sys.modules)
+                      "hashlib", "hashlib" in sys.modules, "html", "html" in sys.modules)
                 app.quit()
 
         timer = QTimer(interval=20)
@@ -297,7 +298,7 @@ def test_the_window_starts_on_the_simulator_without_the_port_doctor_or_hashlib(t
         raise SystemExit(run_window("sim://diff"))
     """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
     assert result.returncode == 0, result.stderr
-    assert "frames doctor False hashlib False" in result.stdout, result.stdout
+    assert "frames doctor False hashlib False html False" in result.stdout, result.stdout
 
 
 def test_the_health_badges_import_the_checks_without_the_report_and_the_runner(tmp_path):

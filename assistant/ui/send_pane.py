@@ -10,7 +10,6 @@ stream reports.  Everything here runs in the GUI thread.
 """
 from __future__ import annotations
 
-import html
 import os
 from typing import Callable
 
@@ -559,6 +558,8 @@ class SendPane(Retranslating, QWidget):
 
     def _bytes_html(self, comp: Composition) -> str:
         """The bytes, those added automatically in bold colour, then what was done to them."""
+        import html  # here, not at the top: it brings html.entities, ~10 ms of the start
+
         shown = comp.data[:PREVIEW_BYTES]
         cells = []
         for i, b in enumerate(shown):
@@ -590,6 +591,8 @@ class SendPane(Retranslating, QWidget):
     def _marked_entry(self, text: str, error: ComposeError | None) -> str:
         """The typed text with the characters at fault marked: the box itself is left alone,
         since selecting them would make the next keystroke replace them."""
+        import html
+
         cross = f'<span style="color:{BAD}">✗</span>'
         if error is None or error.column is None:
             return f"{cross} {html.escape(text)}"
