@@ -22,13 +22,19 @@ def window_icon():
     return icon
 
 
-def settle_memory() -> None:
+def settle_memory(collect: bool = True) -> None:
     """Once the window is built: what exists now (Qt wrappers, modules, field tables) is
     moved out of the garbage collector's sight, so a full collection — triggered by the log's
-    churn during a flood — scans only newer objects and does not stall the window."""
+    churn during a flood — scans only newer objects and does not stall the window; the
+    collector is on from here.  ``collect``: free what is garbage already first.  run_window
+    builds the window with the collector off and does not: what that leaves unreachable is
+    next to nothing (42 objects, 17 kB), and finding it was a full scan of the ~70,000
+    objects just made (~30-40 ms), while the freeze alone moves a list."""
     import gc
-    gc.collect()
+    if collect:
+        gc.collect()
     gc.freeze()
+    gc.enable()
 
 
 def end_with_the_session(app, window) -> None:
@@ -138,6 +144,21 @@ def saved_session(name: str):
 def run_window(port: str | None = None, lang: str | None = None,
                argv: list[str] | None = None, session: str | None = None,
                open_without_reset: bool | None = None) -> int:
+    import gc
+
+    # No collection while the window is built: everything made until it shows lives as long
+    # as the window, and each automatic collection scanned it again (~0.1 s of the start, to
+    # free almost nothing).  settle_memory freezes it and turns the collector back on before
+    # the window shows; the finally below, if the window never got that far.
+    gc.disable()
+    try:
+        return _run_window(port, lang, argv, session, open_without_reset)
+    finally:
+        gc.enable()
+
+
+def _run_window(port: str | None, lang: str | None, argv: list[str] | None,
+                session: str | None, open_without_reset: bool | None) -> int:
     from .ui.window_log import start_window_log
 
     # First, before Qt loads its platform plugin and before the exit guards chain onto the
@@ -192,7 +213,7 @@ def run_window(port: str | None = None, lang: str | None = None,
 
     app.commitDataRequest.connect(on_commit)
     forget_suspension = stop_everything_when_suspended(window)
-    settle_memory()
+    settle_memory(collect=False)
     startup_probe.install(window)  # bench/startup.py's, only when asked for
     if session is not None:
         window.sessions.load(session)

@@ -8,6 +8,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 from PySide6.QtCore import QSettings
 
 from assistant.ui.hotplug import PortWatcher
@@ -153,3 +155,166 @@ def test_pyqtgraph_is_imported_once_the_window_is_up_and_only_on_the_gui_thread(
     assert "shown without it True imported True off the GUI thread [] exit 0" in result.stdout, \
         result.stdout
     assert "pyqtgraph" not in result.stderr  # no warning from the import
+
+
+# The modules of the commands, which the window's command line does not need: building every
+# command's parser imported them all before the window (a tenth of a second of its start).
+COMMAND_MODULES = ("assistant.verify", "assistant.doctor", "assistant.tee",
+                   "assistant.wireshark", "assistant.sim.cli", "assistant.capture.cli")
+
+
+def test_the_windows_command_line_builds_no_commands_parser(tmp_path):
+    result = run_python(f"""
+        import sys
+        import assistant.app
+        assistant.app.run_window = lambda *args, **more: print("window", args, more) or 0
+        from assistant.cli import main
+        code = main(["--port", "sim://mec", "--lang", "zh", "--no-reset"])
+        print("loaded", sorted(m for m in sys.modules if m.startswith({COMMAND_MODULES!r})))
+        raise SystemExit(code)
+    """, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "window ('sim://mec', 'zh') {'open_without_reset': True}" in result.stdout
+    assert "loaded []" in result.stdout, result.stdout
+
+
+@pytest.mark.parametrize("argv", [
+    [], ["--port", "sim://diff"], ["--port=COM7", "--lang", "zh"], ["--po", "sim://mec"],
+    ["--session", "bench", "--reset-on-open"], ["--no-reset"], ["--port", "decode"]])
+def test_the_windows_arguments_read_as_the_full_command_line_reads_them(argv):
+    from assistant.cli import _window_args, build_parser
+    assert vars(_window_args(argv)) == {k: v for k, v in vars(build_parser().parse_args(argv))
+                                        .items() if k != "command"}
+
+
+@pytest.mark.parametrize("argv", [
+    ["decode", "7B"], ["-h"], ["--help"], ["--version"], ["--lang", "fr"], ["--port"],
+    ["--no-reset", "--reset-on-open"], ["--bogus"], ["sim://diff"], ["--port", "x", "ports"]])
+def test_anything_but_the_windows_arguments_goes_to_the_full_command_line(argv):
+    from assistant.cli import _window_args
+    assert _window_args(argv) is None
+
+
+def test_the_window_is_built_without_the_collector_and_frozen_before_it_shows(tmp_path):
+    # No collection at all while the window is built (each automatic one scanned everything
+    # made so far again, to free almost nothing); what was made is frozen, the collector on,
+    # before the window shows.
+    result = run_python("""
+        import gc
+        from PySide6.QtCore import QTimer
+        from PySide6.QtWidgets import QApplication
+        from assistant.ui.main_window import MainWindow
+        app = QApplication([])
+        collections = []
+        gc.callbacks.append(lambda phase, info: phase == "stop" and collections.append(1))
+        seen = {}
+        show = MainWindow.show
+
+        def shown(window):
+            seen["at show"] = (gc.isenabled(), len(collections), gc.get_freeze_count() > 10000)
+            show(window)
+            QTimer.singleShot(0, app.quit)
+
+        MainWindow.show = shown
+        from assistant.app import run_window
+        code = run_window()
+        print("at show", seen["at show"], "after", gc.isenabled())
+        raise SystemExit(code)
+    """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
+    assert result.returncode == 0, result.stderr
+    assert "at show (True, 0, True) after True" in result.stdout, result.stdout
+
+
+def test_a_window_started_in_chinese_sets_its_texts_once_and_in_chinese(tmp_path):
+    # The language is installed before the window is built; the window installing it again
+    # sent every widget a LanguageChange, and the whole window set its texts a second time in
+    # the first turn of the event loop.  Its texts come from its own construction now, in
+    # Chinese, the link quality's counters included.
+    result = run_python(f"""
+        import sys
+        sys.path.insert(0, {os.path.join(ROOT, "tests")!r})
+        from PySide6.QtCore import QEvent, QObject, QSettings
+        from PySide6.QtWidgets import QApplication
+        from untranslated import leftovers, widget_texts
+        from assistant.ui.hotplug import PortWatcher
+        from assistant.ui.main_window import MainWindow
+        from assistant.ui.translation import Translations
+        app = QApplication([])
+        translations = Translations(app)
+        translations.install("zh")
+
+        class Count(QObject):
+            changes = 0
+
+            def eventFilter(self, watched, event):
+                if event.type() == QEvent.Type.LanguageChange and watched.isWidgetType():
+                    Count.changes += 1
+                return False
+
+        count = Count()
+        settings = QSettings({str(tmp_path / "s.ini")!r}, QSettings.Format.IniFormat)
+        settings.setValue("capture/folder", {str(tmp_path / "captures")!r})  # no English in it
+        window = MainWindow(settings, lang="zh", translations=translations,
+                            watcher=PortWatcher(scan=lambda: []))
+        app.installEventFilter(count)
+        window.show()
+        for _ in range(5):
+            app.processEvents()
+        print("changes", Count.changes, "title", window.windowTitle())
+        print("age", window.link_quality.values["age"].text())
+        print("english", leftovers(widget_texts(window)))
+        window.shutdown()
+    """, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "changes 0 title WHEELTEC 底盘调试助手" in result.stdout, result.stdout
+    assert "age 尚无" in result.stdout and "english []" in result.stdout, result.stdout
+
+
+def test_the_window_starts_on_the_simulator_without_the_port_doctor_or_hashlib(tmp_path):
+    # The baud finder's offer needs the doctor's garble watch only at a device port; the
+    # package imports every check it has (~20-40 ms of the start).  hashlib (OpenSSL, through
+    # secrets) only names a temporary file when one is written; html (and its entities) only
+    # marks up what is typed in the send pane.
+    result = run_python("""
+        import sys
+        from PySide6.QtCore import QTimer
+        from PySide6.QtWidgets import QApplication
+        from assistant.ui.main_window import MainWindow
+        app = QApplication([])
+
+        def look():
+            w = next((w for w in QApplication.topLevelWidgets() if isinstance(w, MainWindow)),
+                     None)
+            if w is not None and w.session.stats.frames >= 3:
+                print("frames doctor", "assistant.doctor" in sys.modules,
+                      "hashlib", "hashlib" in sys.modules, "html", "html" in sys.modules)
+                app.quit()
+
+        timer = QTimer(interval=20)
+        timer.timeout.connect(look)
+        timer.start()
+        QTimer.singleShot(20000, app.quit)
+        from assistant.app import run_window
+        raise SystemExit(run_window("sim://diff"))
+    """, tmp_path, HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "config"))
+    assert result.returncode == 0, result.stderr
+    assert "frames doctor False hashlib False html False" in result.stdout, result.stdout
+
+
+def test_the_health_badges_import_the_checks_without_the_report_and_the_runner(tmp_path):
+    # verify.live is imported a moment after the window shows, often before the first frame;
+    # the guided check's runner and report come with the dialog, and by name as before.
+    result = run_python("""
+        import sys
+        import assistant.verify.live
+        print("with the badges", sorted(m for m in sys.modules
+                                        if m in ("assistant.verify.report", "assistant.verify.runner")))
+        import assistant.verify as verify
+        from assistant.verify import Runner, build_report
+        from assistant.verify.runner import Runner as runner_class
+        print("by name", Runner is runner_class and build_report is verify.build_report,
+              set(verify.__all__) <= set(dir(verify)))
+    """, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "with the badges []" in result.stdout and "by name True True" in result.stdout, \
+        result.stdout
