@@ -204,7 +204,10 @@ def test_the_window_is_built_without_the_collector_and_frozen_before_it_shows(tm
         from PySide6.QtCore import QTimer
         from PySide6.QtWidgets import QApplication
         from assistant.ui.main_window import MainWindow
+        from assistant.app import run_window
         app = QApplication([])
+        # counted from run_window on: compiling a module on import (no bytecode cache) can
+        # start an automatic collection of its own before it
         collections = []
         gc.callbacks.append(lambda phase, info: phase == "stop" and collections.append(1))
         seen = {}
@@ -216,7 +219,6 @@ def test_the_window_is_built_without_the_collector_and_frozen_before_it_shows(tm
             QTimer.singleShot(0, app.quit)
 
         MainWindow.show = shown
-        from assistant.app import run_window
         code = run_window()
         print("at show", seen["at show"], "after", gc.isenabled())
         raise SystemExit(code)
