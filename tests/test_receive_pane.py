@@ -699,3 +699,30 @@ def test_a_floods_pull_measures_one_line_of_each_kind_and_keeps_the_widest(pane,
     assert pane.view.rows[0] is entries[0] and pane.view.rows[-1] is entries[-1]
     pieces = [r for r in pane.view.rows if r.entry.kind == "stray"]
     assert len(pieces) > 1 and b"".join(r.data for r in pieces) == pieces[0].entry.data
+
+
+def test_lines_said_to_have_fallen_out_while_paused_are_the_last_pauses_only(qtbot):
+    pane = ReceivePane()
+    qtbot.addWidget(pane)
+    pane.show()
+    feed = Feed()
+    feed.session = Session(capacity=10)
+    # not paused: 25 lines between two pulls (a flood, or the pane out of sight) outrun the
+    # 10-line log; that is scrollback going by, not a pause's loss
+    for vx in range(25):
+        feed.rx(uplink(vx=vx))
+    pane.pull(feed.session)
+    pane.pause_button.click()
+    for vx in range(25, 40):  # 15 lines while paused: 5 fall out of the log
+        feed.rx(uplink(vx=vx))
+        pane.pull(feed.session)
+    pane.pause_button.click()
+    pane.pull(feed.session)
+    said = pane.paused_label.text()  # ("5 lines" once the English catalogue's plurals are in)
+    assert said.startswith("5 line") and said.endswith("fell out of the scrollback while paused")
+    # a pause in which nothing fell out says nothing
+    pane.pause_button.click()
+    feed.rx(uplink(vx=40))
+    pane.pause_button.click()
+    pane.pull(feed.session)
+    assert pane.paused_label.text() == ""

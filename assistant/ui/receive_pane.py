@@ -49,7 +49,10 @@ class ReceivePane(Retranslating, QWidget):
         self.settings = settings
         self._seq = 0  # the next session log entry this pane has not shown
         self._paused = False
+        # the lines of the last pause that fell out of the log before the pane saw them,
+        # said once resumed; set by the first pull after the resume (_resumed)
         self._dropped_while_paused = 0
+        self._resumed = False
         self._decoder = None
         # The decoded table: the newest frame ("live") or the selected line ("selected"),
         # and what is known of the link the shown entry came from.
@@ -210,8 +213,13 @@ class ReceivePane(Retranslating, QWidget):
         if self._paused:
             self._update_paused_label(log.next_seq - self._seq)
             return 0
-        if self._seq < log.first_seq:
-            self._dropped_while_paused += log.first_seq - self._seq
+        if self._resumed:
+            # Only a pause's: lines that outran the log between two pulls of a pane not
+            # paused (a flood, the pane out of sight) are scrollback going by, not "while
+            # paused".
+            self._resumed = False
+            self._dropped_while_paused = max(0, log.first_seq - self._seq)
+            self._update_paused_label(0)
         entries = log.entries_since(self._seq)
         self._seq = log.next_seq
         if not entries:
@@ -256,7 +264,10 @@ class ReceivePane(Retranslating, QWidget):
         if self.pause_button.isChecked() != paused:
             self.pause_button.setChecked(paused)
         self.pause_button.setText(self.tr("Resume") if paused else self.tr("Pause"))
-        if not paused:
+        self._resumed = not paused
+        if paused:
+            self._dropped_while_paused = 0  # (the last pause's count is said until this one)
+        else:
             self._update_paused_label(0)
             self.view.set_following(True)  # resuming is going live again
 
