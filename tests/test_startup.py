@@ -22,8 +22,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def run_python(code: str, tmp_path, **env) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-c", textwrap.dedent(code)], cwd=ROOT, capture_output=True,
-        text=True, timeout=60,
-        env={**os.environ, "QT_QPA_PLATFORM": "offscreen",
+        text=True, encoding="utf-8", timeout=60,  # the child writes UTF-8 (PYTHONIOENCODING)
+        env={**os.environ, "QT_QPA_PLATFORM": "offscreen", "PYTHONIOENCODING": "utf-8",
              "WHEELTEC_ASSISTANT_LOG_DIR": str(tmp_path / "logs"), **env})
 
 
