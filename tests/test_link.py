@@ -301,7 +301,9 @@ def test_a_longer_poll_is_granted_only_while_the_line_is_slow_enough_for_it():
     assert link._poll_wait() == POLL_S
 
 
-def test_a_slow_line_read_at_the_asked_pace_and_a_busy_one_every_poll(peer):
+def test_a_slow_line_and_a_busy_one_on_a_pty_are_both_handed_over_at_the_asked_pace(peer):
+    # (a pty is read as its bytes arrive: what gathers waits in the link, not in the kernel's
+    # buffer, so the busy line too waits the asked pace; a polled port: the test above)
     import threading
 
     def feed(frames_per_tick: int, seconds: float) -> None:
@@ -323,9 +325,9 @@ def test_a_slow_line_read_at_the_asked_pace_and_a_busy_one_every_poll(peer):
             time.sleep(0.4)
         counts[name] = sum(1 for t in rec.traffic if isinstance(t, Received) and t.data)
         assert len(rec.frames()) > 0
-    # 3 s: about 10 reads at 0.3 s (a few more while the rate is learnt), 30 at POLL_S
+    # 3 s: about 10 hand-overs at 0.3 s (30 at POLL_S)
     assert counts["slow"] <= 18, counts
-    assert counts["busy"] >= 20, counts
+    assert counts["busy"] <= 18, counts
 
 
 def test_a_taker_that_is_behind_makes_the_link_leave_the_bytes_in_the_port(peer):

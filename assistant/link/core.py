@@ -60,6 +60,12 @@ POLL_S = 0.1
 # it is granted only while a wait gathers no more than this much, so the kernel's buffer
 # (4 KB on a pty) is never near full and a read stays small.
 READ_TARGET_BYTES = 1024
+# ...a port read as its bytes arrive (see COALESCE_S) is granted it whatever the rate: what
+# gathers between hand-overs waits in this process, read and stamped, not in the kernel's
+# buffer, and each hand-over (a parse, the capture tap's write, the window's ingest) costs
+# about the same whatever its size (at 480 frames/s, ten hand-overs a second were a third of
+# the link thread's CPU).  Up to this much: a longer wait hands over sooner.
+HAND_OVER_BYTES = 16384
 SILENCE_S = 2.0  # reads further apart than this say nothing about the line's rate
 SATURATED_WAIT_S = 0.005  # how soon a link whose taker is behind looks again
 BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
@@ -260,6 +266,7 @@ class Link:
         self._wait_mode = "poll"
         self._pending: list[tuple[bytes, float]] = []
         self._pending_bytes = 0
+        self._pending_burst = False  # a read of BURST_BYTES or more is among them (a flood)
         self._pending_since = 0.0
         self._last_read = -math.inf
         self._rest_until = 0.0
@@ -503,6 +510,7 @@ class Link:
             self.listener.on_notice(text)
         self._pending.clear()
         self._pending_bytes = 0
+        self._pending_burst = False
         self._last_read = -math.inf
         self._rest_until = 0.0
         self._wait_mode = self._choose_wait(port)
@@ -583,7 +591,7 @@ class Link:
             return
         now = time.monotonic()
         if self._pending:
-            if self._pending_bytes >= BURST_BYTES:
+            if self._pending_burst or self._pending_bytes >= HAND_OVER_BYTES:
                 self._busy_until = now + BUSY_HOLD_S
                 self._hand_over()  # a burst: hand it over and read on at once
                 return
@@ -642,7 +650,7 @@ class Link:
             now = monotonic()
             if data:
                 gap = self._keep_read(data, now)
-                if self._pending_bytes >= BURST_BYTES:
+                if self._pending_burst or self._pending_bytes >= HAND_OVER_BYTES:
                     return
                 if gap < COALESCE_S:
                     # A busy line: rest (a command still wakes it), so that what comes in
@@ -682,6 +690,8 @@ class Link:
             self._pending_since = mono
         self._pending.append((data, mono))
         self._pending_bytes += len(data)
+        if len(data) >= BURST_BYTES:
+            self._pending_burst = True
         return gap
 
     def _hand_over(self) -> None:
@@ -704,6 +714,7 @@ class Link:
                 pass
         self._pending = []
         self._pending_bytes = 0
+        self._pending_burst = False
         offset = self.parser.offset
         data = pending[0][0] if len(pending) == 1 else b"".join(d for d, _ in pending)
         arrivals, end = [], offset
@@ -717,9 +728,10 @@ class Link:
         self._received(Received(wall, last, offset, data, batch, tuple(arrivals)))
 
     def _poll_wait(self) -> float:
-        """The asked interval; beyond POLL_S only while the line is slow enough for it (a
-        rise in the rate is believed at once, a fall gradually)."""
-        if self.poll_interval <= POLL_S:
+        """The asked interval; beyond POLL_S, on a port that is polled, only while the line
+        is slow enough for it (a rise in the rate is believed at once, a fall gradually); on
+        a port read as its bytes arrive, always (HAND_OVER_BYTES)."""
+        if self.poll_interval <= POLL_S or self._wait_mode != "poll":
             return self.poll_interval
         rate = self._arrival.rate
         if rate <= 0:
