@@ -83,3 +83,60 @@ def test_a_running_link_keeps_the_switch_interval_short_and_puts_it_back_after()
         # one link still runs: the interval stays short until the last one ends
         assert sys.getswitchinterval() <= core.SWITCH_INTERVAL_S
     assert sys.getswitchinterval() == before
+
+
+def test_a_due_frame_goes_out_before_the_reads_waiting_for_their_hand_over_are_parsed(
+        monkeypatch):
+    # A port read as its bytes arrive keeps its reads until the hand-over; a write handed
+    # them over first (they are shown before it), so the parse and the listener were in the
+    # frame's latency: every fifth frame of a 100 Hz stream beside a 20 Hz chassis.
+    clock = FakeClock()
+    monkeypatch.setattr(core, "time", types.SimpleNamespace(monotonic=clock.monotonic,
+                                                            time=clock.time))
+
+    class SlowTaker(Recorder):
+        def on_traffic(self, item) -> None:
+            if isinstance(item, Received):
+                clock.now += 0.03  # the parse and hand-over took 30 ms
+            super().on_traffic(item)
+
+    class StampedPort(OnePort):
+        def __init__(self) -> None:
+            super().__init__()
+            self.writes: list[tuple[float, bytes]] = []
+
+        def write(self, data: bytes) -> int:
+            self.writes.append((clock.now, bytes(data)))
+            return super().write(data)
+
+    rec = SlowTaker()
+    port = StampedPort()
+    link = Link(LineSettings("loop://"), rec, command_rate=100)
+    link._keep_read(uplink(vx=7), clock.now - 0.004)  # read 4 ms ago, not handed over yet
+    link.set_command(vx=0.1)
+    link._do_writes(port)
+    assert port.writes == [(100.0, command(vx=100))]  # on time, not 30 ms late
+    # the read is still told before the write
+    kinds = [type(item).__name__ for item in rec.traffic]
+    assert kinds == ["Received", "Sent"]
+    assert rec.traffic[0].arrivals[-1][1] == pytest.approx(99.996)
+
+
+def test_a_streamed_command_is_encoded_once_not_at_every_tick(monkeypatch):
+    encoded = []
+    real = core.Command.frame
+
+    def counting(self):
+        encoded.append(self)
+        return real(self)
+
+    monkeypatch.setattr(core.Command, "frame", counting)
+    port = OnePort()
+    link = Link(LineSettings("loop://"), Recorder(), command_rate=100)
+    link.set_command(vx=0.1)  # (validated here: once)
+    encoded.clear()
+    for _ in range(5):
+        link._next_command = 0.0  # due
+        link._do_writes(port)
+    assert bytes(port.written) == command(vx=100) * 5
+    assert len(encoded) == 1

@@ -253,6 +253,7 @@ class Link:
         self._silent_node: tuple | None = None  # a device at the path that did not answer
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
+        self._encoded: tuple[Command, bytes] | None = None  # the last command and its frame
         self.frames_sent = 0
         # What ended the stream, when the port itself did (a replay's ReplayEnded: its
         # ``truncation`` says whether the capture was cut off there).
@@ -855,29 +856,36 @@ class Link:
         self._next_command = max(self._next_command + 1.0 / self.command_rate, now)
 
     def _write_command(self, port: serial.SerialBase, command: Command) -> None:
-        frame = command.frame()
+        # A stream writes the same frame at every tick: encoded once (tens of us a tick, on
+        # the way to the wire).
+        encoded = self._encoded
+        if encoded is None or encoded[0] != command:
+            encoded = self._encoded = (command, command.frame())
+        frame = encoded[1]
         wire = PREAMBLE + frame if self.preamble else frame
         if self._write(port, wire, "zero" if command.is_zero else "command"):
             self.last_command_frame = frame
             self.frames_sent += 1
 
     def _write(self, port: serial.SerialBase, data: bytes, kind: str) -> bool:
-        if self._pending:
-            self._hand_over()  # what arrived before this write is shown before it
         try:
             port.write(data)
         except serial.SerialException as e:
             if not getattr(e, "refused", False):
                 raise
+            self._hand_over()
             # A port that takes no bytes (a replayed capture): said, never silently dropped;
             # a command stream is said once per command, not at every tick.
             if kind == "raw" or data != self._refused:
                 self.listener.on_notice(str(e))
             self._refused = data
             return False
-        mono = time.monotonic()
+        mono, wall = time.monotonic(), time.time()
+        # What arrived before this write is told before it, but handed over (parsed, tapped,
+        # listened to) only now: before the write, it was in the frame's latency.
+        self._hand_over()
         self._tap("tx", mono, data)
-        self.listener.on_traffic(Sent(time.time(), mono, data, kind))
+        self.listener.on_traffic(Sent(wall, mono, data, kind))
         if self._restart_watch is not None:
             self._restart_watch.sent(mono, kind in ("command", "raw"))
         return True
