@@ -8,6 +8,8 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
+import numpy as np
+
 from .protocol.parser import BadChecksum, Event, Frame, ParseBatch, Stray
 
 
@@ -59,6 +61,24 @@ class ArrivalTimes:
                 break
             found = mono
         return found
+
+    def monos(self, ends, item: "Received") -> np.ndarray:
+        """``mono`` of each of ``ends`` at once (a frame's end each, say).  A hand-over holds
+        a read or more per frame: looked up one by one, a hand-over's frames cost its frames
+        times its reads (288 x 120 at 480 frames/s, 0.6 s a hand-over)."""
+        ends = np.asarray(ends, dtype=np.int64)
+        stamps = item.arrival_stamps()
+        read_ends = np.fromiter((e for e, _ in stamps), np.int64, len(stamps))
+        monos = np.fromiter((m for _, m in stamps), np.float64, len(stamps))
+        where = np.searchsorted(read_ends, ends, side="left")
+        out = np.where(where < len(stamps), monos[np.minimum(where, len(stamps) - 1)],
+                       item.mono)
+        before = ends <= item.offset
+        if before.any():  # a frame begun in an earlier read: that read's time, if kept
+            recent = self._recent
+            out[before] = [self.mono(int(end), item) for end in ends[before]] if recent \
+                else item.mono
+        return out
 
     def wall(self, end: int, item: "Received") -> float:
         """The same on the wall clock, from the read's own pair of clocks."""

@@ -138,8 +138,11 @@ class TrafficLog:
                 # Never before the line above; kept in monotonic time, so that a wall clock
                 # set back does not freeze the stamps until it has caught up.
                 last = self._last_mono
-                for kind, offset, data, spec, expected in pieces.last(size - skip):
-                    mono = max(last, self._arrivals.mono(offset + len(data), item))
+                shown = pieces.last(size - skip)
+                monos = self._arrivals.monos([offset + len(data)
+                                              for _, offset, data, _, _ in shown], item).tolist()
+                for (kind, offset, data, spec, expected), mono in zip(shown, monos):
+                    mono = max(last, mono)
                     self._entries.append(LogEntry(self._next_seq, kind,
                                                   self._in_order(item.t + (mono - item.mono)),
                                                   offset, data, spec, expected))

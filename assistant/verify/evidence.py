@@ -94,8 +94,7 @@ class Evidence:
             if block is not None and len(block):
                 if self._first_offset is None:
                     self._first_offset = int(block.offsets[0])
-                ends = (block.offsets + block.spec.length).tolist()
-                t = np.array([self._arrivals.mono(end, item) for end in ends]) * self.scale
+                t = self._arrivals.monos(block.offsets + block.spec.length, item) * self.scale
                 self._t.append(t)
                 self._v.append(block.si_rows(CHANNELS).T.copy())
                 self._joined = None
