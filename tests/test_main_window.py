@@ -138,6 +138,9 @@ def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(q
     # the decoded table under the pane, and the readout, keep the pane's pace
     assert window.receive_pane._live_turn.period == pytest.approx(FAST_PANE_TICKS * TICK_S)
     assert window.readout._turn.period == pytest.approx(FAST_PANE_TICKS * TICK_S)
+    # the health badges judge at every other of those drains, when the pane shows
+    from assistant.session.pacing import FAST_PULL_TICKS
+    assert window.health._turn.period == pytest.approx(FAST_PULL_TICKS * TICK_S)
     before = window.session.log.next_seq
     # 2.5 s of 100 frames/s: the link hands over and the pane shows at most a pace (0.6 s)
     # late each, so at least 100 of the 250 lines are in sight by then
@@ -156,6 +159,8 @@ def test_lines_too_fast_to_read_are_read_at_the_panes_pace_and_still_all_shown(q
                     timeout=5000)
     from assistant.ui.readout import REFRESH_MS
     assert window.readout._turn.period == pytest.approx(REFRESH_MS / 1000)
+    from assistant.ui import health_badges
+    assert window.health._turn.period == pytest.approx(health_badges.REFRESH_MS / 1000)
 
 
 def _fake_inbox(window, reads: int = 0):

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from assistant.session.pacing import (DRAIN_SLICE, FAST_PANE_TICKS, LIVE_TICK_S, SLICE_BUDGET_S,
+from assistant.session.pacing import (DRAIN_SLICE, FAST_PANE_TICKS, FAST_PULL_TICKS, LIVE_TABLE_S,
+                                      LIVE_TICK_S, SLICE_BUDGET_S,
                                       SLICE_STEP, TICK_S, VERIFY_POLL_S, DrainPacing, LineRate)
 
 
@@ -44,6 +45,7 @@ def test_a_slow_stream_is_shown_at_every_drain_and_read_at_the_tick():
     pacing = DrainPacing()
     pace, _, _ = feed(pacing, 20, 3.0)
     assert pace.pull and pace.poll_s == TICK_S and pace.period_s == TICK_S
+    assert pace.show_s == pytest.approx(LIVE_TABLE_S)
     assert not pacing.fast
 
 
@@ -53,6 +55,7 @@ def test_lines_too_fast_to_read_are_drained_at_the_fast_pace_and_shown_at_every_
     assert pacing.fast
     assert pace.poll_s == pace.period_s == pytest.approx(FAST_PANE_TICKS * TICK_S)
     assert pace.pane_s == pytest.approx(FAST_PANE_TICKS * TICK_S)  # the readout's period
+    assert pace.show_s == pytest.approx(FAST_PULL_TICKS * TICK_S)  # the health badges'
     pacing.pulled(t, 0.0)
     early = pacing.pane(t + TICK_S, seq + 20)
     assert not early.pull  # a drain a tick after the last pull holds the lines back

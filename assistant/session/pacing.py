@@ -94,6 +94,9 @@ class PanePace:
     poll_s: float
     period_s: float | None
     pane_s: float = TICK_S  # the pane's own pace (its decoded table's refresh, at the least)
+    # how often the pane shows what is new (FAST_PULL_TICKS on a stream too fast to read):
+    # the health badges' pace (their verdicts are on the last 8 s)
+    show_s: float = TICK_S
 
 
 class DrainPacing:
@@ -135,7 +138,8 @@ class DrainPacing:
         poll = VERIFY_POLL_S if self.verifying else pace
         period = None if self.live or self.verifying else pace
         early = PULL_SLACK * FAST_PULL_TICKS * TICK_S - (now - self.last_pull)
-        return PanePace(not (fast and early > 0), poll, period, max(pace, LIVE_TABLE_S))
+        return PanePace(not (fast and early > 0), poll, period, max(pace, LIVE_TABLE_S),
+                        FAST_PULL_TICKS * TICK_S if fast else max(pace, LIVE_TABLE_S))
 
     def pulled(self, at: float, cost: float) -> None:
         """The pane pulled at ``at`` and took ``cost`` seconds."""

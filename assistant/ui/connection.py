@@ -55,6 +55,9 @@ class PortConnection(QObject):
         # with it (on a stream too fast to read, at the pane's slower pace: their repaints
         # then fall in the pane's, one paint of the window instead of two)
         self.pace_followers: list[Callable[[float], None]] = []
+        # ...and told how often the pane shows what is new (the health badges: judging the
+        # last seconds at every other of those drains, half the judging, none the staler)
+        self.show_followers: list[Callable[[float], None]] = []
         self.verify_evidence = None  # a guided check's Evidence while it runs
         self._drain_view = clock.add(f"drain {name}".strip(), self._drain_turn, TICK_S)
         self._slice = QTimer(self, singleShot=True, interval=round(SLICE_GAP_S * 1000))
@@ -171,6 +174,8 @@ class PortConnection(QObject):
             self._drain_view.set_period(pace.period_s)
         for follow in self.pace_followers:  # the decoded table, the readout: the pane's pace
             follow(pace.pane_s)
+        for follow in self.show_followers:
+            follow(pace.show_s)
         return pace.pull
 
 

@@ -92,6 +92,12 @@ class HealthBadges(Retranslating, FoldingGroupBox):
         if self.health is not None and self._turn.isActive():
             self.health.add(items)
 
+    def set_period(self, seconds: float) -> None:
+        """Judge every ``seconds`` (REFRESH_MS at the least): the window slows it to how often
+        the hex pane shows what is new on a stream too fast to read (the judging was the
+        largest of the window's turns after the pane's at 100 frames/s)."""
+        self._turn.set_period(max(seconds, REFRESH_MS / 1000))
+
     def set_language(self, lang: str) -> None:
         self.lang = lang
         self.retranslate()

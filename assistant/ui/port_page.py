@@ -133,6 +133,7 @@ class PortPage(QWidget):
         self.health = HealthBadges(self.session, self, lang=self.lang,  # health badges
                                    settings=self.settings, clock=self.clock)
         self.connection.core.on_ingest(self.health.add)  # queued while shown, judged at 2 Hz
+        self.connection.show_followers.append(self.health.set_period)
         self.health.turned_red.connect(self._say_red)
         # STOP fixed at the dock's top, the sections scrolling under it, each folding to its
         # title (remembered): the window fits a 1280×720 screen (see ui/side_dock.py).
