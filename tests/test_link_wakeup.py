@@ -140,3 +140,44 @@ def test_a_streamed_command_is_encoded_once_not_at_every_tick(monkeypatch):
         link._do_writes(port)
     assert bytes(port.written) == command(vx=100) * 5
     assert len(encoded) == 1
+
+
+def test_a_woken_link_writes_the_new_command_before_it_empties_its_wake_pipe(peer, monkeypatch):
+    # Each system call hands the interpreter back and takes it again; beside a busy thread
+    # taking it again waits a switch interval.  The wake pipe was read as soon as the wait
+    # ended, before the write: one more of those waits in every command's latency.
+    import os
+    calls: list[tuple[str, int]] = []
+    real_read, real_write = os.read, os.write
+
+    def logged_read(fd, n):
+        calls.append(("read", fd))
+        return real_read(fd, n)
+
+    def logged_write(fd, data):
+        calls.append(("write", fd))
+        return real_write(fd, data)
+
+    rec = Recorder()
+    link = Link(LineSettings(peer.path), rec, command_rate=20)
+    monkeypatch.setattr(os, "read", logged_read)
+    monkeypatch.setattr(os, "write", logged_write)
+    with LinkRunner(link):
+        rec.wait_state(LinkState.OPEN)
+        assert link._wait_mode == "select"
+        peer.write(uplink(vx=1))  # the loop is in its wait, reading as bytes come
+        rec.wait(lambda r: len(r.frames()) == 1)
+        pipe, port = link._wake_pipe[0], link._port.fd
+        del calls[:]
+        link.set_command(vx=0.1)
+        peer.read_until(lambda b: command(vx=100) in b)
+        import select
+        import time
+        end = time.monotonic() + 5
+        while select.select([pipe], [], [], 0)[0] and time.monotonic() < end:
+            time.sleep(0.005)  # until the loop has emptied its pipe
+        monkeypatch.undo()
+        link.set_command()
+    wrote = calls.index(("write", port))
+    assert ("read", pipe) in calls
+    assert wrote < calls.index(("read", pipe))

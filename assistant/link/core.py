@@ -272,6 +272,7 @@ class Link:
         self._last_read = -math.inf
         self._rest_until = 0.0
         self._wake_pipe: tuple[int, int] | None = None
+        self._wake_unread = False  # the pipe said a wake: emptied after the turn's writes
         self._pipe_lock = threading.Lock()
         self._restart_watch: RestartWatch | None = None
 
@@ -632,16 +633,25 @@ class Link:
         fd, r = port.fd, self._wake_pipe[0]
         both, wake_only = [fd, r], [r]
         monotonic, sel, read = time.monotonic, select.select, os.read
+        if self._wake_unread:
+            self._wake_unread = False
+            try:
+                read(r, 512)
+            except OSError:
+                pass
+            if self._wakeup.is_set():
+                return  # a wake since the turn began, its byte just read: the next turn's
         end = monotonic() + timeout
         left = timeout
         while left > 0:
             ready = sel(both, (), (), left)[0]
             if r in ready:
-                try:
-                    read(r, 512)
-                except OSError:
-                    pass
-                return  # a write, a command, a close: the loop's turn
+                # A write, a command, a close: the loop's turn.  The pipe is emptied after
+                # that turn's writes (above): a read here hands the interpreter back and
+                # takes it again before the frame goes out, and beside a busy thread that
+                # was one more switch interval in every command's latency.
+                self._wake_unread = True
+                return
             if not ready:
                 return  # the time is up
             try:
