@@ -21,7 +21,11 @@ GUI thread in a flood), so the link thread must win the GIL to write.
 ``send_cli_100hz_jitter_ms`` is ``wheeltec-assistant send --rate 100`` (its own process)
 measured the same way, and ``baseline_writer_jitter_ms`` the least any Python program can do
 here, now: a process of its own that sleeps to each tick and writes the frame (measured in the
-same run, so a noisy machine shows in it as much as in the link).  Targets on the reference machine: p99 latency <= 5 ms, p99 jitter
+same run, so a noisy machine shows in it as much as in the link).  Each rate and caller also
+has its own baselines, measured right after the link's figures with the same caller doing the
+same in this process (its load on the machine, but no interpreter shared): ``baseline_jitter_ms``
+(that writer) and ``baseline_latency_ms`` (a process that reads the clock and writes each
+frame at the same random moments), and the link's p99 over each (target: at most 1.5).  Targets on the reference machine: p99 latency <= 5 ms, p99 jitter
 <= 2 ms.  Linux only (a pty, one monotonic clock across processes).  The far end is an
 ordinary process: its own wake-up delay is in every figure, as it would be in any program
 reading the port, so a loaded machine shows in the tails (``load_avg_1m`` says how loaded).
@@ -229,14 +233,69 @@ os.close(fd)
 """
 
 
-def baseline_writer(rate: float, seconds: float, uplink_hz: float) -> dict:
+def baseline_writer(rate: float, seconds: float, uplink_hz: float, wait=None) -> dict:
+    """The plain writer's jitter; ``wait``: what this process does meanwhile (``busy`` puts
+    the busy caller's load on the machine, a process apart: no interpreter is shared)."""
     from assistant.protocol import encode_command
     far = FarEnd(uplink_hz)
     frame = encode_command(0.25, 0, 0)
-    subprocess.run([sys.executable, "-c", BASELINE_WRITER, far.path, f"{rate:g}",
-                    f"{seconds:g}", frame.hex()], check=True)
+    writer = subprocess.Popen([sys.executable, "-c", BASELINE_WRITER, far.path, f"{rate:g}",
+                               f"{seconds:g}", frame.hex()])
+    if wait is not None:
+        wait(seconds)
+    if writer.wait() != 0:
+        raise SystemExit("the baseline writer failed")
     stamps = [t for t, f in far.finish() if f == frame]
     return figures(intervals_error(stamps, 1.0 / rate))
+
+
+# The least latency any program can have here: a process that, at random moments, reads the
+# clock and writes the frame at once (the far end's wake-up and the pty are all there is).
+BASELINE_SETTER = r"""
+import json, os, random, sys, time
+path, rate, seed, frames = sys.argv[1], float(sys.argv[2]), int(sys.argv[3]), sys.argv[4:]
+rnd = random.Random(seed)
+fd = os.open(path, os.O_RDWR | os.O_NOCTTY)
+sets = []
+for frame in frames:
+    time.sleep(rnd.uniform(1.0, 3.0) / rate)
+    t = time.monotonic()
+    os.write(fd, bytes.fromhex(frame))
+    sets.append(t)
+os.close(fd)
+print(json.dumps(sets))
+"""
+
+
+def baseline_latency(rate: float, commands: int, uplink_hz: float, wait=None,
+                     seed: int = 7) -> dict:
+    """The plain setter's latency, the same distinct frames at the same random moments as
+    ``latency``; ``wait`` as in baseline_writer (for about as long as the setter runs)."""
+    from assistant.protocol import encode_command
+    far = FarEnd(uplink_hz)
+    frames = [encode_command(0.002 + 0.001 * (i % 3000), 0, 0) for i in range(commands)]
+    setter = subprocess.Popen([sys.executable, "-c", BASELINE_SETTER, far.path, f"{rate:g}",
+                               str(seed)] + [f.hex() for f in frames],
+                              stdout=subprocess.PIPE, text=True)
+    if wait is not None:
+        wait(2.0 * commands / rate)
+    out, _ = setter.communicate(timeout=60 + 4.0 * commands / rate)
+    seen = far.finish()
+    delays, missing = [], 0
+    for t, frame in zip(json.loads(out), frames):
+        first = next((s for s, f in seen if f == frame and s >= t), None)
+        if first is None:
+            missing += 1
+        else:
+            delays.append(first - t)
+    result = figures(delays)
+    result["missing"] = missing
+    return result
+
+
+def over(ours: dict, base: dict) -> float | None:
+    """ours' p99 over the baseline's (the target: at most 1.5)."""
+    return round(ours["p99"] / base["p99"], 2) if base["p99"] > 0 else None
 
 
 def send_cli(rate: float, seconds: float, uplink_hz: float) -> dict:
@@ -274,8 +333,17 @@ def main() -> None:
     for caller in args.callers.split(","):
         wait = {"idle": idle, "busy": busy}[caller]
         for rate in (float(r) for r in args.rates.split(",")):
+            # each figure beside its baseline, measured right after it with the same caller
+            # (a machine whose load changes shows in both)
             run = {"latency_ms": latency(rate, args.commands, args.uplink_hz, wait),
-                   "jitter_ms": jitter(rate, args.seconds, args.uplink_hz, wait)}
+                   "baseline_latency_ms": baseline_latency(rate, args.commands,
+                                                           args.uplink_hz, wait),
+                   "jitter_ms": jitter(rate, args.seconds, args.uplink_hz, wait),
+                   "baseline_jitter_ms": baseline_writer(rate, args.seconds, args.uplink_hz,
+                                                         wait)}
+            run["latency_p99_over_baseline"] = over(run["latency_ms"],
+                                                    run["baseline_latency_ms"])
+            run["jitter_p99_over_baseline"] = over(run["jitter_ms"], run["baseline_jitter_ms"])
             out[f"{rate:g}hz_{caller}_caller"] = run
             runs.append(run)
     out["baseline_writer_jitter_ms"] = {
@@ -284,6 +352,9 @@ def main() -> None:
     if not args.no_send_cli:
         out["send_cli_100hz_jitter_ms"] = send_cli(100.0, args.seconds, args.uplink_hz)
         runs.append({"jitter_ms": out["send_cli_100hz_jitter_ms"]})
+    out["within_1_5x_of_baseline"] = all(
+        (run[k] or 0) <= 1.5 for run in runs if "baseline_jitter_ms" in run
+        for k in ("latency_p99_over_baseline", "jitter_p99_over_baseline"))
     out["meets_targets"] = all(
         run.get("latency_ms", {"p99": 0})["p99"] <= 5.0 and run["jitter_ms"]["p99"] <= 2.0
         for run in runs)
