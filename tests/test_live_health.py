@@ -106,8 +106,22 @@ def test_a_flood_is_judged_on_its_newest_reads_with_bounded_memory():
     for _ in range(4 * live.MAX_PENDING):
         health.add([Received(t, t, parser.offset, block, parser.feed(block))])
         t += 0.001
-    assert len(health._pending) == live.MAX_PENDING  # only the newest are kept to judge
+    # only the newest are kept to judge: MAX_PENDING reads, of MAX_PENDING_BYTES at most
+    kept = list(health._pending)
+    assert len(kept) == live.MAX_PENDING_BYTES // len(block) < live.MAX_PENDING
+    assert kept[-1].offset == parser.offset - len(block)
     health.evaluate(t)
     frames, _ = health.evidence._all()
     assert frames.size <= live.MAX_FRAMES
     assert not health._pending
+
+
+def test_at_most_the_newest_max_pending_small_reads_are_kept():
+    from assistant.verify import live
+    health = LiveHealth()
+    parser = StreamParser()
+    frame = uplink(vx=0)
+    for i in range(2 * live.MAX_PENDING):
+        health.add([Received(100.0 + i, 100.0 + i, parser.offset, frame, parser.feed(frame))])
+    assert len(health._pending) == live.MAX_PENDING
+    assert health._pending[0].mono == 100.0 + live.MAX_PENDING

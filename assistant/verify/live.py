@@ -65,6 +65,10 @@ MAX_FRAMES = 40_000
 # Reads queued between two judgements; in a flood only the newest are judged (the badges
 # say what the chassis does now, and the GUI thread must not take seconds of reads at once).
 MAX_PENDING = 256
+# ...and at most this many of their bytes (2 s of a 921600-baud line): a pty flood's reads are
+# 4-16 KB, and 256 of them were 40 000 frames and more to take in at one judgement, a stall of
+# the window of 50-90 ms (bench/gui_ingest.py's flood).
+MAX_PENDING_BYTES = 256 * 1024
 
 
 class RecentEvidence(Evidence):
@@ -133,7 +137,9 @@ class LiveHealth:
         self.checks = dict(checks) if checks is not None else {
             c.id: c for c in [*catalogue(AXES), FLAG_STOP]
             if c.id in BADGES or c.id in SIGN_IDS}
-        self._pending: deque[Traffic] = deque(maxlen=pending)
+        self._pending: deque[Traffic] = deque()
+        self._pending_max = pending
+        self._pending_bytes = 0
         self._held: dict[str, Result] = {}  # the rest checks' last verdicts at rest
         self.reset()
 
@@ -141,11 +147,19 @@ class LiveHealth:
         """A new link: forget what the last one said."""
         self.evidence = RecentEvidence(self.scale)
         self._pending.clear()
+        self._pending_bytes = 0
         self._held.clear()
 
     def add(self, items: Iterable[Traffic]) -> None:
-        """Queue traffic; it is read at the next ``evaluate`` (so feeding costs next to nothing)."""
-        self._pending.extend(items)
+        """Queue traffic; it is read at the next ``evaluate`` (so feeding costs next to nothing).
+        Only the newest MAX_PENDING items, of MAX_PENDING_BYTES at most, are kept."""
+        pending = self._pending
+        for item in items:
+            pending.append(item)
+            self._pending_bytes += len(getattr(item, "data", b""))
+        while len(pending) > 1 and (len(pending) > self._pending_max
+                                    or self._pending_bytes > MAX_PENDING_BYTES):
+            self._pending_bytes -= len(getattr(pending.popleft(), "data", b""))
 
     def _rest(self, runs, t0: float, now: float) -> tuple[float, float] | None:
         """The newest stretch in [t0, now] with no motion commanded (after settle_s)."""
@@ -177,6 +191,7 @@ class LiveHealth:
         ev = self.evidence
         while self._pending:
             ev.add(self._pending.popleft())
+        self._pending_bytes = 0
         now *= self.scale
         t0 = now - self.window_s * self.scale
         ev.trim(t0)
