@@ -60,6 +60,12 @@ POLL_S = 0.1
 # it is granted only while a wait gathers no more than this much, so the kernel's buffer
 # (4 KB on a pty) is never near full and a read stays small.
 READ_TARGET_BYTES = 1024
+# ...a port read as its bytes arrive (see COALESCE_S) is granted it whatever the rate: what
+# gathers between hand-overs waits in this process, read and stamped, not in the kernel's
+# buffer, and each hand-over (a parse, the capture tap's write, the window's ingest) costs
+# about the same whatever its size (at 480 frames/s, ten hand-overs a second were a third of
+# the link thread's CPU).  Up to this much: a longer wait hands over sooner.
+HAND_OVER_BYTES = 16384
 SILENCE_S = 2.0  # reads further apart than this say nothing about the line's rate
 SATURATED_WAIT_S = 0.005  # how soon a link whose taker is behind looks again
 BURST_BYTES = 2048  # a read this big means the line is busier than the poll: read on
@@ -247,6 +253,7 @@ class Link:
         self._silent_node: tuple | None = None  # a device at the path that did not answer
         self._holding = False
         self.last_command_frame: bytes | None = None  # the last velocity frame on the wire
+        self._encoded: tuple[Command, bytes] | None = None  # the last command and its frame
         self.frames_sent = 0
         # What ended the stream, when the port itself did (a replay's ReplayEnded: its
         # ``truncation`` says whether the capture was cut off there).
@@ -260,10 +267,12 @@ class Link:
         self._wait_mode = "poll"
         self._pending: list[tuple[bytes, float]] = []
         self._pending_bytes = 0
+        self._pending_burst = False  # a read of BURST_BYTES or more is among them (a flood)
         self._pending_since = 0.0
         self._last_read = -math.inf
         self._rest_until = 0.0
         self._wake_pipe: tuple[int, int] | None = None
+        self._wake_unread = False  # the pipe said a wake: emptied after the turn's writes
         self._pipe_lock = threading.Lock()
         self._restart_watch: RestartWatch | None = None
 
@@ -503,6 +512,7 @@ class Link:
             self.listener.on_notice(text)
         self._pending.clear()
         self._pending_bytes = 0
+        self._pending_burst = False
         self._last_read = -math.inf
         self._rest_until = 0.0
         self._wait_mode = self._choose_wait(port)
@@ -583,7 +593,7 @@ class Link:
             return
         now = time.monotonic()
         if self._pending:
-            if self._pending_bytes >= BURST_BYTES:
+            if self._pending_burst or self._pending_bytes >= HAND_OVER_BYTES:
                 self._busy_until = now + BUSY_HOLD_S
                 self._hand_over()  # a burst: hand it over and read on at once
                 return
@@ -623,16 +633,25 @@ class Link:
         fd, r = port.fd, self._wake_pipe[0]
         both, wake_only = [fd, r], [r]
         monotonic, sel, read = time.monotonic, select.select, os.read
+        if self._wake_unread:
+            self._wake_unread = False
+            try:
+                read(r, 512)
+            except OSError:
+                pass
+            if self._wakeup.is_set():
+                return  # a wake since the turn began, its byte just read: the next turn's
         end = monotonic() + timeout
         left = timeout
         while left > 0:
             ready = sel(both, (), (), left)[0]
             if r in ready:
-                try:
-                    read(r, 512)
-                except OSError:
-                    pass
-                return  # a write, a command, a close: the loop's turn
+                # A write, a command, a close: the loop's turn.  The pipe is emptied after
+                # that turn's writes (above): a read here hands the interpreter back and
+                # takes it again before the frame goes out, and beside a busy thread that
+                # was one more switch interval in every command's latency.
+                self._wake_unread = True
+                return
             if not ready:
                 return  # the time is up
             try:
@@ -642,7 +661,7 @@ class Link:
             now = monotonic()
             if data:
                 gap = self._keep_read(data, now)
-                if self._pending_bytes >= BURST_BYTES:
+                if self._pending_burst or self._pending_bytes >= HAND_OVER_BYTES:
                     return
                 if gap < COALESCE_S:
                     # A busy line: rest (a command still wakes it), so that what comes in
@@ -682,6 +701,8 @@ class Link:
             self._pending_since = mono
         self._pending.append((data, mono))
         self._pending_bytes += len(data)
+        if len(data) >= BURST_BYTES:
+            self._pending_burst = True
         return gap
 
     def _hand_over(self) -> None:
@@ -704,6 +725,7 @@ class Link:
                 pass
         self._pending = []
         self._pending_bytes = 0
+        self._pending_burst = False
         offset = self.parser.offset
         data = pending[0][0] if len(pending) == 1 else b"".join(d for d, _ in pending)
         arrivals, end = [], offset
@@ -717,9 +739,10 @@ class Link:
         self._received(Received(wall, last, offset, data, batch, tuple(arrivals)))
 
     def _poll_wait(self) -> float:
-        """The asked interval; beyond POLL_S only while the line is slow enough for it (a
-        rise in the rate is believed at once, a fall gradually)."""
-        if self.poll_interval <= POLL_S:
+        """The asked interval; beyond POLL_S, on a port that is polled, only while the line
+        is slow enough for it (a rise in the rate is believed at once, a fall gradually); on
+        a port read as its bytes arrive, always (HAND_OVER_BYTES)."""
+        if self.poll_interval <= POLL_S or self._wait_mode != "poll":
             return self.poll_interval
         rate = self._arrival.rate
         if rate <= 0:
@@ -843,29 +866,36 @@ class Link:
         self._next_command = max(self._next_command + 1.0 / self.command_rate, now)
 
     def _write_command(self, port: serial.SerialBase, command: Command) -> None:
-        frame = command.frame()
+        # A stream writes the same frame at every tick: encoded once (tens of us a tick, on
+        # the way to the wire).
+        encoded = self._encoded
+        if encoded is None or encoded[0] != command:
+            encoded = self._encoded = (command, command.frame())
+        frame = encoded[1]
         wire = PREAMBLE + frame if self.preamble else frame
         if self._write(port, wire, "zero" if command.is_zero else "command"):
             self.last_command_frame = frame
             self.frames_sent += 1
 
     def _write(self, port: serial.SerialBase, data: bytes, kind: str) -> bool:
-        if self._pending:
-            self._hand_over()  # what arrived before this write is shown before it
         try:
             port.write(data)
         except serial.SerialException as e:
             if not getattr(e, "refused", False):
                 raise
+            self._hand_over()
             # A port that takes no bytes (a replayed capture): said, never silently dropped;
             # a command stream is said once per command, not at every tick.
             if kind == "raw" or data != self._refused:
                 self.listener.on_notice(str(e))
             self._refused = data
             return False
-        mono = time.monotonic()
+        mono, wall = time.monotonic(), time.time()
+        # What arrived before this write is told before it, but handed over (parsed, tapped,
+        # listened to) only now: before the write, it was in the frame's latency.
+        self._hand_over()
         self._tap("tx", mono, data)
-        self.listener.on_traffic(Sent(time.time(), mono, data, kind))
+        self.listener.on_traffic(Sent(wall, mono, data, kind))
         if self._restart_watch is not None:
             self._restart_watch.sent(mono, kind in ("command", "raw"))
         return True
