@@ -82,5 +82,11 @@ def test_the_log_looks_a_hand_overs_lines_up_at_once(monkeypatch):
                         or real(self, end, item))
     session = Session()
     session.ingest(items)
-    assert looked_up == []
+    # one at a time only for a read of a few lines (session/log.py FEW_LINES: numpy's own
+    # cost is more than a few lines'); every bigger one at once
+    from assistant.session.log import FEW_LINES
+    sizes = [len(item.batch.blocks["uplink"]) if "uplink" in item.batch.blocks else 0
+             for item in items]
+    assert any(n > FEW_LINES for n in sizes)
+    assert len(looked_up) <= sum(n for n in sizes if n <= FEW_LINES)
     assert [e.t for e in session.log.entries_since(0)] == pytest.approx(want)
