@@ -88,6 +88,18 @@ def test_one_port_shows_no_connection_tabs_and_no_driving_label(window):
     assert not window.pair_menu.menuAction().isVisible()
 
 
+def test_a_port_typed_into_another_ports_picker_replaces_the_one_offered(qtbot, window):
+    from PySide6.QtCore import Qt
+    window.pages[0].port_bar.select_url("sim://diff")
+    window.show()
+    page = window.add_port("sim://diff")  # offered: the port the person last used
+    combo = page.port_bar.port_combo
+    qtbot.waitUntil(combo.hasFocus, timeout=5000)
+    qtbot.keyClicks(combo, "sim://mec")
+    assert combo.currentText() == "sim://mec"  # not "sim://mec" run into the offered text
+    qtbot.keyClick(combo, Qt.Key.Key_Escape)
+
+
 # -- several ports --------------------------------------------------------------------------
 
 @posix_only

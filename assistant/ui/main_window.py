@@ -178,6 +178,9 @@ class MainWindow(Retranslating, QMainWindow):
         self.driving_label.show()
         self.select_page(len(self.pages) - 1)
         page.port_bar.port_combo.setFocus()  # the port picker: choose or type, then Open
+        typed = page.port_bar.port_combo.lineEdit()
+        if typed is not None:  # what is typed replaces the port offered, not runs into it
+            typed.selectAll()
         return page
 
     def open_capture_streams(self, page: PortPage, path: str, streams: list) -> bool:
